@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.20)
+project(atlas VERSION 0.1.0 LANGUAGES C CXX)
+
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(ATLAS_IS_TOPLEVEL ON)
+else()
+  set(ATLAS_IS_TOPLEVEL OFF)
+endif()
+
+option(ATLAS_BUILD_TESTS "Build the test suite" ${ATLAS_IS_TOPLEVEL})
+option(ATLAS_BUILD_APPS "Build the atlas command-line program" ${ATLAS_IS_TOPLEVEL})
+option(ATLAS_BUILD_BENCH "Build the benchmarks in bench/" ${ATLAS_IS_TOPLEVEL})
+option(ATLAS_WITH_OPENMP "Parallelise with OpenMP" ON)
+option(ATLAS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(ATLAS_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+option(ATLAS_NATIVE "Compile for this machine's CPU (-march=native); off by default" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+# Release: -O2, no machine-specific flags (results must not depend on the build machine).
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG" CACHE STRING "" FORCE)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(AtlasDeps)
+include(AtlasWarnings)
+
+add_subdirectory(libatlas)
+if(ATLAS_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+if(ATLAS_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(ATLAS_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

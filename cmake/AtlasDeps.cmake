@@ -1,0 +1,31 @@
+# Finds every dependency through CMake's own package files; a missing one stops
+# configure with the Debian package that provides it (scripts/install-deps.sh installs them all).
+macro(atlas_require_package name debian)
+  find_package(${name} ${ARGN} QUIET)
+  if(NOT ${name}_FOUND)
+    message(FATAL_ERROR "ShapeAtlas needs ${name}: install the Debian package '${debian}' "
+                        "(or run: bash scripts/install-deps.sh)")
+  endif()
+endmacro()
+
+atlas_require_package(Eigen3 libeigen3-dev 3.4 NO_MODULE)
+atlas_require_package(spectra libspectra-dev)
+atlas_require_package(OpenMesh libopenmesh-dev)
+find_package(HDF5 COMPONENTS C CXX QUIET)
+if(NOT HDF5_FOUND)
+  message(FATAL_ERROR "ShapeAtlas needs HDF5 (C and C++): install the Debian package 'libhdf5-dev' "
+                      "(or run: bash scripts/install-deps.sh)")
+endif()
+if(ATLAS_WITH_OPENMP)
+  find_package(OpenMP QUIET)
+  if(NOT OpenMP_CXX_FOUND)
+    message(FATAL_ERROR "ShapeAtlas needs OpenMP: install the Debian package 'libgomp1' (part of g++), "
+                        "or configure with -DATLAS_WITH_OPENMP=OFF")
+  endif()
+endif()
+if(ATLAS_BUILD_APPS)
+  atlas_require_package(CLI11 libcli11-dev)
+endif()
+if(ATLAS_BUILD_TESTS)
+  atlas_require_package(Catch2 catch2)
+endif()

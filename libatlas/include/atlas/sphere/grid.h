@@ -1,0 +1,53 @@
+#pragma once
+/// The sampling grid on S^2 on which every surface f: S^2 -> R^3 is stored.
+///
+/// Colatitude theta_i = (i + 1/2) * pi / n_theta, i = 0..n_theta-1 (cell centres, half a cell
+/// off the poles; no node at a pole). Azimuth phi_j = j * 2 pi / n_phi, j = 0..n_phi-1, periodic,
+/// n_phi even so that the point across a pole is again a grid column. Node k = i * n_phi + j
+/// (theta outer, phi inner); unit vector (sin t cos p, sin t sin p, cos t).
+/// Quadrature: w_i = dphi * (cos(theta_i - dtheta/2) - cos(theta_i + dtheta/2)), the exact area of
+/// the node's cell; the weights sum to 4 pi. Integral of u over S^2 ~ sum_k w_k u_k (2nd order).
+#include "atlas/core/types.h"
+
+namespace atlas::sphere {
+
+class Grid {
+ public:
+  static constexpr int kDefaultNTheta = 72;   ///< default: 72 x 144 = 10368 nodes
+  static constexpr int kDefaultNPhi = 144;
+
+  /// @throws InvalidArgument unless n_theta >= 2 and n_phi >= 4 is even.
+  explicit Grid(int n_theta = kDefaultNTheta, int n_phi = kDefaultNPhi);
+
+  int n_theta() const { return n_theta_; }
+  int n_phi() const { return n_phi_; }
+  int size() const { return n_theta_ * n_phi_; }
+  double dtheta() const { return dtheta_; }
+  double dphi() const { return dphi_; }
+  double theta(int i) const { return (i + 0.5) * dtheta_; }
+  double phi(int j) const { return j * dphi_; }
+  int index(int i, int j) const { return i * n_phi_ + j; }
+
+  /// Quadrature weight of every node (#N); equal along a ring.
+  const Eigen::VectorXd& weights() const { return weights_; }
+  /// Weight of one node of ring i.
+  double ring_weight(int i) const { return ring_weights_[i]; }
+  /// sin(theta_i) per ring (#n_theta).
+  const Eigen::VectorXd& sin_theta() const { return sin_theta_; }
+  /// Unit vectors of the nodes (#N x 3).
+  const Points& points() const { return points_; }
+  /// Orthonormal frame at each node (#N x 3): e_theta (southward) and e_phi (eastward).
+  const Points& e_theta() const { return e_theta_; }
+  const Points& e_phi() const { return e_phi_; }
+
+  bool operator==(const Grid& o) const { return n_theta_ == o.n_theta_ && n_phi_ == o.n_phi_; }
+  bool operator!=(const Grid& o) const { return !(*this == o); }
+
+ private:
+  int n_theta_, n_phi_;
+  double dtheta_, dphi_;
+  Eigen::VectorXd ring_weights_, weights_, sin_theta_;
+  Points points_, e_theta_, e_phi_;
+};
+
+}  // namespace atlas::sphere

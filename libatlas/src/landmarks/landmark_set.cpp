@@ -1,0 +1,169 @@
+#include "atlas/landmarks/landmark_set.h"
+
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <unordered_map>
+
+#include "atlas/core/error.h"
+#include "atlas/core/file_util.h"
+
+namespace atlas::landmarks {
+namespace {
+
+std::string trim(std::string s) {
+  size_t b = 0, e = s.size();
+  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
+  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
+  return s.substr(b, e - b);
+}
+
+std::vector<std::string> split_ws(const std::string& s) {
+  std::vector<std::string> t;
+  size_t i = 0;
+  while (i < s.size()) {
+    while (i < s.size() && std::isspace(static_cast<unsigned char>(s[i]))) ++i;
+    size_t j = i;
+    while (j < s.size() && !std::isspace(static_cast<unsigned char>(s[j]))) ++j;
+    if (j > i) t.push_back(s.substr(i, j - i));
+    i = j;
+  }
+  return t;
+}
+
+bool to_double(const std::string& tok, double& x) {
+  const char* b = tok.data() + (tok.size() && tok[0] == '+' ? 1 : 0);
+  const auto r = std::from_chars(b, tok.data() + tok.size(), x);
+  return r.ec == std::errc() && r.ptr == tok.data() + tok.size();
+}
+
+bool to_index(const std::string& tok, long long& x) {
+  const char* b = tok.data() + (tok.size() && tok[0] == '+' ? 1 : 0);
+  const auto r = std::from_chars(b, tok.data() + tok.size(), x);
+  return r.ec == std::errc() && r.ptr == tok.data() + tok.size();
+}
+
+}  // namespace
+
+std::vector<int> LandmarkSet::vertices() const {
+  std::vector<int> v;
+  for (const auto& l : items) v.push_back(l.vertex);
+  return v;
+}
+
+std::vector<std::string> LandmarkSet::names() const {
+  std::vector<std::string> v;
+  for (const auto& l : items) v.push_back(l.name);
+  return v;
+}
+
+std::vector<LandmarkEntry> parse_landmarks(const std::string& text, const std::string& source) {
+  if (text.find('\0') != std::string::npos) throw IoError(source, "not a landmark text file (binary data)");
+  std::vector<LandmarkEntry> out;
+  size_t pos = 0;
+  int number = 0;
+  while (pos < text.size()) {
+    size_t end = text.find('\n', pos);
+    if (end == std::string::npos) end = text.size();
+    std::string line = text.substr(pos, end - pos);
+    pos = end + 1;
+    ++number;
+    std::string name;
+    if (const size_t h = line.find('#'); h != std::string::npos) {
+      name = trim(line.substr(h + 1));
+      line = line.substr(0, h);
+    }
+    const auto tok = split_ws(line);
+    if (tok.empty()) continue;
+    LandmarkEntry e;
+    e.line = number;
+    e.name = name;
+    const std::string where = "line " + std::to_string(number) + ": ";
+    if (tok.size() == 1) {
+      long long idx;
+      if (!to_index(tok[0], idx)) throw IoError(source, where + "'" + tok[0] + "' is not a vertex index");
+      e.index = idx;
+    } else if (tok.size() == 3) {
+      Vec3 p;
+      for (int k = 0; k < 3; ++k)
+        if (!to_double(tok[k], p[k])) throw IoError(source, where + "'" + tok[k] + "' is not a number");
+      if (!p.allFinite()) throw IoError(source, where + "non-finite landmark coordinate");
+      e.point = p;
+    } else {
+      throw IoError(source, where + "expected a vertex index or 'x y z', found " + std::to_string(tok.size()) +
+                                " values");
+    }
+    out.push_back(std::move(e));
+  }
+  return out;
+}
+
+LandmarkSet resolve_landmarks(const std::vector<LandmarkEntry>& entries, const mesh::TriMesh& mesh,
+                              const std::string& source, int min_count) {
+  LandmarkSet set;
+  set.source = source;
+  const long long nv = mesh.V.rows();
+  if (static_cast<int>(entries.size()) < min_count)
+    throw IoError(source, std::to_string(entries.size()) + " landmarks given, at least " + std::to_string(min_count) +
+                              " needed");
+  std::unordered_map<int, int> first_line;
+  for (const auto& e : entries) {
+    const std::string where = "line " + std::to_string(e.line) + ": ";
+    Landmark l;
+    l.name = e.name;
+    if (e.index) {
+      if (*e.index < 0 || *e.index >= nv)
+        throw IoError(source, where + "landmark index " + std::to_string(*e.index) + " out of range (the mesh has " +
+                                  std::to_string(nv) + " vertices)");
+      l.vertex = static_cast<int>(*e.index);
+    } else {
+      if (nv == 0) throw IoError(source, where + "cannot snap a point to a mesh without vertices");
+      double best = std::numeric_limits<double>::infinity();
+      for (Eigen::Index v = 0; v < nv; ++v) {
+        const double d = (mesh.V.row(v).transpose() - *e.point).squaredNorm();
+        if (d < best) {
+          best = d;
+          l.vertex = static_cast<int>(v);
+        }
+      }
+      if (l.vertex < 0) throw IoError(source, where + "no finite vertex to snap to");
+      l.snap_distance = std::sqrt(best);
+      l.snapped = true;
+    }
+    l.position = mesh.V.row(l.vertex).transpose();
+    if (auto [it, inserted] = first_line.emplace(l.vertex, e.line); !inserted)
+      throw IoError(source, where + "landmark vertex " + std::to_string(l.vertex) + " is already used on line " +
+                                std::to_string(it->second) + " (landmarks must be distinct vertices)");
+    set.items.push_back(l);
+  }
+  return set;
+}
+
+LandmarkSet read_landmarks(const std::string& path, const mesh::TriMesh& mesh, int min_count) {
+  return resolve_landmarks(parse_landmarks(read_file(path), path), mesh, path, min_count);
+}
+
+void write_landmarks(const std::string& path, const LandmarkSet& set) {
+  std::string s = "# ShapeAtlas landmarks: one vertex index (0-based) per line, name after '#'\n";
+  for (const auto& l : set.items) s += std::to_string(l.vertex) + (l.name.empty() ? "" : "  # " + l.name) + "\n";
+  write_file_atomic(path, s);
+}
+
+void check_collection(const std::vector<LandmarkSet>& sets) {
+  if (sets.empty()) return;
+  const LandmarkSet& ref = sets.front();
+  for (size_t i = 1; i < sets.size(); ++i) {
+    const LandmarkSet& s = sets[i];
+    if (s.size() != ref.size())
+      throw InvalidArgument(s.source + ": " + std::to_string(s.size()) + " landmarks, but " + ref.source + " has " +
+                            std::to_string(ref.size()) + " (a collection needs the same landmarks on every shape)");
+    for (int k = 0; k < s.size(); ++k)
+      if (s.items[k].name != ref.items[k].name)
+        throw InvalidArgument(s.source + ": landmark " + std::to_string(k + 1) + " is named '" + s.items[k].name +
+                              "', but in " + ref.source + " it is '" + ref.items[k].name + "'");
+  }
+}
+
+}  // namespace atlas::landmarks

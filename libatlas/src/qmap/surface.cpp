@@ -1,0 +1,56 @@
+#include "atlas/qmap/surface.h"
+
+#include <cmath>
+#include <string>
+
+#include "atlas/core/error.h"
+#include "atlas/sphere/grid_ops.h"
+
+namespace atlas::qmap {
+
+Points area_normal(const sphere::Grid& g, const Points& f) {
+  const Points ft = sphere::diff_theta(g, f), fp = sphere::diff_phi(g, f);
+  Points a(g.size(), 3);
+  for (int i = 0; i < g.n_theta(); ++i) {
+    const double inv_s = 1.0 / g.sin_theta()[i];
+    for (int j = 0; j < g.n_phi(); ++j) {
+      const int k = g.index(i, j);
+      a.row(k) = ft.row(k).cross(fp.row(k)) * inv_s;
+    }
+  }
+  return a;
+}
+
+Eigen::VectorXd area_factor(const sphere::Grid& g, const Points& f) { return area_normal(g, f).rowwise().norm(); }
+
+double surface_area(const sphere::Grid& g, const Points& f) { return sphere::integrate(g, area_factor(g, f)); }
+
+Vec3 centroid(const sphere::Grid& g, const Points& f) {
+  const Eigen::VectorXd af = area_factor(g, f);
+  const double A = sphere::integrate(g, af);
+  Vec3 c;
+  for (int d = 0; d < 3; ++d) c[d] = sphere::integrate(g, f.col(d).cwiseProduct(af)) / A;
+  return c;
+}
+
+Points normalise(const sphere::Grid& g, const Points& f, Normalisation* info) {
+  if (!f.allFinite()) throw NumericalError("normalise: the surface has non-finite values");
+  const Vec3 c = centroid(g, f);
+  const double A = surface_area(g, f);
+  if (!(A > 0.0) || !std::isfinite(A)) throw NumericalError("normalise: the surface has zero or invalid area");
+  Points out = (f.rowwise() - c.transpose()) / std::sqrt(A);
+  if (info) {
+    info->centroid = c;
+    info->scale = std::sqrt(A);
+  }
+  return out;
+}
+
+Points q_map(const sphere::Grid& g, const Points& f) {
+  const Eigen::VectorXd af = area_factor(g, f);
+  Points q(f.rows(), 3);
+  for (Eigen::Index k = 0; k < f.rows(); ++k) q.row(k) = std::sqrt(af[k]) * f.row(k);
+  return q;
+}
+
+}  // namespace atlas::qmap

@@ -1,0 +1,43 @@
+#include "atlas/sphere/grid.h"
+
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "atlas/core/error.h"
+
+namespace atlas::sphere {
+
+Grid::Grid(int n_theta, int n_phi) : n_theta_(n_theta), n_phi_(n_phi) {
+  ATLAS_REQUIRE(n_theta >= 2, "Grid: n_theta must be >= 2, got " + std::to_string(n_theta));
+  ATLAS_REQUIRE(n_phi >= 4 && n_phi % 2 == 0, "Grid: n_phi must be even and >= 4, got " + std::to_string(n_phi));
+  constexpr double pi = std::numbers::pi;
+  dtheta_ = pi / n_theta;
+  dphi_ = 2.0 * pi / n_phi;
+  ring_weights_.resize(n_theta);
+  sin_theta_.resize(n_theta);
+  for (int i = 0; i < n_theta; ++i) {
+    const double t = theta(i);
+    // exact band area: dphi * (cos(t - h/2) - cos(t + h/2)) = 2 dphi sin(t) sin(h/2)
+    ring_weights_[i] = 2.0 * dphi_ * std::sin(t) * std::sin(0.5 * dtheta_);
+    sin_theta_[i] = std::sin(t);
+  }
+  const int n = size();
+  weights_.resize(n);
+  points_.resize(n, 3);
+  e_theta_.resize(n, 3);
+  e_phi_.resize(n, 3);
+  for (int i = 0; i < n_theta; ++i) {
+    const double t = theta(i), st = std::sin(t), ct = std::cos(t);
+    for (int j = 0; j < n_phi; ++j) {
+      const double p = phi(j), sp = std::sin(p), cp = std::cos(p);
+      const int k = index(i, j);
+      weights_[k] = ring_weights_[i];
+      points_.row(k) << st * cp, st * sp, ct;
+      e_theta_.row(k) << ct * cp, ct * sp, -st;
+      e_phi_.row(k) << -sp, cp, 0.0;
+    }
+  }
+}
+
+}  // namespace atlas::sphere

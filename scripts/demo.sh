@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# The main job on the shipped default data: install, build, then validate the shipped meshes
+# (datasets/meshes, CC0 / public domain) and a generated family of synthetic creatures, and
+# print a summary. Outputs go to out/demo/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/build.sh
+ATLAS=./build/bin/atlas
+mkdir -p out/demo
+echo "== validating the shipped meshes (datasets/meshes)"
+"$ATLAS" validate -q datasets/meshes/*.off
+echo "== generating 4 synthetic creatures with landmarks (out/demo/creatures)"
+"$ATLAS" synth out/demo/creatures --count 4 --seed 7
+echo "== validating them with their landmark files"
+"$ATLAS" validate -q out/demo/creatures/creature{0,1,2,3}.off \
+  --landmarks out/demo/creatures/creature{0,1,2,3}.landmarks.txt
+echo "demo finished: see out/demo/"

@@ -1,0 +1,29 @@
+include(Catch)
+add_library(atlas_test_main OBJECT support/test_main.cpp)
+target_link_libraries(atlas_test_main PUBLIC Catch2::Catch2)
+
+get_filename_component(ATLAS_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+function(atlas_add_test name)
+  add_executable(${name} ${ARGN} $<TARGET_OBJECTS:atlas_test_main>)
+  target_link_libraries(${name} PRIVATE atlas::atlas Catch2::Catch2 atlas_warnings)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  target_compile_definitions(${name} PRIVATE
+    ATLAS_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+    ATLAS_TEST_SHARED_DATA="${ATLAS_SHARED_DATA}"
+    ATLAS_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/out"
+    ATLAS_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+  if(ATLAS_WITH_OPENMP)
+    target_link_libraries(${name} PRIVATE OpenMP::OpenMP_CXX)
+  endif()
+  catch_discover_tests(${name} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+endfunction()
+
+atlas_add_test(test_mesh unit/mesh_io_test.cpp unit/mesh_check_test.cpp)
+atlas_add_test(test_landmarks unit/landmark_set_test.cpp)
+atlas_add_test(test_sphere unit/grid_test.cpp unit/s2_test.cpp)
+atlas_add_test(test_basis unit/real_sh_test.cpp unit/tangent_basis_test.cpp)
+atlas_add_test(test_qmap unit/surface_test.cpp unit/procrustes_test.cpp)
+atlas_add_test(test_synth unit/shapes_test.cpp)
+atlas_add_test(test_cli e2e/cli_validate_test.cpp)
+add_dependencies(test_cli atlas)
+atlas_add_test(test_real_data e2e/real_data_test.cpp)

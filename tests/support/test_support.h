@@ -1,0 +1,44 @@
+#pragma once
+// Shared helpers for the tests: data locations, temporary folders, matrix comparison.
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include "atlas/core/error.h"
+#include "atlas/core/types.h"
+
+namespace atlas::test {
+
+/// The real-data folder: $ATLAS_DATA_DIR, else ../shared/data beside the repository; "" if absent.
+inline std::string shared_data_dir() {
+  if (const char* env = std::getenv("ATLAS_DATA_DIR"); env && *env && std::filesystem::is_directory(env)) return env;
+  if (std::filesystem::is_directory(ATLAS_TEST_SHARED_DATA)) return ATLAS_TEST_SHARED_DATA;
+  return "";
+}
+
+/// Skip the current test with a visible message when the real data are absent.
+#define ATLAS_REQUIRE_DATA(dir)                                                                   \
+  const std::string dir = ::atlas::test::shared_data_dir();                                       \
+  if (dir.empty()) {                                                                              \
+    WARN("SKIPPED: real data not found (set ATLAS_DATA_DIR or provide ../shared/data)");          \
+    return;                                                                                       \
+  }
+
+inline std::string source_dir() { return ATLAS_TEST_SOURCE_DIR; }
+
+/// A fresh folder under the build tree for this test's outputs.
+inline std::string output_dir(const std::string& name) {
+  const std::filesystem::path p = std::filesystem::path(ATLAS_TEST_OUTPUT_DIR) / name;
+  std::filesystem::remove_all(p);
+  std::filesystem::create_directories(p);
+  return p.string();
+}
+
+inline double max_abs_diff(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  REQUIRE(a.rows() == b.rows());
+  REQUIRE(a.cols() == b.cols());
+  return (a - b).cwiseAbs().maxCoeff();
+}
+
+}  // namespace atlas::test

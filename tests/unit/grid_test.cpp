@@ -1,0 +1,140 @@
+// Sphere grid: quadrature, central differences with ghost rows, interpolation.
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "atlas/sphere/grid.h"
+#include "atlas/sphere/grid_ops.h"
+#include "atlas/sphere/s2.h"
+#include "test_support.h"
+
+using namespace atlas;
+using atlas::sphere::Grid;
+
+namespace {
+constexpr double kPi = std::numbers::pi;
+// Weights are exact band areas; their sum telescopes to 4 pi up to round-off of ~1e4 terms.
+constexpr double kWeightSumTol = 1e-12;
+// Second-order schemes: halving h must shrink the error by ~4; accept >= 3 (leaves room for
+// the higher-order terms at these resolutions).
+constexpr double kSecondOrderRatio = 3.0;
+
+Vec3 smooth_fn(const Vec3& s) { return Vec3(s.x() * s.x() + 0.3 * s.y(), s.x() * s.y() + s.z(), std::exp(s.z())); }
+
+Points random_points(int n, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> nd;
+  Points p(n, 3);
+  for (int i = 0; i < n; ++i) p.row(i) = Vec3(nd(rng), nd(rng), nd(rng)).normalized();
+  return p;
+}
+}  // namespace
+
+TEST_CASE("grid weights are exact band areas summing to 4 pi", "[sphere]") {
+  for (auto [nt, np] : {std::pair{72, 144}, {50, 100}, {7, 10}, {101, 64}}) {
+    const Grid g(nt, np);
+    INFO(nt << " x " << np);
+    CHECK(std::abs(g.weights().sum() - 4 * kPi) < kWeightSumTol);
+    CHECK(g.size() == nt * np);
+    CHECK(g.theta(0) == Approx(0.5 * kPi / nt));
+    CHECK(g.points().rowwise().norm().minCoeff() == Approx(1.0));
+  }
+  const Grid d;
+  CHECK(d.n_theta() == 72);
+  CHECK(d.n_phi() == 144);
+  CHECK_THROWS_AS(Grid(10, 11), InvalidArgument);
+  CHECK_THROWS_AS(Grid(1, 10), InvalidArgument);
+}
+
+TEST_CASE("quadrature of polynomials converges at second order", "[sphere]") {
+  // integral of x^2 over S^2 = 4 pi / 3; of z^4 = 4 pi / 5
+  double prev = 0;
+  for (int nt : {18, 36, 72}) {
+    const Grid g(nt, 2 * nt);
+    Eigen::VectorXd u = g.points().col(0).array().square() + g.points().col(2).array().pow(4);
+    const double err = std::abs(sphere::integrate(g, u) - (4 * kPi / 3 + 4 * kPi / 5));
+    INFO("n_theta " << nt << " error " << err);
+    if (prev > 0) CHECK(prev / err > kSecondOrderRatio);
+    prev = err;
+  }
+  CHECK(prev < 1e-3);
+}
+
+TEST_CASE("central differences with ghost rows are second order everywhere, poles included", "[sphere]") {
+  double prev_t = 0, prev_p = 0;
+  for (int nt : {18, 36, 72}) {
+    const Grid g(nt, 2 * nt);
+    const Points f = sphere::sample(g, smooth_fn);
+    const Points ft = sphere::diff_theta(g, f), fp = sphere::diff_phi(g, f);
+    // exact derivatives via the chain rule: d/dtheta s = e_theta, d/dphi s = sin(theta) e_phi
+    double et = 0, ep = 0;
+    for (int k = 0; k < g.size(); ++k) {
+      const Vec3 s = g.points().row(k);
+      Eigen::Matrix3d J;  // Jacobian of smooth_fn
+      J << 2 * s.x(), 0.3, 0, s.y(), s.x(), 1, 0, 0, std::exp(s.z());
+      const double st = g.sin_theta()[k / g.n_phi()];
+      et = std::max(et, (ft.row(k).transpose() - J * g.e_theta().row(k).transpose()).norm());
+      ep = std::max(ep, (fp.row(k).transpose() - st * J * g.e_phi().row(k).transpose()).norm());
+    }
+    INFO("n_theta " << nt << " max error d_theta " << et << " d_phi " << ep);
+    if (prev_t > 0) {
+      CHECK(prev_t / et > kSecondOrderRatio);
+      CHECK(prev_p / ep > kSecondOrderRatio);
+    }
+    prev_t = et;
+    prev_p = ep;
+  }
+}
+
+TEST_CASE("interpolation is exact at nodes and for constants, second order elsewhere", "[sphere]") {
+  const Grid g(36, 72);
+  const Points f = sphere::sample(g, smooth_fn);
+  // at nodes
+  const Points at_nodes = sphere::interpolate(g, f, g.points());
+  CHECK(test::max_abs_diff(at_nodes, f) < 1e-12);
+  // constants, including near the poles and on the seam
+  Points q = random_points(500, 3);
+  q.row(0) << 0, 0, 1;
+  q.row(1) << 0, 0, -1;
+  q.row(2) = Vec3(1e-9, -1e-12, 1).normalized();
+  q.row(3) = Vec3(1, -1e-15, 0.2).normalized();  // phi just below 2 pi
+  Points c(g.size(), 3);
+  c.rowwise() = Eigen::RowVector3d(1.5, -2, 0.25);
+  const Points ci = sphere::interpolate(g, c, q);
+  for (int i = 0; i < q.rows(); ++i) CHECK((ci.row(i) - c.row(0)).norm() < 1e-13);
+  // accuracy and convergence on random points (including polar caps)
+  double prev = 0;
+  for (int nt : {18, 36, 72, 144}) {
+    const Grid h(nt, 2 * nt);
+    const Points fi = sphere::interpolate(h, sphere::sample(h, smooth_fn), q);
+    double err = 0;
+    for (int i = 0; i < q.rows(); ++i) err = std::max(err, (fi.row(i).transpose() - smooth_fn(q.row(i))).norm());
+    INFO("n_theta " << nt << " max interpolation error " << err);
+    if (prev > 0) CHECK(prev / err > kSecondOrderRatio);
+    prev = err;
+  }
+}
+
+TEST_CASE("inner product and norm use the quadrature", "[sphere]") {
+  const Grid g;
+  const Points s = g.points();
+  // <s, s> = 4 pi exactly in the quadrature (|s| = 1 at every node)
+  CHECK(sphere::inner(g, s, s) == Approx(4 * kPi).epsilon(1e-13));
+  CHECK(sphere::norm(g, s) == Approx(std::sqrt(4 * kPi)).epsilon(1e-13));
+  CHECK_THROWS_AS(sphere::inner(g, s, Points(10, 3)), InvalidArgument);
+}
+
+TEST_CASE("divergence by finite differences of a rotation field is zero", "[sphere]") {
+  const Grid g;
+  // rotation about z: b = z x s is divergence-free
+  Points b(g.size(), 3);
+  for (int k = 0; k < g.size(); ++k) b.row(k) = Vec3::UnitZ().cross(Vec3(g.points().row(k)));
+  CHECK(sphere::divergence_fd(g, b).cwiseAbs().maxCoeff() < 1e-10);
+  // gradient of z: b = e_z - z s, div = -2 z
+  for (int k = 0; k < g.size(); ++k) {
+    const Vec3 s = g.points().row(k);
+    b.row(k) = Vec3::UnitZ() - s.z() * s;
+  }
+  const Eigen::VectorXd div = sphere::divergence_fd(g, b);
+  CHECK((div + 2 * g.points().col(2)).cwiseAbs().maxCoeff() < 2e-3);
+}
