@@ -18,7 +18,7 @@ endfunction()
 
 configure_file(include/atlas/core/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/atlas/core/version.h @ONLY)
 
-atlas_add_module(core SOURCES src/core/error.cpp src/core/log.cpp src/core/file_util.cpp)
+atlas_add_module(core SOURCES src/core/error.cpp src/core/log.cpp src/core/file_util.cpp src/core/sha256.cpp)
 target_include_directories(atlas_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
 
 atlas_add_module(mesh
@@ -38,7 +38,11 @@ atlas_add_module(qmap SOURCES src/qmap/surface.cpp src/qmap/procrustes.cpp DEPS 
 atlas_add_module(synth SOURCES src/synth/shapes.cpp src/synth/icosphere.cpp
   DEPS atlas::mesh atlas::sphere atlas::basis)
 
+atlas_add_module(atlas_io SOURCES src/atlas_io/atlas_file.cpp src/atlas_io/h5_util.cpp
+  DEPS atlas::mesh atlas::sphere
+  PRIVATE_DEPS HDF5::HDF5)
+
 add_library(atlas_atlas INTERFACE)
 add_library(atlas::atlas ALIAS atlas_atlas)
 target_link_libraries(atlas_atlas INTERFACE atlas::core atlas::mesh atlas::landmarks atlas::sphere atlas::basis
-                                            atlas::qmap atlas::synth)
+                                            atlas::qmap atlas::synth atlas::atlas_io)

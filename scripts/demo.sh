@@ -14,4 +14,9 @@ echo "== generating 4 synthetic creatures with landmarks (out/demo/creatures)"
 echo "== validating them with their landmark files"
 "$ATLAS" validate -q out/demo/creatures/creature{0,1,2,3}.off \
   --landmarks out/demo/creatures/creature{0,1,2,3}.landmarks.txt
+echo "== building an atlas of the creatures (out/demo/creatures.h5)"
+"$ATLAS" init out/demo/creatures.h5 --force
+for i in 0 1 2 3; do echo "creatures/creature$i.off creatures/creature$i.landmarks.txt creature"; done > out/demo/creatures.list
+"$ATLAS" add out/demo/creatures.h5 --list out/demo/creatures.list
+"$ATLAS" info out/demo/creatures.h5
 echo "demo finished: see out/demo/"

@@ -11,5 +11,9 @@ using Runner = std::function<int()>;
 
 Runner add_validate(CLI::App& app);
 Runner add_synth(CLI::App& app);
+Runner add_init(CLI::App& app);
+Runner add_add(CLI::App& app);
+Runner add_info(CLI::App& app);
+Runner add_export(CLI::App& app);
 
 }  // namespace atlas::app

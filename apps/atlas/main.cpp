@@ -18,6 +18,10 @@ int main(int argc, char** argv) {
   };
   add(atlas::app::add_validate);
   add(atlas::app::add_synth);
+  add(atlas::app::add_init);
+  add(atlas::app::add_add);
+  add(atlas::app::add_info);
+  add(atlas::app::add_export);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

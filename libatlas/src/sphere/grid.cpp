@@ -41,3 +41,34 @@ Grid::Grid(int n_theta, int n_phi) : n_theta_(n_theta), n_phi_(n_phi) {
 }
 
 }  // namespace atlas::sphere
+
+namespace atlas::sphere {
+
+Faces grid_triangulation(const Grid& g) {
+  const int nt = g.n_theta(), np = g.n_phi(), N = g.size();
+  Faces F(2 * np * (nt - 1) + 2 * np, 3);
+  int f = 0;
+  for (int i = 0; i + 1 < nt; ++i)
+    for (int j = 0; j < np; ++j) {
+      const int a = g.index(i, j), b = g.index(i, (j + 1) % np), c = g.index(i + 1, j), d = g.index(i + 1, (j + 1) % np);
+      // (theta, phi) increasing is (south, east): outward orientation is a -> c -> d (south, then east)
+      F.row(f++) << a, c, d;
+      F.row(f++) << a, d, b;
+    }
+  for (int j = 0; j < np; ++j) {
+    F.row(f++) << N, g.index(0, j), g.index(0, (j + 1) % np);
+    F.row(f++) << N + 1, g.index(nt - 1, (j + 1) % np), g.index(nt - 1, j);
+  }
+  return F;
+}
+
+Points grid_mesh_vertices(const Grid& g, const Points& f) {
+  ATLAS_REQUIRE(f.rows() == g.size(), "grid_mesh_vertices: surface does not match the grid");
+  Points V(g.size() + 2, 3);
+  V.topRows(g.size()) = f;
+  V.row(g.size()) = f.topRows(g.n_phi()).colwise().mean();
+  V.row(g.size() + 1) = f.bottomRows(g.n_phi()).colwise().mean();
+  return V;
+}
+
+}  // namespace atlas::sphere

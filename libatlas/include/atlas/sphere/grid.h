@@ -51,3 +51,17 @@ class Grid {
 };
 
 }  // namespace atlas::sphere
+
+namespace atlas::sphere {
+
+/// A closed triangle mesh over the grid, for export and display: the #N nodes followed by two
+/// pole vertices (index N = north, N+1 = south); quads between neighbouring rings split in two,
+/// fans around the poles, periodic in azimuth. #F = 2 n_phi (n_theta - 1) + 2 n_phi. Outward
+/// oriented for the unit sphere.
+Faces grid_triangulation(const Grid& g);
+
+/// Vertex positions for grid_triangulation(): the surface values at the nodes, and at each pole
+/// the mean of the nearest ring. #(N+2) x 3.
+Points grid_mesh_vertices(const Grid& g, const Points& f);
+
+}  // namespace atlas::sphere

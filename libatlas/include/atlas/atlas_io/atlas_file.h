@@ -1,0 +1,193 @@
+#pragma once
+/// The persistent atlas: one HDF5 file per shape collection (schema in docs/atlas-format.md).
+///
+/// Crash safety (copy-on-write commits): an AtlasWriter never modifies the committed file. Its
+/// first change copies the atlas to a working file `.<name>.work-<pid>` in the same folder; every
+/// change goes there; commit() closes it, fsyncs it and renames it over the atlas (atomic on
+/// POSIX), then fsyncs the folder. A kill at any moment leaves either the previous commit or the
+/// new one, never a mix; stale working files of dead writers are removed by the next writer.
+/// Single writer: a writer holds an exclusive lock (flock) on `<atlas>.lock`, which also records
+/// its pid; a second writer fails at once with AtlasBusy ("... in use by process N"). The lock
+/// dies with its process, so a killed writer never leaves a stale lock.
+/// Readers open the committed file read-only and always see one complete commit.
+/// Every reader check (format name and version, presence, rank, shape and type of each dataset)
+/// throws atlas::IoError naming the file and the dataset.
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "atlas/core/error.h"
+#include "atlas/mesh/tri_mesh.h"
+#include "atlas/sphere/grid.h"
+
+namespace atlas::io {
+
+inline constexpr const char* kFormatName = "ShapeAtlas";
+inline constexpr int kFormatMajor = 1;  ///< readers refuse another major version
+inline constexpr int kFormatMinor = 0;  ///< readers accept any minor version of their major
+
+/// Thrown when another process holds the atlas for writing.
+class AtlasBusy : public IoError {
+ public:
+  AtlasBusy(const std::string& path, long pid);
+  long pid() const { return pid_; }
+
+ private:
+  long pid_;
+};
+
+/// One shape of the collection.
+struct ShapeRecord {
+  std::string id;           ///< assigned by add_shape ("s000001", ...)
+  std::string name, label;  ///< label = class ("" when none)
+  std::string source_path, sha256;  ///< source file and the SHA-256 of its bytes
+  std::string added;        ///< ISO-8601 UTC time of the add (set by add_shape when empty)
+  mesh::TriMesh mesh;       ///< original mesh (V #V x 3 in source units, F #F x 3)
+  std::vector<int> landmark_vertices;        ///< n vertex ids into mesh
+  std::vector<std::string> landmark_names;   ///< n names ("" when unnamed)
+  Points landmark_points;   ///< n x 3 positions (source units)
+  std::optional<Points> embedding;     ///< #V x 3 unit vectors: the spherical parameterisation
+  std::optional<Points> grid_surface;  ///< #N x 3 normalised grid surface (centroid 0, area 1)
+  Vec3 centroid = Vec3::Zero();        ///< normalisation removed from grid_surface
+  double scale = 1.0;
+  std::map<std::string, double> quality;  ///< named quality figures (flips, distortion, fidelity)
+};
+
+/// A registration of shape `moving` onto shape (or template) `fixed`.
+struct RegistrationRecord {
+  std::string fixed, moving;
+  Rotation rotation = Rotation::Identity();
+  Points gamma;                 ///< #N x 3: gamma(grid node), unit vectors
+  Eigen::VectorXd energy;       ///< energy after each accepted step
+  std::string status;
+  std::string options_json;     ///< exact options used
+  std::string software_version, created;  ///< set on write when empty
+};
+
+/// A geodesic between two shapes.
+struct GeodesicRecord {
+  std::string a, b;
+  double length = 0.0;
+  std::vector<Points> path;     ///< T+1 surfaces (#N x 3 each), may be empty
+  std::optional<Points> shoot_a, shoot_b;  ///< shooting vectors at both ends (#N x 3)
+  std::string options_json, software_version, created;
+};
+
+/// Pairwise distances with a mask of what has been computed.
+struct DistanceMatrix {
+  std::vector<std::string> ids;   ///< row/column shape ids
+  Eigen::MatrixXd d;              ///< n x n
+  Eigen::Matrix<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic> computed;  ///< n x n, 1 = valid
+  std::string options_json, software_version, created;
+};
+
+/// A mean shape with a PCA model of its variation (tangent PCA of later stages).
+/// Stored exactly in /stats/pca and, for statismo-style readers, as /model + /representer
+/// (see docs/atlas-format.md).
+struct PcaModel {
+  Points mean;                ///< #N x 3 mean grid surface
+  Eigen::MatrixXd basis;      ///< (3 #N) x k orthonormal modes, row 3 i + c = component c at node i
+  Eigen::VectorXd variance;   ///< k variances, decreasing
+  double noise_variance = 0;  ///< isotropic noise variance (statismo's noiseVariance)
+  std::vector<std::string> shape_ids;  ///< the shapes it was built from
+  std::string options_json, software_version, created;
+};
+
+/// The standard landmark layout of the collection on S^2.
+struct StandardLandmarks {
+  std::vector<std::string> names;
+  Points positions;                          ///< n x 3 unit vectors
+  std::vector<std::pair<int, int>> mirror_pairs;  ///< left/right pairs (indices)
+};
+
+/// A compact description of an atlas (what `atlas info` prints).
+struct AtlasSummary {
+  std::string path, format_version, software_version, created, modified;
+  int n_theta = 0, n_phi = 0;
+  int shapes = 0, registrations = 0, geodesics = 0;
+  std::map<std::string, int> classes;   ///< label -> count ("" = unlabelled)
+  int landmarks = 0;                    ///< standard landmark count (0 = not set)
+  bool has_distances = false;
+  int pca_modes = 0;                    ///< modes of the stored PCA model (0 = none)
+  long long distances_computed = 0, distances_total = 0;
+  std::uintmax_t file_bytes = 0;
+  int parameterised = 0;                ///< shapes with a grid surface
+};
+
+/// Read-only view of a committed atlas.
+class AtlasReader {
+ public:
+  /// @throws IoError (missing file, not HDF5, not an atlas, wrong version, ...).
+  explicit AtlasReader(const std::string& path);
+  ~AtlasReader();
+  AtlasReader(const AtlasReader&) = delete;
+  AtlasReader& operator=(const AtlasReader&) = delete;
+
+  const std::string& path() const;
+  sphere::Grid grid() const;
+  std::vector<std::string> shape_ids() const;          ///< in the order they were added
+  ShapeRecord shape(const std::string& id) const;
+  /// The id of the shape whose source had this SHA-256, if any.
+  std::optional<std::string> find_sha256(const std::string& sha) const;
+  /// The id of the shape with this name, if any.
+  std::optional<std::string> find_name(const std::string& name) const;
+  std::optional<StandardLandmarks> standard_landmarks() const;
+  std::vector<std::pair<std::string, std::string>> registration_keys() const;  ///< (fixed, moving)
+  RegistrationRecord registration(const std::string& fixed, const std::string& moving) const;
+  std::vector<std::pair<std::string, std::string>> geodesic_keys() const;
+  GeodesicRecord geodesic(const std::string& a, const std::string& b) const;
+  std::optional<DistanceMatrix> distances() const;
+  std::optional<PcaModel> pca_model() const;
+  AtlasSummary summary() const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Exclusive writer with atomic commits (see the file comment).
+class AtlasWriter {
+ public:
+  /// Create a new empty atlas (committed at once). @throws IoError if it exists and !overwrite.
+  static void create(const std::string& path, const sphere::Grid& grid, bool overwrite = false);
+
+  /// Open an existing atlas for writing. @throws AtlasBusy, IoError.
+  explicit AtlasWriter(const std::string& path);
+  /// Uncommitted changes are discarded; the lock is released.
+  ~AtlasWriter();
+  AtlasWriter(const AtlasWriter&) = delete;
+  AtlasWriter& operator=(const AtlasWriter&) = delete;
+
+  /// Stage a new shape; returns its id. @throws InvalidArgument on inconsistent sizes,
+  /// IoError if a shape with the same SHA-256 is already present.
+  std::string add_shape(ShapeRecord shape);
+  void set_standard_landmarks(const StandardLandmarks& lm);
+  void put_registration(RegistrationRecord r);   ///< replaces an earlier one of the same pair
+  void put_geodesic(GeodesicRecord g);
+  void put_distances(DistanceMatrix d);
+  /// Also writes the statismo-style /version, /model, /representer, /modelinfo.
+  void put_pca_model(const PcaModel& m);
+
+  /// The state including staged changes.
+  std::vector<std::string> shape_ids() const;
+  std::optional<std::string> find_sha256(const std::string& sha) const;
+  sphere::Grid grid() const;
+  bool has_changes() const;
+
+  /// Make the staged changes durable and visible, atomically. No-op without changes.
+  void commit();
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Current UTC time as ISO-8601 ("2026-12-13T22:35:25Z").
+std::string utc_now();
+
+}  // namespace atlas::io

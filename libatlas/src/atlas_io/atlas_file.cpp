@@ -1,0 +1,733 @@
+// The HDF5 atlas: schema (docs/atlas-format.md), reader, copy-on-write writer with a lock.
+#include "atlas/atlas_io/atlas_file.h"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <set>
+
+#include "atlas/core/version.h"
+#include "h5_util.h"
+
+namespace atlas::io {
+namespace fs = std::filesystem;
+using h5::Ctx;
+using h5::Id;
+
+AtlasBusy::AtlasBusy(const std::string& path, long pid)
+    : IoError(path, "atlas is in use by process " + std::to_string(pid) + " (another writer holds it)"), pid_(pid) {}
+
+std::string utc_now() {
+  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+namespace {
+
+const char* kAxesPoints = "row: vertex or node, col: x y z";
+
+std::vector<hsize_t> dims2(Eigen::Index r, Eigen::Index c) {
+  return {static_cast<hsize_t>(r), static_cast<hsize_t>(c)};
+}
+
+Points to_points(const std::vector<double>& v, hsize_t rows) {
+  Points p(static_cast<Eigen::Index>(rows), 3);
+  if (rows) std::memcpy(p.data(), v.data(), sizeof(double) * v.size());
+  return p;
+}
+
+void write_points(const Ctx& c, hid_t loc, const std::string& name, const Points& p, const std::string& units) {
+  h5::write_f64(c, loc, name, p.data(), dims2(p.rows(), 3), kAxesPoints, units);
+}
+
+Points read_points(const Ctx& c, hid_t loc, const std::string& name, const std::string& where, long long rows = -1) {
+  std::vector<hsize_t> d;
+  const auto v = h5::read_f64(c, loc, name, where, {rows, 3}, d);
+  return to_points(v, d[0]);
+}
+
+std::string pair_key(const std::string& a, const std::string& b) { return a + "__" + b; }
+
+// ---- open and check ---------------------------------------------------------------------
+
+Id open_file(const std::string& path, unsigned flags) {
+  h5::quiet();
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw IoError(path, "no such atlas file");
+  if (fs::is_directory(path, ec)) throw IoError(path, "is a directory, not an atlas file");
+  const htri_t is = H5Fis_hdf5(path.c_str());
+  if (is <= 0) throw IoError(path, "not an HDF5 file (no HDF5 signature; wrong file or corrupt)");
+  Id f(H5Fopen(path.c_str(), flags, H5P_DEFAULT));
+  if (!f.valid()) throw IoError(path, "cannot open the HDF5 file (truncated or corrupt)");
+  return f;
+}
+
+void check_format(const Ctx& c, hid_t f) {
+  Id root(H5Gopen2(f, "/", H5P_DEFAULT));
+  if (!root.valid()) throw IoError(c.file, "cannot open the root group (corrupt file)");
+  if (!h5::has_attr(root, "format"))
+    throw IoError(c.file, "not a ShapeAtlas file (the root has no 'format' attribute)");
+  const std::string name = h5::attr_string(c, root, "format", "/");
+  if (name != kFormatName)
+    throw IoError(c.file, "not a ShapeAtlas file (format is '" + name + "', expected '" + kFormatName + "')");
+  const long long major = h5::attr_int(c, root, "format_version_major", "/");
+  const long long minor = h5::attr_int(c, root, "format_version_minor", "/");
+  if (major != kFormatMajor)
+    throw IoError(c.file, "atlas format version " + std::to_string(major) + "." + std::to_string(minor) +
+                              " is not supported (this software reads version " + std::to_string(kFormatMajor) + ".x)");
+}
+
+sphere::Grid read_grid(const Ctx& c, hid_t f) {
+  Id g = h5::open_group(c, f, "grid");
+  const long long nt = h5::attr_int(c, g, "n_theta", "/grid"), np = h5::attr_int(c, g, "n_phi", "/grid");
+  if (nt < 2 || np < 4 || np % 2 || nt > 100000 || np > 100000)
+    throw IoError(c.file, "/grid has an invalid size " + std::to_string(nt) + " x " + std::to_string(np));
+  return sphere::Grid(static_cast<int>(nt), static_cast<int>(np));
+}
+
+// ---- shapes ---------------------------------------------------------------------------------
+
+void write_shape(const Ctx& c, hid_t f, const ShapeRecord& s) {
+  Id g = h5::create_group(c, f, "shapes/" + s.id);
+  h5::set_attr(c, g, "id", s.id);
+  h5::set_attr(c, g, "name", s.name);
+  h5::set_attr(c, g, "label", s.label);
+  h5::set_attr(c, g, "source_path", s.source_path);
+  h5::set_attr(c, g, "sha256", s.sha256);
+  h5::set_attr(c, g, "added", s.added);
+  Id m = h5::create_group(c, g, "mesh");
+  write_points(c, m, "V", s.mesh.V, "source length units");
+  h5::write_i32(c, m, "F", s.mesh.F.data(), dims2(s.mesh.F.rows(), 3), "row: face, col: corner (0-based vertex ids)");
+  Id l = h5::create_group(c, g, "landmarks");
+  h5::write_i32(c, l, "vertices", s.landmark_vertices.data(), {s.landmark_vertices.size()}, "landmark (0-based vertex id)");
+  write_points(c, l, "points", s.landmark_points, "source length units");
+  h5::write_strings(c, l, "names", s.landmark_names);
+  if (s.embedding) write_points(c, g, "embedding", *s.embedding, "unit sphere");
+  if (s.grid_surface) {
+    write_points(c, g, "grid_surface", *s.grid_surface, "normalised (centroid 0, area 1)");
+    Id ds(H5Dopen2(g, "grid_surface", H5P_DEFAULT));
+    h5::set_attr(c, ds, "centroid", std::vector<double>{s.centroid.x(), s.centroid.y(), s.centroid.z()});
+    h5::set_attr(c, ds, "scale", s.scale);
+  }
+  Id q = h5::create_group(c, g, "quality");
+  for (const auto& [k, v] : s.quality) h5::set_attr(c, q, k, v);
+  // completion flag, written last (the commit is atomic anyway; this guards partial copies)
+  h5::set_attr(c, g, "complete", 1LL);
+}
+
+ShapeRecord read_shape(const Ctx& c, hid_t f, const std::string& id, int grid_nodes) {
+  const std::string where = "/shapes/" + id;
+  if (!h5::exists(f, "shapes/" + id)) throw IoError(c.file, "no shape '" + id + "' (missing group " + where + ")");
+  Id g = h5::open_group(c, f, "shapes/" + id);
+  ShapeRecord s;
+  s.id = id;
+  s.name = h5::attr_string(c, g, "name", where);
+  s.label = h5::attr_string(c, g, "label", where);
+  s.source_path = h5::attr_string(c, g, "source_path", where);
+  s.sha256 = h5::attr_string(c, g, "sha256", where);
+  s.added = h5::attr_string(c, g, "added", where);
+  Id m = h5::open_group(c, g, "mesh");
+  s.mesh.V = read_points(c, m, "V", where + "/mesh");
+  std::vector<hsize_t> d;
+  const auto F = h5::read_i32(c, m, "F", where + "/mesh", {-1, 3}, d);
+  s.mesh.F.resize(static_cast<Eigen::Index>(d[0]), 3);
+  if (d[0]) std::memcpy(s.mesh.F.data(), F.data(), sizeof(int) * F.size());
+  if (s.mesh.F.size() && (s.mesh.F.minCoeff() < 0 || s.mesh.F.maxCoeff() >= s.mesh.V.rows()))
+    throw IoError(c.file, "dataset " + where + "/mesh/F has a vertex index out of range");
+  Id l = h5::open_group(c, g, "landmarks");
+  s.landmark_vertices = h5::read_i32(c, l, "vertices", where + "/landmarks", {-1}, d);
+  const long long n = static_cast<long long>(s.landmark_vertices.size());
+  s.landmark_points = read_points(c, l, "points", where + "/landmarks", n);
+  s.landmark_names = h5::read_strings(c, l, "names", where + "/landmarks");
+  if (static_cast<long long>(s.landmark_names.size()) != n)
+    throw IoError(c.file, "dataset " + where + "/landmarks/names has " + std::to_string(s.landmark_names.size()) +
+                              " entries, expected " + std::to_string(n));
+  for (int v : s.landmark_vertices)
+    if (v < 0 || v >= s.mesh.V.rows())
+      throw IoError(c.file, "dataset " + where + "/landmarks/vertices has an index out of range");
+  if (h5::exists(g, "embedding")) s.embedding = read_points(c, g, "embedding", where, s.mesh.V.rows());
+  if (h5::exists(g, "grid_surface")) {
+    s.grid_surface = read_points(c, g, "grid_surface", where, grid_nodes);
+    Id ds(H5Dopen2(g, "grid_surface", H5P_DEFAULT));
+    const auto cv = h5::attr_doubles(c, ds, "centroid", where + "/grid_surface");
+    if (cv.size() != 3) throw IoError(c.file, "attribute 'centroid' on " + where + "/grid_surface needs 3 values");
+    s.centroid = Vec3(cv[0], cv[1], cv[2]);
+    s.scale = h5::attr_double(c, ds, "scale", where + "/grid_surface");
+  }
+  if (h5::exists(g, "quality")) {
+    Id q = h5::open_group(c, g, "quality");
+    for (const auto& k : h5::attr_names(q)) s.quality[k] = h5::attr_double(c, q, k, where + "/quality");
+  }
+  return s;
+}
+
+std::vector<std::string> shape_ids(const Ctx& c, hid_t f) {
+  if (!h5::exists(f, "shapes")) return {};
+  Id g = h5::open_group(c, f, "shapes");
+  std::vector<std::string> ids;
+  for (const auto& name : h5::children(c, g, "/shapes")) {
+    Id s(H5Gopen2(g, name.c_str(), H5P_DEFAULT));
+    if (s.valid() && h5::has_attr(s, "complete")) ids.push_back(name);
+  }
+  return ids;
+}
+
+std::optional<std::string> find_attr(const Ctx& c, hid_t f, const std::string& attr, const std::string& value) {
+  for (const auto& id : shape_ids(c, f)) {
+    Id g = h5::open_group(c, f, "shapes/" + id);
+    if (h5::attr_string(c, g, attr, "/shapes/" + id) == value) return id;
+  }
+  return std::nullopt;
+}
+
+// ---- registrations, geodesics, distances, landmarks -----------------------------------------
+
+void stamp(const Ctx& c, hid_t g, const std::string& options, const std::string& version, const std::string& created) {
+  h5::set_attr(c, g, "options", options);
+  h5::set_attr(c, g, "software_version", version.empty() ? std::string(kVersion) : version);
+  h5::set_attr(c, g, "created", created.empty() ? utc_now() : created);
+}
+
+std::vector<std::pair<std::string, std::string>> pair_keys(const Ctx& c, hid_t f, const std::string& group,
+                                                           const char* a, const char* b) {
+  std::vector<std::pair<std::string, std::string>> out;
+  if (!h5::exists(f, group)) return out;
+  Id g = h5::open_group(c, f, group);
+  for (const auto& name : h5::children(c, g, "/" + group)) {
+    Id r = h5::open_group(c, g, name);
+    out.emplace_back(h5::attr_string(c, r, a, "/" + group + "/" + name), h5::attr_string(c, r, b, "/" + group + "/" + name));
+  }
+  return out;
+}
+
+RegistrationRecord read_registration(const Ctx& c, hid_t f, const std::string& fixed, const std::string& moving,
+                                     int nodes) {
+  const std::string path = "registrations/" + pair_key(fixed, moving), where = "/" + path;
+  if (!h5::exists(f, path)) throw IoError(c.file, "no registration of " + moving + " onto " + fixed + " (missing " + where + ")");
+  Id g = h5::open_group(c, f, path);
+  RegistrationRecord r;
+  r.fixed = h5::attr_string(c, g, "fixed", where);
+  r.moving = h5::attr_string(c, g, "moving", where);
+  r.status = h5::attr_string(c, g, "status", where);
+  r.options_json = h5::attr_string(c, g, "options", where);
+  r.software_version = h5::attr_string(c, g, "software_version", where);
+  r.created = h5::attr_string(c, g, "created", where);
+  std::vector<hsize_t> d;
+  const auto rot = h5::read_f64(c, g, "rotation", where, {3, 3}, d);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r.rotation(i, j) = rot[3 * i + j];
+  r.gamma = read_points(c, g, "gamma", where, nodes);
+  const auto e = h5::read_f64(c, g, "energy", where, {-1}, d);
+  r.energy = Eigen::Map<const Eigen::VectorXd>(e.data(), static_cast<Eigen::Index>(e.size()));
+  return r;
+}
+
+GeodesicRecord read_geodesic(const Ctx& c, hid_t f, const std::string& a, const std::string& b, int nodes) {
+  const std::string path = "geodesics/" + pair_key(a, b), where = "/" + path;
+  if (!h5::exists(f, path)) throw IoError(c.file, "no geodesic between " + a + " and " + b + " (missing " + where + ")");
+  Id g = h5::open_group(c, f, path);
+  GeodesicRecord r;
+  r.a = h5::attr_string(c, g, "a", where);
+  r.b = h5::attr_string(c, g, "b", where);
+  r.length = h5::attr_double(c, g, "length", where);
+  r.options_json = h5::attr_string(c, g, "options", where);
+  r.software_version = h5::attr_string(c, g, "software_version", where);
+  r.created = h5::attr_string(c, g, "created", where);
+  if (h5::exists(g, "path")) {
+    std::vector<hsize_t> d;
+    const auto v = h5::read_f64(c, g, "path", where, {-1, nodes, 3}, d);
+    for (hsize_t t = 0; t < d[0]; ++t) {
+      Points p(nodes, 3);
+      std::memcpy(p.data(), v.data() + t * nodes * 3, sizeof(double) * nodes * 3);
+      r.path.push_back(std::move(p));
+    }
+  }
+  if (h5::exists(g, "shoot_a")) r.shoot_a = read_points(c, g, "shoot_a", where, nodes);
+  if (h5::exists(g, "shoot_b")) r.shoot_b = read_points(c, g, "shoot_b", where, nodes);
+  return r;
+}
+
+std::optional<DistanceMatrix> read_distances(const Ctx& c, hid_t f) {
+  if (!h5::exists(f, "distances")) return std::nullopt;
+  Id g = h5::open_group(c, f, "distances");
+  DistanceMatrix m;
+  m.ids = h5::read_strings(c, g, "ids", "/distances");
+  const long long n = static_cast<long long>(m.ids.size());
+  std::vector<hsize_t> d;
+  const auto v = h5::read_f64(c, g, "matrix", "/distances", {n, n}, d);
+  m.d = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(v.data(), n, n);
+  const auto k = h5::read_u8(c, g, "computed", "/distances", {n, n}, d);
+  m.computed = Eigen::Map<const Eigen::Matrix<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(k.data(), n, n);
+  m.options_json = h5::attr_string(c, g, "options", "/distances");
+  m.software_version = h5::attr_string(c, g, "software_version", "/distances");
+  m.created = h5::attr_string(c, g, "created", "/distances");
+  return m;
+}
+
+std::optional<StandardLandmarks> read_standard(const Ctx& c, hid_t f) {
+  if (!h5::exists(f, "standard_landmarks")) return std::nullopt;
+  Id g = h5::open_group(c, f, "standard_landmarks");
+  StandardLandmarks s;
+  s.names = h5::read_strings(c, g, "names", "/standard_landmarks");
+  s.positions = read_points(c, g, "positions", "/standard_landmarks", static_cast<long long>(s.names.size()));
+  std::vector<hsize_t> d;
+  const auto p = h5::read_i32(c, g, "mirror_pairs", "/standard_landmarks", {-1, 2}, d);
+  for (hsize_t i = 0; i < d[0]; ++i) s.mirror_pairs.emplace_back(p[2 * i], p[2 * i + 1]);
+  return s;
+}
+
+std::optional<PcaModel> read_pca(const Ctx& c, hid_t f, int nodes) {
+  if (!h5::exists(f, "stats/pca")) return std::nullopt;
+  Id g = h5::open_group(c, f, "stats/pca");
+  const std::string where = "/stats/pca";
+  PcaModel m;
+  m.mean = read_points(c, g, "mean", where, nodes);
+  std::vector<hsize_t> d;
+  const auto b = h5::read_f64(c, g, "basis", where, {3LL * nodes, -1}, d);
+  m.basis = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      b.data(), static_cast<Eigen::Index>(d[0]), static_cast<Eigen::Index>(d[1]));
+  const auto v = h5::read_f64(c, g, "variance", where, {static_cast<long long>(d[1])}, d);
+  m.variance = Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+  m.noise_variance = h5::attr_double(c, g, "noise_variance", where);
+  m.shape_ids = h5::read_strings(c, g, "shape_ids", where);
+  m.options_json = h5::attr_string(c, g, "options", where);
+  m.software_version = h5::attr_string(c, g, "software_version", where);
+  m.created = h5::attr_string(c, g, "created", where);
+  return m;
+}
+
+AtlasSummary summarise(const Ctx& c, hid_t f) {
+  AtlasSummary s;
+  s.path = c.file;
+  Id root(H5Gopen2(f, "/", H5P_DEFAULT));
+  s.format_version = std::to_string(h5::attr_int(c, root, "format_version_major", "/")) + "." +
+                     std::to_string(h5::attr_int(c, root, "format_version_minor", "/"));
+  s.software_version = h5::attr_string(c, root, "software_version", "/");
+  s.created = h5::attr_string(c, root, "created", "/");
+  s.modified = h5::attr_string(c, root, "modified", "/");
+  const sphere::Grid g = read_grid(c, f);
+  s.n_theta = g.n_theta();
+  s.n_phi = g.n_phi();
+  for (const auto& id : shape_ids(c, f)) {
+    Id sg = h5::open_group(c, f, "shapes/" + id);
+    s.classes[h5::attr_string(c, sg, "label", "/shapes/" + id)]++;
+    if (h5::exists(sg, "grid_surface")) ++s.parameterised;
+    ++s.shapes;
+  }
+  s.registrations = static_cast<int>(pair_keys(c, f, "registrations", "fixed", "moving").size());
+  s.geodesics = static_cast<int>(pair_keys(c, f, "geodesics", "a", "b").size());
+  if (auto lm = read_standard(c, f)) s.landmarks = static_cast<int>(lm->names.size());
+  if (auto d = read_distances(c, f)) {
+    s.has_distances = true;
+    s.distances_total = static_cast<long long>(d->ids.size()) * static_cast<long long>(d->ids.size());
+    s.distances_computed = d->computed.cast<long long>().sum();
+  }
+  if (h5::exists(f, "stats/pca")) {
+    Id p = h5::open_group(c, f, "stats/pca");
+    Id ds(H5Dopen2(p, "variance", H5P_DEFAULT));
+    Id sp(H5Dget_space(ds));
+    s.pca_modes = static_cast<int>(H5Sget_simple_extent_npoints(sp));
+  }
+  std::error_code ec;
+  s.file_bytes = fs::file_size(c.file, ec);
+  return s;
+}
+
+void touch_modified(const Ctx& c, hid_t f) {
+  Id root(H5Gopen2(f, "/", H5P_DEFAULT));
+  h5::set_attr(c, root, "modified", utc_now());
+  h5::set_attr(c, root, "software_version", std::string(kVersion));
+}
+
+void fsync_path(const std::string& path, bool directory) {
+  const int fd = ::open(path.c_str(), directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+}
+
+}  // namespace
+
+// ---- reader ---------------------------------------------------------------------------------
+
+struct AtlasReader::Impl {
+  Ctx ctx;
+  Id file;
+  int nodes = 0;
+};
+
+AtlasReader::AtlasReader(const std::string& path) : impl_(std::make_unique<Impl>()) {
+  impl_->ctx.file = path;
+  impl_->file = open_file(path, H5F_ACC_RDONLY);
+  check_format(impl_->ctx, impl_->file);
+  impl_->nodes = read_grid(impl_->ctx, impl_->file).size();
+}
+AtlasReader::~AtlasReader() = default;
+
+const std::string& AtlasReader::path() const { return impl_->ctx.file; }
+sphere::Grid AtlasReader::grid() const { return read_grid(impl_->ctx, impl_->file); }
+std::vector<std::string> AtlasReader::shape_ids() const { return io::shape_ids(impl_->ctx, impl_->file); }
+ShapeRecord AtlasReader::shape(const std::string& id) const { return read_shape(impl_->ctx, impl_->file, id, impl_->nodes); }
+std::optional<std::string> AtlasReader::find_sha256(const std::string& sha) const {
+  return find_attr(impl_->ctx, impl_->file, "sha256", sha);
+}
+std::optional<std::string> AtlasReader::find_name(const std::string& name) const {
+  return find_attr(impl_->ctx, impl_->file, "name", name);
+}
+std::optional<StandardLandmarks> AtlasReader::standard_landmarks() const { return read_standard(impl_->ctx, impl_->file); }
+std::vector<std::pair<std::string, std::string>> AtlasReader::registration_keys() const {
+  return pair_keys(impl_->ctx, impl_->file, "registrations", "fixed", "moving");
+}
+RegistrationRecord AtlasReader::registration(const std::string& fixed, const std::string& moving) const {
+  return read_registration(impl_->ctx, impl_->file, fixed, moving, impl_->nodes);
+}
+std::vector<std::pair<std::string, std::string>> AtlasReader::geodesic_keys() const {
+  return pair_keys(impl_->ctx, impl_->file, "geodesics", "a", "b");
+}
+GeodesicRecord AtlasReader::geodesic(const std::string& a, const std::string& b) const {
+  return read_geodesic(impl_->ctx, impl_->file, a, b, impl_->nodes);
+}
+std::optional<DistanceMatrix> AtlasReader::distances() const { return read_distances(impl_->ctx, impl_->file); }
+std::optional<PcaModel> AtlasReader::pca_model() const { return read_pca(impl_->ctx, impl_->file, impl_->nodes); }
+AtlasSummary AtlasReader::summary() const { return summarise(impl_->ctx, impl_->file); }
+
+// ---- writer ---------------------------------------------------------------------------------
+
+struct AtlasWriter::Impl {
+  std::string path, work_path;
+  Ctx ctx, work_ctx;
+  int lock_fd = -1;
+  Id work;  // open working copy (when there are staged changes)
+  sphere::Grid grid;
+  int nodes = 0;
+
+  ~Impl() {
+    work.reset();
+    if (!work_path.empty()) ::unlink(work_path.c_str());
+    if (lock_fd >= 0) ::close(lock_fd);
+  }
+
+  hid_t working() {
+    if (work.valid()) return work;
+    const fs::path p(path);
+    work_path = (p.parent_path() / ("." + p.filename().string() + ".work-" + std::to_string(::getpid()))).string();
+    std::error_code ec;
+    fs::copy_file(path, work_path, fs::copy_options::overwrite_existing, ec);
+    if (ec) throw IoError(path, "cannot make a working copy: " + ec.message());
+    work_ctx.file = path;  // messages name the atlas, not the temporary
+    work = Id(H5Fopen(work_path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT));
+    if (!work.valid()) throw IoError(path, "cannot open the working copy for writing");
+    return work;
+  }
+};
+
+void AtlasWriter::create(const std::string& path, const sphere::Grid& grid, bool overwrite) {
+  h5::quiet();
+  std::error_code ec;
+  if (fs::exists(path, ec) && !overwrite) throw IoError(path, "already exists (use a new name, or overwrite)");
+  const fs::path p(path);
+  const std::string tmp = (p.parent_path() / ("." + p.filename().string() + ".new-" + std::to_string(::getpid()))).string();
+  const Ctx c{path};
+  {
+    Id fcpl(H5Pcreate(H5P_FILE_CREATE));
+    H5Pset_link_creation_order(fcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
+    Id f(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, fcpl, H5P_DEFAULT));
+    if (!f.valid()) throw IoError(path, "cannot create the atlas file (folder missing or not writable?)");
+    Id root(H5Gopen2(f, "/", H5P_DEFAULT));
+    h5::set_attr(c, root, "format", std::string(kFormatName));
+    h5::set_attr(c, root, "format_version_major", static_cast<long long>(kFormatMajor));
+    h5::set_attr(c, root, "format_version_minor", static_cast<long long>(kFormatMinor));
+    h5::set_attr(c, root, "software_version", std::string(kVersion));
+    h5::set_attr(c, root, "created", utc_now());
+    h5::set_attr(c, root, "modified", utc_now());
+    h5::set_attr(c, root, "description", std::string("ShapeAtlas collection; schema in docs/atlas-format.md"));
+    Id g = h5::create_group(c, f, "grid");
+    h5::set_attr(c, g, "n_theta", static_cast<long long>(grid.n_theta()));
+    h5::set_attr(c, g, "n_phi", static_cast<long long>(grid.n_phi()));
+    h5::set_attr(c, g, "layout", std::string("theta_i = (i + 1/2) pi / n_theta, phi_j = 2 pi j / n_phi; node k = i * n_phi + j"));
+    std::vector<double> th(grid.n_theta()), ph(grid.n_phi()), w(grid.n_theta());
+    for (int i = 0; i < grid.n_theta(); ++i) {
+      th[i] = grid.theta(i);
+      w[i] = grid.ring_weight(i);
+    }
+    for (int j = 0; j < grid.n_phi(); ++j) ph[j] = grid.phi(j);
+    h5::write_f64(c, g, "theta", th.data(), {th.size()}, "ring", "radians (colatitude)");
+    h5::write_f64(c, g, "phi", ph.data(), {ph.size()}, "column", "radians (azimuth)");
+    h5::write_f64(c, g, "ring_weights", w.data(), {w.size()}, "ring", "steradians per node");
+    h5::create_group(c, f, "shapes");
+    h5::create_group(c, f, "registrations");
+    h5::create_group(c, f, "geodesics");
+    Id st = h5::create_group(c, f, "stats");
+    h5::set_attr(c, st, "note", std::string("reserved for mean, PCA, classification and symmetry results"));
+  }
+  fsync_path(tmp, false);
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string err = std::strerror(errno);
+    ::unlink(tmp.c_str());
+    throw IoError(path, "cannot move the new atlas into place: " + err);
+  }
+  fsync_path(p.has_parent_path() ? p.parent_path().string() : ".", true);
+}
+
+AtlasWriter::AtlasWriter(const std::string& path) : impl_(std::make_unique<Impl>()) {
+  impl_->path = path;
+  impl_->ctx.file = path;
+  {
+    // validate the committed file first (clear errors for a wrong or damaged file)
+    Id f = open_file(path, H5F_ACC_RDONLY);
+    check_format(impl_->ctx, f);
+    impl_->grid = read_grid(impl_->ctx, f);
+    impl_->nodes = impl_->grid.size();
+  }
+  const std::string lock = path + ".lock";
+  impl_->lock_fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (impl_->lock_fd < 0) throw IoError(path, "cannot open the lock file " + lock + ": " + std::strerror(errno));
+  if (::flock(impl_->lock_fd, LOCK_EX | LOCK_NB) != 0) {
+    char buf[32] = {0};
+    const ssize_t n = ::pread(impl_->lock_fd, buf, sizeof buf - 1, 0);
+    const long pid = n > 0 ? std::strtol(buf, nullptr, 10) : -1;
+    ::close(impl_->lock_fd);
+    impl_->lock_fd = -1;
+    throw AtlasBusy(path, pid);
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(impl_->lock_fd, 0) != 0 || ::pwrite(impl_->lock_fd, pid.data(), pid.size(), 0) < 0) {
+    // the lock is held; the pid is only informative
+  }
+  // working copies of writers that died are garbage now
+  const fs::path p(path);
+  const std::string prefix = "." + p.filename().string() + ".work-";
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(p.has_parent_path() ? p.parent_path() : fs::path("."), ec))
+    if (e.path().filename().string().rfind(prefix, 0) == 0) fs::remove(e.path(), ec);
+}
+
+AtlasWriter::~AtlasWriter() = default;
+
+std::string AtlasWriter::add_shape(ShapeRecord s) {
+  const Ctx& c = impl_->ctx;
+  const Eigen::Index nv = s.mesh.V.rows();
+  ATLAS_REQUIRE(s.mesh.F.size() == 0 || (s.mesh.F.minCoeff() >= 0 && s.mesh.F.maxCoeff() < nv),
+                "add_shape: face index out of range");
+  ATLAS_REQUIRE(s.landmark_names.size() == s.landmark_vertices.size() &&
+                    s.landmark_points.rows() == static_cast<Eigen::Index>(s.landmark_vertices.size()),
+                "add_shape: landmark vertices, names and points differ in count");
+  ATLAS_REQUIRE(!s.embedding || s.embedding->rows() == nv, "add_shape: embedding size does not match the mesh");
+  ATLAS_REQUIRE(!s.grid_surface || s.grid_surface->rows() == impl_->nodes,
+                "add_shape: grid surface does not match the atlas grid");
+  if (!s.sha256.empty())
+    if (auto existing = find_sha256(s.sha256))
+      throw IoError(c.file, "a shape with SHA-256 " + s.sha256.substr(0, 12) + "... is already present (" + *existing + ")");
+  hid_t f = impl_->working();
+  Id shapes = h5::create_group(impl_->work_ctx, f, "shapes");
+  long long next = h5::has_attr(shapes, "next_id") ? h5::attr_int(c, shapes, "next_id", "/shapes") : 1;
+  char id[32];
+  std::snprintf(id, sizeof id, "s%06lld", next);
+  s.id = id;
+  if (s.added.empty()) s.added = utc_now();
+  write_shape(impl_->work_ctx, f, s);
+  h5::set_attr(impl_->work_ctx, shapes, "next_id", next + 1);
+  return s.id;
+}
+
+void AtlasWriter::set_standard_landmarks(const StandardLandmarks& lm) {
+  ATLAS_REQUIRE(lm.positions.rows() == static_cast<Eigen::Index>(lm.names.size()),
+                "set_standard_landmarks: names and positions differ in count");
+  hid_t f = impl_->working();
+  const Ctx& c = impl_->work_ctx;
+  h5::remove(c, f, "standard_landmarks");
+  Id g = h5::create_group(c, f, "standard_landmarks");
+  h5::write_strings(c, g, "names", lm.names);
+  write_points(c, g, "positions", lm.positions, "unit sphere");
+  std::vector<int> pairs;
+  for (auto [a, b] : lm.mirror_pairs) {
+    pairs.push_back(a);
+    pairs.push_back(b);
+  }
+  h5::write_i32(c, g, "mirror_pairs", pairs.data(), {lm.mirror_pairs.size(), 2}, "pair, (left, right) landmark index");
+}
+
+void AtlasWriter::put_registration(RegistrationRecord r) {
+  ATLAS_REQUIRE(r.gamma.rows() == impl_->nodes, "put_registration: gamma does not match the atlas grid");
+  hid_t f = impl_->working();
+  const Ctx& c = impl_->work_ctx;
+  const std::string path = "registrations/" + pair_key(r.fixed, r.moving);
+  h5::remove(c, f, path);
+  Id g = h5::create_group(c, f, path);
+  h5::set_attr(c, g, "fixed", r.fixed);
+  h5::set_attr(c, g, "moving", r.moving);
+  h5::set_attr(c, g, "status", r.status);
+  stamp(c, g, r.options_json, r.software_version, r.created);
+  Eigen::Matrix<double, 3, 3, Eigen::RowMajor> rot = r.rotation;
+  h5::write_f64(c, g, "rotation", rot.data(), {3, 3}, "row-major 3x3, y = R x", "");
+  write_points(c, g, "gamma", r.gamma, "unit sphere: gamma(grid node)");
+  h5::write_f64(c, g, "energy", r.energy.data(), {static_cast<hsize_t>(r.energy.size())}, "accepted step", "");
+}
+
+void AtlasWriter::put_geodesic(GeodesicRecord r) {
+  hid_t f = impl_->working();
+  const Ctx& c = impl_->work_ctx;
+  const int n = impl_->nodes;
+  for (const auto& p : r.path) ATLAS_REQUIRE(p.rows() == n, "put_geodesic: a path surface does not match the grid");
+  const std::string path = "geodesics/" + pair_key(r.a, r.b);
+  h5::remove(c, f, path);
+  Id g = h5::create_group(c, f, path);
+  h5::set_attr(c, g, "a", r.a);
+  h5::set_attr(c, g, "b", r.b);
+  h5::set_attr(c, g, "length", r.length);
+  stamp(c, g, r.options_json, r.software_version, r.created);
+  if (!r.path.empty()) {
+    std::vector<double> flat;
+    flat.reserve(r.path.size() * n * 3);
+    for (const auto& p : r.path) flat.insert(flat.end(), p.data(), p.data() + p.size());
+    h5::write_f64(c, g, "path", flat.data(), {r.path.size(), static_cast<hsize_t>(n), 3},
+                  "step t = 0..T, node, x y z", "normalised");
+  }
+  if (r.shoot_a) write_points(c, g, "shoot_a", *r.shoot_a, "tangent at a");
+  if (r.shoot_b) write_points(c, g, "shoot_b", *r.shoot_b, "tangent at b");
+}
+
+void AtlasWriter::put_distances(DistanceMatrix d) {
+  const Eigen::Index n = static_cast<Eigen::Index>(d.ids.size());
+  ATLAS_REQUIRE(d.d.rows() == n && d.d.cols() == n && d.computed.rows() == n && d.computed.cols() == n,
+                "put_distances: matrix sizes do not match the ids");
+  hid_t f = impl_->working();
+  const Ctx& c = impl_->work_ctx;
+  h5::remove(c, f, "distances");
+  Id g = h5::create_group(c, f, "distances");
+  h5::write_strings(c, g, "ids", d.ids);
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> m = d.d;
+  const Eigen::Matrix<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> k = d.computed;
+  h5::write_f64(c, g, "matrix", m.data(), dims2(n, n), "row: shape, col: shape (order of ids)", "elastic distance");
+  h5::write_u8(c, g, "computed", k.data(), dims2(n, n), "row: shape, col: shape; 1 = computed");
+  stamp(c, g, d.options_json, d.software_version, d.created);
+}
+
+void AtlasWriter::put_pca_model(const PcaModel& m) {
+  const int n = impl_->nodes;
+  const Eigen::Index k = m.variance.size();
+  ATLAS_REQUIRE(m.mean.rows() == n, "put_pca_model: mean does not match the atlas grid");
+  ATLAS_REQUIRE(m.basis.rows() == 3 * n && m.basis.cols() == k, "put_pca_model: basis must be (3 #N) x k");
+  hid_t f = impl_->working();
+  const Ctx& c = impl_->work_ctx;
+  // exact copy for libatlas
+  h5::remove(c, f, "stats/pca");
+  {
+    Id g = h5::create_group(c, f, "stats/pca");
+    write_points(c, g, "mean", m.mean, "normalised");
+    const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> b = m.basis;
+    h5::write_f64(c, g, "basis", b.data(), dims2(3 * n, k), "row: 3 node + component, col: mode", "");
+    h5::write_f64(c, g, "variance", m.variance.data(), {static_cast<hsize_t>(k)}, "mode", "");
+    h5::set_attr(c, g, "noise_variance", m.noise_variance);
+    h5::write_strings(c, g, "shape_ids", m.shape_ids);
+    stamp(c, g, m.options_json, m.software_version, m.created);
+  }
+  // statismo-style layout: points of the grid mesh (nodes + 2 poles), float32, point-major
+  const sphere::Grid& grid = impl_->grid;
+  const Faces F = sphere::grid_triangulation(grid);
+  const Points P = sphere::grid_mesh_vertices(grid, m.mean);
+  const int np = n + 2, nphi = grid.n_phi();
+  Eigen::MatrixXd B(3 * np, k);  // pole rows: the mean of the nearest ring, as for the points
+  B.topRows(3 * n) = m.basis;
+  for (int c3 = 0; c3 < 3; ++c3)
+    for (Eigen::Index j = 0; j < k; ++j) {
+      double north = 0, south = 0;
+      for (int q = 0; q < nphi; ++q) {
+        north += m.basis(3 * q + c3, j);
+        south += m.basis(3 * (n - nphi + q) + c3, j);
+      }
+      B(3 * n + c3, j) = north / nphi;
+      B(3 * (n + 1) + c3, j) = south / nphi;
+    }
+  for (const char* g : {"version", "model", "representer", "modelinfo"}) h5::remove(c, f, g);
+  auto write_float = [&](hid_t loc, const std::string& name, const std::vector<float>& v, const std::vector<hsize_t>& dims) {
+    Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
+    Id ds(H5Dcreate2(loc, name.c_str(), H5T_IEEE_F32LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    if (!ds.valid() || (!v.empty() && H5Dwrite(ds, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0))
+      throw IoError(c.file, "cannot write statismo dataset " + name);
+  };
+  auto write_int = [&](hid_t loc, const std::string& name, const std::vector<int>& v, const std::vector<hsize_t>& dims) {
+    Id space(dims.empty() ? H5Screate(H5S_SCALAR) : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
+    Id ds(H5Dcreate2(loc, name.c_str(), H5T_STD_I32LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    if (!ds.valid() || H5Dwrite(ds, H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
+      throw IoError(c.file, "cannot write statismo dataset " + name);
+  };
+  {
+    Id g = h5::create_group(c, f, "version");
+    write_int(g, "majorVersion", {0}, {});
+    write_int(g, "minorVersion", {9}, {});
+  }
+  {
+    Id g = h5::create_group(c, f, "model");
+    std::vector<float> mean(3 * np), basis(static_cast<size_t>(3 * np * k)), var(k);
+    for (int i = 0; i < np; ++i)
+      for (int c3 = 0; c3 < 3; ++c3) mean[3 * i + c3] = static_cast<float>(P(i, c3));
+    for (int r = 0; r < 3 * np; ++r)
+      for (Eigen::Index j = 0; j < k; ++j) basis[r * k + j] = static_cast<float>(B(r, j));
+    for (Eigen::Index j = 0; j < k; ++j) var[j] = static_cast<float>(m.variance[j]);
+    write_float(g, "mean", mean, {static_cast<hsize_t>(3 * np)});
+    write_float(g, "pcaBasis", basis, {static_cast<hsize_t>(3 * np), static_cast<hsize_t>(k)});
+    write_float(g, "pcaVariance", var, {static_cast<hsize_t>(k)});
+    write_float(g, "noiseVariance", {static_cast<float>(m.noise_variance)}, {1});
+  }
+  {
+    Id g = h5::create_group(c, f, "representer");
+    h5::set_attr(c, g, "name", std::string("itkStandardMeshRepresenter"));
+    h5::set_attr(c, g, "version", std::string("0.1"));
+    h5::set_attr(c, g, "datasetType", std::string("POLYGON_MESH"));
+    std::vector<float> pts(3 * np);
+    std::vector<int> cells(3 * F.rows());
+    for (int i = 0; i < np; ++i)
+      for (int c3 = 0; c3 < 3; ++c3) pts[c3 * np + i] = static_cast<float>(P(i, c3));  // 3 x N
+    for (Eigen::Index t = 0; t < F.rows(); ++t)
+      for (int c3 = 0; c3 < 3; ++c3) cells[c3 * F.rows() + t] = F(t, c3);  // 3 x F
+    write_float(g, "points", pts, {3, static_cast<hsize_t>(np)});
+    write_int(g, "cells", cells, {3, static_cast<hsize_t>(F.rows())});
+  }
+  {
+    Id g = h5::create_group(c, f, "modelinfo");
+    h5::write_strings(c, g, "build-time", {m.created.empty() ? utc_now() : m.created});
+    Id b = h5::create_group(c, g, "modelBuilder-0");
+    h5::write_strings(c, b, "builderName", {"ShapeAtlas tangent PCA (atlas " + std::string(kVersion) + ")"});
+    h5::write_strings(c, b, "buildTime", {m.created.empty() ? utc_now() : m.created});
+  }
+}
+
+std::vector<std::string> AtlasWriter::shape_ids() const {
+  if (impl_->work.valid()) return io::shape_ids(impl_->work_ctx, impl_->work);
+  return AtlasReader(impl_->path).shape_ids();
+}
+
+std::optional<std::string> AtlasWriter::find_sha256(const std::string& sha) const {
+  if (impl_->work.valid()) return find_attr(impl_->work_ctx, impl_->work, "sha256", sha);
+  return AtlasReader(impl_->path).find_sha256(sha);
+}
+
+sphere::Grid AtlasWriter::grid() const { return impl_->grid; }
+bool AtlasWriter::has_changes() const { return impl_->work.valid(); }
+
+void AtlasWriter::commit() {
+  if (!impl_->work.valid()) return;
+  touch_modified(impl_->work_ctx, impl_->work);
+  if (H5Fflush(impl_->work, H5F_SCOPE_GLOBAL) < 0) throw IoError(impl_->path, "cannot flush the working copy");
+  impl_->work.reset();  // closes the file
+  fsync_path(impl_->work_path, false);
+  if (std::rename(impl_->work_path.c_str(), impl_->path.c_str()) != 0)
+    throw IoError(impl_->path, std::string("cannot commit (rename failed): ") + std::strerror(errno));
+  impl_->work_path.clear();
+  const fs::path p(impl_->path);
+  fsync_path(p.has_parent_path() ? p.parent_path().string() : ".", true);
+}
+
+}  // namespace atlas::io

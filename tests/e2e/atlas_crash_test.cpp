@@ -1,0 +1,212 @@
+// Crash safety and the single-writer rule, exercised with real processes: `atlas add` is killed
+// with SIGKILL at random moments; after every kill the atlas opens and holds exactly a prefix of
+// the shapes being added, each complete and valid, and a rerun resumes from there.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <thread>
+
+#include "atlas/atlas_io/atlas_file.h"
+#include "atlas/mesh/mesh_io.h"
+#include "atlas/synth/shapes.h"
+#include "test_support.h"
+
+using namespace atlas;
+namespace fs = std::filesystem;
+
+namespace {
+std::string atlas_bin() { return std::string(ATLAS_BIN_DIR) + "/atlas"; }
+
+struct Result {
+  bool killed;
+  int status;
+};
+
+// Runs atlas with args; if kill_after_us >= 0, sends SIGKILL after that delay.
+Result run_atlas(const std::vector<std::string>& args, long kill_after_us) {
+  const pid_t pid = fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    std::freopen("/dev/null", "w", stdout);
+    std::vector<char*> argv;
+    std::string bin = atlas_bin();
+    argv.push_back(bin.data());
+    std::vector<std::string> copy = args;
+    for (auto& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(bin.c_str(), argv.data());
+    _exit(127);
+  }
+  if (kill_after_us >= 0) {
+    std::this_thread::sleep_for(std::chrono::microseconds(kill_after_us));
+    kill(pid, SIGKILL);
+  }
+  int st = 0;
+  waitpid(pid, &st, 0);
+  return {WIFSIGNALED(st) && WTERMSIG(st) == SIGKILL, WIFEXITED(st) ? WEXITSTATUS(st) : -1};
+}
+
+std::string capture(const std::string& cmd, int& status) {
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
+  const int st = pclose(p);
+  status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return out;
+}
+}  // namespace
+
+TEST_CASE("SIGKILL at random moments never loses or corrupts committed shapes", "[e2e][atlas_io][slow]") {
+  const std::string dir = test::output_dir("atlas_crash");
+  // 24 distinct meshes (star shapes, 2562 vertices each) with landmark files, in a list
+  const int n = 24;
+  std::vector<mesh::TriMesh> meshes;
+  {
+    std::ofstream list(dir + "/list.txt");
+    for (int i = 0; i < n; ++i) {
+      const auto shape = synth::star_shape({4, 0.2, static_cast<std::uint64_t>(100 + i)});
+      const auto sm = synth::sample_mesh(shape, 4);
+      char name[32];
+      std::snprintf(name, sizeof name, "m%02d", i);
+      mesh::write_mesh(dir + "/" + name + ".off", sm.mesh);
+      std::ofstream lm(dir + "/" + name + ".txt");
+      for (size_t k = 0; k < sm.landmark_vertices.size(); ++k) lm << sm.landmark_vertices[k] << " # " << shape.landmark_names[k] << "\n";
+      list << name << ".off " << name << ".txt class" << (i % 3) << "\n";
+      meshes.push_back(mesh::read_mesh(dir + "/" + name + ".off"));
+    }
+  }
+  const std::string atlas = dir + "/crash.h5";
+  // measure one uninterrupted run to spread the kill moments over it
+  io::AtlasWriter::create(atlas, sphere::Grid(24, 48), true);
+  const auto t0 = std::chrono::steady_clock::now();
+  REQUIRE(run_atlas({"add", atlas, "--list", dir + "/list.txt"}, -1).status == 0);
+  const long full_us = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0).count();
+  REQUIRE(io::AtlasReader(atlas).shape_ids().size() == n);
+
+  auto check_prefix = [&](int& count) {
+    const io::AtlasReader r(atlas);  // must open after every kill
+    const auto ids = r.shape_ids();
+    count = static_cast<int>(ids.size());
+    for (int i = 0; i < count; ++i) {
+      char want[16], name[16];
+      std::snprintf(want, sizeof want, "s%06d", i + 1);
+      std::snprintf(name, sizeof name, "m%02d", i);
+      REQUIRE(ids[i] == want);
+      const io::ShapeRecord s = r.shape(ids[i]);
+      REQUIRE(s.name == name);
+      REQUIRE((s.mesh.V.array() == meshes[i].V.array()).all());
+      REQUIRE((s.mesh.F.array() == meshes[i].F.array()).all());
+      REQUIRE(s.landmark_vertices.size() == 6);
+    }
+  };
+
+  std::mt19937_64 rng(2026);
+  int kills = 0, rounds = 0, resumed_partial = 0;
+  while (kills < 24 && rounds < 200) {
+    ++rounds;
+    int before = 0;
+    check_prefix(before);
+    if (before == n) {  // start over on a fresh atlas
+      io::AtlasWriter::create(atlas, sphere::Grid(24, 48), true);
+      before = 0;
+    }
+    const long delay = static_cast<long>(std::uniform_real_distribution<double>(0.0, 1.1)(rng) * full_us);
+    const Result res = run_atlas({"add", atlas, "--list", dir + "/list.txt"}, delay);
+    int after = 0;
+    check_prefix(after);
+    CHECK(after >= before);
+    if (res.killed) {
+      ++kills;
+      if (after > before && after < n) ++resumed_partial;
+    }
+  }
+  INFO("rounds " << rounds << ", kills " << kills << ", partial resumes " << resumed_partial << ", full run " << full_us << " us");
+  CHECK(kills >= 20);
+  CHECK(resumed_partial >= 5);
+  WARN("crash test: " << kills << " SIGKILLs over " << rounds << " runs; " << resumed_partial
+                      << " runs were killed after adding some but not all shapes; every atlas opened as a valid prefix");
+  // a final resumed run completes the collection with each shape exactly once
+  REQUIRE(run_atlas({"add", atlas, "--list", dir + "/list.txt"}, -1).status == 0);
+  int total = 0;
+  check_prefix(total);
+  CHECK(total == n);
+  // no stale working copies after a clean run
+  for (const auto& e : fs::directory_iterator(dir)) CHECK(e.path().filename().string().find(".work-") == std::string::npos);
+}
+
+TEST_CASE("a second writer is refused at once with the owner's pid", "[e2e][atlas_io]") {
+  const std::string dir = test::output_dir("atlas_busy");
+  const std::string atlas = dir + "/busy.h5";
+  io::AtlasWriter::create(atlas, sphere::Grid(12, 24));
+  const auto sm = synth::sample_mesh(synth::creature(), 2);
+  mesh::write_mesh(dir + "/c.off", sm.mesh);
+  {
+    std::ofstream lm(dir + "/c.txt");
+    for (int v : sm.landmark_vertices) lm << v << "\n";
+  }
+  {
+    io::AtlasWriter holder(atlas);  // this process holds the atlas
+    CHECK_THROWS_AS(io::AtlasWriter(atlas), io::AtlasBusy);  // also within one process
+    int status = 0;
+    const auto out = capture(atlas_bin() + " add " + atlas + " " + dir + "/c.off --landmarks " + dir + "/c.txt", status);
+    INFO(out);
+    CHECK(status == 1);
+    CHECK_THAT(out, Catch::Contains("in use by process " + std::to_string(getpid())));
+    // readers still work while a writer holds the lock
+    CHECK(io::AtlasReader(atlas).shape_ids().empty());
+  }
+  int status = 0;
+  const auto out = capture(atlas_bin() + " add " + atlas + " " + dir + "/c.off --landmarks " + dir + "/c.txt", status);
+  INFO(out);
+  CHECK(status == 0);
+  CHECK(io::AtlasReader(atlas).shape_ids().size() == 1);
+}
+
+TEST_CASE("atlas add and info on the CGAL genus-0 meshes", "[e2e][atlas_io]") {
+  ATLAS_REQUIRE_DATA(data);
+  const std::string dir = test::output_dir("atlas_cgal");
+  const std::string atlas = dir + "/cgal.h5";
+  int status = 0;
+  capture(atlas_bin() + " init " + atlas, status);
+  REQUIRE(status == 0);
+  std::ofstream list(dir + "/list.txt");
+  int count = 0;
+  for (const auto& e : fs::directory_iterator(data + "/cgal_genus0")) {
+    if (e.path().extension() != ".off") continue;
+    const std::string lm = dir + "/" + e.path().stem().string() + ".txt";
+    std::ofstream(lm) << "0 # a\n1 # b\n2 # c\n";
+    list << e.path().string() << " " << lm << " cgal\n";
+    ++count;
+  }
+  list.close();
+  const auto out = capture(atlas_bin() + " add " + atlas + " --list " + dir + "/list.txt", status);
+  INFO(out);
+  CHECK(status == 0);
+  const io::AtlasReader r(atlas);
+  CHECK(static_cast<int>(r.shape_ids().size()) == count);
+  const auto info = capture(atlas_bin() + " info " + atlas, status);
+  CHECK(status == 0);
+  CHECK_THAT(info, Catch::Contains("shapes " + std::to_string(count)));
+  const auto json = capture(atlas_bin() + " info --json " + atlas, status);
+  CHECK(status == 0);
+  CHECK_THAT(json, Catch::Contains("\"shapes\": " + std::to_string(count)));
+  // adding again is a no-op
+  const auto again = capture(atlas_bin() + " add " + atlas + " --list " + dir + "/list.txt", status);
+  CHECK(status == 0);
+  CHECK_THAT(again, Catch::Contains("0 added, " + std::to_string(count) + " already present"));
+  // export round trip
+  capture(atlas_bin() + " export " + atlas + " cow -o " + dir + "/cow.off", status);
+  CHECK(status == 0);
+  const auto cow = mesh::read_mesh(dir + "/cow.off");
+  const auto orig = mesh::read_mesh(data + "/cgal_genus0/cow.off");
+  CHECK((cow.V.array() == orig.V.array()).all());
+}

@@ -1,0 +1,349 @@
+// The HDF5 atlas: bit-exact round trips of every stored kind, and one clear error for every kind
+// of bad file.
+#include <hdf5.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "atlas/atlas_io/atlas_file.h"
+#include "atlas/core/file_util.h"
+#include "atlas/core/sha256.h"
+#include "atlas/core/version.h"
+#include "atlas/mesh/mesh_check.h"
+#include "atlas/synth/shapes.h"
+#include "test_support.h"
+
+using namespace atlas;
+namespace fs = std::filesystem;
+
+namespace {
+Points random_points(int n, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> nd;
+  Points p(n, 3);
+  for (int i = 0; i < n; ++i) p.row(i) = Vec3(nd(rng), nd(rng), nd(rng));
+  return p;
+}
+
+io::ShapeRecord make_shape(const sphere::Grid& g, int seed) {
+  const auto shape = synth::star_shape({4, 0.2, static_cast<std::uint64_t>(seed)});
+  const auto sm = synth::sample_mesh(shape, 2);
+  io::ShapeRecord s;
+  s.name = "star" + std::to_string(seed);
+  s.label = seed % 2 ? "odd" : "even";
+  s.source_path = "/data/star" + std::to_string(seed) + ".off";
+  s.sha256 = sha256_hex("star" + std::to_string(seed));
+  s.mesh = sm.mesh;
+  s.landmark_vertices = sm.landmark_vertices;
+  s.landmark_names = shape.landmark_names;
+  s.landmark_points = shape.landmarks();
+  s.embedding = sm.on_sphere;
+  s.grid_surface = random_points(g.size(), seed);  // arbitrary bits: the round trip must keep them
+  s.centroid = Vec3(0.1, -1.0 / 3.0, 1e-300);
+  s.scale = std::sqrt(2.0);
+  s.quality = {{"flips", 0.0}, {"log_area_p95", 0.987654321}};
+  return s;
+}
+
+bool same(const Points& a, const Points& b) {
+  return a.rows() == b.rows() && (a.array() == b.array()).all();
+}
+
+void corrupt_with_hdf5(const std::string& path, const std::function<void(hid_t)>& edit) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  edit(f);
+  H5Fclose(f);
+}
+}  // namespace
+
+TEST_CASE("SHA-256 matches the FIPS 180-4 test vectors", "[atlas_io]") {
+  CHECK(sha256_hex("") == "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  CHECK(sha256_hex("abc") == "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  CHECK(sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq") ==
+        "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  CHECK(sha256_hex(std::string(1000000, 'a')) == "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+TEST_CASE("every stored kind round-trips bit-exactly", "[atlas_io]") {
+  const std::string dir = test::output_dir("atlas_roundtrip");
+  const std::string path = dir + "/a.h5";
+  const sphere::Grid g(24, 48);
+  io::AtlasWriter::create(path, g);
+  const io::ShapeRecord s1 = make_shape(g, 1), s2 = make_shape(g, 2);
+  io::RegistrationRecord reg;
+  reg.fixed = "s000001";
+  reg.moving = "s000002";
+  reg.rotation = Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  reg.gamma = random_points(g.size(), 5);
+  reg.energy = Eigen::VectorXd::LinSpaced(7, 1.0, 0.1);
+  reg.status = "converged";
+  reg.options_json = R"({"max_degree": 10})";
+  io::GeodesicRecord geo;
+  geo.a = "s000001";
+  geo.b = "s000002";
+  geo.length = 0.123456789012345678;
+  for (int t = 0; t <= 3; ++t) geo.path.push_back(random_points(g.size(), 10 + t));
+  geo.shoot_a = random_points(g.size(), 20);
+  geo.shoot_b = random_points(g.size(), 21);
+  geo.options_json = R"({"steps": 3})";
+  io::DistanceMatrix dm;
+  dm.ids = {"s000001", "s000002"};
+  dm.d.resize(2, 2);
+  dm.d << 0, 0.5, 0.5000000000000001, 0;
+  dm.computed.resize(2, 2);
+  dm.computed << 1, 1, 0, 1;
+  io::StandardLandmarks lm;
+  lm.names = {"a", "b", "c", "d"};
+  lm.positions = random_points(4, 30);
+  lm.mirror_pairs = {{0, 1}, {2, 3}};
+  {
+    io::AtlasWriter w(path);
+    CHECK(w.add_shape(s1) == "s000001");
+    CHECK(w.add_shape(s2) == "s000002");
+    w.put_registration(reg);
+    w.put_geodesic(geo);
+    w.put_distances(dm);
+    w.set_standard_landmarks(lm);
+    w.commit();
+  }
+  const io::AtlasReader r(path);
+  CHECK(r.grid() == g);
+  REQUIRE(r.shape_ids() == std::vector<std::string>{"s000001", "s000002"});
+  for (const auto& [id, s] : {std::pair{std::string("s000001"), s1}, {std::string("s000002"), s2}}) {
+    const io::ShapeRecord b = r.shape(id);
+    CHECK(b.name == s.name);
+    CHECK(b.label == s.label);
+    CHECK(b.source_path == s.source_path);
+    CHECK(b.sha256 == s.sha256);
+    CHECK(!b.added.empty());
+    CHECK(same(b.mesh.V, s.mesh.V));
+    CHECK((b.mesh.F.array() == s.mesh.F.array()).all());
+    CHECK(b.landmark_vertices == s.landmark_vertices);
+    CHECK(b.landmark_names == s.landmark_names);
+    CHECK(same(b.landmark_points, s.landmark_points));
+    REQUIRE(b.embedding);
+    CHECK(same(*b.embedding, *s.embedding));
+    REQUIRE(b.grid_surface);
+    CHECK(same(*b.grid_surface, *s.grid_surface));
+    CHECK((b.centroid.array() == s.centroid.array()).all());
+    CHECK(b.scale == s.scale);
+    CHECK(b.quality == s.quality);
+  }
+  CHECK(r.find_sha256(s2.sha256) == std::optional<std::string>("s000002"));
+  CHECK(r.find_name("star1") == std::optional<std::string>("s000001"));
+  const auto rb = r.registration("s000001", "s000002");
+  CHECK((rb.rotation.array() == reg.rotation.array()).all());
+  CHECK(same(rb.gamma, reg.gamma));
+  CHECK((rb.energy.array() == reg.energy.array()).all());
+  CHECK(rb.status == reg.status);
+  CHECK(rb.options_json == reg.options_json);
+  CHECK(rb.software_version == kVersion);
+  const auto gb = r.geodesic("s000001", "s000002");
+  CHECK(gb.length == geo.length);
+  REQUIRE(gb.path.size() == 4);
+  for (int t = 0; t <= 3; ++t) CHECK(same(gb.path[t], geo.path[t]));
+  CHECK(same(*gb.shoot_a, *geo.shoot_a));
+  CHECK(same(*gb.shoot_b, *geo.shoot_b));
+  const auto db = r.distances();
+  REQUIRE(db);
+  CHECK(db->ids == dm.ids);
+  CHECK((db->d.array() == dm.d.array()).all());
+  CHECK((db->computed.array() == dm.computed.array()).all());
+  const auto lb = r.standard_landmarks();
+  REQUIRE(lb);
+  CHECK(lb->names == lm.names);
+  CHECK(same(lb->positions, lm.positions));
+  CHECK(lb->mirror_pairs == lm.mirror_pairs);
+  const auto sum = r.summary();
+  CHECK(sum.shapes == 2);
+  CHECK(sum.classes.at("odd") == 1);
+  CHECK(sum.registrations == 1);
+  CHECK(sum.geodesics == 1);
+  CHECK(sum.distances_computed == 3);
+  CHECK(sum.landmarks == 4);
+}
+
+TEST_CASE("the PCA model round-trips and is also laid out for statismo-style readers", "[atlas_io]") {
+  const std::string path = test::output_dir("atlas_pca") + "/a.h5";
+  const sphere::Grid g(12, 24);
+  io::AtlasWriter::create(path, g);
+  io::PcaModel m;
+  m.mean = g.points();  // the unit sphere
+  m.basis = Eigen::MatrixXd::Random(3 * g.size(), 4);
+  m.variance = Eigen::Vector4d(4, 3, 2, 1);
+  m.noise_variance = 1e-4;
+  m.shape_ids = {"s000001", "s000002"};
+  m.options_json = "{}";
+  {
+    io::AtlasWriter w(path);
+    w.put_pca_model(m);
+    w.commit();
+  }
+  const auto back = io::AtlasReader(path).pca_model();
+  REQUIRE(back);
+  CHECK(same(back->mean, m.mean));
+  CHECK((back->basis.array() == m.basis.array()).all());
+  CHECK((back->variance.array() == m.variance.array()).all());
+  CHECK(back->noise_variance == m.noise_variance);
+  CHECK(back->shape_ids == m.shape_ids);
+  CHECK(io::AtlasReader(path).summary().pca_modes == 4);
+  // statismo layout, read with plain HDF5 calls
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  auto dims_of = [&](const char* name) {
+    const hid_t ds = H5Dopen2(f, name, H5P_DEFAULT);
+    REQUIRE(ds >= 0);
+    const hid_t sp = H5Dget_space(ds);
+    std::vector<hsize_t> d(H5Sget_simple_extent_ndims(sp));
+    H5Sget_simple_extent_dims(sp, d.data(), nullptr);
+    H5Sclose(sp);
+    H5Dclose(ds);
+    return d;
+  };
+  const hsize_t np = g.size() + 2;
+  CHECK(dims_of("/model/mean") == std::vector<hsize_t>{3 * np});
+  CHECK(dims_of("/model/pcaBasis") == std::vector<hsize_t>{3 * np, 4});
+  CHECK(dims_of("/model/pcaVariance") == std::vector<hsize_t>{4});
+  CHECK(dims_of("/representer/points") == std::vector<hsize_t>{3, np});
+  const auto cd = dims_of("/representer/cells");
+  REQUIRE(cd.size() == 2);
+  CHECK(cd[0] == 3);
+  int major = -1;
+  const hid_t v = H5Dopen2(f, "/version/majorVersion", H5P_DEFAULT);
+  H5Dread(v, H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, &major);
+  H5Dclose(v);
+  CHECK(major == 0);
+  // the representer is a closed, outward mesh of the mean (here the unit sphere)
+  std::vector<float> pts(3 * np);
+  std::vector<int> cells(3 * cd[1]);
+  const hid_t pd = H5Dopen2(f, "/representer/points", H5P_DEFAULT);
+  H5Dread(pd, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, pts.data());
+  H5Dclose(pd);
+  const hid_t cc = H5Dopen2(f, "/representer/cells", H5P_DEFAULT);
+  H5Dread(cc, H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, cells.data());
+  H5Dclose(cc);
+  H5Fclose(f);
+  mesh::TriMesh rep;
+  rep.V.resize(np, 3);
+  for (hsize_t i = 0; i < np; ++i)
+    for (int c = 0; c < 3; ++c) rep.V(i, c) = pts[c * np + i];
+  rep.F.resize(cd[1], 3);
+  for (hsize_t t = 0; t < cd[1]; ++t)
+    for (int c = 0; c < 3; ++c) rep.F(t, c) = cells[c * cd[1] + t];
+  const auto report = mesh::check_mesh(rep);
+  INFO(report.reason);
+  CHECK(report.verdict == mesh::Verdict::Usable);
+}
+
+TEST_CASE("uncommitted changes never reach the file; duplicates are refused", "[atlas_io]") {
+  const std::string path = test::output_dir("atlas_uncommitted") + "/a.h5";
+  const sphere::Grid g(12, 24);
+  io::AtlasWriter::create(path, g);
+  const auto before = read_file(path);
+  {
+    io::AtlasWriter w(path);
+    w.add_shape(make_shape(g, 1));
+    CHECK(w.has_changes());
+    CHECK(w.shape_ids().size() == 1);
+  }  // destroyed without commit
+  CHECK(read_file(path) == before);
+  CHECK(io::AtlasReader(path).shape_ids().empty());
+  io::AtlasWriter w(path);
+  w.add_shape(make_shape(g, 1));
+  CHECK_THROWS_WITH(w.add_shape(make_shape(g, 1)), Catch::Contains("already present"));
+  io::ShapeRecord bad = make_shape(g, 3);
+  bad.grid_surface = Points(5, 3);
+  CHECK_THROWS_AS(w.add_shape(bad), InvalidArgument);
+  CHECK_THROWS_WITH(io::AtlasWriter::create(path, g), Catch::Contains("already exists"));
+}
+
+TEST_CASE("bad atlas files give one clear error naming the file and the problem", "[atlas_io]") {
+  const std::string dir = test::output_dir("atlas_bad");
+  const sphere::Grid g(12, 24);
+  const std::string good = dir + "/good.h5";
+  io::AtlasWriter::create(good, g);
+  {
+    io::AtlasWriter w(good);
+    w.add_shape(make_shape(g, 1));
+    w.commit();
+  }
+  auto copy = [&](const std::string& name) {
+    const std::string p = dir + "/" + name;
+    fs::copy_file(good, p, fs::copy_options::overwrite_existing);
+    return p;
+  };
+  SECTION("missing file") { CHECK_THROWS_WITH(io::AtlasReader(dir + "/none.h5"), Catch::Contains("no such atlas file")); }
+  SECTION("random bytes") {
+    std::mt19937 rng(3);
+    std::string bytes(5000, '\0');
+    for (auto& ch : bytes) ch = static_cast<char>(rng());
+    write_file_atomic(dir + "/random.h5", bytes);
+    CHECK_THROWS_WITH(io::AtlasReader(dir + "/random.h5"), Catch::Contains("random.h5") && Catch::Contains("not an HDF5 file"));
+  }
+  SECTION("truncated") {
+    const std::string bytes = read_file(good);
+    for (size_t cut : {size_t(100), bytes.size() / 3, bytes.size() / 2, bytes.size() - 100}) {
+      write_file_atomic(dir + "/trunc.h5", bytes.substr(0, cut));
+      INFO("cut at " << cut << " of " << bytes.size());
+      try {
+        io::AtlasReader r(dir + "/trunc.h5");
+        for (const auto& id : r.shape_ids()) r.shape(id);
+        FAIL("a truncated file was read without error");
+      } catch (const IoError& e) {
+        CHECK_THAT(e.what(), Catch::Contains("trunc.h5"));
+      }
+    }
+  }
+  SECTION("an HDF5 file that is not an atlas") {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    const std::string p = dir + "/other.h5";
+    H5Fclose(H5Fcreate(p.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+    CHECK_THROWS_WITH(io::AtlasReader(p), Catch::Contains("other.h5") && Catch::Contains("not a ShapeAtlas file"));
+  }
+  SECTION("wrong format version") {
+    const std::string p = copy("v9.h5");
+    corrupt_with_hdf5(p, [](hid_t f) {
+      const long long v = 9;
+      const hid_t a = H5Aopen(f, "format_version_major", H5P_DEFAULT);
+      H5Awrite(a, H5T_NATIVE_LLONG, &v);
+      H5Aclose(a);
+    });
+    CHECK_THROWS_WITH(io::AtlasReader(p), Catch::Contains("v9.h5") && Catch::Contains("version 9.0 is not supported"));
+    CHECK_THROWS_WITH(io::AtlasWriter(p), Catch::Contains("version 9.0"));
+  }
+  SECTION("missing dataset") {
+    const std::string p = copy("missing.h5");
+    corrupt_with_hdf5(p, [](hid_t f) { H5Ldelete(f, "shapes/s000001/mesh/V", H5P_DEFAULT); });
+    CHECK_THROWS_WITH(io::AtlasReader(p).shape("s000001"),
+                      Catch::Contains("missing.h5") && Catch::Contains("missing dataset /shapes/s000001/mesh/V"));
+  }
+  SECTION("wrong shape and wrong type") {
+    const std::string p = copy("shape.h5");
+    corrupt_with_hdf5(p, [](hid_t f) {
+      H5Ldelete(f, "shapes/s000001/mesh/F", H5P_DEFAULT);
+      hsize_t d[2] = {4, 4};
+      const hid_t sp = H5Screate_simple(2, d, nullptr);
+      const hid_t ds = H5Dcreate2(f, "shapes/s000001/mesh/F", H5T_STD_I32LE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      H5Dclose(ds);
+      H5Ldelete(f, "shapes/s000001/landmarks/points", H5P_DEFAULT);
+      const hid_t ds2 = H5Dcreate2(f, "shapes/s000001/landmarks/points", H5T_STD_I32LE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      H5Dclose(ds2);
+      H5Sclose(sp);
+    });
+    CHECK_THROWS_WITH(io::AtlasReader(p).shape("s000001"),
+                      Catch::Contains("/shapes/s000001/mesh/F has shape (4, 4)"));
+    corrupt_with_hdf5(p, [](hid_t f) {
+      H5Ldelete(f, "shapes/s000001/mesh/F", H5P_DEFAULT);
+      hsize_t d[2] = {4, 3};
+      const hid_t sp = H5Screate_simple(2, d, nullptr);
+      const hid_t ds = H5Dcreate2(f, "shapes/s000001/mesh/F", H5T_IEEE_F64LE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      H5Dclose(ds);
+      H5Sclose(sp);
+    });
+    CHECK_THROWS_WITH(io::AtlasReader(p).shape("s000001"), Catch::Contains("/shapes/s000001/mesh/F has the wrong type"));
+  }
+}
