@@ -31,12 +31,19 @@ atlas_add_module(landmarks SOURCES src/landmarks/landmark_set.cpp DEPS atlas::me
 
 atlas_add_module(sphere SOURCES src/sphere/grid.cpp src/sphere/grid_ops.cpp src/sphere/s2.cpp src/sphere/grid_io.cpp DEPS atlas::core)
 
-atlas_add_module(basis SOURCES src/basis/real_sh.cpp src/basis/tangent_basis.cpp DEPS atlas::sphere)
+atlas_add_module(basis SOURCES src/basis/real_sh.cpp src/basis/tangent_basis.cpp src/basis/tangent_transform.cpp
+  DEPS atlas::sphere)
 
-atlas_add_module(qmap SOURCES src/qmap/surface.cpp src/qmap/procrustes.cpp DEPS atlas::sphere)
+atlas_add_module(qmap SOURCES src/qmap/surface.cpp src/qmap/procrustes.cpp src/qmap/q_derivative.cpp DEPS atlas::sphere)
 
 atlas_add_module(synth SOURCES src/synth/shapes.cpp src/synth/icosphere.cpp
   DEPS atlas::mesh atlas::sphere atlas::basis)
+
+atlas_add_module(registration
+  SOURCES src/registration/landmark_layout.cpp src/registration/landmark_warp.cpp
+          src/registration/constrained_basis.cpp src/registration/surface_source.cpp
+          src/registration/register_pair.cpp
+  DEPS atlas::qmap atlas::basis atlas::sphere)
 
 atlas_add_module(atlas_io SOURCES src/atlas_io/atlas_file.cpp src/atlas_io/h5_util.cpp
   DEPS atlas::mesh atlas::sphere
@@ -45,4 +52,4 @@ atlas_add_module(atlas_io SOURCES src/atlas_io/atlas_file.cpp src/atlas_io/h5_ut
 add_library(atlas_atlas INTERFACE)
 add_library(atlas::atlas ALIAS atlas_atlas)
 target_link_libraries(atlas_atlas INTERFACE atlas::core atlas::mesh atlas::landmarks atlas::sphere atlas::basis
-                                            atlas::qmap atlas::synth atlas::atlas_io)
+                                            atlas::qmap atlas::synth atlas::registration atlas::atlas_io)

@@ -1,0 +1,39 @@
+#pragma once
+/// Fast analysis and synthesis in the tangent basis (basis/tangent_basis.h) on a grid, by
+/// separation of variables: a discrete Fourier sum in azimuth on every ring, then Legendre sums
+/// per order. Same quadrature and the same numbers as the dense TangentBasis (to round-off), at a
+/// cost of O(N L) instead of O(N L^2) and with no (3N x M) matrix in memory.
+///
+/// Fields are given by their frame components (theta, phi) at the nodes: for a tangent field u,
+/// u_theta = u . e_theta, u_phi = u . e_phi.
+#include "atlas/sphere/grid.h"
+
+namespace atlas::basis {
+
+class TangentTransform {
+ public:
+  /// Tables for degrees <= max_degree on `grid`. Memory O(n_theta L^2 + n_phi L).
+  /// @throws InvalidArgument unless 1 <= max_degree <= 100.
+  TangentTransform(const sphere::Grid& grid, int max_degree);
+
+  int max_degree() const { return L_; }
+  const sphere::Grid& grid() const { return grid_; }
+
+  /// c_k = <u, b_k> + integral of h div(b_k), for the 2 L (L+2) fields of degree <= L (field
+  /// numbering of tangent_basis.h). h may be null (then only <u, b_k>). With h = 1/2 r.q and
+  /// u = sum_d r_d grad q_d this is the registration gradient of algorithms.md (c).
+  /// Deterministic: rings are reduced in a fixed order whatever the thread count.
+  Eigen::VectorXd analyse(const Eigen::VectorXd& u_theta, const Eigen::VectorXd& u_phi, const Eigen::VectorXd* h,
+                          int L) const;
+
+  /// v = sum_k a_k b_k for the first a.size() = 2 L (L+2) fields; frame components per node.
+  void synthesise(const Eigen::VectorXd& a, int L, Eigen::VectorXd& v_theta, Eigen::VectorXd& v_phi) const;
+
+ private:
+  sphere::Grid grid_;
+  int L_;
+  Eigen::MatrixXd cos_, sin_;        // (L+1) x n_phi
+  Eigen::MatrixXd P_, dP_, Q_;       // n_theta x (L+1)(L+2)/2
+};
+
+}  // namespace atlas::basis

@@ -1,0 +1,48 @@
+#pragma once
+/// Standard landmark positions on S^2 for a collection (the points every shape's landmarks are
+/// moved to before registration), and the icosahedral rotations for landmark-free initialisation.
+#include <utility>
+#include <vector>
+
+#include "atlas/sphere/grid.h"
+
+namespace atlas::registration {
+
+/// The mirror of S^2 used for left/right symmetry: (x, y, z) -> (x, -y, z). It maps grid node
+/// (i, j) to (i, (n_phi - j) mod n_phi), so a mirror-symmetric layout stays on grid nodes.
+Vec3 mirror(const Vec3& s);
+
+struct LayoutOptions {
+  /// Landmarks keep at least this colatitude from either pole, degrees [30].
+  double min_pole_distance_deg = 30.0;
+  /// Snap to nodes of the grid coarsened by this factor in both directions [3], so the landmarks
+  /// stay nodes on the coarse levels of registration; 1 snaps to the grid itself. Used only when
+  /// the grid is divisible by it (n_theta % f == 0, (n_phi / f) even).
+  int coarse_factor = 3;
+};
+
+/// n well-spread positions (greedy farthest-point choice among eligible grid nodes), on grid
+/// nodes, away from the poles. When mirror_pairs are given the layout is mirror-symmetric:
+/// mirror(s_a) = s_b for every pair (a, b), and every unpaired landmark lies on the mirror plane.
+/// @return n x 3 unit vectors. @throws InvalidArgument for bad pairs or too many landmarks.
+Points standard_layout(const sphere::Grid& grid, int n, const std::vector<std::pair<int, int>>& mirror_pairs = {},
+                       const LayoutOptions& opts = {});
+
+/// A layout from example positions (for instance one shape's landmark positions on S^2):
+/// symmetrised for the pairs (unpaired ones projected onto the mirror plane), kept away from the
+/// poles and snapped to (coarse) grid nodes. @throws InvalidArgument if two landmarks snap to one node.
+Points layout_from_positions(const sphere::Grid& grid, const Points& positions,
+                             const std::vector<std::pair<int, int>>& mirror_pairs = {},
+                             const LayoutOptions& opts = {});
+
+/// Index of the grid node at each position (must be a node to 1e-9). @throws InvalidArgument.
+std::vector<int> node_indices(const sphere::Grid& grid, const Points& positions);
+
+/// The 60 rotations of the icosahedral group (identity first).
+std::vector<Rotation> icosahedral_rotations();
+
+/// The grid coarsened by `factor` when the nodes nest (n_theta % factor == 0 with factor odd,
+/// (n_phi / factor) even), else the grid itself.
+sphere::Grid coarse_grid(const sphere::Grid& grid, int factor);
+
+}  // namespace atlas::registration

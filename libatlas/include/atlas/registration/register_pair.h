@@ -1,0 +1,115 @@
+#pragma once
+/// Registration of two surfaces over SO(3) x Gamma_0 (Kurtek et al. 2013, sec. 3.1-3.2):
+/// minimise E(O, gamma) = || q1 - O (q2, gamma) ||^2 where (q2, gamma) is the q-map of f2 o gamma,
+/// alternating Procrustes rotations and gradient steps on gamma in a basis of tangent fields
+/// that vanish at the landmarks, coarse to fine in harmonic degree and grid.
+///
+/// gamma is kept as a grid -> S^2 map G (G(s_ij) = gamma(s_ij)); every evaluation resamples the
+/// original source f2 at G. A step is G <- G o exp(eps v): exponential map of the descent field v
+/// (the L2 gradient of E, projected on the constrained basis; see GradientForm),
+/// composition by interpolation of G, Armijo backtracking, a displacement cap
+/// eps max|v| <= kappa pi / (2 L), and rejection of maps whose cell area ratio falls below
+/// min_jacobian. Landmark nodes are held exactly (v = 0 there and G is set back exactly).
+/// Deterministic: the same inputs give bitwise the same result whatever the thread count.
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "atlas/registration/surface_source.h"
+#include "atlas/sphere/grid.h"
+
+namespace atlas::registration {
+
+/// How the descent direction is computed (see register_pair.cpp): the exact discrete
+/// derivative of E (default), or the continuum formula g - grad h of algorithms.md (c).
+enum class GradientForm { Discrete, Continuum };
+
+/// What the optional per-step callback sees (after every accepted gamma step).
+struct RegistrationStep {
+  int level = 0, iteration = 0, degree = 0;
+  double energy = 0, min_jacobian = 0;
+  const sphere::Grid* grid = nullptr;  ///< the level's grid
+  const Points* gamma = nullptr;       ///< the map on that grid
+};
+
+struct RegistrationOptions {
+  std::vector<int> degrees = {3, 6, 10};         ///< harmonic degree per level (coarse to fine)
+  std::vector<int> max_iterations = {60, 60, 80};  ///< gamma steps per level
+  /// Levels before the last run on the grid coarsened by this odd factor (nested nodes), when the
+  /// grid allows it [3]; 1 = every level on the full grid.
+  int coarse_factor = 3;
+  double rel_tol = 1e-5;      ///< a level stops when 3 steps in a row decrease E by less than this, relatively
+  double kappa = 0.5;         ///< displacement cap factor
+  double armijo = 1e-4;       ///< sufficient-decrease constant
+  double min_jacobian = 0.05;  ///< smallest accepted cell area ratio of the map
+  int rotation_every = 5;     ///< Procrustes update every this many gamma steps
+  bool optimise_rotation = true;
+  bool rotation_search = true;  ///< without landmarks: start from the best of the 60 icosahedral rotations
+  GradientForm gradient = GradientForm::Discrete;
+  /// Called after every accepted step from serial code; returning false stops the registration
+  /// (status Cancelled). Empty = no callback.
+  std::function<bool(const RegistrationStep&)> on_step;
+};
+
+enum class RegistrationStatus { Converged, MaxIterations, Cancelled };
+const char* to_string(RegistrationStatus s);
+
+struct LevelReport {
+  int degree = 0, n_theta = 0, n_phi = 0, iterations = 0, fields = 0;
+  double energy_start = 0, energy_end = 0, seconds = 0;
+};
+
+struct RegistrationResult {
+  Points gamma;                 ///< #N x 3: gamma(grid node), unit vectors
+  Rotation rotation = Rotation::Identity();  ///< O
+  Points registered;            ///< #N x 3: O (f2 o gamma), the registered f2
+  Eigen::VectorXd energy;       ///< E after every accepted step or rotation update, on each level's grid
+                                ///< (non-increasing within a level)
+  double initial_energy = 0;    ///< E on the full grid at the start (initial gamma, rotation search, Procrustes)
+  double final_energy = 0;      ///< E at the end, on the full grid
+  int iterations = 0;           ///< accepted gamma steps, all levels
+  int rotation_search_index = -1;  ///< icosahedral rotation chosen (-1: no search)
+  double min_jacobian = 1;      ///< smallest cell area ratio of the final gamma
+  RegistrationStatus status = RegistrationStatus::MaxIterations;
+  std::vector<LevelReport> levels;
+  double seconds = 0;
+};
+
+/// Register f2 onto f1.
+/// @param grid       the grid of f1 and of the result
+/// @param f1         #N x 3 target surface (normalised: centroid 0, unit area)
+/// @param f2         source of the surface to re-parameterise (normalised)
+/// @param landmarks  n x 3 standard landmark positions, each a grid node (and a node of the coarse
+///                   grid when coarse levels are used); f1 and f2 o initial_gamma must carry their
+///                   landmarks there. Empty: the unconstrained group.
+/// @param initial_gamma  #N x 3 initial map (e.g. warp_grid_map), empty = identity
+/// @throws InvalidArgument on size mismatch, non-unit or off-node landmarks, bad options;
+///         NumericalError on non-finite input or degenerate landmark constraints.
+/// Cost: O(iterations x N L) with the separable transform.
+RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1, const SurfaceSource& f2,
+                                     const Points& landmarks = Points(), const Points& initial_gamma = Points(),
+                                     const RegistrationOptions& opts = {});
+
+/// The registration energy on one grid, exposed for tests and diagnostics.
+class RegistrationEnergy {
+ public:
+  RegistrationEnergy(const sphere::Grid& grid, const Points& f1, const SurfaceSource& f2, int max_degree);
+  /// E(O, G) = || q1 - O q(f2 o G) ||^2.
+  double energy(const Points& G, const Rotation& O) const;
+  /// c_i = <r, phi_*(b_i)>, r = q1 - O q(f2 o G), for the fields of degree <= L: the derivative of
+  /// E along G o exp(eps b_i) at eps = 0 is -2 c_i (up to discretisation).
+  Eigen::VectorXd gradient(const Points& G, const Rotation& O, int L,
+                           GradientForm form = GradientForm::Discrete) const;
+
+  struct Impl;
+  ~RegistrationEnergy();
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+/// G o exp(eps v): compose the map G (#N x 3) with the exponential map of the tangent field v.
+Points compose_exp(const sphere::Grid& grid, const Points& G, const Points& v, double eps);
+
+}  // namespace atlas::registration

@@ -1,0 +1,455 @@
+#include "atlas/registration/register_pair.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <string>
+
+#include "atlas/basis/tangent_basis.h"
+#include "atlas/basis/tangent_transform.h"
+#include "atlas/core/error.h"
+#include "atlas/qmap/procrustes.h"
+#include "atlas/qmap/q_derivative.h"
+#include "atlas/qmap/surface.h"
+#include "atlas/registration/constrained_basis.h"
+#include "atlas/registration/landmark_layout.h"
+#include "atlas/registration/landmark_warp.h"
+#include "atlas/sphere/grid_ops.h"
+#include "atlas/sphere/s2.h"
+
+namespace atlas::registration {
+
+const char* to_string(RegistrationStatus s) {
+  switch (s) {
+    case RegistrationStatus::Converged: return "converged";
+    case RegistrationStatus::Cancelled: return "cancelled";
+    default: return "max_iterations";
+  }
+}
+
+Points compose_exp(const sphere::Grid& grid, const Points& G, const Points& v, double eps) {
+  Points moved(grid.size(), 3);
+#pragma omp parallel for schedule(static)
+  for (int k = 0; k < grid.size(); ++k) {
+    const Vec3 s = grid.points().row(k);
+    moved.row(k) = sphere::exp_map(s, eps * v.row(k).transpose()).transpose();
+  }
+  Points out = sphere::interpolate(grid, G, moved);
+  for (int k = 0; k < grid.size(); ++k) out.row(k).normalize();
+  return out;
+}
+
+namespace {
+
+// One level: a grid, its q1, the transform and the constrained projector.
+struct Level {
+  sphere::Grid grid;
+  Points q1;
+  std::unique_ptr<basis::TangentTransform> T;
+  Eigen::MatrixXd projector;  // empty = unconstrained
+  std::vector<int> lm_nodes;
+  int degree = 0;
+};
+
+struct Eval {
+  Points f;   // f2 o G
+  Points q;   // q(f2 o G), unrotated
+  double E = 0;
+};
+
+Eval evaluate(const Level& lv, const SurfaceSource& src, const Points& G, const Rotation& O) {
+  Eval e;
+  e.f = src.evaluate(G);
+  e.q = qmap::q_map(lv.grid, e.f);
+  const Points d = lv.q1 - qmap::rotate(O, e.q);
+  e.E = sphere::inner(lv.grid, d, d);
+  return e;
+}
+
+// Gradient coefficients c (full basis of degree L) at the current evaluation: c_i is minus half
+// the derivative of E along G o exp(eps b_i).
+//  Discrete:   c_i = <dQ^*[O^T r], Df~[b_i]>, the exact discrete linearisation of Q composed with
+//              the central-difference Jacobian of f~ = f2 o G (consistent with the discrete E).
+//  Continuum:  c_i = <g, b_i> + int h div b_i, g = sum_d r_d grad q~_d, h = r.q~ / 2
+//              (algorithms.md (c)); equal in the limit, but on under-resolved thin parts it
+//              differs from the discrete derivative by tens of percent.
+Eigen::VectorXd gradient_coeffs(const Level& lv, const Eval& e, const Rotation& O, GradientForm form) {
+  const sphere::Grid& g = lv.grid;
+  const Points qr = qmap::rotate(O, e.q);
+  const Points r = lv.q1 - qr;
+  Eigen::VectorXd ut(g.size()), up(g.size());
+  if (form == GradientForm::Discrete) {
+    const Points adj = qmap::dq_adjoint(g, e.f, qmap::rotate(O.transpose(), r));
+    const Points ft = sphere::diff_theta(g, e.f), fp = sphere::diff_phi(g, e.f);
+    for (int i = 0; i < g.n_theta(); ++i) {
+      const double inv_s = 1.0 / g.sin_theta()[i];
+      for (int j = 0; j < g.n_phi(); ++j) {
+        const int k = g.index(i, j);
+        ut[k] = adj.row(k).dot(ft.row(k));
+        up[k] = adj.row(k).dot(fp.row(k)) * inv_s;
+      }
+    }
+    return lv.T->analyse(ut, up, nullptr, lv.degree);
+  }
+  const Points qt = sphere::diff_theta(g, qr), qp = sphere::diff_phi(g, qr);
+  Eigen::VectorXd h(g.size());
+  for (int i = 0; i < g.n_theta(); ++i) {
+    const double inv_s = 1.0 / g.sin_theta()[i];
+    for (int j = 0; j < g.n_phi(); ++j) {
+      const int k = g.index(i, j);
+      ut[k] = qt.row(k).dot(r.row(k));
+      up[k] = qp.row(k).dot(r.row(k)) * inv_s;
+      h[k] = 0.5 * r.row(k).dot(qr.row(k));
+    }
+  }
+  return lv.T->analyse(ut, up, &h, lv.degree);
+}
+
+Points synthesise(const Level& lv, const Eigen::VectorXd& a) {
+  Eigen::VectorXd vt, vp;
+  lv.T->synthesise(a, lv.degree, vt, vp);
+  const sphere::Grid& g = lv.grid;
+  Points v(g.size(), 3);
+  for (int k = 0; k < g.size(); ++k) v.row(k) = vt[k] * g.e_theta().row(k) + vp[k] * g.e_phi().row(k);
+  for (int k : lv.lm_nodes) v.row(k).setZero();
+  return v;
+}
+
+Points subsample(const sphere::Grid& fine, const sphere::Grid& coarse, const Points& f) {
+  if (fine == coarse) return f;
+  const int fac = fine.n_theta() / coarse.n_theta();
+  Points out(coarse.size(), 3);
+  for (int i = 0; i < coarse.n_theta(); ++i)
+    for (int j = 0; j < coarse.n_phi(); ++j)
+      out.row(coarse.index(i, j)) = f.row(fine.index(fac * i + fac / 2, fac * j));
+  return out;
+}
+
+// Map G from one grid to another by piecewise-linear interpolation over the triangles of
+// sphere::grid_triangulation(from) (pole fans included), in (theta, phi) parameter space. On
+// every triangle that min_jacobian() certified as positively oriented the interpolated map stays
+// orientation-preserving, which bilinear interpolation does not guarantee.
+Points resample_map(const sphere::Grid& from, const Points& G, const sphere::Grid& to) {
+  if (from == to) return G;
+  const int nt = from.n_theta(), np = from.n_phi();
+  const Vec3 north = G.topRows(np).colwise().sum().normalized();
+  const Vec3 south = G.bottomRows(np).colwise().sum().normalized();
+  Points out(to.size(), 3);
+#pragma omp parallel for schedule(static)
+  for (int k = 0; k < to.size(); ++k) {
+    double theta, phi;
+    sphere::to_spherical(to.points().row(k).transpose(), theta, phi);
+    const double u = phi / from.dphi();
+    int j0 = static_cast<int>(std::floor(u));
+    const double b = std::clamp(u - j0, 0.0, 1.0);
+    j0 = ((j0 % np) + np) % np;
+    const int j1 = (j0 + 1) % np;
+    const double t = theta / from.dtheta() - 0.5;
+    Vec3 x;
+    if (t < 0) {  // north fan: pole, (0, j0), (0, j1)
+      const double r = theta / from.theta(0);
+      x = (1 - r) * north + r * ((1 - b) * Vec3(G.row(from.index(0, j0))) + b * Vec3(G.row(from.index(0, j1))));
+    } else if (t >= nt - 1) {  // south fan
+      const double r = (std::numbers::pi - theta) / (std::numbers::pi - from.theta(nt - 1));
+      x = (1 - r) * south +
+          r * ((1 - b) * Vec3(G.row(from.index(nt - 1, j0))) + b * Vec3(G.row(from.index(nt - 1, j1))));
+    } else {
+      const int i0 = std::min(static_cast<int>(std::floor(t)), nt - 2);
+      const double a = std::clamp(t - i0, 0.0, 1.0);
+      const Vec3 A = G.row(from.index(i0, j0)), B = G.row(from.index(i0, j1));
+      const Vec3 C = G.row(from.index(i0 + 1, j0)), D = G.row(from.index(i0 + 1, j1));
+      // triangles (A, C, D) when a >= b, else (A, D, B): split along the diagonal A-D
+      x = a >= b ? Vec3((1 - a) * A + (a - b) * C + b * D) : Vec3((1 - b) * A + (b - a) * B + a * D);
+    }
+    out.row(k) = x.normalized().transpose();
+  }
+  return out;
+}
+
+}  // namespace
+
+struct RegistrationEnergy::Impl {
+  Level lv;
+  const SurfaceSource* src;
+};
+
+RegistrationEnergy::RegistrationEnergy(const sphere::Grid& grid, const Points& f1, const SurfaceSource& f2, int L)
+    : impl_(std::make_unique<Impl>()) {
+  ATLAS_REQUIRE(f1.rows() == grid.size(), "RegistrationEnergy: f1 does not match the grid");
+  impl_->lv.grid = grid;
+  impl_->lv.q1 = qmap::q_map(grid, f1);
+  impl_->lv.T = std::make_unique<basis::TangentTransform>(grid, L);
+  impl_->lv.degree = L;
+  impl_->src = &f2;
+}
+RegistrationEnergy::~RegistrationEnergy() = default;
+
+double RegistrationEnergy::energy(const Points& G, const Rotation& O) const {
+  return evaluate(impl_->lv, *impl_->src, G, O).E;
+}
+
+Eigen::VectorXd RegistrationEnergy::gradient(const Points& G, const Rotation& O, int L, GradientForm form) const {
+  Level& lv = impl_->lv;
+  ATLAS_REQUIRE(L >= 1 && L <= lv.T->max_degree(), "RegistrationEnergy::gradient: degree out of range");
+  const int keep = lv.degree;
+  lv.degree = L;
+  const Eigen::VectorXd c = gradient_coeffs(lv, evaluate(lv, *impl_->src, G, O), O, form);
+  lv.degree = keep;
+  return c;
+}
+
+RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1, const SurfaceSource& f2,
+                                     const Points& landmarks, const Points& initial_gamma,
+                                     const RegistrationOptions& o) {
+  using clock = std::chrono::steady_clock;
+  const auto t_start = clock::now();
+  ATLAS_REQUIRE(f1.rows() == grid.size(), "register_surfaces: f1 has " + std::to_string(f1.rows()) +
+                                              " rows, the grid has " + std::to_string(grid.size()) + " nodes");
+  if (!f1.allFinite()) throw NumericalError("register_surfaces: f1 has non-finite values");
+  ATLAS_REQUIRE(initial_gamma.rows() == 0 || initial_gamma.rows() == grid.size(),
+                "register_surfaces: initial gamma does not match the grid");
+  ATLAS_REQUIRE(!o.degrees.empty() && o.degrees.size() == o.max_iterations.size(),
+                "register_surfaces: degrees and max_iterations must have the same, non-zero length");
+  for (int L : o.degrees) ATLAS_REQUIRE(L >= 1 && L <= 40, "register_surfaces: degrees must be in [1, 40]");
+  for (Eigen::Index k = 0; k < landmarks.rows(); ++k)
+    ATLAS_REQUIRE(std::abs(landmarks.row(k).norm() - 1) < 1e-9, "register_surfaces: landmark positions must be unit vectors");
+
+  RegistrationResult res;
+  const bool constrained = landmarks.rows() > 0;
+  const sphere::Grid coarse = coarse_grid(grid, o.coarse_factor);
+  // landmarks must be nodes of every grid used
+  const bool use_coarse = !(coarse == grid) && [&] {
+    if (!constrained) return true;
+    try {
+      node_indices(coarse, landmarks);
+      return true;
+    } catch (const InvalidArgument&) {
+      return false;
+    }
+  }();
+  const std::vector<int> fine_lm = constrained ? node_indices(grid, landmarks) : std::vector<int>();
+
+  Points G = initial_gamma.rows() ? initial_gamma : grid.points();
+  Rotation O = Rotation::Identity();
+  sphere::Grid cur_grid = grid;
+  // start on the first level's grid
+  const sphere::Grid first_grid = (use_coarse && o.degrees.size() > 1) ? coarse : grid;
+  G = resample_map(grid, G, first_grid);
+  cur_grid = first_grid;
+
+  std::vector<double> trace;
+  int total_steps = 0;
+  bool cancelled = false;
+  bool converged_last = false;
+  for (size_t li = 0; li < o.degrees.size(); ++li) {
+    const auto t_level = clock::now();
+    const bool last = li + 1 == o.degrees.size();
+    Level lv;
+    lv.grid = (last || !use_coarse) ? grid : coarse;
+    lv.degree = o.degrees[li];
+    lv.q1 = qmap::q_map(lv.grid, subsample(grid, lv.grid, f1));
+    lv.T = std::make_unique<basis::TangentTransform>(lv.grid, lv.degree);
+    if (constrained) {
+      lv.projector = constrained_basis(lv.degree, landmarks).projector;
+      lv.lm_nodes = node_indices(lv.grid, landmarks);
+    }
+    if (!(cur_grid == lv.grid)) {
+      G = resample_map(cur_grid, G, lv.grid);
+      cur_grid = lv.grid;
+    }
+    for (size_t k = 0; k < lv.lm_nodes.size(); ++k) G.row(lv.lm_nodes[k]) = landmarks.row(k);
+
+    // initial rotation (and, without landmarks, the icosahedral search) on the first level
+    Eval e = evaluate(lv, f2, G, O);
+    if (li == 0) {
+      if (!constrained && o.rotation_search) {
+        double best = std::numeric_limits<double>::infinity();
+        Points bestG = G;
+        Rotation bestO = O;
+        const auto rots = icosahedral_rotations();
+        for (size_t r = 0; r < rots.size(); ++r) {
+          Points Gr = qmap::rotate(rots[r], G);
+          Eval er = evaluate(lv, f2, Gr, Rotation::Identity());
+          const Rotation Or = o.optimise_rotation ? qmap::optimal_rotation(lv.grid, lv.q1, er.q) : Rotation::Identity();
+          const Points d = lv.q1 - qmap::rotate(Or, er.q);
+          const double E = sphere::inner(lv.grid, d, d);
+          if (E < best) {
+            best = E;
+            bestG = Gr;
+            bestO = Or;
+            res.rotation_search_index = static_cast<int>(r);
+          }
+        }
+        G = bestG;
+        O = bestO;
+      } else if (o.optimise_rotation) {
+        O = qmap::optimal_rotation(lv.grid, lv.q1, e.q);
+      }
+      e = evaluate(lv, f2, G, O);
+      trace.push_back(e.E);
+      // the starting energy on the full grid, comparable with final_energy
+      if (lv.grid == grid) {
+        res.initial_energy = e.E;
+      } else {
+        const Points d0 = qmap::q_map(grid, f1) - qmap::rotate(O, qmap::q_map(grid, f2.evaluate(resample_map(lv.grid, G, grid))));
+        res.initial_energy = sphere::inner(grid, d0, d0);
+      }
+    }
+    LevelReport rep;
+    rep.degree = lv.degree;
+    rep.n_theta = lv.grid.n_theta();
+    rep.n_phi = lv.grid.n_phi();
+    rep.fields = constrained ? static_cast<int>(constrained_basis(lv.degree, landmarks).null_space.cols())
+                             : basis::tangent_basis_size(lv.degree);
+    rep.energy_start = e.E;
+    const double cap = o.kappa * std::numbers::pi / (2.0 * lv.degree);
+    // L-BFGS in the coefficients of the right-composed increment exp(sum x_i b_i): gradient of E
+    // in those coordinates is -2 c (projected on the constrained fields); curvature pairs
+    // (s, y) are kept across steps (the increments are re-based at the current map).
+    struct Pair {
+      Eigen::VectorXd s, y;
+      double rho;
+    };
+    std::vector<Pair> mem;
+    auto project = [&](const Eigen::VectorXd& x) { return constrained ? Eigen::VectorXd(lv.projector * x) : x; };
+    Eigen::VectorXd grad = project(-2.0 * gradient_coeffs(lv, e, O, o.gradient));
+    int small_steps = 0;
+    bool converged = false;
+    double last_min_jacobian = min_jacobian(lv.grid, G);
+    for (int it = 0; it < o.max_iterations[li]; ++it) {
+      if (o.optimise_rotation && it > 0 && it % o.rotation_every == 0) {
+        const Rotation On = qmap::optimal_rotation(lv.grid, lv.q1, e.q);
+        const Points d = lv.q1 - qmap::rotate(On, e.q);
+        const double En = sphere::inner(lv.grid, d, d);
+        if (En < e.E) {
+          O = On;
+          e.E = En;
+          trace.push_back(En);
+          grad = project(-2.0 * gradient_coeffs(lv, e, O, o.gradient));
+        }
+      }
+      // two-loop recursion: p = -H grad
+      Eigen::VectorXd q = grad;
+      std::vector<double> alpha(mem.size());
+      for (int m = static_cast<int>(mem.size()) - 1; m >= 0; --m) {
+        alpha[m] = mem[m].rho * mem[m].s.dot(q);
+        q -= alpha[m] * mem[m].y;
+      }
+      if (!mem.empty()) q *= mem.back().s.dot(mem.back().y) / mem.back().y.squaredNorm();
+      for (size_t m = 0; m < mem.size(); ++m) {
+        const double beta = mem[m].rho * mem[m].y.dot(q);
+        q += (alpha[m] - beta) * mem[m].s;
+      }
+      Eigen::VectorXd p = project(-q);
+      double slope = grad.dot(p);
+      if (!(slope < 0)) {  // not a descent direction: fall back to steepest descent
+        mem.clear();
+        p = -grad;
+        slope = grad.dot(p);
+      }
+      if (!(slope < 0)) {
+        converged = true;
+        break;
+      }
+      const Points v = synthesise(lv, p);
+      const double vmax = v.rowwise().norm().maxCoeff();
+      if (vmax < 1e-14) {
+        converged = true;
+        break;
+      }
+      double eps = std::min(mem.empty() ? cap / vmax : 1.0, cap / vmax);
+      bool accepted = false;
+      Eigen::VectorXd grad_new;
+      for (int bt = 0; bt < 14; ++bt, eps *= 0.5) {
+        Points Gn = compose_exp(lv.grid, G, v, eps);
+        for (size_t k = 0; k < lv.lm_nodes.size(); ++k) Gn.row(lv.lm_nodes[k]) = G.row(lv.lm_nodes[k]);
+        const double mj = min_jacobian(lv.grid, Gn);
+        if (mj <= o.min_jacobian) continue;
+        Eval en = evaluate(lv, f2, Gn, O);
+        if (en.E <= e.E + o.armijo * eps * slope) {
+          last_min_jacobian = mj;
+          const double rel = (e.E - en.E) / std::max(e.E, 1e-300);
+          G = std::move(Gn);
+          e = std::move(en);
+          accepted = true;
+          small_steps = rel < o.rel_tol ? small_steps + 1 : 0;
+          break;
+        }
+      }
+      if (!accepted) {
+        if (!mem.empty()) {  // retry once along steepest descent
+          mem.clear();
+          continue;
+        }
+        converged = true;  // no descent possible at this level's resolution
+        break;
+      }
+      grad_new = project(-2.0 * gradient_coeffs(lv, e, O, o.gradient));
+      Pair pr{eps * p, grad_new - grad, 0.0};
+      const double sy = pr.s.dot(pr.y);
+      if (sy > 1e-12 * pr.s.norm() * pr.y.norm()) {
+        pr.rho = 1.0 / sy;
+        mem.push_back(std::move(pr));
+        if (mem.size() > 8) mem.erase(mem.begin());
+      }
+      grad = std::move(grad_new);
+      trace.push_back(e.E);
+      ++rep.iterations;
+      ++total_steps;
+      if (o.on_step) {
+        RegistrationStep st;
+        st.level = static_cast<int>(li);
+        st.iteration = it;
+        st.degree = lv.degree;
+        st.energy = e.E;
+        st.min_jacobian = last_min_jacobian;
+        st.grid = &lv.grid;
+        st.gamma = &G;
+        if (!o.on_step(st)) {
+          cancelled = true;
+          break;
+        }
+      }
+      if (small_steps >= 3) {
+        converged = true;
+        break;
+      }
+    }
+    if (o.optimise_rotation) {
+      const Rotation On = qmap::optimal_rotation(lv.grid, lv.q1, e.q);
+      const Points d = lv.q1 - qmap::rotate(On, e.q);
+      const double En = sphere::inner(lv.grid, d, d);
+      if (En <= e.E) {
+        O = On;
+        e.E = En;
+        trace.push_back(En);
+      }
+    }
+    rep.energy_end = e.E;
+    rep.seconds = std::chrono::duration<double>(clock::now() - t_level).count();
+    res.levels.push_back(rep);
+    converged_last = converged;
+    if (cancelled) break;
+  }
+  // result on the full grid
+  G = resample_map(cur_grid, G, grid);
+  for (size_t k = 0; k < fine_lm.size(); ++k) G.row(fine_lm[k]) = landmarks.row(k);
+  const Points f2g = f2.evaluate(G);
+  res.gamma = G;
+  res.rotation = O;
+  res.registered = qmap::rotate(O, f2g);
+  const Points d = qmap::q_map(grid, f1) - qmap::q_map(grid, res.registered);
+  res.final_energy = sphere::inner(grid, d, d);
+  res.energy = Eigen::Map<const Eigen::VectorXd>(trace.data(), static_cast<Eigen::Index>(trace.size()));
+  res.iterations = total_steps;
+  res.min_jacobian = min_jacobian(grid, G);
+  res.status = cancelled        ? RegistrationStatus::Cancelled
+               : converged_last ? RegistrationStatus::Converged
+                                : RegistrationStatus::MaxIterations;
+  res.seconds = std::chrono::duration<double>(clock::now() - t_start).count();
+  return res;
+}
+
+}  // namespace atlas::registration
