@@ -30,6 +30,7 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(AtlasDeps)
 include(AtlasWarnings)
 
+get_filename_component(ATLAS_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
 add_subdirectory(libatlas)
 if(ATLAS_BUILD_APPS)
   add_subdirectory(apps)

@@ -10,19 +10,30 @@ namespace atlas::qmap {
 namespace {
 constexpr double kMinArea = 1e-12;
 
-// Transposes of the central differences of sphere/grid_ops.h (plain, unweighted sums).
+// Transposes of the central differences of sphere/grid_ops.h (plain, unweighted sums), written
+// as gathers so that every output node is computed independently (parallel, deterministic).
+// D_theta f (i, j) = (f(dn) - f(up)) s with up/dn the ghost-aware neighbours; hence
+// (D_theta^T A)(n) = s (sum of A over nodes whose dn is n - sum over nodes whose up is n).
 Points diff_theta_t(const sphere::Grid& g, const Points& A) {
   const int nt = g.n_theta(), np = g.n_phi(), half = np / 2;
   const double s = 1.0 / (2.0 * g.dtheta());
-  Points out = Points::Zero(g.size(), 3);
-  // serial scatter keeps the summation order fixed (deterministic)
+  Points out(g.size(), 3);
+#pragma omp parallel for schedule(static)
   for (int i = 0; i < nt; ++i)
     for (int j = 0; j < np; ++j) {
-      const int up = i > 0 ? g.index(i - 1, j) : g.index(0, (j + half) % np);
-      const int dn = i < nt - 1 ? g.index(i + 1, j) : g.index(nt - 1, (j + half) % np);
-      const auto a = A.row(g.index(i, j)) * s;
-      out.row(dn) += a;
-      out.row(up) -= a;
+      const int jo = (j + half) % np;  // the column across the pole
+      double acc[3] = {0, 0, 0};
+      auto add = [&](int k, double sign) {
+        for (int c = 0; c < 3; ++c) acc[c] += sign * A(k, c);
+      };
+      // nodes whose dn is (i, j)
+      if (i > 0) add(g.index(i - 1, j), 1.0);
+      if (i == nt - 1) add(g.index(nt - 1, jo), 1.0);
+      // nodes whose up is (i, j)
+      if (i < nt - 1) add(g.index(i + 1, j), -1.0);
+      if (i == 0) add(g.index(0, jo), -1.0);
+      const int k = g.index(i, j);
+      for (int c = 0; c < 3; ++c) out(k, c) = acc[c] * s;
     }
   return out;
 }
@@ -32,9 +43,12 @@ Points diff_phi_t(const sphere::Grid& g, const Points& B) {
   const double s = 1.0 / (2.0 * g.dphi());
   Points out(g.size(), 3);
   // (D^T B)_j = (B_{j-1} - B_{j+1}) s, periodic
+#pragma omp parallel for schedule(static)
   for (int i = 0; i < nt; ++i)
-    for (int j = 0; j < np; ++j)
-      out.row(g.index(i, j)) = (B.row(g.index(i, (j + np - 1) % np)) - B.row(g.index(i, (j + 1) % np))) * s;
+    for (int j = 0; j < np; ++j) {
+      const int k = g.index(i, j), km = g.index(i, (j + np - 1) % np), kp = g.index(i, (j + 1) % np);
+      for (int c = 0; c < 3; ++c) out(k, c) = (B(km, c) - B(kp, c)) * s;
+    }
   return out;
 }
 }  // namespace
@@ -44,6 +58,7 @@ Points dq(const sphere::Grid& g, const Points& f, const Points& df) {
   const Points ft = sphere::diff_theta(g, f), fp = sphere::diff_phi(g, f);
   const Points dft = sphere::diff_theta(g, df), dfp = sphere::diff_phi(g, df);
   Points out(g.size(), 3);
+#pragma omp parallel for schedule(static)
   for (int k = 0; k < g.size(); ++k) {
     const double inv_s = 1.0 / g.sin_theta()[k / g.n_phi()];
     const Vec3 a = Vec3(ft.row(k)).cross(Vec3(fp.row(k))) * inv_s;
@@ -59,6 +74,7 @@ Points dq_adjoint(const sphere::Grid& g, const Points& f, const Points& u) {
   ATLAS_REQUIRE(f.rows() == g.size() && u.rows() == g.size(), "dq_adjoint: fields do not match the grid");
   const Points ft = sphere::diff_theta(g, f), fp = sphere::diff_phi(g, f);
   Points direct(g.size(), 3), A(g.size(), 3), B(g.size(), 3);
+#pragma omp parallel for schedule(static)
   for (int k = 0; k < g.size(); ++k) {
     const double w = g.weights()[k];
     const double inv_s = 1.0 / g.sin_theta()[k / g.n_phi()];
@@ -71,8 +87,13 @@ Points dq_adjoint(const sphere::Grid& g, const Points& f, const Points& u) {
     A.row(k) = w * Vec3(fp.row(k)).cross(beta);  // beta . (dft x fp) = dft . (fp x beta)
     B.row(k) = w * beta.cross(Vec3(ft.row(k)));   // beta . (ft x dfp) = dfp . (beta x ft)
   }
-  Points out = direct + diff_theta_t(g, A) + diff_phi_t(g, B);
-  for (int k = 0; k < g.size(); ++k) out.row(k) /= g.weights()[k];
+  const Points dt = diff_theta_t(g, A), dp = diff_phi_t(g, B);
+  Points out(g.size(), 3);
+#pragma omp parallel for schedule(static)
+  for (int k = 0; k < g.size(); ++k) {
+    const double inv_w = 1.0 / g.weights()[k];
+    for (int c = 0; c < 3; ++c) out(k, c) = (direct(k, c) + dt(k, c) + dp(k, c)) * inv_w;
+  }
   return out;
 }
 

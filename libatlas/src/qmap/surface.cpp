@@ -11,6 +11,7 @@ namespace atlas::qmap {
 Points area_normal(const sphere::Grid& g, const Points& f) {
   const Points ft = sphere::diff_theta(g, f), fp = sphere::diff_phi(g, f);
   Points a(g.size(), 3);
+#pragma omp parallel for schedule(static)
   for (int i = 0; i < g.n_theta(); ++i) {
     const double inv_s = 1.0 / g.sin_theta()[i];
     for (int j = 0; j < g.n_phi(); ++j) {
@@ -49,6 +50,7 @@ Points normalise(const sphere::Grid& g, const Points& f, Normalisation* info) {
 Points q_map(const sphere::Grid& g, const Points& f) {
   const Eigen::VectorXd af = area_factor(g, f);
   Points q(f.rows(), 3);
+#pragma omp parallel for schedule(static)
   for (Eigen::Index k = 0; k < f.rows(); ++k) q.row(k) = std::sqrt(af[k]) * f.row(k);
   return q;
 }

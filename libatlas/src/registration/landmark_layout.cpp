@@ -121,9 +121,12 @@ Points layout_from_positions(const sphere::Grid& grid, const Points& pos, const 
     if (upper) j = std::clamp(j, 1, c.n_phi() / 2 - 1);
     return Vec3(c.points().row(c.index(i, j)));
   };
+  const bool symmetric = !pairs.empty();
   for (int k = 0; k < n; ++k) {
     const Vec3 p = pos.row(k).normalized();
-    if (partner[k] < 0) {
+    if (!symmetric) {
+      out.row(k) = snap(p, false, false);
+    } else if (partner[k] < 0) {
       out.row(k) = snap(p, true, false);
     } else if (partner[k] > k) {
       Vec3 a = p, b = mirror(Vec3(pos.row(partner[k]).normalized()));

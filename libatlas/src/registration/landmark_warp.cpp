@@ -58,21 +58,33 @@ Points landmark_warp(const Points& points, const Points& from, const Points& to,
 
 double min_jacobian(const sphere::Grid& g, const Points& G) {
   ATLAS_REQUIRE(G.rows() == g.size(), "min_jacobian: map does not match the grid");
-  const Faces F = sphere::grid_triangulation(g);
-  Points S(g.size() + 2, 3), M(g.size() + 2, 3);
-  S.topRows(g.size()) = g.points();
-  S.row(g.size()) = Vec3(0, 0, 1);
-  S.row(g.size() + 1) = Vec3(0, 0, -1);
-  M.topRows(g.size()) = G;
-  M.row(g.size()) = G.topRows(g.n_phi()).colwise().sum().normalized();
-  M.row(g.size() + 1) = G.bottomRows(g.n_phi()).colwise().sum().normalized();
+  const int nt = g.n_theta(), np = g.n_phi(), N = g.size();
+  const Vec3 north_img = G.topRows(np).colwise().sum().normalized();
+  const Vec3 south_img = G.bottomRows(np).colwise().sum().normalized();
+  auto ratio = [&](const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& A, const Vec3& B, const Vec3& C) {
+    return A.dot(B.cross(C)) / a.dot(b.cross(c));
+  };
+  const Points& S = g.points();
+  // the triangles of sphere::grid_triangulation, ring by ring; min is order-independent, so the
+  // parallel reduction is deterministic
   double worst = std::numeric_limits<double>::infinity();
-  for (Eigen::Index t = 0; t < F.rows(); ++t) {
-    const Vec3 a = S.row(F(t, 0)), b = S.row(F(t, 1)), c = S.row(F(t, 2));
-    const Vec3 A = M.row(F(t, 0)), B = M.row(F(t, 1)), C = M.row(F(t, 2));
-    const double d0 = a.dot(b.cross(c)), d1 = A.dot(B.cross(C));
-    worst = std::min(worst, d1 / d0);
-  }
+#pragma omp parallel for schedule(static) reduction(min : worst)
+  for (int i = 0; i < nt; ++i)
+    for (int j = 0; j < np; ++j) {
+      const int jn = (j + 1) % np;
+      if (i + 1 < nt) {
+        const int a = g.index(i, j), b = g.index(i, jn), c = g.index(i + 1, j), d = g.index(i + 1, jn);
+        worst = std::min(worst, ratio(S.row(a), S.row(c), S.row(d), G.row(a), G.row(c), G.row(d)));
+        worst = std::min(worst, ratio(S.row(a), S.row(d), S.row(b), G.row(a), G.row(d), G.row(b)));
+      }
+      if (i == 0)
+        worst = std::min(worst, ratio(Vec3(0, 0, 1), S.row(g.index(0, j)), S.row(g.index(0, jn)), north_img,
+                                      G.row(g.index(0, j)), G.row(g.index(0, jn))));
+      if (i == nt - 1)
+        worst = std::min(worst, ratio(Vec3(0, 0, -1), S.row(g.index(nt - 1, jn)), S.row(g.index(nt - 1, j)), south_img,
+                                      G.row(g.index(nt - 1, jn)), G.row(g.index(nt - 1, j))));
+    }
+  (void)N;
   return worst;
 }
 

@@ -9,6 +9,7 @@
 
 #include "atlas/basis/tangent_basis.h"
 #include "atlas/basis/tangent_transform.h"
+#include "atlas/core/allocator.h"
 #include "atlas/core/error.h"
 #include "atlas/qmap/procrustes.h"
 #include "atlas/qmap/q_derivative.h"
@@ -37,6 +38,7 @@ Points compose_exp(const sphere::Grid& grid, const Points& G, const Points& v, d
     moved.row(k) = sphere::exp_map(s, eps * v.row(k).transpose()).transpose();
   }
   Points out = sphere::interpolate(grid, G, moved);
+#pragma omp parallel for schedule(static)
   for (int k = 0; k < grid.size(); ++k) out.row(k).normalize();
   return out;
 }
@@ -83,6 +85,7 @@ Eigen::VectorXd gradient_coeffs(const Level& lv, const Eval& e, const Rotation& 
   if (form == GradientForm::Discrete) {
     const Points adj = qmap::dq_adjoint(g, e.f, qmap::rotate(O.transpose(), r));
     const Points ft = sphere::diff_theta(g, e.f), fp = sphere::diff_phi(g, e.f);
+#pragma omp parallel for schedule(static)
     for (int i = 0; i < g.n_theta(); ++i) {
       const double inv_s = 1.0 / g.sin_theta()[i];
       for (int j = 0; j < g.n_phi(); ++j) {
@@ -112,6 +115,7 @@ Points synthesise(const Level& lv, const Eigen::VectorXd& a) {
   lv.T->synthesise(a, lv.degree, vt, vp);
   const sphere::Grid& g = lv.grid;
   Points v(g.size(), 3);
+#pragma omp parallel for schedule(static)
   for (int k = 0; k < g.size(); ++k) v.row(k) = vt[k] * g.e_theta().row(k) + vp[k] * g.e_phi().row(k);
   for (int k : lv.lm_nodes) v.row(k).setZero();
   return v;
@@ -204,6 +208,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
                                      const Points& landmarks, const Points& initial_gamma,
                                      const RegistrationOptions& o) {
   using clock = std::chrono::steady_clock;
+  tune_allocator();
   const auto t_start = clock::now();
   ATLAS_REQUIRE(f1.rows() == grid.size(), "register_surfaces: f1 has " + std::to_string(f1.rows()) +
                                               " rows, the grid has " + std::to_string(grid.size()) + " nodes");
@@ -232,6 +237,10 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
   const std::vector<int> fine_lm = constrained ? node_indices(grid, landmarks) : std::vector<int>();
 
   Points G = initial_gamma.rows() ? initial_gamma : grid.points();
+  // what gamma must hold at each landmark: the initial map's value there (the source's own
+  // landmark position on S^2), or the standard position itself without an initial map
+  Points lm_targets(landmarks.rows(), 3);
+  for (size_t k = 0; k < fine_lm.size(); ++k) lm_targets.row(k) = G.row(fine_lm[k]);
   Rotation O = Rotation::Identity();
   sphere::Grid cur_grid = grid;
   // start on the first level's grid
@@ -259,7 +268,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
       G = resample_map(cur_grid, G, lv.grid);
       cur_grid = lv.grid;
     }
-    for (size_t k = 0; k < lv.lm_nodes.size(); ++k) G.row(lv.lm_nodes[k]) = landmarks.row(k);
+    for (size_t k = 0; k < lv.lm_nodes.size(); ++k) G.row(lv.lm_nodes[k]) = lm_targets.row(k);
 
     // initial rotation (and, without landmarks, the icosahedral search) on the first level
     Eval e = evaluate(lv, f2, G, O);
@@ -435,7 +444,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
   }
   // result on the full grid
   G = resample_map(cur_grid, G, grid);
-  for (size_t k = 0; k < fine_lm.size(); ++k) G.row(fine_lm[k]) = landmarks.row(k);
+  for (size_t k = 0; k < fine_lm.size(); ++k) G.row(fine_lm[k]) = lm_targets.row(k);
   const Points f2g = f2.evaluate(G);
   res.gamma = G;
   res.rotation = O;

@@ -8,10 +8,18 @@
 
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
+#include "atlas/sphere/s2.h"
+#include <numbers>
 
 namespace atlas::sphere {
 
-GridSurface read_grid_surface(const std::string& path) {
+namespace {
+struct RawGrid {
+  int a = -1, b = -1;
+  std::vector<double> vals;
+};
+
+RawGrid read_raw(const std::string& path) {
   const std::string text = read_file(path);
   if (text.empty()) throw IoError(path, "empty file");
   std::istringstream in(text);
@@ -27,9 +35,8 @@ GridSurface read_grid_surface(const std::string& path) {
       std::string a;
       if (!(ls >> a)) continue;
       std::istringstream hs(line);
-      if (!(hs >> nt >> np) || nt < 2 || np < 4 || np % 2)
-        throw IoError(path, "line " + std::to_string(number) +
-                                ": expected 'n_theta n_phi' with n_theta >= 2 and an even n_phi >= 4");
+      if (!(hs >> nt >> np) || nt < 2 || np < 3 || nt > 100000 || np > 100000)
+        throw IoError(path, "line " + std::to_string(number) + ": expected a grid size 'n_theta n_phi'");
       vals.reserve(static_cast<size_t>(nt) * np * 3);
       continue;
     }
@@ -52,10 +59,63 @@ GridSurface read_grid_surface(const std::string& path) {
   if (vals.size() != want)
     throw IoError(path, "expected " + std::to_string(want / 3) + " points for a " + std::to_string(nt) + " x " +
                             std::to_string(np) + " grid, found " + std::to_string(vals.size() / 3));
-  GridSurface s{Grid(nt, np), Points(nt * np, 3)};
-  for (int k = 0; k < nt * np; ++k)
-    for (int c = 0; c < 3; ++c) s.f(k, c) = vals[3 * static_cast<size_t>(k) + c];
+  return {nt, np, std::move(vals)};
+}
+}  // namespace
+
+GridSurface read_grid_surface(const std::string& path) {
+  RawGrid r = read_raw(path);
+  if (r.b % 2 || r.b < 4)
+    throw IoError(path, "grid " + std::to_string(r.a) + " x " + std::to_string(r.b) +
+                            ": n_phi must be even and >= 4 for a ShapeAtlas grid surface");
+  GridSurface s{Grid(r.a, r.b), Points(r.a * r.b, 3)};
+  for (int k = 0; k < r.a * r.b; ++k)
+    for (int c = 0; c < 3; ++c) s.f(k, c) = r.vals[3 * static_cast<size_t>(k) + c];
   return s;
+}
+
+Vec3 PoleGrid::direction(int k) const {
+  ATLAS_REQUIRE(k >= 0 && k < n_polar * n_azimuth, "PoleGrid::direction: sample index out of range");
+  const int i = k / n_azimuth, j = k % n_azimuth;
+  return from_spherical(std::numbers::pi * i / (n_polar - 1), 2 * std::numbers::pi * j / (n_azimuth - 1));
+}
+
+PoleGrid read_pole_grid(const std::string& path) {
+  RawGrid r = read_raw(path);
+  if (r.b % 2 == 0 || r.a < 3)
+    throw IoError(path, "grid " + std::to_string(r.a) + " x " + std::to_string(r.b) +
+                            ": a pole-including grid has an odd azimuth count (repeated seam column)");
+  PoleGrid pg;
+  pg.n_polar = r.a;
+  pg.n_azimuth = r.b;
+  pg.f.resize(r.a * r.b, 3);
+  for (int k = 0; k < r.a * r.b; ++k)
+    for (int c = 0; c < 3; ++c) pg.f(k, c) = r.vals[3 * static_cast<size_t>(k) + c];
+  return pg;
+}
+
+Points resample_pole_grid(const PoleGrid& pg, const Grid& grid) {
+  const int na = pg.n_azimuth, cols = na - 1;
+  const double dt = std::numbers::pi / (pg.n_polar - 1), dp = 2 * std::numbers::pi / cols;
+  Points out(grid.size(), 3);
+  for (int k = 0; k < grid.size(); ++k) {
+    double theta, phi;
+    to_spherical(grid.points().row(k).transpose(), theta, phi);
+    const double t = theta / dt, u = phi / dp;
+    const int i0 = std::min(static_cast<int>(t), pg.n_polar - 2);
+    int j0 = std::min(static_cast<int>(u), cols - 1);
+    const double a = t - i0, b = u - j0;
+    const int j1 = j0 + 1;  // column cols repeats column 0
+    auto at = [&](int i, int j) { return pg.f.row(i * na + j); };
+    out.row(k) = (1 - a) * ((1 - b) * at(i0, j0) + b * at(i0, j1)) + a * ((1 - b) * at(i0 + 1, j0) + b * at(i0 + 1, j1));
+  }
+  return out;
+}
+
+GridSurface read_any_grid_surface(const std::string& path, const Grid& target) {
+  RawGrid r = read_raw(path);
+  if (r.b % 2 == 0) return read_grid_surface(path);
+  return {target, resample_pole_grid(read_pole_grid(path), target)};
 }
 
 void write_grid_surface(const std::string& path, const Grid& grid, const Points& f, const std::string& comment) {

@@ -28,9 +28,10 @@ struct LayoutOptions {
 Points standard_layout(const sphere::Grid& grid, int n, const std::vector<std::pair<int, int>>& mirror_pairs = {},
                        const LayoutOptions& opts = {});
 
-/// A layout from example positions (for instance one shape's landmark positions on S^2):
-/// symmetrised for the pairs (unpaired ones projected onto the mirror plane), kept away from the
-/// poles and snapped to (coarse) grid nodes. @throws InvalidArgument if two landmarks snap to one node.
+/// A layout from example positions (for instance one shape's landmark positions on S^2), kept
+/// away from the poles and snapped to (coarse) grid nodes. With mirror_pairs it is also
+/// symmetrised (pairs averaged through the mirror, unpaired ones put on the mirror plane); without
+/// pairs the positions are only snapped. @throws InvalidArgument if two landmarks snap to one node.
 Points layout_from_positions(const sphere::Grid& grid, const Points& positions,
                              const std::vector<std::pair<int, int>>& mirror_pairs = {},
                              const LayoutOptions& opts = {});

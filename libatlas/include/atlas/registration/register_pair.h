@@ -9,7 +9,9 @@
 /// (the L2 gradient of E, projected on the constrained basis; see GradientForm),
 /// composition by interpolation of G, Armijo backtracking, a displacement cap
 /// eps max|v| <= kappa pi / (2 L), and rejection of maps whose cell area ratio falls below
-/// min_jacobian. Landmark nodes are held exactly (v = 0 there and G is set back exactly).
+/// min_jacobian. Landmark nodes are held exactly: v = 0 there, and G keeps at each landmark node
+/// the value it had initially (the source's own landmark position; the standard position itself
+/// when there is no initial map).
 /// Deterministic: the same inputs give bitwise the same result whatever the thread count.
 #include <functional>
 #include <memory>
