@@ -19,4 +19,7 @@ echo "== building an atlas of the creatures (out/demo/creatures.h5)"
 for i in 0 1 2 3; do echo "creatures/creature$i.off creatures/creature$i.landmarks.txt creature"; done > out/demo/creatures.list
 "$ATLAS" add out/demo/creatures.h5 --list out/demo/creatures.list
 "$ATLAS" info out/demo/creatures.h5
+echo "== registering creature1 onto creature0 (out/demo/registration)"
+"$ATLAS" register out/demo/creatures/creature0.grid.txt out/demo/creatures/creature1.grid.txt \
+  --export out/demo/registration
 echo "demo finished: see out/demo/"

@@ -15,5 +15,6 @@ Runner add_init(CLI::App& app);
 Runner add_add(CLI::App& app);
 Runner add_info(CLI::App& app);
 Runner add_export(CLI::App& app);
+Runner add_register(CLI::App& app);
 
 }  // namespace atlas::app

@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   add(atlas::app::add_add);
   add(atlas::app::add_info);
   add(atlas::app::add_export);
+  add(atlas::app::add_register);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

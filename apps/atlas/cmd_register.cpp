@@ -1,0 +1,251 @@
+// atlas register A B [options]                       two grid-surface files
+// atlas register ATLAS --fixed ID --moving ID        two parameterised shapes of an atlas (result stored)
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "atlas/atlas_io/atlas_file.h"
+#include "atlas/core/error.h"
+#include "atlas/core/file_util.h"
+#include "atlas/landmarks/landmark_set.h"
+#include "atlas/mesh/mesh_io.h"
+#include "atlas/qmap/procrustes.h"
+#include "atlas/qmap/surface.h"
+#include "atlas/registration/landmark_layout.h"
+#include "atlas/registration/landmark_warp.h"
+#include "atlas/registration/register_pair.h"
+#include "atlas/sphere/grid_io.h"
+#include "atlas/sphere/grid_ops.h"
+#include "commands.h"
+
+namespace atlas::app {
+namespace {
+
+struct RegisterArgs {
+  std::string a, b;
+  std::vector<std::string> landmarks;
+  std::vector<int> grid;
+  std::vector<int> degrees = {3, 6, 10}, iterations = {60, 60, 80};
+  std::string fixed, moving, export_dir, save_gamma;
+  bool no_search = false, no_rotation = false;
+};
+
+// A grid-surface input with the directions of its samples on S^2 (for landmark files).
+struct Input {
+  std::string path;
+  sphere::Grid grid;
+  Points f;                 // on `grid`
+  Points sample_dirs;       // direction of every sample of the file (its own layout)
+  Points samples;           // the file's samples (for snapping landmark points)
+};
+
+// target: the grid to resample onto; `force` resamples native-layout files too (else they keep
+// their own grid and a mismatch is reported by the caller). Pole-layout files always resample.
+Input load(const std::string& path, const std::optional<sphere::Grid>& target, bool force) {
+  const std::string text = read_file(path);
+  // peek at the header: an odd azimuth count means the pole-including layout
+  std::istringstream in(text);
+  std::string line;
+  int n1 = 0, n2 = 0;
+  while (std::getline(in, line)) {
+    if (auto h = line.find('#'); h != std::string::npos) line.resize(h);
+    std::istringstream ls(line);
+    if (ls >> n1 >> n2) break;
+  }
+  Input in_;
+  in_.path = path;
+  if (n2 % 2 == 1) {
+    const sphere::PoleGrid pg = sphere::read_pole_grid(path);
+    in_.grid = target.value_or(sphere::Grid());
+    in_.f = sphere::resample_pole_grid(pg, in_.grid);
+    in_.samples = pg.f;
+    in_.sample_dirs.resize(pg.f.rows(), 3);
+    for (int k = 0; k < pg.f.rows(); ++k) in_.sample_dirs.row(k) = pg.direction(k).transpose();
+  } else {
+    const sphere::GridSurface gs = sphere::read_grid_surface(path);
+    in_.samples = gs.f;
+    in_.sample_dirs = gs.grid.points();
+    if (force && target && !(*target == gs.grid)) {
+      in_.grid = *target;
+      in_.f = sphere::interpolate(gs.grid, gs.f, target->points());
+    } else {
+      in_.grid = gs.grid;
+      in_.f = gs.f;
+    }
+  }
+  return in_;
+}
+
+Points landmark_dirs(const Input& in, const landmarks::LandmarkSet& set) {
+  Points d(set.size(), 3);
+  for (int k = 0; k < set.size(); ++k) d.row(k) = in.sample_dirs.row(set.items[k].vertex);
+  return d;
+}
+
+mesh::VertexColors node_colors(const sphere::Grid& g) {
+  const Points pts = sphere::grid_mesh_vertices(g, g.points());
+  mesh::VertexColors c(pts.rows(), 3);
+  for (int k = 0; k < pts.rows(); ++k) {
+    const Vec3 s = pts.row(k).normalized();
+    for (int d = 0; d < 3; ++d) c(k, d) = static_cast<std::uint8_t>(std::lround(127.5 * (1.0 + s[d])));
+  }
+  return c;
+}
+
+void export_pair(const std::string& dir, const sphere::Grid& g, const Points& f1, const Points& reg) {
+  std::filesystem::create_directories(dir);
+  const mesh::VertexColors c = node_colors(g);
+  mesh::TriMesh m{sphere::grid_mesh_vertices(g, f1), sphere::grid_triangulation(g)};
+  mesh::write_ply_colored(dir + "/fixed.ply", m, c);
+  m.V = sphere::grid_mesh_vertices(g, reg);
+  mesh::write_ply_colored(dir + "/moving_registered.ply", m, c);
+  std::cout << "wrote " << dir << "/fixed.ply and " << dir
+            << "/moving_registered.ply (same colour = corresponding points)\n";
+}
+
+std::string options_json(const registration::RegistrationOptions& o, bool landmarks) {
+  nlohmann::json j;
+  j["degrees"] = o.degrees;
+  j["max_iterations"] = o.max_iterations;
+  j["coarse_factor"] = o.coarse_factor;
+  j["rel_tol"] = o.rel_tol;
+  j["kappa"] = o.kappa;
+  j["armijo"] = o.armijo;
+  j["min_jacobian"] = o.min_jacobian;
+  j["rotation_every"] = o.rotation_every;
+  j["optimise_rotation"] = o.optimise_rotation;
+  j["rotation_search"] = o.rotation_search;
+  j["gradient"] = o.gradient == registration::GradientForm::Discrete ? "discrete" : "continuum";
+  j["landmarks"] = landmarks;
+  return j.dump();
+}
+
+void report(const registration::RegistrationResult& r, double before) {
+  std::cout << std::setprecision(6) << "E before " << before << " (identity, best rotation), after "
+            << r.final_energy << " (" << std::setprecision(3) << 100.0 * r.final_energy / before << "%)\n"
+            << "steps " << r.iterations << ", status " << registration::to_string(r.status) << ", min Jacobian "
+            << r.min_jacobian << ", " << r.seconds << " s\n";
+  for (const auto& l : r.levels)
+    std::cout << "  degree " << l.degree << " on " << l.n_theta << " x " << l.n_phi << " (" << l.fields
+              << " fields): " << l.iterations << " steps, E " << l.energy_start << " -> " << l.energy_end << "\n";
+  std::cout << "rotation\n" << r.rotation << "\n";
+}
+
+double energy_before(const sphere::Grid& g, const Points& f1, const Points& f2) {
+  const Points q1 = qmap::q_map(g, f1), q2 = qmap::q_map(g, f2);
+  const Points d = q1 - qmap::rotate(qmap::optimal_rotation(g, q1, q2), q2);
+  return sphere::inner(g, d, d);
+}
+
+int run_register(const RegisterArgs& a) {
+  registration::RegistrationOptions o;
+  o.degrees = a.degrees;
+  o.max_iterations = a.iterations;
+  o.rotation_search = !a.no_search;
+  o.optimise_rotation = !a.no_rotation;
+  if (o.degrees.size() != o.max_iterations.size())
+    throw InvalidArgument("--degrees and --iterations need the same number of levels");
+
+  if (file_extension(a.a) == ".h5") {  // atlas mode
+    if (a.fixed.empty() || a.moving.empty()) throw InvalidArgument("atlas mode needs --fixed ID and --moving ID");
+    io::ShapeRecord s1, s2;
+    sphere::Grid g;
+    Points lm;
+    {
+      const io::AtlasReader r(a.a);
+      s1 = r.shape(a.fixed);
+      s2 = r.shape(a.moving);
+      g = r.grid();
+      if (auto st = r.standard_landmarks()) lm = st->positions;
+    }
+    if (!s1.grid_surface || !s2.grid_surface)
+      throw IoError(a.a, "shapes " + a.fixed + " and " + a.moving + " need grid surfaces (parameterise them first)");
+    const registration::GridSurfaceSource src(g, *s2.grid_surface);
+    const double before = energy_before(g, *s1.grid_surface, *s2.grid_surface);
+    const auto r = registration::register_surfaces(g, *s1.grid_surface, src, lm, Points(), o);
+    report(r, before);
+    io::RegistrationRecord rec;
+    rec.fixed = a.fixed;
+    rec.moving = a.moving;
+    rec.rotation = r.rotation;
+    rec.gamma = r.gamma;
+    rec.energy = r.energy;
+    rec.status = registration::to_string(r.status);
+    rec.options_json = options_json(o, lm.rows() > 0);
+    io::AtlasWriter w(a.a);
+    w.put_registration(rec);
+    w.commit();
+    std::cout << "stored registration " << a.fixed << " <- " << a.moving << " in " << a.a << "\n";
+    if (!a.export_dir.empty()) export_pair(a.export_dir, g, *s1.grid_surface, r.registered);
+    return 0;
+  }
+
+  if (a.b.empty()) throw InvalidArgument("register needs two grid-surface files (or an atlas with --fixed/--moving)");
+  std::optional<sphere::Grid> target;
+  if (!a.grid.empty()) {
+    if (a.grid.size() != 2) throw InvalidArgument("--grid needs two numbers: N_THETA N_PHI");
+    target = sphere::Grid(a.grid[0], a.grid[1]);
+  }
+  const bool force = target.has_value();
+  Input A = load(a.a, target, force);
+  if (!target) target = A.grid;
+  Input B = load(a.b, target, force);
+  if (!(A.grid == B.grid))
+    throw InvalidArgument(a.a + " is on a " + std::to_string(A.grid.n_theta()) + " x " + std::to_string(A.grid.n_phi()) +
+                          " grid, " + a.b + " on " + std::to_string(B.grid.n_theta()) + " x " +
+                          std::to_string(B.grid.n_phi()) + ": give --grid N_THETA N_PHI to resample both");
+  const sphere::Grid g = A.grid;
+  const Points f1 = qmap::normalise(g, A.f);
+  const Points f2 = qmap::normalise(g, B.f);
+  const double before = energy_before(g, f1, f2);
+  Points lm, f1_target = f1, gamma0;
+  if (!a.landmarks.empty()) {
+    if (a.landmarks.size() != 2) throw InvalidArgument("--landmarks needs two files: one for A, one for B");
+    const mesh::TriMesh ma{A.samples, Faces()}, mb{B.samples, Faces()};
+    const auto la = landmarks::read_landmarks(a.landmarks[0], ma), lb = landmarks::read_landmarks(a.landmarks[1], mb);
+    landmarks::check_collection({la, lb});
+    const Points da = landmark_dirs(A, la), db = landmark_dirs(B, lb);
+    lm = registration::layout_from_positions(g, da);
+    const auto wa = registration::warp_grid_map(g, lm, da), wb = registration::warp_grid_map(g, lm, db);
+    if (wa.min_jacobian <= 0 || wb.min_jacobian <= 0)
+      throw NumericalError("the landmark warp folds even with " + std::to_string(std::max(wa.steps, wb.steps)) +
+                           " steps: the landmark configurations of A and B are not compatible");
+    f1_target = qmap::normalise(g, registration::GridSurfaceSource(g, f1).evaluate(wa.points));
+    gamma0 = wb.points;
+    std::cout << la.size() << " landmarks; warp steps " << wa.steps << "/" << wb.steps << "\n";
+  }
+  const registration::GridSurfaceSource src(g, f2);
+  const auto r = registration::register_surfaces(g, f1_target, src, lm, gamma0, o);
+  report(r, before);
+  if (!a.save_gamma.empty()) {
+    sphere::write_grid_surface(a.save_gamma, g, r.gamma, "registration gamma: unit vectors gamma(node)");
+    std::cout << "wrote gamma to " << a.save_gamma << "\n";
+  }
+  if (!a.export_dir.empty()) export_pair(a.export_dir, g, f1_target, r.registered);
+  return 0;
+}
+
+}  // namespace
+
+Runner add_register(CLI::App& app) {
+  auto args = std::make_shared<RegisterArgs>();
+  auto* sub = app.add_subcommand("register", "Register surface B onto surface A (rotation + re-parameterisation)");
+  sub->add_option("a", args->a, "Fixed grid-surface file, or an atlas (.h5)")->required();
+  sub->add_option("b", args->b, "Moving grid-surface file");
+  sub->add_option("--landmarks", args->landmarks, "Landmark files for A and B (sample indices or x y z)")->expected(2);
+  sub->add_option("--grid", args->grid, "Resample both onto an N_THETA x N_PHI grid")->expected(2);
+  sub->add_option("--degrees", args->degrees, "Harmonic degree per level")->delimiter(',');
+  sub->add_option("--iterations", args->iterations, "Maximum steps per level")->delimiter(',');
+  sub->add_flag("--no-rotation-search", args->no_search, "Without landmarks: skip the 60 icosahedral starts");
+  sub->add_flag("--no-rotation", args->no_rotation, "Do not optimise the rotation");
+  sub->add_option("--fixed", args->fixed, "Atlas mode: id of the fixed shape");
+  sub->add_option("--moving", args->moving, "Atlas mode: id of the moving shape");
+  sub->add_option("--export", args->export_dir, "Write fixed.ply and moving_registered.ply with correspondence colours");
+  sub->add_option("--save-gamma", args->save_gamma, "Write gamma (unit vectors per grid node) as a grid-surface file");
+  return [args] { return run_register(*args); };
+}
+
+}  // namespace atlas::app

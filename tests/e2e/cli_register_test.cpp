@@ -1,0 +1,103 @@
+// atlas register on synthetic grid surfaces: file mode, landmarks, exports, errors, atlas mode.
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+
+#include "atlas/atlas_io/atlas_file.h"
+#include "atlas/mesh/mesh_check.h"
+#include "atlas/mesh/mesh_io.h"
+#include "atlas/qmap/surface.h"
+#include "atlas/synth/shapes.h"
+#include "test_support.h"
+
+using namespace atlas;
+
+namespace {
+struct Run {
+  int status;
+  std::string out;
+};
+Run run(const std::string& args) {
+  FILE* p = popen((std::string(ATLAS_BIN_DIR) + "/atlas " + args + " 2>&1").c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
+  const int st = pclose(p);
+  REQUIRE(WIFEXITED(st));
+  return {WEXITSTATUS(st), out};
+}
+}  // namespace
+
+TEST_CASE("atlas register on grid-surface files", "[e2e][cli][registration]") {
+  const std::string dir = test::output_dir("cli_register");
+  REQUIRE(run("synth " + dir + " --count 2 --seed 3 --subdivisions 1").status == 0);
+  const std::string a = dir + "/creature0.grid.txt", b = dir + "/creature1.grid.txt";
+  // grid node landmarks: the creature's tips are near these nodes; any distinct nodes will do here
+  std::ofstream(dir + "/la.txt") << "1000 # p\n3000 # q\n5000 # r\n7000 # s\n";
+  std::ofstream(dir + "/lb.txt") << "1010 # p\n3010 # q\n5010 # r\n7010 # s\n";
+  std::ofstream(dir + "/lc.txt") << "1010 # p\n3010 # q\n5010 # r\n";
+  SECTION("without landmarks, with export") {
+    const Run r = run("register " + a + " " + b + " --export " + dir + "/x");
+    INFO(r.out);
+    REQUIRE(r.status == 0);
+    CHECK_THAT(r.out, Catch::Contains("status converged"));
+    for (const char* f : {"/x/fixed.ply", "/x/moving_registered.ply"})
+      CHECK(mesh::check_mesh(mesh::read_mesh(dir + f)).closed_genus0());
+  }
+  SECTION("with landmarks and saved gamma") {
+    const Run r = run("register " + a + " " + b + " --landmarks " + dir + "/la.txt " + dir + "/lb.txt --save-gamma " + dir +
+                      "/gamma.txt --degrees 3,6 --iterations 20,20");
+    INFO(r.out);
+    REQUIRE(r.status == 0);
+    CHECK_THAT(r.out, Catch::Contains("4 landmarks"));
+  }
+  SECTION("errors") {
+    const Run counts = run("register " + a + " " + b + " --landmarks " + dir + "/la.txt " + dir + "/lc.txt");
+    CHECK(counts.status == 1);
+    CHECK_THAT(counts.out, Catch::Contains("3 landmarks") && Catch::Contains("has 4"));
+    REQUIRE(run("synth " + dir + "/small --count 1 --n-theta 36 --n-phi 72 --subdivisions 1").status == 0);
+    const Run grids = run("register " + a + " " + dir + "/small/creature0.grid.txt");
+    CHECK(grids.status == 1);
+    CHECK_THAT(grids.out, Catch::Contains("--grid"));
+    CHECK(run("register " + a + " " + dir + "/small/creature0.grid.txt --grid 36 72 --iterations 5,5,5").status == 0);
+    std::ofstream(dir + "/nan.grid.txt") << "4 8\n" << std::string("nan 0 0\n");
+    CHECK(run("register " + a + " " + dir + "/nan.grid.txt").status == 1);
+    CHECK(run("register " + a + " " + dir + "/missing.txt").status == 1);
+  }
+}
+
+TEST_CASE("atlas register in an atlas stores the result", "[e2e][cli][registration]") {
+  const std::string dir = test::output_dir("cli_register_atlas");
+  const std::string atlas = dir + "/a.h5";
+  const sphere::Grid g;
+  io::AtlasWriter::create(atlas, g);
+  {
+    io::AtlasWriter w(atlas);
+    for (int i = 0; i < 2; ++i) {
+      synth::CreatureOptions o;
+      o.leg_bend_deg = {10.0 + 20 * i, 10, -10, -10};
+      const auto shape = synth::creature(o);
+      io::ShapeRecord s;
+      s.name = "c" + std::to_string(i);
+      s.mesh = synth::sample_mesh(shape, 1).mesh;
+      s.grid_surface = qmap::normalise(g, synth::sample_grid(g, shape));
+      w.add_shape(s);
+    }
+    w.commit();
+  }
+  const Run r = run("register " + atlas + " --fixed s000001 --moving s000002 --iterations 20,20,20");
+  INFO(r.out);
+  REQUIRE(r.status == 0);
+  const io::AtlasReader rd(atlas);
+  REQUIRE(rd.registration_keys().size() == 1);
+  const auto rec = rd.registration("s000001", "s000002");
+  CHECK(rec.gamma.rows() == g.size());
+  CHECK(rec.energy.size() > 1);
+  CHECK(rec.energy.allFinite());
+  CHECK(!rec.status.empty());
+  CHECK_THAT(rec.options_json, Catch::Contains("\"degrees\""));
+  CHECK(run("register " + atlas + " --fixed s000001 --moving s000009").status == 1);
+}
