@@ -18,7 +18,7 @@ endfunction()
 
 configure_file(include/atlas/core/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/atlas/core/version.h @ONLY)
 
-atlas_add_module(core SOURCES src/core/error.cpp src/core/log.cpp src/core/file_util.cpp src/core/sha256.cpp src/core/allocator.cpp)
+atlas_add_module(core SOURCES src/core/error.cpp src/core/log.cpp src/core/file_util.cpp src/core/sha256.cpp src/core/allocator.cpp src/core/text_parse.cpp)
 target_include_directories(atlas_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
 
 atlas_add_module(mesh

@@ -135,9 +135,7 @@ void report(const registration::RegistrationResult& r, double before) {
 }
 
 double energy_before(const sphere::Grid& g, const Points& f1, const Points& f2) {
-  const Points q1 = qmap::q_map(g, f1), q2 = qmap::q_map(g, f2);
-  const Points d = q1 - qmap::rotate(qmap::optimal_rotation(g, q1, q2), q2);
-  return sphere::inner(g, d, d);
+  return registration::rigid_energy(g, f1, f2);
 }
 
 int run_register(const RegisterArgs& a) {

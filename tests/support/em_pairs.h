@@ -58,9 +58,7 @@ struct EmRun {
 
 // Energy with gamma = identity and the Procrustes rotation (what "before registration" means).
 inline double energy_before(const sphere::Grid& g, const Points& f1, const Points& f2) {
-  const Points q1 = qmap::q_map(g, f1), q2 = qmap::q_map(g, f2);
-  const Points d = q1 - qmap::rotate(qmap::optimal_rotation(g, q1, q2), q2);
-  return sphere::inner(g, d, d);
+  return registration::rigid_energy(g, f1, f2);
 }
 
 inline EmRun register_unconstrained(const sphere::Grid& g, const EmShape& a, const EmShape& b,

@@ -9,41 +9,21 @@
 
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
+#include "atlas/core/text_parse.h"
 
 namespace atlas::landmarks {
 namespace {
 
-std::string trim(std::string s) {
-  size_t b = 0, e = s.size();
-  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
-  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
-  return s.substr(b, e - b);
-}
+std::string trim(const std::string& s) { return std::string(text::trim(s)); }
 
 std::vector<std::string> split_ws(const std::string& s) {
-  std::vector<std::string> t;
-  size_t i = 0;
-  while (i < s.size()) {
-    while (i < s.size() && std::isspace(static_cast<unsigned char>(s[i]))) ++i;
-    size_t j = i;
-    while (j < s.size() && !std::isspace(static_cast<unsigned char>(s[j]))) ++j;
-    if (j > i) t.push_back(s.substr(i, j - i));
-    i = j;
-  }
-  return t;
+  std::vector<std::string> out;
+  for (auto t : text::split_ws(s)) out.emplace_back(t);
+  return out;
 }
 
-bool to_double(const std::string& tok, double& x) {
-  const char* b = tok.data() + (tok.size() && tok[0] == '+' ? 1 : 0);
-  const auto r = std::from_chars(b, tok.data() + tok.size(), x);
-  return r.ec == std::errc() && r.ptr == tok.data() + tok.size();
-}
-
-bool to_index(const std::string& tok, long long& x) {
-  const char* b = tok.data() + (tok.size() && tok[0] == '+' ? 1 : 0);
-  const auto r = std::from_chars(b, tok.data() + tok.size(), x);
-  return r.ec == std::errc() && r.ptr == tok.data() + tok.size();
-}
+bool to_double(const std::string& tok, double& x) { return text::parse_double(tok, x); }
+bool to_index(const std::string& tok, long long& x) { return text::parse_int(tok, x); }
 
 }  // namespace
 

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "atlas/core/error.h"
+#include "atlas/core/text_parse.h"
 #include "atlas/mesh/mesh_io.h"
 
 namespace atlas::mesh {
@@ -31,12 +32,7 @@ std::vector<Line> content_lines(std::string_view text) {
     std::string_view line = text.substr(pos, end - pos);
     const size_t hash = line.find('#');
     if (hash != std::string_view::npos) line = line.substr(0, hash);
-    // trim whitespace (including CR, tabs)
-    size_t b = 0;
-    while (b < line.size() && std::isspace(static_cast<unsigned char>(line[b]))) ++b;
-    size_t e = line.size();
-    while (e > b && std::isspace(static_cast<unsigned char>(line[e - 1]))) --e;
-    line = line.substr(b, e - b);
+    line = text::trim(line);  // whitespace, including CR
     if (!line.empty()) out.push_back({number, line});
     if (end == text.size()) break;
     pos = end + 1;
@@ -44,30 +40,9 @@ std::vector<Line> content_lines(std::string_view text) {
   return out;
 }
 
-std::vector<std::string_view> tokens(std::string_view s) {
-  std::vector<std::string_view> t;
-  size_t i = 0;
-  while (i < s.size()) {
-    while (i < s.size() && std::isspace(static_cast<unsigned char>(s[i]))) ++i;
-    size_t j = i;
-    while (j < s.size() && !std::isspace(static_cast<unsigned char>(s[j]))) ++j;
-    if (j > i) t.push_back(s.substr(i, j - i));
-    i = j;
-  }
-  return t;
-}
-
-bool parse_double(std::string_view tok, double& out) {
-  if (!tok.empty() && tok[0] == '+') tok.remove_prefix(1);
-  const auto res = std::from_chars(tok.data(), tok.data() + tok.size(), out);
-  return res.ec == std::errc() && res.ptr == tok.data() + tok.size();
-}
-
-bool parse_long(std::string_view tok, long long& out) {
-  if (!tok.empty() && tok[0] == '+') tok.remove_prefix(1);
-  const auto res = std::from_chars(tok.data(), tok.data() + tok.size(), out);
-  return res.ec == std::errc() && res.ptr == tok.data() + tok.size();
-}
+using text::parse_double;
+bool parse_long(std::string_view tok, long long& out) { return text::parse_int(tok, out); }
+std::vector<std::string_view> tokens(std::string_view s) { return text::split_ws(s); }
 
 std::string quote(std::string_view s) {
   std::string q;

@@ -30,6 +30,13 @@ const char* to_string(RegistrationStatus s) {
   }
 }
 
+double rigid_energy(const sphere::Grid& g, const Points& f1, const Points& f2) {
+  ATLAS_REQUIRE(f1.rows() == g.size() && f2.rows() == g.size(), "rigid_energy: surfaces do not match the grid");
+  const Points q1 = qmap::q_map(g, f1), q2 = qmap::q_map(g, f2);
+  const Points d = q1 - qmap::rotate(qmap::optimal_rotation(g, q1, q2), q2);
+  return sphere::inner(g, d, d);
+}
+
 Points compose_exp(const sphere::Grid& grid, const Points& G, const Points& v, double eps) {
   Points moved(grid.size(), 3);
 #pragma omp parallel for schedule(static)

@@ -111,6 +111,10 @@ class RegistrationEnergy {
   std::unique_ptr<Impl> impl_;
 };
 
+/// E at the identity re-parameterisation with the optimal rotation: min_O || q1 - O q2 ||^2,
+/// the "before registration" energy of two grid surfaces (#N x 3 each, normalised).
+double rigid_energy(const sphere::Grid& grid, const Points& f1, const Points& f2);
+
 /// G o exp(eps v): compose the map G (#N x 3) with the exponential map of the tangent field v.
 Points compose_exp(const sphere::Grid& grid, const Points& G, const Points& v, double eps);
 

@@ -1,0 +1,16 @@
+#pragma once
+/// Small text-parsing helpers shared by the file readers (no locale, exact round trips).
+#include <string_view>
+#include <vector>
+
+namespace atlas::text {
+
+/// s without leading and trailing whitespace (spaces, tabs, CR, LF).
+std::string_view trim(std::string_view s);
+/// Whitespace-separated tokens of s.
+std::vector<std::string_view> split_ws(std::string_view s);
+/// Whole-token parses (a leading '+' is accepted); false when the token is not exactly a number.
+bool parse_double(std::string_view tok, double& out);
+bool parse_int(std::string_view tok, long long& out);
+
+}  // namespace atlas::text
