@@ -16,6 +16,11 @@ if(NOT HDF5_FOUND)
   message(FATAL_ERROR "ShapeAtlas needs HDF5 (C and C++): install the Debian package 'libhdf5-dev' "
                       "(or run: bash scripts/install-deps.sh)")
 endif()
+find_path(LBFGSPP_INCLUDE_DIR LBFGS.h PATH_SUFFIXES include)
+if(NOT LBFGSPP_INCLUDE_DIR OR NOT EXISTS "${LBFGSPP_INCLUDE_DIR}/LBFGSpp/LineSearchNocedalWright.h")
+  message(FATAL_ERROR "ShapeAtlas needs LBFGS++ (header-only L-BFGS): install the Debian package 'liblbfgspp-dev' "
+                      "(or run: bash scripts/install-deps.sh)")
+endif()
 if(ATLAS_WITH_OPENMP)
   find_package(OpenMP QUIET)
   if(NOT OpenMP_CXX_FOUND)

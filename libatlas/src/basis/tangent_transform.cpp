@@ -149,4 +149,74 @@ void TangentTransform::synthesise(const Eigen::VectorXd& a, int L, Eigen::Vector
   }
 }
 
+Eigen::MatrixXd TangentTransform::analyse_scalar(const Eigen::MatrixXd& U, int L) const {
+  ATLAS_REQUIRE(L >= 0 && L <= L_, "TangentTransform::analyse_scalar: degree out of range");
+  ATLAS_REQUIRE(U.rows() == grid_.size(), "TangentTransform::analyse_scalar: field size does not match the grid");
+  const int nt = grid_.n_theta(), np = grid_.n_phi(), nm = L + 1, stride = L_ + 1;
+  const Eigen::Index nc = U.cols();
+  // per ring and column: weighted cos/sin sums, F(i, (c * nm + m) * 2 + {0, 1})
+  Eigen::MatrixXd F(nt, nc * nm * 2);
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < nt; ++i)
+    for (Eigen::Index c = 0; c < nc; ++c) {
+      const double* u = U.col(c).data() + i * np;
+      for (int m = 0; m < nm; ++m) {
+        double sc = 0, ss = 0;
+        for (int j = 0; j < np; ++j) {
+          sc += u[j] * cos_.data()[m + j * stride];
+          ss += u[j] * sin_.data()[m + j * stride];
+        }
+        F(i, (c * nm + m) * 2) = grid_.ring_weight(i) * sc;
+        F(i, (c * nm + m) * 2 + 1) = grid_.ring_weight(i) * ss;
+      }
+    }
+  const double r2 = std::sqrt(2.0);
+  Eigen::MatrixXd out(sh_count(L), nc);
+  for (Eigen::Index c = 0; c < nc; ++c)
+    for (int l = 0; l <= L; ++l)
+      for (int m = 0; m <= l; ++m) {
+        const int a = LegendreTable::at(l, m);
+        double A = 0, B = 0;
+        for (int i = 0; i < nt; ++i) {
+          A += P_(i, a) * F(i, (c * nm + m) * 2);
+          B += P_(i, a) * F(i, (c * nm + m) * 2 + 1);
+        }
+        if (m == 0) {
+          out(sh_index(l, 0), c) = A;
+        } else {
+          out(sh_index(l, m), c) = r2 * A;
+          out(sh_index(l, -m), c) = r2 * B;
+        }
+      }
+  return out;
+}
+
+Eigen::MatrixXd TangentTransform::synthesise_scalar(const Eigen::MatrixXd& C, int L) const {
+  ATLAS_REQUIRE(L >= 0 && L <= L_, "TangentTransform::synthesise_scalar: degree out of range");
+  ATLAS_REQUIRE(C.rows() == sh_count(L), "TangentTransform::synthesise_scalar: coefficient count does not match L");
+  const int nt = grid_.n_theta(), np = grid_.n_phi(), nm = L + 1, stride = L_ + 1;
+  const double r2 = std::sqrt(2.0);
+  Eigen::MatrixXd out(grid_.size(), C.cols());
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < nt; ++i)
+    for (Eigen::Index c = 0; c < C.cols(); ++c) {
+      double ac[101], as[101];
+      for (int m = 0; m < nm; ++m) ac[m] = as[m] = 0;
+      for (int l = 0; l <= L; ++l) {
+        ac[0] += C(sh_index(l, 0), c) * P_(i, LegendreTable::at(l, 0));
+        for (int m = 1; m <= l; ++m) {
+          const double p = r2 * P_(i, LegendreTable::at(l, m));
+          ac[m] += C(sh_index(l, m), c) * p;
+          as[m] += C(sh_index(l, -m), c) * p;
+        }
+      }
+      for (int j = 0; j < np; ++j) {
+        double v = 0;
+        for (int m = 0; m < nm; ++m) v += ac[m] * cos_.data()[m + j * stride] + as[m] * sin_.data()[m + j * stride];
+        out(i * np + j, c) = v;
+      }
+    }
+  return out;
+}
+
 }  // namespace atlas::basis

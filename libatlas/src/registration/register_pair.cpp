@@ -129,24 +129,45 @@ Points synthesise(const Level& lv, const Eigen::VectorXd& a) {
 }
 
 Points subsample(const sphere::Grid& fine, const sphere::Grid& coarse, const Points& f) {
-  if (fine == coarse) return f;
-  const int fac = fine.n_theta() / coarse.n_theta();
-  Points out(coarse.size(), 3);
-  for (int i = 0; i < coarse.n_theta(); ++i)
-    for (int j = 0; j < coarse.n_phi(); ++j)
-      out.row(coarse.index(i, j)) = f.row(fine.index(fac * i + fac / 2, fac * j));
-  return out;
+  return sphere::restrict_nested(fine, coarse, f);
 }
 
 // Map G from one grid to another by piecewise-linear interpolation over the triangles of
 // sphere::grid_triangulation(from) (pole fans included), in (theta, phi) parameter space. On
 // every triangle that min_jacobian() certified as positively oriented the interpolated map stays
 // orientation-preserving, which bilinear interpolation does not guarantee.
+Points resample_map_direct(const sphere::Grid& from, const Points& G, const sphere::Grid& to);
+
+// Carry G to another grid through its displacement field d(s) = log_s(G(s)): d is interpolated
+// piecewise-linearly (below) and G'(s) = exp_s(d(s) projected on T_s S^2). Exact for the
+// identity (and for any map whose displacement is linear on the triangles). Falls back to
+// interpolating G itself if that would fold the map.
 Points resample_map(const sphere::Grid& from, const Points& G, const sphere::Grid& to) {
   if (from == to) return G;
+  Points d(from.size(), 3);
+  for (int k = 0; k < from.size(); ++k) d.row(k) = sphere::log_map(from.points().row(k), G.row(k)).transpose();
+  // interpolate d with the same piecewise-linear scheme; the poles get the ring mean of d
+  const Points di = resample_map_direct(from, d, to);
+  Points out(to.size(), 3);
+#pragma omp parallel for schedule(static)
+  for (int k = 0; k < to.size(); ++k) {
+    const Vec3 s = to.points().row(k);
+    Vec3 v = di.row(k).transpose();
+    v -= v.dot(s) * s;
+    out.row(k) = sphere::exp_map(s, v).normalized().transpose();
+  }
+  if (min_jacobian(to, out) > 0) return out;
+  Points direct = resample_map_direct(from, G, to);
+  for (int k = 0; k < to.size(); ++k) direct.row(k).normalize();
+  return direct;
+}
+
+// Piecewise-linear interpolation of a field (unit map values, or displacement vectors) over the
+// triangles of sphere::grid_triangulation(from); the result is not normalised.
+Points resample_map_direct(const sphere::Grid& from, const Points& G, const sphere::Grid& to) {
   const int nt = from.n_theta(), np = from.n_phi();
-  const Vec3 north = G.topRows(np).colwise().sum().normalized();
-  const Vec3 south = G.bottomRows(np).colwise().sum().normalized();
+  const Vec3 north = G.topRows(np).colwise().mean();
+  const Vec3 south = G.bottomRows(np).colwise().mean();
   Points out(to.size(), 3);
 #pragma omp parallel for schedule(static)
   for (int k = 0; k < to.size(); ++k) {
@@ -174,7 +195,7 @@ Points resample_map(const sphere::Grid& from, const Points& G, const sphere::Gri
       // triangles (A, C, D) when a >= b, else (A, D, B): split along the diagonal A-D
       x = a >= b ? Vec3((1 - a) * A + (a - b) * C + b * D) : Vec3((1 - b) * A + (b - a) * B + a * D);
     }
-    out.row(k) = x.normalized().transpose();
+    out.row(k) = x.transpose();
   }
   return out;
 }

@@ -145,6 +145,18 @@ Eigen::VectorXd interpolate(const Grid& g, const Eigen::VectorXd& u, const Point
   return out;
 }
 
+Points restrict_nested(const Grid& fine, const Grid& coarse, const Points& f) {
+  require_rows(fine, f, "restrict_nested");
+  if (fine == coarse) return f;
+  const int fac = fine.n_theta() / coarse.n_theta();
+  ATLAS_REQUIRE(fac % 2 == 1 && fac * coarse.n_theta() == fine.n_theta() && fac * coarse.n_phi() == fine.n_phi(),
+                "restrict_nested: the coarse grid's nodes are not nodes of the fine grid");
+  Points out(coarse.size(), 3);
+  for (int i = 0; i < coarse.n_theta(); ++i)
+    for (int j = 0; j < coarse.n_phi(); ++j) out.row(coarse.index(i, j)) = f.row(fine.index(fac * i + fac / 2, fac * j));
+  return out;
+}
+
 Points sample(const Grid& g, const std::function<Vec3(const Vec3&)>& fn) {
   Points out(g.size(), 3);
   for (int k = 0; k < g.size(); ++k) out.row(k) = fn(g.points().row(k).transpose()).transpose();

@@ -29,6 +29,12 @@ class TangentTransform {
   /// v = sum_k a_k b_k for the first a.size() = 2 L (L+2) fields; frame components per node.
   void synthesise(const Eigen::VectorXd& a, int L, Eigen::VectorXd& v_theta, Eigen::VectorXd& v_phi) const;
 
+  /// Scalar harmonics with the same tables: c_lm = sum_k w_k u_k Y_lm(s_k) for the (L+1)^2
+  /// harmonics of degree <= L (index l*l + l + m), and u = sum c_lm Y_lm at the nodes.
+  /// Each column of U (#N x C) is transformed separately.
+  Eigen::MatrixXd analyse_scalar(const Eigen::MatrixXd& U, int L) const;
+  Eigen::MatrixXd synthesise_scalar(const Eigen::MatrixXd& C, int L) const;
+
  private:
   sphere::Grid grid_;
   int L_;

@@ -36,6 +36,11 @@ double norm(const Grid& g, const Points& u);
 Points interpolate(const Grid& g, const Points& f, const Points& queries);
 Eigen::VectorXd interpolate(const Grid& g, const Eigen::VectorXd& u, const Points& queries);
 
+/// Values at the nodes of `coarse` of a field on `fine`, when the coarse nodes are fine nodes
+/// (registration::coarse_grid with an odd factor): a plain subsampling, no interpolation.
+/// @throws InvalidArgument if the grids do not nest that way.
+Points restrict_nested(const Grid& fine, const Grid& coarse, const Points& f);
+
 /// Evaluate a function of the unit vector at every node (#N x 3).
 Points sample(const Grid& g, const std::function<Vec3(const Vec3&)>& fn);
 

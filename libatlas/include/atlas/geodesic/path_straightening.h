@@ -1,0 +1,63 @@
+#pragma once
+/// Geodesics between two registered surfaces under the pull-back of the L2 metric on q-maps, by
+/// path straightening (Kurtek et al. 2013, sec. 2.3; algorithms.md (g)).
+///
+/// A path of T+1 surfaces F_0 = f1, ..., F_T = f2 (f2 already registered to f1) has
+///   energy  E = T sum_k || Q(F_{k+1}) - Q(F_k) ||^2,   length  l = sum_k || Q(F_{k+1}) - Q(F_k) ||,
+/// with E >= l^2 and equality for constant speed. The interior surfaces are the linear path plus
+/// offsets in real spherical harmonics of degree <= L (each coordinate), F_k = (1 - t_k) f1 +
+/// t_k f2 + sum c_klm Y_lm, and E is minimised over the offsets by L-BFGS (LBFGS++, strong-Wolfe (Nocedal-Wright)
+/// line search) with the exact gradient (the adjoint of dQ, qmap/q_derivative.h), coarse to fine
+/// in T and L. The geodesic distance is the length of the straightened path.
+#include <string>
+#include <vector>
+
+#include "atlas/sphere/grid.h"
+
+namespace atlas::geodesic {
+
+struct PathLevel {
+  int steps;        ///< T
+  int degree;       ///< harmonic degree of the offsets
+  int coarse = 1;   ///< run on the grid coarsened by this odd factor (1 = the full grid)
+  int max_iterations = 150;  ///< L-BFGS iterations
+};
+
+struct PathOptions {
+  /// Levels, coarse to fine; the last one gives the path (its T) and must use the full grid.
+  /// The offsets are harmonic coefficients, so they carry over between grids unchanged.
+  std::vector<PathLevel> levels = {{4, 4, 3, 150}, {8, 8, 3, 150}, {8, 8, 1, 60}};
+  double rel_tol = 1e-6;      ///< stop a level when E changes by less than this (relative) over 5 iterations
+};
+
+enum class PathStatus { Converged, MaxIterations, LineSearchStopped };
+const char* to_string(PathStatus s);
+
+struct PathResult {
+  std::vector<Points> path;        ///< T+1 surfaces, #N x 3 each
+  double length = 0, energy = 0;   ///< of the straightened path
+  double linear_length = 0, linear_energy = 0;  ///< of the linear path (same T)
+  double chord = 0;                ///< || Q(f1) - Q(f2) ||, a lower bound of the length
+  double min_area_factor = 0;      ///< min over path surfaces and nodes of |a| 4 pi / area (1 = uniform)
+  double linear_min_area_factor = 0;
+  std::vector<double> areas, linear_areas;  ///< surface area of each F_k
+  Points shoot_a, shoot_b;         ///< shooting vectors at f1 and at f2 (#N x 3), metric norm = length
+  int iterations = 0;
+  PathStatus status = PathStatus::MaxIterations;
+  double seconds = 0;
+  /// E / length^2 (1 for a constant-speed path).
+  double speed_ratio() const { return length > 0 ? energy / (length * length) : 1.0; }
+};
+
+/// Straighten the path between f1 and f2 (#N x 3 each, normalised, f2 registered to f1).
+/// @throws InvalidArgument (sizes, options), NumericalError (non-finite input).
+PathResult straighten(const sphere::Grid& grid, const Points& f1, const Points& f2, const PathOptions& opts = {});
+
+/// The length of the path straightened with `opts`, measured on the grid of its last level (which
+/// may be coarse, unlike straighten()). Used to compare candidate registrations cheaply.
+double straighten_length(const sphere::Grid& grid, const Points& f1, const Points& f2, const PathOptions& opts);
+
+/// Path energy and length of given surfaces (T+1 of them).
+void path_energy(const sphere::Grid& grid, const std::vector<Points>& path, double& energy, double& length);
+
+}  // namespace atlas::geodesic

@@ -1,0 +1,32 @@
+#pragma once
+/// The elastic shape distance: registration of f2 onto f1, then the length of the geodesic between
+/// f1 and the registered f2 (geodesic/path_straightening.h).
+#include "atlas/geodesic/path_straightening.h"
+#include "atlas/registration/register_pair.h"
+
+namespace atlas::geodesic {
+
+struct DistanceOptions {
+  registration::RegistrationOptions registration;
+  PathOptions path;
+  Points landmarks;  ///< standard landmark positions (grid nodes), empty = none; both surfaces carry
+                     ///< their landmarks there
+  /// Register both ways (f2 onto f1 and f1 onto f2) and keep the direction whose geodesic is
+  /// shorter (estimated with a quick path on the full grid at the second-to-last level) [true]. The distance is an infimum over the group, so this is a better
+  /// approximation of it, and d(a, b) = d(b, a) exactly. false: f2 onto f1 only (half the cost).
+  bool symmetric = true;
+};
+
+struct DistanceResult {
+  double distance = 0;                       ///< geodesic length
+  registration::RegistrationResult registration;  ///< of the direction used
+  bool flipped = false;  ///< true: f1 was registered onto f2 (the path then runs f2 -> registered f1)
+  PathResult path;
+  double reverse_energy = 0;  ///< registration energy of the other direction (symmetric mode)
+};
+
+/// d(f1, f2) for two grid surfaces (#N x 3 each, normalised, on `grid`). Cost: one or two
+/// registrations plus one path straightening.
+DistanceResult shape_distance(const sphere::Grid& grid, const Points& f1, const Points& f2, const DistanceOptions& opts = {});
+
+}  // namespace atlas::geodesic

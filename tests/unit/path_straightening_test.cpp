@@ -1,0 +1,95 @@
+// Geodesics: the straightened path beats the linear one, has constant speed, keeps a bending
+// limb's area; d(f, f) = 0; d(f, O (f o gamma)) is at the registration floor.
+#include <numbers>
+
+#include "atlas/geodesic/shape_distance.h"
+#include "atlas/qmap/q_derivative.h"
+#include "atlas/qmap/surface.h"
+#include "atlas/sphere/grid_ops.h"
+#include "atlas/sphere/s2.h"
+#include "atlas/synth/shapes.h"
+#include "planted.h"
+#include "test_support.h"
+
+using namespace atlas;
+
+namespace {
+// Area of the part of a surface parameterised by the cap of radius `radius` around `dir`.
+double region_area(const sphere::Grid& g, const Points& f, const Vec3& dir, double radius) {
+  const Eigen::VectorXd af = qmap::area_factor(g, f);
+  double a = 0;
+  for (int k = 0; k < g.size(); ++k)
+    if (sphere::angle_between(g.points().row(k), dir) < radius) a += g.weights()[k] * af[k];
+  return a;
+}
+}  // namespace
+
+TEST_CASE("a limb bending by 90 degrees: the geodesic is shorter, constant-speed, and keeps the limb's area",
+          "[geodesic]") {
+  const sphere::Grid g;
+  synth::CreatureOptions straight, bent;
+  straight.leg_bend_deg = {0, 15, -15, -15};
+  bent.leg_bend_deg = {90, 15, -15, -15};
+  const auto shape = synth::creature(straight);
+  const Points f1 = qmap::normalise(g, synth::sample_grid(g, shape));
+  const Points f2 = qmap::normalise(g, synth::sample_grid(g, synth::creature(bent)));
+  // same parameterisation by construction: straighten directly (no registration)
+  const geodesic::PathResult r = geodesic::straighten(g, f1, f2);
+  INFO("length " << r.length << " (linear " << r.linear_length << ", chord " << r.chord << "), E " << r.energy
+                 << " (linear " << r.linear_energy << "), E/l^2 " << r.speed_ratio() << ", " << r.iterations
+                 << " iterations, " << r.seconds << " s");
+  CHECK(r.energy <= r.linear_energy);
+  CHECK(r.length <= r.linear_length);
+  CHECK(std::abs(r.speed_ratio() - 1) <= 0.01);
+  CHECK(r.length >= r.chord);  // exact: the discrete length is a sum of chords (triangle inequality)
+  double e = 0, l = 0;
+  geodesic::path_energy(g, r.path, e, l);
+  CHECK(e == Approx(r.energy).epsilon(1e-12));
+  // the bending leg (front left, its cap on S^2) keeps its area on the geodesic, shrinks on the line
+  const Vec3 dir = shape.landmark_params.row(2);
+  const double a0 = region_area(g, r.path.front(), dir, 0.45), a1 = region_area(g, r.path.back(), dir, 0.45);
+  double geo_min = 1e9, lin_min = 1e9;
+  std::string table;
+  const int T = static_cast<int>(r.path.size()) - 1;
+  for (int k = 0; k <= T; ++k) {
+    const Points lin = (1 - double(k) / T) * f1 + (double(k) / T) * f2;
+    const double ag = region_area(g, r.path[k], dir, 0.45) / (0.5 * (a0 + a1));
+    const double al = region_area(g, lin, dir, 0.45) / (0.5 * (a0 + a1));
+    geo_min = std::min(geo_min, ag);
+    lin_min = std::min(lin_min, al);
+    table += " " + std::to_string(ag).substr(0, 5) + "/" + std::to_string(al).substr(0, 5);
+  }
+  WARN("bent limb: leg area along the path, geodesic/linear, relative to the ends:" << table << "; min " << geo_min
+                                                                                     << " vs " << lin_min
+                                                                                     << "; whole-surface min area factor "
+                                                                                     << r.min_area_factor << " vs "
+                                                                                     << r.linear_min_area_factor
+                                                                                     << "; length " << r.length << " vs "
+                                                                                     << r.linear_length);
+  CHECK(geo_min > lin_min);
+  // shooting vectors carry the length as their metric norm
+  CHECK(sphere::norm(g, qmap::dq(g, r.path.front(), r.shoot_a)) == Approx(r.length).epsilon(1e-10));
+  CHECK(sphere::norm(g, qmap::dq(g, r.path.back(), r.shoot_b)) == Approx(r.length).epsilon(1e-10));
+}
+
+TEST_CASE("d(f, f) = 0 and d(f, O (f o gamma)) is at the registration floor", "[geodesic]") {
+  const test::Planted P = test::make_planted(sphere::Grid(), 0.5, 11);
+  const sphere::Grid& g = P.grid;
+  const geodesic::DistanceResult self = geodesic::shape_distance(g, P.f1, P.f1);
+  CHECK(self.distance <= 1e-12);
+  // f2 = O* (f1 o gamma*) sampled on the grid; with the landmarks at the standard positions
+  geodesic::DistanceOptions o;
+  o.landmarks = P.landmarks;
+  const geodesic::DistanceResult d = geodesic::shape_distance(g, P.f1, P.f2, o);
+  // the floor: the q-map distance at the exact answer, set by resampling f2 from its samples
+  const registration::GridSurfaceSource src(g, P.f2);
+  const double floor = std::sqrt(registration::RegistrationEnergy(g, P.f1, src, 3)
+                                     .energy(P.gamma_star_inverse(g.points()), P.O_star.transpose()));
+  synth::CreatureOptions bent;
+  bent.leg_bend_deg = {90, 15, -15, -15};
+  const Points other = qmap::normalise(g, synth::sample_grid(g, synth::creature(bent)));
+  const double d_other = geodesic::shape_distance(g, P.f1, other, o).distance;
+  WARN("d(f, O (f o gamma)) = " << d.distance << " (floor " << floor << "); d(f, bent f) = " << d_other);
+  CHECK(d.distance <= 1.2 * floor);
+  CHECK(d.distance <= 0.5 * d_other);
+}
