@@ -16,5 +16,6 @@ Runner add_add(CLI::App& app);
 Runner add_info(CLI::App& app);
 Runner add_export(CLI::App& app);
 Runner add_register(CLI::App& app);
+Runner add_geodesic(CLI::App& app);
 
 }  // namespace atlas::app

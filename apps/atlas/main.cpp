@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   add(atlas::app::add_info);
   add(atlas::app::add_export);
   add(atlas::app::add_register);
+  add(atlas::app::add_geodesic);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

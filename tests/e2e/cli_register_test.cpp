@@ -101,3 +101,43 @@ TEST_CASE("atlas register in an atlas stores the result", "[e2e][cli][registrati
   CHECK_THAT(rec.options_json, Catch::Contains("\"degrees\""));
   CHECK(run("register " + atlas + " --fixed s000001 --moving s000009").status == 1);
 }
+
+TEST_CASE("atlas geodesic: files with export, atlas mode stores the geodesic", "[e2e][cli][geodesic]") {
+  const std::string dir = test::output_dir("cli_geodesic");
+  REQUIRE(run("synth " + dir + " --count 2 --seed 5 --subdivisions 1").status == 0);
+  const Run r = run("geodesic " + dir + "/creature0.grid.txt " + dir + "/creature1.grid.txt --steps 4 --export " + dir + "/path");
+  INFO(r.out);
+  REQUIRE(r.status == 0);
+  CHECK_THAT(r.out, Catch::Contains("distance "));
+  for (int k = 0; k <= 4; ++k) {
+    const std::string f = dir + "/path/path_0" + std::to_string(k) + ".ply";
+    CHECK(mesh::check_mesh(mesh::read_mesh(f)).closed_genus0());
+  }
+  CHECK(run("geodesic " + dir + "/creature0.grid.txt " + dir + "/creature1.grid.txt --steps 1").status == 1);
+  // atlas mode
+  const std::string atlas = dir + "/a.h5";
+  const sphere::Grid g;
+  io::AtlasWriter::create(atlas, g);
+  {
+    io::AtlasWriter w(atlas);
+    for (int i = 0; i < 2; ++i) {
+      synth::CreatureOptions o;
+      o.leg_bend_deg = {10.0 + 40 * i, 10, -10, -10};
+      const auto shape = synth::creature(o);
+      io::ShapeRecord s;
+      s.name = "c" + std::to_string(i);
+      s.mesh = synth::sample_mesh(shape, 1).mesh;
+      s.grid_surface = qmap::normalise(g, synth::sample_grid(g, shape));
+      w.add_shape(s);
+    }
+    w.commit();
+  }
+  const Run a = run("geodesic " + atlas + " --fixed s000001 --moving s000002 --steps 4 --store-path");
+  INFO(a.out);
+  REQUIRE(a.status == 0);
+  const io::AtlasReader rd(atlas);
+  const auto geo = rd.geodesic("s000001", "s000002");
+  CHECK(geo.length > 0);
+  CHECK(geo.path.size() == 5);
+  CHECK(geo.shoot_a.has_value());
+}

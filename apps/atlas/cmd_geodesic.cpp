@@ -1,0 +1,143 @@
+// atlas geodesic A B [options]                        two grid-surface files
+// atlas geodesic ATLAS --fixed ID --moving ID          two parameterised shapes of an atlas (stored)
+#include <cstdio>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "atlas/atlas_io/atlas_file.h"
+#include "atlas/core/error.h"
+#include "atlas/core/file_util.h"
+#include "atlas/geodesic/shape_distance.h"
+#include "atlas/mesh/mesh_io.h"
+#include "atlas/qmap/surface.h"
+#include "atlas/registration/landmark_layout.h"
+#include "atlas/registration/landmark_warp.h"
+#include "commands.h"
+#include "surface_inputs.h"
+
+namespace atlas::app {
+namespace {
+
+struct GeodesicArgs {
+  std::string a, b, fixed, moving, export_dir;
+  std::vector<std::string> landmarks;
+  std::vector<int> grid;
+  int steps = 8;
+  bool one_way = false, store_path = false;
+};
+
+geodesic::DistanceOptions distance_options(const GeodesicArgs& a) {
+  geodesic::DistanceOptions o;
+  o.symmetric = !a.one_way;
+  if (a.steps < 2 || a.steps > 64) throw InvalidArgument("--steps must be in [2, 64]");
+  const int coarse_t = std::max(2, a.steps / 2);
+  o.path.levels = {{coarse_t, 4, 3, 150}, {a.steps, 8, 3, 150}, {a.steps, 8, 1, 60}};
+  return o;
+}
+
+void print(const geodesic::DistanceResult& r) {
+  const auto& p = r.path;
+  std::cout << std::setprecision(6) << "distance " << r.distance << "\n"
+            << "  linear path length " << p.linear_length << ", chord " << p.chord << ", E/length^2 "
+            << p.speed_ratio() << "\n"
+            << "  registration: E " << r.registration.final_energy << (r.flipped ? " (A registered onto B)" : "")
+            << ", " << r.registration.iterations << " steps, " << r.registration.seconds << " s\n"
+            << "  path: T = " << p.path.size() - 1 << ", " << p.iterations << " L-BFGS iterations, "
+            << geodesic::to_string(p.status) << ", " << p.seconds << " s\n"
+            << "  min area factor along the path " << p.min_area_factor << " (linear path "
+            << p.linear_min_area_factor << ")\n";
+}
+
+void export_path(const std::string& dir, const sphere::Grid& g, const geodesic::PathResult& p) {
+  std::filesystem::create_directories(dir);
+  const mesh::VertexColors c = node_colors(g);
+  for (size_t k = 0; k < p.path.size(); ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/path_%02zu.ply", k);
+    mesh::write_ply_colored(dir + name, {sphere::grid_mesh_vertices(g, p.path[k]), sphere::grid_triangulation(g)}, c);
+  }
+  std::cout << "wrote " << p.path.size() << " surfaces to " << dir << "/path_*.ply (same colour = corresponding points)\n";
+}
+
+int run_geodesic(const GeodesicArgs& a) {
+  geodesic::DistanceOptions o = distance_options(a);
+  if (file_extension(a.a) == ".h5") {
+    if (a.fixed.empty() || a.moving.empty()) throw InvalidArgument("atlas mode needs --fixed ID and --moving ID");
+    io::ShapeRecord s1, s2;
+    sphere::Grid g;
+    {
+      const io::AtlasReader r(a.a);
+      s1 = r.shape(a.fixed);
+      s2 = r.shape(a.moving);
+      g = r.grid();
+      if (auto st = r.standard_landmarks()) o.landmarks = st->positions;
+    }
+    if (!s1.grid_surface || !s2.grid_surface)
+      throw IoError(a.a, "shapes " + a.fixed + " and " + a.moving + " need grid surfaces (parameterise them first)");
+    const auto r = geodesic::shape_distance(g, *s1.grid_surface, *s2.grid_surface, o);
+    print(r);
+    io::GeodesicRecord rec;
+    rec.a = a.fixed;
+    rec.b = a.moving;
+    rec.length = r.distance;
+    if (a.store_path) rec.path = r.path.path;
+    rec.shoot_a = r.path.shoot_a;
+    rec.shoot_b = r.path.shoot_b;
+    nlohmann::json j;
+    j["steps"] = a.steps;
+    j["symmetric"] = o.symmetric;
+    j["flipped"] = r.flipped;
+    j["landmarks"] = o.landmarks.rows() > 0;
+    rec.options_json = j.dump();
+    io::AtlasWriter w(a.a);
+    w.put_geodesic(rec);
+    w.commit();
+    std::cout << "stored geodesic " << a.fixed << " - " << a.moving << " in " << a.a << "\n";
+    if (!a.export_dir.empty()) export_path(a.export_dir, g, r.path);
+    return 0;
+  }
+  if (a.b.empty()) throw InvalidArgument("geodesic needs two grid-surface files (or an atlas with --fixed/--moving)");
+  Input A, B;
+  load_pair(a.a, a.b, a.grid, A, B);
+  const sphere::Grid g = A.grid;
+  Points f1 = qmap::normalise(g, A.f), f2 = qmap::normalise(g, B.f);
+  if (!a.landmarks.empty()) {
+    if (a.landmarks.size() != 2) throw InvalidArgument("--landmarks needs two files: one for A, one for B");
+    const mesh::TriMesh ma{A.samples, Faces()}, mb{B.samples, Faces()};
+    const auto la = landmarks::read_landmarks(a.landmarks[0], ma), lb = landmarks::read_landmarks(a.landmarks[1], mb);
+    landmarks::check_collection({la, lb});
+    const Points da = landmark_dirs(A, la), db = landmark_dirs(B, lb);
+    o.landmarks = registration::layout_from_positions(g, da);
+    const auto wa = registration::warp_grid_map(g, o.landmarks, da), wb = registration::warp_grid_map(g, o.landmarks, db);
+    if (wa.min_jacobian <= 0 || wb.min_jacobian <= 0)
+      throw NumericalError("the landmark warp folds: the landmark configurations of A and B are not compatible");
+    f1 = qmap::normalise(g, registration::GridSurfaceSource(g, f1).evaluate(wa.points));
+    f2 = qmap::normalise(g, registration::GridSurfaceSource(g, f2).evaluate(wb.points));
+  }
+  const auto r = geodesic::shape_distance(g, f1, f2, o);
+  print(r);
+  if (!a.export_dir.empty()) export_path(a.export_dir, g, r.path);
+  return 0;
+}
+
+}  // namespace
+
+Runner add_geodesic(CLI::App& app) {
+  auto args = std::make_shared<GeodesicArgs>();
+  auto* sub = app.add_subcommand("geodesic", "Elastic shape distance and geodesic path between two surfaces");
+  sub->add_option("a", args->a, "First grid-surface file, or an atlas (.h5)")->required();
+  sub->add_option("b", args->b, "Second grid-surface file");
+  sub->add_option("--steps", args->steps, "Path steps T (T+1 surfaces)")->default_val(8);
+  sub->add_option("--landmarks", args->landmarks, "Landmark files for A and B")->expected(2);
+  sub->add_option("--grid", args->grid, "Resample both onto an N_THETA x N_PHI grid")->expected(2);
+  sub->add_flag("--one-way", args->one_way, "Register B onto A only (faster; the distance is then not symmetric)");
+  sub->add_option("--fixed", args->fixed, "Atlas mode: id of the first shape");
+  sub->add_option("--moving", args->moving, "Atlas mode: id of the second shape");
+  sub->add_flag("--store-path", args->store_path, "Atlas mode: store the T+1 path surfaces too");
+  sub->add_option("--export", args->export_dir, "Write the path as T+1 PLY meshes with correspondence colours");
+  return [args] { return run_geodesic(*args); };
+}
+
+}  // namespace atlas::app
