@@ -77,7 +77,7 @@ TEST_CASE("planted registration problem (one shared setup)", "[registration]") {
     const double rot_err = (r.rotation - P.O_star.transpose()).cwiseAbs().maxCoeff();
     WARN("planted, exact source: E ratio " << ratio << ", gamma error " << err << " rad, rotation error " << rot_err
                                            << ", " << r.iterations << " steps, " << r.seconds << " s");
-    // measured 3.9e-3: the descent stalls where the discrete gradient's error (central-difference
+    // measured 2.4e-3: the descent stalls where the discrete gradient's error (central-difference
     // Jacobian of the resampled surface) matches the true gradient; bound with margin
     CHECK(ratio <= 5e-3);
     CHECK(err <= 0.01);
