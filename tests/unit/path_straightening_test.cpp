@@ -1,5 +1,7 @@
 // Geodesics: the straightened path beats the linear one, has constant speed, keeps a bending
 // limb's area; d(f, f) = 0; d(f, O (f o gamma)) is at the registration floor.
+#include <omp.h>
+
 #include <numbers>
 
 #include "atlas/geodesic/shape_distance.h"
@@ -92,4 +94,23 @@ TEST_CASE("d(f, f) = 0 and d(f, O (f o gamma)) is at the registration floor", "[
   WARN("d(f, O (f o gamma)) = " << d.distance << " (floor " << floor << "); d(f, bent f) = " << d_other);
   CHECK(d.distance <= 1.2 * floor);
   CHECK(d.distance <= 0.5 * d_other);
+}
+
+TEST_CASE("path straightening gives bitwise the same path on 1 and 2 threads", "[geodesic]") {
+  const sphere::Grid g;
+  synth::CreatureOptions bent;
+  bent.leg_bend_deg = {60, 15, -15, -15};
+  const Points f1 = qmap::normalise(g, synth::sample_grid(g, synth::creature()));
+  const Points f2 = qmap::normalise(g, synth::sample_grid(g, synth::creature(bent)));
+  geodesic::PathOptions o;
+  o.levels = {{4, 4, 3, 40}, {4, 6, 1, 20}};
+  const int before = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const geodesic::PathResult a = geodesic::straighten(g, f1, f2, o);
+  omp_set_num_threads(2);
+  const geodesic::PathResult b = geodesic::straighten(g, f1, f2, o);
+  omp_set_num_threads(before);
+  REQUIRE(a.path.size() == b.path.size());
+  for (size_t k = 0; k < a.path.size(); ++k) CHECK((a.path[k].array() == b.path[k].array()).all());
+  CHECK(a.length == b.length);
 }
