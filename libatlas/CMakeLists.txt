@@ -39,11 +39,13 @@ atlas_add_module(qmap SOURCES src/qmap/surface.cpp src/qmap/procrustes.cpp src/q
 atlas_add_module(synth SOURCES src/synth/shapes.cpp src/synth/icosphere.cpp
   DEPS atlas::mesh atlas::sphere atlas::basis)
 
+atlas_add_module(param SOURCES src/param/spherical_mesh.cpp DEPS atlas::mesh atlas::sphere)
+
 atlas_add_module(registration
   SOURCES src/registration/landmark_layout.cpp src/registration/landmark_warp.cpp
           src/registration/constrained_basis.cpp src/registration/surface_source.cpp
           src/registration/register_pair.cpp
-  DEPS atlas::qmap atlas::basis atlas::sphere)
+  DEPS atlas::qmap atlas::basis atlas::sphere atlas::param)
 
 atlas_add_module(geodesic SOURCES src/geodesic/path_straightening.cpp src/geodesic/shape_distance.cpp
   DEPS atlas::registration atlas::qmap atlas::basis atlas::sphere)
@@ -56,4 +58,4 @@ atlas_add_module(atlas_io SOURCES src/atlas_io/atlas_file.cpp src/atlas_io/h5_ut
 add_library(atlas_atlas INTERFACE)
 add_library(atlas::atlas ALIAS atlas_atlas)
 target_link_libraries(atlas_atlas INTERFACE atlas::core atlas::mesh atlas::landmarks atlas::sphere atlas::basis
-                                            atlas::qmap atlas::synth atlas::registration atlas::geodesic atlas::atlas_io)
+                                            atlas::qmap atlas::synth atlas::param atlas::registration atlas::geodesic atlas::atlas_io)

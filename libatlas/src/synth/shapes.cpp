@@ -263,16 +263,37 @@ SyntheticMesh sample_mesh(const SyntheticShape& shape, int subdivisions) {
       if ((verts[v] - p).norm() < 1e-12) found = static_cast<int>(v);
     if (found < 0) {
       for (size_t f = 0; f < faces.size() && found < 0; ++f) {
-        const Vec3 &a = verts[faces[f][0]], &b = verts[faces[f][1]], &c = verts[faces[f][2]];
-        if (a.cross(b).dot(p) >= 0 && b.cross(c).dot(p) >= 0 && c.cross(a).dot(p) >= 0 && (a + b + c).dot(p) > 0) {
-          const int id = static_cast<int>(verts.size());
-          verts.push_back(p);
-          const auto t = faces[f];
+        const auto t = faces[f];
+        const Vec3 &a = verts[t[0]], &b = verts[t[1]], &c = verts[t[2]];
+        const double e[3] = {a.cross(b).dot(p), b.cross(c).dot(p), c.cross(a).dot(p)};
+        constexpr double kOnEdge = 1e-12;
+        if (e[0] < -kOnEdge || e[1] < -kOnEdge || e[2] < -kOnEdge || (a + b + c).dot(p) <= 0) continue;
+        const int id = static_cast<int>(verts.size());
+        verts.push_back(p);
+        int edge = -1;  // p on the edge (t[k], t[k+1]): split that edge and both faces beside it
+        for (int k = 0; k < 3; ++k)
+          if (std::abs(e[k]) <= kOnEdge) edge = k;
+        if (edge < 0) {
           faces[f] = {t[0], t[1], id};
           faces.push_back({t[1], t[2], id});
           faces.push_back({t[2], t[0], id});
-          found = id;
+        } else {
+          const int u = t[edge], v = t[(edge + 1) % 3], w = t[(edge + 2) % 3];
+          faces[f] = {u, id, w};
+          faces.push_back({id, v, w});
+          for (size_t g = 0; g < faces.size(); ++g) {  // the neighbour has the edge as (v, u)
+            const auto n = faces[g];
+            for (int k = 0; k < 3; ++k)
+              if (n[k] == v && n[(k + 1) % 3] == u) {
+                const int x = n[(k + 2) % 3];
+                faces[g] = {v, id, x};
+                faces.push_back({id, u, x});
+                g = faces.size();
+                break;
+              }
+          }
         }
+        found = id;
       }
     }
     if (found < 0) throw NumericalError("sample_mesh: could not insert landmark " + std::to_string(k));

@@ -4,6 +4,7 @@
 #include <functional>
 #include <memory>
 
+#include "atlas/param/spherical_mesh.h"
 #include "atlas/sphere/grid.h"
 
 namespace atlas::registration {
@@ -26,6 +27,17 @@ class GridSurfaceSource final : public SurfaceSource {
  private:
   sphere::Grid grid_;
   Points f_;
+};
+
+/// A triangle mesh through its spherical embedding (param/spherical_mesh.h): barycentric
+/// interpolation of the original vertices, so no already-resampled grid is ever resampled.
+class MeshSurfaceSource final : public SurfaceSource {
+ public:
+  explicit MeshSurfaceSource(const param::SphericalMesh& m) : m_(m) {}
+  Points evaluate(const Points& s) const override { return m_.evaluate(s); }
+
+ private:
+  const param::SphericalMesh& m_;
 };
 
 /// A surface given in closed form (synthetic shapes): exact evaluation, no resampling error.
