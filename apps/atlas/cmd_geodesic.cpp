@@ -104,17 +104,10 @@ int run_geodesic(const GeodesicArgs& a) {
   const sphere::Grid g = A.grid;
   Points f1 = qmap::normalise(g, A.f), f2 = qmap::normalise(g, B.f);
   if (!a.landmarks.empty()) {
-    if (a.landmarks.size() != 2) throw InvalidArgument("--landmarks needs two files: one for A, one for B");
-    const mesh::TriMesh ma{A.samples, Faces()}, mb{B.samples, Faces()};
-    const auto la = landmarks::read_landmarks(a.landmarks[0], ma), lb = landmarks::read_landmarks(a.landmarks[1], mb);
-    landmarks::check_collection({la, lb});
-    const Points da = landmark_dirs(A, la), db = landmark_dirs(B, lb);
-    o.landmarks = registration::layout_from_positions(g, da);
-    const auto wa = registration::warp_grid_map(g, o.landmarks, da), wb = registration::warp_grid_map(g, o.landmarks, db);
-    if (wa.min_jacobian <= 0 || wb.min_jacobian <= 0)
-      throw NumericalError("the landmark warp folds: the landmark configurations of A and B are not compatible");
-    f1 = qmap::normalise(g, registration::GridSurfaceSource(g, f1).evaluate(wa.points));
-    f2 = qmap::normalise(g, registration::GridSurfaceSource(g, f2).evaluate(wb.points));
+    const LandmarkSetup ls = prepare_landmarks(a.landmarks, A, B, g);
+    o.landmarks = ls.standard;
+    f1 = qmap::normalise(g, registration::GridSurfaceSource(g, f1).evaluate(ls.warp_a.points));
+    f2 = qmap::normalise(g, registration::GridSurfaceSource(g, f2).evaluate(ls.warp_b.points));
   }
   const auto r = geodesic::shape_distance(g, f1, f2, o);
   print(r);

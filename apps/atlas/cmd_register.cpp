@@ -118,19 +118,11 @@ int run_register(const RegisterArgs& a) {
   const double before = energy_before(g, f1, f2);
   Points lm, f1_target = f1, gamma0;
   if (!a.landmarks.empty()) {
-    if (a.landmarks.size() != 2) throw InvalidArgument("--landmarks needs two files: one for A, one for B");
-    const mesh::TriMesh ma{A.samples, Faces()}, mb{B.samples, Faces()};
-    const auto la = landmarks::read_landmarks(a.landmarks[0], ma), lb = landmarks::read_landmarks(a.landmarks[1], mb);
-    landmarks::check_collection({la, lb});
-    const Points da = landmark_dirs(A, la), db = landmark_dirs(B, lb);
-    lm = registration::layout_from_positions(g, da);
-    const auto wa = registration::warp_grid_map(g, lm, da), wb = registration::warp_grid_map(g, lm, db);
-    if (wa.min_jacobian <= 0 || wb.min_jacobian <= 0)
-      throw NumericalError("the landmark warp folds even with " + std::to_string(std::max(wa.steps, wb.steps)) +
-                           " steps: the landmark configurations of A and B are not compatible");
-    f1_target = qmap::normalise(g, registration::GridSurfaceSource(g, f1).evaluate(wa.points));
-    gamma0 = wb.points;
-    std::cout << la.size() << " landmarks; warp steps " << wa.steps << "/" << wb.steps << "\n";
+    const LandmarkSetup ls = prepare_landmarks(a.landmarks, A, B, g);
+    lm = ls.standard;
+    f1_target = qmap::normalise(g, registration::GridSurfaceSource(g, f1).evaluate(ls.warp_a.points));
+    gamma0 = ls.warp_b.points;
+    std::cout << ls.count << " landmarks; warp steps " << ls.warp_a.steps << "/" << ls.warp_b.steps << "\n";
   }
   const registration::GridSurfaceSource src(g, f2);
   const auto r = registration::register_surfaces(g, f1_target, src, lm, gamma0, o);

@@ -1,5 +1,6 @@
 #include "surface_inputs.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -8,6 +9,7 @@
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
 #include "atlas/mesh/mesh_io.h"
+#include "atlas/registration/landmark_layout.h"
 #include "atlas/sphere/grid_io.h"
 #include "atlas/sphere/grid_ops.h"
 
@@ -92,6 +94,24 @@ void load_pair(const std::string& a, const std::string& b, const std::vector<int
     throw InvalidArgument(a + " is on a " + std::to_string(A.grid.n_theta()) + " x " + std::to_string(A.grid.n_phi()) +
                           " grid, " + b + " on " + std::to_string(B.grid.n_theta()) + " x " +
                           std::to_string(B.grid.n_phi()) + ": give --grid N_THETA N_PHI to resample both");
+}
+
+LandmarkSetup prepare_landmarks(const std::vector<std::string>& files, const Input& A, const Input& B,
+                                const sphere::Grid& g) {
+  if (files.size() != 2) throw InvalidArgument("--landmarks needs two files: one for A, one for B");
+  const mesh::TriMesh ma{A.samples, Faces()}, mb{B.samples, Faces()};
+  const auto la = landmarks::read_landmarks(files[0], ma), lb = landmarks::read_landmarks(files[1], mb);
+  landmarks::check_collection({la, lb});
+  const Points da = landmark_dirs(A, la), db = landmark_dirs(B, lb);
+  LandmarkSetup s;
+  s.count = la.size();
+  s.standard = registration::layout_from_positions(g, da);
+  s.warp_a = registration::warp_grid_map(g, s.standard, da);
+  s.warp_b = registration::warp_grid_map(g, s.standard, db);
+  if (s.warp_a.min_jacobian <= 0 || s.warp_b.min_jacobian <= 0)
+    throw NumericalError("the landmark warp folds even with " + std::to_string(std::max(s.warp_a.steps, s.warp_b.steps)) +
+                         " steps: the landmark configurations of A and B are not compatible");
+  return s;
 }
 
 }  // namespace atlas::app

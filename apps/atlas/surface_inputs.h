@@ -6,6 +6,7 @@
 
 #include "atlas/landmarks/landmark_set.h"
 #include "atlas/mesh/tri_mesh.h"
+#include "atlas/registration/landmark_warp.h"
 #include "atlas/sphere/grid.h"
 
 namespace atlas::app {
@@ -25,5 +26,16 @@ void export_pair(const std::string& dir, const sphere::Grid& g, const Points& f1
 
 /// Both inputs on one grid (`grid_arg`: optional N_THETA N_PHI), normalised. @throws on mismatch.
 void load_pair(const std::string& a, const std::string& b, const std::vector<int>& grid_arg, Input& A, Input& B);
+
+/// Landmarks for a pair of inputs: the two files (same count and names), the standard layout
+/// (A's landmark directions snapped to coarse-grid nodes) and the warps of both onto it.
+/// @throws IoError (files), InvalidArgument (not two files, mismatch), NumericalError (a warp folds).
+struct LandmarkSetup {
+  int count = 0;
+  Points standard;
+  registration::WarpResult warp_a, warp_b;
+};
+LandmarkSetup prepare_landmarks(const std::vector<std::string>& files, const Input& A, const Input& B,
+                                const sphere::Grid& g);
 
 }  // namespace atlas::app
