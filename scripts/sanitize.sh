@@ -9,10 +9,10 @@ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DATLAS_SANI
 if [ "${1:-}" = "all" ]; then
   cmake --build build-asan -j2
 else
-  cmake --build build-asan -j2 --target atlas test_mesh test_landmarks test_cli test_sphere test_atlas_io
+  cmake --build build-asan -j2 --target atlas test_mesh test_landmarks test_cli test_sphere test_atlas_io test_param test_cli_register
 fi
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-for t in test_mesh test_landmarks test_cli test_sphere test_atlas_io; do
+for t in test_mesh test_landmarks test_cli test_sphere test_atlas_io test_param test_cli_register; do
   echo "== $t (ASan+UBSan)"
   ./build-asan/tests/$t
 done
