@@ -29,6 +29,23 @@ Run run(const std::string& args) {
   REQUIRE(WIFEXITED(st));
   return {WEXITSTATUS(st), out};
 }
+// An atlas of two creatures with grid surfaces (shapes s000001, s000002); the second bends its
+// front-left knee by `extra_bend` degrees more.
+void make_creature_atlas(const std::string& atlas, const sphere::Grid& g, double extra_bend) {
+  io::AtlasWriter::create(atlas, g);
+  io::AtlasWriter w(atlas);
+  for (int i = 0; i < 2; ++i) {
+    synth::CreatureOptions o;
+    o.leg_bend_deg = {10.0 + extra_bend * i, 10, -10, -10};
+    const auto shape = synth::creature(o);
+    io::ShapeRecord s;
+    s.name = "c" + std::to_string(i);
+    s.mesh = synth::sample_mesh(shape, 1).mesh;
+    s.grid_surface = qmap::normalise(g, synth::sample_grid(g, shape));
+    w.add_shape(s);
+  }
+  w.commit();
+}
 }  // namespace
 
 TEST_CASE("atlas register on grid-surface files", "[e2e][cli][registration]") {
@@ -73,21 +90,7 @@ TEST_CASE("atlas register in an atlas stores the result", "[e2e][cli][registrati
   const std::string dir = test::output_dir("cli_register_atlas");
   const std::string atlas = dir + "/a.h5";
   const sphere::Grid g;
-  io::AtlasWriter::create(atlas, g);
-  {
-    io::AtlasWriter w(atlas);
-    for (int i = 0; i < 2; ++i) {
-      synth::CreatureOptions o;
-      o.leg_bend_deg = {10.0 + 20 * i, 10, -10, -10};
-      const auto shape = synth::creature(o);
-      io::ShapeRecord s;
-      s.name = "c" + std::to_string(i);
-      s.mesh = synth::sample_mesh(shape, 1).mesh;
-      s.grid_surface = qmap::normalise(g, synth::sample_grid(g, shape));
-      w.add_shape(s);
-    }
-    w.commit();
-  }
+  make_creature_atlas(atlas, g, 20);
   const Run r = run("register " + atlas + " --fixed s000001 --moving s000002 --iterations 20,20,20");
   INFO(r.out);
   REQUIRE(r.status == 0);
@@ -117,21 +120,7 @@ TEST_CASE("atlas geodesic: files with export, atlas mode stores the geodesic", "
   // atlas mode
   const std::string atlas = dir + "/a.h5";
   const sphere::Grid g;
-  io::AtlasWriter::create(atlas, g);
-  {
-    io::AtlasWriter w(atlas);
-    for (int i = 0; i < 2; ++i) {
-      synth::CreatureOptions o;
-      o.leg_bend_deg = {10.0 + 40 * i, 10, -10, -10};
-      const auto shape = synth::creature(o);
-      io::ShapeRecord s;
-      s.name = "c" + std::to_string(i);
-      s.mesh = synth::sample_mesh(shape, 1).mesh;
-      s.grid_surface = qmap::normalise(g, synth::sample_grid(g, shape));
-      w.add_shape(s);
-    }
-    w.commit();
-  }
+  make_creature_atlas(atlas, g, 40);
   const Run a = run("geodesic " + atlas + " --fixed s000001 --moving s000002 --steps 4 --store-path");
   INFO(a.out);
   REQUIRE(a.status == 0);

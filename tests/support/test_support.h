@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 #include <cstdlib>
 #include <filesystem>
+#include <random>
 #include <string>
 
 #include "atlas/core/error.h"
@@ -33,6 +34,22 @@ inline std::string output_dir(const std::string& name) {
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p);
   return p.string();
+}
+
+/// n seeded standard-normal 3-vectors (mt19937_64, std::normal_distribution), one per row.
+inline Points random_vectors(int n, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> nd;
+  Points p(n, 3);
+  for (int i = 0; i < n; ++i) p.row(i) = Vec3(nd(rng), nd(rng), nd(rng));
+  return p;
+}
+
+/// The same directions normalised: n seeded points uniform on S^2.
+inline Points random_unit_points(int n, unsigned seed) {
+  Points p = random_vectors(n, seed);
+  for (int i = 0; i < n; ++i) p.row(i).normalize();
+  return p;
 }
 
 inline double max_abs_diff(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {

@@ -18,14 +18,6 @@ using namespace atlas;
 namespace fs = std::filesystem;
 
 namespace {
-Points random_points(int n, unsigned seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> nd;
-  Points p(n, 3);
-  for (int i = 0; i < n; ++i) p.row(i) = Vec3(nd(rng), nd(rng), nd(rng));
-  return p;
-}
-
 io::ShapeRecord make_shape(const sphere::Grid& g, int seed) {
   const auto shape = synth::star_shape({4, 0.2, static_cast<std::uint64_t>(seed)});
   const auto sm = synth::sample_mesh(shape, 2);
@@ -39,7 +31,7 @@ io::ShapeRecord make_shape(const sphere::Grid& g, int seed) {
   s.landmark_names = shape.landmark_names;
   s.landmark_points = shape.landmarks();
   s.embedding = sm.on_sphere;
-  s.grid_surface = random_points(g.size(), seed);  // arbitrary bits: the round trip must keep them
+  s.grid_surface = test::random_vectors(g.size(), seed);  // arbitrary bits: the round trip must keep them
   s.centroid = Vec3(0.1, -1.0 / 3.0, 1e-300);
   s.scale = std::sqrt(2.0);
   s.quality = {{"flips", 0.0}, {"log_area_p95", 0.987654321}};
@@ -77,7 +69,7 @@ TEST_CASE("every stored kind round-trips bit-exactly", "[atlas_io]") {
   reg.fixed = "s000001";
   reg.moving = "s000002";
   reg.rotation = Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized()).toRotationMatrix();
-  reg.gamma = random_points(g.size(), 5);
+  reg.gamma = test::random_vectors(g.size(), 5);
   reg.energy = Eigen::VectorXd::LinSpaced(7, 1.0, 0.1);
   reg.status = "converged";
   reg.options_json = R"({"max_degree": 10})";
@@ -85,9 +77,9 @@ TEST_CASE("every stored kind round-trips bit-exactly", "[atlas_io]") {
   geo.a = "s000001";
   geo.b = "s000002";
   geo.length = 0.123456789012345678;
-  for (int t = 0; t <= 3; ++t) geo.path.push_back(random_points(g.size(), 10 + t));
-  geo.shoot_a = random_points(g.size(), 20);
-  geo.shoot_b = random_points(g.size(), 21);
+  for (int t = 0; t <= 3; ++t) geo.path.push_back(test::random_vectors(g.size(), 10 + t));
+  geo.shoot_a = test::random_vectors(g.size(), 20);
+  geo.shoot_b = test::random_vectors(g.size(), 21);
   geo.options_json = R"({"steps": 3})";
   io::DistanceMatrix dm;
   dm.ids = {"s000001", "s000002"};
@@ -97,7 +89,7 @@ TEST_CASE("every stored kind round-trips bit-exactly", "[atlas_io]") {
   dm.computed << 1, 1, 0, 1;
   io::StandardLandmarks lm;
   lm.names = {"a", "b", "c", "d"};
-  lm.positions = random_points(4, 30);
+  lm.positions = test::random_vectors(4, 30);
   lm.mirror_pairs = {{0, 1}, {2, 3}};
   {
     io::AtlasWriter w(path);

@@ -21,13 +21,6 @@ constexpr double kSecondOrderRatio = 3.0;
 
 Vec3 smooth_fn(const Vec3& s) { return Vec3(s.x() * s.x() + 0.3 * s.y(), s.x() * s.y() + s.z(), std::exp(s.z())); }
 
-Points random_points(int n, unsigned seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> nd;
-  Points p(n, 3);
-  for (int i = 0; i < n; ++i) p.row(i) = Vec3(nd(rng), nd(rng), nd(rng)).normalized();
-  return p;
-}
 }  // namespace
 
 TEST_CASE("grid weights are exact band areas summing to 4 pi", "[sphere]") {
@@ -93,7 +86,7 @@ TEST_CASE("interpolation is exact at nodes and for constants, second order elsew
   const Points at_nodes = sphere::interpolate(g, f, g.points());
   CHECK(test::max_abs_diff(at_nodes, f) < 1e-12);
   // constants, including near the poles and on the seam
-  Points q = random_points(500, 3);
+  Points q = test::random_unit_points(500, 3);
   q.row(0) << 0, 0, 1;
   q.row(1) << 0, 0, -1;
   q.row(2) = Vec3(1e-9, -1e-12, 1).normalized();

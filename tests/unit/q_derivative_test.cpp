@@ -10,13 +10,6 @@
 using namespace atlas;
 
 namespace {
-Points random_field(int n, unsigned seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> nd;
-  Points p(n, 3);
-  for (int i = 0; i < n; ++i) p.row(i) = Vec3(nd(rng), nd(rng), nd(rng));
-  return p;
-}
 }  // namespace
 
 TEST_CASE("adjoint of dQ passes the dot-product test to 1e-10", "[qmap]") {
@@ -24,7 +17,7 @@ TEST_CASE("adjoint of dQ passes the dot-product test to 1e-10", "[qmap]") {
   for (const auto& shape : {synth::creature(), synth::star_shape({5, 0.2, 4})}) {
     const Points f = qmap::normalise(g, synth::sample_grid(g, shape));
     for (unsigned seed : {1u, 2u, 3u}) {
-      const Points df = random_field(g.size(), seed), u = random_field(g.size(), seed + 10);
+      const Points df = test::random_vectors(g.size(), seed), u = test::random_vectors(g.size(), seed + 10);
       const double lhs = sphere::inner(g, u, qmap::dq(g, f, df));
       const double rhs = sphere::inner(g, qmap::dq_adjoint(g, f, u), df);
       INFO(shape.name << " seed " << seed << ": " << lhs << " vs " << rhs);
@@ -39,7 +32,7 @@ TEST_CASE("dQ agrees with central differences of Q", "[qmap]") {
   // (rough) df has large finite-difference derivatives, hence the sizeable eps^2 term.
   const sphere::Grid g(36, 72);
   const Points f = qmap::normalise(g, synth::sample_grid(g, synth::creature()));
-  const Points df = random_field(g.size(), 7);
+  const Points df = test::random_vectors(g.size(), 7);
   const Points an = qmap::dq(g, f, df);
   double prev = 0;
   for (double eps : {1e-3, 1e-4, 1e-5}) {

@@ -19,17 +19,10 @@ constexpr double kIdentityTol = 1e-11;
 // Central differences with step 1e-5 on functions with derivatives O(l^2): error ~ l^3 h^2 ~ 1e-7.
 constexpr double kFdTol = 1e-6;
 
-Points random_points(int n, unsigned seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> nd;
-  Points p(n, 3);
-  for (int i = 0; i < n; ++i) p.row(i) = Vec3(nd(rng), nd(rng), nd(rng)).normalized();
-  return p;
-}
 }  // namespace
 
 TEST_CASE("low-degree harmonics match their closed forms", "[basis]") {
-  const Points p = random_points(50, 1);
+  const Points p = test::random_unit_points(50, 1);
   const Eigen::MatrixXd Y = sh_values(2, p);
   for (int i = 0; i < p.rows(); ++i) {
     const double x = p(i, 0), y = p(i, 1), z = p(i, 2);
@@ -46,7 +39,7 @@ TEST_CASE("low-degree harmonics match their closed forms", "[basis]") {
 TEST_CASE("addition theorem holds to degree 60 (stability)", "[basis]") {
   // sum_m Y_lm(s)^2 = (2l+1)/(4 pi) at every point, and sum_m |grad Y_lm|^2 = l(l+1)(2l+1)/(4 pi)
   const int L = 60;
-  Points p = random_points(40, 2);
+  Points p = test::random_unit_points(40, 2);
   p.row(0) << 0, 0, 1;  // exactly at the poles
   p.row(1) << 0, 0, -1;
   p.row(2) = Vec3(1e-7, 0, 1).normalized();
