@@ -60,6 +60,7 @@ struct Level {
   Eigen::MatrixXd projector;  // empty = unconstrained
   std::vector<int> lm_nodes;
   int degree = 0;
+  int fields = 0;  // constrained fields (with landmarks)
 };
 
 struct Eval {
@@ -289,7 +290,9 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
     lv.q1 = qmap::q_map(lv.grid, subsample(grid, lv.grid, f1));
     lv.T = std::make_unique<basis::TangentTransform>(lv.grid, lv.degree);
     if (constrained) {
-      lv.projector = constrained_basis(lv.degree, landmarks).projector;
+      const ConstrainedBasis cb = constrained_basis(lv.degree, landmarks);
+      lv.projector = cb.projector;
+      lv.fields = static_cast<int>(cb.null_space.cols());
       lv.lm_nodes = node_indices(lv.grid, landmarks);
     }
     if (!(cur_grid == lv.grid)) {
@@ -338,7 +341,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
     rep.degree = lv.degree;
     rep.n_theta = lv.grid.n_theta();
     rep.n_phi = lv.grid.n_phi();
-    rep.fields = constrained ? static_cast<int>(constrained_basis(lv.degree, landmarks).null_space.cols())
+    rep.fields = constrained ? lv.fields
                              : basis::tangent_basis_size(lv.degree);
     rep.energy_start = e.E;
     const double cap = o.kappa * std::numbers::pi / (2.0 * lv.degree);
