@@ -13,3 +13,4 @@ endfunction()
 
 atlas_add_bench(register_bench)
 atlas_add_bench(geodesic_bench)
+atlas_add_bench(param_bench)

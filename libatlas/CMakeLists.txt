@@ -23,7 +23,7 @@ target_include_directories(atlas_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_B
 
 atlas_add_module(mesh
   SOURCES src/mesh/tri_mesh.cpp src/mesh/mesh_io.cpp src/mesh/off_format.cpp src/mesh/mesh_check.cpp
-          src/mesh/mesh_repair.cpp
+          src/mesh/mesh_repair.cpp src/mesh/closest_point.cpp
   DEPS atlas::core
   PRIVATE_DEPS OpenMeshCore)
 
@@ -39,7 +39,7 @@ atlas_add_module(qmap SOURCES src/qmap/surface.cpp src/qmap/procrustes.cpp src/q
 atlas_add_module(synth SOURCES src/synth/shapes.cpp src/synth/icosphere.cpp
   DEPS atlas::mesh atlas::sphere atlas::basis)
 
-atlas_add_module(param SOURCES src/param/spherical_mesh.cpp DEPS atlas::mesh atlas::sphere)
+atlas_add_module(param SOURCES src/param/spherical_mesh.cpp src/param/spherical_embedding.cpp src/param/param_quality.cpp DEPS atlas::mesh atlas::sphere)
 
 atlas_add_module(registration
   SOURCES src/registration/landmark_layout.cpp src/registration/landmark_warp.cpp

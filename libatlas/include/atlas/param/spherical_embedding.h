@@ -1,0 +1,63 @@
+#pragma once
+/// Spherical embedding of a closed genus-0 triangle mesh with controlled area distortion, in the
+/// manner of Praun & Hoppe (2003): a progressive mesh is built by half-edge collapses down to a
+/// tetrahedron, the tetrahedron is placed on S^2 as a regular one, and the vertices come back in
+/// reverse order. Each returning vertex is placed inside the spherical kernel of its 1-ring (so no
+/// triangle ever flips), then every level is relaxed by Gauss-Seidel moves that lower a distortion
+/// energy with a barrier at degenerate triangles (a move is kept only when every triangle of the
+/// star stays positively oriented).
+///
+/// Energy (per face, integrated over the surface, Degener et al. 2003), for the linear map J from
+/// the spherical (chord) triangle to the surface triangle with singular values G >= g, after the
+/// surface is scaled to the same total area as the sphere:
+///     E_f = A_f * (G/g + g/G) * (G g + 1/(G g))^theta
+/// The first factor measures angle distortion, the second area distortion; theta (area_exponent)
+/// trades them. Both factors go to infinity as a spherical triangle degenerates.
+///
+/// The energy uses det[u_a, u_b, u_c] / 2 as the spherical area in the area factor: it is the
+/// chord area for small triangles and vanishes as a large one approaches a great circle.
+/// Cost: O(#V log #V) for the simplification, and O(sweeps x #V) for the relaxation; about 1.5 s
+/// for 20k vertices on one core with the defaults (see bench/param_bench).
+#include <vector>
+
+#include "atlas/mesh/tri_mesh.h"
+
+namespace atlas::param {
+
+struct EmbedOptions {
+  double area_exponent = 2.0;  ///< theta: weight of area against angle preservation
+  /// Relaxation sweeps over all vertices each time the vertex count has grown by `level_growth`,
+  /// while the mesh has at most `working_size` vertices.
+  int level_sweeps = 12;
+  double level_growth = 1.5;
+  /// Above this size the remaining vertices are only placed and relaxed locally (with their
+  /// ring), plus `final_sweeps` sweeps at full resolution.
+  int working_size = 6000;
+  int final_sweeps = 6;
+};
+
+struct EmbedStats {
+  int vertices = 0, base_vertices = 0, collapses = 0;
+  int forced_collapses = 0;  ///< collapses accepted without the geometric check (to reach 4 vertices)
+  int sweeps = 0;            ///< relaxation sweeps, counted at their mesh size
+  double seconds_simplify = 0, seconds_refine = 0;
+  double energy = 0;         ///< final energy / surface area (>= 2^(1+theta), equality: isometry)
+};
+
+/// Embed a closed, consistently oriented genus-0 mesh on S^2.
+/// @return #V x 3 unit vectors with every face positively oriented (det[u_a, u_b, u_c] > 0).
+/// @throws InvalidArgument if the mesh is not closed genus 0 (Euler characteristic, boundary),
+///         NumericalError if a vertex cannot be placed (does not happen on valid input).
+Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts = {}, EmbedStats* stats = nullptr);
+
+/// Further relaxation sweeps of a valid embedding with some vertices held fixed (for instance
+/// landmarks moved to their standard positions). Keeps every face positively oriented.
+/// @return the number of vertex moves accepted in the last sweep.
+int relax_embedding(const mesh::TriMesh& mesh, Points& sphere, const std::vector<int>& fixed, int sweeps,
+                    double area_exponent = 2.0);
+
+/// The energy above for a given embedding, divided by the surface area (infinity if any face is
+/// not positively oriented).
+double embedding_energy(const mesh::TriMesh& mesh, const Points& sphere, double area_exponent = 2.0);
+
+}  // namespace atlas::param

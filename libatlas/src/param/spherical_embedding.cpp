@@ -1,0 +1,536 @@
+#include "atlas/param/spherical_embedding.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <queue>
+#include <string>
+
+#include "atlas/core/error.h"
+
+namespace atlas::param {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+/// One half-edge collapse v -> u, enough to undo it.
+struct Collapse {
+  int v = -1, u = -1;
+  int removed[2] = {-1, -1};
+  std::vector<std::pair<int, int>> modified;  // (face, slot) where v was replaced by u
+};
+
+/// Symmetric 4x4 quadric, upper triangle.
+struct Quadric {
+  double q[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+  void add_plane(const Vec3& n, double d, double w) {
+    const double p[4] = {n.x(), n.y(), n.z(), d};
+    int k = 0;
+    for (int i = 0; i < 4; ++i)
+      for (int j = i; j < 4; ++j) q[k++] += w * p[i] * p[j];
+  }
+  Quadric& operator+=(const Quadric& o) {
+    for (int k = 0; k < 10; ++k) q[k] += o.q[k];
+    return *this;
+  }
+  double eval(const Vec3& x) const {
+    const double p[4] = {x.x(), x.y(), x.z(), 1.0};
+    double s = 0;
+    int k = 0;
+    for (int i = 0; i < 4; ++i)
+      for (int j = i; j < 4; ++j) s += (i == j ? 1.0 : 2.0) * q[k++] * p[i] * p[j];
+    return s;
+  }
+};
+
+class Embedder {
+ public:
+  Embedder(const mesh::TriMesh& m, double theta) : V_(m.V), F_(m.F), theta_(theta) {
+    const int nv = static_cast<int>(V_.rows()), nf = static_cast<int>(F_.rows());
+    vf_.assign(nv, {});
+    for (int f = 0; f < nf; ++f)
+      for (int k = 0; k < 3; ++k) vf_[F_(f, k)].push_back(f);
+    face_alive_.assign(nf, 1);
+    vert_alive_.assign(nv, 1);
+    alive_ = nv;
+    U_ = Points::Zero(nv, 3);
+    step_.assign(nv, 0.0);
+    fixed_.assign(nv, 0);
+  }
+
+  // ---------------------------------------------------------------- simplification
+  void simplify(EmbedStats& st) {
+    const int nv = static_cast<int>(V_.rows());
+    quad_.assign(nv, {});
+    double total_area = 0;
+    for (int f = 0; f < F_.rows(); ++f) {
+      const Vec3 a = V_.row(F_(f, 0)), b = V_.row(F_(f, 1)), c = V_.row(F_(f, 2));
+      Vec3 n = (b - a).cross(c - a);
+      const double ar = 0.5 * n.norm();
+      total_area += ar;
+      if (ar <= 0) continue;
+      n.normalize();
+      for (int k = 0; k < 3; ++k) quad_[F_(f, k)].add_plane(n, -n.dot(a), ar);
+    }
+    length_weight_ = 0.1 * total_area / std::max<Eigen::Index>(1, F_.rows());
+    version_.assign(nv, 0);
+    for (int pass = 0; pass < 2 && alive_ > 4; ++pass) {
+      const bool geometric = pass == 0;
+      for (;;) {
+        const int before = alive_;
+        run_queue(geometric, st);
+        if (alive_ <= 4 || alive_ == before) break;  // a reseed that changed nothing: done
+      }
+    }
+    if (alive_ != 4) throw NumericalError("spherical embedding: simplification stopped at " + std::to_string(alive_) +
+                                          " vertices (the mesh is not a triangulated sphere)");
+    st.collapses = static_cast<int>(collapses_.size());
+  }
+
+  // ---------------------------------------------------------------- embedding
+  void embed_base() {
+    std::vector<int> base;
+    for (int v = 0; v < V_.rows(); ++v)
+      if (vert_alive_[v]) base.push_back(v);
+    const double s = 1.0 / std::sqrt(3.0);
+    const Vec3 t[4] = {Vec3(s, s, s), Vec3(s, -s, -s), Vec3(-s, s, -s), Vec3(-s, -s, s)};
+    for (int k = 0; k < 4; ++k) U_.row(base[k]) = t[k].transpose();
+    int f0 = -1;
+    for (int f = 0; f < F_.rows() && f0 < 0; ++f)
+      if (face_alive_[f]) f0 = f;
+    if (det(f0) < 0) {
+      const Eigen::RowVector3d tmp = U_.row(base[0]);
+      U_.row(base[0]) = U_.row(base[1]);
+      U_.row(base[1]) = tmp;
+    }
+    for (int f = 0; f < F_.rows(); ++f)
+      if (face_alive_[f] && det(f) <= 0) throw NumericalError("spherical embedding: the base tetrahedron is not consistently oriented");
+  }
+
+  void refine(const EmbedOptions& o, EmbedStats& st) {
+    update_scale();
+    sweeps(o.level_sweeps, st);
+    int next_level = static_cast<int>(std::ceil(alive_ * o.level_growth));
+    for (auto it = collapses_.rbegin(); it != collapses_.rend(); ++it) {
+      split(*it);
+      if (alive_ >= next_level && alive_ <= o.working_size) {
+        update_scale();
+        sweeps(o.level_sweeps, st);
+        next_level = static_cast<int>(std::ceil(alive_ * o.level_growth));
+      }
+    }
+    update_scale();
+    sweeps(o.final_sweeps, st);
+  }
+
+  // ---------------------------------------------------------------- relaxation
+  void set_embedding(const Points& u) { U_ = u; }
+  void set_fixed(const std::vector<int>& fixed) {
+    for (int v : fixed) fixed_.at(v) = 1;
+  }
+  const Points& embedding() const { return U_; }
+
+  void update_scale() {
+    double sa = 0, ss = 0;
+    for (int f = 0; f < F_.rows(); ++f) {
+      if (!face_alive_[f]) continue;
+      sa += surface_area(f);
+      ss += 0.5 * det(f);
+    }
+    scale_ = ss / sa;
+  }
+
+  int sweeps(int n, EmbedStats& st) {
+    int moved = 0;
+    for (int s = 0; s < n; ++s) {
+      moved = 0;
+      for (int v = 0; v < V_.rows(); ++v)
+        if (vert_alive_[v] && !fixed_[v]) moved += relax_vertex(v, 1);
+      st.sweeps++;
+    }
+    return moved;
+  }
+
+  double total_energy(double& area) const {
+    double e = 0;
+    area = 0;
+    for (int f = 0; f < F_.rows(); ++f) {
+      if (!face_alive_[f]) continue;
+      e += face_energy(f, -1, Vec3::Zero());
+      area += surface_area(f);
+    }
+    return e;
+  }
+
+ private:
+  Points V_;  // surface positions (never change)
+  Faces F_;   // current connectivity (changes during simplification and back)
+  double theta_;
+  std::vector<std::vector<int>> vf_;
+  std::vector<char> face_alive_, vert_alive_, fixed_;
+  int alive_ = 0;
+  Points U_;
+  std::vector<double> step_;
+  double scale_ = 1.0;
+  // simplification state
+  std::vector<Quadric> quad_;
+  std::vector<unsigned> version_;
+  std::vector<Collapse> collapses_;
+  double length_weight_ = 0;
+
+  struct Candidate {
+    double cost;
+    int v, u;
+    unsigned sv, su;
+    bool operator<(const Candidate& o) const {  // min-heap on cost, ties by (v, u) for determinism
+      if (cost != o.cost) return cost > o.cost;
+      if (v != o.v) return v > o.v;
+      return u > o.u;
+    }
+  };
+
+  double surface_area(int f) const {
+    const Vec3 a = V_.row(F_(f, 0)), b = V_.row(F_(f, 1)), c = V_.row(F_(f, 2));
+    return 0.5 * (b - a).cross(c - a).norm();
+  }
+  double det(int f) const {
+    const Vec3 a = U_.row(F_(f, 0)), b = U_.row(F_(f, 1)), c = U_.row(F_(f, 2));
+    return a.dot(b.cross(c));
+  }
+
+  /// Energy of face f, with vertex `who` (or -1) moved to `p` on the sphere.
+  double face_energy(int f, int who, const Vec3& p) const {
+    const int i0 = F_(f, 0), i1 = F_(f, 1), i2 = F_(f, 2);
+    const Vec3 u0 = i0 == who ? p : Vec3(U_.row(i0)), u1 = i1 == who ? p : Vec3(U_.row(i1)),
+               u2 = i2 == who ? p : Vec3(U_.row(i2));
+    const Vec3 p1 = u1 - u0, p2 = u2 - u0;
+    const Vec3 n = p1.cross(p2);
+    const double d = n.dot(u0 + u1 + u2);
+    const double det2 = n.squaredNorm();
+    if (!(d > 0) || !(det2 > 1e-300)) return kInf;
+    const Vec3 x0 = V_.row(i0), q1 = Vec3(V_.row(i1)) - x0, q2 = Vec3(V_.row(i2)) - x0;
+    const double A = 0.5 * q1.cross(q2).norm();
+    if (!(A > 0)) return 0.0;  // a degenerate surface triangle carries no energy
+    const double a = 0.5 * std::sqrt(det2);
+    const double tr = (q1.squaredNorm() * p2.squaredNorm() - 2 * q1.dot(q2) * p1.dot(p2) + q2.squaredNorm() * p1.squaredNorm()) / det2;
+    const double sigma_raw = A / a;      // G g before normalisation
+    const double conformal = tr / sigma_raw;  // G/g + g/G
+    // the area term uses det/2 = a * h (h: distance of the chord plane from the origin), which
+    // equals the chord area for small triangles and goes to 0 when a large triangle approaches a
+    // great circle, so the barrier also holds there
+    const double sigma = A / (d / 6.0) * scale_;
+    const double area = theta_ == 1.0 ? sigma + 1.0 / sigma : std::pow(sigma + 1.0 / sigma, theta_);
+    return A * conformal * area;
+  }
+
+  double star_energy(int v, const Vec3& p) const {
+    double e = 0;
+    for (int f : vf_[v]) {
+      e += face_energy(f, v, p);
+      if (e == kInf) return kInf;
+    }
+    return e;
+  }
+
+  double ring_length(int v) const {
+    double s = 0;
+    int n = 0;
+    const Vec3 p = U_.row(v);
+    for (int f : vf_[v])
+      for (int k = 0; k < 3; ++k)
+        if (F_(f, k) != v) {
+          s += (Vec3(U_.row(F_(f, k))) - p).norm();
+          ++n;
+        }
+    return n ? s / n : 0.0;
+  }
+
+  /// Up to `iters` gradient steps of vertex v on its star energy; returns 1 if it moved.
+  int relax_vertex(int v, int iters) {
+    int moved = 0;
+    for (int it = 0; it < iters; ++it) {
+      const Vec3 p = U_.row(v);
+      const double e0 = star_energy(v, p);
+      if (!(e0 < kInf)) return moved;
+      Vec3 e1 = std::abs(p.x()) < 0.9 ? Vec3::UnitX().cross(p) : Vec3::UnitY().cross(p);
+      e1.normalize();
+      const Vec3 e2 = p.cross(e1);
+      const double L = ring_length(v);
+      double h = 1e-4 * L;
+      double g1 = 0, g2 = 0;
+      for (int tries = 0; tries < 4; ++tries) {
+        const double a = star_energy(v, (p + h * e1).normalized()), b = star_energy(v, (p - h * e1).normalized());
+        const double c = star_energy(v, (p + h * e2).normalized()), d = star_energy(v, (p - h * e2).normalized());
+        if (a < kInf && b < kInf && c < kInf && d < kInf) {
+          g1 = (a - b) / (2 * h);
+          g2 = (c - d) / (2 * h);
+          break;
+        }
+        h *= 0.1;
+      }
+      const double gn = std::hypot(g1, g2);
+      if (!(gn > 0)) return moved;
+      const Vec3 dir = -(g1 * e1 + g2 * e2) / gn;
+      double s = step_[v] > 0 ? std::min(2.0 * step_[v], 0.5 * L) : 0.1 * L;
+      bool ok = false;
+      for (int k = 0; k < 12; ++k, s *= 0.5) {
+        const Vec3 q = (p + s * dir).normalized();
+        if (star_energy(v, q) < e0) {
+          U_.row(v) = q.transpose();
+          ok = true;
+          break;
+        }
+      }
+      step_[v] = s;
+      if (!ok) return moved;
+      moved = 1;
+    }
+    return moved;
+  }
+
+  // ---------------------------------------------------------------- collapse machinery
+  void neighbours(int v, std::vector<int>& out) const {
+    out.clear();
+    for (int f : vf_[v])
+      for (int k = 0; k < 3; ++k)
+        if (F_(f, k) != v) out.push_back(F_(f, k));
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+  }
+
+  bool legal(int v, int u, bool geometric) const {
+    if (!vert_alive_[v] || !vert_alive_[u] || alive_ <= 4) return false;
+    std::vector<int> nv, nu;
+    neighbours(v, nv);
+    if (!std::binary_search(nv.begin(), nv.end(), u)) return false;
+    neighbours(u, nu);
+    std::vector<int> common;
+    std::set_intersection(nv.begin(), nv.end(), nu.begin(), nu.end(), std::back_inserter(common));
+    if (common.size() != 2) return false;  // link condition: keeps the surface a manifold sphere
+    if (!geometric) return true;
+    const Vec3 xu = V_.row(u);
+    for (int f : vf_[v]) {
+      if (F_(f, 0) == u || F_(f, 1) == u || F_(f, 2) == u) continue;
+      Vec3 x[3], y[3];
+      for (int k = 0; k < 3; ++k) {
+        x[k] = V_.row(F_(f, k));
+        y[k] = F_(f, k) == v ? xu : x[k];
+      }
+      const Vec3 n0 = (x[1] - x[0]).cross(x[2] - x[0]), n1 = (y[1] - y[0]).cross(y[2] - y[0]);
+      const double l = (y[1] - y[0]).squaredNorm() + (y[2] - y[1]).squaredNorm() + (y[0] - y[2]).squaredNorm();
+      if (n1.norm() < 0.02 * l) return false;             // new triangle too thin
+      if (n0.dot(n1) <= 0.2 * n0.norm() * n1.norm()) return false;  // normal turns by more than ~78 degrees
+    }
+    return true;
+  }
+
+  double cost(int v, int u) const {
+    Quadric q = quad_[v];
+    q += quad_[u];
+    const Vec3 xu = V_.row(u), xv = V_.row(v);
+    return std::max(0.0, q.eval(xu)) + length_weight_ * (xu - xv).squaredNorm();
+  }
+
+  void push_edges(std::priority_queue<Candidate>& pq, int v) const {
+    std::vector<int> nb;
+    neighbours(v, nb);
+    for (int w : nb) {
+      pq.push({cost(v, w), v, w, version_[v], version_[w]});
+      pq.push({cost(w, v), w, v, version_[w], version_[v]});
+    }
+  }
+
+  void run_queue(bool geometric, EmbedStats& st) {
+    std::priority_queue<Candidate> pq;
+    std::vector<int> nb;
+    for (int v = 0; v < V_.rows(); ++v) {
+      if (!vert_alive_[v]) continue;
+      neighbours(v, nb);
+      for (int w : nb) pq.push({cost(v, w), v, w, version_[v], version_[w]});
+    }
+    while (!pq.empty() && alive_ > 4) {
+      const Candidate c = pq.top();
+      pq.pop();
+      if (c.sv != version_[c.v] || c.su != version_[c.u]) continue;
+      if (!legal(c.v, c.u, geometric)) continue;
+      collapse(c.v, c.u);
+      if (!geometric) st.forced_collapses++;
+      push_edges(pq, c.u);
+    }
+  }
+
+  void remove_from(std::vector<int>& list, int f) {
+    auto it = std::find(list.begin(), list.end(), f);
+    if (it != list.end()) list.erase(it);
+  }
+
+  void collapse(int v, int u) {
+    Collapse c;
+    c.v = v;
+    c.u = u;
+    int nr = 0;
+    const std::vector<int> faces = vf_[v];
+    for (int f : faces) {
+      int slot_v = -1;
+      bool has_u = false;
+      for (int k = 0; k < 3; ++k) {
+        if (F_(f, k) == v) slot_v = k;
+        if (F_(f, k) == u) has_u = true;
+      }
+      if (has_u) {
+        face_alive_[f] = 0;
+        for (int k = 0; k < 3; ++k)
+          if (F_(f, k) != v) remove_from(vf_[F_(f, k)], f);
+        if (nr < 2) c.removed[nr] = f;
+        ++nr;
+      } else {
+        F_(f, slot_v) = u;
+        vf_[u].push_back(f);
+        c.modified.emplace_back(f, slot_v);
+      }
+    }
+    vf_[v].clear();
+    vert_alive_[v] = 0;
+    --alive_;
+    quad_[u] += quad_[v];
+    ++version_[u];
+    ++version_[v];
+    collapses_.push_back(std::move(c));
+  }
+
+  /// Undo a collapse and place v inside the kernel of its star, next to u.
+  void split(const Collapse& c) {
+    const int v = c.v, u = c.u;
+    for (const auto& [f, slot] : c.modified) {
+      F_(f, slot) = v;
+      remove_from(vf_[u], f);
+      vf_[v].push_back(f);
+    }
+    for (int f : c.removed) {
+      face_alive_[f] = 1;
+      for (int k = 0; k < 3; ++k)
+        if (F_(f, k) != v) vf_[F_(f, k)].push_back(f);
+      vf_[v].push_back(f);
+    }
+    vert_alive_[v] = 1;
+    ++alive_;
+    Vec3 q;
+    if (!kernel_centroid(v, Vec3(U_.row(u)), q)) throw NumericalError("spherical embedding: the 1-ring of vertex " + std::to_string(v) + " has an empty kernel");
+    U_.row(v) = q.transpose();
+    step_[v] = 0;
+    relax_vertex(v, 4);
+    std::vector<int> nb;
+    neighbours(v, nb);
+    for (int w : nb)
+      if (!fixed_[w]) relax_vertex(w, 1);
+    relax_vertex(v, 2);
+  }
+
+  /// A point strictly inside the spherical kernel of v's star (the intersection of the hemispheres
+  /// {p : det[x, y, p] > 0} over its ring edges), as the centroid of that convex region in the
+  /// gnomonic projection at `c` (great circles project to lines, so the region is a polygon).
+  bool kernel_centroid(int v, const Vec3& c, Vec3& out) const {
+    Vec3 e1 = std::abs(c.x()) < 0.9 ? Vec3::UnitX().cross(c) : Vec3::UnitY().cross(c);
+    e1.normalize();
+    const Vec3 e2 = c.cross(e1);
+    constexpr double B = 2.0;  // the box |a|, |b| <= 2 (about 63 degrees from c)
+    std::vector<Eigen::Vector2d> poly = {{-B, -B}, {B, -B}, {B, B}, {-B, B}}, next;
+    for (int f : vf_[v]) {
+      int k = 0;
+      while (F_(f, k) != v) ++k;
+      const Vec3 n = Vec3(U_.row(F_(f, (k + 1) % 3))).cross(Vec3(U_.row(F_(f, (k + 2) % 3))));
+      const double al = n.dot(c), be = n.dot(e1), ga = n.dot(e2);
+      next.clear();
+      for (size_t i = 0; i < poly.size(); ++i) {
+        const Eigen::Vector2d& P = poly[i];
+        const Eigen::Vector2d& Q = poly[(i + 1) % poly.size()];
+        const double sp = al + be * P.x() + ga * P.y(), sq = al + be * Q.x() + ga * Q.y();
+        if (sp >= 0) next.push_back(P);
+        if ((sp >= 0) != (sq >= 0)) next.push_back(P + (sp / (sp - sq)) * (Q - P));
+      }
+      poly.swap(next);
+      if (poly.size() < 3) return false;
+    }
+    double area = 0;
+    Eigen::Vector2d cen = Eigen::Vector2d::Zero();
+    for (size_t i = 0; i < poly.size(); ++i) {
+      const Eigen::Vector2d& P = poly[i];
+      const Eigen::Vector2d& Q = poly[(i + 1) % poly.size()];
+      const double w = P.x() * Q.y() - Q.x() * P.y();
+      area += w;
+      cen += w * (P + Q);
+    }
+    if (!(area > 0)) return false;
+    cen /= 3 * area;
+    out = (c + cen.x() * e1 + cen.y() * e2).normalized();
+    return star_energy(v, out) < kInf;
+  }
+
+  double ring_length_excluding(int v, const Vec3& p) const {
+    double s = kInf;
+    for (int f : vf_[v])
+      for (int k = 0; k < 3; ++k)
+        if (F_(f, k) != v) {
+          const double d = (Vec3(U_.row(F_(f, k))) - p).norm();
+          if (d > 0) s = std::min(s, d);
+        }
+    return s < kInf ? s : 0.1;
+  }
+};
+
+void check_sphere_topology(const mesh::TriMesh& m) {
+  ATLAS_REQUIRE(m.F.rows() >= 4 && m.V.rows() >= 4, "spherical embedding: the mesh needs at least 4 vertices and 4 faces");
+  ATLAS_REQUIRE(m.V.rows() - m.F.rows() / 2 == 2 && m.F.rows() % 2 == 0,
+                "spherical embedding: Euler characteristic is not 2 (not a closed genus-0 mesh): V = " +
+                    std::to_string(m.V.rows()) + ", F = " + std::to_string(m.F.rows()));
+}
+
+}  // namespace
+
+Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts, EmbedStats* stats) {
+  check_sphere_topology(mesh);
+  EmbedStats st;
+  st.vertices = static_cast<int>(mesh.V.rows());
+  Embedder e(mesh, opts.area_exponent);
+  auto t0 = Clock::now();
+  e.simplify(st);
+  st.seconds_simplify = seconds_since(t0);
+  st.base_vertices = 4;
+  t0 = Clock::now();
+  e.embed_base();
+  e.refine(opts, st);
+  st.seconds_refine = seconds_since(t0);
+  double area = 0;
+  st.energy = e.total_energy(area) / area;
+  if (stats) *stats = st;
+  return e.embedding();
+}
+
+int relax_embedding(const mesh::TriMesh& mesh, Points& sphere, const std::vector<int>& fixed, int sweeps,
+                    double area_exponent) {
+  check_sphere_topology(mesh);
+  ATLAS_REQUIRE(sphere.rows() == mesh.V.rows(), "relax_embedding: embedding size does not match the mesh");
+  Embedder e(mesh, area_exponent);
+  e.set_embedding(sphere);
+  e.set_fixed(fixed);
+  e.update_scale();
+  EmbedStats st;
+  const int moved = e.sweeps(sweeps, st);
+  sphere = e.embedding();
+  return moved;
+}
+
+double embedding_energy(const mesh::TriMesh& mesh, const Points& sphere, double area_exponent) {
+  Embedder e(mesh, area_exponent);
+  e.set_embedding(sphere);
+  e.update_scale();
+  double area = 0;
+  const double en = e.total_energy(area);
+  return en / area;
+}
+
+}  // namespace atlas::param
