@@ -51,6 +51,9 @@ atlas_add_module(geodesic SOURCES src/geodesic/path_straightening.cpp src/geodes
   DEPS atlas::registration atlas::qmap atlas::basis atlas::sphere)
 target_include_directories(atlas_geodesic PRIVATE ${LBFGSPP_INCLUDE_DIR})
 
+atlas_add_module(prepare SOURCES src/prepare/parameterize_shape.cpp
+  DEPS atlas::param atlas::registration atlas::qmap atlas::sphere atlas::mesh)
+
 atlas_add_module(atlas_io SOURCES src/atlas_io/atlas_file.cpp src/atlas_io/h5_util.cpp
   DEPS atlas::mesh atlas::sphere
   PRIVATE_DEPS HDF5::HDF5)
@@ -58,4 +61,4 @@ atlas_add_module(atlas_io SOURCES src/atlas_io/atlas_file.cpp src/atlas_io/h5_ut
 add_library(atlas_atlas INTERFACE)
 add_library(atlas::atlas ALIAS atlas_atlas)
 target_link_libraries(atlas_atlas INTERFACE atlas::core atlas::mesh atlas::landmarks atlas::sphere atlas::basis
-                                            atlas::qmap atlas::synth atlas::param atlas::registration atlas::geodesic atlas::atlas_io)
+                                            atlas::qmap atlas::synth atlas::param atlas::registration atlas::geodesic atlas::prepare atlas::atlas_io)

@@ -17,5 +17,6 @@ Runner add_info(CLI::App& app);
 Runner add_export(CLI::App& app);
 Runner add_register(CLI::App& app);
 Runner add_geodesic(CLI::App& app);
+Runner add_param(CLI::App& app);
 
 }  // namespace atlas::app

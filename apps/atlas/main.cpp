@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   };
   add(atlas::app::add_validate);
   add(atlas::app::add_synth);
+  add(atlas::app::add_param);
   add(atlas::app::add_init);
   add(atlas::app::add_add);
   add(atlas::app::add_info);

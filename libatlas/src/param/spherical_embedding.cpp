@@ -60,6 +60,7 @@ class Embedder {
     U_ = Points::Zero(nv, 3);
     step_.assign(nv, 0.0);
     fixed_.assign(nv, 0);
+    protect_.assign(nv, 0);
   }
 
   // ---------------------------------------------------------------- simplification
@@ -111,12 +112,39 @@ class Embedder {
       if (face_alive_[f] && det(f) <= 0) throw NumericalError("spherical embedding: the base tetrahedron is not consistently oriented");
   }
 
+  /// Landmarks stay vertices while the mesh has more than `floor` vertices.
+  void protect(const std::vector<int>& vs, int floor) {
+    for (int v : vs) protect_.at(v) = 1;
+    protect_floor_ = floor;
+    protected_ = vs;
+  }
+
   void refine(const EmbedOptions& o, EmbedStats& st) {
+    const int hook_at = std::min<int>(protect_floor_, static_cast<int>(V_.rows()));
+    auto hook = [&] {
+      if (!o.on_landmark_level || protected_.empty()) return;
+      const int stages = std::max(1, o.landmark_stages);
+      for (int s = 1; s <= stages; ++s) {
+        o.on_landmark_level(U_, s, stages);
+        for (Eigen::Index v = 0; v < U_.rows(); ++v)
+          if (vert_alive_[v]) U_.row(v).normalize();
+        for (int v : protected_) fixed_[v] = 1;
+        const int left = untangle(20);
+        if (left > 0)
+          throw NumericalError("spherical embedding: moving the landmarks to their targets tips over " +
+                               std::to_string(left) +
+                               " faces that could not be untangled (landmarks arranged too differently from the targets)");
+        update_scale();
+        sweeps(o.level_sweeps, st);
+      }
+    };
     update_scale();
     sweeps(o.level_sweeps, st);
+    if (alive_ >= hook_at) hook();
     int next_level = static_cast<int>(std::ceil(alive_ * o.level_growth));
     for (auto it = collapses_.rbegin(); it != collapses_.rend(); ++it) {
       split(*it);
+      if (alive_ == hook_at) hook();
       if (alive_ >= next_level && alive_ <= o.working_size) {
         update_scale();
         sweeps(o.level_sweeps, st);
@@ -155,6 +183,44 @@ class Embedder {
     return moved;
   }
 
+  /// Move the free vertices of negatively oriented faces to the centroid of their star's kernel,
+  /// repeatedly. @return the number of faces still not positively oriented.
+  int untangle(int max_rounds) {
+    for (int round = 0; round < max_rounds; ++round) {
+      std::vector<int> bad;
+      for (int f = 0; f < F_.rows(); ++f)
+        if (face_alive_[f] && !(det(f) > 0))
+          for (int k = 0; k < 3; ++k)
+            if (!fixed_[F_(f, k)]) bad.push_back(F_(f, k));
+      if (bad.empty()) return 0;
+      if (round >= max_rounds / 2) {  // widen to the rings of the offending vertices
+        std::vector<int> nb, wide = bad;
+        for (int v : bad) {
+          neighbours(v, nb);
+          for (int w : nb)
+            if (!fixed_[w]) wide.push_back(w);
+        }
+        bad.swap(wide);
+      }
+      std::sort(bad.begin(), bad.end());
+      bad.erase(std::unique(bad.begin(), bad.end()), bad.end());
+      for (int v : bad) {
+        Vec3 q;
+        // the kernel around the normalised mean of the ring (the vertex itself may lie outside it)
+        Vec3 c = Vec3::Zero();
+        for (int f : vf_[v])
+          for (int k = 0; k < 3; ++k)
+            if (F_(f, k) != v) c += Vec3(U_.row(F_(f, k)));
+        if (!(c.norm() > 0)) continue;
+        if (kernel_centroid(v, c.normalized(), q, false)) U_.row(v) = q.transpose();
+      }
+    }
+    int left = 0;
+    for (int f = 0; f < F_.rows(); ++f)
+      if (face_alive_[f] && !(det(f) > 0)) ++left;
+    return left;
+  }
+
   double total_energy(double& area) const {
     double e = 0;
     area = 0;
@@ -181,6 +247,9 @@ class Embedder {
   std::vector<unsigned> version_;
   std::vector<Collapse> collapses_;
   double length_weight_ = 0;
+  std::vector<char> protect_;
+  std::vector<int> protected_;
+  int protect_floor_ = std::numeric_limits<int>::max();
 
   struct Candidate {
     double cost;
@@ -304,6 +373,7 @@ class Embedder {
 
   bool legal(int v, int u, bool geometric) const {
     if (!vert_alive_[v] || !vert_alive_[u] || alive_ <= 4) return false;
+    if (protect_[v] && alive_ > protect_floor_) return false;
     std::vector<int> nv, nu;
     neighbours(v, nv);
     if (!std::binary_search(nv.begin(), nv.end(), u)) return false;
@@ -433,7 +503,7 @@ class Embedder {
   /// A point strictly inside the spherical kernel of v's star (the intersection of the hemispheres
   /// {p : det[x, y, p] > 0} over its ring edges), as the centroid of that convex region in the
   /// gnomonic projection at `c` (great circles project to lines, so the region is a polygon).
-  bool kernel_centroid(int v, const Vec3& c, Vec3& out) const {
+  bool kernel_centroid(int v, const Vec3& c, Vec3& out, bool require_finite = true) const {
     Vec3 e1 = std::abs(c.x()) < 0.9 ? Vec3::UnitX().cross(c) : Vec3::UnitY().cross(c);
     e1.normalize();
     const Vec3 e2 = c.cross(e1);
@@ -467,7 +537,7 @@ class Embedder {
     if (!(area > 0)) return false;
     cen /= 3 * area;
     out = (c + cen.x() * e1 + cen.y() * e2).normalized();
-    return star_energy(v, out) < kInf;
+    return !require_finite || star_energy(v, out) < kInf;
   }
 
   double ring_length_excluding(int v, const Vec3& p) const {
@@ -496,6 +566,9 @@ Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts, Embe
   EmbedStats st;
   st.vertices = static_cast<int>(mesh.V.rows());
   Embedder e(mesh, opts.area_exponent);
+  for (int v : opts.landmarks)
+    ATLAS_REQUIRE(v >= 0 && v < mesh.V.rows(), "spherical embedding: landmark vertex " + std::to_string(v) + " out of range");
+  if (!opts.landmarks.empty()) e.protect(opts.landmarks, std::max(opts.landmark_level, static_cast<int>(opts.landmarks.size()) + 4));
   auto t0 = Clock::now();
   e.simplify(st);
   st.seconds_simplify = seconds_since(t0);
@@ -522,6 +595,17 @@ int relax_embedding(const mesh::TriMesh& mesh, Points& sphere, const std::vector
   const int moved = e.sweeps(sweeps, st);
   sphere = e.embedding();
   return moved;
+}
+
+int untangle_embedding(const mesh::TriMesh& mesh, Points& sphere, const std::vector<int>& fixed, int max_rounds) {
+  check_sphere_topology(mesh);
+  ATLAS_REQUIRE(sphere.rows() == mesh.V.rows(), "untangle_embedding: embedding size does not match the mesh");
+  Embedder e(mesh, 1.0);
+  e.set_embedding(sphere);
+  e.set_fixed(fixed);
+  const int left = e.untangle(max_rounds);
+  sphere = e.embedding();
+  return left;
 }
 
 double embedding_energy(const mesh::TriMesh& mesh, const Points& sphere, double area_exponent) {

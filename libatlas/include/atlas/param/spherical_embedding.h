@@ -18,6 +18,7 @@
 /// chord area for small triangles and vanishes as a large one approaches a great circle.
 /// Cost: O(#V log #V) for the simplification, and O(sweeps x #V) for the relaxation; about 1.5 s
 /// for 20k vertices on one core with the defaults (see bench/param_bench).
+#include <functional>
 #include <vector>
 
 #include "atlas/mesh/tri_mesh.h"
@@ -34,6 +35,17 @@ struct EmbedOptions {
   /// ring), plus `final_sweeps` sweeps at full resolution.
   int working_size = 6000;
   int final_sweeps = 6;
+  /// Landmark vertices: they are kept as vertices down to `landmark_level` vertices; when the
+  /// refinement reaches that size, `on_landmark_level(sphere, stage, stages)` is called for
+  /// stage = 1..landmark_stages with the current embedding (rows of vertices not yet inserted
+  /// are ignored) to move the landmarks a further part of the way onto their targets; after each
+  /// call the faces it tipped over are untangled and the mesh is relaxed with the landmarks
+  /// held, and from then on they stay where the last call put them. Moving landmarks on a coarse
+  /// mesh, in stages, is far more robust than warping the final one.
+  std::vector<int> landmarks;
+  int landmark_level = 100;
+  int landmark_stages = 4;
+  std::function<void(Points& sphere, int stage, int stages)> on_landmark_level;
 };
 
 struct EmbedStats {
@@ -55,6 +67,11 @@ Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts = {},
 /// @return the number of vertex moves accepted in the last sweep.
 int relax_embedding(const mesh::TriMesh& mesh, Points& sphere, const std::vector<int>& fixed, int sweeps,
                     double area_exponent = 2.0);
+
+/// Repair a few negatively oriented faces (for instance after a smooth warp of a valid embedding
+/// has tipped over thin slivers): each free vertex of such a face moves to the centroid of its
+/// star's kernel, for up to `max_rounds` rounds. @return the number of faces still not positive.
+int untangle_embedding(const mesh::TriMesh& mesh, Points& sphere, const std::vector<int>& fixed, int max_rounds = 20);
 
 /// The energy above for a given embedding, divided by the surface area (infinity if any face is
 /// not positively oriented).

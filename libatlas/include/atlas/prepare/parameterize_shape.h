@@ -1,0 +1,60 @@
+#pragma once
+/// From a closed genus-0 mesh with landmarks to a grid surface: spherical embedding
+/// (param::embed_on_sphere), landmarks moved exactly onto their standard positions when the
+/// refinement reaches EmbedOptions::landmark_level vertices (a rotation, then the kernel warp of
+/// registration/landmark_warp.h; the landmarks are then held while the rest is inserted),
+/// resampling onto the grid, and the quality report (flips, area distortion, two-sided fidelity).
+/// This is the step `atlas param` and `atlas add` run for every shape.
+#include <map>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "atlas/mesh/tri_mesh.h"
+#include "atlas/param/param_quality.h"
+#include "atlas/param/spherical_embedding.h"
+#include "atlas/sphere/grid.h"
+
+namespace atlas::prepare {
+
+struct ParamOptions {
+  param::EmbedOptions embed;
+  int landmark_stages = 16; ///< the landmark warp runs in this many stages, each untangled and relaxed
+  int landmark_sweeps = 6;  ///< relaxation sweeps after the warp, landmarks held fixed
+  bool fidelity = true;     ///< compute the (two-sided) resampling fidelity
+};
+
+struct ParamResult {
+  Points embedding;          ///< #V x 3 unit vectors, no flipped face
+  Points targets;            ///< n x 3 landmark positions on S^2 (given, or chosen here)
+  Points samples;            ///< #N x 3 the mesh sampled at the grid nodes (mesh units)
+  param::DistortionStats distortion;
+  param::FidelityStats fidelity;
+  param::EmbedStats embed_stats;
+  int warp_steps = 0;        ///< steps of the landmark warp, all stages (0: no landmarks)
+  double max_landmark_move = 0;  ///< largest chord from a rotated landmark to its target
+  double landmark_error = 0; ///< largest distance between a landmark vertex and its target (chord)
+  double seconds_embed = 0, seconds_landmarks = 0, seconds_resample = 0, seconds_quality = 0;
+};
+
+/// @param mesh      closed, consistently oriented genus-0 mesh (repair it first)
+/// @param landmarks n vertex ids (may be empty)
+/// @param targets   n x 3 unit vectors where the landmarks must end; when absent they are the
+///                  landmarks' own embedded positions, turned away from the poles by an
+///                  icosahedral rotation and snapped to coarse-grid nodes
+///                  (registration::layout_from_positions): the first shape of a collection
+///                  defines the layout
+/// @throws InvalidArgument (not a sphere, bad landmark ids or targets), NumericalError (the
+///         landmark warp tips over faces that cannot be untangled).
+ParamResult parameterize_shape(const mesh::TriMesh& mesh, const std::vector<int>& landmarks,
+                               const std::optional<Points>& targets, const sphere::Grid& grid,
+                               const ParamOptions& opts = {});
+
+/// The report as named figures (the keys stored in an atlas shape's `quality`, see
+/// docs/atlas-format.md): param_flipped_faces, param_log_area_{mean_abs,p5,p50,p95},
+/// param_fidelity_{grid_to_mesh,mesh_to_grid}_{mean,p95} (fractions of the diagonal),
+/// param_landmark_error, param_warp_steps, param_seconds.
+std::map<std::string, double> quality_figures(const ParamResult& r);
+
+}  // namespace atlas::prepare

@@ -1,0 +1,127 @@
+#include "atlas/prepare/parameterize_shape.h"
+
+#include <algorithm>
+#include <chrono>
+#include <limits>
+#include <cmath>
+#include <string>
+
+#include "atlas/core/error.h"
+#include "atlas/param/spherical_mesh.h"
+#include "atlas/qmap/procrustes.h"
+#include "atlas/registration/landmark_layout.h"
+#include "atlas/registration/landmark_warp.h"
+
+namespace atlas::prepare {
+namespace {
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+}  // namespace
+
+ParamResult parameterize_shape(const mesh::TriMesh& mesh, const std::vector<int>& landmarks,
+                               const std::optional<Points>& targets, const sphere::Grid& grid,
+                               const ParamOptions& opts) {
+  const int n = static_cast<int>(landmarks.size());
+  for (int k = 0; k < n; ++k)
+    ATLAS_REQUIRE(landmarks[k] >= 0 && landmarks[k] < mesh.V.rows(),
+                  "parameterize_shape: landmark " + std::to_string(k + 1) + " is vertex " +
+                      std::to_string(landmarks[k]) + ", out of range for " + std::to_string(mesh.V.rows()) + " vertices");
+  if (targets) {
+    ATLAS_REQUIRE(targets->rows() == n, "parameterize_shape: " + std::to_string(targets->rows()) +
+                                            " landmark targets for " + std::to_string(n) + " landmarks");
+    for (int k = 0; k < n; ++k)
+      ATLAS_REQUIRE(std::abs(targets->row(k).norm() - 1) < 1e-9, "parameterize_shape: landmark targets must be unit vectors");
+  }
+  ParamResult r;
+  auto t0 = Clock::now();
+  param::EmbedOptions eo = opts.embed;
+  eo.landmarks = landmarks;
+  double seconds_landmarks = 0;
+  if (n > 0) {
+    // moves the landmarks of the coarse embedding onto the targets: a rotation, then the kernel warp
+    Points start;  // landmark positions after the rotation, where the stages start
+    eo.on_landmark_level = [&](Points& u, int stage, int stages) {
+      const auto t1 = Clock::now();
+      Points dirs(n, 3);
+      for (int k = 0; k < n; ++k) dirs.row(k) = u.row(landmarks[k]);
+      if (stage == 1) {
+        Rotation R = Rotation::Identity();
+        if (targets) {
+          r.targets = *targets;
+          R = qmap::optimal_rotation(r.targets, dirs);  // brings the landmarks closest to their targets
+        } else {
+          // turn the landmarks away from the poles (the layout keeps 30 degrees from them),
+          // choosing among the icosahedral rotations, then snap them to coarse-grid nodes
+          double best = std::numeric_limits<double>::infinity();
+          for (const Rotation& Q : registration::icosahedral_rotations()) {
+            double pen = 0;
+            for (int k = 0; k < n; ++k) {
+              const double z = std::abs((Q * dirs.row(k).transpose()).z());
+              pen += std::pow(std::max(0.0, z - 0.5), 2);  // |z| > cos(60 deg): within 60 degrees of a pole
+            }
+            if (pen < best - 1e-15) {
+              best = pen;
+              R = Q;
+            }
+          }
+        }
+        u = qmap::rotate(R, u);
+        dirs = qmap::rotate(R, dirs);
+        if (!targets) r.targets = registration::layout_from_positions(grid, dirs);
+        start = dirs;
+      }
+      // this stage's goal: a further part of the great circle from start to target
+      Points to(n, 3);
+      const double t = static_cast<double>(stage) / stages;
+      for (int k = 0; k < n; ++k) {
+        const Vec3 a = start.row(k), b = r.targets.row(k);
+        const double ang = std::acos(std::clamp(a.dot(b), -1.0, 1.0));
+        const Vec3 m = ang < 1e-12 || stage == stages ? b : Vec3((std::sin((1 - t) * ang) * a + std::sin(t * ang) * b) / std::sin(ang));
+        to.row(k) = m.normalized().transpose();
+      }
+      registration::WarpOptions wo;
+      wo.steps = 4;
+      u = registration::landmark_warp(u, dirs, to, wo);
+      for (int k = 0; k < n; ++k) u.row(landmarks[k]) = to.row(k);
+      r.warp_steps += wo.steps;
+      r.max_landmark_move = std::max(r.max_landmark_move, stage == 1 ? (start - r.targets).rowwise().norm().maxCoeff() : 0.0);
+      seconds_landmarks += since(t1);
+    };
+  }
+  r.embedding = param::embed_on_sphere(mesh, eo, &r.embed_stats);
+  r.seconds_embed = since(t0) - seconds_landmarks;
+  r.seconds_landmarks = seconds_landmarks;
+  for (int k = 0; k < n; ++k)
+    r.landmark_error = std::max(r.landmark_error, (r.embedding.row(landmarks[k]) - r.targets.row(k)).norm());
+
+  t0 = Clock::now();
+  const param::SphericalMesh sm(mesh, r.embedding);
+  r.samples = sm.resample(grid);
+  r.seconds_resample = since(t0);
+
+  t0 = Clock::now();
+  r.distortion = param::area_distortion(mesh, r.embedding);
+  if (opts.fidelity) r.fidelity = param::resampling_fidelity(sm, grid);
+  r.seconds_quality = since(t0);
+  return r;
+}
+
+std::map<std::string, double> quality_figures(const ParamResult& r) {
+  std::map<std::string, double> q;
+  q["param_flipped_faces"] = r.distortion.flipped;
+  q["param_log_area_mean_abs"] = r.distortion.mean_abs_log;
+  q["param_log_area_p5"] = r.distortion.p5;
+  q["param_log_area_p50"] = r.distortion.p50;
+  q["param_log_area_p95"] = r.distortion.p95;
+  q["param_fidelity_grid_to_mesh_mean"] = r.fidelity.grid_to_mesh_mean;
+  q["param_fidelity_grid_to_mesh_p95"] = r.fidelity.grid_to_mesh_p95;
+  q["param_fidelity_mesh_to_grid_mean"] = r.fidelity.mesh_to_grid_mean;
+  q["param_fidelity_mesh_to_grid_p95"] = r.fidelity.mesh_to_grid_p95;
+  q["param_landmark_error"] = r.landmark_error;
+  q["param_warp_steps"] = r.warp_steps;
+  q["param_seconds"] = r.seconds_embed + r.seconds_landmarks + r.seconds_resample;
+  return q;
+}
+
+}  // namespace atlas::prepare
