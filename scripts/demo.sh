@@ -19,7 +19,8 @@ echo "== building an atlas of the creatures (out/demo/creatures.h5)"
 for i in 0 1 2 3; do echo "creatures/creature$i.off creatures/creature$i.landmarks.txt creature"; done > out/demo/creatures.list
 "$ATLAS" add out/demo/creatures.h5 --list out/demo/creatures.list
 "$ATLAS" info out/demo/creatures.h5
-echo "== registering creature1 onto creature0 (out/demo/registration)"
-"$ATLAS" register out/demo/creatures/creature0.grid.txt out/demo/creatures/creature1.grid.txt \
-  --export out/demo/registration
+echo "== registering creature1 onto creature0, both parameterised from their meshes by atlas add (out/demo/registration)"
+"$ATLAS" register out/demo/creatures.h5 --fixed s000001 --moving s000002 --export out/demo/registration
+echo "== parameterising a shipped mesh (out/demo/bunny.grid.txt)"
+"$ATLAS" param datasets/meshes/bunny.off -o out/demo/bunny.grid.txt --sphere-mesh out/demo/bunny_sphere.off
 echo "demo finished: see out/demo/"

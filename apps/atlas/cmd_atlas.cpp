@@ -16,7 +16,10 @@
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/mesh/mesh_repair.h"
 #include "atlas/sphere/grid.h"
+#include "atlas/prepare/parameterize_shape.h"
+#include "atlas/qmap/surface.h"
 #include "commands.h"
+#include "mesh_inputs.h"
 
 namespace atlas::app {
 namespace {
@@ -39,6 +42,7 @@ struct AddArgs {
   std::string list, label, name;
   int batch = 1;
   int max_hole = 100;
+  bool param = true;
 };
 
 struct AddItem {
@@ -89,6 +93,9 @@ int run_add(const AddArgs& a) {
     const auto ids = w.shape_ids();
     if (!ids.empty()) ref_names = io::AtlasReader(a.atlas).shape(ids.front()).landmark_names;
   }
+  const sphere::Grid grid = w.grid();
+  std::optional<Points> standard;
+  if (auto st = io::AtlasReader(a.atlas).standard_landmarks()) standard = st->positions;
   int added = 0, skipped = 0, failed = 0, pending = 0;
   for (const AddItem& it : items) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -100,25 +107,12 @@ int run_add(const AddArgs& a) {
         ++skipped;
         continue;
       }
-      mesh::TriMesh m = mesh::read_mesh(it.mesh);
-      mesh::CheckOptions co;
-      co.max_hole_edges = a.max_hole;
-      const mesh::MeshReport rep = mesh::check_mesh(m, co);
-      if (rep.verdict == mesh::Verdict::NotUsable) throw IoError(it.mesh, "not usable: " + rep.reason);
-      landmarks::LandmarkSet lm = landmarks::read_landmarks(it.landmarks, m);
+      LoadedMesh lm_in = load_mesh(it.mesh, it.landmarks, a.max_hole);
+      landmarks::LandmarkSet lm = std::move(lm_in.landmarks);
+      mesh::TriMesh m = std::move(lm_in.mesh);
       io::ShapeRecord s;
-      if (rep.verdict == mesh::Verdict::Repairable) {
-        mesh::RepairOptions ro;
-        ro.max_hole_edges = a.max_hole;
-        mesh::RepairResult r = mesh::repair_mesh(m, ro);
-        for (auto& l : lm.items) l.vertex = r.vertex_map[l.vertex];
-        m = std::move(r.mesh);
-        s.quality["repair_holes_closed"] = r.holes_closed;
-        s.quality["repair_faces_flipped"] = r.faces_flipped;
-        s.quality["repair_vertices_merged"] = r.vertices_merged;
-        s.quality["repair_vertices_dropped"] = r.vertices_dropped;
-        std::cout << it.mesh << ": repaired (" << rep.reason.substr(rep.reason.find(':') + 2) << ")\n";
-      }
+      for (const auto& [k, v] : lm_in.repair) s.quality[k] = v;
+      if (!lm_in.repair_note.empty()) std::cout << it.mesh << ": repaired (" << lm_in.repair_note << ")\n";
       if (ref_names.empty()) {
         ref_names = lm.names();
       } else if (lm.names() != ref_names) {
@@ -135,6 +129,22 @@ int run_add(const AddArgs& a) {
       s.landmark_names = lm.names();
       s.landmark_points.resize(lm.size(), 3);
       for (int k = 0; k < lm.size(); ++k) s.landmark_points.row(k) = s.mesh.V.row(s.landmark_vertices[k]);
+      if (a.param) {
+        const prepare::ParamResult pr = prepare::parameterize_shape(s.mesh, s.landmark_vertices, standard, grid);
+        print_param_report(it.mesh, static_cast<int>(s.mesh.V.rows()), pr);
+        if (pr.distortion.flipped > 0)
+          throw NumericalError(std::to_string(pr.distortion.flipped) + " flipped faces in the spherical embedding");
+        qmap::Normalisation nz;
+        s.grid_surface = qmap::normalise(grid, pr.samples, &nz);
+        s.centroid = nz.centroid;
+        s.scale = nz.scale;
+        s.embedding = pr.embedding;
+        for (const auto& [k, v] : prepare::quality_figures(pr)) s.quality[k] = v;
+        if (!standard && lm.size() > 0) {  // the first parameterised shape defines the layout
+          standard = pr.targets;
+          w.set_standard_landmarks({lm.names(), pr.targets, {}});
+        }
+      }
       const std::string id = w.add_shape(std::move(s));
       if (++pending >= a.batch) {
         w.commit();
@@ -145,6 +155,9 @@ int run_add(const AddArgs& a) {
       ++added;
     } catch (const IoError& e) {
       std::cout << "error: " << e.what() << "\n";
+      ++failed;
+    } catch (const Error& e) {  // the parameterisation failed: this shape only
+      std::cout << "error: " << it.mesh << ": " << e.what() << "\n";
       ++failed;
     }
   }
@@ -269,6 +282,7 @@ Runner add_add(CLI::App& app) {
       ->default_val(1)
       ->check(CLI::Range(1, 100000));
   sub->add_option("--max-hole", args->max_hole, "Largest hole (edges) closed by the safe repair")->default_val(100);
+  sub->add_flag("!--no-param", args->param, "Store the meshes only, without the spherical parameterisation");
   return [args] { return run_add(*args); };
 }
 

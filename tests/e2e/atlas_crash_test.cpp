@@ -67,14 +67,15 @@ std::string capture(const std::string& cmd, int& status) {
 
 TEST_CASE("SIGKILL at random moments never loses or corrupts committed shapes", "[e2e][atlas_io][slow]") {
   const std::string dir = test::output_dir("atlas_crash");
-  // 24 distinct meshes (star shapes, 2562 vertices each) with landmark files, in a list
+  // 24 distinct meshes (star shapes, 642 vertices each) with landmark files, in a list; `atlas add`
+  // parameterises each, so a kill can land in the middle of that work too
   const int n = 24;
   std::vector<mesh::TriMesh> meshes;
   {
     std::ofstream list(dir + "/list.txt");
     for (int i = 0; i < n; ++i) {
       const auto shape = synth::star_shape({4, 0.2, static_cast<std::uint64_t>(100 + i)});
-      const auto sm = synth::sample_mesh(shape, 4);
+      const auto sm = synth::sample_mesh(shape, 3);
       char name[32];
       std::snprintf(name, sizeof name, "m%02d", i);
       mesh::write_mesh(dir + "/" + name + ".off", sm.mesh);
@@ -188,7 +189,8 @@ TEST_CASE("atlas add and info on the CGAL genus-0 meshes", "[e2e][atlas_io]") {
     ++count;
   }
   list.close();
-  const auto out = capture(atlas_bin() + " add " + atlas + " --list " + dir + "/list.txt", status);
+  // arbitrary landmarks (vertices 0, 1, 2): store the meshes only
+  const auto out = capture(atlas_bin() + " add --no-param " + atlas + " --list " + dir + "/list.txt", status);
   INFO(out);
   CHECK(status == 0);
   const io::AtlasReader r(atlas);
@@ -200,7 +202,7 @@ TEST_CASE("atlas add and info on the CGAL genus-0 meshes", "[e2e][atlas_io]") {
   CHECK(status == 0);
   CHECK_THAT(json, Catch::Contains("\"shapes\": " + std::to_string(count)));
   // adding again is a no-op
-  const auto again = capture(atlas_bin() + " add " + atlas + " --list " + dir + "/list.txt", status);
+  const auto again = capture(atlas_bin() + " add --no-param " + atlas + " --list " + dir + "/list.txt", status);
   CHECK(status == 0);
   CHECK_THAT(again, Catch::Contains("0 added, " + std::to_string(count) + " already present"));
   // export round trip

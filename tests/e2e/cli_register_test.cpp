@@ -130,3 +130,49 @@ TEST_CASE("atlas geodesic: files with export, atlas mode stores the geodesic", "
   CHECK(geo.path.size() == 5);
   CHECK(geo.shoot_a.has_value());
 }
+
+TEST_CASE("atlas param and atlas add parameterise meshes with landmarks", "[cli][param]") {
+  const std::string dir = test::output_dir("cli_param");
+  REQUIRE(run("synth " + dir + " --count 2 --subdivisions 4").status == 0);
+  const std::string m0 = dir + "/creature0.off", l0 = dir + "/creature0.landmarks.txt";
+  const auto p = run("param " + m0 + " --landmarks " + l0 + " -o " + dir + "/c0.grid.txt --save-targets " + dir +
+                     "/t.txt --landmarks-out " + dir + "/c0.lm --report " + dir + "/c0.json");
+  INFO(p.out);
+  REQUIRE(p.status == 0);
+  CHECK_THAT(p.out, Catch::Contains("flipped faces 0"));
+  const auto p1 = run("param " + dir + "/creature1.off --landmarks " + dir + "/creature1.landmarks.txt -o " + dir +
+                      "/c1.grid.txt --targets " + dir + "/t.txt --landmarks-out " + dir + "/c1.lm");
+  REQUIRE(p1.status == 0);
+  // the two outputs have their landmarks on the same grid nodes, so they register with them
+  std::ifstream a(dir + "/c0.lm"), b(dir + "/c1.lm");
+  const std::string la((std::istreambuf_iterator<char>(a)), {}), lb((std::istreambuf_iterator<char>(b)), {});
+  CHECK(la == lb);
+  const auto r = run("register " + dir + "/c0.grid.txt " + dir + "/c1.grid.txt --landmarks " + dir + "/c0.lm " + dir + "/c1.lm");
+  INFO(r.out);
+  CHECK(r.status == 0);
+  // atlas add parameterises and stores the grid surfaces and the standard landmarks
+  const std::string atlas = dir + "/p.h5";
+  io::AtlasWriter::create(atlas, sphere::Grid(36, 72), true);
+  const auto add = run("add " + atlas + " " + m0 + " " + dir + "/creature1.off --landmarks " + l0 + " " + dir +
+                       "/creature1.landmarks.txt");
+  INFO(add.out);
+  REQUIRE(add.status == 0);
+  const io::AtlasReader rd(atlas);
+  REQUIRE(rd.standard_landmarks().has_value());
+  for (const auto& id : rd.shape_ids()) {
+    const auto s = rd.shape(id);
+    REQUIRE(s.grid_surface.has_value());
+    REQUIRE(s.embedding.has_value());
+    CHECK(s.quality.at("param_flipped_faces") == 0);
+    CHECK(s.quality.at("param_landmark_error") < 1e-10);
+    CHECK(qmap::surface_area(sphere::Grid(36, 72), *s.grid_surface) == Approx(1.0).epsilon(1e-9));
+  }
+  // refusals: not a closed genus-0 surface, named, before any work; a landmark out of range
+  const auto bad = run("param " + std::string(ATLAS_TEST_SOURCE_DIR) + "/data/malformed/torus.off -o " + dir + "/x.txt");
+  CHECK(bad.status == 1);
+  CHECK_THAT(bad.out, Catch::Contains("torus.off"));
+  std::ofstream(dir + "/bad.lm") << "999999 # far\n0 # a\n1 # b\n";
+  const auto badlm = run("param " + m0 + " --landmarks " + dir + "/bad.lm -o " + dir + "/x.txt");
+  CHECK(badlm.status == 1);
+  CHECK_THAT(badlm.out, Catch::Contains("999999"));
+}

@@ -1,0 +1,83 @@
+// From mesh to grid surface: landmarks exactly on their targets, no flipped face, faithful
+// resampling, and the planted correspondence between two poses recovered through registration.
+#include "atlas/core/error.h"
+#include "atlas/param/spherical_mesh.h"
+#include "atlas/prepare/parameterize_shape.h"
+#include "atlas/qmap/surface.h"
+#include "atlas/registration/landmark_layout.h"
+#include "atlas/registration/register_pair.h"
+#include "atlas/synth/shapes.h"
+#include "test_support.h"
+
+using namespace atlas;
+
+TEST_CASE("landmarks land exactly on given targets and on their own layout", "[param][prepare]") {
+  const sphere::Grid g;
+  const auto shape = synth::creature();
+  const auto sm = synth::sample_mesh(shape, 4);  // 2.6k vertices
+  // targets: the creature's own landmark directions, i.e. a layout compatible with its arrangement
+  const Points targets = registration::layout_from_positions(g, shape.landmark_params);
+  const auto r = prepare::parameterize_shape(sm.mesh, sm.landmark_vertices, targets, g);
+  INFO("distortion " << r.distortion.mean_abs_log << ", fidelity " << r.fidelity.mean << " / " << r.fidelity.p95
+                     << ", largest landmark move " << r.max_landmark_move);
+  CHECK(r.distortion.flipped == 0);
+  // the tolerance: landmarks on their standard positions to 1e-10
+  CHECK(r.landmark_error < 1e-10);
+  CHECK(r.fidelity.mean < 5e-3);
+  CHECK(r.fidelity.p95 < 2e-2);
+  CHECK(r.samples.rows() == g.size());
+  // without targets the layout is chosen from the embedding: still exact, on coarse-grid nodes
+  const auto own = prepare::parameterize_shape(sm.mesh, sm.landmark_vertices, std::nullopt, g);
+  CHECK(own.landmark_error < 1e-10);
+  CHECK(own.distortion.flipped == 0);
+  CHECK_NOTHROW(registration::node_indices(registration::coarse_grid(g, 3), own.targets));
+}
+
+TEST_CASE("two poses parameterised onto one layout register to the planted correspondence", "[param][prepare]") {
+  // the same creature in two poses: mesh vertex k of one corresponds to vertex k of the other
+  // (both are the icosphere mapped by f), so after parameterisation + registration, the point
+  // of B matched to the grid node where A has vertex k must be near B's vertex k
+  const sphere::Grid g(36, 72);
+  synth::CreatureOptions oa, ob;
+  ob.leg_bend_deg = {40.0, 15.0, -15.0, -40.0};
+  const auto A = synth::sample_mesh(synth::creature(oa), 4), B = synth::sample_mesh(synth::creature(ob), 4);
+  const auto ra = prepare::parameterize_shape(A.mesh, A.landmark_vertices, std::nullopt, g);
+  const auto rb = prepare::parameterize_shape(B.mesh, B.landmark_vertices, ra.targets, g);
+  REQUIRE(ra.distortion.flipped == 0);
+  REQUIRE(rb.distortion.flipped == 0);
+  const Points fa = qmap::normalise(g, ra.samples), fb = qmap::normalise(g, rb.samples);
+  const registration::GridSurfaceSource src(g, fb);
+  const auto reg = registration::register_surfaces(g, fa, src, ra.targets, Points(), {});
+  // correspondence error at the mesh vertices nearest to every 10th grid node: the mesh vertex
+  // of A found there, and where the registered B puts that node
+  const param::SphericalMesh sb(B.mesh, rb.embedding);
+  double err = 0, err_id = 0;
+  int count = 0;
+  const double diag = mesh::bbox_diagonal(B.mesh);
+  for (int i = 0; i < g.size(); i += 10) {
+    Eigen::Index v;
+    (ra.embedding.rowwise() - g.points().row(i)).rowwise().squaredNorm().minCoeff(&v);
+    // the node's image in B: gamma(node), evaluated on B's mesh
+    const Points q = reg.gamma.row(i);
+    const Vec3 pb = sb.evaluate(q).row(0).transpose();
+    err += (pb - Vec3(B.mesh.V.row(v))).norm() / diag;
+    err_id += (sb.evaluate(g.points().row(i)).row(0).transpose() - Vec3(B.mesh.V.row(v))).norm() / diag;
+    ++count;
+  }
+  err /= count;
+  err_id /= count;
+  INFO("mean correspondence error " << err << " of the diagonal (" << err_id << " from the parameterisations alone); E " << reg.initial_energy << " -> " << reg.final_energy);
+  CHECK(reg.final_energy < reg.initial_energy);
+  // a grid cell at 36 x 72 is ~2% of the diagonal on this shape; correspondence within 3% on
+  // average means the limbs were matched to the right limbs
+  CHECK(err < 0.03);
+  // measured 0.025 against 0.071 from the parameterisations alone: registration must do the work
+  CHECK(err < 0.5 * err_id);
+}
+
+TEST_CASE("parameterize_shape refuses bad landmark input", "[param][prepare]") {
+  const sphere::Grid g(24, 48);
+  const auto sm = synth::sample_mesh(synth::creature(), 2);
+  CHECK_THROWS_AS(prepare::parameterize_shape(sm.mesh, {0, 1, 90000}, std::nullopt, g), InvalidArgument);
+  CHECK_THROWS_AS(prepare::parameterize_shape(sm.mesh, sm.landmark_vertices, Points::Zero(2, 3), g), InvalidArgument);
+}
