@@ -23,7 +23,7 @@ target_include_directories(atlas_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_B
 
 atlas_add_module(mesh
   SOURCES src/mesh/tri_mesh.cpp src/mesh/mesh_io.cpp src/mesh/off_format.cpp src/mesh/mesh_check.cpp
-          src/mesh/mesh_repair.cpp src/mesh/closest_point.cpp
+          src/mesh/mesh_repair.cpp src/mesh/closest_point.cpp src/mesh/heat_geodesic.cpp
   DEPS atlas::core
   PRIVATE_DEPS OpenMeshCore)
 
