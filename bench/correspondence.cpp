@@ -1,0 +1,269 @@
+// Dense correspondence accuracy on TOSCA classes (vertex k of one pose is vertex k of another):
+// every pair of the first poses of each class is parameterised (landmarks of
+// datasets/landmarks/tosca/CLASS.txt onto the first pose's layout), registered, and sampled
+// vertices of A are mapped through the registration onto B. Error (Princeton protocol): heat-method
+// geodesic distance on B from the mapped point to the true partner, divided by sqrt(area of B);
+// also with the left/right symmetric flip allowed (the partner's mirror image counts as correct).
+// Usage: correspondence [--poses N] [--samples K] [--classes cat,dog,horse] [--degrees 3,6,10]
+//        [--out DIR] [DATA_DIR]
+// Prints a Markdown table; writes DIR/curves.csv and DIR/curves.png.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "atlas/core/allocator.h"
+#include "atlas/landmarks/landmark_set.h"
+#include "atlas/mesh/closest_point.h"
+#include "atlas/mesh/heat_geodesic.h"
+#include "atlas/mesh/mesh_check.h"
+#include "atlas/mesh/mesh_io.h"
+#include "atlas/mesh/mesh_repair.h"
+#include "atlas/param/spherical_mesh.h"
+#include "atlas/prepare/parameterize_shape.h"
+#include "atlas/qmap/surface.h"
+#include "atlas/registration/register_pair.h"
+#include "atlas/sphere/grid_ops.h"
+#include "png_plot.h"
+
+using namespace atlas;
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+struct Shape {
+  std::string name;
+  mesh::TriMesh mesh;       // repaired
+  int original_vertices = 0;
+  std::vector<int> landmarks;
+  prepare::ParamResult param;
+  Points f;                 // normalised grid surface
+  qmap::Normalisation nz;
+  double area = 0;
+  double seconds = 0;       // read + repair + parameterise
+};
+
+Shape load(const std::string& path, const std::string& lm_file, const sphere::Grid& g, const std::optional<Points>& targets) {
+  const auto t0 = Clock::now();
+  Shape s;
+  s.name = fs::path(path).stem().string();
+  mesh::TriMesh m = mesh::read_mesh(path);
+  s.original_vertices = static_cast<int>(m.V.rows());
+  const auto lm = landmarks::read_landmarks(lm_file, m);
+  std::vector<int> map(m.V.rows());
+  for (int v = 0; v < m.V.rows(); ++v) map[v] = v;
+  if (mesh::check_mesh(m).verdict == mesh::Verdict::Repairable) {
+    auto r = mesh::repair_mesh(m);
+    map = r.vertex_map;
+    m = std::move(r.mesh);
+  }
+  for (const auto& l : lm.items) s.landmarks.push_back(map[l.vertex]);
+  for (int v = 0; v < s.original_vertices; ++v)
+    if (map[v] != v) throw std::runtime_error(path + ": repair renumbered vertices; ground truth would be lost");
+  s.mesh = std::move(m);
+  s.param = prepare::parameterize_shape(s.mesh, s.landmarks, targets, g);
+  s.f = qmap::normalise(g, s.param.samples, &s.nz);
+  s.area = mesh::face_areas(s.mesh).sum();
+  s.seconds = since(t0);
+  return s;
+}
+
+// the left/right mirror partner of every vertex of the first pose (x -> -x, nearest vertex)
+std::vector<int> mirror_map(const mesh::TriMesh& m, int nv) {
+  const mesh::ClosestPoint cp(m);
+  std::vector<int> sym(nv);
+  for (int v = 0; v < nv; ++v) {
+    const Vec3 p = m.V.row(v).transpose();
+    const auto q = cp.query(Vec3(-p.x(), p.y(), p.z()));
+    int k;
+    q.bary.maxCoeff(&k);
+    sym[v] = m.F(q.face, k);
+  }
+  return sym;
+}
+
+struct PairResult {
+  std::string cls, a, b;
+  double mean = 0, mean_sym = 0, mean_param = 0;
+  std::vector<double> curve, curve_sym;  // fraction of samples under each threshold
+  double seconds_register = 0, seconds_eval = 0;
+  double energy_ratio = 0;
+};
+
+constexpr int kThresholds = 26;  // 0, 0.01, ..., 0.25
+}  // namespace
+
+int main(int argc, char** argv) {
+  tune_allocator();
+  int poses = 4, samples = 300;
+  registration::RegistrationOptions ro;
+  std::vector<std::string> classes = {"cat", "dog", "horse"};
+  std::string out = "out/correspondence", data = ATLAS_SHARED_DATA;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--poses" && i + 1 < argc) poses = std::atoi(argv[++i]);
+    else if (a == "--samples" && i + 1 < argc) samples = std::atoi(argv[++i]);
+    else if (a == "--out" && i + 1 < argc) out = argv[++i];
+    else if (a == "--degrees" && i + 1 < argc) {
+      ro.degrees.clear();
+      ro.max_iterations.clear();
+      std::stringstream ss(argv[++i]);
+      std::string d;
+      while (std::getline(ss, d, ',')) {
+        ro.degrees.push_back(std::stoi(d));
+        ro.max_iterations.push_back(80);
+      }
+    }
+    else if (a == "--classes" && i + 1 < argc) {
+      classes.clear();
+      std::stringstream ss(argv[++i]);
+      std::string c;
+      while (std::getline(ss, c, ',')) classes.push_back(c);
+    } else data = a;
+  }
+  const std::string tosca = data + "/tosca_hires";
+  if (!fs::is_directory(tosca)) {
+    std::fprintf(stderr, "correspondence: %s not found (give DATA_DIR)\n", tosca.c_str());
+    return 1;
+  }
+  fs::create_directories(out);
+  const sphere::Grid g;
+  std::vector<PairResult> results;
+  std::printf("| class | A | B | mean error | mean (sym. flip allowed) | %% < 0.05 | %% < 0.05 (sym) | param only | E after/before | register s | param s (A, B) |\n");
+  std::printf("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  for (const auto& cls : classes) {
+    std::vector<std::string> files;
+    for (const auto& e : fs::directory_iterator(tosca)) {
+      const std::string stem = e.path().stem().string();
+      if (stem.rfind(cls, 0) == 0 && std::isdigit(static_cast<unsigned char>(stem[cls.size()]))) files.push_back(e.path().string());
+    }
+    std::sort(files.begin(), files.end(), [&](const std::string& x, const std::string& y) {
+      return std::stoi(fs::path(x).stem().string().substr(cls.size())) < std::stoi(fs::path(y).stem().string().substr(cls.size()));
+    });
+    if (static_cast<int>(files.size()) > poses) files.resize(poses);
+    const std::string lm_file = std::string(ATLAS_SOURCE_DIR) + "/datasets/landmarks/tosca/" + cls + ".txt";
+    std::vector<Shape> shapes;
+    shapes.push_back(load(files[0], lm_file, g, std::nullopt));
+    for (size_t i = 1; i < files.size(); ++i) shapes.push_back(load(files[i], lm_file, g, shapes[0].param.targets));
+    const int nv = shapes[0].original_vertices;
+    const std::vector<int> sym = mirror_map(shapes[0].mesh, nv);
+    std::mt19937 rng(12345);
+    std::vector<int> pick(nv);
+    for (int v = 0; v < nv; ++v) pick[v] = v;
+    std::shuffle(pick.begin(), pick.end(), rng);
+    pick.resize(std::min(samples, nv));
+    for (size_t ia = 0; ia < shapes.size(); ++ia)
+      for (size_t ib = ia + 1; ib < shapes.size(); ++ib) {
+        const Shape& A = shapes[ia];
+        const Shape& B = shapes[ib];
+        PairResult pr;
+        pr.cls = cls;
+        pr.a = A.name;
+        pr.b = B.name;
+        auto t0 = Clock::now();
+        // register B onto A through B's mesh (normalised like its grid surface)
+        mesh::TriMesh bn = B.mesh;
+        bn.V = (bn.V.rowwise() - B.nz.centroid.transpose()) / B.nz.scale;
+        const param::SphericalMesh sbn(bn, B.param.embedding);
+        const registration::MeshSurfaceSource src(sbn);
+        const auto reg = registration::register_surfaces(g, A.f, src, A.param.targets, Points(), ro);
+        pr.seconds_register = since(t0);
+        pr.energy_ratio = reg.final_energy / reg.initial_energy;
+        t0 = Clock::now();
+        // A's vertices on A's sphere -> gamma -> B's sphere -> a point of B
+        Points ua(static_cast<Eigen::Index>(pick.size()), 3);
+        for (size_t k = 0; k < pick.size(); ++k) ua.row(static_cast<Eigen::Index>(k)) = A.param.embedding.row(pick[k]);
+        Points ub = sphere::interpolate(g, reg.gamma, ua);
+        for (Eigen::Index k = 0; k < ub.rows(); ++k) ub.row(k).normalize();
+        const param::SphericalMesh sb(B.mesh, B.param.embedding);
+        const mesh::HeatGeodesic hg(B.mesh);
+        const double norm = std::sqrt(B.area);
+        std::vector<double> err, err_sym, err_param;
+        for (size_t k = 0; k < pick.size(); ++k) {
+          Vec3 bary;
+          int face = sb.locate(ub.row(static_cast<Eigen::Index>(k)).transpose(), bary);
+          if (face < 0) continue;
+          const Eigen::VectorXd d = hg.from_point(face, bary);
+          const double e = std::max(0.0, d[pick[k]]) / norm;
+          err.push_back(e);
+          err_sym.push_back(std::min(e, std::max(0.0, d[sym[pick[k]]]) / norm));
+          // the parameterisations alone (gamma = identity): where the error starts from
+          face = sb.locate(ua.row(static_cast<Eigen::Index>(k)).transpose(), bary);
+          if (face >= 0) err_param.push_back(std::max(0.0, hg.from_point(face, bary)[pick[k]]) / norm);
+        }
+        pr.seconds_eval = since(t0);
+        auto summarise = [](const std::vector<double>& e, double& mean, std::vector<double>& curve) {
+          mean = 0;
+          for (double x : e) mean += x;
+          mean /= static_cast<double>(e.size());
+          curve.assign(kThresholds, 0);
+          for (int t = 0; t < kThresholds; ++t)
+            for (double x : e) curve[t] += x <= 0.01 * t ? 1.0 / static_cast<double>(e.size()) : 0;
+        };
+        summarise(err, pr.mean, pr.curve);
+        summarise(err_sym, pr.mean_sym, pr.curve_sym);
+        std::vector<double> unused;
+        summarise(err_param, pr.mean_param, unused);
+        std::printf("| %s | %s | %s | %.4f | %.4f | %.1f | %.1f | %.4f | %.3f | %.2f | %.1f, %.1f |\n", cls.c_str(), pr.a.c_str(),
+                    pr.b.c_str(), pr.mean, pr.mean_sym, 100 * pr.curve[5], 100 * pr.curve_sym[5], pr.mean_param, pr.energy_ratio,
+                    pr.seconds_register, A.seconds, B.seconds);
+        std::fflush(stdout);
+        results.push_back(pr);
+      }
+  }
+  // per class: mean of the per-pair means, and pooled curves
+  std::printf("\n| class | pairs | mean of pair means | with sym. flip | pooled %% < 0.05 | pooled %% < 0.05 (sym) |\n|---|---:|---:|---:|---:|---:|\n");
+  FILE* csv = std::fopen((out + "/curves.csv").c_str(), "w");
+  std::fprintf(csv, "class,variant");
+  for (int t = 0; t < kThresholds; ++t) std::fprintf(csv, ",%.2f", 0.01 * t);
+  std::fprintf(csv, "\n");
+  bench::Plot plot(640, 480);
+  const std::array<std::uint8_t, 3> colours[3] = {{200, 30, 30}, {30, 120, 200}, {30, 160, 60}};
+  auto X = [](double t) { return 60 + t / 0.25 * 560; };
+  auto Y = [](double f) { return 440 - f * 400; };
+  plot.line(X(0), Y(0), X(0.25), Y(0), {0, 0, 0});
+  plot.line(X(0), Y(0), X(0), Y(1), {0, 0, 0});
+  for (int t = 1; t <= 5; ++t) plot.line(X(0.05 * t), Y(0), X(0.05 * t), Y(0) + 6, {0, 0, 0});
+  for (int t = 1; t <= 4; ++t) plot.line(X(0), Y(0.25 * t), X(0) - 6, Y(0.25 * t), {0, 0, 0});
+  for (size_t c = 0; c < classes.size(); ++c) {
+    std::vector<double> curve(kThresholds, 0), curve_sym(kThresholds, 0);
+    double m = 0, ms = 0;
+    int n = 0;
+    for (const auto& r : results)
+      if (r.cls == classes[c]) {
+        m += r.mean;
+        ms += r.mean_sym;
+        for (int t = 0; t < kThresholds; ++t) {
+          curve[t] += r.curve[t];
+          curve_sym[t] += r.curve_sym[t];
+        }
+        ++n;
+      }
+    if (n == 0) continue;
+    for (int t = 0; t < kThresholds; ++t) {
+      curve[t] /= n;
+      curve_sym[t] /= n;
+    }
+    std::printf("| %s | %d | %.4f | %.4f | %.1f | %.1f |\n", classes[c].c_str(), n, m / n, ms / n, 100 * curve[5], 100 * curve_sym[5]);
+    for (int v = 0; v < 2; ++v) {
+      const auto& cu = v ? curve_sym : curve;
+      std::fprintf(csv, "%s,%s", classes[c].c_str(), v ? "sym" : "plain");
+      for (double x : cu) std::fprintf(csv, ",%.4f", x);
+      std::fprintf(csv, "\n");
+      for (int t = 1; t < kThresholds; ++t)
+        plot.line(X(0.01 * (t - 1)), Y(cu[t - 1]), X(0.01 * t), Y(cu[t]),
+                  colours[classes[c] == "cat" ? 0 : classes[c] == "dog" ? 1 : 2], v ? 1 : 3);
+    }
+  }
+  std::fclose(csv);
+  plot.write(out + "/curves.png");
+  std::printf("\nwrote %s/curves.csv and %s/curves.png (x: error 0..0.25 of sqrt(area); y: fraction of points; "
+              "red cat, blue dog, green horse; thick: plain, thin: symmetric flip allowed)\n", out.c_str(), out.c_str());
+}

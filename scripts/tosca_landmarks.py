@@ -1,0 +1,45 @@
+#!/usr/bin/env python3
+"""Choose the TOSCA class landmarks of datasets/landmarks/tosca/ on the first pose by a fixed rule.
+
+nose = min y, tail tip = max y, each foot = the lowest vertex (min z) of its quadrant (x > 0 is
+called left, y below the body centre is front). TOSCA poses share vertex ids, so the same ids are
+the landmarks of every pose. Usage: scripts/tosca_landmarks.py [DATA_DIR] (default ../shared/data).
+"""
+import os
+import sys
+
+
+def read_off(path):
+    lines = open(path).read().split('\n')
+    nv = int(lines[1].split()[0])
+    return [tuple(map(float, lines[2 + k].split()[:3])) for k in range(nv)]
+
+
+def main():
+    data = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), '..', '..', 'shared', 'data')
+    out_dir = os.path.join(os.path.dirname(__file__), '..', 'datasets', 'landmarks', 'tosca')
+    os.makedirs(out_dir, exist_ok=True)
+    for c in ['cat', 'dog', 'horse']:
+        V = read_off(os.path.join(data, 'tosca_hires', c + '0.off'))
+        n = len(V)
+        ys = [v[1] for v in V]
+        yc = 0.5 * (min(ys) + max(ys))
+
+        def foot(left, front):
+            cand = [i for i in range(n) if (V[i][0] > 0) == left and (V[i][1] < yc) == front]
+            return min(cand, key=lambda i: V[i][2])
+
+        lm = [('nose', min(range(n), key=lambda i: V[i][1])), ('tail_tip', max(range(n), key=lambda i: V[i][1])),
+              ('front_left_foot', foot(True, True)), ('front_right_foot', foot(False, True)),
+              ('hind_left_foot', foot(True, False)), ('hind_right_foot', foot(False, False))]
+        with open(os.path.join(out_dir, c + '.txt'), 'w') as f:
+            f.write('# TOSCA %s class: landmarks chosen on %s0 by a fixed rule (nose = min y, tail tip = max y,\n' % (c, c))
+            f.write('# each foot = lowest z in its quadrant: x > 0 "left", y < body centre "front"), carried to the\n')
+            f.write('# other poses by the TOSCA ground truth (vertex k of one pose is vertex k of every other).\n')
+            f.write('# Made by scripts/tosca_landmarks.py; vertex ids are 0-based into tosca_hires/%sN.off.\n' % c)
+            for name, i in lm:
+                f.write('%d  # %s\n' % (i, name))
+
+
+if __name__ == '__main__':
+    main()
