@@ -82,3 +82,20 @@ TEST_CASE("star shapes are seeded and deterministic", "[synth]") {
   CHECK((a - c).cwiseAbs().maxCoeff() > 0.01);
   CHECK(a.rowwise().norm().minCoeff() >= 0.3);
 }
+
+TEST_CASE("a creature can miss a leg", "[synth]") {
+  synth::CreatureOptions o;
+  o.missing_leg = 0;
+  const auto s = synth::creature(o), full = synth::creature();
+  REQUIRE(s.landmark_params.rows() == 5);
+  REQUIRE(s.landmark_names.size() == 5);
+  CHECK(s.landmark_names[2] == "front_right_foot");
+  REQUIRE(s.mirror_pairs.size() == 1);
+  CHECK(s.mirror_pairs[0] == std::pair<int, int>{3, 4});
+  // where the leg was, the surface is the body ellipsoid: no point reaches below the body there
+  const Vec3 leg = full.landmark_params.row(2).transpose().normalized();
+  CHECK(full.f(leg).z() < -0.6);   // the intact foot is far below the body (semi-axis 0.38)
+  CHECK(s.f(leg).z() > -0.39);     // the capped place is on the body
+  o.missing_leg = 4;
+  CHECK_THROWS(synth::creature(o));
+}

@@ -123,19 +123,31 @@ class Embedder {
     const int hook_at = std::min<int>(protect_floor_, static_cast<int>(V_.rows()));
     auto hook = [&] {
       if (!o.on_landmark_level || protected_.empty()) return;
-      const int stages = std::max(1, o.landmark_stages);
-      for (int s = 1; s <= stages; ++s) {
-        o.on_landmark_level(U_, s, stages);
+      for (int v : protected_) fixed_[v] = 1;
+      // stages along the way to the targets; a stage that tips over faces that cannot be
+      // untangled is undone and retried in two halves (down to 1/256 of the way)
+      const double base = 1.0 / std::max(1, o.landmark_stages);
+      double t = 0, step = base;
+      while (t < 1.0) {
+        const double to = std::min(1.0, t + step);
+        const Points saved = U_;
+        o.on_landmark_level(U_, t, to);
         for (Eigen::Index v = 0; v < U_.rows(); ++v)
           if (vert_alive_[v]) U_.row(v).normalize();
-        for (int v : protected_) fixed_[v] = 1;
         const int left = untangle(20);
-        if (left > 0)
-          throw NumericalError("spherical embedding: moving the landmarks to their targets tips over " +
-                               std::to_string(left) +
-                               " faces that could not be untangled (landmarks arranged too differently from the targets)");
+        if (left > 0) {
+          U_ = saved;
+          step *= 0.5;
+          if (step < 1.0 / 256)
+            throw NumericalError("spherical embedding: moving the landmarks to their targets tips over " +
+                                 std::to_string(left) +
+                                 " faces that could not be untangled (landmarks arranged too differently from the targets)");
+          continue;
+        }
         update_scale();
         sweeps(o.level_sweeps, st);
+        t = to;
+        step = std::min(base, 2 * step);
       }
     };
     update_scale();

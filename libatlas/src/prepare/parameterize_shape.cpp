@@ -41,11 +41,11 @@ ParamResult parameterize_shape(const mesh::TriMesh& mesh, const std::vector<int>
   if (n > 0) {
     // moves the landmarks of the coarse embedding onto the targets: a rotation, then the kernel warp
     Points start;  // landmark positions after the rotation, where the stages start
-    eo.on_landmark_level = [&](Points& u, int stage, int stages) {
+    eo.on_landmark_level = [&](Points& u, double t_from, double t_to) {
       const auto t1 = Clock::now();
       Points dirs(n, 3);
       for (int k = 0; k < n; ++k) dirs.row(k) = u.row(landmarks[k]);
-      if (stage == 1) {
+      if (t_from == 0.0) {
         Rotation R = Rotation::Identity();
         if (targets) {
           r.targets = *targets;
@@ -73,11 +73,11 @@ ParamResult parameterize_shape(const mesh::TriMesh& mesh, const std::vector<int>
       }
       // this stage's goal: a further part of the great circle from start to target
       Points to(n, 3);
-      const double t = static_cast<double>(stage) / stages;
+      const double t = t_to;
       for (int k = 0; k < n; ++k) {
         const Vec3 a = start.row(k), b = r.targets.row(k);
         const double ang = std::acos(std::clamp(a.dot(b), -1.0, 1.0));
-        const Vec3 m = ang < 1e-12 || stage == stages ? b : Vec3((std::sin((1 - t) * ang) * a + std::sin(t * ang) * b) / std::sin(ang));
+        const Vec3 m = ang < 1e-12 || t_to >= 1.0 ? b : Vec3((std::sin((1 - t) * ang) * a + std::sin(t * ang) * b) / std::sin(ang));
         to.row(k) = m.normalized().transpose();
       }
       registration::WarpOptions wo;
@@ -85,7 +85,7 @@ ParamResult parameterize_shape(const mesh::TriMesh& mesh, const std::vector<int>
       u = registration::landmark_warp(u, dirs, to, wo);
       for (int k = 0; k < n; ++k) u.row(landmarks[k]) = to.row(k);
       r.warp_steps += wo.steps;
-      r.max_landmark_move = std::max(r.max_landmark_move, stage == 1 ? (start - r.targets).rowwise().norm().maxCoeff() : 0.0);
+      if (t_from == 0.0) r.max_landmark_move = (start - r.targets).rowwise().norm().maxCoeff();
       seconds_landmarks += since(t1);
     };
   }

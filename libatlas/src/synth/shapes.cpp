@@ -223,7 +223,9 @@ SyntheticShape creature(const CreatureOptions& o) {
   limbs.push_back(make_limb(B, Vec3(-1, 0, 0.20), 0.36, Vec3(-1, 0, 0.35), o.tail_length, Vec3(0, 1, 0),
                             o.tail_bend_deg * deg, 0.8 * o.thickness, 0.45));
   const Vec3 leg_dirs[4] = {{0.55, 0.5, -0.65}, {0.55, -0.5, -0.65}, {-0.55, 0.5, -0.65}, {-0.55, -0.5, -0.65}};
+  ATLAS_REQUIRE(o.missing_leg >= -1 && o.missing_leg < 4, "creature: missing_leg must be -1 or 0..3");
   for (int k = 0; k < 4; ++k) {
+    if (k == o.missing_leg) continue;
     const double side = leg_dirs[k].y() > 0 ? 1.0 : -1.0;
     // knee: rotation about -y swings the lower leg towards +x for positive angles
     limbs.push_back(make_limb(B, leg_dirs[k], 0.45, Vec3(0, 0.12 * side, -1), o.leg_length, Vec3(0, -1, 0),
@@ -244,6 +246,10 @@ SyntheticShape creature(const CreatureOptions& o) {
   for (const Limb& L : limbs) dirs.push_back(L.dir);
   s.landmark_params = rows(dirs);
   s.mirror_pairs = {{2, 3}, {4, 5}};
+  if (o.missing_leg >= 0) {  // that foot's landmark is gone, and with it its mirror pair
+    s.landmark_names.erase(s.landmark_names.begin() + 2 + o.missing_leg);
+    s.mirror_pairs = {o.missing_leg < 2 ? std::pair<int, int>{3, 4} : std::pair<int, int>{2, 3}};
+  }
   return s;
 }
 

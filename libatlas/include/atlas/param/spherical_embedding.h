@@ -36,16 +36,18 @@ struct EmbedOptions {
   int working_size = 6000;
   int final_sweeps = 6;
   /// Landmark vertices: they are kept as vertices down to `landmark_level` vertices; when the
-  /// refinement reaches that size, `on_landmark_level(sphere, stage, stages)` is called for
-  /// stage = 1..landmark_stages with the current embedding (rows of vertices not yet inserted
-  /// are ignored) to move the landmarks a further part of the way onto their targets; after each
-  /// call the faces it tipped over are untangled and the mesh is relaxed with the landmarks
-  /// held, and from then on they stay where the last call put them. Moving landmarks on a coarse
-  /// mesh, in stages, is far more robust than warping the final one.
+  /// refinement reaches that size, `on_landmark_level(sphere, t_from, t_to)` is called with the
+  /// current embedding (rows of vertices not yet inserted are ignored) to move the landmarks
+  /// from fraction t_from to t_to of their way onto the targets (t_from = 0: the call also picks
+  /// the rotation). The way is covered in `landmark_stages` stages; after each the faces it
+  /// tipped over are untangled and the mesh is relaxed with the landmarks held; a stage whose
+  /// faces cannot be untangled is undone and retried in halves. From then on the landmarks stay
+  /// where the last call put them. Moving landmarks on a coarse mesh, in stages, is far more
+  /// robust than warping the final one.
   std::vector<int> landmarks;
   int landmark_level = 100;
   int landmark_stages = 4;
-  std::function<void(Points& sphere, int stage, int stages)> on_landmark_level;
+  std::function<void(Points& sphere, double t_from, double t_to)> on_landmark_level;
 };
 
 struct EmbedStats {

@@ -53,6 +53,9 @@ struct CreatureOptions {
   double neck_bend_deg = 0.0;    ///< positive = head tips downward
   double thickness = 1.0;        ///< scales every limb radius (0.5 .. 1.5 sensible)
   std::array<double, 3> body = {1.0, 0.42, 0.38};
+  /// A leg left out (0..3 in the order of leg_bend_deg; -1 = none): the body surface closes over
+  /// its place, and its foot landmark is dropped (5 landmarks, the remaining pair kept).
+  int missing_leg = -1;
 };
 /// Landmarks (in this order): head, tail, front_left_foot, front_right_foot, hind_left_foot,
 /// hind_right_foot; mirror pairs (2,3), (4,5) under y -> -y.

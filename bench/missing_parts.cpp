@@ -1,0 +1,225 @@
+// Missing parts: a shape registered and joined by a geodesic to the same shape with a limb
+// removed and capped, using the landmarks the two have in common.
+//  1. synthetic: creature vs the creature without its front-left leg (and vs the intact creature
+//     in the same pose, for comparison);
+//  2. real (when the shared data are present): TOSCA horse0 vs horse5 with its hind-left lower
+//     leg cut off and the hole closed.
+// Reports the area of the part along the geodesic (from its area on A towards 0), and the
+// correspondence error on the common part next to the intact pair's. Writes the path surfaces
+// as PLY files under --out (default out/missing_parts).
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "atlas/core/allocator.h"
+#include "atlas/geodesic/path_straightening.h"
+#include "atlas/landmarks/landmark_set.h"
+#include "atlas/mesh/heat_geodesic.h"
+#include "atlas/mesh/mesh_check.h"
+#include "atlas/mesh/mesh_io.h"
+#include "atlas/mesh/mesh_repair.h"
+#include "atlas/param/spherical_mesh.h"
+#include "atlas/prepare/parameterize_shape.h"
+#include "atlas/qmap/surface.h"
+#include "atlas/registration/register_pair.h"
+#include "atlas/sphere/grid_ops.h"
+#include "atlas/synth/shapes.h"
+
+using namespace atlas;
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+struct Prepared {
+  mesh::TriMesh mesh;
+  prepare::ParamResult p;
+  Points f;
+  qmap::Normalisation nz;
+};
+
+Prepared prepare_shape(const mesh::TriMesh& m, const std::vector<int>& lm, const std::optional<Points>& targets,
+                       const sphere::Grid& g) {
+  Prepared s;
+  s.mesh = m;
+  s.p = prepare::parameterize_shape(m, lm, targets, g);
+  s.f = qmap::normalise(g, s.p.samples, &s.nz);
+  return s;
+}
+
+struct PairOut {
+  double mean_error = 0;       // over the evaluated vertices of A
+  std::vector<double> part_area;  // area of A's part along the path (fractions of each surface's area)
+  double length = 0, seconds = 0, energy_ratio = 0;
+};
+
+// Register B onto A, straighten the path, follow A's part (nodes flagged in `part`) along it,
+// and measure the correspondence error of A's vertices `eval` against B's vertices `truth`.
+PairOut run_pair(const sphere::Grid& g, const Prepared& A, const Prepared& B, const std::vector<char>& part,
+                 const std::vector<int>& eval, const std::vector<int>& truth, const std::string& export_dir) {
+  const auto t0 = Clock::now();
+  PairOut o;
+  mesh::TriMesh bn = B.mesh;
+  bn.V = (bn.V.rowwise() - B.nz.centroid.transpose()) / B.nz.scale;
+  const param::SphericalMesh sbn(bn, B.p.embedding);
+  const registration::MeshSurfaceSource src(sbn);
+  const auto reg = registration::register_surfaces(g, A.f, src, A.p.targets, Points(), {});
+  o.energy_ratio = reg.final_energy / reg.initial_energy;
+  const auto path = geodesic::straighten(g, A.f, reg.registered);
+  o.length = path.length;
+  const Eigen::VectorXd& w = g.weights();
+  for (const Points& f : path.path) {
+    const Eigen::VectorXd a = qmap::area_factor(g, f);
+    double part_area = 0, total = 0;
+    for (int i = 0; i < g.size(); ++i) {
+      total += a[i] * w[i];
+      if (part[i]) part_area += a[i] * w[i];
+    }
+    o.part_area.push_back(part_area / total);
+  }
+  o.seconds = since(t0);
+  if (!export_dir.empty()) {
+    fs::create_directories(export_dir);
+    for (size_t k = 0; k < path.path.size(); ++k)
+      mesh::write_mesh(export_dir + "/path_" + std::to_string(k) + ".ply",
+                       {sphere::grid_mesh_vertices(g, path.path[k]), sphere::grid_triangulation(g)});
+  }
+  // correspondence on the evaluated vertices
+  Points ua(static_cast<Eigen::Index>(eval.size()), 3);
+  for (size_t k = 0; k < eval.size(); ++k) ua.row(static_cast<Eigen::Index>(k)) = A.p.embedding.row(eval[k]);
+  Points ub = sphere::interpolate(g, reg.gamma, ua);
+  for (Eigen::Index k = 0; k < ub.rows(); ++k) ub.row(k).normalize();
+  const param::SphericalMesh sb(B.mesh, B.p.embedding);
+  const mesh::HeatGeodesic hg(B.mesh);
+  const double norm = std::sqrt(mesh::face_areas(B.mesh).sum());
+  double sum = 0;
+  int n = 0;
+  for (size_t k = 0; k < eval.size(); ++k) {
+    Vec3 bary;
+    const int face = sb.locate(ub.row(static_cast<Eigen::Index>(k)).transpose(), bary);
+    if (face < 0) continue;
+    sum += std::max(0.0, hg.from_point(face, bary)[truth[k]]) / norm;
+    ++n;
+  }
+  o.mean_error = sum / n;
+  return o;
+}
+
+// grid nodes whose point of A lies on a face touching a vertex flagged in `vert_part`
+std::vector<char> part_nodes(const sphere::Grid& g, const Prepared& A, const std::vector<char>& vert_part) {
+  const param::SphericalMesh sa(A.mesh, A.p.embedding);
+  std::vector<char> part(g.size(), 0);
+  for (int i = 0; i < g.size(); ++i) {
+    Vec3 bary;
+    const int f = sa.locate(g.points().row(i).transpose(), bary);
+    if (f < 0) continue;
+    for (int k = 0; k < 3; ++k)
+      if (vert_part[A.mesh.F(f, k)]) part[i] = 1;
+  }
+  return part;
+}
+
+void print(const char* what, const PairOut& o) {
+  std::printf("%s: length %.4f, E after/before %.3f, %.1f s (registration + geodesic); correspondence error on the common part %.4f\n",
+              what, o.length, o.energy_ratio, o.seconds, o.mean_error);
+  std::printf("  part area along the geodesic (fraction of each surface):");
+  for (double a : o.part_area) std::printf(" %.4f", a);
+  std::printf("\n");
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  tune_allocator();
+  std::string out = "out/missing_parts", data = ATLAS_SHARED_DATA;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--out" && i + 1 < argc) out = argv[++i];
+    else data = a;
+  }
+  const sphere::Grid g;
+  {
+    std::printf("== synthetic creature without its front-left leg\n");
+    synth::CreatureOptions oa, ob, om;
+    ob.leg_bend_deg = {25.0, 30.0, -10.0, -25.0};
+    om = ob;
+    om.missing_leg = 0;
+    const auto sa = synth::creature(oa), sb = synth::creature(ob), sm = synth::creature(om);
+    const auto ma = synth::sample_mesh(sa, 5), mb = synth::sample_mesh(sb, 5), mm = synth::sample_mesh(sm, 5);
+    // common landmarks: all but the front-left foot (index 2 of the intact creature)
+    auto common = [](const std::vector<int>& v) { return std::vector<int>{v[0], v[1], v[3], v[4], v[5]}; };
+    const Prepared A = prepare_shape(ma.mesh, common(ma.landmark_vertices), std::nullopt, g);
+    const Prepared B = prepare_shape(mb.mesh, common(mb.landmark_vertices), A.p.targets, g);
+    const Prepared M = prepare_shape(mm.mesh, mm.landmark_vertices, A.p.targets, g);
+    // A's front-left leg: vertices whose creature parameter lies in the leg's cap (0.45 rad)
+    const Vec3 leg = sa.landmark_params.row(2).transpose().normalized();
+    std::vector<char> vpart(ma.mesh.V.rows(), 0);
+    std::vector<int> eval, truth;
+    for (Eigen::Index v = 0; v < ma.mesh.V.rows(); ++v) {
+      const double ang = std::acos(std::clamp(ma.on_sphere.row(v).dot(leg), -1.0, 1.0));
+      vpart[v] = ang < 0.45;
+      // common part, away from the leg's rim; vertex k of every creature mesh is the same
+      // icosphere point, so it is its own ground truth (the sample_mesh landmark insertions
+      // are the same in A and B, but M has one landmark vertex fewer: compare by position)
+      if (ang > 0.6 && v % 10 == 0) eval.push_back(static_cast<int>(v));
+    }
+    const std::vector<char> part = part_nodes(g, A, vpart);
+    // truth in B: the same index; in M: the vertex at the same icosphere point
+    truth = eval;
+    std::vector<int> truth_m;
+    for (int v : eval) {
+      Eigen::Index best;
+      (mm.on_sphere.rowwise() - ma.on_sphere.row(v)).rowwise().squaredNorm().minCoeff(&best);
+      truth_m.push_back(static_cast<int>(best));
+    }
+    print("intact pair (A, B)", run_pair(g, A, B, part, eval, truth, ""));
+    print("missing leg (A, M)", run_pair(g, A, M, part, eval, truth_m, out + "/synthetic"));
+  }
+  const std::string tosca = data + "/tosca_hires";
+  if (!fs::is_directory(tosca)) {
+    std::printf("SKIPPED: real data not found (%s)\n", tosca.c_str());
+    return 0;
+  }
+  {
+    std::printf("== TOSCA horse0 vs horse5 with the hind-left lower leg cut off and closed\n");
+    mesh::TriMesh a = mesh::read_mesh(tosca + "/horse0.off"), b = mesh::read_mesh(tosca + "/horse5.off");
+    if (mesh::check_mesh(b).verdict == mesh::Verdict::Repairable) b = mesh::repair_mesh(b).mesh;  // orientation only
+    const auto lm = landmarks::read_landmarks(std::string(ATLAS_SOURCE_DIR) + "/datasets/landmarks/tosca/horse.txt", a);
+    const std::vector<int> ids = lm.vertices();  // nose, tail, FL, FR, HL, HR
+    // the cut, chosen on horse0 and carried by the ground truth: hind-left leg below z = 45
+    double ymin = a.V.col(1).minCoeff(), ymax = a.V.col(1).maxCoeff();
+    const double yc = 0.5 * (ymin + ymax);
+    std::vector<char> cut(a.V.rows(), 0);
+    for (Eigen::Index v = 0; v < a.V.rows(); ++v) cut[v] = a.V(v, 0) > 0 && a.V(v, 1) > yc && a.V(v, 2) < 45;
+    mesh::TriMesh c = b;
+    std::vector<int> keep;
+    for (Eigen::Index f = 0; f < b.F.rows(); ++f)
+      if (!cut[b.F(f, 0)] && !cut[b.F(f, 1)] && !cut[b.F(f, 2)]) keep.push_back(static_cast<int>(f));
+    c.F.resize(static_cast<Eigen::Index>(keep.size()), 3);
+    for (size_t k = 0; k < keep.size(); ++k) c.F.row(static_cast<Eigen::Index>(k)) = b.F.row(keep[k]);
+    mesh::RepairOptions ro;
+    ro.max_hole_edges = 400;
+    const auto rep = mesh::repair_mesh(c, ro);
+    const mesh::TriMesh cm = rep.mesh;
+    std::printf("cut mesh: %d vertices, %d faces (%d holes closed)\n", static_cast<int>(cm.V.rows()),
+                static_cast<int>(cm.F.rows()), rep.holes_closed);
+    const std::vector<int> common = {ids[0], ids[1], ids[2], ids[3], ids[5]};
+    std::vector<int> common_c;
+    for (int v : common) common_c.push_back(rep.vertex_map[v]);
+    const Prepared A = prepare_shape(a, common, std::nullopt, g);
+    const Prepared B = prepare_shape(b, common, A.p.targets, g);
+    const Prepared C = prepare_shape(cm, common_c, A.p.targets, g);
+    std::vector<int> eval, truth_c;
+    for (Eigen::Index v = 0; v < a.V.rows(); v += 40)
+      if (!cut[v] && rep.vertex_map[v] >= 0 && !(a.V(v, 0) > 0 && a.V(v, 1) > yc && a.V(v, 2) < 55)) {
+        eval.push_back(static_cast<int>(v));
+        truth_c.push_back(rep.vertex_map[v]);
+      }
+    const std::vector<char> part = part_nodes(g, A, cut);
+    print("intact pair (horse0, horse5)", run_pair(g, A, B, part, eval, eval, ""));
+    print("cut leg (horse0, horse5 cut)", run_pair(g, A, C, part, eval, truth_c, out + "/horse"));
+  }
+}
