@@ -5,7 +5,7 @@
 // geodesic distance on B from the mapped point to the true partner, divided by sqrt(area of B);
 // also with the left/right symmetric flip allowed (the partner's mirror image counts as correct).
 // Usage: correspondence [--poses N] [--samples K] [--classes cat,dog,horse] [--degrees 3,6,10]
-//        [--out DIR] [DATA_DIR]
+//        [--landmarks-dir DIR (CLASS.txt files; default datasets/landmarks/tosca)] [--out DIR] [DATA_DIR]
 // Prints a Markdown table; writes DIR/curves.csv and DIR/curves.png.
 #include <algorithm>
 #include <chrono>
@@ -106,11 +106,13 @@ int main(int argc, char** argv) {
   registration::RegistrationOptions ro;
   std::vector<std::string> classes = {"cat", "dog", "horse"};
   std::string out = "out/correspondence", data = ATLAS_SHARED_DATA;
+  std::string lm_dir = std::string(ATLAS_SOURCE_DIR) + "/datasets/landmarks/tosca";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--poses" && i + 1 < argc) poses = std::atoi(argv[++i]);
     else if (a == "--samples" && i + 1 < argc) samples = std::atoi(argv[++i]);
     else if (a == "--out" && i + 1 < argc) out = argv[++i];
+    else if (a == "--landmarks-dir" && i + 1 < argc) lm_dir = argv[++i];
     else if (a == "--degrees" && i + 1 < argc) {
       ro.degrees.clear();
       ro.max_iterations.clear();
@@ -148,7 +150,7 @@ int main(int argc, char** argv) {
       return std::stoi(fs::path(x).stem().string().substr(cls.size())) < std::stoi(fs::path(y).stem().string().substr(cls.size()));
     });
     if (static_cast<int>(files.size()) > poses) files.resize(poses);
-    const std::string lm_file = std::string(ATLAS_SOURCE_DIR) + "/datasets/landmarks/tosca/" + cls + ".txt";
+    const std::string lm_file = lm_dir + "/" + cls + ".txt";
     std::vector<Shape> shapes;
     shapes.push_back(load(files[0], lm_file, g, std::nullopt));
     for (size_t i = 1; i < files.size(); ++i) shapes.push_back(load(files[i], lm_file, g, shapes[0].param.targets));

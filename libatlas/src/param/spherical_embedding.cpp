@@ -120,12 +120,17 @@ class Embedder {
   }
 
   void refine(const EmbedOptions& o, EmbedStats& st) {
-    const int hook_at = std::min<int>(protect_floor_, static_cast<int>(V_.rows()));
-    auto hook = [&] {
-      if (!o.on_landmark_level || protected_.empty()) return;
+    const int nv = static_cast<int>(V_.rows());
+    int hook_at = std::min(protect_floor_, nv);
+    bool hooked = false;
+    // moves the landmarks onto their targets in stages; returns the faces left tipped over (0 =
+    // done) after undoing everything when a stage cannot be untangled even in small steps
+    auto hook = [&]() -> int {
+      if (!o.on_landmark_level || protected_.empty()) return 0;
+      const Points start = U_;
       for (int v : protected_) fixed_[v] = 1;
-      // stages along the way to the targets; a stage that tips over faces that cannot be
-      // untangled is undone and retried in two halves (down to 1/256 of the way)
+      // a stage that tips over faces that cannot be untangled is undone and retried in two
+      // halves (down to 1/64 of the way)
       const double base = 1.0 / std::max(1, o.landmark_stages);
       double t = 0, step = base;
       while (t < 1.0) {
@@ -138,10 +143,11 @@ class Embedder {
         if (left > 0) {
           U_ = saved;
           step *= 0.5;
-          if (step < 1.0 / 256)
-            throw NumericalError("spherical embedding: moving the landmarks to their targets tips over " +
-                                 std::to_string(left) +
-                                 " faces that could not be untangled (landmarks arranged too differently from the targets)");
+          if (step < 1.0 / 64) {
+            U_ = start;
+            for (int v : protected_) fixed_[v] = 0;
+            return left;
+          }
           continue;
         }
         update_scale();
@@ -149,14 +155,28 @@ class Embedder {
         t = to;
         step = std::min(base, 2 * step);
       }
+      return 0;
+    };
+    // on failure the landmarks are tried again on a finer level, where more vertices separate them
+    auto try_hook = [&] {
+      if (hooked || alive_ < hook_at) return;
+      const int left = hook();
+      if (left == 0) {
+        hooked = true;
+        return;
+      }
+      if (alive_ >= nv)
+        throw NumericalError("spherical embedding: moving the landmarks to their targets tips over " + std::to_string(left) +
+                             " faces that could not be untangled (landmarks arranged too differently from the targets)");
+      hook_at = std::min(nv, 2 * alive_);
     };
     update_scale();
     sweeps(o.level_sweeps, st);
-    if (alive_ >= hook_at) hook();
+    try_hook();
     int next_level = static_cast<int>(std::ceil(alive_ * o.level_growth));
     for (auto it = collapses_.rbegin(); it != collapses_.rend(); ++it) {
       split(*it);
-      if (alive_ == hook_at) hook();
+      try_hook();
       if (alive_ >= next_level && alive_ <= o.working_size) {
         update_scale();
         sweeps(o.level_sweeps, st);
