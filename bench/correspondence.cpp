@@ -5,6 +5,7 @@
 // geodesic distance on B from the mapped point to the true partner, divided by sqrt(area of B);
 // also with the left/right symmetric flip allowed (the partner's mirror image counts as correct).
 // Usage: correspondence [--poses N] [--samples K] [--classes cat,dog,horse] [--degrees 3,6,10]
+//        [--grid N_THETA N_PHI] [--area-weight THETA]
 //        [--landmarks-dir DIR (CLASS.txt files; default datasets/landmarks/tosca)] [--out DIR] [DATA_DIR]
 // Prints a Markdown table; writes DIR/curves.csv and DIR/curves.png.
 #include <algorithm>
@@ -37,6 +38,7 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+prepare::ParamOptions param_options;
 
 struct Shape {
   std::string name;
@@ -68,7 +70,7 @@ Shape load(const std::string& path, const std::string& lm_file, const sphere::Gr
   for (int v = 0; v < s.original_vertices; ++v)
     if (map[v] != v) throw std::runtime_error(path + ": repair renumbered vertices; ground truth would be lost");
   s.mesh = std::move(m);
-  s.param = prepare::parameterize_shape(s.mesh, s.landmarks, targets, g);
+  s.param = prepare::parameterize_shape(s.mesh, s.landmarks, targets, g, param_options);
   s.f = qmap::normalise(g, s.param.samples, &s.nz);
   s.area = mesh::face_areas(s.mesh).sum();
   s.seconds = since(t0);
@@ -104,6 +106,8 @@ int main(int argc, char** argv) {
   tune_allocator();
   int poses = 4, samples = 300;
   registration::RegistrationOptions ro;
+  int n_theta = sphere::Grid::kDefaultNTheta, n_phi = sphere::Grid::kDefaultNPhi;
+  double area_weight = 2.0;
   std::vector<std::string> classes = {"cat", "dog", "horse"};
   std::string out = "out/correspondence", data = ATLAS_SHARED_DATA;
   std::string lm_dir = std::string(ATLAS_SOURCE_DIR) + "/datasets/landmarks/tosca";
@@ -113,6 +117,10 @@ int main(int argc, char** argv) {
     else if (a == "--samples" && i + 1 < argc) samples = std::atoi(argv[++i]);
     else if (a == "--out" && i + 1 < argc) out = argv[++i];
     else if (a == "--landmarks-dir" && i + 1 < argc) lm_dir = argv[++i];
+    else if (a == "--grid" && i + 2 < argc) {
+      n_theta = std::atoi(argv[++i]);
+      n_phi = std::atoi(argv[++i]);
+    } else if (a == "--area-weight" && i + 1 < argc) area_weight = std::atof(argv[++i]);
     else if (a == "--degrees" && i + 1 < argc) {
       ro.degrees.clear();
       ro.max_iterations.clear();
@@ -136,7 +144,8 @@ int main(int argc, char** argv) {
     return 1;
   }
   fs::create_directories(out);
-  const sphere::Grid g;
+  const sphere::Grid g(n_theta, n_phi);
+  param_options.embed.area_exponent = area_weight;
   std::vector<PairResult> results;
   std::printf("| class | A | B | mean error | mean (sym. flip allowed) | %% < 0.05 | %% < 0.05 (sym) | param only | E after/before | register s | param s (A, B) |\n");
   std::printf("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
