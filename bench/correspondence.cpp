@@ -5,7 +5,7 @@
 // geodesic distance on B from the mapped point to the true partner, divided by sqrt(area of B);
 // also with the left/right symmetric flip allowed (the partner's mirror image counts as correct).
 // Usage: correspondence [--poses N] [--samples K] [--classes cat,dog,horse] [--degrees 3,6,10]
-//        [--grid N_THETA N_PHI] [--area-weight THETA]
+//        [--grid N_THETA N_PHI] [--area-weight THETA] [--min-jacobian J] [--rel-tol R]
 //        [--landmarks-dir DIR (CLASS.txt files; default datasets/landmarks/tosca)] [--out DIR] [DATA_DIR]
 // Prints a Markdown table; writes DIR/curves.csv and DIR/curves.png.
 #include <algorithm>
@@ -121,6 +121,8 @@ int main(int argc, char** argv) {
       n_theta = std::atoi(argv[++i]);
       n_phi = std::atoi(argv[++i]);
     } else if (a == "--area-weight" && i + 1 < argc) area_weight = std::atof(argv[++i]);
+    else if (a == "--min-jacobian" && i + 1 < argc) ro.min_jacobian = std::atof(argv[++i]);
+    else if (a == "--rel-tol" && i + 1 < argc) ro.rel_tol = std::atof(argv[++i]);
     else if (a == "--degrees" && i + 1 < argc) {
       ro.degrees.clear();
       ro.max_iterations.clear();
