@@ -30,6 +30,7 @@
 #include "atlas/qmap/surface.h"
 #include "atlas/registration/register_pair.h"
 #include "atlas/sphere/grid_ops.h"
+#include "map_points.h"
 #include "png_plot.h"
 
 using namespace atlas;
@@ -193,22 +194,20 @@ int main(int argc, char** argv) {
         // A's vertices on A's sphere -> gamma -> B's sphere -> a point of B
         Points ua(static_cast<Eigen::Index>(pick.size()), 3);
         for (size_t k = 0; k < pick.size(); ++k) ua.row(static_cast<Eigen::Index>(k)) = A.param.embedding.row(pick[k]);
-        Points ub = sphere::interpolate(g, reg.gamma, ua);
-        for (Eigen::Index k = 0; k < ub.rows(); ++k) ub.row(k).normalize();
         const param::SphericalMesh sb(B.mesh, B.param.embedding);
+        const auto mapped = bench::map_through(g, reg.gamma, ua, sb);
         const mesh::HeatGeodesic hg(B.mesh);
         const double norm = std::sqrt(B.area);
         std::vector<double> err, err_sym, err_param;
         for (size_t k = 0; k < pick.size(); ++k) {
-          Vec3 bary;
-          int face = sb.locate(ub.row(static_cast<Eigen::Index>(k)).transpose(), bary);
-          if (face < 0) continue;
-          const Eigen::VectorXd d = hg.from_point(face, bary);
+          if (mapped[k].face < 0) continue;
+          const Eigen::VectorXd d = hg.from_point(mapped[k].face, mapped[k].bary);
           const double e = std::max(0.0, d[pick[k]]) / norm;
           err.push_back(e);
           err_sym.push_back(std::min(e, std::max(0.0, d[sym[pick[k]]]) / norm));
           // the parameterisations alone (gamma = identity): where the error starts from
-          face = sb.locate(ua.row(static_cast<Eigen::Index>(k)).transpose(), bary);
+          Vec3 bary;
+          const int face = sb.locate(ua.row(static_cast<Eigen::Index>(k)).transpose(), bary);
           if (face >= 0) err_param.push_back(std::max(0.0, hg.from_point(face, bary)[pick[k]]) / norm);
         }
         pr.seconds_eval = since(t0);

@@ -27,6 +27,7 @@
 #include "atlas/registration/register_pair.h"
 #include "atlas/sphere/grid_ops.h"
 #include "atlas/synth/shapes.h"
+#include "map_points.h"
 
 using namespace atlas;
 namespace fs = std::filesystem;
@@ -91,18 +92,15 @@ PairOut run_pair(const sphere::Grid& g, const Prepared& A, const Prepared& B, co
   // correspondence on the evaluated vertices
   Points ua(static_cast<Eigen::Index>(eval.size()), 3);
   for (size_t k = 0; k < eval.size(); ++k) ua.row(static_cast<Eigen::Index>(k)) = A.p.embedding.row(eval[k]);
-  Points ub = sphere::interpolate(g, reg.gamma, ua);
-  for (Eigen::Index k = 0; k < ub.rows(); ++k) ub.row(k).normalize();
   const param::SphericalMesh sb(B.mesh, B.p.embedding);
+  const auto mapped = bench::map_through(g, reg.gamma, ua, sb);
   const mesh::HeatGeodesic hg(B.mesh);
   const double norm = std::sqrt(mesh::face_areas(B.mesh).sum());
   double sum = 0;
   int n = 0;
   for (size_t k = 0; k < eval.size(); ++k) {
-    Vec3 bary;
-    const int face = sb.locate(ub.row(static_cast<Eigen::Index>(k)).transpose(), bary);
-    if (face < 0) continue;
-    sum += std::max(0.0, hg.from_point(face, bary)[truth[k]]) / norm;
+    if (mapped[k].face < 0) continue;
+    sum += std::max(0.0, hg.from_point(mapped[k].face, mapped[k].bary)[truth[k]]) / norm;
     ++n;
   }
   o.mean_error = sum / n;

@@ -7,6 +7,7 @@
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
 #include "atlas/core/text_parse.h"
+#include <sstream>
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/registration/landmark_layout.h"
 #include "atlas/sphere/grid_io.h"
@@ -23,26 +24,19 @@ struct ParamArgs {
 };
 
 Points read_targets(const std::string& path, int n) {
-  const std::string text = read_file(path);
+  std::istringstream in(read_file(path));
   std::vector<Vec3> rows;
-  int line_no = 0;
-  size_t pos = 0;
-  while (pos <= text.size()) {
-    size_t e = text.find('\n', pos);
-    if (e == std::string::npos) e = text.size();
-    std::string line = text.substr(pos, e - pos);
-    pos = e + 1;
-    ++line_no;
+  std::string line;
+  for (int line_no = 1; std::getline(in, line); ++line_no) {
     if (auto h = line.find('#'); h != std::string::npos) line.resize(h);
-    std::istringstream ls(line);
-    double x, y, z;
-    if (!(ls >> x)) continue;
-    if (!(ls >> y >> z) || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
+    const auto tok = text::split_ws(line);
+    if (tok.empty()) continue;
+    Vec3 v;
+    if (tok.size() != 3 || !text::parse_double(tok[0], v.x()) || !text::parse_double(tok[1], v.y()) || !text::parse_double(tok[2], v.z()) ||
+        !v.allFinite())
       throw IoError(path, "line " + std::to_string(line_no) + ": expected three finite numbers x y z");
-    const Vec3 v(x, y, z);
     if (!(v.norm() > 0.5 && v.norm() < 2)) throw IoError(path, "line " + std::to_string(line_no) + ": not a unit vector");
     rows.push_back(v.normalized());
-    if (e == text.size()) break;
   }
   if (static_cast<int>(rows.size()) != n)
     throw IoError(path, std::to_string(rows.size()) + " target positions for " + std::to_string(n) + " landmarks");
