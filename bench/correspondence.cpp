@@ -6,6 +6,7 @@
 // also with the left/right symmetric flip allowed (the partner's mirror image counts as correct).
 // Usage: correspondence [--poses N] [--samples K] [--classes cat,dog,horse] [--degrees 3,6,10]
 //        [--grid N_THETA N_PHI] [--area-weight THETA] [--min-jacobian J] [--rel-tol R]
+//        [--both-ways (register in both directions, keep the lower energy)]
 //        [--landmarks-dir DIR (CLASS.txt files; default datasets/landmarks/tosca)] [--out DIR] [DATA_DIR]
 // Prints a Markdown table; writes DIR/curves.csv and DIR/curves.png.
 #include <algorithm>
@@ -109,6 +110,7 @@ int main(int argc, char** argv) {
   registration::RegistrationOptions ro;
   int n_theta = sphere::Grid::kDefaultNTheta, n_phi = sphere::Grid::kDefaultNPhi;
   double area_weight = 2.0;
+  bool both_ways = false;
   std::vector<std::string> classes = {"cat", "dog", "horse"};
   std::string out = "out/correspondence", data = ATLAS_SHARED_DATA;
   std::string lm_dir = std::string(ATLAS_SOURCE_DIR) + "/datasets/landmarks/tosca";
@@ -123,6 +125,7 @@ int main(int argc, char** argv) {
       n_phi = std::atoi(argv[++i]);
     } else if (a == "--area-weight" && i + 1 < argc) area_weight = std::atof(argv[++i]);
     else if (a == "--min-jacobian" && i + 1 < argc) ro.min_jacobian = std::atof(argv[++i]);
+    else if (a == "--both-ways") both_ways = true;
     else if (a == "--rel-tol" && i + 1 < argc) ro.rel_tol = std::atof(argv[++i]);
     else if (a == "--degrees" && i + 1 < argc) {
       ro.degrees.clear();
@@ -188,14 +191,26 @@ int main(int argc, char** argv) {
         const param::SphericalMesh sbn(bn, B.param.embedding);
         const registration::MeshSurfaceSource src(sbn);
         const auto reg = registration::register_surfaces(g, A.f, src, A.param.targets, Points(), ro);
-        pr.seconds_register = since(t0);
         pr.energy_ratio = reg.final_energy / reg.initial_energy;
+        // optionally also A onto B, keeping the direction with the lower final energy (no ground truth used)
+        registration::RegistrationResult back;
+        bool use_back = false;
+        if (both_ways) {
+          mesh::TriMesh an = A.mesh;
+          an.V = (an.V.rowwise() - A.nz.centroid.transpose()) / A.nz.scale;
+          const param::SphericalMesh san(an, A.param.embedding);
+          const registration::MeshSurfaceSource srca(san);
+          back = registration::register_surfaces(g, B.f, srca, B.param.targets, Points(), ro);
+          use_back = back.final_energy < reg.final_energy;
+          if (use_back) pr.energy_ratio = back.final_energy / back.initial_energy;
+        }
+        pr.seconds_register = since(t0);
         t0 = Clock::now();
         // A's vertices on A's sphere -> gamma -> B's sphere -> a point of B
         Points ua(static_cast<Eigen::Index>(pick.size()), 3);
         for (size_t k = 0; k < pick.size(); ++k) ua.row(static_cast<Eigen::Index>(k)) = A.param.embedding.row(pick[k]);
         const param::SphericalMesh sb(B.mesh, B.param.embedding);
-        const auto mapped = bench::map_through(g, reg.gamma, ua, sb);
+        const auto mapped = use_back ? bench::map_inverse(g, back.gamma, ua, sb) : bench::map_through(g, reg.gamma, ua, sb);
         const mesh::HeatGeodesic hg(B.mesh);
         const double norm = std::sqrt(B.area);
         std::vector<double> err, err_sym, err_param;
