@@ -38,9 +38,11 @@ ParamResult parameterize_shape(const mesh::TriMesh& mesh, const std::vector<int>
   param::EmbedOptions eo = opts.embed;
   eo.landmarks = landmarks;
   double seconds_landmarks = 0;
+  // landmark positions after the rotation, where the stages start; it must outlive the callback
+  // below, which embed_on_sphere calls
+  Points start;
   if (n > 0) {
     // moves the landmarks of the coarse embedding onto the targets: a rotation, then the kernel warp
-    Points start;  // landmark positions after the rotation, where the stages start
     eo.on_landmark_level = [&](Points& u, double t_from, double t_to) {
       const auto t1 = Clock::now();
       Points dirs(n, 3);
