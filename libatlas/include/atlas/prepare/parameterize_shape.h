@@ -19,10 +19,8 @@
 namespace atlas::prepare {
 
 struct ParamOptions {
-  param::EmbedOptions embed;
-  int landmark_stages = 16; ///< the landmark warp runs in this many stages, each untangled and relaxed
-  int landmark_sweeps = 6;  ///< relaxation sweeps after the warp, landmarks held fixed
-  bool fidelity = true;     ///< compute the (two-sided) resampling fidelity
+  param::EmbedOptions embed;  ///< including the landmark level and stages
+  bool fidelity = true;       ///< compute the (two-sided) resampling fidelity
 };
 
 struct ParamResult {
