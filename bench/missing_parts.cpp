@@ -28,6 +28,7 @@
 #include "atlas/sphere/grid_ops.h"
 #include "atlas/synth/shapes.h"
 #include "map_points.h"
+#include "render.h"
 
 using namespace atlas;
 namespace fs = std::filesystem;
@@ -61,7 +62,8 @@ struct PairOut {
 // Register B onto A, straighten the path, follow A's part (nodes flagged in `part`) along it,
 // and measure the correspondence error of A's vertices `eval` against B's vertices `truth`.
 PairOut run_pair(const sphere::Grid& g, const Prepared& A, const Prepared& B, const std::vector<char>& part,
-                 const std::vector<int>& eval, const std::vector<int>& truth, const std::string& export_dir) {
+                 const std::vector<int>& eval, const std::vector<int>& truth, const std::string& export_dir,
+                 const Eigen::Matrix3d& view = Eigen::Matrix3d::Identity()) {
   const auto t0 = Clock::now();
   PairOut o;
   mesh::TriMesh bn = B.mesh;
@@ -85,9 +87,12 @@ PairOut run_pair(const sphere::Grid& g, const Prepared& A, const Prepared& B, co
   o.seconds = since(t0);
   if (!export_dir.empty()) {
     fs::create_directories(export_dir);
-    for (size_t k = 0; k < path.path.size(); ++k)
-      mesh::write_mesh(export_dir + "/path_" + std::to_string(k) + ".ply",
-                       {sphere::grid_mesh_vertices(g, path.path[k]), sphere::grid_triangulation(g)});
+    std::vector<mesh::TriMesh> frames;
+    for (size_t k = 0; k < path.path.size(); ++k) {
+      frames.push_back({sphere::grid_mesh_vertices(g, path.path[k]), sphere::grid_triangulation(g)});
+      mesh::write_mesh(export_dir + "/path_" + std::to_string(k) + ".ply", frames.back());
+    }
+    bench::render_strip(frames, view, 220).write(export_dir + "/path.png");
   }
   // correspondence on the evaluated vertices
   Points ua(static_cast<Eigen::Index>(eval.size()), 3);
@@ -174,7 +179,9 @@ int main(int argc, char** argv) {
       truth_m.push_back(static_cast<int>(best));
     }
     print("intact pair (A, B)", run_pair(g, A, B, part, eval, truth, ""));
-    print("missing leg (A, M)", run_pair(g, A, M, part, eval, truth_m, out + "/synthetic"));
+    Eigen::Matrix3d side;
+    side << -1, 0, 0, 0, 0, 1, 0, 1, 0;  // camera y = world z, looking from +y: the left side, where the leg goes
+    print("missing leg (A, M)", run_pair(g, A, M, part, eval, truth_m, out + "/synthetic", side));
   }
   const std::string tosca = data + "/tosca_hires";
   if (!fs::is_directory(tosca)) {
@@ -218,6 +225,8 @@ int main(int argc, char** argv) {
       }
     const std::vector<char> part = part_nodes(g, A, cut);
     print("intact pair (horse0, horse5)", run_pair(g, A, B, part, eval, eval, ""));
-    print("cut leg (horse0, horse5 cut)", run_pair(g, A, C, part, eval, truth_c, out + "/horse"));
+    Eigen::Matrix3d side;
+    side << 0, 1, 0, 0, 0, 1, 1, 0, 0;  // camera x = world y (head to tail), y = world z: from the left
+    print("cut leg (horse0, horse5 cut)", run_pair(g, A, C, part, eval, truth_c, out + "/horse", side));
   }
 }
