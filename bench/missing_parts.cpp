@@ -6,7 +6,7 @@
 //     leg cut off and the hole closed.
 // Reports the area of the part along the geodesic (from its area on A towards 0), and the
 // correspondence error on the common part next to the intact pair's. Writes the path surfaces
-// as PLY files under --out (default out/missing_parts).
+// as PLY files and a rendered strip (path.png) under --out (default out/missing_parts).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
