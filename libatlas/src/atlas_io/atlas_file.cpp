@@ -198,6 +198,14 @@ void stamp(const Ctx& c, hid_t g, const std::string& options, const std::string&
   h5::set_attr(c, g, "created", created.empty() ? utc_now() : created);
 }
 
+// the attributes stamp() writes
+void read_stamp(const Ctx& c, hid_t g, const std::string& where, std::string& options, std::string& version,
+                std::string& created) {
+  options = h5::attr_string(c, g, "options", where);
+  version = h5::attr_string(c, g, "software_version", where);
+  created = h5::attr_string(c, g, "created", where);
+}
+
 std::vector<std::pair<std::string, std::string>> pair_keys(const Ctx& c, hid_t f, const std::string& group,
                                                            const char* a, const char* b) {
   std::vector<std::pair<std::string, std::string>> out;
@@ -219,9 +227,7 @@ RegistrationRecord read_registration(const Ctx& c, hid_t f, const std::string& f
   r.fixed = h5::attr_string(c, g, "fixed", where);
   r.moving = h5::attr_string(c, g, "moving", where);
   r.status = h5::attr_string(c, g, "status", where);
-  r.options_json = h5::attr_string(c, g, "options", where);
-  r.software_version = h5::attr_string(c, g, "software_version", where);
-  r.created = h5::attr_string(c, g, "created", where);
+  read_stamp(c, g, where, r.options_json, r.software_version, r.created);
   std::vector<hsize_t> d;
   const auto rot = h5::read_f64(c, g, "rotation", where, {3, 3}, d);
   for (int i = 0; i < 3; ++i)
@@ -240,9 +246,7 @@ GeodesicRecord read_geodesic(const Ctx& c, hid_t f, const std::string& a, const 
   r.a = h5::attr_string(c, g, "a", where);
   r.b = h5::attr_string(c, g, "b", where);
   r.length = h5::attr_double(c, g, "length", where);
-  r.options_json = h5::attr_string(c, g, "options", where);
-  r.software_version = h5::attr_string(c, g, "software_version", where);
-  r.created = h5::attr_string(c, g, "created", where);
+  read_stamp(c, g, where, r.options_json, r.software_version, r.created);
   if (h5::exists(g, "path")) {
     std::vector<hsize_t> d;
     const auto v = h5::read_f64(c, g, "path", where, {-1, nodes, 3}, d);
@@ -268,9 +272,7 @@ std::optional<DistanceMatrix> read_distances(const Ctx& c, hid_t f) {
   m.d = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(v.data(), n, n);
   const auto k = h5::read_u8(c, g, "computed", "/distances", {n, n}, d);
   m.computed = Eigen::Map<const Eigen::Matrix<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(k.data(), n, n);
-  m.options_json = h5::attr_string(c, g, "options", "/distances");
-  m.software_version = h5::attr_string(c, g, "software_version", "/distances");
-  m.created = h5::attr_string(c, g, "created", "/distances");
+  read_stamp(c, g, "/distances", m.options_json, m.software_version, m.created);
   return m;
 }
 
@@ -300,9 +302,7 @@ std::optional<PcaModel> read_pca(const Ctx& c, hid_t f, int nodes) {
   m.variance = Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
   m.noise_variance = h5::attr_double(c, g, "noise_variance", where);
   m.shape_ids = h5::read_strings(c, g, "shape_ids", where);
-  m.options_json = h5::attr_string(c, g, "options", where);
-  m.software_version = h5::attr_string(c, g, "software_version", where);
-  m.created = h5::attr_string(c, g, "created", where);
+  read_stamp(c, g, where, m.options_json, m.software_version, m.created);
   return m;
 }
 
