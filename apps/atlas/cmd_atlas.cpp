@@ -263,8 +263,7 @@ Runner add_init(CLI::App& app) {
   auto args = std::make_shared<InitArgs>();
   auto* sub = app.add_subcommand("init", "Create an empty atlas file");
   sub->add_option("atlas", args->atlas, "Atlas file to create (.h5)")->required();
-  sub->add_option("--n-theta", args->n_theta, "Grid rings")->default_val(sphere::Grid::kDefaultNTheta)->check(CLI::Range(2, 4096));
-  sub->add_option("--n-phi", args->n_phi, "Grid columns (even)")->default_val(sphere::Grid::kDefaultNPhi)->check(CLI::Range(4, 8192));
+  add_grid_options(sub, args->n_theta, args->n_phi);
   sub->add_flag("--force", args->force, "Overwrite an existing file");
   return [args] { return run_init(*args); };
 }
@@ -281,7 +280,7 @@ Runner add_add(CLI::App& app) {
   sub->add_option("--batch", args->batch, "Commit after this many shapes (each commit copies the file)")
       ->default_val(1)
       ->check(CLI::Range(1, 100000));
-  sub->add_option("--max-hole", args->max_hole, "Largest hole (edges) closed by the safe repair")->default_val(100);
+  add_max_hole_option(sub, args->max_hole);
   sub->add_flag("!--no-param", args->param, "Store the meshes only, without the spherical parameterisation");
   return [args] { return run_add(*args); };
 }

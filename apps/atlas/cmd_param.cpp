@@ -117,9 +117,8 @@ Runner add_param(CLI::App& app) {
   sub->add_option("--landmarks-out", args->landmarks_out, "Write the landmarks as grid node indices of the output");
   sub->add_option("--sphere-mesh", args->sphere_mesh, "Write the embedding as a mesh on the unit sphere");
   sub->add_option("--report", args->report, "Write the quality report as JSON");
-  sub->add_option("--n-theta", args->n_theta, "Grid rings")->default_val(sphere::Grid::kDefaultNTheta)->check(CLI::Range(2, 4096));
-  sub->add_option("--n-phi", args->n_phi, "Grid columns (even)")->default_val(sphere::Grid::kDefaultNPhi)->check(CLI::Range(4, 8192));
-  sub->add_option("--max-hole", args->max_hole, "Largest hole (edges) closed by the safe repair")->default_val(100);
+  add_grid_options(sub, args->n_theta, args->n_phi);
+  add_max_hole_option(sub, args->max_hole);
   sub->add_option("--area-weight", args->area_exponent, "Exponent of the area term against the angle term")
       ->default_val(2.0)
       ->check(CLI::Range(0.0, 10.0));

@@ -4,7 +4,19 @@
 #include <CLI/CLI.hpp>
 #include <functional>
 
+#include "atlas/sphere/grid.h"
+
 namespace atlas::app {
+
+// The grid options shared by the commands that create grid surfaces (--n-theta, --n-phi).
+inline void add_grid_options(CLI::App* sub, int& n_theta, int& n_phi) {
+  sub->add_option("--n-theta", n_theta, "Grid rings")->default_val(sphere::Grid::kDefaultNTheta)->check(CLI::Range(2, 4096));
+  sub->add_option("--n-phi", n_phi, "Grid columns (even)")->default_val(sphere::Grid::kDefaultNPhi)->check(CLI::Range(4, 8192));
+}
+// --max-hole for the commands that run the safe repair before using a mesh.
+inline void add_max_hole_option(CLI::App* sub, int& max_hole) {
+  sub->add_option("--max-hole", max_hole, "Largest hole (edges) closed by the safe repair")->default_val(100);
+}
 
 // A subcommand's run function returns the process exit status.
 using Runner = std::function<int()>;
