@@ -8,6 +8,7 @@
 #include "atlas/qmap/surface.h"
 #include "atlas/registration/register_pair.h"
 #include "atlas/synth/shapes.h"
+#include "param_pair.h"
 #include "test_support.h"
 
 using namespace atlas;
@@ -20,14 +21,11 @@ TEST_CASE("a missing leg retracts smoothly along the geodesic", "[geodesic][prep
   const auto ma = synth::sample_mesh(sa, 4), mm = synth::sample_mesh(sm, 4);
   const std::vector<int> common = {ma.landmark_vertices[0], ma.landmark_vertices[1], ma.landmark_vertices[3],
                                    ma.landmark_vertices[4], ma.landmark_vertices[5]};
-  const auto pa = prepare::parameterize_shape(ma.mesh, common, std::nullopt, g);
-  const auto pm = prepare::parameterize_shape(mm.mesh, mm.landmark_vertices, pa.targets, g);
+  const auto pp = test::parameterise_and_register(g, ma.mesh, common, mm.mesh, mm.landmark_vertices);
+  const auto& pa = pp.a;
   REQUIRE(pa.distortion.flipped == 0);
-  REQUIRE(pm.distortion.flipped == 0);
-  const Points fa = qmap::normalise(g, pa.samples), fm = qmap::normalise(g, pm.samples);
-  const registration::GridSurfaceSource src(g, fm);
-  const auto reg = registration::register_surfaces(g, fa, src, pa.targets, Points(), {});
-  const auto path = geodesic::straighten(g, fa, reg.registered);
+  REQUIRE(pp.b.distortion.flipped == 0);
+  const auto path = geodesic::straighten(g, pp.fa, pp.reg.registered);
   // A's leg: grid nodes whose point of A lies on a face with a vertex in the leg's cap
   const Vec3 leg = sa.landmark_params.row(2).transpose().normalized();
   const param::SphericalMesh s(ma.mesh, pa.embedding);

@@ -7,6 +7,7 @@
 #include "atlas/registration/landmark_layout.h"
 #include "atlas/registration/register_pair.h"
 #include "atlas/synth/shapes.h"
+#include "param_pair.h"
 #include "test_support.h"
 
 using namespace atlas;
@@ -41,13 +42,11 @@ TEST_CASE("two poses parameterised onto one layout register to the planted corre
   synth::CreatureOptions oa, ob;
   ob.leg_bend_deg = {40.0, 15.0, -15.0, -40.0};
   const auto A = synth::sample_mesh(synth::creature(oa), 4), B = synth::sample_mesh(synth::creature(ob), 4);
-  const auto ra = prepare::parameterize_shape(A.mesh, A.landmark_vertices, std::nullopt, g);
-  const auto rb = prepare::parameterize_shape(B.mesh, B.landmark_vertices, ra.targets, g);
+  const auto pp = test::parameterise_and_register(g, A.mesh, A.landmark_vertices, B.mesh, B.landmark_vertices);
+  const auto &ra = pp.a, &rb = pp.b;
+  const auto& reg = pp.reg;
   REQUIRE(ra.distortion.flipped == 0);
   REQUIRE(rb.distortion.flipped == 0);
-  const Points fa = qmap::normalise(g, ra.samples), fb = qmap::normalise(g, rb.samples);
-  const registration::GridSurfaceSource src(g, fb);
-  const auto reg = registration::register_surfaces(g, fa, src, ra.targets, Points(), {});
   // correspondence error at the mesh vertices nearest to every 10th grid node: the mesh vertex
   // of A found there, and where the registered B puts that node
   const param::SphericalMesh sb(B.mesh, rb.embedding);
