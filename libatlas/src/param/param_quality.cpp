@@ -74,10 +74,14 @@ void mean_p95(std::vector<double>& d, double scale, double& mean, double& p95) {
 }  // namespace
 
 FidelityStats resampling_fidelity(const SphericalMesh& sm, const sphere::Grid& grid) {
+  return resampling_fidelity(sm, grid, sm.resample(grid));
+}
+
+FidelityStats resampling_fidelity(const SphericalMesh& sm, const sphere::Grid& grid, const Points& samples) {
   const mesh::TriMesh& m = sm.mesh();
   const double diag = mesh::bbox_diagonal(m);
   ATLAS_REQUIRE(diag > 0, "resampling_fidelity: the mesh has zero extent");
-  const Points samples = sm.resample(grid);
+  ATLAS_REQUIRE(samples.rows() == grid.size(), "resampling_fidelity: samples do not match the grid");
   Points poles(2, 3);
   poles.row(0) = Eigen::RowVector3d(0, 0, 1);
   poles.row(1) = Eigen::RowVector3d(0, 0, -1);

@@ -571,17 +571,6 @@ class Embedder {
     out = (c + cen.x() * e1 + cen.y() * e2).normalized();
     return !require_finite || star_energy(v, out) < kInf;
   }
-
-  double ring_length_excluding(int v, const Vec3& p) const {
-    double s = kInf;
-    for (int f : vf_[v])
-      for (int k = 0; k < 3; ++k)
-        if (F_(f, k) != v) {
-          const double d = (Vec3(U_.row(F_(f, k))) - p).norm();
-          if (d > 0) s = std::min(s, d);
-        }
-    return s < kInf ? s : 0.1;
-  }
 };
 
 void check_sphere_topology(const mesh::TriMesh& m) {

@@ -104,7 +104,7 @@ ParamResult parameterize_shape(const mesh::TriMesh& mesh, const std::vector<int>
 
   t0 = Clock::now();
   r.distortion = param::area_distortion(mesh, r.embedding);
-  if (opts.fidelity) r.fidelity = param::resampling_fidelity(sm, grid);
+  if (opts.fidelity) r.fidelity = param::resampling_fidelity(sm, grid, r.samples);
   r.seconds_quality = since(t0);
   return r;
 }

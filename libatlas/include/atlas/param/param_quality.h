@@ -32,6 +32,8 @@ struct FidelityStats {
 
 /// Cost O((#N + #V + #F) log(#N + #F)).
 FidelityStats resampling_fidelity(const SphericalMesh& sm, const sphere::Grid& grid);
+/// The same with the grid samples already computed (sm.resample(grid), #N x 3).
+FidelityStats resampling_fidelity(const SphericalMesh& sm, const sphere::Grid& grid, const Points& samples);
 
 /// Area of the spherical triangle (a, b, c) of unit vectors, signed by orientation
 /// (Van Oosterom & Strackee). Exact to round-off.
