@@ -42,6 +42,7 @@ struct AddArgs {
   std::string list, label, name;
   int batch = 1;
   int max_hole = 100;
+  double area_exponent = 2.0;
   bool param = true;
 };
 
@@ -96,6 +97,8 @@ int run_add(const AddArgs& a) {
   const sphere::Grid grid = w.grid();
   std::optional<Points> standard;
   if (auto st = io::AtlasReader(a.atlas).standard_landmarks()) standard = st->positions;
+  prepare::ParamOptions param_opts;
+  param_opts.embed.area_exponent = a.area_exponent;
   int added = 0, skipped = 0, failed = 0, pending = 0;
   for (const AddItem& it : items) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -130,7 +133,7 @@ int run_add(const AddArgs& a) {
       s.landmark_points.resize(lm.size(), 3);
       for (int k = 0; k < lm.size(); ++k) s.landmark_points.row(k) = s.mesh.V.row(s.landmark_vertices[k]);
       if (a.param) {
-        const prepare::ParamResult pr = prepare::parameterize_shape(s.mesh, s.landmark_vertices, standard, grid);
+        const prepare::ParamResult pr = prepare::parameterize_shape(s.mesh, s.landmark_vertices, standard, grid, param_opts);
         print_param_report(it.mesh, static_cast<int>(s.mesh.V.rows()), pr);
         if (pr.distortion.flipped > 0)
           throw NumericalError(std::to_string(pr.distortion.flipped) + " flipped faces in the spherical embedding");
@@ -140,6 +143,7 @@ int run_add(const AddArgs& a) {
         s.scale = nz.scale;
         s.embedding = pr.embedding;
         for (const auto& [k, v] : prepare::quality_figures(pr)) s.quality[k] = v;
+        s.quality["param_area_weight"] = param_opts.embed.area_exponent;  // the theta it was made with
         if (!standard && lm.size() > 0) {  // the first parameterised shape defines the layout
           standard = pr.targets;
           w.set_standard_landmarks({lm.names(), pr.targets, {}});
@@ -281,6 +285,7 @@ Runner add_add(CLI::App& app) {
       ->default_val(1)
       ->check(CLI::Range(1, 100000));
   add_max_hole_option(sub, args->max_hole);
+  add_area_weight_option(sub, args->area_exponent);
   sub->add_flag("!--no-param", args->param, "Store the meshes only, without the spherical parameterisation");
   return [args] { return run_add(*args); };
 }

@@ -119,9 +119,7 @@ Runner add_param(CLI::App& app) {
   sub->add_option("--report", args->report, "Write the quality report as JSON");
   add_grid_options(sub, args->n_theta, args->n_phi);
   add_max_hole_option(sub, args->max_hole);
-  sub->add_option("--area-weight", args->area_exponent, "Exponent of the area term against the angle term")
-      ->default_val(2.0)
-      ->check(CLI::Range(0.0, 10.0));
+  add_area_weight_option(sub, args->area_exponent);
   return [args] { return run_param(*args); };
 }
 

@@ -30,6 +30,7 @@ struct RegisterArgs {
   std::vector<std::string> landmarks;
   std::vector<int> grid;
   std::vector<int> degrees = {3, 6, 10}, iterations = {60, 60, 80};
+  double min_jacobian = registration::RegistrationOptions().min_jacobian;
   std::string fixed, moving, export_dir, save_gamma;
   bool no_search = false, no_rotation = false;
 };
@@ -72,6 +73,7 @@ int run_register(const RegisterArgs& a) {
   o.max_iterations = a.iterations;
   o.rotation_search = !a.no_search;
   o.optimise_rotation = !a.no_rotation;
+  o.min_jacobian = a.min_jacobian;
   if (o.degrees.size() != o.max_iterations.size())
     throw InvalidArgument("--degrees and --iterations need the same number of levels");
 
@@ -146,6 +148,9 @@ Runner add_register(CLI::App& app) {
   sub->add_option("--grid", args->grid, "Resample both onto an N_THETA x N_PHI grid")->expected(2);
   sub->add_option("--degrees", args->degrees, "Harmonic degree per level")->delimiter(',');
   sub->add_option("--iterations", args->iterations, "Maximum steps per level")->delimiter(',');
+  sub->add_option("--min-jacobian", args->min_jacobian, "Smallest accepted cell area ratio of gamma, initial landmark warp included, on each level's "
+                  "grid [0.05]; 0.3 suits articulated poses")
+      ->check(CLI::Range(1e-6, 0.99));
   sub->add_flag("--no-rotation-search", args->no_search, "Without landmarks: skip the 60 icosahedral starts");
   sub->add_flag("--no-rotation", args->no_rotation, "Do not optimise the rotation");
   sub->add_option("--fixed", args->fixed, "Atlas mode: id of the fixed shape");

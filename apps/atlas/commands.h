@@ -17,6 +17,13 @@ inline void add_grid_options(CLI::App* sub, int& n_theta, int& n_phi) {
 inline void add_max_hole_option(CLI::App* sub, int& max_hole) {
   sub->add_option("--max-hole", max_hole, "Largest hole (edges) closed by the safe repair")->default_val(100);
 }
+// --area-weight for the commands that parameterise meshes: theta of the embedding energy (2 keeps
+// areas best; about 0.5 gives better correspondence between articulated poses, docs/evaluation.md).
+inline void add_area_weight_option(CLI::App* sub, double& area_exponent) {
+  sub->add_option("--area-weight", area_exponent, "Exponent of the area term against the angle term")
+      ->default_val(2.0)
+      ->check(CLI::Range(0.0, 10.0));
+}
 
 // A subcommand's run function returns the process exit status.
 using Runner = std::function<int()>;

@@ -71,6 +71,18 @@ TEST_CASE("atlas register on grid-surface files", "[e2e][cli][registration]") {
     REQUIRE(r.status == 0);
     CHECK_THAT(r.out, Catch::Contains("4 landmarks"));
   }
+  SECTION("a Jacobian floor above the default run's smallest cell ratio (0.85) is kept") {
+    // The floor is enforced on each level's grid; the coarse levels' map is then interpolated onto
+    // the 3x finer full grid, whose cell ratios may dip a few percent lower (0.937 measured for a
+    // 0.95 floor). 0.9 allows that and still fails if the option is ignored (default run: 0.854).
+    const Run r = run("register " + a + " " + b + " --min-jacobian 0.95");
+    INFO(r.out);
+    REQUIRE(r.status == 0);
+    const auto at = r.out.find("min Jacobian ");
+    REQUIRE(at != std::string::npos);
+    CHECK(std::stod(r.out.substr(at + 13)) > 0.9);
+    CHECK(run("register " + a + " " + b + " --min-jacobian 1.5").status != 0);  // outside (0, 0.99]
+  }
   SECTION("errors") {
     const Run counts = run("register " + a + " " + b + " --landmarks " + dir + "/la.txt " + dir + "/lc.txt");
     CHECK(counts.status == 1);
@@ -154,7 +166,7 @@ TEST_CASE("atlas param and atlas add parameterise meshes with landmarks", "[cli]
   const std::string atlas = dir + "/p.h5";
   io::AtlasWriter::create(atlas, sphere::Grid(36, 72), true);
   const auto add = run("add " + atlas + " " + m0 + " " + dir + "/creature1.off --landmarks " + l0 + " " + dir +
-                       "/creature1.landmarks.txt");
+                       "/creature1.landmarks.txt --area-weight 1");
   INFO(add.out);
   REQUIRE(add.status == 0);
   const io::AtlasReader rd(atlas);
@@ -165,6 +177,7 @@ TEST_CASE("atlas param and atlas add parameterise meshes with landmarks", "[cli]
     REQUIRE(s.embedding.has_value());
     CHECK(s.quality.at("param_flipped_faces") == 0);
     CHECK(s.quality.at("param_landmark_error") < 1e-10);
+    CHECK(s.quality.at("param_area_weight") == 1.0);  // the option reached the embedding's record
     CHECK(qmap::surface_area(sphere::Grid(36, 72), *s.grid_surface) == Approx(1.0).epsilon(1e-9));
   }
   // refusals: not a closed genus-0 surface, named, before any work; a landmark out of range
