@@ -4,10 +4,13 @@
 // vertices of A are mapped through the registration onto B. Error (Princeton protocol): heat-method
 // geodesic distance on B from the mapped point to the true partner, divided by sqrt(area of B);
 // also with the left/right symmetric flip allowed (the partner's mirror image counts as correct).
-// Usage: correspondence [--poses N] [--samples K] [--classes cat,dog,horse] [--degrees 3,6,10]
+// Usage: correspondence [--poses N] [--from K (skip the first K poses: a held-out set)] [--samples K]
+//        [--classes cat,dog,horse] [--degrees 3,6,10]
 //        [--grid N_THETA N_PHI] [--area-weight THETA] [--min-jacobian J] [--rel-tol R]
 //        [--both-ways (register in both directions, keep the lower energy)]
 //        [--landmarks-dir DIR (CLASS.txt files; default datasets/landmarks/tosca)] [--out DIR] [DATA_DIR]
+// Defaults are the correspondence preset of docs/evaluation.md: area weight 0.5 (a more conformal
+// embedding than the parameterisation's default 2) and a Jacobian floor of 0.3 (default 0.05).
 // Prints a Markdown table; writes DIR/curves.csv and DIR/curves.png.
 #include <algorithm>
 #include <chrono>
@@ -72,7 +75,11 @@ Shape load(const std::string& path, const std::string& lm_file, const sphere::Gr
   for (int v = 0; v < s.original_vertices; ++v)
     if (map[v] != v) throw std::runtime_error(path + ": repair renumbered vertices; ground truth would be lost");
   s.mesh = std::move(m);
-  s.param = prepare::parameterize_shape(s.mesh, s.landmarks, targets, g, param_options);
+  try {
+    s.param = prepare::parameterize_shape(s.mesh, s.landmarks, targets, g, param_options);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
   s.f = qmap::normalise(g, s.param.samples, &s.nz);
   s.area = mesh::face_areas(s.mesh).sum();
   s.seconds = since(t0);
@@ -104,12 +111,24 @@ struct PairResult {
 constexpr int kThresholds = 26;  // 0, 0.01, ..., 0.25
 }  // namespace
 
+int run(int argc, char** argv);
+
 int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "correspondence: %s\n", e.what());
+    return 1;
+  }
+}
+
+int run(int argc, char** argv) {
   tune_allocator();
-  int poses = 4, samples = 300;
+  int poses = 4, samples = 300, from = 0;
   registration::RegistrationOptions ro;
+  ro.min_jacobian = 0.3;
   int n_theta = sphere::Grid::kDefaultNTheta, n_phi = sphere::Grid::kDefaultNPhi;
-  double area_weight = 2.0;
+  double area_weight = 0.5;
   bool both_ways = false;
   std::vector<std::string> classes = {"cat", "dog", "horse"};
   std::string out = "out/correspondence", data = ATLAS_SHARED_DATA;
@@ -117,6 +136,7 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--poses" && i + 1 < argc) poses = std::atoi(argv[++i]);
+    else if (a == "--from" && i + 1 < argc) from = std::atoi(argv[++i]);
     else if (a == "--samples" && i + 1 < argc) samples = std::atoi(argv[++i]);
     else if (a == "--out" && i + 1 < argc) out = argv[++i];
     else if (a == "--landmarks-dir" && i + 1 < argc) lm_dir = argv[++i];
@@ -164,7 +184,12 @@ int main(int argc, char** argv) {
     std::sort(files.begin(), files.end(), [&](const std::string& x, const std::string& y) {
       return std::stoi(fs::path(x).stem().string().substr(cls.size())) < std::stoi(fs::path(y).stem().string().substr(cls.size()));
     });
+    files.erase(files.begin(), files.begin() + std::min<size_t>(files.size(), static_cast<size_t>(std::max(0, from))));
     if (static_cast<int>(files.size()) > poses) files.resize(poses);
+    if (files.size() < 2) {
+      std::fprintf(stderr, "correspondence: fewer than 2 %s poses after --from %d\n", cls.c_str(), from);
+      return 1;
+    }
     const std::string lm_file = lm_dir + "/" + cls + ".txt";
     std::vector<Shape> shapes;
     shapes.push_back(load(files[0], lm_file, g, std::nullopt));
@@ -293,4 +318,5 @@ int main(int argc, char** argv) {
   plot.write(out + "/curves.png");
   std::printf("\nwrote %s/curves.csv and %s/curves.png (x: error 0..0.25 of sqrt(area); y: fraction of points; "
               "red cat, blue dog, green horse; thick: plain, thin: symmetric flip allowed)\n", out.c_str(), out.c_str());
+  return 0;
 }

@@ -7,10 +7,17 @@
 // Reports the area of the part along the geodesic (from its area on A towards 0), and the
 // correspondence error on the common part next to the intact pair's. Writes the path surfaces
 // as PLY files and a rendered strip (path.png) under --out (default out/missing_parts).
+// Usage: missing_parts [--out DIR] [--area-weight THETA] [--min-jacobian J] [--degrees 3,6,10]
+//        [--reverse (register the complete shape onto the one with the missing part)] [DATA_DIR]
+// (THETA: the embedding's area exponent; J: the registration's Jacobian floor; the defaults 0.5 and
+// 0.3 are the correspondence preset of bench/correspondence and docs/evaluation.md).
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -36,6 +43,9 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+prepare::ParamOptions param_options;
+registration::RegistrationOptions reg_options;
+bool reverse = false;  // register A (the complete shape) onto B instead of B onto A
 
 struct Prepared {
   mesh::TriMesh mesh;
@@ -48,7 +58,7 @@ Prepared prepare_shape(const mesh::TriMesh& m, const std::vector<int>& lm, const
                        const sphere::Grid& g) {
   Prepared s;
   s.mesh = m;
-  s.p = prepare::parameterize_shape(m, lm, targets, g);
+  s.p = prepare::parameterize_shape(m, lm, targets, g, param_options);
   s.f = qmap::normalise(g, s.p.samples, &s.nz);
   return s;
 }
@@ -59,21 +69,41 @@ struct PairOut {
   double length = 0, seconds = 0, energy_ratio = 0;
 };
 
-// Register B onto A, straighten the path, follow A's part (nodes flagged in `part`) along it,
-// and measure the correspondence error of A's vertices `eval` against B's vertices `truth`.
-PairOut run_pair(const sphere::Grid& g, const Prepared& A, const Prepared& B, const std::vector<char>& part,
+// The grid nodes whose point of A's sphere (the node itself, or gamma(node) when A is the moving
+// shape) lies on a face of A touching a vertex flagged in `vert_part`.
+std::vector<char> part_nodes(const Points& on_a, const Prepared& A, const std::vector<char>& vert_part) {
+  const param::SphericalMesh sa(A.mesh, A.p.embedding);
+  std::vector<char> part(static_cast<size_t>(on_a.rows()), 0);
+  for (Eigen::Index i = 0; i < on_a.rows(); ++i) {
+    Vec3 bary;
+    const int f = sa.locate(on_a.row(i).transpose().normalized(), bary);
+    if (f < 0) continue;
+    for (int k = 0; k < 3; ++k)
+      if (vert_part[A.mesh.F(f, k)]) part[static_cast<size_t>(i)] = 1;
+  }
+  return part;
+}
+
+// Register B onto A (or, with `reverse`, A onto B), straighten the path from A to B, follow A's
+// part (the vertices flagged in `vert_part`) along it, and measure the correspondence error of A's
+// vertices `eval` against B's vertices `truth`.
+PairOut run_pair(const sphere::Grid& g, const Prepared& A, const Prepared& B, const std::vector<char>& vert_part,
                  const std::vector<int>& eval, const std::vector<int>& truth, const std::string& export_dir,
                  const Eigen::Matrix3d& view = Eigen::Matrix3d::Identity()) {
   const auto t0 = Clock::now();
   PairOut o;
-  mesh::TriMesh bn = B.mesh;
-  bn.V = (bn.V.rowwise() - B.nz.centroid.transpose()) / B.nz.scale;
-  const param::SphericalMesh sbn(bn, B.p.embedding);
-  const registration::MeshSurfaceSource src(sbn);
-  const auto reg = registration::register_surfaces(g, A.f, src, A.p.targets, Points(), {});
+  const Prepared& moving = reverse ? A : B;
+  const Prepared& fixed = reverse ? B : A;
+  mesh::TriMesh mn = moving.mesh;
+  mn.V = (mn.V.rowwise() - moving.nz.centroid.transpose()) / moving.nz.scale;
+  const param::SphericalMesh smn(mn, moving.p.embedding);
+  const registration::MeshSurfaceSource src(smn);
+  const auto reg = registration::register_surfaces(g, fixed.f, src, A.p.targets, Points(), reg_options);
   o.energy_ratio = reg.final_energy / reg.initial_energy;
-  const auto path = geodesic::straighten(g, A.f, reg.registered);
+  auto path = geodesic::straighten(g, fixed.f, reg.registered);
+  if (reverse) std::reverse(path.path.begin(), path.path.end());  // from A to B
   o.length = path.length;
+  const std::vector<char> part = part_nodes(reverse ? reg.gamma : g.points(), A, vert_part);
   const Eigen::VectorXd& w = g.weights();
   for (const Points& f : path.path) {
     const Eigen::VectorXd a = qmap::area_factor(g, f);
@@ -98,7 +128,7 @@ PairOut run_pair(const sphere::Grid& g, const Prepared& A, const Prepared& B, co
   Points ua(static_cast<Eigen::Index>(eval.size()), 3);
   for (size_t k = 0; k < eval.size(); ++k) ua.row(static_cast<Eigen::Index>(k)) = A.p.embedding.row(eval[k]);
   const param::SphericalMesh sb(B.mesh, B.p.embedding);
-  const auto mapped = bench::map_through(g, reg.gamma, ua, sb);
+  const auto mapped = reverse ? bench::map_inverse(g, reg.gamma, ua, sb) : bench::map_through(g, reg.gamma, ua, sb);
   const mesh::HeatGeodesic hg(B.mesh);
   const double norm = std::sqrt(mesh::face_areas(B.mesh).sum());
   double sum = 0;
@@ -110,20 +140,6 @@ PairOut run_pair(const sphere::Grid& g, const Prepared& A, const Prepared& B, co
   }
   o.mean_error = sum / n;
   return o;
-}
-
-// grid nodes whose point of A lies on a face touching a vertex flagged in `vert_part`
-std::vector<char> part_nodes(const sphere::Grid& g, const Prepared& A, const std::vector<char>& vert_part) {
-  const param::SphericalMesh sa(A.mesh, A.p.embedding);
-  std::vector<char> part(g.size(), 0);
-  for (int i = 0; i < g.size(); ++i) {
-    Vec3 bary;
-    const int f = sa.locate(g.points().row(i).transpose(), bary);
-    if (f < 0) continue;
-    for (int k = 0; k < 3; ++k)
-      if (vert_part[A.mesh.F(f, k)]) part[i] = 1;
-  }
-  return part;
 }
 
 void print(const char* what, const PairOut& o) {
@@ -138,10 +154,24 @@ void print(const char* what, const PairOut& o) {
 int main(int argc, char** argv) {
   tune_allocator();
   std::string out = "out/missing_parts", data = ATLAS_SHARED_DATA;
+  param_options.embed.area_exponent = 0.5;
+  reg_options.min_jacobian = 0.3;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--out" && i + 1 < argc) out = argv[++i];
-    else data = a;
+    else if (a == "--reverse") reverse = true;
+    else if (a == "--area-weight" && i + 1 < argc) param_options.embed.area_exponent = std::atof(argv[++i]);
+    else if (a == "--min-jacobian" && i + 1 < argc) reg_options.min_jacobian = std::atof(argv[++i]);
+    else if (a == "--degrees" && i + 1 < argc) {
+      reg_options.degrees.clear();
+      reg_options.max_iterations.clear();
+      std::stringstream ss(argv[++i]);
+      std::string d;
+      while (std::getline(ss, d, ',')) {
+        reg_options.degrees.push_back(std::stoi(d));
+        reg_options.max_iterations.push_back(80);
+      }
+    } else data = a;
   }
   const sphere::Grid g;
   {
@@ -169,7 +199,6 @@ int main(int argc, char** argv) {
       // are the same in A and B, but M has one landmark vertex fewer: compare by position)
       if (ang > 0.6 && v % 10 == 0) eval.push_back(static_cast<int>(v));
     }
-    const std::vector<char> part = part_nodes(g, A, vpart);
     // truth in B: the same index; in M: the vertex at the same icosphere point
     truth = eval;
     std::vector<int> truth_m;
@@ -178,10 +207,10 @@ int main(int argc, char** argv) {
       (mm.on_sphere.rowwise() - ma.on_sphere.row(v)).rowwise().squaredNorm().minCoeff(&best);
       truth_m.push_back(static_cast<int>(best));
     }
-    print("intact pair (A, B)", run_pair(g, A, B, part, eval, truth, ""));
+    print("intact pair (A, B)", run_pair(g, A, B, vpart, eval, truth, ""));
     Eigen::Matrix3d side;
     side << -1, 0, 0, 0, 0, 1, 0, 1, 0;  // camera y = world z, looking from +y: the left side, where the leg goes
-    print("missing leg (A, M)", run_pair(g, A, M, part, eval, truth_m, out + "/synthetic", side));
+    print("missing leg (A, M)", run_pair(g, A, M, vpart, eval, truth_m, out + "/synthetic", side));
   }
   const std::string tosca = data + "/tosca_hires";
   if (!fs::is_directory(tosca)) {
@@ -193,7 +222,7 @@ int main(int argc, char** argv) {
     mesh::TriMesh a = mesh::read_mesh(tosca + "/horse0.off"), b = mesh::read_mesh(tosca + "/horse5.off");
     if (mesh::check_mesh(b).verdict == mesh::Verdict::Repairable) b = mesh::repair_mesh(b).mesh;  // orientation only
     const auto lm = landmarks::read_landmarks(std::string(ATLAS_SOURCE_DIR) + "/datasets/landmarks/tosca/horse.txt", a);
-    const std::vector<int> ids = lm.vertices();  // nose, tail, FL, FR, HL, HR
+    const std::vector<int> ids = lm.vertices();  // nose, tail, FL, FR, HL, HR, left ear, right ear
     // the cut, chosen on horse0 and carried by the ground truth: hind-left leg below z = 45
     double ymin = a.V.col(1).minCoeff(), ymax = a.V.col(1).maxCoeff();
     const double yc = 0.5 * (ymin + ymax);
@@ -211,7 +240,8 @@ int main(int argc, char** argv) {
     const mesh::TriMesh cm = rep.mesh;
     std::printf("cut mesh: %d vertices, %d faces (%d holes closed)\n", static_cast<int>(cm.V.rows()),
                 static_cast<int>(cm.F.rows()), rep.holes_closed);
-    const std::vector<int> common = {ids[0], ids[1], ids[2], ids[3], ids[5]};
+    std::vector<int> common = ids;  // all but the hind-left foot
+    common.erase(common.begin() + 4);
     std::vector<int> common_c;
     for (int v : common) common_c.push_back(rep.vertex_map[v]);
     const Prepared A = prepare_shape(a, common, std::nullopt, g);
@@ -223,10 +253,9 @@ int main(int argc, char** argv) {
         eval.push_back(static_cast<int>(v));
         truth_c.push_back(rep.vertex_map[v]);
       }
-    const std::vector<char> part = part_nodes(g, A, cut);
-    print("intact pair (horse0, horse5)", run_pair(g, A, B, part, eval, eval, ""));
+    print("intact pair (horse0, horse5)", run_pair(g, A, B, cut, eval, eval, ""));
     Eigen::Matrix3d side;
     side << 0, 1, 0, 0, 0, 1, 1, 0, 0;  // camera x = world y (head to tail), y = world z: from the left
-    print("cut leg (horse0, horse5 cut)", run_pair(g, A, C, part, eval, truth_c, out + "/horse", side));
+    print("cut leg (horse0, horse5 cut)", run_pair(g, A, C, cut, eval, truth_c, out + "/horse", side));
   }
 }

@@ -2,7 +2,8 @@
 """Choose the TOSCA class landmarks of datasets/landmarks/tosca/ on the first pose by a fixed rule.
 
 nose = min y, tail tip = max y, each foot = the lowest vertex (min z) of its quadrant (x > 0 is
-called left, y below the body centre is front). TOSCA poses share vertex ids, so the same ids are
+called left, y below the body centre is front), each ear = the highest vertex (max z) of the head
+(y within a quarter of the body length of the nose) on its side. TOSCA poses share vertex ids, so the same ids are
 the landmarks of every pose. Usage: scripts/tosca_landmarks.py [DATA_DIR] (default ../shared/data).
 """
 import os
@@ -29,12 +30,20 @@ def main():
             cand = [i for i in range(n) if (V[i][0] > 0) == left and (V[i][1] < yc) == front]
             return min(cand, key=lambda i: V[i][2])
 
-        lm = [('nose', min(range(n), key=lambda i: V[i][1])), ('tail_tip', max(range(n), key=lambda i: V[i][1])),
+        nose = min(range(n), key=lambda i: V[i][1])
+        head = [i for i in range(n) if V[i][1] < V[nose][1] + 0.25 * (max(ys) - min(ys))]
+
+        def ear(left):
+            return max((i for i in head if (V[i][0] > 0) == left), key=lambda i: V[i][2])
+
+        lm = [('nose', nose), ('tail_tip', max(range(n), key=lambda i: V[i][1])),
               ('front_left_foot', foot(True, True)), ('front_right_foot', foot(False, True)),
-              ('hind_left_foot', foot(True, False)), ('hind_right_foot', foot(False, False))]
+              ('hind_left_foot', foot(True, False)), ('hind_right_foot', foot(False, False)),
+              ('left_ear', ear(True)), ('right_ear', ear(False))]
         with open(os.path.join(out_dir, c + '.txt'), 'w') as f:
             f.write('# TOSCA %s class: landmarks chosen on %s0 by a fixed rule (nose = min y, tail tip = max y,\n' % (c, c))
-            f.write('# each foot = lowest z in its quadrant: x > 0 "left", y < body centre "front"), carried to the\n')
+            f.write('# each foot = lowest z in its quadrant: x > 0 "left", y < body centre "front"; each ear = highest z\n')
+            f.write('# of the head, y within a quarter of the body length of the nose, on its side), carried to the\n')
             f.write('# other poses by the TOSCA ground truth (vertex k of one pose is vertex k of every other).\n')
             f.write('# Made by scripts/tosca_landmarks.py; vertex ids are 0-based into tosca_hires/%sN.off.\n' % c)
             for name, i in lm:

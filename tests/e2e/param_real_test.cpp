@@ -1,9 +1,18 @@
 // Spherical parameterisation of real meshes: the issue's acceptance levels on the meshes it names.
 // (The table over every shared mesh comes from bench/param_bench; see docs/parameterisation.md.)
+#include <algorithm>
+#include <cmath>
+
+#include "atlas/landmarks/landmark_set.h"
+#include "atlas/mesh/heat_geodesic.h"
 #include "atlas/mesh/mesh_check.h"
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/mesh/mesh_repair.h"
+#include "atlas/param/spherical_mesh.h"
 #include "atlas/prepare/parameterize_shape.h"
+#include "atlas/qmap/surface.h"
+#include "atlas/registration/register_pair.h"
+#include "atlas/sphere/grid_ops.h"
 #include "test_support.h"
 
 using namespace atlas;
@@ -59,4 +68,52 @@ TEST_CASE("TOSCA poses parameterise with their landmarks sent to the first pose'
     CHECK(r.distortion.flipped == 0);
     CHECK(r.landmark_error < 1e-10);
   }
+}
+
+// Correspondence against the TOSCA ground truth (vertex k of cat0 is vertex k of cat1) with the
+// evaluation's preset (docs/evaluation.md): area weight 0.5, Jacobian floor 0.3, the 8 recorded
+// class landmarks. Mean error over 100 fixed vertices, geodesic on B / sqrt(area of B). Measured
+// 0.026 here (the benchmark's 300 random vertices: 0.028); the defaults (area weight 2, floor 0.05)
+// give 0.043 on the same vertices. The bound 0.036 lies between: it catches a return to the old
+// figure and leaves 4 standard errors of the 100-sample mean (about 0.0025) above the measured one.
+TEST_CASE("TOSCA cat0 -> cat1: dense correspondence within the paper's level", "[param][real][registration]") {
+  ATLAS_REQUIRE_DATA(data);
+  const sphere::Grid g;
+  const mesh::TriMesh a = load(data + "/tosca_hires/cat0.off"), b = load(data + "/tosca_hires/cat1.off");
+  const auto lm = landmarks::read_landmarks(std::string(ATLAS_TEST_SOURCE_DIR) + "/../datasets/landmarks/tosca/cat.txt", a);
+  REQUIRE(lm.size() == 8);
+  prepare::ParamOptions po;
+  po.embed.area_exponent = 0.5;
+  const auto pa = prepare::parameterize_shape(a, lm.vertices(), std::nullopt, g, po);
+  const auto pb = prepare::parameterize_shape(b, lm.vertices(), pa.targets, g, po);
+  qmap::Normalisation nb;
+  const Points fa = qmap::normalise(g, pa.samples);
+  (void)qmap::normalise(g, pb.samples, &nb);
+  mesh::TriMesh bn = b;
+  bn.V = (bn.V.rowwise() - nb.centroid.transpose()) / nb.scale;
+  const param::SphericalMesh sbn(bn, pb.embedding);
+  registration::RegistrationOptions ro;
+  ro.min_jacobian = 0.3;
+  const auto reg = registration::register_surfaces(g, fa, registration::MeshSurfaceSource(sbn), pa.targets, Points(), ro);
+  CHECK(reg.final_energy < reg.initial_energy);
+  Points ua(100, 3);
+  std::vector<int> ids;
+  for (int k = 0; k < 100; ++k) {
+    ids.push_back((k * 2791 + 17) % static_cast<int>(a.V.rows()));  // spread, fixed
+    ua.row(k) = pa.embedding.row(ids.back());
+  }
+  const Points ub = sphere::interpolate(g, reg.gamma, ua);
+  const param::SphericalMesh sb(b, pb.embedding);
+  const mesh::HeatGeodesic hg(b);
+  const double norm = std::sqrt(mesh::face_areas(b).sum());
+  double sum = 0;
+  for (int k = 0; k < 100; ++k) {
+    Vec3 bary;
+    const int f = sb.locate(ub.row(k).transpose().normalized(), bary);
+    REQUIRE(f >= 0);
+    sum += std::max(0.0, hg.from_point(f, bary)[ids[static_cast<size_t>(k)]]) / norm;
+  }
+  const double mean = sum / 100;
+  INFO("mean error " << mean << ", E after/before " << reg.final_energy / reg.initial_energy);
+  CHECK(mean < 0.036);
 }
