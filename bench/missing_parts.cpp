@@ -66,6 +66,7 @@ Prepared prepare_shape(const mesh::TriMesh& m, const std::vector<int>& lm, const
 struct PairOut {
   double mean_error = 0;       // over the evaluated vertices of A
   std::vector<double> part_area;  // area of A's part along the path (fractions of each surface's area)
+  double part_area_identity = 0;  // B's area on A's part nodes with gamma = identity (parameterisations only)
   double length = 0, seconds = 0, energy_ratio = 0;
 };
 
@@ -105,15 +106,17 @@ PairOut run_pair(const sphere::Grid& g, const Prepared& A, const Prepared& B, co
   o.length = path.length;
   const std::vector<char> part = part_nodes(reverse ? reg.gamma : g.points(), A, vert_part);
   const Eigen::VectorXd& w = g.weights();
-  for (const Points& f : path.path) {
+  auto part_fraction = [&](const Points& f, const std::vector<char>& nodes) {
     const Eigen::VectorXd a = qmap::area_factor(g, f);
     double part_area = 0, total = 0;
     for (int i = 0; i < g.size(); ++i) {
       total += a[i] * w[i];
-      if (part[i]) part_area += a[i] * w[i];
+      if (nodes[i]) part_area += a[i] * w[i];
     }
-    o.part_area.push_back(part_area / total);
-  }
+    return part_area / total;
+  };
+  for (const Points& f : path.path) o.part_area.push_back(part_fraction(f, part));
+  o.part_area_identity = part_fraction(B.f, part_nodes(g.points(), A, vert_part));
   o.seconds = since(t0);
   if (!export_dir.empty()) {
     fs::create_directories(export_dir);
@@ -147,7 +150,7 @@ void print(const char* what, const PairOut& o) {
               what, o.length, o.energy_ratio, o.seconds, o.mean_error);
   std::printf("  part area along the geodesic (fraction of each surface):");
   for (double a : o.part_area) std::printf(" %.4f", a);
-  std::printf("\n");
+  std::printf("\n  B's area on A's part with gamma = identity (the parameterisations alone): %.4f\n", o.part_area_identity);
 }
 }  // namespace
 
