@@ -34,6 +34,7 @@
 #include "atlas/qmap/surface.h"
 #include "atlas/registration/register_pair.h"
 #include "atlas/sphere/grid_ops.h"
+#include "bench_options.h"
 #include "map_points.h"
 #include "png_plot.h"
 
@@ -147,16 +148,7 @@ int run(int argc, char** argv) {
     else if (a == "--min-jacobian" && i + 1 < argc) ro.min_jacobian = std::atof(argv[++i]);
     else if (a == "--both-ways") both_ways = true;
     else if (a == "--rel-tol" && i + 1 < argc) ro.rel_tol = std::atof(argv[++i]);
-    else if (a == "--degrees" && i + 1 < argc) {
-      ro.degrees.clear();
-      ro.max_iterations.clear();
-      std::stringstream ss(argv[++i]);
-      std::string d;
-      while (std::getline(ss, d, ',')) {
-        ro.degrees.push_back(std::stoi(d));
-        ro.max_iterations.push_back(80);
-      }
-    }
+    else if (a == "--degrees" && i + 1 < argc) bench::set_degrees(ro, argv[++i]);
     else if (a == "--classes" && i + 1 < argc) {
       classes.clear();
       std::stringstream ss(argv[++i]);

@@ -34,6 +34,7 @@
 #include "atlas/registration/register_pair.h"
 #include "atlas/sphere/grid_ops.h"
 #include "atlas/synth/shapes.h"
+#include "bench_options.h"
 #include "map_points.h"
 #include "render.h"
 
@@ -165,16 +166,8 @@ int main(int argc, char** argv) {
     else if (a == "--reverse") reverse = true;
     else if (a == "--area-weight" && i + 1 < argc) param_options.embed.area_exponent = std::atof(argv[++i]);
     else if (a == "--min-jacobian" && i + 1 < argc) reg_options.min_jacobian = std::atof(argv[++i]);
-    else if (a == "--degrees" && i + 1 < argc) {
-      reg_options.degrees.clear();
-      reg_options.max_iterations.clear();
-      std::stringstream ss(argv[++i]);
-      std::string d;
-      while (std::getline(ss, d, ',')) {
-        reg_options.degrees.push_back(std::stoi(d));
-        reg_options.max_iterations.push_back(80);
-      }
-    } else data = a;
+    else if (a == "--degrees" && i + 1 < argc) bench::set_degrees(reg_options, argv[++i]);
+    else data = a;
   }
   const sphere::Grid g;
   {
