@@ -3,7 +3,8 @@
 //  1. synthetic: creature vs the creature without its front-left leg (and vs the intact creature
 //     in the same pose, for comparison);
 //  2. real (when the shared data are present): TOSCA horse0 vs horse5 with its hind-left lower
-//     leg cut off and the hole closed.
+//     leg cut off and the hole closed; and, as a diagnostic, the same pair with the cut horse's
+//     parameterisation started from the lost foot's landmark on the cap.
 // Reports the area of the part along the geodesic (from its area on A towards 0), and the
 // correspondence error on the common part next to the intact pair's. Writes the path surfaces
 // as PLY files and a rendered strip (path.png) under --out (default out/missing_parts).
@@ -68,7 +69,7 @@ struct PairOut {
   double mean_error = 0;       // over the evaluated vertices of A
   std::vector<double> part_area;  // area of A's part along the path (fractions of each surface's area)
   double part_area_identity = 0;  // B's area on A's part nodes with gamma = identity (parameterisations only)
-  double length = 0, seconds = 0, energy_ratio = 0;
+  double length = 0, seconds = 0, energy_ratio = 0, energy = 0;
 };
 
 // The grid nodes whose point of A's sphere (the node itself, or gamma(node) when A is the moving
@@ -102,6 +103,7 @@ PairOut run_pair(const sphere::Grid& g, const Prepared& A, const Prepared& B, co
   const registration::MeshSurfaceSource src(smn);
   const auto reg = registration::register_surfaces(g, fixed.f, src, A.p.targets, Points(), reg_options);
   o.energy_ratio = reg.final_energy / reg.initial_energy;
+  o.energy = reg.final_energy;
   auto path = geodesic::straighten(g, fixed.f, reg.registered);
   if (reverse) std::reverse(path.path.begin(), path.path.end());  // from A to B
   o.length = path.length;
@@ -147,8 +149,8 @@ PairOut run_pair(const sphere::Grid& g, const Prepared& A, const Prepared& B, co
 }
 
 void print(const char* what, const PairOut& o) {
-  std::printf("%s: length %.4f, E after/before %.3f, %.1f s (registration + geodesic); correspondence error on the common part %.4f\n",
-              what, o.length, o.energy_ratio, o.seconds, o.mean_error);
+  std::printf("%s: length %.4f, E %.5f (after/before %.3f), %.1f s (registration + geodesic); correspondence error on the common part %.4f\n",
+              what, o.length, o.energy, o.energy_ratio, o.seconds, o.mean_error);
   std::printf("  part area along the geodesic (fraction of each surface):");
   for (double a : o.part_area) std::printf(" %.4f", a);
   std::printf("\n  B's area on A's part with gamma = identity (the parameterisations alone): %.4f\n", o.part_area_identity);
@@ -253,5 +255,21 @@ int main(int argc, char** argv) {
     Eigen::Matrix3d side;
     side << 0, 1, 0, 0, 0, 1, 1, 0, 0;  // camera x = world y (head to tail), y = world z: from the left
     print("cut leg (horse0, horse5 cut)", run_pair(g, A, C, cut, eval, truth_c, out + "/horse", side));
+    // The same cut horse, its parameterisation given one more landmark: the lost foot's, put on the
+    // cap's centre (the vertex the hole closing added) and sent to where A's foot lies on A's
+    // sphere. The registration still holds only the common landmarks; this only changes where it
+    // starts (A's leg nodes on the cap), to see whether the energy prefers the retracted map.
+    std::vector<char> hit(static_cast<size_t>(cm.V.rows()), 0);
+    for (int v : rep.vertex_map)
+      if (v >= 0) hit[static_cast<size_t>(v)] = 1;
+    const int cap = static_cast<int>(std::find(hit.begin(), hit.end(), 0) - hit.begin());
+    if (rep.holes_closed == 1 && cap < cm.V.rows()) {
+      std::vector<int> lm_cap = common_c;
+      lm_cap.insert(lm_cap.begin() + 4, cap);
+      Points t_cap(A.p.targets.rows() + 1, 3);
+      t_cap << A.p.targets.topRows(4), A.p.embedding.row(ids[4]).normalized(), A.p.targets.bottomRows(A.p.targets.rows() - 4);
+      const Prepared Ccap = prepare_shape(cm, lm_cap, t_cap, g);
+      print("cut leg, started from the lost foot on the cap", run_pair(g, A, Ccap, cut, eval, truth_c, out + "/horse_cap", side));
+    }
   }
 }
