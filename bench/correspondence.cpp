@@ -204,7 +204,7 @@ int run(int argc, char** argv) {
         auto t0 = Clock::now();
         // register B onto A through B's mesh (normalised like its grid surface)
         mesh::TriMesh bn = B.mesh;
-        bn.V = (bn.V.rowwise() - B.nz.centroid.transpose()) / B.nz.scale;
+        bn.V = B.nz.apply(bn.V);
         const param::SphericalMesh sbn(bn, B.param.embedding);
         const registration::MeshSurfaceSource src(sbn);
         const auto reg = registration::register_surfaces(g, A.f, src, A.param.targets, Points(), ro);
@@ -214,7 +214,7 @@ int run(int argc, char** argv) {
         bool use_back = false;
         if (both_ways) {
           mesh::TriMesh an = A.mesh;
-          an.V = (an.V.rowwise() - A.nz.centroid.transpose()) / A.nz.scale;
+          an.V = A.nz.apply(an.V);
           const param::SphericalMesh san(an, A.param.embedding);
           const registration::MeshSurfaceSource srca(san);
           back = registration::register_surfaces(g, B.f, srca, B.param.targets, Points(), ro);

@@ -98,7 +98,7 @@ PairOut run_pair(const sphere::Grid& g, const Prepared& A, const Prepared& B, co
   const Prepared& moving = reverse ? A : B;
   const Prepared& fixed = reverse ? B : A;
   mesh::TriMesh mn = moving.mesh;
-  mn.V = (mn.V.rowwise() - moving.nz.centroid.transpose()) / moving.nz.scale;
+  mn.V = moving.nz.apply(mn.V);
   const param::SphericalMesh smn(mn, moving.p.embedding);
   const registration::MeshSurfaceSource src(smn);
   const auto reg = registration::register_surfaces(g, fixed.f, src, A.p.targets, Points(), reg_options);

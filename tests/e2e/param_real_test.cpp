@@ -90,7 +90,7 @@ TEST_CASE("TOSCA cat0 -> cat1: dense correspondence within the paper's level", "
   const Points fa = qmap::normalise(g, pa.samples);
   (void)qmap::normalise(g, pb.samples, &nb);
   mesh::TriMesh bn = b;
-  bn.V = (bn.V.rowwise() - nb.centroid.transpose()) / nb.scale;
+  bn.V = nb.apply(bn.V);
   const param::SphericalMesh sbn(bn, pb.embedding);
   registration::RegistrationOptions ro;
   ro.min_jacobian = 0.3;

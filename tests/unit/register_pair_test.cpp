@@ -210,7 +210,7 @@ TEST_CASE("unconstrained registration with the icosahedral search", "[registrati
   qmap::Normalisation nz;
   qmap::normalise(g, f2s, &nz);
   const FunctionSource srcn([&](const Points& s) {
-    return Points((src.evaluate(s).rowwise() - nz.centroid.transpose()) / nz.scale);
+    return nz.apply(src.evaluate(s));
   });
   RegistrationOptions o;
   o.max_iterations = {20, 20, 20};

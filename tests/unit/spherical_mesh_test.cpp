@@ -44,7 +44,7 @@ TEST_CASE("a mesh source registers onto the grid surface of the same shape", "[p
   qmap::Normalisation nz;
   const Points f1 = qmap::normalise(g, synth::sample_grid(g, shape), &nz);
   auto sm = synth::sample_mesh(shape, 6);
-  sm.mesh.V = (sm.mesh.V.rowwise() - nz.centroid.transpose()) / nz.scale;
+  sm.mesh.V = nz.apply(sm.mesh.V);
   const param::SphericalMesh m(sm.mesh, sm.on_sphere);
   const registration::MeshSurfaceSource src(m);
   registration::RegistrationOptions o;

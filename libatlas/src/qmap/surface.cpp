@@ -34,6 +34,8 @@ Vec3 centroid(const sphere::Grid& g, const Points& f) {
   return c;
 }
 
+Points Normalisation::apply(const Points& p) const { return (p.rowwise() - centroid.transpose()) / scale; }
+
 Points normalise(const sphere::Grid& g, const Points& f, Normalisation* info) {
   if (!f.allFinite()) throw NumericalError("normalise: the surface has non-finite values");
   const Vec3 c = centroid(g, f);

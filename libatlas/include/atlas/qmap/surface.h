@@ -26,6 +26,9 @@ Vec3 centroid(const sphere::Grid& g, const Points& f);
 struct Normalisation {
   Vec3 centroid = Vec3::Zero();
   double scale = 1.0;
+  /// (p - centroid) / scale for every row of p (#P x 3): points of the same surface in its
+  /// normalised frame (e.g. the vertices of the mesh the grid surface was sampled from).
+  Points apply(const Points& p) const;
 };
 
 /// Centre at the area-weighted centroid and scale to unit area. Both are recomputed on the
