@@ -143,7 +143,6 @@ int run_add(const AddArgs& a) {
         s.scale = nz.scale;
         s.embedding = pr.embedding;
         for (const auto& [k, v] : prepare::quality_figures(pr)) s.quality[k] = v;
-        s.quality["param_area_weight"] = param_opts.embed.area_exponent;  // the theta it was made with
         if (!standard && lm.size() > 0) {  // the first parameterised shape defines the layout
           standard = pr.targets;
           w.set_standard_landmarks({lm.names(), pr.targets, {}});

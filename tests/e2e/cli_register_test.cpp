@@ -81,7 +81,7 @@ TEST_CASE("atlas register on grid-surface files", "[e2e][cli][registration]") {
     const auto at = r.out.find("min Jacobian ");
     REQUIRE(at != std::string::npos);
     CHECK(std::stod(r.out.substr(at + 13)) > 0.9);
-    CHECK(run("register " + a + " " + b + " --min-jacobian 1.5").status != 0);  // outside (0, 0.99]
+    CHECK(run("register " + a + " " + b + " --min-jacobian 1.5").status != 0);  // outside [1e-6, 0.99]
   }
   SECTION("errors") {
     const Run counts = run("register " + a + " " + b + " --landmarks " + dir + "/la.txt " + dir + "/lc.txt");

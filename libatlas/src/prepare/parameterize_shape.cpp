@@ -34,6 +34,7 @@ ParamResult parameterize_shape(const mesh::TriMesh& mesh, const std::vector<int>
       ATLAS_REQUIRE(std::abs(targets->row(k).norm() - 1) < 1e-9, "parameterize_shape: landmark targets must be unit vectors");
   }
   ParamResult r;
+  r.area_exponent = opts.embed.area_exponent;
   auto t0 = Clock::now();
   param::EmbedOptions eo = opts.embed;
   eo.landmarks = landmarks;
@@ -123,6 +124,7 @@ std::map<std::string, double> quality_figures(const ParamResult& r) {
   q["param_landmark_error"] = r.landmark_error;
   q["param_warp_steps"] = r.warp_steps;
   q["param_seconds"] = r.seconds_embed + r.seconds_landmarks + r.seconds_resample;
+  q["param_area_weight"] = r.area_exponent;
   return q;
 }
 
