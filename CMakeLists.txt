@@ -1,6 +1,8 @@
 cmake_minimum_required(VERSION 3.20)
-project(atlas VERSION 0.1.0 LANGUAGES C CXX)
+project(ShapeAtlas VERSION 0.2.0 LANGUAGES C CXX)
 
+# Top-level or a subproject (add_subdirectory / FetchContent): only a top-level build sets build
+# types, compiler flags and launchers, and builds the apps, tests and benchmarks by default.
 if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
   set(ATLAS_IS_TOPLEVEL ON)
 else()
@@ -14,16 +16,18 @@ option(ATLAS_WITH_OPENMP "Parallelise with OpenMP" ON)
 option(ATLAS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(ATLAS_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 option(ATLAS_NATIVE "Compile for this machine's CPU (-march=native); off by default" OFF)
+option(ATLAS_INSTALL "Generate the install rules and the ShapeAtlas CMake package" ${ATLAS_IS_TOPLEVEL})
 
-if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
-  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
-endif()
-# Release: -O2, no machine-specific flags (results must not depend on the build machine).
-set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG" CACHE STRING "" FORCE)
-
-find_program(CCACHE_PROGRAM ccache)
-if(CCACHE_PROGRAM)
-  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+if(ATLAS_IS_TOPLEVEL)
+  if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+    set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+  endif()
+  # Release: -O2, no machine-specific flags (results must not depend on the build machine).
+  set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG" CACHE STRING "" FORCE)
+  find_program(CCACHE_PROGRAM ccache)
+  if(CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+    set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+  endif()
 endif()
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
@@ -41,4 +45,7 @@ if(ATLAS_BUILD_TESTS)
 endif()
 if(ATLAS_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(ATLAS_INSTALL)
+  include(AtlasInstall)
 endif()

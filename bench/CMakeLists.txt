@@ -1,7 +1,7 @@
 # Benchmarks: plain executables printing a table (run them from the build tree: ./build/bin/NAME).
 function(atlas_add_bench name)
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE atlas::atlas atlas_warnings)
+  target_link_libraries(${name} PRIVATE ShapeAtlas::ShapeAtlas atlas_warnings)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   target_compile_definitions(${name} PRIVATE ATLAS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              ATLAS_SHARED_DATA="${ATLAS_SHARED_DATA}")

@@ -3,7 +3,7 @@
 #include <sstream>
 #include <string>
 
-#include "atlas/registration/register_pair.h"
+#include "atlas/registration/register_surfaces.h"
 
 namespace bench {
 

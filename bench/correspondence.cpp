@@ -30,9 +30,9 @@
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/mesh/mesh_repair.h"
 #include "atlas/param/spherical_mesh.h"
-#include "atlas/prepare/parameterize_shape.h"
+#include "atlas/param/parameterise_shape.h"
 #include "atlas/qmap/surface.h"
-#include "atlas/registration/register_pair.h"
+#include "atlas/registration/register_surfaces.h"
 #include "atlas/sphere/grid_ops.h"
 #include "bench_options.h"
 #include "map_points.h"
@@ -44,14 +44,14 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-prepare::ParamOptions param_options;
+param::ParamOptions param_options;
 
 struct Shape {
   std::string name;
   mesh::TriMesh mesh;       // repaired
   int original_vertices = 0;
   std::vector<int> landmarks;
-  prepare::ParamResult param;
+  param::ParamResult param;
   Points f;                 // normalised grid surface
   qmap::Normalisation nz;
   double area = 0;
@@ -77,7 +77,7 @@ Shape load(const std::string& path, const std::string& lm_file, const sphere::Gr
     if (map[v] != v) throw std::runtime_error(path + ": repair renumbered vertices; ground truth would be lost");
   s.mesh = std::move(m);
   try {
-    s.param = prepare::parameterize_shape(s.mesh, s.landmarks, targets, g, param_options);
+    s.param = param::parameterise_shape(s.mesh, s.landmarks, targets, g, param_options);
   } catch (const std::exception& e) {
     throw std::runtime_error(path + ": " + e.what());
   }
@@ -206,8 +206,7 @@ int run(int argc, char** argv) {
         mesh::TriMesh bn = B.mesh;
         bn.V = B.nz.apply(bn.V);
         const param::SphericalMesh sbn(bn, B.param.embedding);
-        const registration::MeshSurfaceSource src(sbn);
-        const auto reg = registration::register_surfaces(g, A.f, src, A.param.targets, Points(), ro);
+        const auto reg = registration::register_surfaces(g, A.f, sbn, A.param.targets, Points(), ro);
         pr.energy_ratio = reg.final_energy / reg.initial_energy;
         // optionally also A onto B, keeping the direction with the lower final energy (no ground truth used)
         registration::RegistrationResult back;
@@ -216,8 +215,7 @@ int run(int argc, char** argv) {
           mesh::TriMesh an = A.mesh;
           an.V = A.nz.apply(an.V);
           const param::SphericalMesh san(an, A.param.embedding);
-          const registration::MeshSurfaceSource srca(san);
-          back = registration::register_surfaces(g, B.f, srca, B.param.targets, Points(), ro);
+          back = registration::register_surfaces(g, B.f, san, B.param.targets, Points(), ro);
           use_back = back.final_energy < reg.final_energy;
           if (use_back) pr.energy_ratio = back.final_energy / back.initial_energy;
         }

@@ -10,7 +10,7 @@
 #include <filesystem>
 #include <functional>
 
-#include "atlas/geodesic/shape_distance.h"
+#include "atlas/shape_space/shape_distance.h"
 #include "em_pairs.h"
 #include "planted.h"
 
@@ -38,14 +38,14 @@ int main(int argc, char** argv) {
   std::printf("%-20s %9s %9s %9s %8s %6s %8s %8s %8s %6s\n", "pair", "distance", "linear", "chord", "E/l^2", "iters",
               "1 thr s", "reg s", "2 thr s", "2t/1t");
   for (const Pair& p : pairs) {
-    geodesic::DistanceResult r;
+    shape_space::DistanceResult r;
     double t[3];
     double reg = 0;
     auto time = [&](int threads) {
       omp_set_num_threads(threads);
       for (double& x : t) {
         const auto t0 = std::chrono::steady_clock::now();
-        r = geodesic::shape_distance(g, p.a, p.b);
+        r = shape_space::shape_distance(g, p.a, p.b);
         x = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       }
       std::sort(t, t + 3);

@@ -30,9 +30,9 @@
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/mesh/mesh_repair.h"
 #include "atlas/param/spherical_mesh.h"
-#include "atlas/prepare/parameterize_shape.h"
+#include "atlas/param/parameterise_shape.h"
 #include "atlas/qmap/surface.h"
-#include "atlas/registration/register_pair.h"
+#include "atlas/registration/register_surfaces.h"
 #include "atlas/sphere/grid_ops.h"
 #include "atlas/synth/shapes.h"
 #include "bench_options.h"
@@ -45,13 +45,13 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-prepare::ParamOptions param_options;
+param::ParamOptions param_options;
 registration::RegistrationOptions reg_options;
 bool reverse = false;  // register A (the complete shape) onto B instead of B onto A
 
 struct Prepared {
   mesh::TriMesh mesh;
-  prepare::ParamResult p;
+  param::ParamResult p;
   Points f;
   qmap::Normalisation nz;
 };
@@ -60,7 +60,7 @@ Prepared prepare_shape(const mesh::TriMesh& m, const std::vector<int>& lm, const
                        const sphere::Grid& g) {
   Prepared s;
   s.mesh = m;
-  s.p = prepare::parameterize_shape(m, lm, targets, g, param_options);
+  s.p = param::parameterise_shape(m, lm, targets, g, param_options);
   s.f = qmap::normalise(g, s.p.samples, &s.nz);
   return s;
 }
@@ -100,8 +100,7 @@ PairOut run_pair(const sphere::Grid& g, const Prepared& A, const Prepared& B, co
   mesh::TriMesh mn = moving.mesh;
   mn.V = moving.nz.apply(mn.V);
   const param::SphericalMesh smn(mn, moving.p.embedding);
-  const registration::MeshSurfaceSource src(smn);
-  const auto reg = registration::register_surfaces(g, fixed.f, src, A.p.targets, Points(), reg_options);
+  const auto reg = registration::register_surfaces(g, fixed.f, smn, A.p.targets, Points(), reg_options);
   o.energy_ratio = reg.final_energy / reg.initial_energy;
   o.energy = reg.final_energy;
   auto path = geodesic::straighten(g, fixed.f, reg.registered);

@@ -16,14 +16,14 @@
 #include "atlas/mesh/mesh_check.h"
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/mesh/mesh_repair.h"
-#include "atlas/prepare/parameterize_shape.h"
+#include "atlas/param/parameterise_shape.h"
 
 using namespace atlas;
 namespace fs = std::filesystem;
 
 int main(int argc, char** argv) {
   tune_allocator();
-  prepare::ParamOptions o;
+  param::ParamOptions o;
   std::vector<std::string> files;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -56,9 +56,9 @@ int main(int argc, char** argv) {
         continue;
       }
       if (rep.verdict == mesh::Verdict::Repairable) m = mesh::repair_mesh(m).mesh;
-      prepare::ParamOptions q = o;
+      param::ParamOptions q = o;
       q.fidelity = false;
-      auto r = prepare::parameterize_shape(m, {}, std::nullopt, grid, q);
+      auto r = param::parameterise_shape(m, {}, std::nullopt, grid, q);
       const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const param::SphericalMesh sm(m, r.embedding);
       const auto fi = param::resampling_fidelity(sm, grid);

@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
   };
   {
     const test::Planted P = test::make_planted(g, 0.5, 11);
-    const registration::GridSurfaceSource src(g, P.f2);
+    const sphere::GridSurfaceSource src(g, P.f2);
     bench("creature planted", "landmarks", [&] { return registration::register_surfaces(g, P.f1, src, P.landmarks); },
           test::energy_before(g, P.f1, P.f2));
   }

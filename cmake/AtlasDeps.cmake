@@ -11,9 +11,9 @@ endmacro()
 atlas_require_package(Eigen3 libeigen3-dev 3.4 NO_MODULE)
 atlas_require_package(spectra libspectra-dev)
 atlas_require_package(OpenMesh libopenmesh-dev)
-find_package(HDF5 COMPONENTS C CXX QUIET)
+find_package(HDF5 COMPONENTS C QUIET)
 if(NOT HDF5_FOUND)
-  message(FATAL_ERROR "ShapeAtlas needs HDF5 (C and C++): install the Debian package 'libhdf5-dev' "
+  message(FATAL_ERROR "ShapeAtlas needs HDF5 (C): install the Debian package 'libhdf5-dev' "
                       "(or run: bash scripts/install-deps.sh)")
 endif()
 find_path(LBFGSPP_INCLUDE_DIR LBFGS.h PATH_SUFFIXES include)

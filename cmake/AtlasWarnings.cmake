@@ -1,3 +1,5 @@
+# Build-tree-only flags: warnings, sanitizers, -march=native. They reach the project's own targets
+# through $<BUILD_INTERFACE:...>, never an installed package's consumers.
 add_library(atlas_warnings INTERFACE)
 target_compile_options(atlas_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-sign-compare)
 if(ATLAS_WARNINGS_AS_ERRORS)
@@ -5,7 +7,6 @@ if(ATLAS_WARNINGS_AS_ERRORS)
 endif()
 
 add_library(atlas_build_flags INTERFACE)
-target_compile_features(atlas_build_flags INTERFACE cxx_std_20)
 if(ATLAS_SANITIZE)
   target_compile_options(atlas_build_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                                                      -fno-sanitize-recover=undefined)

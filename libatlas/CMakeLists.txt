@@ -1,24 +1,42 @@
-# One target per module (folder = namespace = target), plus the umbrella atlas::atlas.
-# A module links only the modules below it, so an upward #include fails to build.
+# One static library per module (folder = namespace = target): ShapeAtlas::<module> (in the build
+# tree and in the installed package alike), plus the umbrella ShapeAtlas::ShapeAtlas.
+# DEPS are the modules (and imported targets) a module's headers and sources may use; the
+# layering test (tests/CMakeLists.txt, cmake/CheckLayering.cmake) fails when an #include reaches a
+# module that is not among them, directly or through their own DEPS.
+set(ATLAS_MODULES "" CACHE INTERNAL "")
 function(atlas_add_module name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(atlas_${name} STATIC ${ARG_SOURCES})
-  add_library(atlas::${name} ALIAS atlas_${name})
+  add_library(ShapeAtlas::${name} ALIAS atlas_${name})
+  set_target_properties(atlas_${name} PROPERTIES EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON)
   target_include_directories(atlas_${name} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:include>)
-  target_link_libraries(atlas_${name} PUBLIC atlas_build_flags Eigen3::Eigen ${ARG_DEPS}
-                                      PRIVATE atlas_warnings ${ARG_PRIVATE_DEPS})
+  target_compile_features(atlas_${name} PUBLIC cxx_std_20)
+  set(module_deps "")
+  set(link_deps "")
+  foreach(d IN LISTS ARG_DEPS)
+    if(d MATCHES "^atlas::(.*)$")
+      list(APPEND module_deps ${CMAKE_MATCH_1})
+      list(APPEND link_deps atlas_${CMAKE_MATCH_1})
+    else()
+      list(APPEND link_deps ${d})
+    endif()
+  endforeach()
+  target_link_libraries(atlas_${name} PUBLIC Eigen3::Eigen $<BUILD_INTERFACE:atlas_build_flags> ${link_deps}
+                                      PRIVATE $<BUILD_INTERFACE:atlas_warnings> ${ARG_PRIVATE_DEPS})
   if(ATLAS_WITH_OPENMP)
     target_link_libraries(atlas_${name} PRIVATE OpenMP::OpenMP_CXX)
     target_compile_definitions(atlas_${name} PRIVATE ATLAS_WITH_OPENMP=1)
   endif()
-  set_target_properties(atlas_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  string(REPLACE ";" "," module_deps_csv "${module_deps}")
+  set(ATLAS_MODULES "${ATLAS_MODULES};${name}:${module_deps_csv}" CACHE INTERNAL "")
 endfunction()
 
 configure_file(include/atlas/core/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/atlas/core/version.h @ONLY)
 
-atlas_add_module(core SOURCES src/core/error.cpp src/core/log.cpp src/core/file_util.cpp src/core/sha256.cpp src/core/allocator.cpp src/core/text_parse.cpp)
+atlas_add_module(core SOURCES src/core/error.cpp src/core/log.cpp src/core/file_util.cpp src/core/sha256.cpp
+                              src/core/allocator.cpp src/core/text_parse.cpp)
 target_include_directories(atlas_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
 
 atlas_add_module(mesh
@@ -29,7 +47,11 @@ atlas_add_module(mesh
 
 atlas_add_module(landmarks SOURCES src/landmarks/landmark_set.cpp DEPS atlas::mesh)
 
-atlas_add_module(sphere SOURCES src/sphere/grid.cpp src/sphere/grid_ops.cpp src/sphere/s2.cpp src/sphere/grid_io.cpp DEPS atlas::core)
+atlas_add_module(sphere
+  SOURCES src/sphere/grid.cpp src/sphere/grid_ops.cpp src/sphere/s2.cpp src/sphere/grid_io.cpp
+          src/sphere/sphere_map.cpp src/sphere/surface_source.cpp src/sphere/landmark_layout.cpp
+          src/sphere/landmark_warp.cpp
+  DEPS atlas::core)
 
 atlas_add_module(basis SOURCES src/basis/real_sh.cpp src/basis/tangent_basis.cpp src/basis/tangent_transform.cpp
   DEPS atlas::sphere)
@@ -39,26 +61,33 @@ atlas_add_module(qmap SOURCES src/qmap/surface.cpp src/qmap/procrustes.cpp src/q
 atlas_add_module(synth SOURCES src/synth/shapes.cpp src/synth/icosphere.cpp
   DEPS atlas::mesh atlas::sphere atlas::basis)
 
-atlas_add_module(param SOURCES src/param/spherical_mesh.cpp src/param/spherical_embedding.cpp src/param/param_quality.cpp DEPS atlas::mesh atlas::sphere)
+atlas_add_module(param
+  SOURCES src/param/spherical_mesh.cpp src/param/spherical_embedding.cpp src/param/param_quality.cpp
+          src/param/parameterise_shape.cpp
+  DEPS atlas::mesh atlas::sphere atlas::qmap)
 
-atlas_add_module(registration
-  SOURCES src/registration/landmark_layout.cpp src/registration/landmark_warp.cpp
-          src/registration/constrained_basis.cpp src/registration/surface_source.cpp
-          src/registration/register_pair.cpp
-  DEPS atlas::qmap atlas::basis atlas::sphere atlas::param)
-
-atlas_add_module(geodesic SOURCES src/geodesic/path_straightening.cpp src/geodesic/shape_distance.cpp
-  DEPS atlas::registration atlas::qmap atlas::basis atlas::sphere)
-target_include_directories(atlas_geodesic PRIVATE ${LBFGSPP_INCLUDE_DIR})
-
-atlas_add_module(prepare SOURCES src/prepare/parameterize_shape.cpp
-  DEPS atlas::param atlas::registration atlas::qmap atlas::sphere atlas::mesh)
-
+# HDF5 by its library files rather than FindHDF5's imported target, so that the installed
+# package needs no FindHDF5 (which requires the C language) in its consumers.
 atlas_add_module(atlas_io SOURCES src/atlas_io/atlas_file.cpp src/atlas_io/h5_util.cpp
   DEPS atlas::mesh atlas::sphere
-  PRIVATE_DEPS HDF5::HDF5)
+  PRIVATE_DEPS ${HDF5_C_LIBRARIES})
+target_include_directories(atlas_atlas_io PRIVATE ${HDF5_C_INCLUDE_DIRS})
+target_compile_definitions(atlas_atlas_io PRIVATE ${HDF5_C_DEFINITIONS})
 
-add_library(atlas_atlas INTERFACE)
-add_library(atlas::atlas ALIAS atlas_atlas)
-target_link_libraries(atlas_atlas INTERFACE atlas::core atlas::mesh atlas::landmarks atlas::sphere atlas::basis
-                                            atlas::qmap atlas::synth atlas::param atlas::registration atlas::geodesic atlas::prepare atlas::atlas_io)
+atlas_add_module(registration
+  SOURCES src/registration/constrained_basis.cpp src/registration/register_surfaces.cpp
+  DEPS atlas::qmap atlas::basis atlas::sphere)
+
+atlas_add_module(geodesic SOURCES src/geodesic/path_straightening.cpp
+  DEPS atlas::qmap atlas::basis atlas::sphere)
+target_include_directories(atlas_geodesic PRIVATE ${LBFGSPP_INCLUDE_DIR})
+
+atlas_add_module(shape_space SOURCES src/shape_space/shape_distance.cpp
+  DEPS atlas::registration atlas::geodesic atlas::qmap atlas::basis atlas::sphere)
+
+add_library(atlas_all INTERFACE)
+add_library(ShapeAtlas::ShapeAtlas ALIAS atlas_all)
+set_target_properties(atlas_all PROPERTIES EXPORT_NAME ShapeAtlas)
+target_link_libraries(atlas_all INTERFACE atlas_core atlas_mesh atlas_landmarks atlas_sphere atlas_basis atlas_qmap
+                                          atlas_synth atlas_param atlas_atlas_io atlas_registration atlas_geodesic
+                                          atlas_shape_space)

@@ -1,10 +1,26 @@
 include(Catch)
+
+# The layering check: #include lines against the module DEPS (cmake/CheckLayering.cmake).
+set(modules_file "${CMAKE_CURRENT_BINARY_DIR}/atlas_modules.txt")
+string(REPLACE ";" "\n" modules_text "${ATLAS_MODULES}")
+file(WRITE "${modules_file}" "${modules_text}\n")
+add_test(NAME layering COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -DMODULES_FILE=${modules_file}
+                               -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayering.cmake)
+set_tests_properties(layering PROPERTIES LABELS fast)
+
+# The installed package: a downstream project builds against it (cmake/CheckPackage.cmake).
+if(ATLAS_INSTALL)
+  add_test(NAME package_consumer COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+           -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package
+           "-DGENERATOR=${CMAKE_GENERATOR}" -P ${PROJECT_SOURCE_DIR}/cmake/CheckPackage.cmake)
+  set_tests_properties(package_consumer PROPERTIES LABELS slow)
+endif()
 add_library(atlas_test_main OBJECT support/test_main.cpp)
 target_link_libraries(atlas_test_main PUBLIC Catch2::Catch2)
 
 function(atlas_add_test name)
   add_executable(${name} ${ARGN} $<TARGET_OBJECTS:atlas_test_main>)
-  target_link_libraries(${name} PRIVATE atlas::atlas Catch2::Catch2 atlas_warnings)
+  target_link_libraries(${name} PRIVATE ShapeAtlas::ShapeAtlas Catch2::Catch2 atlas_warnings)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
   target_compile_definitions(${name} PRIVATE
     ATLAS_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
@@ -26,10 +42,10 @@ atlas_add_test(test_synth unit/shapes_test.cpp)
 atlas_add_test(test_cli e2e/cli_validate_test.cpp)
 add_dependencies(test_cli atlas)
 atlas_add_test(test_real_data e2e/real_data_test.cpp)
-atlas_add_test(test_registration unit/register_pair_test.cpp)
+atlas_add_test(test_registration unit/register_surfaces_test.cpp)
 atlas_add_test(test_registration_real e2e/registration_real_test.cpp)
 atlas_add_test(test_geodesic unit/path_straightening_test.cpp unit/missing_part_test.cpp)
-atlas_add_test(test_param unit/spherical_mesh_test.cpp unit/spherical_embedding_test.cpp unit/parameterize_shape_test.cpp)
+atlas_add_test(test_param unit/spherical_mesh_test.cpp unit/spherical_embedding_test.cpp unit/parameterise_shape_test.cpp)
 atlas_add_test(test_geodesic_real e2e/geodesic_real_test.cpp)
 atlas_add_test(test_param_real e2e/param_real_test.cpp)
 atlas_add_test(test_cli_register e2e/cli_register_test.cpp)

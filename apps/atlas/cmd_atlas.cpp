@@ -16,7 +16,7 @@
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/mesh/mesh_repair.h"
 #include "atlas/sphere/grid.h"
-#include "atlas/prepare/parameterize_shape.h"
+#include "atlas/param/parameterise_shape.h"
 #include "atlas/qmap/surface.h"
 #include "commands.h"
 #include "mesh_inputs.h"
@@ -97,7 +97,7 @@ int run_add(const AddArgs& a) {
   const sphere::Grid grid = w.grid();
   std::optional<Points> standard;
   if (auto st = io::AtlasReader(a.atlas).standard_landmarks()) standard = st->positions;
-  prepare::ParamOptions param_opts;
+  param::ParamOptions param_opts;
   param_opts.embed.area_exponent = a.area_exponent;
   int added = 0, skipped = 0, failed = 0, pending = 0;
   for (const AddItem& it : items) {
@@ -133,7 +133,7 @@ int run_add(const AddArgs& a) {
       s.landmark_points.resize(lm.size(), 3);
       for (int k = 0; k < lm.size(); ++k) s.landmark_points.row(k) = s.mesh.V.row(s.landmark_vertices[k]);
       if (a.param) {
-        const prepare::ParamResult pr = prepare::parameterize_shape(s.mesh, s.landmark_vertices, standard, grid, param_opts);
+        const param::ParamResult pr = param::parameterise_shape(s.mesh, s.landmark_vertices, standard, grid, param_opts);
         print_param_report(it.mesh, static_cast<int>(s.mesh.V.rows()), pr);
         if (pr.distortion.flipped > 0)
           throw NumericalError(std::to_string(pr.distortion.flipped) + " flipped faces in the spherical embedding");
@@ -142,7 +142,7 @@ int run_add(const AddArgs& a) {
         s.centroid = nz.centroid;
         s.scale = nz.scale;
         s.embedding = pr.embedding;
-        for (const auto& [k, v] : prepare::quality_figures(pr)) s.quality[k] = v;
+        for (const auto& [k, v] : param::quality_figures(pr)) s.quality[k] = v;
         if (!standard && lm.size() > 0) {  // the first parameterised shape defines the layout
           standard = pr.targets;
           w.set_standard_landmarks({lm.names(), pr.targets, {}});

@@ -9,11 +9,11 @@
 #include "atlas/atlas_io/atlas_file.h"
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
-#include "atlas/geodesic/shape_distance.h"
+#include "atlas/shape_space/shape_distance.h"
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/qmap/surface.h"
-#include "atlas/registration/landmark_layout.h"
-#include "atlas/registration/landmark_warp.h"
+#include "atlas/sphere/landmark_layout.h"
+#include "atlas/sphere/landmark_warp.h"
 #include "commands.h"
 #include "surface_inputs.h"
 
@@ -28,8 +28,8 @@ struct GeodesicArgs {
   bool one_way = false, store_path = false;
 };
 
-geodesic::DistanceOptions distance_options(const GeodesicArgs& a) {
-  geodesic::DistanceOptions o;
+shape_space::DistanceOptions distance_options(const GeodesicArgs& a) {
+  shape_space::DistanceOptions o;
   o.symmetric = !a.one_way;
   if (a.steps < 2 || a.steps > 64) throw InvalidArgument("--steps must be in [2, 64]");
   const int coarse_t = std::max(2, a.steps / 2);
@@ -37,7 +37,7 @@ geodesic::DistanceOptions distance_options(const GeodesicArgs& a) {
   return o;
 }
 
-void print(const geodesic::DistanceResult& r) {
+void print(const shape_space::DistanceResult& r) {
   const auto& p = r.path;
   std::cout << std::setprecision(6) << "distance " << r.distance << "\n"
             << "  linear path length " << p.linear_length << ", chord " << p.chord << ", E/length^2 "
@@ -62,7 +62,7 @@ void export_path(const std::string& dir, const sphere::Grid& g, const geodesic::
 }
 
 int run_geodesic(const GeodesicArgs& a) {
-  geodesic::DistanceOptions o = distance_options(a);
+  shape_space::DistanceOptions o = distance_options(a);
   if (file_extension(a.a) == ".h5") {
     if (a.fixed.empty() || a.moving.empty()) throw InvalidArgument("atlas mode needs --fixed ID and --moving ID");
     io::ShapeRecord s1, s2;
@@ -76,7 +76,7 @@ int run_geodesic(const GeodesicArgs& a) {
     }
     if (!s1.grid_surface || !s2.grid_surface)
       throw IoError(a.a, "shapes " + a.fixed + " and " + a.moving + " need grid surfaces (parameterise them first)");
-    const auto r = geodesic::shape_distance(g, *s1.grid_surface, *s2.grid_surface, o);
+    const auto r = shape_space::shape_distance(g, *s1.grid_surface, *s2.grid_surface, o);
     print(r);
     io::GeodesicRecord rec;
     rec.a = a.fixed;
@@ -106,10 +106,10 @@ int run_geodesic(const GeodesicArgs& a) {
   if (!a.landmarks.empty()) {
     const LandmarkSetup ls = prepare_landmarks(a.landmarks, A, B, g);
     o.landmarks = ls.standard;
-    f1 = qmap::normalise(g, registration::GridSurfaceSource(g, f1).evaluate(ls.warp_a.points));
-    f2 = qmap::normalise(g, registration::GridSurfaceSource(g, f2).evaluate(ls.warp_b.points));
+    f1 = qmap::normalise(g, sphere::GridSurfaceSource(g, f1).evaluate(ls.warp_a.points));
+    f2 = qmap::normalise(g, sphere::GridSurfaceSource(g, f2).evaluate(ls.warp_b.points));
   }
-  const auto r = geodesic::shape_distance(g, f1, f2, o);
+  const auto r = shape_space::shape_distance(g, f1, f2, o);
   print(r);
   if (!a.export_dir.empty()) export_path(a.export_dir, g, r.path);
   return 0;

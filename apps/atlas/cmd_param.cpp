@@ -9,7 +9,7 @@
 #include "atlas/core/text_parse.h"
 #include <sstream>
 #include "atlas/mesh/mesh_io.h"
-#include "atlas/registration/landmark_layout.h"
+#include "atlas/sphere/landmark_layout.h"
 #include "atlas/sphere/grid_io.h"
 #include "commands.h"
 #include "mesh_inputs.h"
@@ -54,9 +54,9 @@ int run_param(const ParamArgs& a) {
     if (a.landmarks.empty()) throw InvalidArgument("--targets needs --landmarks");
     targets = read_targets(a.targets, lm.landmarks.size());
   }
-  prepare::ParamOptions o;
+  param::ParamOptions o;
   o.embed.area_exponent = a.area_exponent;
-  const auto r = prepare::parameterize_shape(lm.mesh, lm.landmarks.vertices(), targets, grid, o);
+  const auto r = param::parameterise_shape(lm.mesh, lm.landmarks.vertices(), targets, grid, o);
   print_param_report(a.mesh, static_cast<int>(lm.mesh.V.rows()), r);
   sphere::write_grid_surface(a.out, grid, r.samples, "atlas param " + a.mesh + " (mesh units, not normalised)");
   std::cout << "wrote " << a.out << "\n";
@@ -96,7 +96,7 @@ int run_param(const ParamArgs& a) {
     j["mesh"] = a.mesh;
     j["vertices"] = lm.mesh.V.rows();
     j["grid"] = {a.n_theta, a.n_phi};
-    for (const auto& [k, v] : prepare::quality_figures(r)) j[k] = v;
+    for (const auto& [k, v] : param::quality_figures(r)) j[k] = v;
     for (const auto& [k, v] : lm.repair) j[k] = v;
     write_file_atomic(a.report, j.dump(2) + "\n");
     std::cout << "wrote " << a.report << "\n";

@@ -14,9 +14,9 @@
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/qmap/procrustes.h"
 #include "atlas/qmap/surface.h"
-#include "atlas/registration/landmark_layout.h"
-#include "atlas/registration/landmark_warp.h"
-#include "atlas/registration/register_pair.h"
+#include "atlas/sphere/landmark_layout.h"
+#include "atlas/sphere/landmark_warp.h"
+#include "atlas/registration/register_surfaces.h"
 #include "atlas/sphere/grid_io.h"
 #include "atlas/sphere/grid_ops.h"
 #include "commands.h"
@@ -91,7 +91,7 @@ int run_register(const RegisterArgs& a) {
     }
     if (!s1.grid_surface || !s2.grid_surface)
       throw IoError(a.a, "shapes " + a.fixed + " and " + a.moving + " need grid surfaces (parameterise them first)");
-    const registration::GridSurfaceSource src(g, *s2.grid_surface);
+    const sphere::GridSurfaceSource src(g, *s2.grid_surface);
     const double before = energy_before(g, *s1.grid_surface, *s2.grid_surface);
     const auto r = registration::register_surfaces(g, *s1.grid_surface, src, lm, Points(), o);
     report(r, before);
@@ -122,11 +122,11 @@ int run_register(const RegisterArgs& a) {
   if (!a.landmarks.empty()) {
     const LandmarkSetup ls = prepare_landmarks(a.landmarks, A, B, g);
     lm = ls.standard;
-    f1_target = qmap::normalise(g, registration::GridSurfaceSource(g, f1).evaluate(ls.warp_a.points));
+    f1_target = qmap::normalise(g, sphere::GridSurfaceSource(g, f1).evaluate(ls.warp_a.points));
     gamma0 = ls.warp_b.points;
     std::cout << ls.count << " landmarks; warp steps " << ls.warp_a.steps << "/" << ls.warp_b.steps << "\n";
   }
-  const registration::GridSurfaceSource src(g, f2);
+  const sphere::GridSurfaceSource src(g, f2);
   const auto r = registration::register_surfaces(g, f1_target, src, lm, gamma0, o);
   report(r, before);
   if (!a.save_gamma.empty()) {

@@ -34,7 +34,7 @@ LoadedMesh load_mesh(const std::string& path, const std::string& landmark_file, 
   return out;
 }
 
-void print_param_report(const std::string& what, int vertices, const prepare::ParamResult& r) {
+void print_param_report(const std::string& what, int vertices, const param::ParamResult& r) {
   const auto& d = r.distortion;
   const auto& f = r.fidelity;
   std::cout << std::fixed << what << ": " << vertices << " vertices, embedded in " << std::setprecision(2)

@@ -6,7 +6,7 @@
 
 #include "atlas/landmarks/landmark_set.h"
 #include "atlas/mesh/tri_mesh.h"
-#include "atlas/prepare/parameterize_shape.h"
+#include "atlas/param/parameterise_shape.h"
 
 namespace atlas::app {
 
@@ -22,6 +22,6 @@ struct LoadedMesh {
 LoadedMesh load_mesh(const std::string& path, const std::string& landmark_file, int max_hole);
 
 /// One-paragraph report of a parameterisation (times, flips, distortion, fidelity).
-void print_param_report(const std::string& what, int vertices, const prepare::ParamResult& r);
+void print_param_report(const std::string& what, int vertices, const param::ParamResult& r);
 
 }  // namespace atlas::app

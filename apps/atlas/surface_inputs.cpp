@@ -9,7 +9,7 @@
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
 #include "atlas/mesh/mesh_io.h"
-#include "atlas/registration/landmark_layout.h"
+#include "atlas/sphere/landmark_layout.h"
 #include "atlas/sphere/grid_io.h"
 #include "atlas/sphere/grid_ops.h"
 
@@ -105,9 +105,9 @@ LandmarkSetup prepare_landmarks(const std::vector<std::string>& files, const Inp
   const Points da = landmark_dirs(A, la), db = landmark_dirs(B, lb);
   LandmarkSetup s;
   s.count = la.size();
-  s.standard = registration::layout_from_positions(g, da);
-  s.warp_a = registration::warp_grid_map(g, s.standard, da);
-  s.warp_b = registration::warp_grid_map(g, s.standard, db);
+  s.standard = sphere::layout_from_positions(g, da);
+  s.warp_a = sphere::warp_grid_map(g, s.standard, da);
+  s.warp_b = sphere::warp_grid_map(g, s.standard, db);
   if (s.warp_a.min_jacobian <= 0 || s.warp_b.min_jacobian <= 0)
     throw NumericalError("the landmark warp folds even with " + std::to_string(std::max(s.warp_a.steps, s.warp_b.steps)) +
                          " steps: the landmark configurations of A and B are not compatible");

@@ -6,7 +6,7 @@
 
 #include "atlas/landmarks/landmark_set.h"
 #include "atlas/mesh/tri_mesh.h"
-#include "atlas/registration/landmark_warp.h"
+#include "atlas/sphere/landmark_warp.h"
 #include "atlas/sphere/grid.h"
 
 namespace atlas::app {
@@ -33,7 +33,7 @@ void load_pair(const std::string& a, const std::string& b, const std::vector<int
 struct LandmarkSetup {
   int count = 0;
   Points standard;
-  registration::WarpResult warp_a, warp_b;
+  sphere::WarpResult warp_a, warp_b;
 };
 LandmarkSetup prepare_landmarks(const std::vector<std::string>& files, const Input& A, const Input& B,
                                 const sphere::Grid& g);

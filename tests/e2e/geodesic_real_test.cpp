@@ -1,6 +1,6 @@
 // Distances between real shapes: symmetry on the pairs, the triangle inequality on all triples of
 // six shapes (cats, horses, hands of ../shared/data/elasticMetrics_50x99).
-#include "atlas/geodesic/shape_distance.h"
+#include "atlas/shape_space/shape_distance.h"
 #include "em_pairs.h"
 #include "test_support.h"
 
@@ -15,14 +15,14 @@ TEST_CASE("real shapes: symmetric distances and the triangle inequality", "[e2e]
   const int n = static_cast<int>(f.size());
   Eigen::MatrixXd D = Eigen::MatrixXd::Zero(n, n);
   for (int i = 0; i < n; ++i)
-    for (int j = i + 1; j < n; ++j) D(i, j) = D(j, i) = geodesic::shape_distance(g, f[i], f[j]).distance;
+    for (int j = i + 1; j < n; ++j) D(i, j) = D(j, i) = shape_space::shape_distance(g, f[i], f[j]).distance;
   // symmetry on the three pairs: both orders computed independently
   for (auto [i, j] : {std::pair{0, 1}, {2, 3}, {4, 5}}) {
-    const double back = geodesic::shape_distance(g, f[j], f[i]).distance;
-    geodesic::DistanceOptions one_way;
+    const double back = shape_space::shape_distance(g, f[j], f[i]).distance;
+    shape_space::DistanceOptions one_way;
     one_way.symmetric = false;
-    const double a = geodesic::shape_distance(g, f[i], f[j], one_way).distance;
-    const double b = geodesic::shape_distance(g, f[j], f[i], one_way).distance;
+    const double a = shape_space::shape_distance(g, f[i], f[j], one_way).distance;
+    const double b = shape_space::shape_distance(g, f[j], f[i], one_way).distance;
     WARN(names[i] << "-" << names[j] << ": d = " << D(i, j) << ", reversed " << back << "; one-way registration "
                   << a << " vs " << b << " (" << 100 * std::abs(a - b) / std::min(a, b) << "% apart)");
     CHECK(std::abs(D(i, j) - back) <= 0.02 * D(i, j));

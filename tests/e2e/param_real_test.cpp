@@ -9,9 +9,9 @@
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/mesh/mesh_repair.h"
 #include "atlas/param/spherical_mesh.h"
-#include "atlas/prepare/parameterize_shape.h"
+#include "atlas/param/parameterise_shape.h"
 #include "atlas/qmap/surface.h"
-#include "atlas/registration/register_pair.h"
+#include "atlas/registration/register_surfaces.h"
 #include "atlas/sphere/grid_ops.h"
 #include "test_support.h"
 
@@ -33,7 +33,7 @@ TEST_CASE("real meshes parameterise without flips and resample faithfully", "[pa
   for (const char* name : {"tosca_hires/cat0.off", "tosca_hires/horse0.off", "misc_smgtkn/gorilla.off",
                            "cgal_genus0/armadillo.off"}) {
     const mesh::TriMesh m = load(data + "/" + name);
-    const auto r = prepare::parameterize_shape(m, {}, std::nullopt, g);
+    const auto r = param::parameterise_shape(m, {}, std::nullopt, g);
     INFO(name << ": " << m.V.rows() << " vertices, " << r.seconds_embed << " s; distortion " << r.distortion.mean_abs_log
               << "; fidelity mean " << r.fidelity.mean << " p95 " << r.fidelity.p95);
     CHECK(r.distortion.flipped == 0);
@@ -47,7 +47,7 @@ TEST_CASE("real meshes parameterise without flips and resample faithfully", "[pa
 TEST_CASE("SHREC'07 model 4 has less area distortion than the authors' Praun-Hoppe tool", "[param][real]") {
   ATLAS_REQUIRE_DATA(data);
   const mesh::TriMesh m = load(data + "/shrec07_laga_sample/4.off");
-  const auto r = prepare::parameterize_shape(m, {}, std::nullopt, sphere::Grid());
+  const auto r = param::parameterise_shape(m, {}, std::nullopt, sphere::Grid());
   INFO("mean |log area ratio| " << r.distortion.mean_abs_log << ", percentiles " << r.distortion.p5 << " / "
                                 << r.distortion.p50 << " / " << r.distortion.p95);
   CHECK(r.distortion.flipped == 0);
@@ -60,10 +60,10 @@ TEST_CASE("TOSCA poses parameterise with their landmarks sent to the first pose'
   const sphere::Grid g;
   // vertex ids correspond across TOSCA poses; four ids spread over the horse
   const std::vector<int> lm = {100, 5000, 12000, 17000};
-  const auto first = prepare::parameterize_shape(load(data + "/tosca_hires/horse0.off"), lm, std::nullopt, g);
+  const auto first = param::parameterise_shape(load(data + "/tosca_hires/horse0.off"), lm, std::nullopt, g);
   REQUIRE(first.distortion.flipped == 0);
   for (const char* pose : {"horse5", "horse7", "horse10"}) {
-    const auto r = prepare::parameterize_shape(load(data + "/tosca_hires/" + std::string(pose) + ".off"), lm, first.targets, g);
+    const auto r = param::parameterise_shape(load(data + "/tosca_hires/" + std::string(pose) + ".off"), lm, first.targets, g);
     INFO(pose << ": landmark move " << r.max_landmark_move << ", error " << r.landmark_error);
     CHECK(r.distortion.flipped == 0);
     CHECK(r.landmark_error < 1e-10);
@@ -82,10 +82,10 @@ TEST_CASE("TOSCA cat0 -> cat1: dense correspondence within the paper's level", "
   const mesh::TriMesh a = load(data + "/tosca_hires/cat0.off"), b = load(data + "/tosca_hires/cat1.off");
   const auto lm = landmarks::read_landmarks(std::string(ATLAS_TEST_SOURCE_DIR) + "/../datasets/landmarks/tosca/cat.txt", a);
   REQUIRE(lm.size() == 8);
-  prepare::ParamOptions po;
+  param::ParamOptions po;
   po.embed.area_exponent = 0.5;
-  const auto pa = prepare::parameterize_shape(a, lm.vertices(), std::nullopt, g, po);
-  const auto pb = prepare::parameterize_shape(b, lm.vertices(), pa.targets, g, po);
+  const auto pa = param::parameterise_shape(a, lm.vertices(), std::nullopt, g, po);
+  const auto pb = param::parameterise_shape(b, lm.vertices(), pa.targets, g, po);
   qmap::Normalisation nb;
   const Points fa = qmap::normalise(g, pa.samples);
   (void)qmap::normalise(g, pb.samples, &nb);
@@ -94,7 +94,7 @@ TEST_CASE("TOSCA cat0 -> cat1: dense correspondence within the paper's level", "
   const param::SphericalMesh sbn(bn, pb.embedding);
   registration::RegistrationOptions ro;
   ro.min_jacobian = 0.3;
-  const auto reg = registration::register_surfaces(g, fa, registration::MeshSurfaceSource(sbn), pa.targets, Points(), ro);
+  const auto reg = registration::register_surfaces(g, fa, sbn, pa.targets, Points(), ro);
   CHECK(reg.final_energy < reg.initial_energy);
   Points ua(100, 3);
   std::vector<int> ids;

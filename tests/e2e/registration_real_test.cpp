@@ -1,7 +1,7 @@
 // Registration of real pairs from ../shared/data/elasticMetrics_50x99 (resampled from their
 // 50 x 99 pole-including layout to the default grid), without landmarks (icosahedral search) and
 // with the hand-picked limb-tip landmarks of datasets/landmarks/elasticMetrics.
-#include "atlas/registration/landmark_layout.h"
+#include "atlas/sphere/landmark_layout.h"
 #include "em_pairs.h"
 #include "test_support.h"
 
@@ -24,8 +24,8 @@ TEST_CASE("real pairs: E falls by at least half, with and without landmarks", "[
     CHECK(u.result.min_jacobian > 0);
     CHECK(l.result.min_jacobian > 0);
     // the landmark run holds B's landmark directions at the standard positions
-    const Points S = registration::layout_from_positions(g, A.lm_dirs);
-    const auto nodes = registration::node_indices(g, S);
+    const Points S = sphere::layout_from_positions(g, A.lm_dirs);
+    const auto nodes = sphere::node_indices(g, S);
     for (size_t k = 0; k < nodes.size(); ++k) CHECK((l.result.gamma.row(nodes[k]) - B.lm_dirs.row(k)).norm() <= 1e-10);
   }
 }

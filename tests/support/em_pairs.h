@@ -9,9 +9,9 @@
 #include "atlas/landmarks/landmark_set.h"
 #include "atlas/qmap/procrustes.h"
 #include "atlas/qmap/surface.h"
-#include "atlas/registration/landmark_layout.h"
-#include "atlas/registration/landmark_warp.h"
-#include "atlas/registration/register_pair.h"
+#include "atlas/sphere/landmark_layout.h"
+#include "atlas/sphere/landmark_warp.h"
+#include "atlas/registration/register_surfaces.h"
 #include "atlas/sphere/grid_io.h"
 #include "atlas/sphere/grid_ops.h"
 
@@ -65,7 +65,7 @@ inline EmRun register_unconstrained(const sphere::Grid& g, const EmShape& a, con
                                     const registration::RegistrationOptions& o = {}) {
   EmRun r;
   r.before = energy_before(g, a.f, b.f);
-  const registration::GridSurfaceSource src(g, b.f);
+  const sphere::GridSurfaceSource src(g, b.f);
   r.result = registration::register_surfaces(g, a.f, src, Points(), Points(), o);
   return r;
 }
@@ -74,7 +74,7 @@ inline EmRun register_unconstrained(const sphere::Grid& g, const EmShape& a, con
 // by the landmark warp (a resampled once as the template, b through the initial gamma).
 inline EmRun register_landmarks(const sphere::Grid& g, const EmShape& a, const EmShape& b,
                                 const registration::RegistrationOptions& o = {}) {
-  using namespace registration;
+  using namespace sphere;
   const Points S = layout_from_positions(g, a.lm_dirs);
   const WarpResult wa = warp_grid_map(g, S, a.lm_dirs);
   const WarpResult wb = warp_grid_map(g, S, b.lm_dirs);
@@ -82,7 +82,7 @@ inline EmRun register_landmarks(const sphere::Grid& g, const EmShape& a, const E
   const GridSurfaceSource src(g, b.f);
   EmRun r;
   r.before = energy_before(g, a.f, b.f);
-  r.result = register_surfaces(g, fa, src, S, wb.points, o);
+  r.result = registration::register_surfaces(g, fa, src, S, wb.points, o);
   return r;
 }
 

@@ -3,14 +3,14 @@
 // A defines the layout, B is sent to it, then B's grid surface is registered onto A's.
 #include <vector>
 
-#include "atlas/prepare/parameterize_shape.h"
+#include "atlas/param/parameterise_shape.h"
 #include "atlas/qmap/surface.h"
-#include "atlas/registration/register_pair.h"
+#include "atlas/registration/register_surfaces.h"
 
 namespace atlas::test {
 
 struct ParamPair {
-  prepare::ParamResult a, b;
+  param::ParamResult a, b;
   Points fa, fb;  ///< normalised grid surfaces
   registration::RegistrationResult reg;  ///< B onto A
 };
@@ -18,11 +18,11 @@ struct ParamPair {
 inline ParamPair parameterise_and_register(const sphere::Grid& g, const mesh::TriMesh& ma, const std::vector<int>& la,
                                            const mesh::TriMesh& mb, const std::vector<int>& lb) {
   ParamPair p;
-  p.a = prepare::parameterize_shape(ma, la, std::nullopt, g);
-  p.b = prepare::parameterize_shape(mb, lb, p.a.targets, g);
+  p.a = param::parameterise_shape(ma, la, std::nullopt, g);
+  p.b = param::parameterise_shape(mb, lb, p.a.targets, g);
   p.fa = qmap::normalise(g, p.a.samples);
   p.fb = qmap::normalise(g, p.b.samples);
-  const registration::GridSurfaceSource src(g, p.fb);
+  const sphere::GridSurfaceSource src(g, p.fb);
   p.reg = registration::register_surfaces(g, p.fa, src, p.a.targets, Points(), {});
   return p;
 }

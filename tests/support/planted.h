@@ -9,8 +9,8 @@
 #include "atlas/basis/tangent_basis.h"
 #include "atlas/qmap/surface.h"
 #include "atlas/registration/constrained_basis.h"
-#include "atlas/registration/landmark_layout.h"
-#include "atlas/registration/surface_source.h"
+#include "atlas/sphere/landmark_layout.h"
+#include "atlas/sphere/surface_source.h"
 #include "atlas/sphere/grid_ops.h"
 #include "atlas/sphere/s2.h"
 #include "atlas/synth/shapes.h"
@@ -64,8 +64,8 @@ struct Planted {
   }
   Points f2_at(const Points& p) const { return f1_at(gamma_star(p)) * O_star.transpose(); }
   /// f2 in closed form (no resampling error beyond the fine tabulation of gamma*).
-  registration::FunctionSource exact_source() const {
-    return registration::FunctionSource([this](const Points& s) { return f2_at(s); });
+  sphere::FunctionSource exact_source() const {
+    return sphere::FunctionSource([this](const Points& s) { return f2_at(s); });
   }
 };
 
@@ -73,7 +73,7 @@ inline Planted make_planted(const sphere::Grid& grid, double amplitude, unsigned
                             const synth::CreatureOptions& copts = {}) {
   Planted P{grid};
   P.shape = synth::creature(copts);
-  P.landmarks = registration::layout_from_positions(grid, P.shape.landmark_params, P.shape.mirror_pairs);
+  P.landmarks = sphere::layout_from_positions(grid, P.shape.landmark_params, P.shape.mirror_pairs);
   P.centroid = Vec3::Zero();
   qmap::Normalisation nz;
   P.f1 = qmap::normalise(grid, P.f1_at(grid.points()), &nz);

@@ -4,9 +4,9 @@
 // shrink monotonically along the path.
 #include "atlas/geodesic/path_straightening.h"
 #include "atlas/param/spherical_mesh.h"
-#include "atlas/prepare/parameterize_shape.h"
+#include "atlas/param/parameterise_shape.h"
 #include "atlas/qmap/surface.h"
-#include "atlas/registration/register_pair.h"
+#include "atlas/registration/register_surfaces.h"
 #include "atlas/synth/shapes.h"
 #include "param_pair.h"
 #include "test_support.h"

@@ -4,7 +4,7 @@
 
 #include <numbers>
 
-#include "atlas/geodesic/shape_distance.h"
+#include "atlas/shape_space/shape_distance.h"
 #include "atlas/qmap/q_derivative.h"
 #include "atlas/qmap/surface.h"
 #include "atlas/sphere/grid_ops.h"
@@ -77,20 +77,20 @@ TEST_CASE("a limb bending by 90 degrees: the geodesic is shorter, constant-speed
 TEST_CASE("d(f, f) = 0 and d(f, O (f o gamma)) is at the registration floor", "[geodesic]") {
   const test::Planted P = test::make_planted(sphere::Grid(), 0.5, 11);
   const sphere::Grid& g = P.grid;
-  const geodesic::DistanceResult self = geodesic::shape_distance(g, P.f1, P.f1);
+  const shape_space::DistanceResult self = shape_space::shape_distance(g, P.f1, P.f1);
   CHECK(self.distance <= 1e-12);
   // f2 = O* (f1 o gamma*) sampled on the grid; with the landmarks at the standard positions
-  geodesic::DistanceOptions o;
+  shape_space::DistanceOptions o;
   o.landmarks = P.landmarks;
-  const geodesic::DistanceResult d = geodesic::shape_distance(g, P.f1, P.f2, o);
+  const shape_space::DistanceResult d = shape_space::shape_distance(g, P.f1, P.f2, o);
   // the floor: the q-map distance at the exact answer, set by resampling f2 from its samples
-  const registration::GridSurfaceSource src(g, P.f2);
+  const sphere::GridSurfaceSource src(g, P.f2);
   const double floor = std::sqrt(registration::RegistrationEnergy(g, P.f1, src, 3)
                                      .energy(P.gamma_star_inverse(g.points()), P.O_star.transpose()));
   synth::CreatureOptions bent;
   bent.leg_bend_deg = {90, 15, -15, -15};
   const Points other = qmap::normalise(g, synth::sample_grid(g, synth::creature(bent)));
-  const double d_other = geodesic::shape_distance(g, P.f1, other, o).distance;
+  const double d_other = shape_space::shape_distance(g, P.f1, other, o).distance;
   WARN("d(f, O (f o gamma)) = " << d.distance << " (floor " << floor << "); d(f, bent f) = " << d_other);
   CHECK(d.distance <= 1.2 * floor);
   CHECK(d.distance <= 0.5 * d_other);

@@ -4,7 +4,7 @@
 
 #include "atlas/param/spherical_mesh.h"
 #include "atlas/qmap/surface.h"
-#include "atlas/registration/register_pair.h"
+#include "atlas/registration/register_surfaces.h"
 #include "atlas/synth/shapes.h"
 #include "test_support.h"
 
@@ -46,7 +46,7 @@ TEST_CASE("a mesh source registers onto the grid surface of the same shape", "[p
   auto sm = synth::sample_mesh(shape, 6);
   sm.mesh.V = nz.apply(sm.mesh.V);
   const param::SphericalMesh m(sm.mesh, sm.on_sphere);
-  const registration::MeshSurfaceSource src(m);
+  const sphere::SurfaceSource& src = m;
   registration::RegistrationOptions o;
   o.rotation_search = false;
   const auto r = registration::register_surfaces(g, f1, src, Points(), Points(), o);

@@ -16,7 +16,6 @@
 #include "atlas/core/error.h"
 #include "atlas/qmap/q_derivative.h"
 #include "atlas/qmap/surface.h"
-#include "atlas/registration/landmark_layout.h"
 #include "atlas/sphere/grid_ops.h"
 
 namespace atlas::geodesic {
@@ -216,7 +215,7 @@ LevelRun run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, c
   PathStatus status = PathStatus::Converged;
   for (size_t li = 0; li < o.levels.size(); ++li) {
     const int T = o.levels[li].steps, L = o.levels[li].degree;
-    const sphere::Grid lg = registration::coarse_grid(g, o.levels[li].coarse);
+    const sphere::Grid lg = sphere::coarse_grid(g, o.levels[li].coarse);
     const Points a = sphere::restrict_nested(g, lg, f1), b = sphere::restrict_nested(g, lg, f2);
     PathProblem P(lg, a, b, T, L);
     x = refine(x, T_prev, n_prev, T, P.nY);

@@ -71,4 +71,11 @@ Points grid_mesh_vertices(const Grid& g, const Points& f) {
   return V;
 }
 
+Grid coarse_grid(const Grid& g, int f) {
+  if (f > 1 && f % 2 == 1 && g.n_theta() % f == 0 && g.n_phi() % f == 0 && (g.n_phi() / f) % 2 == 0 &&
+      g.n_theta() / f >= 4)
+    return Grid(g.n_theta() / f, g.n_phi() / f);
+  return g;
+}
+
 }  // namespace atlas::sphere

@@ -4,13 +4,15 @@
 /// barycentric interpolation in the chord plane of the containing triangle (the ray from the
 /// origin through the query point meets the flat triangle (u_a, u_b, u_c)).
 /// Building costs O(#F + buckets); each query O(1) on average. Resampling a grid of N nodes is
-/// O(N + #F).
+/// O(N + #F). A SphericalMesh is a sphere::SurfaceSource, so registration can read a mesh directly
+/// (barycentric interpolation of the original vertices: no already resampled grid is resampled).
 #include "atlas/mesh/tri_mesh.h"
 #include "atlas/sphere/grid.h"
+#include "atlas/sphere/surface_source.h"
 
 namespace atlas::param {
 
-class SphericalMesh {
+class SphericalMesh final : public sphere::SurfaceSource {
  public:
   /// @param mesh    the surface (V in R^3, F)
   /// @param sphere  #V x 3 unit vectors: where each vertex sits on S^2 (no flipped triangles)
@@ -19,7 +21,7 @@ class SphericalMesh {
 
   /// Surface points at unit query points (#P x 3). A query outside every triangle (a gap from a
   /// non-bijective embedding) uses the nearest triangle by chord distance.
-  Points evaluate(const Points& queries) const;
+  Points evaluate(const Points& queries) const override;
 
   /// The face containing a unit point and its barycentric coordinates (face -1 if none).
   int locate(const Vec3& s, Vec3& bary) const;

@@ -60,6 +60,10 @@ namespace atlas::sphere {
 /// oriented for the unit sphere.
 Faces grid_triangulation(const Grid& g);
 
+/// The grid coarsened by `factor` in both directions when its nodes are nodes of `g` (factor odd,
+/// n_theta and n_phi divisible by it, n_phi / factor even, at least 4 rings left); else `g` itself.
+Grid coarse_grid(const Grid& g, int factor);
+
 /// Vertex positions for grid_triangulation(): the surface values at the nodes, and at each pole
 /// the mean of the nearest ring. #(N+2) x 3.
 Points grid_mesh_vertices(const Grid& g, const Points& f);

@@ -6,7 +6,7 @@
 
 #include "atlas/sphere/grid.h"
 
-namespace atlas::registration {
+namespace atlas::sphere {
 
 /// The mirror of S^2 used for left/right symmetry: (x, y, z) -> (x, -y, z). It maps grid node
 /// (i, j) to (i, (n_phi - j) mod n_phi), so a mirror-symmetric layout stays on grid nodes.
@@ -42,8 +42,4 @@ std::vector<int> node_indices(const sphere::Grid& grid, const Points& positions)
 /// The 60 rotations of the icosahedral group (identity first).
 std::vector<Rotation> icosahedral_rotations();
 
-/// The grid coarsened by `factor` when the nodes nest (n_theta % factor == 0 with factor odd,
-/// (n_phi / factor) even), else the grid itself.
-sphere::Grid coarse_grid(const sphere::Grid& grid, int factor);
-
-}  // namespace atlas::registration
+}  // namespace atlas::sphere

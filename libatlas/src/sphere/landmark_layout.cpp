@@ -1,4 +1,4 @@
-#include "atlas/registration/landmark_layout.h"
+#include "atlas/sphere/landmark_layout.h"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -9,16 +9,9 @@
 #include "atlas/core/error.h"
 #include "atlas/sphere/s2.h"
 
-namespace atlas::registration {
+namespace atlas::sphere {
 
 Vec3 mirror(const Vec3& s) { return Vec3(s.x(), -s.y(), s.z()); }
-
-sphere::Grid coarse_grid(const sphere::Grid& g, int f) {
-  if (f > 1 && f % 2 == 1 && g.n_theta() % f == 0 && g.n_phi() % f == 0 && (g.n_phi() / f) % 2 == 0 &&
-      g.n_theta() / f >= 4)
-    return sphere::Grid(g.n_theta() / f, g.n_phi() / f);
-  return g;
-}
 
 namespace {
 
@@ -177,4 +170,4 @@ std::vector<Rotation> icosahedral_rotations() {
   return g;
 }
 
-}  // namespace atlas::registration
+}  // namespace atlas::sphere

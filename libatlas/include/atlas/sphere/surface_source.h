@@ -1,13 +1,14 @@
 #pragma once
-/// Where registration reads the surface being re-parameterised: every evaluation resamples the
-/// original source at the cumulative map gamma, never an already resampled grid.
+/// A surface f: S^2 -> R^3 that can be evaluated anywhere on the sphere. Registration reads the
+/// surface it re-parameterises through this interface at every step, so the original source is
+/// resampled at the cumulative map gamma, never an already resampled grid. Implementations here:
+/// a grid surface (bilinear interpolation) and a closed-form function; param::SphericalMesh (a
+/// mesh through its spherical embedding) is one too.
 #include <functional>
-#include <memory>
 
-#include "atlas/param/spherical_mesh.h"
 #include "atlas/sphere/grid.h"
 
-namespace atlas::registration {
+namespace atlas::sphere {
 
 class SurfaceSource {
  public:
@@ -19,25 +20,15 @@ class SurfaceSource {
 /// A surface given on a sphere::Grid, evaluated by bilinear interpolation (sphere/grid_ops.h).
 class GridSurfaceSource final : public SurfaceSource {
  public:
-  GridSurfaceSource(const sphere::Grid& grid, Points f);
+  /// @throws InvalidArgument (size mismatch), NumericalError (non-finite values).
+  GridSurfaceSource(const Grid& grid, Points f);
   Points evaluate(const Points& s) const override;
-  const sphere::Grid& grid() const { return grid_; }
+  const Grid& grid() const { return grid_; }
   const Points& values() const { return f_; }
 
  private:
-  sphere::Grid grid_;
+  Grid grid_;
   Points f_;
-};
-
-/// A triangle mesh through its spherical embedding (param/spherical_mesh.h): barycentric
-/// interpolation of the original vertices, so no already-resampled grid is ever resampled.
-class MeshSurfaceSource final : public SurfaceSource {
- public:
-  explicit MeshSurfaceSource(const param::SphericalMesh& m) : m_(m) {}
-  Points evaluate(const Points& s) const override { return m_.evaluate(s); }
-
- private:
-  const param::SphericalMesh& m_;
 };
 
 /// A surface given in closed form (synthetic shapes): exact evaluation, no resampling error.
@@ -50,4 +41,4 @@ class FunctionSource final : public SurfaceSource {
   std::function<Points(const Points&)> fn_;
 };
 
-}  // namespace atlas::registration
+}  // namespace atlas::sphere

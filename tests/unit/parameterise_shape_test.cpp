@@ -2,10 +2,10 @@
 // resampling, and the planted correspondence between two poses recovered through registration.
 #include "atlas/core/error.h"
 #include "atlas/param/spherical_mesh.h"
-#include "atlas/prepare/parameterize_shape.h"
+#include "atlas/param/parameterise_shape.h"
 #include "atlas/qmap/surface.h"
-#include "atlas/registration/landmark_layout.h"
-#include "atlas/registration/register_pair.h"
+#include "atlas/sphere/landmark_layout.h"
+#include "atlas/registration/register_surfaces.h"
 #include "atlas/synth/shapes.h"
 #include "param_pair.h"
 #include "test_support.h"
@@ -17,8 +17,8 @@ TEST_CASE("landmarks land exactly on given targets and on their own layout", "[p
   const auto shape = synth::creature();
   const auto sm = synth::sample_mesh(shape, 4);  // 2.6k vertices
   // targets: the creature's own landmark directions, i.e. a layout compatible with its arrangement
-  const Points targets = registration::layout_from_positions(g, shape.landmark_params);
-  const auto r = prepare::parameterize_shape(sm.mesh, sm.landmark_vertices, targets, g);
+  const Points targets = sphere::layout_from_positions(g, shape.landmark_params);
+  const auto r = param::parameterise_shape(sm.mesh, sm.landmark_vertices, targets, g);
   INFO("distortion " << r.distortion.mean_abs_log << ", fidelity " << r.fidelity.mean << " / " << r.fidelity.p95
                      << ", largest landmark move " << r.max_landmark_move);
   CHECK(r.distortion.flipped == 0);
@@ -28,10 +28,10 @@ TEST_CASE("landmarks land exactly on given targets and on their own layout", "[p
   CHECK(r.fidelity.p95 < 2e-2);
   CHECK(r.samples.rows() == g.size());
   // without targets the layout is chosen from the embedding: still exact, on coarse-grid nodes
-  const auto own = prepare::parameterize_shape(sm.mesh, sm.landmark_vertices, std::nullopt, g);
+  const auto own = param::parameterise_shape(sm.mesh, sm.landmark_vertices, std::nullopt, g);
   CHECK(own.landmark_error < 1e-10);
   CHECK(own.distortion.flipped == 0);
-  CHECK_NOTHROW(registration::node_indices(registration::coarse_grid(g, 3), own.targets));
+  CHECK_NOTHROW(sphere::node_indices(sphere::coarse_grid(g, 3), own.targets));
 }
 
 TEST_CASE("two poses parameterised onto one layout register to the planted correspondence", "[param][prepare]") {
@@ -74,9 +74,9 @@ TEST_CASE("two poses parameterised onto one layout register to the planted corre
   CHECK(err < 0.5 * err_id);
 }
 
-TEST_CASE("parameterize_shape refuses bad landmark input", "[param][prepare]") {
+TEST_CASE("parameterise_shape refuses bad landmark input", "[param][prepare]") {
   const sphere::Grid g(24, 48);
   const auto sm = synth::sample_mesh(synth::creature(), 2);
-  CHECK_THROWS_AS(prepare::parameterize_shape(sm.mesh, {0, 1, 90000}, std::nullopt, g), InvalidArgument);
-  CHECK_THROWS_AS(prepare::parameterize_shape(sm.mesh, sm.landmark_vertices, Points::Zero(2, 3), g), InvalidArgument);
+  CHECK_THROWS_AS(param::parameterise_shape(sm.mesh, {0, 1, 90000}, std::nullopt, g), InvalidArgument);
+  CHECK_THROWS_AS(param::parameterise_shape(sm.mesh, sm.landmark_vertices, Points::Zero(2, 3), g), InvalidArgument);
 }

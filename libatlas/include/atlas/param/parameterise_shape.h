@@ -2,7 +2,7 @@
 /// From a closed genus-0 mesh with landmarks to a grid surface: spherical embedding
 /// (param::embed_on_sphere), landmarks moved exactly onto their standard positions when the
 /// refinement reaches EmbedOptions::landmark_level vertices (a rotation, then the kernel warp of
-/// registration/landmark_warp.h; the landmarks are then held while the rest is inserted),
+/// sphere/landmark_warp.h; the landmarks are then held while the rest is inserted),
 /// resampling onto the grid, and the quality report (flips, area distortion, two-sided fidelity).
 /// This is the step `atlas param` and `atlas add` run for every shape.
 #include <map>
@@ -16,10 +16,10 @@
 #include "atlas/param/spherical_embedding.h"
 #include "atlas/sphere/grid.h"
 
-namespace atlas::prepare {
+namespace atlas::param {
 
 struct ParamOptions {
-  param::EmbedOptions embed;  ///< including the landmark level and stages
+  EmbedOptions embed;  ///< including the landmark level and stages
   bool fidelity = true;       ///< compute the (two-sided) resampling fidelity
 };
 
@@ -27,9 +27,9 @@ struct ParamResult {
   Points embedding;          ///< #V x 3 unit vectors, no flipped face
   Points targets;            ///< n x 3 landmark positions on S^2 (given, or chosen here)
   Points samples;            ///< #N x 3 the mesh sampled at the grid nodes (mesh units)
-  param::DistortionStats distortion;
-  param::FidelityStats fidelity;
-  param::EmbedStats embed_stats;
+  DistortionStats distortion;
+  FidelityStats fidelity;
+  EmbedStats embed_stats;
   int warp_steps = 0;        ///< steps of the landmark warp, all stages (0: no landmarks)
   double max_landmark_move = 0;  ///< largest chord from a rotated landmark to its target
   double landmark_error = 0; ///< largest distance between a landmark vertex and its target (chord)
@@ -42,11 +42,11 @@ struct ParamResult {
 /// @param targets   n x 3 unit vectors where the landmarks must end; when absent they are the
 ///                  landmarks' own embedded positions, turned away from the poles by an
 ///                  icosahedral rotation and snapped to coarse-grid nodes
-///                  (registration::layout_from_positions): the first shape of a collection
+///                  (sphere::layout_from_positions): the first shape of a collection
 ///                  defines the layout
 /// @throws InvalidArgument (not a sphere, bad landmark ids or targets), NumericalError (the
 ///         landmark warp tips over faces that cannot be untangled).
-ParamResult parameterize_shape(const mesh::TriMesh& mesh, const std::vector<int>& landmarks,
+ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>& landmarks,
                                const std::optional<Points>& targets, const sphere::Grid& grid,
                                const ParamOptions& opts = {});
 
@@ -56,4 +56,4 @@ ParamResult parameterize_shape(const mesh::TriMesh& mesh, const std::vector<int>
 /// param_landmark_error, param_warp_steps, param_seconds.
 std::map<std::string, double> quality_figures(const ParamResult& r);
 
-}  // namespace atlas::prepare
+}  // namespace atlas::param

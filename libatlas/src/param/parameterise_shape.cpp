@@ -1,4 +1,4 @@
-#include "atlas/prepare/parameterize_shape.h"
+#include "atlas/param/parameterise_shape.h"
 
 #include <algorithm>
 #include <chrono>
@@ -9,34 +9,34 @@
 #include "atlas/core/error.h"
 #include "atlas/param/spherical_mesh.h"
 #include "atlas/qmap/procrustes.h"
-#include "atlas/registration/landmark_layout.h"
-#include "atlas/registration/landmark_warp.h"
+#include "atlas/sphere/landmark_layout.h"
+#include "atlas/sphere/landmark_warp.h"
 
-namespace atlas::prepare {
+namespace atlas::param {
 namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 }  // namespace
 
-ParamResult parameterize_shape(const mesh::TriMesh& mesh, const std::vector<int>& landmarks,
+ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>& landmarks,
                                const std::optional<Points>& targets, const sphere::Grid& grid,
                                const ParamOptions& opts) {
   const int n = static_cast<int>(landmarks.size());
   for (int k = 0; k < n; ++k)
     ATLAS_REQUIRE(landmarks[k] >= 0 && landmarks[k] < mesh.V.rows(),
-                  "parameterize_shape: landmark " + std::to_string(k + 1) + " is vertex " +
+                  "parameterise_shape: landmark " + std::to_string(k + 1) + " is vertex " +
                       std::to_string(landmarks[k]) + ", out of range for " + std::to_string(mesh.V.rows()) + " vertices");
   if (targets) {
-    ATLAS_REQUIRE(targets->rows() == n, "parameterize_shape: " + std::to_string(targets->rows()) +
+    ATLAS_REQUIRE(targets->rows() == n, "parameterise_shape: " + std::to_string(targets->rows()) +
                                             " landmark targets for " + std::to_string(n) + " landmarks");
     for (int k = 0; k < n; ++k)
-      ATLAS_REQUIRE(std::abs(targets->row(k).norm() - 1) < 1e-9, "parameterize_shape: landmark targets must be unit vectors");
+      ATLAS_REQUIRE(std::abs(targets->row(k).norm() - 1) < 1e-9, "parameterise_shape: landmark targets must be unit vectors");
   }
   ParamResult r;
   r.area_exponent = opts.embed.area_exponent;
   auto t0 = Clock::now();
-  param::EmbedOptions eo = opts.embed;
+  EmbedOptions eo = opts.embed;
   eo.landmarks = landmarks;
   double seconds_landmarks = 0;
   // landmark positions after the rotation, where the stages start; it must outlive the callback
@@ -57,7 +57,7 @@ ParamResult parameterize_shape(const mesh::TriMesh& mesh, const std::vector<int>
           // turn the landmarks away from the poles (the layout keeps 30 degrees from them),
           // choosing among the icosahedral rotations, then snap them to coarse-grid nodes
           double best = std::numeric_limits<double>::infinity();
-          for (const Rotation& Q : registration::icosahedral_rotations()) {
+          for (const Rotation& Q : sphere::icosahedral_rotations()) {
             double pen = 0;
             for (int k = 0; k < n; ++k) {
               const double z = std::abs((Q * dirs.row(k).transpose()).z());
@@ -71,7 +71,7 @@ ParamResult parameterize_shape(const mesh::TriMesh& mesh, const std::vector<int>
         }
         u = qmap::rotate(R, u);
         dirs = qmap::rotate(R, dirs);
-        if (!targets) r.targets = registration::layout_from_positions(grid, dirs);
+        if (!targets) r.targets = sphere::layout_from_positions(grid, dirs);
         start = dirs;
       }
       // this stage's goal: a further part of the great circle from start to target
@@ -83,29 +83,29 @@ ParamResult parameterize_shape(const mesh::TriMesh& mesh, const std::vector<int>
         const Vec3 m = ang < 1e-12 || t_to >= 1.0 ? b : Vec3((std::sin((1 - t) * ang) * a + std::sin(t * ang) * b) / std::sin(ang));
         to.row(k) = m.normalized().transpose();
       }
-      registration::WarpOptions wo;
+      sphere::WarpOptions wo;
       wo.steps = 4;
-      u = registration::landmark_warp(u, dirs, to, wo);
+      u = sphere::landmark_warp(u, dirs, to, wo);
       for (int k = 0; k < n; ++k) u.row(landmarks[k]) = to.row(k);
       r.warp_steps += wo.steps;
       if (t_from == 0.0) r.max_landmark_move = (start - r.targets).rowwise().norm().maxCoeff();
       seconds_landmarks += since(t1);
     };
   }
-  r.embedding = param::embed_on_sphere(mesh, eo, &r.embed_stats);
+  r.embedding = embed_on_sphere(mesh, eo, &r.embed_stats);
   r.seconds_embed = since(t0) - seconds_landmarks;
   r.seconds_landmarks = seconds_landmarks;
   for (int k = 0; k < n; ++k)
     r.landmark_error = std::max(r.landmark_error, (r.embedding.row(landmarks[k]) - r.targets.row(k)).norm());
 
   t0 = Clock::now();
-  const param::SphericalMesh sm(mesh, r.embedding);
+  const SphericalMesh sm(mesh, r.embedding);
   r.samples = sm.resample(grid);
   r.seconds_resample = since(t0);
 
   t0 = Clock::now();
-  r.distortion = param::area_distortion(mesh, r.embedding);
-  if (opts.fidelity) r.fidelity = param::resampling_fidelity(sm, grid, r.samples);
+  r.distortion = area_distortion(mesh, r.embedding);
+  if (opts.fidelity) r.fidelity = resampling_fidelity(sm, grid, r.samples);
   r.seconds_quality = since(t0);
   return r;
 }
@@ -128,4 +128,4 @@ std::map<std::string, double> quality_figures(const ParamResult& r) {
   return q;
 }
 
-}  // namespace atlas::prepare
+}  // namespace atlas::param

@@ -18,8 +18,8 @@
 #include <string>
 #include <vector>
 
-#include "atlas/registration/surface_source.h"
 #include "atlas/sphere/grid.h"
+#include "atlas/sphere/surface_source.h"
 
 namespace atlas::registration {
 
@@ -89,14 +89,14 @@ struct RegistrationResult {
 /// @throws InvalidArgument on size mismatch, non-unit or off-node landmarks, bad options;
 ///         NumericalError on non-finite input or degenerate landmark constraints.
 /// Cost: O(iterations x N L) with the separable transform.
-RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1, const SurfaceSource& f2,
+RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1, const sphere::SurfaceSource& f2,
                                      const Points& landmarks = Points(), const Points& initial_gamma = Points(),
                                      const RegistrationOptions& opts = {});
 
 /// The registration energy on one grid, exposed for tests and diagnostics.
 class RegistrationEnergy {
  public:
-  RegistrationEnergy(const sphere::Grid& grid, const Points& f1, const SurfaceSource& f2, int max_degree);
+  RegistrationEnergy(const sphere::Grid& grid, const Points& f1, const sphere::SurfaceSource& f2, int max_degree);
   /// E(O, G) = || q1 - O q(f2 o G) ||^2.
   double energy(const Points& G, const Rotation& O) const;
   /// c_i = <r, phi_*(b_i)>, r = q1 - O q(f2 o G), for the fields of degree <= L: the derivative of
@@ -114,8 +114,5 @@ class RegistrationEnergy {
 /// E at the identity re-parameterisation with the optimal rotation: min_O || q1 - O q2 ||^2,
 /// the "before registration" energy of two grid surfaces (#N x 3 each, normalised).
 double rigid_energy(const sphere::Grid& grid, const Points& f1, const Points& f2);
-
-/// G o exp(eps v): compose the map G (#N x 3) with the exponential map of the tangent field v.
-Points compose_exp(const sphere::Grid& grid, const Points& G, const Points& v, double eps);
 
 }  // namespace atlas::registration

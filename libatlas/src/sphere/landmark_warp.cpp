@@ -1,4 +1,4 @@
-#include "atlas/registration/landmark_warp.h"
+#include "atlas/sphere/landmark_warp.h"
 
 #include <Eigen/Cholesky>
 #include <algorithm>
@@ -8,8 +8,9 @@
 
 #include "atlas/core/error.h"
 #include "atlas/sphere/s2.h"
+#include "atlas/sphere/sphere_map.h"
 
-namespace atlas::registration {
+namespace atlas::sphere {
 
 Points landmark_warp(const Points& points, const Points& from, const Points& to, const WarpOptions& o) {
   const Eigen::Index n = from.rows();
@@ -56,38 +57,6 @@ Points landmark_warp(const Points& points, const Points& from, const Points& to,
   return X;
 }
 
-double min_jacobian(const sphere::Grid& g, const Points& G) {
-  ATLAS_REQUIRE(G.rows() == g.size(), "min_jacobian: map does not match the grid");
-  const int nt = g.n_theta(), np = g.n_phi(), N = g.size();
-  const Vec3 north_img = G.topRows(np).colwise().sum().normalized();
-  const Vec3 south_img = G.bottomRows(np).colwise().sum().normalized();
-  auto ratio = [&](const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& A, const Vec3& B, const Vec3& C) {
-    return A.dot(B.cross(C)) / a.dot(b.cross(c));
-  };
-  const Points& S = g.points();
-  // the triangles of sphere::grid_triangulation, ring by ring; min is order-independent, so the
-  // parallel reduction is deterministic
-  double worst = std::numeric_limits<double>::infinity();
-#pragma omp parallel for schedule(static) reduction(min : worst)
-  for (int i = 0; i < nt; ++i)
-    for (int j = 0; j < np; ++j) {
-      const int jn = (j + 1) % np;
-      if (i + 1 < nt) {
-        const int a = g.index(i, j), b = g.index(i, jn), c = g.index(i + 1, j), d = g.index(i + 1, jn);
-        worst = std::min(worst, ratio(S.row(a), S.row(c), S.row(d), G.row(a), G.row(c), G.row(d)));
-        worst = std::min(worst, ratio(S.row(a), S.row(d), S.row(b), G.row(a), G.row(d), G.row(b)));
-      }
-      if (i == 0)
-        worst = std::min(worst, ratio(Vec3(0, 0, 1), S.row(g.index(0, j)), S.row(g.index(0, jn)), north_img,
-                                      G.row(g.index(0, j)), G.row(g.index(0, jn))));
-      if (i == nt - 1)
-        worst = std::min(worst, ratio(Vec3(0, 0, -1), S.row(g.index(nt - 1, jn)), S.row(g.index(nt - 1, j)), south_img,
-                                      G.row(g.index(nt - 1, jn)), G.row(g.index(nt - 1, j))));
-    }
-  (void)N;
-  return worst;
-}
-
 WarpResult warp_grid_map(const sphere::Grid& grid, const Points& from, const Points& to, const WarpOptions& o) {
   WarpOptions opts = o;
   for (int attempt = 0; attempt < 4; ++attempt) {
@@ -101,4 +70,4 @@ WarpResult warp_grid_map(const sphere::Grid& grid, const Points& from, const Poi
   return {};
 }
 
-}  // namespace atlas::registration
+}  // namespace atlas::sphere

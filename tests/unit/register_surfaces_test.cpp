@@ -8,9 +8,10 @@
 
 #include "atlas/basis/tangent_basis.h"
 #include "atlas/registration/constrained_basis.h"
-#include "atlas/registration/landmark_layout.h"
-#include "atlas/registration/landmark_warp.h"
-#include "atlas/registration/register_pair.h"
+#include "atlas/sphere/landmark_layout.h"
+#include "atlas/sphere/landmark_warp.h"
+#include "atlas/sphere/sphere_map.h"
+#include "atlas/registration/register_surfaces.h"
 #include "atlas/qmap/procrustes.h"
 #include "atlas/sphere/grid_ops.h"
 #include "planted.h"
@@ -18,6 +19,7 @@
 
 using namespace atlas;
 using namespace atlas::registration;
+using namespace atlas::sphere;
 
 namespace {
 // Planted problem used by several tests (built once: the fine tabulation of gamma* costs seconds).

@@ -2,13 +2,13 @@
 /// The elastic shape distance: registration of f2 onto f1, then the length of the geodesic between
 /// f1 and the registered f2 (geodesic/path_straightening.h).
 #include "atlas/geodesic/path_straightening.h"
-#include "atlas/registration/register_pair.h"
+#include "atlas/registration/register_surfaces.h"
 
-namespace atlas::geodesic {
+namespace atlas::shape_space {
 
 struct DistanceOptions {
   registration::RegistrationOptions registration;
-  PathOptions path;
+  geodesic::PathOptions path;
   Points landmarks;  ///< standard landmark positions (grid nodes), empty = none; both surfaces carry
                      ///< their landmarks there
   /// Register both ways (f2 onto f1 and f1 onto f2) and keep the direction whose geodesic is
@@ -21,7 +21,7 @@ struct DistanceResult {
   double distance = 0;                       ///< geodesic length
   registration::RegistrationResult registration;  ///< of the direction used
   bool flipped = false;  ///< true: f1 was registered onto f2 (the path then runs f2 -> registered f1)
-  PathResult path;
+  geodesic::PathResult path;
   double reverse_energy = 0;  ///< registration energy of the other direction (symmetric mode)
 };
 
@@ -29,4 +29,4 @@ struct DistanceResult {
 /// registrations plus one path straightening.
 DistanceResult shape_distance(const sphere::Grid& grid, const Points& f1, const Points& f2, const DistanceOptions& opts = {});
 
-}  // namespace atlas::geodesic
+}  // namespace atlas::shape_space

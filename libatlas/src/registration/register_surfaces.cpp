@@ -1,4 +1,4 @@
-#include "atlas/registration/register_pair.h"
+#include "atlas/registration/register_surfaces.h"
 
 #include <algorithm>
 #include <chrono>
@@ -15,10 +15,10 @@
 #include "atlas/qmap/q_derivative.h"
 #include "atlas/qmap/surface.h"
 #include "atlas/registration/constrained_basis.h"
-#include "atlas/registration/landmark_layout.h"
-#include "atlas/registration/landmark_warp.h"
 #include "atlas/sphere/grid_ops.h"
+#include "atlas/sphere/landmark_layout.h"
 #include "atlas/sphere/s2.h"
+#include "atlas/sphere/sphere_map.h"
 
 namespace atlas::registration {
 
@@ -35,19 +35,6 @@ double rigid_energy(const sphere::Grid& g, const Points& f1, const Points& f2) {
   const Points q1 = qmap::q_map(g, f1), q2 = qmap::q_map(g, f2);
   const Points d = q1 - qmap::rotate(qmap::optimal_rotation(g, q1, q2), q2);
   return sphere::inner(g, d, d);
-}
-
-Points compose_exp(const sphere::Grid& grid, const Points& G, const Points& v, double eps) {
-  Points moved(grid.size(), 3);
-#pragma omp parallel for schedule(static)
-  for (int k = 0; k < grid.size(); ++k) {
-    const Vec3 s = grid.points().row(k);
-    moved.row(k) = sphere::exp_map(s, eps * v.row(k).transpose()).transpose();
-  }
-  Points out = sphere::interpolate(grid, G, moved);
-#pragma omp parallel for schedule(static)
-  for (int k = 0; k < grid.size(); ++k) out.row(k).normalize();
-  return out;
 }
 
 namespace {
@@ -69,7 +56,7 @@ struct Eval {
   double E = 0;
 };
 
-Eval evaluate(const Level& lv, const SurfaceSource& src, const Points& G, const Rotation& O) {
+Eval evaluate(const Level& lv, const sphere::SurfaceSource& src, const Points& G, const Rotation& O) {
   Eval e;
   e.f = src.evaluate(G);
   e.q = qmap::q_map(lv.grid, e.f);
@@ -133,82 +120,14 @@ Points subsample(const sphere::Grid& fine, const sphere::Grid& coarse, const Poi
   return sphere::restrict_nested(fine, coarse, f);
 }
 
-// Map G from one grid to another by piecewise-linear interpolation over the triangles of
-// sphere::grid_triangulation(from) (pole fans included), in (theta, phi) parameter space. On
-// every triangle that min_jacobian() certified as positively oriented the interpolated map stays
-// orientation-preserving, which bilinear interpolation does not guarantee.
-Points resample_map_direct(const sphere::Grid& from, const Points& G, const sphere::Grid& to);
-
-// Carry G to another grid through its displacement field d(s) = log_s(G(s)): d is interpolated
-// piecewise-linearly (below) and G'(s) = exp_s(d(s) projected on T_s S^2). Exact for the
-// identity (and for any map whose displacement is linear on the triangles). Falls back to
-// interpolating G itself if that would fold the map.
-Points resample_map(const sphere::Grid& from, const Points& G, const sphere::Grid& to) {
-  if (from == to) return G;
-  Points d(from.size(), 3);
-  for (int k = 0; k < from.size(); ++k) d.row(k) = sphere::log_map(from.points().row(k), G.row(k)).transpose();
-  // interpolate d with the same piecewise-linear scheme; the poles get the ring mean of d
-  const Points di = resample_map_direct(from, d, to);
-  Points out(to.size(), 3);
-#pragma omp parallel for schedule(static)
-  for (int k = 0; k < to.size(); ++k) {
-    const Vec3 s = to.points().row(k);
-    Vec3 v = di.row(k).transpose();
-    v -= v.dot(s) * s;
-    out.row(k) = sphere::exp_map(s, v).normalized().transpose();
-  }
-  if (min_jacobian(to, out) > 0) return out;
-  Points direct = resample_map_direct(from, G, to);
-  for (int k = 0; k < to.size(); ++k) direct.row(k).normalize();
-  return direct;
-}
-
-// Piecewise-linear interpolation of a field (unit map values, or displacement vectors) over the
-// triangles of sphere::grid_triangulation(from); the result is not normalised.
-Points resample_map_direct(const sphere::Grid& from, const Points& G, const sphere::Grid& to) {
-  const int nt = from.n_theta(), np = from.n_phi();
-  const Vec3 north = G.topRows(np).colwise().mean();
-  const Vec3 south = G.bottomRows(np).colwise().mean();
-  Points out(to.size(), 3);
-#pragma omp parallel for schedule(static)
-  for (int k = 0; k < to.size(); ++k) {
-    double theta, phi;
-    sphere::to_spherical(to.points().row(k).transpose(), theta, phi);
-    const double u = phi / from.dphi();
-    int j0 = static_cast<int>(std::floor(u));
-    const double b = std::clamp(u - j0, 0.0, 1.0);
-    j0 = ((j0 % np) + np) % np;
-    const int j1 = (j0 + 1) % np;
-    const double t = theta / from.dtheta() - 0.5;
-    Vec3 x;
-    if (t < 0) {  // north fan: pole, (0, j0), (0, j1)
-      const double r = theta / from.theta(0);
-      x = (1 - r) * north + r * ((1 - b) * Vec3(G.row(from.index(0, j0))) + b * Vec3(G.row(from.index(0, j1))));
-    } else if (t >= nt - 1) {  // south fan
-      const double r = (std::numbers::pi - theta) / (std::numbers::pi - from.theta(nt - 1));
-      x = (1 - r) * south +
-          r * ((1 - b) * Vec3(G.row(from.index(nt - 1, j0))) + b * Vec3(G.row(from.index(nt - 1, j1))));
-    } else {
-      const int i0 = std::min(static_cast<int>(std::floor(t)), nt - 2);
-      const double a = std::clamp(t - i0, 0.0, 1.0);
-      const Vec3 A = G.row(from.index(i0, j0)), B = G.row(from.index(i0, j1));
-      const Vec3 C = G.row(from.index(i0 + 1, j0)), D = G.row(from.index(i0 + 1, j1));
-      // triangles (A, C, D) when a >= b, else (A, D, B): split along the diagonal A-D
-      x = a >= b ? Vec3((1 - a) * A + (a - b) * C + b * D) : Vec3((1 - b) * A + (b - a) * B + a * D);
-    }
-    out.row(k) = x.transpose();
-  }
-  return out;
-}
-
 }  // namespace
 
 struct RegistrationEnergy::Impl {
   Level lv;
-  const SurfaceSource* src;
+  const sphere::SurfaceSource* src;
 };
 
-RegistrationEnergy::RegistrationEnergy(const sphere::Grid& grid, const Points& f1, const SurfaceSource& f2, int L)
+RegistrationEnergy::RegistrationEnergy(const sphere::Grid& grid, const Points& f1, const sphere::SurfaceSource& f2, int L)
     : impl_(std::make_unique<Impl>()) {
   ATLAS_REQUIRE(f1.rows() == grid.size(), "RegistrationEnergy: f1 does not match the grid");
   impl_->lv.grid = grid;
@@ -233,7 +152,7 @@ Eigen::VectorXd RegistrationEnergy::gradient(const Points& G, const Rotation& O,
   return c;
 }
 
-RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1, const SurfaceSource& f2,
+RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1, const sphere::SurfaceSource& f2,
                                      const Points& landmarks, const Points& initial_gamma,
                                      const RegistrationOptions& o) {
   using clock = std::chrono::steady_clock;
@@ -252,18 +171,18 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
 
   RegistrationResult res;
   const bool constrained = landmarks.rows() > 0;
-  const sphere::Grid coarse = coarse_grid(grid, o.coarse_factor);
+  const sphere::Grid coarse = sphere::coarse_grid(grid, o.coarse_factor);
   // landmarks must be nodes of every grid used
   const bool use_coarse = !(coarse == grid) && [&] {
     if (!constrained) return true;
     try {
-      node_indices(coarse, landmarks);
+      sphere::node_indices(coarse, landmarks);
       return true;
     } catch (const InvalidArgument&) {
       return false;
     }
   }();
-  const std::vector<int> fine_lm = constrained ? node_indices(grid, landmarks) : std::vector<int>();
+  const std::vector<int> fine_lm = constrained ? sphere::node_indices(grid, landmarks) : std::vector<int>();
 
   Points G = initial_gamma.rows() ? initial_gamma : grid.points();
   // what gamma must hold at each landmark: the initial map's value there (the source's own
@@ -274,7 +193,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
   sphere::Grid cur_grid = grid;
   // start on the first level's grid
   const sphere::Grid first_grid = (use_coarse && o.degrees.size() > 1) ? coarse : grid;
-  G = resample_map(grid, G, first_grid);
+  G = sphere::resample_map(grid, G, first_grid);
   cur_grid = first_grid;
 
   std::vector<double> trace;
@@ -293,10 +212,10 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
       const ConstrainedBasis cb = constrained_basis(lv.degree, landmarks);
       lv.projector = cb.projector;
       lv.fields = static_cast<int>(cb.null_space.cols());
-      lv.lm_nodes = node_indices(lv.grid, landmarks);
+      lv.lm_nodes = sphere::node_indices(lv.grid, landmarks);
     }
     if (!(cur_grid == lv.grid)) {
-      G = resample_map(cur_grid, G, lv.grid);
+      G = sphere::resample_map(cur_grid, G, lv.grid);
       cur_grid = lv.grid;
     }
     for (size_t k = 0; k < lv.lm_nodes.size(); ++k) G.row(lv.lm_nodes[k]) = lm_targets.row(k);
@@ -308,7 +227,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
         double best = std::numeric_limits<double>::infinity();
         Points bestG = G;
         Rotation bestO = O;
-        const auto rots = icosahedral_rotations();
+        const auto rots = sphere::icosahedral_rotations();
         for (size_t r = 0; r < rots.size(); ++r) {
           Points Gr = qmap::rotate(rots[r], G);
           Eval er = evaluate(lv, f2, Gr, Rotation::Identity());
@@ -333,7 +252,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
       if (lv.grid == grid) {
         res.initial_energy = e.E;
       } else {
-        const Points d0 = qmap::q_map(grid, f1) - qmap::rotate(O, qmap::q_map(grid, f2.evaluate(resample_map(lv.grid, G, grid))));
+        const Points d0 = qmap::q_map(grid, f1) - qmap::rotate(O, qmap::q_map(grid, f2.evaluate(sphere::resample_map(lv.grid, G, grid))));
         res.initial_energy = sphere::inner(grid, d0, d0);
       }
     }
@@ -357,7 +276,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
     Eigen::VectorXd grad = project(-2.0 * gradient_coeffs(lv, e, O, o.gradient));
     int small_steps = 0;
     bool converged = false;
-    double last_min_jacobian = min_jacobian(lv.grid, G);
+    double last_min_jacobian = sphere::min_jacobian(lv.grid, G);
     for (int it = 0; it < o.max_iterations[li]; ++it) {
       if (o.optimise_rotation && it > 0 && it % o.rotation_every == 0) {
         const Rotation On = qmap::optimal_rotation(lv.grid, lv.q1, e.q);
@@ -403,9 +322,9 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
       bool accepted = false;
       Eigen::VectorXd grad_new;
       for (int bt = 0; bt < 14; ++bt, eps *= 0.5) {
-        Points Gn = compose_exp(lv.grid, G, v, eps);
+        Points Gn = sphere::compose_exp(lv.grid, G, v, eps);
         for (size_t k = 0; k < lv.lm_nodes.size(); ++k) Gn.row(lv.lm_nodes[k]) = G.row(lv.lm_nodes[k]);
-        const double mj = min_jacobian(lv.grid, Gn);
+        const double mj = sphere::min_jacobian(lv.grid, Gn);
         if (mj <= o.min_jacobian) continue;
         Eval en = evaluate(lv, f2, Gn, O);
         if (en.E <= e.E + o.armijo * eps * slope) {
@@ -474,7 +393,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
     if (cancelled) break;
   }
   // result on the full grid
-  G = resample_map(cur_grid, G, grid);
+  G = sphere::resample_map(cur_grid, G, grid);
   for (size_t k = 0; k < fine_lm.size(); ++k) G.row(fine_lm[k]) = lm_targets.row(k);
   const Points f2g = f2.evaluate(G);
   res.gamma = G;
@@ -484,7 +403,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
   res.final_energy = sphere::inner(grid, d, d);
   res.energy = Eigen::Map<const Eigen::VectorXd>(trace.data(), static_cast<Eigen::Index>(trace.size()));
   res.iterations = total_steps;
-  res.min_jacobian = min_jacobian(grid, G);
+  res.min_jacobian = sphere::min_jacobian(grid, G);
   res.status = cancelled        ? RegistrationStatus::Cancelled
                : converged_last ? RegistrationStatus::Converged
                                 : RegistrationStatus::MaxIterations;

@@ -4,7 +4,7 @@
 /// n points exactly (to round-off, then set exactly) onto n others along great circles.
 #include "atlas/sphere/grid.h"
 
-namespace atlas::registration {
+namespace atlas::sphere {
 
 struct WarpOptions {
   int steps = 16;        ///< K, doubled (up to 3 times) when a step folds the map
@@ -28,8 +28,4 @@ Points landmark_warp(const Points& points, const Points& from, const Points& to,
 /// surface whose landmarks sit at `to`, so that f o G has them at the standard positions `from`.
 WarpResult warp_grid_map(const sphere::Grid& grid, const Points& from, const Points& to, const WarpOptions& opts = {});
 
-/// Smallest ratio (mapped signed area) / (original area) over the triangles of the grid mesh
-/// (sphere::grid_triangulation) under the map G (#N x 3 unit vectors). <= 0 means a fold.
-double min_jacobian(const sphere::Grid& grid, const Points& G);
-
-}  // namespace atlas::registration
+}  // namespace atlas::sphere
