@@ -163,7 +163,7 @@ int run(int argc, char** argv) {
   }
   fs::create_directories(out);
   const sphere::Grid g(n_theta, n_phi);
-  param_options.embed.area_exponent = area_weight;
+  param_options.embed.area_weight = area_weight;
   std::vector<PairResult> results;
   std::printf("| class | A | B | mean error | mean (sym. flip allowed) | %% < 0.05 | %% < 0.05 (sym) | param only | E after/before | register s | param s (A, B) |\n");
   std::printf("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");

@@ -10,7 +10,7 @@
 // as PLY files and a rendered strip (path.png) under --out (default out/missing_parts).
 // Usage: missing_parts [--out DIR] [--area-weight THETA] [--min-jacobian J] [--degrees 3,6,10]
 //        [--reverse (register the complete shape onto the one with the missing part)] [DATA_DIR]
-// (THETA: the embedding's area exponent; J: the registration's Jacobian floor; the defaults 0.5 and
+// (THETA: the embedding's area weight; J: the registration's Jacobian floor; the defaults 0.5 and
 // 0.3 are the correspondence preset of bench/correspondence and docs/evaluation.md).
 #include <algorithm>
 #include <chrono>
@@ -159,13 +159,13 @@ void print(const char* what, const PairOut& o) {
 int main(int argc, char** argv) {
   tune_allocator();
   std::string out = "out/missing_parts", data = ATLAS_SHARED_DATA;
-  param_options.embed.area_exponent = 0.5;
+  param_options.embed.area_weight = 0.5;
   reg_options.min_jacobian = 0.3;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--out" && i + 1 < argc) out = argv[++i];
     else if (a == "--reverse") reverse = true;
-    else if (a == "--area-weight" && i + 1 < argc) param_options.embed.area_exponent = std::atof(argv[++i]);
+    else if (a == "--area-weight" && i + 1 < argc) param_options.embed.area_weight = std::atof(argv[++i]);
     else if (a == "--min-jacobian" && i + 1 < argc) reg_options.min_jacobian = std::atof(argv[++i]);
     else if (a == "--degrees" && i + 1 < argc) bench::set_degrees(reg_options, argv[++i]);
     else data = a;

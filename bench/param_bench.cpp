@@ -27,7 +27,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> files;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--theta" && i + 1 < argc) o.embed.area_exponent = std::atof(argv[++i]);
+    if (a == "--theta" && i + 1 < argc) o.embed.area_weight = std::atof(argv[++i]);
     else files.push_back(a);
   }
   if (files.empty()) {

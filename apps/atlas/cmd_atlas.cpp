@@ -42,7 +42,7 @@ struct AddArgs {
   std::string list, label, name;
   int batch = 1;
   int max_hole = 100;
-  double area_exponent = 2.0;
+  double area_weight = 2.0;
   bool param = true;
 };
 
@@ -98,7 +98,7 @@ int run_add(const AddArgs& a) {
   std::optional<Points> standard;
   if (auto st = io::AtlasReader(a.atlas).standard_landmarks()) standard = st->positions;
   param::ParamOptions param_opts;
-  param_opts.embed.area_exponent = a.area_exponent;
+  param_opts.embed.area_weight = a.area_weight;
   int added = 0, skipped = 0, failed = 0, pending = 0;
   for (const AddItem& it : items) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -284,7 +284,7 @@ Runner add_add(CLI::App& app) {
       ->default_val(1)
       ->check(CLI::Range(1, 100000));
   add_max_hole_option(sub, args->max_hole);
-  add_area_weight_option(sub, args->area_exponent);
+  add_area_weight_option(sub, args->area_weight);
   sub->add_flag("!--no-param", args->param, "Store the meshes only, without the spherical parameterisation");
   return [args] { return run_add(*args); };
 }

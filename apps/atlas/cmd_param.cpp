@@ -20,7 +20,7 @@ namespace {
 struct ParamArgs {
   std::string mesh, landmarks, out, targets, save_targets, landmarks_out, sphere_mesh, report;
   int n_theta = sphere::Grid::kDefaultNTheta, n_phi = sphere::Grid::kDefaultNPhi, max_hole = 100;
-  double area_exponent = 2.0;
+  double area_weight = 2.0;
 };
 
 Points read_targets(const std::string& path, int n) {
@@ -55,7 +55,7 @@ int run_param(const ParamArgs& a) {
     targets = read_targets(a.targets, lm.landmarks.size());
   }
   param::ParamOptions o;
-  o.embed.area_exponent = a.area_exponent;
+  o.embed.area_weight = a.area_weight;
   const auto r = param::parameterise_shape(lm.mesh, lm.landmarks.vertices(), targets, grid, o);
   print_param_report(a.mesh, static_cast<int>(lm.mesh.V.rows()), r);
   sphere::write_grid_surface(a.out, grid, r.samples, "atlas param " + a.mesh + " (mesh units, not normalised)");
@@ -119,7 +119,7 @@ Runner add_param(CLI::App& app) {
   sub->add_option("--report", args->report, "Write the quality report as JSON");
   add_grid_options(sub, args->n_theta, args->n_phi);
   add_max_hole_option(sub, args->max_hole);
-  add_area_weight_option(sub, args->area_exponent);
+  add_area_weight_option(sub, args->area_weight);
   return [args] { return run_param(*args); };
 }
 

@@ -19,8 +19,8 @@ inline void add_max_hole_option(CLI::App* sub, int& max_hole) {
 }
 // --area-weight for the commands that parameterise meshes: theta of the embedding energy (2 keeps
 // areas best; about 0.5 gives better correspondence between articulated poses, docs/evaluation.md).
-inline void add_area_weight_option(CLI::App* sub, double& area_exponent) {
-  sub->add_option("--area-weight", area_exponent, "Exponent of the area term against the angle term")
+inline void add_area_weight_option(CLI::App* sub, double& area_weight) {
+  sub->add_option("--area-weight", area_weight, "Exponent of the area term against the angle term")
       ->default_val(2.0)
       ->check(CLI::Range(0.0, 10.0));
 }

@@ -83,7 +83,7 @@ TEST_CASE("TOSCA cat0 -> cat1: dense correspondence within the paper's level", "
   const auto lm = landmarks::read_landmarks(std::string(ATLAS_TEST_SOURCE_DIR) + "/../datasets/landmarks/tosca/cat.txt", a);
   REQUIRE(lm.size() == 8);
   param::ParamOptions po;
-  po.embed.area_exponent = 0.5;
+  po.embed.area_weight = 0.5;
   const auto pa = param::parameterise_shape(a, lm.vertices(), std::nullopt, g, po);
   const auto pb = param::parameterise_shape(b, lm.vertices(), pa.targets, g, po);
   qmap::Normalisation nb;

@@ -53,9 +53,9 @@ struct Planted {
   Vec3 centroid;
   double scale = 1;
 
-  Points gamma_star(const Points& p) const { return sphere::normalized_rows(sphere::interpolate(fine, gamma_fine, p)); }
+  Points gamma_star(const Points& p) const { return sphere::normalised_rows(sphere::interpolate(fine, gamma_fine, p)); }
   Points gamma_star_inverse(const Points& p) const {
-    return sphere::normalized_rows(sphere::interpolate(fine, gamma_inv_fine, p));
+    return sphere::normalised_rows(sphere::interpolate(fine, gamma_inv_fine, p));
   }
   Points f1_at(const Points& p) const {
     Points out(p.rows(), 3);

@@ -34,7 +34,7 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
       ATLAS_REQUIRE(std::abs(targets->row(k).norm() - 1) < 1e-9, "parameterise_shape: landmark targets must be unit vectors");
   }
   ParamResult r;
-  r.area_exponent = opts.embed.area_exponent;
+  r.area_weight = opts.embed.area_weight;
   auto t0 = Clock::now();
   EmbedOptions eo = opts.embed;
   eo.landmarks = landmarks;
@@ -124,7 +124,7 @@ std::map<std::string, double> quality_figures(const ParamResult& r) {
   q["param_landmark_error"] = r.landmark_error;
   q["param_warp_steps"] = r.warp_steps;
   q["param_seconds"] = r.seconds_embed + r.seconds_landmarks + r.seconds_resample;
-  q["param_area_weight"] = r.area_exponent;
+  q["param_area_weight"] = r.area_weight;
   return q;
 }
 

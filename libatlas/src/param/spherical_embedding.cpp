@@ -586,7 +586,7 @@ Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts, Embe
   check_sphere_topology(mesh);
   EmbedStats st;
   st.vertices = static_cast<int>(mesh.V.rows());
-  Embedder e(mesh, opts.area_exponent);
+  Embedder e(mesh, opts.area_weight);
   for (int v : opts.landmarks)
     ATLAS_REQUIRE(v >= 0 && v < mesh.V.rows(), "spherical embedding: landmark vertex " + std::to_string(v) + " out of range");
   if (!opts.landmarks.empty()) e.protect(opts.landmarks, std::max(opts.landmark_level, static_cast<int>(opts.landmarks.size()) + 4));
@@ -605,10 +605,10 @@ Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts, Embe
 }
 
 int relax_embedding(const mesh::TriMesh& mesh, Points& sphere, const std::vector<int>& fixed, int sweeps,
-                    double area_exponent) {
+                    double area_weight) {
   check_sphere_topology(mesh);
   ATLAS_REQUIRE(sphere.rows() == mesh.V.rows(), "relax_embedding: embedding size does not match the mesh");
-  Embedder e(mesh, area_exponent);
+  Embedder e(mesh, area_weight);
   e.set_embedding(sphere);
   e.set_fixed(fixed);
   e.update_scale();
@@ -629,8 +629,8 @@ int untangle_embedding(const mesh::TriMesh& mesh, Points& sphere, const std::vec
   return left;
 }
 
-double embedding_energy(const mesh::TriMesh& mesh, const Points& sphere, double area_exponent) {
-  Embedder e(mesh, area_exponent);
+double embedding_energy(const mesh::TriMesh& mesh, const Points& sphere, double area_weight) {
+  Embedder e(mesh, area_weight);
   e.set_embedding(sphere);
   e.update_scale();
   double area = 0;

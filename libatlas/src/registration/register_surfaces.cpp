@@ -70,7 +70,7 @@ Eval evaluate(const Level& lv, const sphere::SurfaceSource& src, const Points& G
 //  Discrete:   c_i = <dQ^*[O^T r], Df~[b_i]>, the exact discrete linearisation of Q composed with
 //              the central-difference Jacobian of f~ = f2 o G (consistent with the discrete E).
 //  Continuum:  c_i = <g, b_i> + int h div b_i, g = sum_d r_d grad q~_d, h = r.q~ / 2
-//              (algorithms.md (c)); equal in the limit, but on under-resolved thin parts it
+//              (docs/registration.md, "Gradient"); equal in the limit, but on under-resolved thin parts it
 //              differs from the discrete derivative by tens of percent.
 Eigen::VectorXd gradient_coeffs(const Level& lv, const Eval& e, const Rotation& O, GradientForm form) {
   const sphere::Grid& g = lv.grid;

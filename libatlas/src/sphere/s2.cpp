@@ -44,7 +44,7 @@ void tangent_frame(const Vec3& p, Vec3& t1, Vec3& t2) {
   t2 = p.cross(t1);
 }
 
-Points normalized_rows(const Points& p) {
+Points normalised_rows(const Points& p) {
   Points out(p.rows(), 3);
   for (Eigen::Index i = 0; i < p.rows(); ++i) out.row(i) = p.row(i).normalized();
   return out;

@@ -21,7 +21,7 @@ class TangentTransform {
 
   /// c_k = <u, b_k> + integral of h div(b_k), for the 2 L (L+2) fields of degree <= L (field
   /// numbering of tangent_basis.h). h may be null (then only <u, b_k>). With h = 1/2 r.q and
-  /// u = sum_d r_d grad q_d this is the registration gradient of algorithms.md (c).
+  /// u = sum_d r_d grad q_d this is the continuum registration gradient of docs/registration.md.
   /// Deterministic: rings are reduced in a fixed order whatever the thread count.
   Eigen::VectorXd analyse(const Eigen::VectorXd& u_theta, const Eigen::VectorXd& u_phi, const Eigen::VectorXd* h,
                           int L) const;

@@ -1,6 +1,6 @@
 #pragma once
 /// Geodesics between two registered surfaces under the pull-back of the L2 metric on q-maps, by
-/// path straightening (Kurtek et al. 2013, sec. 2.3; algorithms.md (g)).
+/// path straightening (Kurtek et al. 2013, sec. 2.3; method and figures in docs/geodesics.md).
 ///
 /// A path of T+1 surfaces F_0 = f1, ..., F_T = f2 (f2 already registered to f1) has
 ///   energy  E = T sum_k || Q(F_{k+1}) - Q(F_k) ||^2,   length  l = sum_k || Q(F_{k+1}) - Q(F_k) ||,

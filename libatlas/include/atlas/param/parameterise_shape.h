@@ -34,7 +34,7 @@ struct ParamResult {
   double max_landmark_move = 0;  ///< largest chord from a rotated landmark to its target
   double landmark_error = 0; ///< largest distance between a landmark vertex and its target (chord)
   double seconds_embed = 0, seconds_landmarks = 0, seconds_resample = 0, seconds_quality = 0;
-  double area_exponent = 0;  ///< the theta the embedding was made with (ParamOptions::embed)
+  double area_weight = 0;  ///< the theta the embedding was made with (ParamOptions::embed)
 };
 
 /// @param mesh      closed, consistently oriented genus-0 mesh (repair it first)

@@ -11,7 +11,7 @@
 /// the spherical (chord) triangle to the surface triangle with singular values G >= g, after the
 /// surface is scaled to the same total area as the sphere:
 ///     E_f = A_f * (G/g + g/G) * (G g + 1/(G g))^theta
-/// The first factor measures angle distortion, the second area distortion; theta (area_exponent)
+/// The first factor measures angle distortion, the second area distortion; theta (area_weight)
 /// trades them. Both factors go to infinity as a spherical triangle degenerates.
 ///
 /// The energy uses det[u_a, u_b, u_c] / 2 as the spherical area in the area factor: it is the
@@ -26,7 +26,7 @@
 namespace atlas::param {
 
 struct EmbedOptions {
-  double area_exponent = 2.0;  ///< theta: weight of area against angle preservation
+  double area_weight = 2.0;  ///< theta: weight of area against angle preservation
   /// Relaxation sweeps over all vertices each time the vertex count has grown by `level_growth`,
   /// while the mesh has at most `working_size` vertices.
   int level_sweeps = 12;
@@ -68,7 +68,7 @@ Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts = {},
 /// landmarks moved to their standard positions). Keeps every face positively oriented.
 /// @return the number of vertex moves accepted in the last sweep.
 int relax_embedding(const mesh::TriMesh& mesh, Points& sphere, const std::vector<int>& fixed, int sweeps,
-                    double area_exponent = 2.0);
+                    double area_weight = 2.0);
 
 /// Repair a few negatively oriented faces (for instance after a smooth warp of a valid embedding
 /// has tipped over thin slivers): each free vertex of such a face moves to the centroid of its
@@ -77,6 +77,6 @@ int untangle_embedding(const mesh::TriMesh& mesh, Points& sphere, const std::vec
 
 /// The energy above for a given embedding, divided by the surface area (infinity if any face is
 /// not positively oriented).
-double embedding_energy(const mesh::TriMesh& mesh, const Points& sphere, double area_exponent = 2.0);
+double embedding_energy(const mesh::TriMesh& mesh, const Points& sphere, double area_weight = 2.0);
 
 }  // namespace atlas::param

@@ -24,7 +24,7 @@
 namespace atlas::registration {
 
 /// How the descent direction is computed (see register_pair.cpp): the exact discrete
-/// derivative of E (default), or the continuum formula g - grad h of algorithms.md (c).
+/// derivative of E (default), or the continuum formula g - grad h (docs/registration.md).
 enum class GradientForm { Discrete, Continuum };
 
 /// What the optional per-step callback sees (after every accepted gamma step).

@@ -24,6 +24,6 @@ Vec3 log_map(const Vec3& p, const Vec3& q);
 void tangent_frame(const Vec3& p, Vec3& t1, Vec3& t2);
 
 /// Normalise every row of a #N x 3 array to unit length.
-Points normalized_rows(const Points& p);
+Points normalised_rows(const Points& p);
 
 }  // namespace atlas::sphere
