@@ -10,6 +10,7 @@
 using namespace atlas;
 
 namespace {
+double max_abs_diff_points(const Points& a, const Points& b) { return (a - b).cwiseAbs().maxCoeff(); }
 }  // namespace
 
 TEST_CASE("adjoint of dQ passes the dot-product test to 1e-10", "[qmap]") {
@@ -43,4 +44,34 @@ TEST_CASE("dQ agrees with central differences of Q", "[qmap]") {
     prev = rel;
   }
   CHECK(prev < 1e-3);
+}
+
+TEST_CASE("d|a| agrees with central differences and its adjoint passes the dot-product test", "[qmap]") {
+  // d|a| is the derivative of a smooth function of the central differences: the finite-difference
+  // mismatch falls as eps^2 (>= 30x per decade accepted, as for dQ); the adjoint is exact in the
+  // weighted inner product, so the two sides agree to round-off (1e-10 relative).
+  const sphere::Grid g(36, 72);
+  const Points f = qmap::normalise(g, synth::sample_grid(g, synth::star_shape({5, 0.2, 9})));
+  const qmap::QDerivative D(g, f);
+  const Points df = test::random_vectors(g.size(), 21);
+  const Eigen::VectorXd an = D.area_factor_derivative(df);
+  double prev = 0;
+  for (double eps : {1e-3, 1e-4, 1e-5}) {
+    const Eigen::VectorXd fd = (qmap::area_factor(g, f + eps * df) - qmap::area_factor(g, f - eps * df)) / (2 * eps);
+    const double rel = (fd - an).cwiseProduct(g.weights().cwiseSqrt()).norm() / an.cwiseProduct(g.weights().cwiseSqrt()).norm();
+    INFO("eps " << eps << ": relative mismatch " << rel);
+    if (prev > 0) CHECK(prev / rel > 30);
+    prev = rel;
+  }
+  CHECK(prev < 1e-4);
+  Eigen::VectorXd rho = Eigen::VectorXd::Random(g.size());
+  const double lhs = sphere::integrate(g, rho.cwiseProduct(an));
+  const double rhs = sphere::inner(g, D.area_factor_adjoint(rho), df);
+  CHECK(std::abs(lhs - rhs) <= 1e-10 * std::abs(lhs));
+  // the area gradient is the adjoint applied to 1: dA[df] = <grad A, df>; on the unit-area surface
+  // scaling by (1 + t) changes the area by (1 + t)^2, so <grad A, f> = 2 exactly (up to round-off)
+  const Points grad_area = D.area_factor_adjoint(Eigen::VectorXd::Ones(g.size()));
+  CHECK(sphere::inner(g, grad_area, f) == Approx(2.0 * qmap::surface_area(g, f)).epsilon(1e-10));
+  // the class and the free functions give the same numbers
+  CHECK(max_abs_diff_points(D.apply(df), qmap::dq(g, f, df)) == 0.0);
 }

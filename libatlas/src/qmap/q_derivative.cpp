@@ -53,48 +53,113 @@ Points diff_phi_t(const sphere::Grid& g, const Points& B) {
 }
 }  // namespace
 
-Points dq(const sphere::Grid& g, const Points& f, const Points& df) {
-  ATLAS_REQUIRE(f.rows() == g.size() && df.rows() == g.size(), "dq: fields do not match the grid");
-  const Points ft = sphere::diff_theta(g, f), fp = sphere::diff_phi(g, f);
-  const Points dft = sphere::diff_theta(g, df), dfp = sphere::diff_phi(g, df);
-  Points out(g.size(), 3);
+QDerivative::QDerivative(const sphere::Grid& g, const Points& f) : grid_(&g), f_(f) {
+  ATLAS_REQUIRE(f.rows() == g.size(), "QDerivative: the surface does not match the grid");
+  ft_ = sphere::diff_theta(g, f);
+  fp_ = sphere::diff_phi(g, f);
+  a_.resize(g.size(), 3);
+  area_.resize(g.size());
+  clamped_.resize(g.size());
+  sqrt_area_.resize(g.size());
 #pragma omp parallel for schedule(static)
   for (int k = 0; k < g.size(); ++k) {
     const double inv_s = 1.0 / g.sin_theta()[k / g.n_phi()];
-    const Vec3 a = Vec3(ft.row(k)).cross(Vec3(fp.row(k))) * inv_s;
-    const double na = std::max(a.norm(), kMinArea);
-    const Vec3 da = (Vec3(dft.row(k)).cross(Vec3(fp.row(k))) + Vec3(ft.row(k)).cross(Vec3(dfp.row(k)))) * inv_s;
-    const double sa = std::sqrt(na);
-    out.row(k) = sa * df.row(k) + f.row(k) * (a.dot(da) / na / (2.0 * sa));
+    const Vec3 a = Vec3(ft_.row(k)).cross(Vec3(fp_.row(k))) * inv_s;
+    a_.row(k) = a.transpose();
+    area_[k] = a.norm();
+    clamped_[k] = std::max(area_[k], kMinArea);
+    sqrt_area_[k] = std::sqrt(clamped_[k]);
+  }
+}
+
+Eigen::VectorXd QDerivative::area_factor_derivative(const Points& df) const {
+  const sphere::Grid& g = *grid_;
+  ATLAS_REQUIRE(df.rows() == g.size(), "QDerivative: the field does not match the grid");
+  const Points dft = sphere::diff_theta(g, df), dfp = sphere::diff_phi(g, df);
+  Eigen::VectorXd out(g.size());
+#pragma omp parallel for schedule(static)
+  for (int k = 0; k < g.size(); ++k) {
+    const double inv_s = 1.0 / g.sin_theta()[k / g.n_phi()];
+    const Vec3 da = (Vec3(dft.row(k)).cross(Vec3(fp_.row(k))) + Vec3(ft_.row(k)).cross(Vec3(dfp.row(k)))) * inv_s;
+    out[k] = Vec3(a_.row(k)).dot(da) / clamped_[k];
   }
   return out;
 }
 
-Points dq_adjoint(const sphere::Grid& g, const Points& f, const Points& u) {
-  ATLAS_REQUIRE(f.rows() == g.size() && u.rows() == g.size(), "dq_adjoint: fields do not match the grid");
-  const Points ft = sphere::diff_theta(g, f), fp = sphere::diff_phi(g, f);
-  Points direct(g.size(), 3), A(g.size(), 3), B(g.size(), 3);
+Points QDerivative::apply(const Points& df) const {
+  ATLAS_REQUIRE(df.rows() == grid_->size(), "dq: fields do not match the grid");
+  const Eigen::VectorXd nda = area_factor_derivative(df);
+  Points out(grid_->size(), 3);
+#pragma omp parallel for schedule(static)
+  for (int k = 0; k < grid_->size(); ++k)
+    out.row(k) = sqrt_area_[k] * df.row(k) + f_.row(k) * (nda[k] / (2.0 * sqrt_area_[k]));
+  return out;
+}
+
+// beta . da = beta . (dft x fp + ft x dfp) / sin = dft . (fp x beta') + dfp . (beta' x ft), beta' = beta / sin
+void QDerivative::through_da(const Points& beta, Points& dt, Points& dp) const {
+  const sphere::Grid& g = *grid_;
+  Points A(g.size(), 3), B(g.size(), 3);
 #pragma omp parallel for schedule(static)
   for (int k = 0; k < g.size(); ++k) {
     const double w = g.weights()[k];
-    const double inv_s = 1.0 / g.sin_theta()[k / g.n_phi()];
-    const Vec3 a = Vec3(ft.row(k)).cross(Vec3(fp.row(k))) * inv_s;
-    const double na = std::max(a.norm(), kMinArea);
-    const double sa = std::sqrt(na);
-    direct.row(k) = w * sa * u.row(k);
-    // <u, f (n.da)/(2 sqrt|a|)> = beta . da, beta = (u.f) n / (2 sqrt|a|)
-    const Vec3 beta = (u.row(k).dot(f.row(k)) / (2.0 * sa)) * (a / na) * inv_s;
-    A.row(k) = w * Vec3(fp.row(k)).cross(beta);  // beta . (dft x fp) = dft . (fp x beta)
-    B.row(k) = w * beta.cross(Vec3(ft.row(k)));   // beta . (ft x dfp) = dfp . (beta x ft)
+    const Vec3 b = beta.row(k);
+    A.row(k) = w * Vec3(fp_.row(k)).cross(b);
+    B.row(k) = w * b.cross(Vec3(ft_.row(k)));
   }
-  const Points dt = diff_theta_t(g, A), dp = diff_phi_t(g, B);
+  dt = diff_theta_t(g, A);
+  dp = diff_phi_t(g, B);
+}
+
+Points QDerivative::adjoint(const Points& u) const {
+  const sphere::Grid& g = *grid_;
+  ATLAS_REQUIRE(u.rows() == g.size(), "dq_adjoint: fields do not match the grid");
+  Points beta(g.size(), 3);
+#pragma omp parallel for schedule(static)
+  for (int k = 0; k < g.size(); ++k) {
+    const double inv_s = 1.0 / g.sin_theta()[k / g.n_phi()];
+    // <u, f (n.da)/(2 sqrt|a|)> = beta . da, beta = (u.f) n / (2 sqrt|a|)
+    beta.row(k) = (u.row(k).dot(f_.row(k)) / (2.0 * sqrt_area_[k])) * (Vec3(a_.row(k)) / clamped_[k]) * inv_s;
+  }
+  Points dt, dp;
+  through_da(beta, dt, dp);
+  Points out(g.size(), 3);
+#pragma omp parallel for schedule(static)
+  for (int k = 0; k < g.size(); ++k) {
+    const double w = g.weights()[k], inv_w = 1.0 / w;
+    for (int c = 0; c < 3; ++c) out(k, c) = (w * sqrt_area_[k] * u(k, c) + dt(k, c) + dp(k, c)) * inv_w;
+  }
+  return out;
+}
+
+Points QDerivative::area_factor_adjoint(const Eigen::VectorXd& rho) const {
+  const sphere::Grid& g = *grid_;
+  ATLAS_REQUIRE(rho.size() == g.size(), "QDerivative: the scalar field does not match the grid");
+  Points beta(g.size(), 3);
+#pragma omp parallel for schedule(static)
+  for (int k = 0; k < g.size(); ++k) {
+    const double inv_s = 1.0 / g.sin_theta()[k / g.n_phi()];
+    beta.row(k) = rho[k] * (Vec3(a_.row(k)) / clamped_[k]) * inv_s;
+  }
+  Points dt, dp;
+  through_da(beta, dt, dp);
   Points out(g.size(), 3);
 #pragma omp parallel for schedule(static)
   for (int k = 0; k < g.size(); ++k) {
     const double inv_w = 1.0 / g.weights()[k];
-    for (int c = 0; c < 3; ++c) out(k, c) = (direct(k, c) + dt(k, c) + dp(k, c)) * inv_w;
+    for (int c = 0; c < 3; ++c) out(k, c) = (dt(k, c) + dp(k, c)) * inv_w;
   }
   return out;
+}
+
+Points dq(const sphere::Grid& g, const Points& f, const Points& df) {
+  ATLAS_REQUIRE(f.rows() == g.size() && df.rows() == g.size(), "dq: fields do not match the grid");
+  return QDerivative(g, f).apply(df);
+}
+
+Points dq_adjoint(const sphere::Grid& g, const Points& f, const Points& u) {
+  ATLAS_REQUIRE(f.rows() == g.size() && u.rows() == g.size(), "dq_adjoint: fields do not match the grid");
+  return QDerivative(g, f).adjoint(u);
 }
 
 }  // namespace atlas::qmap
