@@ -82,7 +82,9 @@ atlas_add_module(geodesic SOURCES src/geodesic/path_straightening.cpp
   DEPS atlas::qmap atlas::basis atlas::sphere)
 target_include_directories(atlas_geodesic PRIVATE ${LBFGSPP_INCLUDE_DIR})
 
-atlas_add_module(shape_space SOURCES src/shape_space/shape_distance.cpp
+atlas_add_module(shape_space
+  SOURCES src/shape_space/pre_shape.cpp src/shape_space/field_space.cpp src/shape_space/tangent_space.cpp
+          src/shape_space/exp_map.cpp src/shape_space/log_map.cpp src/shape_space/shape_distance.cpp
   DEPS atlas::registration atlas::geodesic atlas::qmap atlas::basis atlas::sphere)
 
 add_library(atlas_all INTERFACE)

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "atlas/basis/real_sh.h"
+#include "atlas/qmap/q_derivative.h"
 #include "atlas/basis/tangent_transform.h"
 #include "atlas/core/allocator.h"
 #include "atlas/core/error.h"
@@ -208,11 +209,70 @@ PathResult straighten(const sphere::Grid& g, const Points& f1, const Points& f2,
 }
 
 namespace {
+// The problem L-BFGS sees: the offsets in scaled coordinates y = sqrt(d) x, d_j an estimate of
+// the curvature of E along variable j, and E divided by its value at the level's start, so that
+// the optimiser's tolerances are relative (LBFGS++ compares changes of E with max(1, |E|)).
+struct ScaledProblem {
+  PathProblem& P;
+  Eigen::VectorXd inv_sqrt_d;  // 1 / sqrt(d_j)
+  double inv_e0 = 1;
+  double operator()(const Eigen::VectorXd& y, Eigen::VectorXd& gy) {
+    Eigen::VectorXd gx;
+    const double e = P(y.cwiseProduct(inv_sqrt_d), gx);
+    gy = gx.cwiseProduct(inv_sqrt_d) * inv_e0;
+    return e * inv_e0;
+  }
+};
+
+// d for the harmonic coefficients of degree <= L (nY x 3 per interior surface, then the times):
+// ||dQ[Y_lm e_c]||^2 at the middle of the linear path, and ||dQ[f2 - f1]||^2 for the times,
+// computed once on the first level's grid (the offsets are harmonic coefficients, so the same
+// numbers serve every grid). L-BFGS is invariant to a common factor; only the ratios matter.
+struct Curvature {
+  int L = -1;
+  Eigen::VectorXd coeff;  // 3 nY(L): block c holds ||dQ[Y_j e_c]||^2
+  double tau = 1;
+};
+Curvature curvature(const sphere::Grid& g, const Points& f1, const Points& f2, int L) {
+  Curvature c;
+  c.L = L;
+  const int nY = basis::sh_count(L);
+  const qmap::QDerivative D(g, 0.5 * (f1 + f2));
+  const Eigen::MatrixXd Y = basis::sh_values(L, g.points());
+  c.coeff.resize(3 * nY);
+  for (int d = 0; d < 3; ++d)
+    for (int j = 0; j < nY; ++j) {
+      Points col = Points::Zero(g.size(), 3);
+      col.col(d) = Y.col(j);
+      const Points p = D.apply(col);
+      c.coeff[d * nY + j] = sphere::inner(g, p, p);
+    }
+  const Points pd = D.apply(f2 - f1);
+  c.tau = sphere::inner(g, pd, pd);
+  const double floor = 1e-12 * std::max(c.coeff.maxCoeff(), c.tau);
+  c.coeff = c.coeff.cwiseMax(floor);
+  c.tau = std::max(c.tau, floor);
+  return c;
+}
+Eigen::VectorXd inv_sqrt_scales(const Curvature& c, int T, int L) {
+  const int nY = basis::sh_count(L), nY0 = basis::sh_count(c.L);
+  Eigen::VectorXd d((T - 1) * (3 * nY + 1));
+  for (int k = 1; k < T; ++k) {
+    for (int dim = 0; dim < 3; ++dim)
+      for (int j = 0; j < nY; ++j) d[(k - 1) * 3 * nY + dim * nY + j] = c.coeff[dim * nY0 + j];
+    d[(T - 1) * 3 * nY + k - 1] = c.tau;
+  }
+  return d.cwiseSqrt().cwiseInverse();
+}
+
 LevelRun run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, const PathOptions& o, bool keep_path) {
   LevelRun out;
   Eigen::VectorXd x;
   int T_prev = 0, n_prev = 0;
   PathStatus status = PathStatus::Converged;
+  int max_degree = 0;
+  for (const auto& lv : o.levels) max_degree = std::max(max_degree, lv.degree);
+  Curvature curv;
   for (size_t li = 0; li < o.levels.size(); ++li) {
     const int T = o.levels[li].steps, L = o.levels[li].degree;
     const sphere::Grid lg = sphere::coarse_grid(g, o.levels[li].coarse);
@@ -231,8 +291,16 @@ LevelRun run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, c
       param.linesearch = LBFGSpp::LBFGS_LINESEARCH_BACKTRACKING_STRONG_WOLFE;
       LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchNocedalWright> solver(param);
       double fx = 0;
+      if (curv.L < 0) curv = curvature(lg, a, b, max_degree);
+      ScaledProblem S{P, inv_sqrt_scales(curv, T, L)};
+      {
+        Eigen::VectorXd g0;
+        const double e0 = P(x, g0);
+        S.inv_e0 = e0 > 0 && std::isfinite(e0) ? 1.0 / e0 : 1.0;
+      }
+      Eigen::VectorXd y = x.cwiseQuotient(S.inv_sqrt_d);
       try {
-        const int it = solver.minimize(P, x, fx);
+        const int it = solver.minimize(S, y, fx);
         out.iterations += it;
         status = it >= o.levels[li].max_iterations ? PathStatus::MaxIterations : PathStatus::Converged;
       } catch (const std::exception& e) {
@@ -240,7 +308,7 @@ LevelRun run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, c
         // the line search could not improve further (at round-off level): keep the best point
         status = PathStatus::LineSearchStopped;
       }
-      if (P.best_x.size() == x.size()) x = P.best_x;
+      x = P.best_x.size() == x.size() ? P.best_x : Eigen::VectorXd(y.cwiseProduct(S.inv_sqrt_d));
     }
     T_prev = T;
     n_prev = P.nY;

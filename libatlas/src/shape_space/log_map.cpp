@@ -1,0 +1,33 @@
+#include "atlas/shape_space/log_map.h"
+
+#include "atlas/core/error.h"
+
+namespace atlas::shape_space {
+
+geodesic::PathOptions LogOptions::tight_path() {
+  geodesic::PathOptions p;
+  for (auto& level : p.levels) level.max_iterations = 400;
+  p.rel_tol = 1e-9;
+  return p;
+}
+
+LogResult log_map(const PreShape& mu, const PreShape& f, const LogOptions& o, const Points& initial_gamma) {
+  const sphere::Grid& g = mu.grid();
+  ATLAS_REQUIRE(f.grid() == g, "log_map: the two pre-shapes are on different grids");
+  ATLAS_REQUIRE(f.landmarks().rows() == mu.landmarks().rows() &&
+                    (f.landmarks().rows() == 0 || (f.landmarks() - mu.landmarks()).cwiseAbs().maxCoeff() < 1e-12),
+                "log_map: the two pre-shapes have different landmark positions (use one standard layout)");
+  LogResult r;
+  if (o.register_shapes) {
+    r.registration = registration::register_surfaces(g, mu.surface(), f.source(), mu.landmarks(), initial_gamma, o.registration);
+    r.registered = r.registration.registered;
+  } else {
+    r.registered = f.surface();
+  }
+  r.path = geodesic::straighten(g, mu.surface(), r.registered, o.path);
+  r.distance = r.path.length;
+  r.v = r.path.shoot_a;
+  return r;
+}
+
+}  // namespace atlas::shape_space
