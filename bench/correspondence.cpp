@@ -23,15 +23,11 @@
 #include <vector>
 
 #include "atlas/core/allocator.h"
-#include "atlas/landmarks/landmark_set.h"
 #include "atlas/mesh/closest_point.h"
 #include "atlas/mesh/heat_geodesic.h"
-#include "atlas/mesh/mesh_check.h"
-#include "atlas/mesh/mesh_io.h"
-#include "atlas/mesh/mesh_repair.h"
 #include "atlas/param/spherical_mesh.h"
-#include "atlas/param/parameterise_shape.h"
-#include "atlas/qmap/surface.h"
+#include "atlas/pipeline/mesh_input.h"
+#include "atlas/pipeline/prepared_shape.h"
 #include "atlas/registration/register_surfaces.h"
 #include "atlas/sphere/grid_ops.h"
 #include "bench_options.h"
@@ -50,10 +46,7 @@ struct Shape {
   std::string name;
   mesh::TriMesh mesh;       // repaired
   int original_vertices = 0;
-  std::vector<int> landmarks;
-  param::ParamResult param;
-  Points f;                 // normalised grid surface
-  qmap::Normalisation nz;
+  pipeline::PreparedShape prep;  // parameterisation, normalised grid surface
   double area = 0;
   double seconds = 0;       // read + repair + parameterise
 };
@@ -62,26 +55,16 @@ Shape load(const std::string& path, const std::string& lm_file, const sphere::Gr
   const auto t0 = Clock::now();
   Shape s;
   s.name = fs::path(path).stem().string();
-  mesh::TriMesh m = mesh::read_mesh(path);
-  s.original_vertices = static_cast<int>(m.V.rows());
-  const auto lm = landmarks::read_landmarks(lm_file, m);
-  std::vector<int> map(m.V.rows());
-  for (int v = 0; v < m.V.rows(); ++v) map[v] = v;
-  if (mesh::check_mesh(m).verdict == mesh::Verdict::Repairable) {
-    auto r = mesh::repair_mesh(m);
-    map = r.vertex_map;
-    m = std::move(r.mesh);
-  }
-  for (const auto& l : lm.items) s.landmarks.push_back(map[l.vertex]);
+  pipeline::MeshInput in = pipeline::read_mesh_input(path, lm_file);
+  s.original_vertices = static_cast<int>(in.vertex_map.size());
   for (int v = 0; v < s.original_vertices; ++v)
-    if (map[v] != v) throw std::runtime_error(path + ": repair renumbered vertices; ground truth would be lost");
-  s.mesh = std::move(m);
+    if (in.vertex_map[v] != v) throw std::runtime_error(path + ": repair renumbered vertices; ground truth would be lost");
+  s.mesh = std::move(in.mesh);
   try {
-    s.param = param::parameterise_shape(s.mesh, s.landmarks, targets, g, param_options);
+    s.prep = pipeline::prepare_shape(s.mesh, in.landmarks.vertices(), targets, g, param_options);
   } catch (const std::exception& e) {
     throw std::runtime_error(path + ": " + e.what());
   }
-  s.f = qmap::normalise(g, s.param.samples, &s.nz);
   s.area = mesh::face_areas(s.mesh).sum();
   s.seconds = since(t0);
   return s;
@@ -185,7 +168,7 @@ int run(int argc, char** argv) {
     const std::string lm_file = lm_dir + "/" + cls + ".txt";
     std::vector<Shape> shapes;
     shapes.push_back(load(files[0], lm_file, g, std::nullopt));
-    for (size_t i = 1; i < files.size(); ++i) shapes.push_back(load(files[i], lm_file, g, shapes[0].param.targets));
+    for (size_t i = 1; i < files.size(); ++i) shapes.push_back(load(files[i], lm_file, g, shapes[0].prep.param.targets));
     const int nv = shapes[0].original_vertices;
     const std::vector<int> sym = mirror_map(shapes[0].mesh, nv);
     std::mt19937 rng(12345);
@@ -203,19 +186,15 @@ int run(int argc, char** argv) {
         pr.b = B.name;
         auto t0 = Clock::now();
         // register B onto A through B's mesh (normalised like its grid surface)
-        mesh::TriMesh bn = B.mesh;
-        bn.V = B.nz.apply(bn.V);
-        const param::SphericalMesh sbn(bn, B.param.embedding);
-        const auto reg = registration::register_surfaces(g, A.f, sbn, A.param.targets, Points(), ro);
+        const auto sbn = pipeline::normalised_mesh_source(B.mesh, B.prep.param.embedding, B.prep.normalisation);
+        const auto reg = registration::register_surfaces(g, A.prep.f, *sbn, A.prep.param.targets, Points(), ro);
         pr.energy_ratio = reg.final_energy / reg.initial_energy;
         // optionally also A onto B, keeping the direction with the lower final energy (no ground truth used)
         registration::RegistrationResult back;
         bool use_back = false;
         if (both_ways) {
-          mesh::TriMesh an = A.mesh;
-          an.V = A.nz.apply(an.V);
-          const param::SphericalMesh san(an, A.param.embedding);
-          back = registration::register_surfaces(g, B.f, san, B.param.targets, Points(), ro);
+          const auto san = pipeline::normalised_mesh_source(A.mesh, A.prep.param.embedding, A.prep.normalisation);
+          back = registration::register_surfaces(g, B.prep.f, *san, B.prep.param.targets, Points(), ro);
           use_back = back.final_energy < reg.final_energy;
           if (use_back) pr.energy_ratio = back.final_energy / back.initial_energy;
         }
@@ -223,8 +202,8 @@ int run(int argc, char** argv) {
         t0 = Clock::now();
         // A's vertices on A's sphere -> gamma -> B's sphere -> a point of B
         Points ua(static_cast<Eigen::Index>(pick.size()), 3);
-        for (size_t k = 0; k < pick.size(); ++k) ua.row(static_cast<Eigen::Index>(k)) = A.param.embedding.row(pick[k]);
-        const param::SphericalMesh sb(B.mesh, B.param.embedding);
+        for (size_t k = 0; k < pick.size(); ++k) ua.row(static_cast<Eigen::Index>(k)) = A.prep.param.embedding.row(pick[k]);
+        const param::SphericalMesh sb(B.mesh, B.prep.param.embedding);
         const auto mapped = use_back ? bench::map_inverse(g, back.gamma, ua, sb) : bench::map_through(g, reg.gamma, ua, sb);
         const mesh::HeatGeodesic hg(B.mesh);
         const double norm = std::sqrt(B.area);

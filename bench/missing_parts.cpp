@@ -31,6 +31,8 @@
 #include "atlas/mesh/mesh_repair.h"
 #include "atlas/param/spherical_mesh.h"
 #include "atlas/param/parameterise_shape.h"
+#include "atlas/pipeline/mesh_input.h"
+#include "atlas/pipeline/prepared_shape.h"
 #include "atlas/qmap/surface.h"
 #include "atlas/registration/register_surfaces.h"
 #include "atlas/sphere/grid_ops.h"
@@ -51,18 +53,12 @@ bool reverse = false;  // register A (the complete shape) onto B instead of B on
 
 struct Prepared {
   mesh::TriMesh mesh;
-  param::ParamResult p;
-  Points f;
-  qmap::Normalisation nz;
+  pipeline::PreparedShape s;
 };
 
-Prepared prepare_shape(const mesh::TriMesh& m, const std::vector<int>& lm, const std::optional<Points>& targets,
-                       const sphere::Grid& g) {
-  Prepared s;
-  s.mesh = m;
-  s.p = param::parameterise_shape(m, lm, targets, g, param_options);
-  s.f = qmap::normalise(g, s.p.samples, &s.nz);
-  return s;
+Prepared prepare(const mesh::TriMesh& m, const std::vector<int>& lm, const std::optional<Points>& targets,
+                 const sphere::Grid& g) {
+  return {m, pipeline::prepare_shape(m, lm, targets, g, param_options)};
 }
 
 struct PairOut {
@@ -75,7 +71,7 @@ struct PairOut {
 // The grid nodes whose point of A's sphere (the node itself, or gamma(node) when A is the moving
 // shape) lies on a face of A touching a vertex flagged in `vert_part`.
 std::vector<char> part_nodes(const Points& on_a, const Prepared& A, const std::vector<char>& vert_part) {
-  const param::SphericalMesh sa(A.mesh, A.p.embedding);
+  const param::SphericalMesh sa(A.mesh, A.s.param.embedding);
   std::vector<char> part(static_cast<size_t>(on_a.rows()), 0);
   for (Eigen::Index i = 0; i < on_a.rows(); ++i) {
     Vec3 bary;
@@ -97,13 +93,11 @@ PairOut run_pair(const sphere::Grid& g, const Prepared& A, const Prepared& B, co
   PairOut o;
   const Prepared& moving = reverse ? A : B;
   const Prepared& fixed = reverse ? B : A;
-  mesh::TriMesh mn = moving.mesh;
-  mn.V = moving.nz.apply(mn.V);
-  const param::SphericalMesh smn(mn, moving.p.embedding);
-  const auto reg = registration::register_surfaces(g, fixed.f, smn, A.p.targets, Points(), reg_options);
+  const auto smn = pipeline::normalised_mesh_source(moving.mesh, moving.s.param.embedding, moving.s.normalisation);
+  const auto reg = registration::register_surfaces(g, fixed.s.f, *smn, A.s.param.targets, Points(), reg_options);
   o.energy_ratio = reg.final_energy / reg.initial_energy;
   o.energy = reg.final_energy;
-  auto path = geodesic::straighten(g, fixed.f, reg.registered);
+  auto path = geodesic::straighten(g, fixed.s.f, reg.registered);
   if (reverse) std::reverse(path.path.begin(), path.path.end());  // from A to B
   o.length = path.length;
   const std::vector<char> part = part_nodes(reverse ? reg.gamma : g.points(), A, vert_part);
@@ -118,7 +112,7 @@ PairOut run_pair(const sphere::Grid& g, const Prepared& A, const Prepared& B, co
     return part_area / total;
   };
   for (const Points& f : path.path) o.part_area.push_back(part_fraction(f, part));
-  o.part_area_identity = part_fraction(B.f, part_nodes(g.points(), A, vert_part));
+  o.part_area_identity = part_fraction(B.s.f, part_nodes(g.points(), A, vert_part));
   o.seconds = since(t0);
   if (!export_dir.empty()) {
     fs::create_directories(export_dir);
@@ -131,8 +125,8 @@ PairOut run_pair(const sphere::Grid& g, const Prepared& A, const Prepared& B, co
   }
   // correspondence on the evaluated vertices
   Points ua(static_cast<Eigen::Index>(eval.size()), 3);
-  for (size_t k = 0; k < eval.size(); ++k) ua.row(static_cast<Eigen::Index>(k)) = A.p.embedding.row(eval[k]);
-  const param::SphericalMesh sb(B.mesh, B.p.embedding);
+  for (size_t k = 0; k < eval.size(); ++k) ua.row(static_cast<Eigen::Index>(k)) = A.s.param.embedding.row(eval[k]);
+  const param::SphericalMesh sb(B.mesh, B.s.param.embedding);
   const auto mapped = reverse ? bench::map_inverse(g, reg.gamma, ua, sb) : bench::map_through(g, reg.gamma, ua, sb);
   const mesh::HeatGeodesic hg(B.mesh);
   const double norm = std::sqrt(mesh::face_areas(B.mesh).sum());
@@ -181,9 +175,9 @@ int main(int argc, char** argv) {
     const auto ma = synth::sample_mesh(sa, 5), mb = synth::sample_mesh(sb, 5), mm = synth::sample_mesh(sm, 5);
     // common landmarks: all but the front-left foot (index 2 of the intact creature)
     auto common = [](const std::vector<int>& v) { return std::vector<int>{v[0], v[1], v[3], v[4], v[5]}; };
-    const Prepared A = prepare_shape(ma.mesh, common(ma.landmark_vertices), std::nullopt, g);
-    const Prepared B = prepare_shape(mb.mesh, common(mb.landmark_vertices), A.p.targets, g);
-    const Prepared M = prepare_shape(mm.mesh, mm.landmark_vertices, A.p.targets, g);
+    const Prepared A = prepare(ma.mesh, common(ma.landmark_vertices), std::nullopt, g);
+    const Prepared B = prepare(mb.mesh, common(mb.landmark_vertices), A.s.param.targets, g);
+    const Prepared M = prepare(mm.mesh, mm.landmark_vertices, A.s.param.targets, g);
     // A's front-left leg: vertices whose creature parameter lies in the leg's cap (0.45 rad)
     const Vec3 leg = sa.landmark_params.row(2).transpose().normalized();
     std::vector<char> vpart(ma.mesh.V.rows(), 0);
@@ -216,10 +210,14 @@ int main(int argc, char** argv) {
   }
   {
     std::printf("== TOSCA horse0 vs horse5 with the hind-left lower leg cut off and closed\n");
-    mesh::TriMesh a = mesh::read_mesh(tosca + "/horse0.off"), b = mesh::read_mesh(tosca + "/horse5.off");
-    if (mesh::check_mesh(b).verdict == mesh::Verdict::Repairable) b = mesh::repair_mesh(b).mesh;  // orientation only
-    const auto lm = landmarks::read_landmarks(std::string(ATLAS_SOURCE_DIR) + "/datasets/landmarks/tosca/horse.txt", a);
-    const std::vector<int> ids = lm.vertices();  // nose, tail, FL, FR, HL, HR, left ear, right ear
+    const pipeline::MeshInput ia = pipeline::read_mesh_input(tosca + "/horse0.off", std::string(ATLAS_SOURCE_DIR) + "/datasets/landmarks/tosca/horse.txt");
+    const pipeline::MeshInput ib = pipeline::read_mesh_input(tosca + "/horse5.off", "");  // orientation repair only
+    for (const auto* in : {&ia, &ib})
+      for (size_t v = 0; v < in->vertex_map.size(); ++v)
+        if (in->vertex_map[v] != static_cast<int>(v)) throw std::runtime_error(in->path + ": repair renumbered vertices");
+    const mesh::TriMesh& a = ia.mesh;
+    const mesh::TriMesh& b = ib.mesh;
+    const std::vector<int> ids = ia.landmarks.vertices();  // nose, tail, FL, FR, HL, HR, left ear, right ear
     // the cut, chosen on horse0 and carried by the ground truth: hind-left leg below z = 45
     double ymin = a.V.col(1).minCoeff(), ymax = a.V.col(1).maxCoeff();
     const double yc = 0.5 * (ymin + ymax);
@@ -241,9 +239,9 @@ int main(int argc, char** argv) {
     common.erase(common.begin() + 4);
     std::vector<int> common_c;
     for (int v : common) common_c.push_back(rep.vertex_map[v]);
-    const Prepared A = prepare_shape(a, common, std::nullopt, g);
-    const Prepared B = prepare_shape(b, common, A.p.targets, g);
-    const Prepared C = prepare_shape(cm, common_c, A.p.targets, g);
+    const Prepared A = prepare(a, common, std::nullopt, g);
+    const Prepared B = prepare(b, common, A.s.param.targets, g);
+    const Prepared C = prepare(cm, common_c, A.s.param.targets, g);
     std::vector<int> eval, truth_c;
     for (Eigen::Index v = 0; v < a.V.rows(); v += 40)
       if (!cut[v] && rep.vertex_map[v] >= 0 && !(a.V(v, 0) > 0 && a.V(v, 1) > yc && a.V(v, 2) < 55)) {
@@ -265,9 +263,9 @@ int main(int argc, char** argv) {
     if (rep.holes_closed == 1 && cap < cm.V.rows()) {
       std::vector<int> lm_cap = common_c;
       lm_cap.insert(lm_cap.begin() + 4, cap);
-      Points t_cap(A.p.targets.rows() + 1, 3);
-      t_cap << A.p.targets.topRows(4), A.p.embedding.row(ids[4]).normalized(), A.p.targets.bottomRows(A.p.targets.rows() - 4);
-      const Prepared Ccap = prepare_shape(cm, lm_cap, t_cap, g);
+      Points t_cap(A.s.param.targets.rows() + 1, 3);
+      t_cap << A.s.param.targets.topRows(4), A.s.param.embedding.row(ids[4]).normalized(), A.s.param.targets.bottomRows(A.s.param.targets.rows() - 4);
+      const Prepared Ccap = prepare(cm, lm_cap, t_cap, g);
       print("cut leg, started from the lost foot on the cap", run_pair(g, A, Ccap, cut, eval, truth_c, out + "/horse_cap", side));
     }
   }

@@ -1,25 +1,15 @@
 // atlas init | add | info | export: building and inspecting the HDF5 atlas.
-#include <chrono>
-#include <filesystem>
-#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "atlas/atlas_io/atlas_file.h"
 #include "atlas/core/error.h"
-#include "atlas/core/file_util.h"
-#include "atlas/core/sha256.h"
-#include "atlas/landmarks/landmark_set.h"
-#include "atlas/mesh/mesh_check.h"
 #include "atlas/mesh/mesh_io.h"
-#include "atlas/mesh/mesh_repair.h"
+#include "atlas/pipeline/atlas_workflow.h"
 #include "atlas/sphere/grid.h"
-#include "atlas/param/parameterise_shape.h"
-#include "atlas/qmap/surface.h"
 #include "commands.h"
-#include "mesh_inputs.h"
+#include "param_report.h"
 
 namespace atlas::app {
 namespace {
@@ -46,39 +36,9 @@ struct AddArgs {
   bool param = true;
 };
 
-struct AddItem {
-  std::string mesh, landmarks, label, name;
-};
-
-std::vector<AddItem> read_list(const std::string& path) {
-  // one shape per line: MESH LANDMARKS [LABEL [NAME]]; '#' comments; relative paths are relative to the list
-  std::vector<AddItem> items;
-  std::istringstream in(read_file(path));
-  std::string line;
-  int number = 0;
-  const auto base = std::filesystem::path(path).parent_path();
-  auto resolve = [&](const std::string& p) {
-    return std::filesystem::path(p).is_absolute() || base.empty() ? p : (base / p).string();
-  };
-  while (std::getline(in, line)) {
-    ++number;
-    if (auto h = line.find('#'); h != std::string::npos) line.resize(h);
-    std::istringstream ls(line);
-    AddItem it;
-    if (!(ls >> it.mesh)) continue;
-    if (!(ls >> it.landmarks))
-      throw IoError(path, "line " + std::to_string(number) + ": expected 'MESH LANDMARKS [LABEL [NAME]]'");
-    ls >> it.label >> it.name;
-    it.mesh = resolve(it.mesh);
-    it.landmarks = resolve(it.landmarks);
-    items.push_back(it);
-  }
-  return items;
-}
-
 int run_add(const AddArgs& a) {
-  std::vector<AddItem> items;
-  if (!a.list.empty()) items = read_list(a.list);
+  std::vector<pipeline::AddItem> items;
+  if (!a.list.empty()) items = pipeline::read_add_list(a.list);
   if (!a.landmarks.empty() && a.landmarks.size() != a.meshes.size())
     throw InvalidArgument(std::to_string(a.landmarks.size()) + " landmark files for " + std::to_string(a.meshes.size()) +
                           " meshes (give one --landmarks file per mesh, in the same order)");
@@ -87,86 +47,34 @@ int run_add(const AddArgs& a) {
   if (!a.name.empty() && a.meshes.size() > 1) throw InvalidArgument("--name needs a single mesh");
   for (size_t i = 0; i < a.meshes.size(); ++i) items.push_back({a.meshes[i], a.landmarks[i], a.label, a.name});
   if (items.empty()) throw InvalidArgument("no meshes to add");
-
-  io::AtlasWriter w(a.atlas);
-  std::vector<std::string> ref_names;  // landmark names of the collection
-  {
-    const auto ids = w.shape_ids();
-    if (!ids.empty()) ref_names = io::AtlasReader(a.atlas).shape(ids.front()).landmark_names;
-  }
-  const sphere::Grid grid = w.grid();
-  std::optional<Points> standard;
-  if (auto st = io::AtlasReader(a.atlas).standard_landmarks()) standard = st->positions;
-  param::ParamOptions param_opts;
-  param_opts.embed.area_weight = a.area_weight;
-  int added = 0, skipped = 0, failed = 0, pending = 0;
-  for (const AddItem& it : items) {
-    const auto t0 = std::chrono::steady_clock::now();
-    try {
-      const std::string bytes = read_file(it.mesh);
-      const std::string sha = sha256_hex(bytes);
-      if (auto id = w.find_sha256(sha)) {
-        std::cout << it.mesh << ": already present as " << *id << " (same SHA-256), skipped\n";
-        ++skipped;
-        continue;
-      }
-      LoadedMesh lm_in = load_mesh(it.mesh, it.landmarks, a.max_hole);
-      landmarks::LandmarkSet lm = std::move(lm_in.landmarks);
-      mesh::TriMesh m = std::move(lm_in.mesh);
-      io::ShapeRecord s;
-      for (const auto& [k, v] : lm_in.repair) s.quality[k] = v;
-      if (!lm_in.repair_note.empty()) std::cout << it.mesh << ": repaired (" << lm_in.repair_note << ")\n";
-      if (ref_names.empty()) {
-        ref_names = lm.names();
-      } else if (lm.names() != ref_names) {
-        throw IoError(it.landmarks, std::to_string(lm.size()) + " landmarks named differently from the collection's " +
-                                        std::to_string(ref_names.size()) +
-                                        " (every shape needs the same landmarks, same names, same order)");
-      }
-      s.name = it.name.empty() ? std::filesystem::path(it.mesh).stem().string() : it.name;
-      s.label = it.label;
-      s.source_path = std::filesystem::absolute(it.mesh).string();
-      s.sha256 = sha;
-      s.mesh = std::move(m);
-      s.landmark_vertices = lm.vertices();
-      s.landmark_names = lm.names();
-      s.landmark_points.resize(lm.size(), 3);
-      for (int k = 0; k < lm.size(); ++k) s.landmark_points.row(k) = s.mesh.V.row(s.landmark_vertices[k]);
-      if (a.param) {
-        const param::ParamResult pr = param::parameterise_shape(s.mesh, s.landmark_vertices, standard, grid, param_opts);
-        print_param_report(it.mesh, static_cast<int>(s.mesh.V.rows()), pr);
-        if (pr.distortion.flipped > 0)
-          throw NumericalError(std::to_string(pr.distortion.flipped) + " flipped faces in the spherical embedding");
-        qmap::Normalisation nz;
-        s.grid_surface = qmap::normalise(grid, pr.samples, &nz);
-        s.centroid = nz.centroid;
-        s.scale = nz.scale;
-        s.embedding = pr.embedding;
-        for (const auto& [k, v] : param::quality_figures(pr)) s.quality[k] = v;
-        if (!standard && lm.size() > 0) {  // the first parameterised shape defines the layout
-          standard = pr.targets;
-          w.set_standard_landmarks({lm.names(), pr.targets, {}});
-        }
-      }
-      const std::string id = w.add_shape(std::move(s));
-      if (++pending >= a.batch) {
-        w.commit();
-        pending = 0;
-      }
-      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      std::cout << it.mesh << ": added as " << id << " (" << std::fixed << std::setprecision(1) << ms << " ms)\n";
-      ++added;
-    } catch (const IoError& e) {
-      std::cout << "error: " << e.what() << "\n";
-      ++failed;
-    } catch (const Error& e) {  // the parameterisation failed: this shape only
-      std::cout << "error: " << it.mesh << ": " << e.what() << "\n";
-      ++failed;
+  pipeline::AddOptions o;
+  o.input.max_hole_edges = a.max_hole;
+  o.param.embed.area_weight = a.area_weight;
+  o.parameterise = a.param;
+  o.batch = a.batch;
+  using Kind = pipeline::AddEvent::Kind;
+  const pipeline::AddSummary sum = pipeline::add_shapes(a.atlas, items, o, [](const pipeline::AddEvent& e) {
+    switch (e.kind) {
+      case Kind::Skipped:
+        std::cout << e.item->mesh << ": already present as " << e.id << " (same SHA-256), skipped\n";
+        break;
+      case Kind::Repaired:
+        std::cout << e.item->mesh << ": repaired (" << e.message << ")\n";
+        break;
+      case Kind::Parameterised:
+        print_param_report(e.item->mesh, e.vertices, *e.param);
+        break;
+      case Kind::Added:
+        std::cout << e.item->mesh << ": added as " << e.id << " (" << std::fixed << std::setprecision(1) << 1000 * e.seconds
+                  << " ms)\n" << std::defaultfloat;
+        break;
+      case Kind::Failed:
+        std::cout << "error: " << e.message << "\n";
+        break;
     }
-  }
-  w.commit();
-  std::cout << "add: " << added << " added, " << skipped << " already present, " << failed << " failed\n";
-  return failed ? 1 : 0;
+  });
+  std::cout << "add: " << sum.added << " added, " << sum.skipped << " already present, " << sum.failed << " failed\n";
+  return sum.failed ? 1 : 0;
 }
 
 struct InfoArgs {
@@ -237,13 +145,7 @@ struct ExportArgs {
 
 int run_export(const ExportArgs& a) {
   const io::AtlasReader r(a.atlas);
-  std::string id = a.shape;
-  const auto ids = r.shape_ids();
-  if (std::find(ids.begin(), ids.end(), id) == ids.end()) {
-    auto by_name = r.find_name(a.shape);
-    if (!by_name) throw IoError(a.atlas, "no shape with id or name '" + a.shape + "'");
-    id = *by_name;
-  }
+  const std::string id = pipeline::resolve_shape(r, a.shape);
   const io::ShapeRecord s = r.shape(id);
   mesh::TriMesh m;
   if (a.grid) {

@@ -1,21 +1,15 @@
 // atlas geodesic A B [options]                        two grid-surface files
 // atlas geodesic ATLAS --fixed ID --moving ID          two parameterised shapes of an atlas (stored)
-#include <cstdio>
-#include <filesystem>
 #include <iomanip>
 #include <iostream>
-#include <nlohmann/json.hpp>
 
-#include "atlas/atlas_io/atlas_file.h"
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
+#include "atlas/pipeline/atlas_workflow.h"
+#include "atlas/pipeline/grid_export.h"
+#include "atlas/pipeline/grid_inputs.h"
 #include "atlas/shape_space/shape_distance.h"
-#include "atlas/mesh/mesh_io.h"
-#include "atlas/qmap/surface.h"
-#include "atlas/sphere/landmark_layout.h"
-#include "atlas/sphere/landmark_warp.h"
 #include "commands.h"
-#include "surface_inputs.h"
 
 namespace atlas::app {
 namespace {
@@ -51,13 +45,7 @@ void print(const shape_space::DistanceResult& r) {
 }
 
 void export_path(const std::string& dir, const sphere::Grid& g, const geodesic::PathResult& p) {
-  std::filesystem::create_directories(dir);
-  const mesh::VertexColors c = node_colors(g);
-  for (size_t k = 0; k < p.path.size(); ++k) {
-    char name[32];
-    std::snprintf(name, sizeof name, "/path_%02zu.ply", k);
-    mesh::write_ply_colored(dir + name, {sphere::grid_mesh_vertices(g, p.path[k]), sphere::grid_triangulation(g)}, c);
-  }
+  pipeline::write_path(dir, g, p.path);
   std::cout << "wrote " << p.path.size() << " surfaces to " << dir << "/path_*.ply (same colour = corresponding points)\n";
 }
 
@@ -65,53 +53,18 @@ int run_geodesic(const GeodesicArgs& a) {
   shape_space::DistanceOptions o = distance_options(a);
   if (file_extension(a.a) == ".h5") {
     if (a.fixed.empty() || a.moving.empty()) throw InvalidArgument("atlas mode needs --fixed ID and --moving ID");
-    io::ShapeRecord s1, s2;
-    sphere::Grid g;
-    {
-      const io::AtlasReader r(a.a);
-      s1 = r.shape(a.fixed);
-      s2 = r.shape(a.moving);
-      g = r.grid();
-      if (auto st = r.standard_landmarks()) o.landmarks = st->positions;
-    }
-    if (!s1.grid_surface || !s2.grid_surface)
-      throw IoError(a.a, "shapes " + a.fixed + " and " + a.moving + " need grid surfaces (parameterise them first)");
-    const auto r = shape_space::shape_distance(g, *s1.grid_surface, *s2.grid_surface, o);
-    print(r);
-    io::GeodesicRecord rec;
-    rec.a = a.fixed;
-    rec.b = a.moving;
-    rec.length = r.distance;
-    if (a.store_path) rec.path = r.path.path;
-    rec.shoot_a = r.path.shoot_a;
-    rec.shoot_b = r.path.shoot_b;
-    nlohmann::json j;
-    j["steps"] = a.steps;
-    j["symmetric"] = o.symmetric;
-    j["flipped"] = r.flipped;
-    j["landmarks"] = o.landmarks.rows() > 0;
-    rec.options_json = j.dump();
-    io::AtlasWriter w(a.a);
-    w.put_geodesic(rec);
-    w.commit();
-    std::cout << "stored geodesic " << a.fixed << " - " << a.moving << " in " << a.a << "\n";
-    if (!a.export_dir.empty()) export_path(a.export_dir, g, r.path);
+    const pipeline::StoredGeodesic s = pipeline::geodesic_in_atlas(a.a, a.fixed, a.moving, o, a.store_path);
+    print(s.result);
+    std::cout << "stored geodesic " << s.a << " - " << s.b << " in " << a.a << "\n";
+    if (!a.export_dir.empty()) export_path(a.export_dir, s.grid, s.result.path);
     return 0;
   }
   if (a.b.empty()) throw InvalidArgument("geodesic needs two grid-surface files (or an atlas with --fixed/--moving)");
-  Input A, B;
-  load_pair(a.a, a.b, a.grid, A, B);
-  const sphere::Grid g = A.grid;
-  Points f1 = qmap::normalise(g, A.f), f2 = qmap::normalise(g, B.f);
-  if (!a.landmarks.empty()) {
-    const LandmarkSetup ls = prepare_landmarks(a.landmarks, A, B, g);
-    o.landmarks = ls.standard;
-    f1 = qmap::normalise(g, sphere::GridSurfaceSource(g, f1).evaluate(ls.warp_a.points));
-    f2 = qmap::normalise(g, sphere::GridSurfaceSource(g, f2).evaluate(ls.warp_b.points));
-  }
-  const auto r = shape_space::shape_distance(g, f1, f2, o);
+  const pipeline::SurfacePair p = pipeline::read_surface_pair(a.a, a.b, a.grid, a.landmarks);
+  o.landmarks = p.standard;
+  const auto r = shape_space::shape_distance(*p.grid, p.a.surface(), p.b.surface(), o);
   print(r);
-  if (!a.export_dir.empty()) export_path(a.export_dir, g, r.path);
+  if (!a.export_dir.empty()) export_path(a.export_dir, *p.grid, r.path);
   return 0;
 }
 
@@ -126,8 +79,8 @@ Runner add_geodesic(CLI::App& app) {
   sub->add_option("--landmarks", args->landmarks, "Landmark files for A and B")->expected(2);
   sub->add_option("--grid", args->grid, "Resample both onto an N_THETA x N_PHI grid")->expected(2);
   sub->add_flag("--one-way", args->one_way, "Register B onto A only (faster; the distance is then not symmetric)");
-  sub->add_option("--fixed", args->fixed, "Atlas mode: id of the first shape");
-  sub->add_option("--moving", args->moving, "Atlas mode: id of the second shape");
+  sub->add_option("--fixed", args->fixed, "Atlas mode: id or name of the first shape");
+  sub->add_option("--moving", args->moving, "Atlas mode: id or name of the second shape");
   sub->add_flag("--store-path", args->store_path, "Atlas mode: store the T+1 path surfaces too");
   sub->add_option("--export", args->export_dir, "Write the path as T+1 PLY meshes with correspondence colours");
   return [args] { return run_geodesic(*args); };

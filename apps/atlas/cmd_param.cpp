@@ -4,15 +4,16 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include <sstream>
+
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
 #include "atlas/core/text_parse.h"
-#include <sstream>
 #include "atlas/mesh/mesh_io.h"
-#include "atlas/sphere/landmark_layout.h"
+#include "atlas/pipeline/mesh_input.h"
 #include "atlas/sphere/grid_io.h"
 #include "commands.h"
-#include "mesh_inputs.h"
+#include "param_report.h"
 
 namespace atlas::app {
 namespace {
@@ -46,8 +47,10 @@ Points read_targets(const std::string& path, int n) {
 }
 
 int run_param(const ParamArgs& a) {
-  LoadedMesh lm = load_mesh(a.mesh, a.landmarks, a.max_hole);
-  if (!lm.repair_note.empty()) std::cout << a.mesh << ": repaired (" << lm.repair_note << ")\n";
+  pipeline::MeshInputOptions mo;
+  mo.max_hole_edges = a.max_hole;
+  const pipeline::MeshInput lm = pipeline::read_mesh_input(a.mesh, a.landmarks, mo);
+  if (lm.repaired()) std::cout << a.mesh << ": repaired (" << lm.repair_note << ")\n";
   const sphere::Grid grid(a.n_theta, a.n_phi);
   std::optional<Points> targets;
   if (!a.targets.empty()) {
@@ -88,6 +91,7 @@ int run_param(const ParamArgs& a) {
       l.name = lm.landmarks.items[k].name;
       set.items.push_back(l);
     }
+    set.mirror_pairs = lm.landmarks.mirror_pairs;
     landmarks::write_landmarks(a.landmarks_out, set);
     std::cout << "wrote " << a.landmarks_out << " (grid node indices of the landmarks)\n";
   }

@@ -1,26 +1,18 @@
 // atlas register A B [options]                       two grid-surface files
 // atlas register ATLAS --fixed ID --moving ID        two parameterised shapes of an atlas (result stored)
-#include <cmath>
-#include <filesystem>
 #include <iomanip>
 #include <iostream>
-#include <nlohmann/json.hpp>
-#include <sstream>
 
-#include "atlas/atlas_io/atlas_file.h"
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
-#include "atlas/landmarks/landmark_set.h"
-#include "atlas/mesh/mesh_io.h"
-#include "atlas/qmap/procrustes.h"
-#include "atlas/qmap/surface.h"
-#include "atlas/sphere/landmark_layout.h"
-#include "atlas/sphere/landmark_warp.h"
+#include "atlas/pipeline/atlas_workflow.h"
+#include "atlas/pipeline/grid_export.h"
+#include "atlas/pipeline/grid_inputs.h"
 #include "atlas/registration/register_surfaces.h"
 #include "atlas/sphere/grid_io.h"
 #include "atlas/sphere/grid_ops.h"
+#include "atlas/sphere/s2.h"
 #include "commands.h"
-#include "surface_inputs.h"
 
 namespace atlas::app {
 namespace {
@@ -35,23 +27,6 @@ struct RegisterArgs {
   bool no_search = false, no_rotation = false;
 };
 
-std::string options_json(const registration::RegistrationOptions& o, bool landmarks) {
-  nlohmann::json j;
-  j["degrees"] = o.degrees;
-  j["max_iterations"] = o.max_iterations;
-  j["coarse_factor"] = o.coarse_factor;
-  j["rel_tol"] = o.rel_tol;
-  j["kappa"] = o.kappa;
-  j["armijo"] = o.armijo;
-  j["min_jacobian"] = o.min_jacobian;
-  j["rotation_every"] = o.rotation_every;
-  j["optimise_rotation"] = o.optimise_rotation;
-  j["rotation_search"] = o.rotation_search;
-  j["gradient"] = o.gradient == registration::GradientForm::Discrete ? "discrete" : "continuum";
-  j["landmarks"] = landmarks;
-  return j.dump();
-}
-
 void report(const registration::RegistrationResult& r, double before) {
   std::cout << std::setprecision(6) << "E before " << before << " (identity, best rotation), after "
             << r.final_energy << " (" << std::setprecision(3) << 100.0 * r.final_energy / before << "%)\n"
@@ -63,8 +38,8 @@ void report(const registration::RegistrationResult& r, double before) {
   std::cout << "rotation\n" << r.rotation << "\n";
 }
 
-double energy_before(const sphere::Grid& g, const Points& f1, const Points& f2) {
-  return registration::rigid_energy(g, f1, f2);
+void exported(const std::string& dir) {
+  std::cout << "wrote " << dir << "/fixed.ply and " << dir << "/moving_registered.ply (same colour = corresponding points)\n";
 }
 
 int run_register(const RegisterArgs& a) {
@@ -79,61 +54,34 @@ int run_register(const RegisterArgs& a) {
 
   if (file_extension(a.a) == ".h5") {  // atlas mode
     if (a.fixed.empty() || a.moving.empty()) throw InvalidArgument("atlas mode needs --fixed ID and --moving ID");
-    io::ShapeRecord s1, s2;
-    sphere::Grid g;
-    Points lm;
-    {
-      const io::AtlasReader r(a.a);
-      s1 = r.shape(a.fixed);
-      s2 = r.shape(a.moving);
-      g = r.grid();
-      if (auto st = r.standard_landmarks()) lm = st->positions;
+    const pipeline::StoredRegistration s = pipeline::register_in_atlas(a.a, a.fixed, a.moving, o);
+    report(s.result, s.energy_before);
+    std::cout << "stored registration " << s.fixed << " <- " << s.moving << " in " << a.a << "\n";
+    if (!a.export_dir.empty()) {
+      pipeline::write_registered_pair(a.export_dir, s.grid, s.fixed_surface, s.result.registered);
+      exported(a.export_dir);
     }
-    if (!s1.grid_surface || !s2.grid_surface)
-      throw IoError(a.a, "shapes " + a.fixed + " and " + a.moving + " need grid surfaces (parameterise them first)");
-    const sphere::GridSurfaceSource src(g, *s2.grid_surface);
-    const double before = energy_before(g, *s1.grid_surface, *s2.grid_surface);
-    const auto r = registration::register_surfaces(g, *s1.grid_surface, src, lm, Points(), o);
-    report(r, before);
-    io::RegistrationRecord rec;
-    rec.fixed = a.fixed;
-    rec.moving = a.moving;
-    rec.rotation = r.rotation;
-    rec.gamma = r.gamma;
-    rec.energy = r.energy;
-    rec.status = registration::to_string(r.status);
-    rec.options_json = options_json(o, lm.rows() > 0);
-    io::AtlasWriter w(a.a);
-    w.put_registration(rec);
-    w.commit();
-    std::cout << "stored registration " << a.fixed << " <- " << a.moving << " in " << a.a << "\n";
-    if (!a.export_dir.empty()) export_pair(a.export_dir, g, *s1.grid_surface, r.registered);
     return 0;
   }
 
   if (a.b.empty()) throw InvalidArgument("register needs two grid-surface files (or an atlas with --fixed/--moving)");
-  Input A, B;
-  load_pair(a.a, a.b, a.grid, A, B);
-  const sphere::Grid g = A.grid;
-  const Points f1 = qmap::normalise(g, A.f);
-  const Points f2 = qmap::normalise(g, B.f);
-  const double before = energy_before(g, f1, f2);
-  Points lm, f1_target = f1, gamma0;
-  if (!a.landmarks.empty()) {
-    const LandmarkSetup ls = prepare_landmarks(a.landmarks, A, B, g);
-    lm = ls.standard;
-    f1_target = qmap::normalise(g, sphere::GridSurfaceSource(g, f1).evaluate(ls.warp_a.points));
-    gamma0 = ls.warp_b.points;
-    std::cout << ls.count << " landmarks; warp steps " << ls.warp_a.steps << "/" << ls.warp_b.steps << "\n";
-  }
-  const sphere::GridSurfaceSource src(g, f2);
-  const auto r = registration::register_surfaces(g, f1_target, src, lm, gamma0, o);
+  const pipeline::SurfacePair p = pipeline::read_surface_pair(a.a, a.b, a.grid, a.landmarks);
+  const sphere::Grid& g = *p.grid;
+  if (p.landmarks > 0) std::cout << p.landmarks << " landmarks; warp steps " << p.warp_a.steps << "/" << p.warp_b.steps << "\n";
+  const double before = registration::rigid_energy(g, p.a.surface(), p.b.surface());
+  const auto r = registration::register_surfaces(g, p.a.surface(), p.b.source(), p.standard, Points(), o);
   report(r, before);
   if (!a.save_gamma.empty()) {
-    sphere::write_grid_surface(a.save_gamma, g, r.gamma, "registration gamma: unit vectors gamma(node)");
+    // gamma of B's own parameterisation: the registration's map, then B's landmark warp
+    Points gamma = r.gamma;
+    if (p.landmarks > 0) gamma = sphere::normalised_rows(sphere::interpolate(g, p.warp_b.points, r.gamma));
+    sphere::write_grid_surface(a.save_gamma, g, gamma, "registration gamma: unit vectors gamma(node) on B's own parameterisation");
     std::cout << "wrote gamma to " << a.save_gamma << "\n";
   }
-  if (!a.export_dir.empty()) export_pair(a.export_dir, g, f1_target, r.registered);
+  if (!a.export_dir.empty()) {
+    pipeline::write_registered_pair(a.export_dir, g, p.a.surface(), r.registered);
+    exported(a.export_dir);
+  }
   return 0;
 }
 
@@ -153,8 +101,8 @@ Runner add_register(CLI::App& app) {
       ->check(CLI::Range(1e-6, 0.99));
   sub->add_flag("--no-rotation-search", args->no_search, "Without landmarks: skip the 60 icosahedral starts");
   sub->add_flag("--no-rotation", args->no_rotation, "Do not optimise the rotation");
-  sub->add_option("--fixed", args->fixed, "Atlas mode: id of the fixed shape");
-  sub->add_option("--moving", args->moving, "Atlas mode: id of the moving shape");
+  sub->add_option("--fixed", args->fixed, "Atlas mode: id or name of the fixed shape");
+  sub->add_option("--moving", args->moving, "Atlas mode: id or name of the moving shape");
   sub->add_option("--export", args->export_dir, "Write fixed.ply and moving_registered.ply with correspondence colours");
   sub->add_option("--save-gamma", args->save_gamma, "Write gamma (unit vectors per grid node) as a grid-surface file");
   return [args] { return run_register(*args); };

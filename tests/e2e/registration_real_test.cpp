@@ -23,9 +23,10 @@ TEST_CASE("real pairs: E falls by at least half, with and without landmarks", "[
     CHECK(l.result.final_energy <= 0.5 * l.before);
     CHECK(u.result.min_jacobian > 0);
     CHECK(l.result.min_jacobian > 0);
-    // the landmark run holds B's landmark directions at the standard positions
+    // the landmark run holds the landmarks: B was resampled through the warp that puts its
+    // landmarks at the standard positions, and gamma keeps those nodes fixed exactly
     const Points S = sphere::layout_from_positions(g, A.lm_dirs);
     const auto nodes = sphere::node_indices(g, S);
-    for (size_t k = 0; k < nodes.size(); ++k) CHECK((l.result.gamma.row(nodes[k]) - B.lm_dirs.row(k)).norm() <= 1e-10);
+    for (size_t k = 0; k < nodes.size(); ++k) CHECK((l.result.gamma.row(nodes[k]) - S.row(k)).norm() <= 1e-12);
   }
 }

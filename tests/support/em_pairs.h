@@ -12,6 +12,7 @@
 #include "atlas/sphere/landmark_layout.h"
 #include "atlas/sphere/landmark_warp.h"
 #include "atlas/registration/register_surfaces.h"
+#include "atlas/shape_space/pre_shape.h"
 #include "atlas/sphere/grid_io.h"
 #include "atlas/sphere/grid_ops.h"
 
@@ -30,7 +31,7 @@ inline EmShape load_em(const std::string& data_dir, const std::string& repo_dir,
   s.name = name;
   const sphere::PoleGrid pg = sphere::read_pole_grid(data_dir + "/elasticMetrics_50x99/" + name + "_50_99.txt");
   s.f = qmap::normalise(grid, sphere::resample_pole_grid(pg, grid));
-  const auto entries = landmarks::parse_landmarks(read_file(repo_dir + "/datasets/landmarks/elasticMetrics/" + name + ".txt"), name);
+  const auto entries = landmarks::parse_landmarks(read_file(repo_dir + "/datasets/landmarks/elasticMetrics/" + name + ".txt"), name).entries;
   s.lm_dirs.resize(static_cast<Eigen::Index>(entries.size()), 3);
   for (size_t k = 0; k < entries.size(); ++k) {
     s.lm_dirs.row(k) = pg.direction(static_cast<int>(*entries[k].index)).transpose();
@@ -71,18 +72,16 @@ inline EmRun register_unconstrained(const sphere::Grid& g, const EmShape& a, con
 }
 
 // With landmarks: a standard layout from a's landmark directions; both surfaces are brought to it
-// by the landmark warp (a resampled once as the template, b through the initial gamma).
+// by the landmark warp (shape_space::warp_to_layout, the one pre-warp of the pipeline).
 inline EmRun register_landmarks(const sphere::Grid& g, const EmShape& a, const EmShape& b,
                                 const registration::RegistrationOptions& o = {}) {
-  using namespace sphere;
-  const Points S = layout_from_positions(g, a.lm_dirs);
-  const WarpResult wa = warp_grid_map(g, S, a.lm_dirs);
-  const WarpResult wb = warp_grid_map(g, S, b.lm_dirs);
-  const Points fa = qmap::normalise(g, GridSurfaceSource(g, a.f).evaluate(wa.points));
-  const GridSurfaceSource src(g, b.f);
+  const auto grid = std::make_shared<const sphere::Grid>(g);
+  const Points S = sphere::layout_from_positions(g, a.lm_dirs);
+  const shape_space::PreShape pa = shape_space::warp_to_layout(grid, a.f, a.lm_dirs, S);
+  const shape_space::PreShape pb = shape_space::warp_to_layout(grid, b.f, b.lm_dirs, S);
   EmRun r;
   r.before = energy_before(g, a.f, b.f);
-  r.result = registration::register_surfaces(g, fa, src, S, wb.points, o);
+  r.result = registration::register_surfaces(g, pa.surface(), pb.source(), S, Points(), o);
   return r;
 }
 

@@ -3,27 +3,23 @@
 // A defines the layout, B is sent to it, then B's grid surface is registered onto A's.
 #include <vector>
 
-#include "atlas/param/parameterise_shape.h"
-#include "atlas/qmap/surface.h"
+#include "atlas/pipeline/prepared_shape.h"
 #include "atlas/registration/register_surfaces.h"
 
 namespace atlas::test {
 
 struct ParamPair {
-  param::ParamResult a, b;
-  Points fa, fb;  ///< normalised grid surfaces
+  pipeline::PreparedShape a, b;
   registration::RegistrationResult reg;  ///< B onto A
 };
 
 inline ParamPair parameterise_and_register(const sphere::Grid& g, const mesh::TriMesh& ma, const std::vector<int>& la,
                                            const mesh::TriMesh& mb, const std::vector<int>& lb) {
   ParamPair p;
-  p.a = param::parameterise_shape(ma, la, std::nullopt, g);
-  p.b = param::parameterise_shape(mb, lb, p.a.targets, g);
-  p.fa = qmap::normalise(g, p.a.samples);
-  p.fb = qmap::normalise(g, p.b.samples);
-  const sphere::GridSurfaceSource src(g, p.fb);
-  p.reg = registration::register_surfaces(g, p.fa, src, p.a.targets, Points(), {});
+  p.a = pipeline::prepare_shape(ma, la, std::nullopt, g);
+  p.b = pipeline::prepare_shape(mb, lb, p.a.param.targets, g);
+  const sphere::GridSurfaceSource src(g, p.b.f);
+  p.reg = registration::register_surfaces(g, p.a.f, src, p.a.param.targets, Points(), {});
   return p;
 }
 

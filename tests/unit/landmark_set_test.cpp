@@ -69,3 +69,25 @@ TEST_CASE("landmark files round trip", "[landmarks]") {
   CHECK(back.vertices() == set.vertices());
   CHECK(back.names() == set.names());
 }
+
+TEST_CASE("left/right pairs by name: resolved, validated, written back, compared across a collection", "[landmarks]") {
+  const std::string text = "4 # head\n0 # left\npair left right\n1 # right\n5 # tail\n";
+  const auto set = resolve_landmarks(parse_landmarks(text, "lm.txt"), octa(), "lm.txt");
+  REQUIRE(set.mirror_pairs.size() == 1);
+  CHECK(set.mirror_pairs[0] == std::pair{1, 2});
+  const std::string dir = test::output_dir("landmark_pairs");
+  write_landmarks(dir + "/out.txt", set);
+  const auto back = read_landmarks(dir + "/out.txt", octa());
+  CHECK(back.mirror_pairs == set.mirror_pairs);
+  CHECK(back.names() == set.names());
+  auto resolve = [](const std::string& t) { return resolve_landmarks(parse_landmarks(t, "lm.txt"), octa(), "lm.txt"); };
+  CHECK_THROWS_WITH(resolve("0 # a\n1 # b\n2 # c\npair a x\n"), Catch::Contains("line 4") && Catch::Contains("'x', which is not a landmark name"));
+  CHECK_THROWS_WITH(resolve("0 # a\n1 # b\n2 # c\npair a a\n"), Catch::Contains("its own mirror pair"));
+  CHECK_THROWS_WITH(resolve("0 # a\n1 # b\n2 # c\npair a b\npair b c\n"), Catch::Contains("line 5") && Catch::Contains("already in a pair"));
+  CHECK_THROWS_WITH(resolve("0 # a\n1 # b\n2 # c\npair a\n"), Catch::Contains("line 4") && Catch::Contains("pair NAME_A NAME_B"));
+  CHECK_THROWS_WITH(resolve("0 # a\n1 # a\n2 # c\npair a c\n"), Catch::Contains("which 2 landmarks are called"));
+  // a collection needs the same pairs
+  auto other = resolve("4 # head\n0 # left\n1 # right\n5 # tail\n");
+  other.source = "other.txt";
+  CHECK_THROWS_WITH(check_collection({set, other}), Catch::Contains("other.txt") && Catch::Contains("left/right pairs"));
+}

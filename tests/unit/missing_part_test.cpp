@@ -22,10 +22,10 @@ TEST_CASE("a missing leg retracts smoothly along the geodesic", "[geodesic][prep
   const std::vector<int> common = {ma.landmark_vertices[0], ma.landmark_vertices[1], ma.landmark_vertices[3],
                                    ma.landmark_vertices[4], ma.landmark_vertices[5]};
   const auto pp = test::parameterise_and_register(g, ma.mesh, common, mm.mesh, mm.landmark_vertices);
-  const auto& pa = pp.a;
+  const auto& pa = pp.a.param;
   REQUIRE(pa.distortion.flipped == 0);
-  REQUIRE(pp.b.distortion.flipped == 0);
-  const auto path = geodesic::straighten(g, pp.fa, pp.reg.registered);
+  REQUIRE(pp.b.param.distortion.flipped == 0);
+  const auto path = geodesic::straighten(g, pp.a.f, pp.reg.registered);
   // A's leg: grid nodes whose point of A lies on a face with a vertex in the leg's cap
   const Vec3 leg = sa.landmark_params.row(2).transpose().normalized();
   const param::SphericalMesh s(ma.mesh, pa.embedding);

@@ -43,7 +43,7 @@ TEST_CASE("two poses parameterised onto one layout register to the planted corre
   ob.leg_bend_deg = {40.0, 15.0, -15.0, -40.0};
   const auto A = synth::sample_mesh(synth::creature(oa), 4), B = synth::sample_mesh(synth::creature(ob), 4);
   const auto pp = test::parameterise_and_register(g, A.mesh, A.landmark_vertices, B.mesh, B.landmark_vertices);
-  const auto &ra = pp.a, &rb = pp.b;
+  const auto &ra = pp.a.param, &rb = pp.b.param;
   const auto& reg = pp.reg;
   REQUIRE(ra.distortion.flipped == 0);
   REQUIRE(rb.distortion.flipped == 0);

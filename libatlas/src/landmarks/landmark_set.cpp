@@ -39,9 +39,9 @@ std::vector<std::string> LandmarkSet::names() const {
   return v;
 }
 
-std::vector<LandmarkEntry> parse_landmarks(const std::string& text, const std::string& source) {
+LandmarkText parse_landmarks(const std::string& text, const std::string& source) {
   if (text.find('\0') != std::string::npos) throw IoError(source, "not a landmark text file (binary data)");
-  std::vector<LandmarkEntry> out;
+  LandmarkText out;
   size_t pos = 0;
   int number = 0;
   while (pos < text.size()) {
@@ -57,10 +57,15 @@ std::vector<LandmarkEntry> parse_landmarks(const std::string& text, const std::s
     }
     const auto tok = split_ws(line);
     if (tok.empty()) continue;
+    const std::string where = "line " + std::to_string(number) + ": ";
+    if (tok[0] == "pair") {
+      if (tok.size() != 3) throw IoError(source, where + "expected 'pair NAME_A NAME_B' (two landmark names)");
+      out.pairs.push_back({number, tok[1], tok[2]});
+      continue;
+    }
     LandmarkEntry e;
     e.line = number;
     e.name = name;
-    const std::string where = "line " + std::to_string(number) + ": ";
     if (tok.size() == 1) {
       long long idx;
       if (!to_index(tok[0], idx)) throw IoError(source, where + "'" + tok[0] + "' is not a vertex index");
@@ -75,13 +80,14 @@ std::vector<LandmarkEntry> parse_landmarks(const std::string& text, const std::s
       throw IoError(source, where + "expected a vertex index or 'x y z', found " + std::to_string(tok.size()) +
                                 " values");
     }
-    out.push_back(std::move(e));
+    out.entries.push_back(std::move(e));
   }
   return out;
 }
 
-LandmarkSet resolve_landmarks(const std::vector<LandmarkEntry>& entries, const mesh::TriMesh& mesh,
-                              const std::string& source, int min_count) {
+LandmarkSet resolve_landmarks(const LandmarkText& text, const mesh::TriMesh& mesh, const std::string& source,
+                              int min_count) {
+  const std::vector<LandmarkEntry>& entries = text.entries;
   LandmarkSet set;
   set.source = source;
   const long long nv = mesh.V.rows();
@@ -118,6 +124,27 @@ LandmarkSet resolve_landmarks(const std::vector<LandmarkEntry>& entries, const m
                                 std::to_string(it->second) + " (landmarks must be distinct vertices)");
     set.items.push_back(l);
   }
+  // mirror pairs, by name
+  std::vector<int> in_pair(set.items.size(), 0);
+  for (const PairEntry& p : text.pairs) {
+    const std::string where = "line " + std::to_string(p.line) + ": ";
+    auto find = [&](const std::string& name) {
+      int found = -1, count = 0;
+      for (size_t k = 0; k < set.items.size(); ++k)
+        if (set.items[k].name == name) {
+          found = static_cast<int>(k);
+          ++count;
+        }
+      if (count == 0) throw IoError(source, where + "pair names '" + name + "', which is not a landmark name");
+      if (count > 1) throw IoError(source, where + "pair names '" + name + "', which " + std::to_string(count) + " landmarks are called");
+      return found;
+    };
+    const int a = find(p.a), b = find(p.b);
+    if (a == b) throw IoError(source, where + "a landmark cannot be its own mirror pair");
+    for (int k : {a, b})
+      if (in_pair[k]++) throw IoError(source, where + "landmark '" + set.items[k].name + "' is already in a pair");
+    set.mirror_pairs.emplace_back(a, b);
+  }
   return set;
 }
 
@@ -128,6 +155,11 @@ LandmarkSet read_landmarks(const std::string& path, const mesh::TriMesh& mesh, i
 void write_landmarks(const std::string& path, const LandmarkSet& set) {
   std::string s = "# ShapeAtlas landmarks: one vertex index (0-based) per line, name after '#'\n";
   for (const auto& l : set.items) s += std::to_string(l.vertex) + (l.name.empty() ? "" : "  # " + l.name) + "\n";
+  for (auto [a, b] : set.mirror_pairs) {
+    if (set.items[a].name.empty() || set.items[b].name.empty())
+      throw IoError(path, "cannot write a mirror pair of unnamed landmarks (pairs are written by name)");
+    s += "pair " + set.items[a].name + " " + set.items[b].name + "\n";
+  }
   write_file_atomic(path, s);
 }
 
@@ -143,6 +175,9 @@ void check_collection(const std::vector<LandmarkSet>& sets) {
       if (s.items[k].name != ref.items[k].name)
         throw InvalidArgument(s.source + ": landmark " + std::to_string(k + 1) + " is named '" + s.items[k].name +
                               "', but in " + ref.source + " it is '" + ref.items[k].name + "'");
+    if (s.mirror_pairs != ref.mirror_pairs)
+      throw InvalidArgument(s.source + ": its left/right pairs differ from those of " + ref.source +
+                            " (a collection needs the same pairs on every shape)");
   }
 }
 

@@ -57,4 +57,17 @@ PreShape PreShape::with_source(std::shared_ptr<const sphere::SurfaceSource> sour
   return PreShape(std::move(s));
 }
 
+PreShape warp_to_layout(std::shared_ptr<const sphere::Grid> grid, const Points& f, const Points& landmark_dirs,
+                        const Points& standard, sphere::WarpResult* warp) {
+  ATLAS_REQUIRE(grid != nullptr, "warp_to_layout: no grid");
+  ATLAS_REQUIRE(landmark_dirs.rows() == standard.rows(), "warp_to_layout: landmark directions and standard positions differ in count");
+  const sphere::WarpResult w = sphere::warp_grid_map(*grid, standard, landmark_dirs);
+  if (w.min_jacobian <= 0)
+    throw NumericalError("the landmark warp folds even with " + std::to_string(w.steps) +
+                         " steps: these landmarks cannot be moved onto the standard layout without tearing");
+  if (warp) *warp = w;
+  const Points moved = sphere::GridSurfaceSource(*grid, f).evaluate(w.points);
+  return PreShape::normalised(std::move(grid), moved, standard);
+}
+
 }  // namespace atlas::shape_space

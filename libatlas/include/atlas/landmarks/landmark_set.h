@@ -5,10 +5,15 @@
 ///   # a comment line
 ///   1234            # nose        <- a vertex index (0-based)
 ///   0.12 -0.5 0.33  # left_paw    <- a point x y z, snapped to the nearest mesh vertex
+///   0.12 0.5 0.33   # right_paw
+///   pair left_paw right_paw       <- a left/right mirror pair, by landmark names
 /// The text after `#` on a landmark line is its name (optional, trimmed). Blank lines and
-/// lines that hold only a comment are ignored.
+/// lines that hold only a comment are ignored. `pair A B` lines may come anywhere; they declare
+/// which landmarks are each other's mirror images (symmetry analysis needs them); a landmark is in
+/// at most one pair, and unpaired landmarks lie on the plane of symmetry.
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "atlas/mesh/tri_mesh.h"
@@ -32,32 +37,47 @@ struct Landmark {
   bool snapped = false;         ///< true when the file gave a point
 };
 
+/// A `pair A B` line before it is resolved against the landmark names.
+struct PairEntry {
+  int line = 0;
+  std::string a, b;
+};
+
+/// The content of a landmark file.
+struct LandmarkText {
+  std::vector<LandmarkEntry> entries;
+  std::vector<PairEntry> pairs;
+};
+
 struct LandmarkSet {
   std::string source;           ///< file name, for messages
   std::vector<Landmark> items;
+  std::vector<std::pair<int, int>> mirror_pairs;  ///< left/right pairs (indices into items), in file order
   int size() const { return static_cast<int>(items.size()); }
   std::vector<int> vertices() const;
   std::vector<std::string> names() const;
 };
 
 /// Parse landmark text. @throws IoError naming `source` and the line on malformed content.
-std::vector<LandmarkEntry> parse_landmarks(const std::string& text, const std::string& source);
+LandmarkText parse_landmarks(const std::string& text, const std::string& source);
 
-/// Resolve entries on a mesh: indices checked against #V, points snapped to the nearest vertex.
-/// Validates: at least `min_count` landmarks [3], every index in range, all vertices distinct,
-/// finite coordinates. @throws IoError naming `source`, the line and the problem.
-/// Cost: O(n * #V) for n point landmarks.
-LandmarkSet resolve_landmarks(const std::vector<LandmarkEntry>& entries, const mesh::TriMesh& mesh,
-                              const std::string& source, int min_count = 3);
+/// Resolve entries on a mesh: indices checked against #V, points snapped to the nearest vertex,
+/// pairs resolved by name. Validates: at least `min_count` landmarks [3], every index in range,
+/// all vertices distinct, finite coordinates; every pair names two different landmarks that exist
+/// (with unique names) and are in no other pair. @throws IoError naming `source`, the line and
+/// the problem. Cost: O(n * #V) for n point landmarks.
+LandmarkSet resolve_landmarks(const LandmarkText& text, const mesh::TriMesh& mesh, const std::string& source,
+                              int min_count = 3);
 
 /// read_file + parse_landmarks + resolve_landmarks.
 LandmarkSet read_landmarks(const std::string& path, const mesh::TriMesh& mesh, int min_count = 3);
 
-/// Write a landmark file (vertex indices with names). Atomic. @throws IoError.
+/// Write a landmark file (vertex indices with names, then the pairs). Atomic. @throws IoError.
 void write_landmarks(const std::string& path, const LandmarkSet& set);
 
-/// Check that the landmark sets of one collection agree: the same count, and the same names in
-/// the same order. @throws InvalidArgument naming the first set that disagrees and how.
+/// Check that the landmark sets of one collection agree: the same count, the same names in the
+/// same order, and the same mirror pairs. @throws InvalidArgument naming the first set that
+/// disagrees and how.
 void check_collection(const std::vector<LandmarkSet>& sets);
 
 }  // namespace atlas::landmarks

@@ -14,6 +14,7 @@
 
 #include "atlas/qmap/surface.h"
 #include "atlas/sphere/grid.h"
+#include "atlas/sphere/landmark_warp.h"
 #include "atlas/sphere/surface_source.h"
 
 namespace atlas::shape_space {
@@ -73,5 +74,16 @@ class PreShape {
   explicit PreShape(std::shared_ptr<State> s) : s_(std::move(s)) {}
   std::shared_ptr<State> s_;
 };
+
+/// The one way a grid surface whose landmarks sit at arbitrary directions joins a standard layout:
+/// resample it through the landmark warp W with W(standard_k) = landmark_dirs_k (so f o W has its
+/// landmarks at the standard positions), then normalise. Used for grid-surface files; meshes get
+/// their landmarks placed by the parameterisation instead (param/parameterise_shape.h).
+/// @param landmark_dirs, standard  n x 3 unit vectors; standard at grid nodes
+/// @param warp  if non-null, the warp used (its steps and smallest cell ratio)
+/// @throws NumericalError when the warp folds even with 8x the steps (the landmark configuration
+///         cannot be reached without tearing), and as PreShape.
+PreShape warp_to_layout(std::shared_ptr<const sphere::Grid> grid, const Points& f, const Points& landmark_dirs,
+                        const Points& standard, sphere::WarpResult* warp = nullptr);
 
 }  // namespace atlas::shape_space

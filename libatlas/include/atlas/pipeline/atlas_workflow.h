@@ -1,0 +1,93 @@
+#pragma once
+/// The atlas-level workflow: shapes into an atlas (read, check, repair, parameterise, normalise,
+/// store, commit), and registrations and geodesics between stored shapes (read, compute, store).
+/// The `atlas` commands are thin wrappers over these; a config runner or a Python binding calls
+/// the same functions. Each writes through io::AtlasWriter, so every commit is atomic and a
+/// second writer fails at once with io::AtlasBusy.
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "atlas/atlas_io/atlas_file.h"
+#include "atlas/param/parameterise_shape.h"
+#include "atlas/pipeline/mesh_input.h"
+#include "atlas/shape_space/pre_shape.h"
+#include "atlas/shape_space/shape_distance.h"
+
+namespace atlas::pipeline {
+
+/// One shape to add: mesh file, landmark file, class label and name ("" = the file stem).
+struct AddItem {
+  std::string mesh, landmarks, label, name;
+};
+
+/// Read a list file: one shape per line, `MESH LANDMARKS [LABEL [NAME]]`; `#` starts a comment;
+/// relative paths are relative to the list's folder. @throws IoError naming the file and line.
+std::vector<AddItem> read_add_list(const std::string& path);
+
+struct AddOptions {
+  MeshInputOptions input;
+  param::ParamOptions param;
+  bool parameterise = true;  ///< false: store the meshes only
+  int batch = 1;             ///< commit after this many shapes (each commit copies the file)
+};
+
+/// What add_shapes reports as it goes (called from the calling thread, in order).
+struct AddEvent {
+  enum class Kind { Skipped, Repaired, Parameterised, Added, Failed };
+  Kind kind = Kind::Added;
+  const AddItem* item = nullptr;
+  std::string id;       ///< Skipped: the shape already present; Added: the new id
+  std::string message;  ///< Repaired: what the repair did; Failed: the error (names the file)
+  const param::ParamResult* param = nullptr;  ///< Parameterised
+  int vertices = 0;     ///< Parameterised: the mesh's vertices
+  double seconds = 0;   ///< Added: time for this shape, its commit included
+};
+
+struct AddSummary {
+  int added = 0, skipped = 0, failed = 0;
+};
+
+/// Add shapes to an existing atlas. A file already present (same SHA-256) is skipped, so an
+/// interrupted run is resumed by running it again. A shape whose mesh, landmarks or
+/// parameterisation fails is reported (AddEvent::Failed) and skipped; the others go on. The first
+/// parameterised shape with landmarks fixes the collection's standard landmark positions (and
+/// its left/right pairs); every later shape's landmarks must have the same names and pairs and are
+/// sent to those positions. Everything finished is committed (every `batch` shapes and at the end).
+/// @throws IoError / AtlasBusy for the atlas itself (missing, not an atlas, in use).
+AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& items, const AddOptions& opts = {},
+                      const std::function<void(const AddEvent&)>& on_event = {});
+
+/// The id of a shape given by id or by name. @throws IoError naming the atlas when there is none.
+std::string resolve_shape(const io::AtlasReader& atlas, const std::string& id_or_name);
+
+/// A parameterised shape of an atlas as a pre-shape: its grid surface with the atlas's standard
+/// landmark positions. @param grid  shared by the pre-shapes of one atlas (made when null)
+/// @throws IoError (no such shape, not parameterised).
+shape_space::PreShape load_pre_shape(const io::AtlasReader& atlas, const std::string& id,
+                                     std::shared_ptr<const sphere::Grid> grid = nullptr);
+
+/// Register shape `moving` onto shape `fixed` (ids or names) and store the result (rotation,
+/// gamma, energy trace, status, options as JSON) under /registrations/FIXED__MOVING.
+struct StoredRegistration {
+  std::string fixed, moving;  ///< ids
+  registration::RegistrationResult result;
+  double energy_before = 0;   ///< E at the identity with the best rotation (registration::rigid_energy)
+  sphere::Grid grid;
+  Points fixed_surface;       ///< for exports
+};
+StoredRegistration register_in_atlas(const std::string& atlas, const std::string& fixed, const std::string& moving,
+                                     const registration::RegistrationOptions& opts = {});
+
+/// The shape distance and geodesic between shapes `a` and `b` (ids or names), stored under
+/// /geodesics/A__B (length, shooting vectors, options as JSON; the T+1 surfaces with store_path).
+struct StoredGeodesic {
+  std::string a, b;  ///< ids
+  shape_space::DistanceResult result;
+  sphere::Grid grid;
+};
+StoredGeodesic geodesic_in_atlas(const std::string& atlas, const std::string& a, const std::string& b,
+                                 const shape_space::DistanceOptions& opts = {}, bool store_path = false);
+
+}  // namespace atlas::pipeline

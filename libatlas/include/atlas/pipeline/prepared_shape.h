@@ -1,0 +1,39 @@
+#pragma once
+/// A mesh turned into a shape: parameterised onto the sphere with its landmarks on their standard
+/// positions and resampled on the grid (param/parameterise_shape.h), then normalised (centroid 0,
+/// unit area). The step every collection member goes through before registration.
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "atlas/param/parameterise_shape.h"
+#include "atlas/param/spherical_mesh.h"
+#include "atlas/qmap/surface.h"
+#include "atlas/shape_space/pre_shape.h"
+
+namespace atlas::pipeline {
+
+struct PreparedShape {
+  param::ParamResult param;          ///< embedding, landmark targets, samples (mesh units), report
+  Points f;                          ///< #N x 3 normalised grid surface
+  qmap::Normalisation normalisation; ///< what was removed from param.samples to give f
+};
+
+/// Parameterise and normalise. @param targets  the collection's standard landmark positions
+/// (n x 3 unit vectors), or none for the first shape (its own layout, returned in param.targets).
+/// @throws as param::parameterise_shape, and NumericalError when the embedding has flipped faces.
+PreparedShape prepare_shape(const mesh::TriMesh& mesh, const std::vector<int>& landmarks,
+                            const std::optional<Points>& targets, const sphere::Grid& grid,
+                            const param::ParamOptions& opts = {});
+
+/// The mesh, normalised like the grid surface, through its spherical embedding: a surface source
+/// that registration evaluates exactly (barycentric interpolation of the original vertices).
+std::shared_ptr<const param::SphericalMesh> normalised_mesh_source(const mesh::TriMesh& mesh, const Points& embedding,
+                                                                   const qmap::Normalisation& normalisation);
+
+/// The prepared shape as a pre-shape on `grid` (shared), with `standard` landmark positions and,
+/// when `mesh` is given, the normalised mesh as its registration source.
+shape_space::PreShape to_pre_shape(const PreparedShape& s, std::shared_ptr<const sphere::Grid> grid,
+                                   const Points& standard, const mesh::TriMesh* mesh = nullptr);
+
+}  // namespace atlas::pipeline

@@ -1,0 +1,225 @@
+#include "atlas/pipeline/atlas_workflow.h"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <sstream>
+
+#include "atlas/core/error.h"
+#include "atlas/core/file_util.h"
+#include "atlas/core/sha256.h"
+#include "atlas/pipeline/options_json.h"
+#include "atlas/pipeline/prepared_shape.h"
+#include "atlas/registration/register_surfaces.h"
+
+namespace atlas::pipeline {
+
+std::vector<AddItem> read_add_list(const std::string& path) {
+  std::vector<AddItem> items;
+  std::istringstream in(read_file(path));
+  std::string line;
+  int number = 0;
+  const auto base = std::filesystem::path(path).parent_path();
+  auto resolve = [&](const std::string& p) {
+    return std::filesystem::path(p).is_absolute() || base.empty() ? p : (base / p).string();
+  };
+  while (std::getline(in, line)) {
+    ++number;
+    if (auto h = line.find('#'); h != std::string::npos) line.resize(h);
+    std::istringstream ls(line);
+    AddItem it;
+    if (!(ls >> it.mesh)) continue;
+    if (!(ls >> it.landmarks))
+      throw IoError(path, "line " + std::to_string(number) + ": expected 'MESH LANDMARKS [LABEL [NAME]]'");
+    ls >> it.label >> it.name;
+    it.mesh = resolve(it.mesh);
+    it.landmarks = resolve(it.landmarks);
+    items.push_back(it);
+  }
+  return items;
+}
+
+AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& items, const AddOptions& o,
+                      const std::function<void(const AddEvent&)>& on_event) {
+  ATLAS_REQUIRE(o.batch >= 1, "add_shapes: batch must be >= 1");
+  auto emit = [&](AddEvent e) {
+    if (on_event) on_event(e);
+  };
+  io::AtlasWriter w(atlas);
+  const sphere::Grid grid = w.grid();
+  // the collection's landmark names (from the first shape) and its standard layout with pairs
+  std::vector<std::string> ref_names;
+  std::optional<io::StandardLandmarks> standard;
+  {
+    const io::AtlasReader r(atlas);
+    const auto ids = r.shape_ids();
+    if (!ids.empty()) ref_names = r.shape(ids.front()).landmark_names;
+    standard = r.standard_landmarks();
+  }
+  AddSummary sum;
+  int pending = 0;
+  for (const AddItem& it : items) {
+    const auto t0 = std::chrono::steady_clock::now();
+    AddEvent ev;
+    ev.item = &it;
+    try {
+      const std::string sha = sha256_hex(read_file(it.mesh));
+      if (auto id = w.find_sha256(sha)) {
+        ev.kind = AddEvent::Kind::Skipped;
+        ev.id = *id;
+        emit(ev);
+        ++sum.skipped;
+        continue;
+      }
+      MeshInput in = read_mesh_input(it.mesh, it.landmarks, o.input);
+      if (in.repaired()) {
+        AddEvent rep = ev;
+        rep.kind = AddEvent::Kind::Repaired;
+        rep.message = in.repair_note;
+        emit(rep);
+      }
+      const landmarks::LandmarkSet& lm = in.landmarks;
+      if (ref_names.empty()) ref_names = lm.names();
+      if (lm.names() != ref_names)
+        throw IoError(it.landmarks, std::to_string(lm.size()) + " landmarks named differently from the collection's " +
+                                        std::to_string(ref_names.size()) +
+                                        " (every shape needs the same landmarks, same names, same order)");
+      if (standard && standard->positions.rows() > 0 && lm.mirror_pairs != standard->mirror_pairs)
+        throw IoError(it.landmarks, "its left/right pairs differ from the collection's (every shape needs the same pairs)");
+      io::ShapeRecord s;
+      s.quality = in.repair;
+      s.name = it.name.empty() ? std::filesystem::path(it.mesh).stem().string() : it.name;
+      s.label = it.label;
+      s.source_path = std::filesystem::absolute(it.mesh).string();
+      s.sha256 = sha;
+      s.landmark_vertices = lm.vertices();
+      s.landmark_names = lm.names();
+      s.landmark_points.resize(lm.size(), 3);
+      for (int k = 0; k < lm.size(); ++k) s.landmark_points.row(k) = in.mesh.V.row(s.landmark_vertices[k]);
+      if (o.parameterise) {
+        std::optional<Points> targets;
+        if (standard) targets = standard->positions;
+        const PreparedShape ps = prepare_shape(in.mesh, s.landmark_vertices, targets, grid, o.param);
+        AddEvent pe = ev;
+        pe.kind = AddEvent::Kind::Parameterised;
+        pe.param = &ps.param;
+        pe.vertices = static_cast<int>(in.mesh.V.rows());
+        emit(pe);
+        s.grid_surface = ps.f;
+        s.centroid = ps.normalisation.centroid;
+        s.scale = ps.normalisation.scale;
+        s.embedding = ps.param.embedding;
+        for (const auto& [k, v] : param::quality_figures(ps.param)) s.quality[k] = v;
+        if (!standard && lm.size() > 0) {  // the first parameterised shape defines the layout
+          standard = io::StandardLandmarks{lm.names(), ps.param.targets, lm.mirror_pairs};
+          w.set_standard_landmarks(*standard);
+        }
+      }
+      s.mesh = std::move(in.mesh);
+      ev.id = w.add_shape(std::move(s));
+      if (++pending >= o.batch) {
+        w.commit();
+        pending = 0;
+      }
+      ev.kind = AddEvent::Kind::Added;
+      ev.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      emit(ev);
+      ++sum.added;
+    } catch (const IoError& e) {  // names the file already
+      ev.kind = AddEvent::Kind::Failed;
+      ev.message = e.what();
+      emit(ev);
+      ++sum.failed;
+    } catch (const Error& e) {  // the parameterisation failed: this shape only
+      ev.kind = AddEvent::Kind::Failed;
+      ev.message = it.mesh + ": " + e.what();
+      emit(ev);
+      ++sum.failed;
+    }
+  }
+  w.commit();
+  return sum;
+}
+
+std::string resolve_shape(const io::AtlasReader& r, const std::string& id_or_name) {
+  const auto ids = r.shape_ids();
+  if (std::find(ids.begin(), ids.end(), id_or_name) != ids.end()) return id_or_name;
+  if (auto by_name = r.find_name(id_or_name)) return *by_name;
+  throw IoError(r.path(), "no shape with id or name '" + id_or_name + "'");
+}
+
+shape_space::PreShape load_pre_shape(const io::AtlasReader& r, const std::string& id, std::shared_ptr<const sphere::Grid> grid) {
+  const io::ShapeRecord s = r.shape(id);
+  if (!s.grid_surface) throw IoError(r.path(), "shape " + id + " has no grid surface (parameterise it first: atlas add)");
+  if (!grid) grid = std::make_shared<const sphere::Grid>(r.grid());
+  Points standard;
+  if (auto st = r.standard_landmarks()) standard = st->positions;
+  try {
+    return shape_space::PreShape(std::move(grid), *s.grid_surface, standard);
+  } catch (const Error& e) {
+    throw IoError(r.path(), "shape " + id + ": " + e.what());
+  }
+}
+
+StoredRegistration register_in_atlas(const std::string& atlas, const std::string& fixed, const std::string& moving,
+                                     const registration::RegistrationOptions& o) {
+  StoredRegistration out;
+  shape_space::PreShape a = [&] {
+    const io::AtlasReader r(atlas);
+    out.fixed = resolve_shape(r, fixed);
+    out.moving = resolve_shape(r, moving);
+    auto grid = std::make_shared<const sphere::Grid>(r.grid());
+    shape_space::PreShape pa = load_pre_shape(r, out.fixed, grid);
+    out.fixed_surface = pa.surface();
+    return pa;
+  }();
+  const shape_space::PreShape b = load_pre_shape(io::AtlasReader(atlas), out.moving, a.shared_grid());
+  out.grid = a.grid();
+  out.energy_before = registration::rigid_energy(a.grid(), a.surface(), b.surface());
+  out.result = registration::register_surfaces(a.grid(), a.surface(), b.source(), a.landmarks(), Points(), o);
+  io::RegistrationRecord rec;
+  rec.fixed = out.fixed;
+  rec.moving = out.moving;
+  rec.rotation = out.result.rotation;
+  rec.gamma = out.result.gamma;
+  rec.energy = out.result.energy;
+  rec.status = registration::to_string(out.result.status);
+  rec.options_json = "{\"registration\": " + to_json(o) + ", \"landmarks\": " + std::to_string(a.landmarks().rows()) + "}";
+  io::AtlasWriter w(atlas);
+  w.put_registration(rec);
+  w.commit();
+  return out;
+}
+
+StoredGeodesic geodesic_in_atlas(const std::string& atlas, const std::string& a, const std::string& b,
+                                 const shape_space::DistanceOptions& opts, bool store_path) {
+  StoredGeodesic out;
+  shape_space::DistanceOptions o = opts;
+  Points fa, fb;
+  {
+    const io::AtlasReader r(atlas);
+    out.a = resolve_shape(r, a);
+    out.b = resolve_shape(r, b);
+    auto grid = std::make_shared<const sphere::Grid>(r.grid());
+    const shape_space::PreShape pa = load_pre_shape(r, out.a, grid), pb = load_pre_shape(r, out.b, grid);
+    out.grid = *grid;
+    o.landmarks = pa.landmarks();
+    fa = pa.surface();
+    fb = pb.surface();
+  }
+  out.result = shape_space::shape_distance(out.grid, fa, fb, o);
+  io::GeodesicRecord rec;
+  rec.a = out.a;
+  rec.b = out.b;
+  rec.length = out.result.distance;
+  if (store_path) rec.path = out.result.path.path;
+  rec.shoot_a = out.result.path.shoot_a;
+  rec.shoot_b = out.result.path.shoot_b;
+  rec.options_json = "{\"distance\": " + to_json(o) + ", \"flipped\": " + (out.result.flipped ? "true" : "false") + "}";
+  io::AtlasWriter w(atlas);
+  w.put_geodesic(rec);
+  w.commit();
+  return out;
+}
+
+}  // namespace atlas::pipeline

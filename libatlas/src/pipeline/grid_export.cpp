@@ -1,0 +1,50 @@
+#include "atlas/pipeline/grid_export.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "atlas/core/error.h"
+#include "atlas/mesh/mesh_io.h"
+
+namespace atlas::pipeline {
+
+mesh::VertexColors node_colours(const sphere::Grid& g) {
+  const Points pts = sphere::grid_mesh_vertices(g, g.points());
+  mesh::VertexColors c(pts.rows(), 3);
+  for (int k = 0; k < pts.rows(); ++k) {
+    const Vec3 s = pts.row(k).normalized();
+    for (int d = 0; d < 3; ++d) c(k, d) = static_cast<std::uint8_t>(std::lround(127.5 * (1.0 + s[d])));
+  }
+  return c;
+}
+
+namespace {
+void make_dir(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw IoError(dir, "cannot create the folder: " + ec.message());
+}
+}  // namespace
+
+void write_registered_pair(const std::string& dir, const sphere::Grid& g, const Points& fixed, const Points& registered) {
+  make_dir(dir);
+  const mesh::VertexColors c = node_colours(g);
+  mesh::TriMesh m{sphere::grid_mesh_vertices(g, fixed), sphere::grid_triangulation(g)};
+  mesh::write_ply_colored(dir + "/fixed.ply", m, c);
+  m.V = sphere::grid_mesh_vertices(g, registered);
+  mesh::write_ply_colored(dir + "/moving_registered.ply", m, c);
+}
+
+void write_path(const std::string& dir, const sphere::Grid& g, const std::vector<Points>& path) {
+  make_dir(dir);
+  const mesh::VertexColors c = node_colours(g);
+  const Faces F = sphere::grid_triangulation(g);
+  for (size_t k = 0; k < path.size(); ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/path_%02zu.ply", k);
+    mesh::write_ply_colored(dir + name, {sphere::grid_mesh_vertices(g, path[k]), F}, c);
+  }
+}
+
+}  // namespace atlas::pipeline

@@ -1,0 +1,236 @@
+#include "atlas/pipeline/options_json.h"
+
+#include <nlohmann/json.hpp>
+#include <set>
+#include <utility>
+
+#include "atlas/core/error.h"
+
+namespace atlas::pipeline {
+namespace {
+using json = nlohmann::json;
+
+// Every option struct lists its fields once, in fields(); a Writer visits them to build JSON,
+// a Reader to read it back strictly (absent keys keep their defaults, a present key must have the
+// right type, an unknown key is an error, messages name the key with its path: "path.levels[1].").
+
+class Writer {
+ public:
+  json j = json::object();
+  template <class T>
+  void operator()(const char* key, T& x) {
+    j[key] = x;
+  }
+  template <class E>
+  void choice(const char* key, E& x, const std::vector<std::pair<E, const char*>>& names) {
+    for (const auto& [value, name] : names)
+      if (value == x) j[key] = name;
+  }
+  template <class S>
+  void sub(const char* key, S& s);
+  template <class S>
+  void list(const char* key, std::vector<S>& v);
+};
+
+class Reader {
+ public:
+  Reader(const json& j, std::string where) : j_(j), where_(std::move(where)) {
+    if (!j_.is_object())
+      throw InvalidArgument("options" + (where_.empty() ? std::string() : " '" + where_.substr(0, where_.size() - 1) + "'") +
+                            ": expected a JSON object");
+  }
+  template <class T>
+  void operator()(const char* key, T& x) {
+    if (!j_.contains(key)) return;
+    used_.insert(key);
+    try {
+      x = j_.at(key).get<T>();
+    } catch (const json::exception&) {
+      throw InvalidArgument("option '" + where_ + key + "': wrong type (" + std::string(j_.at(key).type_name()) + ")");
+    }
+  }
+  template <class E>
+  void choice(const char* key, E& x, const std::vector<std::pair<E, const char*>>& names) {
+    std::string s;
+    (*this)(key, s);
+    if (s.empty()) return;
+    std::string allowed;
+    for (const auto& [value, name] : names) {
+      if (s == name) {
+        x = value;
+        return;
+      }
+      allowed += (allowed.empty() ? "\"" : ", \"") + std::string(name) + "\"";
+    }
+    throw InvalidArgument("option '" + where_ + key + "': expected one of " + allowed + ", got \"" + s + "\"");
+  }
+  template <class S>
+  void sub(const char* key, S& s);
+  template <class S>
+  void list(const char* key, std::vector<S>& v);
+  std::string name(const char* key) const { return where_ + key; }
+  void finish() const {
+    for (auto it = j_.begin(); it != j_.end(); ++it)
+      if (!used_.count(it.key())) throw InvalidArgument("unknown option '" + where_ + it.key() + "'");
+  }
+
+ private:
+  const json& j_;
+  std::string where_;
+  std::set<std::string> used_;
+};
+
+void check(Writer&, registration::RegistrationOptions&) {}
+void check(Reader& r, registration::RegistrationOptions& o) {
+  if (o.degrees.size() != o.max_iterations.size())
+    throw InvalidArgument("options '" + r.name("degrees") + "' and '" + r.name("max_iterations") + "' need the same number of levels");
+}
+
+template <class V>
+void fields(V& v, registration::RegistrationOptions& o) {
+  v("degrees", o.degrees);
+  v("max_iterations", o.max_iterations);
+  v("coarse_factor", o.coarse_factor);
+  v("rel_tol", o.rel_tol);
+  v("kappa", o.kappa);
+  v("armijo", o.armijo);
+  v("min_jacobian", o.min_jacobian);
+  v("rotation_every", o.rotation_every);
+  v("optimise_rotation", o.optimise_rotation);
+  v("rotation_search", o.rotation_search);
+  v.choice("gradient", o.gradient, {{registration::GradientForm::Discrete, "discrete"}, {registration::GradientForm::Continuum, "continuum"}});
+  check(v, o);
+}
+template <class V>
+void fields(V& v, geodesic::PathLevel& l) {
+  v("steps", l.steps);
+  v("degree", l.degree);
+  v("coarse", l.coarse);
+  v("max_iterations", l.max_iterations);
+}
+template <class V>
+void fields(V& v, geodesic::PathOptions& o) {
+  v.list("levels", o.levels);
+  v("rel_tol", o.rel_tol);
+}
+template <class V>
+void fields(V& v, shape_space::DistanceOptions& o) {
+  v.sub("registration", o.registration);
+  v.sub("path", o.path);
+  v("symmetric", o.symmetric);
+  long long landmarks = o.landmarks.rows();  // informative: the positions come from the atlas
+  v("landmarks", landmarks);
+}
+template <class V>
+void fields(V& v, shape_space::LogOptions& o) {
+  v.sub("registration", o.registration);
+  v.sub("path", o.path);
+  v("register_shapes", o.register_shapes);
+}
+template <class V>
+void fields(V& v, shape_space::ExpOptions& o) {
+  v("steps", o.steps);
+  v("degree", o.degree);
+  v("newton_tolerance", o.newton_tolerance);
+  v("max_newton", o.max_newton);
+  v("max_cg", o.max_cg);
+  v("length_tolerance", o.length_tolerance);
+  v("max_shots", o.max_shots);
+}
+template <class V>
+void fields(V& v, param::EmbedOptions& e) {
+  v("area_weight", e.area_weight);
+  v("level_sweeps", e.level_sweeps);
+  v("level_growth", e.level_growth);
+  v("working_size", e.working_size);
+  v("final_sweeps", e.final_sweeps);
+  v("landmark_level", e.landmark_level);
+  v("landmark_stages", e.landmark_stages);
+}
+template <class V>
+void fields(V& v, param::ParamOptions& o) {
+  v.sub("embed", o.embed);
+  v("fidelity", o.fidelity);
+}
+
+template <class S>
+void Writer::sub(const char* key, S& s) {
+  Writer w;
+  fields(w, s);
+  j[key] = std::move(w.j);
+}
+template <class S>
+void Writer::list(const char* key, std::vector<S>& v) {
+  json a = json::array();
+  for (S& s : v) {
+    Writer w;
+    fields(w, s);
+    a.push_back(std::move(w.j));
+  }
+  j[key] = std::move(a);
+}
+template <class S>
+void Reader::sub(const char* key, S& s) {
+  if (!j_.contains(key)) return;
+  used_.insert(key);
+  Reader r(j_.at(key), where_ + key + ".");
+  fields(r, s);
+  r.finish();
+}
+template <class S>
+void Reader::list(const char* key, std::vector<S>& v) {
+  if (!j_.contains(key)) return;
+  used_.insert(key);
+  const json& a = j_.at(key);
+  if (!a.is_array() || a.empty()) throw InvalidArgument("option '" + where_ + key + "': expected a non-empty array");
+  std::vector<S> out;
+  for (size_t i = 0; i < a.size(); ++i) {
+    S s = v.empty() ? S{} : v.back();  // unset keys of an element: the last default element's
+    Reader r(a[i], where_ + key + "[" + std::to_string(i) + "].");
+    fields(r, s);
+    r.finish();
+    out.push_back(s);
+  }
+  v = std::move(out);
+}
+
+template <class T>
+std::string write(const T& o) {
+  T copy = o;
+  Writer w;
+  fields(w, copy);
+  return w.j.dump();
+}
+
+template <class T>
+T read(const std::string& text) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::exception& e) {
+    throw InvalidArgument(std::string("options: not valid JSON (") + e.what() + ")");
+  }
+  T o;
+  Reader r(j, "");
+  fields(r, o);
+  r.finish();
+  return o;
+}
+
+}  // namespace
+
+std::string to_json(const registration::RegistrationOptions& o) { return write(o); }
+std::string to_json(const geodesic::PathOptions& o) { return write(o); }
+std::string to_json(const shape_space::DistanceOptions& o) { return write(o); }
+std::string to_json(const shape_space::LogOptions& o) { return write(o); }
+std::string to_json(const shape_space::ExpOptions& o) { return write(o); }
+std::string to_json(const param::ParamOptions& o) { return write(o); }
+
+registration::RegistrationOptions registration_options_from_json(const std::string& t) { return read<registration::RegistrationOptions>(t); }
+geodesic::PathOptions path_options_from_json(const std::string& t) { return read<geodesic::PathOptions>(t); }
+shape_space::DistanceOptions distance_options_from_json(const std::string& t) { return read<shape_space::DistanceOptions>(t); }
+shape_space::LogOptions log_options_from_json(const std::string& t) { return read<shape_space::LogOptions>(t); }
+shape_space::ExpOptions exp_options_from_json(const std::string& t) { return read<shape_space::ExpOptions>(t); }
+param::ParamOptions param_options_from_json(const std::string& t) { return read<param::ParamOptions>(t); }
+
+}  // namespace atlas::pipeline

@@ -1,0 +1,143 @@
+// The library workflow: mesh inputs (check, repair, landmark remap), option structs to and from
+// JSON, and the atlas workflow (add, resume, pairs, registrations and geodesics stored with
+// options that read back).
+#include <fstream>
+
+#include "atlas/mesh/mesh_io.h"
+#include "atlas/pipeline/atlas_workflow.h"
+#include "atlas/pipeline/mesh_input.h"
+#include "atlas/pipeline/options_json.h"
+#include "atlas/synth/shapes.h"
+#include "test_support.h"
+
+using namespace atlas;
+
+TEST_CASE("mesh inputs: a repairable mesh is repaired and its landmarks follow", "[pipeline]") {
+  const std::string dir = test::output_dir("pipeline_mesh_input");
+  mesh::TriMesh m = synth::icosphere(2);
+  // an open face (a 3-edge hole) and an unreferenced vertex at the front: both safe repairs
+  mesh::TriMesh open;
+  open.V.resize(m.V.rows() + 1, 3);
+  open.V << Vec3(5, 5, 5).transpose(), m.V;
+  open.F = (m.F.bottomRows(m.F.rows() - 1).array() + 1).matrix();
+  mesh::write_mesh(dir + "/open.off", open);
+  std::ofstream(dir + "/lm.txt") << "1 # a\n11 # b\n21 # c\npair a b\n";
+  const pipeline::MeshInput in = pipeline::read_mesh_input(dir + "/open.off", dir + "/lm.txt");
+  CHECK(in.repaired());
+  CHECK(in.repair.at("repair_holes_closed") == 1);
+  CHECK(in.repair.at("repair_vertices_dropped") == 1);
+  CHECK(in.vertex_map[0] == -1);
+  REQUIRE(in.landmarks.size() == 3);
+  for (int k = 0; k < 3; ++k) {
+    const int input_vertex = std::vector<int>{1, 11, 21}[k];
+    CHECK(in.landmarks.items[k].vertex == in.vertex_map[input_vertex]);
+    CHECK((in.mesh.V.row(in.landmarks.items[k].vertex) - open.V.row(input_vertex)).norm() == 0.0);
+  }
+  CHECK(in.landmarks.mirror_pairs == std::vector<std::pair<int, int>>{{0, 1}});
+  // a landmark on the vertex the repair drops, and a mesh that is not usable: one clear error each
+  std::ofstream(dir + "/lm_bad.txt") << "0 # a\n11 # b\n21 # c\n";
+  CHECK_THROWS_WITH(pipeline::read_mesh_input(dir + "/open.off", dir + "/lm_bad.txt"),
+                    Catch::Contains("lm_bad.txt") && Catch::Contains("no face uses"));
+  CHECK_THROWS_WITH(pipeline::read_mesh_input(test::source_dir() + "/data/malformed/torus.off", ""),
+                    Catch::Contains("torus.off") && Catch::Contains("not usable") && Catch::Contains("genus"));
+}
+
+TEST_CASE("options to JSON and back, and clear errors for bad JSON", "[pipeline]") {
+  registration::RegistrationOptions r;
+  r.degrees = {2, 5};
+  r.max_iterations = {7, 9};
+  r.min_jacobian = 0.3;
+  r.gradient = registration::GradientForm::Continuum;
+  r.rotation_search = false;
+  const auto r2 = pipeline::registration_options_from_json(pipeline::to_json(r));
+  CHECK(r2.degrees == r.degrees);
+  CHECK(r2.max_iterations == r.max_iterations);
+  CHECK(r2.min_jacobian == r.min_jacobian);
+  CHECK(r2.gradient == r.gradient);
+  CHECK(r2.rotation_search == false);
+  CHECK(pipeline::to_json(r2) == pipeline::to_json(r));
+  shape_space::DistanceOptions d;
+  d.path.levels = {{3, 2, 3, 11}, {6, 5, 1, 13}};
+  d.path.rel_tol = 1e-7;
+  d.symmetric = false;
+  const auto d2 = pipeline::distance_options_from_json(pipeline::to_json(d));
+  CHECK(pipeline::to_json(d2) == pipeline::to_json(d));
+  CHECK(d2.path.levels.back().max_iterations == 13);
+  shape_space::LogOptions lo;
+  lo.register_shapes = false;
+  CHECK(pipeline::to_json(pipeline::log_options_from_json(pipeline::to_json(lo))) == pipeline::to_json(lo));
+  shape_space::ExpOptions eo;
+  eo.steps = 16;
+  CHECK(pipeline::exp_options_from_json(pipeline::to_json(eo)).steps == 16);
+  param::ParamOptions po;
+  po.embed.area_weight = 0.5;
+  po.fidelity = false;
+  const auto po2 = pipeline::param_options_from_json(pipeline::to_json(po));
+  CHECK(po2.embed.area_weight == 0.5);
+  CHECK(po2.fidelity == false);
+  // absent keys keep their defaults
+  CHECK(pipeline::registration_options_from_json("{\"kappa\": 0.25}").kappa == 0.25);
+  CHECK(pipeline::registration_options_from_json("{}").degrees == registration::RegistrationOptions().degrees);
+  // errors name the key
+  CHECK_THROWS_WITH(pipeline::registration_options_from_json("{\"kapa\": 1}"), Catch::Contains("unknown option 'kapa'"));
+  CHECK_THROWS_WITH(pipeline::registration_options_from_json("{\"kappa\": \"x\"}"), Catch::Contains("'kappa': wrong type"));
+  CHECK_THROWS_WITH(pipeline::registration_options_from_json("{\"gradient\": \"exact\"}"), Catch::Contains("'gradient'"));
+  CHECK_THROWS_WITH(pipeline::registration_options_from_json("{\"degrees\": [3, 6]}"), Catch::Contains("same number of levels"));
+  CHECK_THROWS_WITH(pipeline::distance_options_from_json("{\"path\": {\"levels\": [{\"steps\": 4, \"deg\": 2}]}}"),
+                    Catch::Contains("unknown option 'path.levels[0].deg'"));
+  CHECK_THROWS_WITH(pipeline::path_options_from_json("{\"levels\": ["), Catch::Contains("not valid JSON"));
+}
+
+TEST_CASE("the atlas workflow: add with pairs, resume, register and geodesic stored with their options", "[pipeline]") {
+  const std::string dir = test::output_dir("pipeline_atlas");
+  const std::string atlas = dir + "/a.h5";
+  std::vector<pipeline::AddItem> items;
+  for (int i = 0; i < 2; ++i) {
+    synth::CreatureOptions o;
+    o.leg_bend_deg = {10.0 + 30 * i, 10, -10, -10};
+    const auto shape = synth::creature(o);
+    const auto sm = synth::sample_mesh(shape, 2);
+    const std::string name = "c" + std::to_string(i);
+    mesh::write_mesh(dir + "/" + name + ".off", sm.mesh);
+    std::ofstream lm(dir + "/" + name + ".txt");
+    for (size_t k = 0; k < sm.landmark_vertices.size(); ++k) lm << sm.landmark_vertices[k] << " # " << shape.landmark_names[k] << "\n";
+    for (auto [a, b] : shape.mirror_pairs) lm << "pair " << shape.landmark_names[a] << " " << shape.landmark_names[b] << "\n";
+    items.push_back({dir + "/" + name + ".off", dir + "/" + name + ".txt", "creature", ""});
+  }
+  io::AtlasWriter::create(atlas, sphere::Grid(24, 48));
+  std::vector<pipeline::AddEvent::Kind> kinds;
+  const auto sum = pipeline::add_shapes(atlas, items, {}, [&](const pipeline::AddEvent& e) { kinds.push_back(e.kind); });
+  CHECK(sum.added == 2);
+  CHECK(sum.failed == 0);
+  using K = pipeline::AddEvent::Kind;
+  CHECK(kinds == std::vector<K>{K::Parameterised, K::Added, K::Parameterised, K::Added});
+  {
+    const io::AtlasReader r(atlas);
+    const auto st = r.standard_landmarks();
+    REQUIRE(st);
+    CHECK(st->mirror_pairs == synth::creature().mirror_pairs);
+    const auto pre = pipeline::load_pre_shape(r, pipeline::resolve_shape(r, "c1"));
+    CHECK(pre.landmarks().rows() == 6);
+    CHECK_THROWS_WITH(pipeline::resolve_shape(r, "nobody"), Catch::Contains("no shape with id or name 'nobody'"));
+  }
+  // running again skips both (same SHA-256)
+  const auto again = pipeline::add_shapes(atlas, items);
+  CHECK(again.added == 0);
+  CHECK(again.skipped == 2);
+  registration::RegistrationOptions ro;
+  ro.degrees = {3, 5};
+  ro.max_iterations = {20, 20};
+  const auto reg = pipeline::register_in_atlas(atlas, "c0", "c1", ro);
+  CHECK(reg.result.final_energy < reg.energy_before);
+  shape_space::DistanceOptions dopt;
+  dopt.symmetric = false;
+  dopt.path.levels = {{4, 4, 3, 40}, {4, 4, 1, 20}};
+  const auto geo = pipeline::geodesic_in_atlas(atlas, "s000001", "s000002", dopt, true);
+  CHECK(geo.result.distance > 0);
+  const io::AtlasReader r(atlas);
+  const auto rec = r.registration("s000001", "s000002");
+  CHECK_THAT(rec.options_json, Catch::Contains("\"landmarks\": 6"));
+  const auto g = r.geodesic("s000001", "s000002");
+  CHECK(g.path.size() == 5);
+  CHECK(g.length == geo.result.distance);
+}
