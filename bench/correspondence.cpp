@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "atlas/core/allocator.h"
+#include "atlas/core/process.h"
 #include "atlas/mesh/closest_point.h"
 #include "atlas/mesh/heat_geodesic.h"
 #include "atlas/param/spherical_mesh.h"
@@ -98,6 +98,7 @@ constexpr int kThresholds = 26;  // 0, 0.01, ..., 0.25
 int run(int argc, char** argv);
 
 int main(int argc, char** argv) {
+  atlas::init_process(argv);
   try {
     return run(argc, argv);
   } catch (const std::exception& e) {
@@ -107,7 +108,6 @@ int main(int argc, char** argv) {
 }
 
 int run(int argc, char** argv) {
-  tune_allocator();
   int poses = 4, samples = 300, from = 0;
   registration::RegistrationOptions ro;
   ro.min_jacobian = 0.3;

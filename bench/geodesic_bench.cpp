@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <functional>
 
+#include "atlas/core/process.h"
 #include "atlas/shape_space/shape_distance.h"
 #include "em_pairs.h"
 #include "planted.h"
@@ -17,6 +18,7 @@
 using namespace atlas;
 
 int main(int argc, char** argv) {
+  atlas::init_process(argv);
   const std::string data = argc > 1 ? argv[1] : ATLAS_SHARED_DATA;
   const sphere::Grid g;
   struct Pair {

@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "atlas/core/allocator.h"
+#include "atlas/core/process.h"
 #include "atlas/geodesic/path_straightening.h"
 #include "atlas/landmarks/landmark_set.h"
 #include "atlas/mesh/heat_geodesic.h"
@@ -151,7 +151,7 @@ void print(const char* what, const PairOut& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  tune_allocator();
+  atlas::init_process(argv);
   std::string out = "out/missing_parts", data = ATLAS_SHARED_DATA;
   param_options.embed.area_weight = 0.5;
   reg_options.min_jacobian = 0.3;

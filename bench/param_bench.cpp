@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "atlas/core/allocator.h"
+#include "atlas/core/process.h"
 #include "atlas/mesh/mesh_check.h"
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/mesh/mesh_repair.h"
@@ -22,7 +22,7 @@ using namespace atlas;
 namespace fs = std::filesystem;
 
 int main(int argc, char** argv) {
-  tune_allocator();
+  atlas::init_process(argv);
   param::ParamOptions o;
   std::vector<std::string> files;
   for (int i = 1; i < argc; ++i) {

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "atlas/core/process.h"
 #include "em_pairs.h"
 #include "planted.h"
 
@@ -33,6 +34,7 @@ double median3(const std::function<double()>& run) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  atlas::init_process(argv);
   const std::string data = argc > 1 ? argv[1] : ATLAS_SHARED_DATA;
   const sphere::Grid g;
   std::vector<Row> rows;

@@ -8,7 +8,7 @@ function(atlas_add_module name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(atlas_${name} STATIC ${ARG_SOURCES})
   add_library(ShapeAtlas::${name} ALIAS atlas_${name})
-  set_target_properties(atlas_${name} PROPERTIES EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON)
+  set_target_properties(atlas_${name} PROPERTIES EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
   target_include_directories(atlas_${name} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:include>)
@@ -36,7 +36,8 @@ endfunction()
 configure_file(include/atlas/core/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/atlas/core/version.h @ONLY)
 
 atlas_add_module(core SOURCES src/core/error.cpp src/core/log.cpp src/core/file_util.cpp src/core/sha256.cpp
-                              src/core/allocator.cpp src/core/text_parse.cpp)
+                              src/core/allocator.cpp src/core/text_parse.cpp
+                              src/core/process.cpp)
 target_include_directories(atlas_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
 
 atlas_add_module(mesh

@@ -15,22 +15,44 @@ if(ATLAS_INSTALL)
            "-DGENERATOR=${CMAKE_GENERATOR}" -P ${PROJECT_SOURCE_DIR}/cmake/CheckPackage.cmake)
   set_tests_properties(package_consumer PROPERTIES LABELS slow)
 endif()
-add_library(atlas_test_main OBJECT support/test_main.cpp)
-target_link_libraries(atlas_test_main PUBLIC Catch2::Catch2)
+# The Catch2 main and the precompiled header every test reuses (catch.hpp and Eigen are most of a
+# test file's compile time); the test executables share these flags, so the header is built once.
+set(ATLAS_TEST_DEFINITIONS
+  ATLAS_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+  ATLAS_TEST_SHARED_DATA="${ATLAS_SHARED_DATA}"
+  ATLAS_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/out"
+  ATLAS_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+add_library(atlas_test_main OBJECT support/test_main.cpp support/pch_anchor.cpp)
+target_link_libraries(atlas_test_main PUBLIC ShapeAtlas::ShapeAtlas Catch2::Catch2 atlas_warnings)
+target_include_directories(atlas_test_main PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(atlas_test_main PRIVATE ${ATLAS_TEST_DEFINITIONS})
+if(ATLAS_WITH_OPENMP)
+  target_link_libraries(atlas_test_main PUBLIC OpenMP::OpenMP_CXX)
+endif()
+target_precompile_headers(atlas_test_main PRIVATE <catch2/catch.hpp> <Eigen/Dense> <vector> <string> <functional>)
+# the main defines CATCH_CONFIG_MAIN before catch.hpp, so it cannot take the header precompiled
+set_source_files_properties(support/test_main.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
+# Every Catch2 test case becomes a CTest test, labelled by its tags: `data` (needs ../shared/data;
+# reported as skipped, not passed, when the data are absent), `slow` (more than a few seconds),
+# `fast` (the rest). `ctest -L fast` is the quick check; the sanitizer build runs the fast ones.
 function(atlas_add_test name)
   add_executable(${name} ${ARGN} $<TARGET_OBJECTS:atlas_test_main>)
   target_link_libraries(${name} PRIVATE ShapeAtlas::ShapeAtlas Catch2::Catch2 atlas_warnings)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
-  target_compile_definitions(${name} PRIVATE
-    ATLAS_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
-    ATLAS_TEST_SHARED_DATA="${ATLAS_SHARED_DATA}"
-    ATLAS_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/out"
-    ATLAS_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+  target_compile_definitions(${name} PRIVATE ${ATLAS_TEST_DEFINITIONS})
   if(ATLAS_WITH_OPENMP)
     target_link_libraries(${name} PRIVATE OpenMP::OpenMP_CXX)
   endif()
-  catch_discover_tests(${name} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+  target_precompile_headers(${name} REUSE_FROM atlas_test_main)
+  set_target_properties(${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+  list(APPEND ATLAS_TEST_TARGETS ${name})
+  set(ATLAS_TEST_TARGETS ${ATLAS_TEST_TARGETS} PARENT_SCOPE)
+  set(env "OMP_NUM_THREADS=2")
+  catch_discover_tests(${name} TEST_SPEC "~[slow]~[data]" PROPERTIES LABELS fast ENVIRONMENT "${env}")
+  catch_discover_tests(${name} TEST_SPEC "[slow]~[data]" PROPERTIES LABELS slow ENVIRONMENT "${env}")
+  catch_discover_tests(${name} TEST_SPEC "[data]" PROPERTIES LABELS data ENVIRONMENT "${env}"
+                       SKIP_REGULAR_EXPRESSION "SKIPPED: real data not found")
 endfunction()
 
 atlas_add_test(test_mesh unit/mesh_io_test.cpp unit/mesh_check_test.cpp unit/closest_point_test.cpp unit/heat_geodesic_test.cpp)
@@ -57,3 +79,10 @@ add_dependencies(test_atlas_e2e atlas)
 atlas_add_test(test_shape_space unit/shape_space_test.cpp)
 atlas_add_test(test_shape_space_real e2e/shape_space_real_test.cpp)
 atlas_add_test(test_pipeline unit/pipeline_test.cpp)
+
+# `cmake --build build --target atlas_tests`: the test executables and what they run (not the
+# benchmarks), which is what scripts/test.sh builds.
+add_custom_target(atlas_tests DEPENDS ${ATLAS_TEST_TARGETS})
+if(TARGET atlas)
+  add_dependencies(atlas_tests atlas)
+endif()

@@ -2,13 +2,13 @@
 #include <iostream>
 #include <map>
 
-#include "atlas/core/allocator.h"
 #include "atlas/core/error.h"
+#include "atlas/core/process.h"
 #include "atlas/core/version.h"
 #include "commands.h"
 
 int main(int argc, char** argv) {
-  atlas::tune_allocator();
+  atlas::init_process(argv);
   CLI::App app{"ShapeAtlas: elastic shape analysis of genus-0 surfaces"};
   app.set_version_flag("--version", std::string("atlas ") + atlas::kVersion);
   app.require_subcommand(1);

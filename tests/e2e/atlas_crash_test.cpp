@@ -1,6 +1,7 @@
 // Crash safety and the single-writer rule, exercised with real processes: `atlas add` is killed
-// with SIGKILL at random moments; after every kill the atlas opens and holds exactly a prefix of
-// the shapes being added, each complete and valid, and a rerun resumes from there.
+// with SIGKILL at every fault point of a commit (ATLAS_FAULT, atlas_file.cpp), and at random
+// moments; after every kill the atlas opens and holds exactly a prefix of the shapes being added,
+// each complete and valid, the lock is free, and a rerun resumes from there.
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -8,6 +9,7 @@
 #include <array>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -29,12 +31,14 @@ struct Result {
   int status;
 };
 
-// Runs atlas with args; if kill_after_us >= 0, sends SIGKILL after that delay.
-Result run_atlas(const std::vector<std::string>& args, long kill_after_us) {
+// Runs atlas with args (and ATLAS_FAULT=fault when not empty); if kill_after_us >= 0, sends
+// SIGKILL after that delay.
+Result run_atlas(const std::vector<std::string>& args, long kill_after_us, const std::string& fault = "") {
   const pid_t pid = fork();
   REQUIRE(pid >= 0);
   if (pid == 0) {
     std::freopen("/dev/null", "w", stdout);
+    if (!fault.empty()) setenv("ATLAS_FAULT", fault.c_str(), 1);
     std::vector<char*> argv;
     std::string bin = atlas_bin();
     argv.push_back(bin.data());
@@ -63,85 +67,127 @@ std::string capture(const std::string& cmd, int& status) {
   status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   return out;
 }
+
+// n distinct small meshes (star shapes, 642 vertices) with landmark files and a list file
+struct Collection {
+  std::string dir, list;
+  std::vector<mesh::TriMesh> meshes;
+};
+Collection make_collection(const std::string& dir, int n) {
+  Collection c{dir, dir + "/list.txt", {}};
+  std::ofstream list(c.list);
+  for (int i = 0; i < n; ++i) {
+    const auto shape = synth::star_shape({4, 0.2, static_cast<std::uint64_t>(100 + i)});
+    const auto sm = synth::sample_mesh(shape, 3);
+    char name[32];
+    std::snprintf(name, sizeof name, "m%02d", i);
+    mesh::write_mesh(dir + "/" + name + ".off", sm.mesh);
+    std::ofstream lm(dir + "/" + name + ".txt");
+    for (size_t k = 0; k < sm.landmark_vertices.size(); ++k) lm << sm.landmark_vertices[k] << " # " << shape.landmark_names[k] << "\n";
+    list << name << ".off " << name << ".txt class" << (i % 3) << "\n";
+    c.meshes.push_back(mesh::read_mesh(dir + "/" + name + ".off"));
+  }
+  return c;
+}
+
+// The atlas opens and holds exactly the first `count` shapes of the collection, each complete.
+int check_prefix(const std::string& atlas, const Collection& c) {
+  const io::AtlasReader r(atlas);
+  const auto ids = r.shape_ids();
+  const int count = static_cast<int>(ids.size());
+  REQUIRE(count <= static_cast<int>(c.meshes.size()));
+  for (int i = 0; i < count; ++i) {
+    char want[16], name[16];
+    std::snprintf(want, sizeof want, "s%06d", i + 1);
+    std::snprintf(name, sizeof name, "m%02d", i);
+    REQUIRE(ids[i] == want);
+    const io::ShapeRecord s = r.shape(ids[i]);
+    REQUIRE(s.name == name);
+    REQUIRE((s.mesh.V.array() == c.meshes[i].V.array()).all());
+    REQUIRE((s.mesh.F.array() == c.meshes[i].F.array()).all());
+    REQUIRE(s.landmark_vertices.size() == 6);
+    REQUIRE(s.grid_surface.has_value());
+  }
+  return count;
+}
+
+bool has_work_files(const std::string& dir) {
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().filename().string().find(".work-") != std::string::npos) return true;
+  return false;
+}
 }  // namespace
+
+TEST_CASE("a kill at every fault point of a commit leaves the previous or the new commit", "[e2e][atlas_io][slow]") {
+  const std::string dir = test::output_dir("atlas_fault_points");
+  const Collection c = make_collection(dir, 3);
+  const std::string atlas = dir + "/fault.h5";
+  // before the rename the kill loses the commit in progress; from the rename on, it is durable
+  const std::vector<std::pair<std::string, bool>> points = {{"work_copied", false}, {"staged", false}, {"flushed", false},
+                                                            {"closed", false},      {"synced", false}, {"renamed", true},
+                                                            {"committed", true}};
+  int runs = 0;
+  for (const auto& [point, durable] : points)
+    for (int occurrence : {1, 2}) {  // the first shape's commit, the second's
+      INFO("ATLAS_FAULT=" << point << ":" << occurrence);
+      io::AtlasWriter::create(atlas, sphere::Grid(24, 48), true);
+      const Result res = run_atlas({"add", atlas, "--list", c.list}, -1, point + ":" + std::to_string(occurrence));
+      ++runs;
+      REQUIRE(res.killed);
+      const int expected = occurrence - 1 + (durable ? 1 : 0);
+      CHECK(check_prefix(atlas, c) == expected);
+      // the killed writer's lock died with it: a new writer opens at once and removes its working copy
+      { io::AtlasWriter w(atlas); }
+      CHECK_FALSE(has_work_files(dir));
+      // a rerun resumes: every shape exactly once
+      REQUIRE(run_atlas({"add", atlas, "--list", c.list}, -1).status == 0);
+      CHECK(check_prefix(atlas, c) == 3);
+    }
+  // creating over an existing atlas: a kill before the new file is renamed into place keeps the old one
+  REQUIRE(run_atlas({"init", atlas, "--force", "--n-theta", "24", "--n-phi", "48"}, -1, "create_written").killed);
+  CHECK(check_prefix(atlas, c) == 3);
+  REQUIRE(run_atlas({"init", atlas, "--force", "--n-theta", "24", "--n-phi", "48"}, -1).status == 0);
+  CHECK(check_prefix(atlas, c) == 0);
+  CHECK(runs == 14);
+}
 
 TEST_CASE("SIGKILL at random moments never loses or corrupts committed shapes", "[e2e][atlas_io][slow]") {
   const std::string dir = test::output_dir("atlas_crash");
-  // 24 distinct meshes (star shapes, 642 vertices each) with landmark files, in a list; `atlas add`
-  // parameterises each, so a kill can land in the middle of that work too
-  const int n = 24;
-  std::vector<mesh::TriMesh> meshes;
-  {
-    std::ofstream list(dir + "/list.txt");
-    for (int i = 0; i < n; ++i) {
-      const auto shape = synth::star_shape({4, 0.2, static_cast<std::uint64_t>(100 + i)});
-      const auto sm = synth::sample_mesh(shape, 3);
-      char name[32];
-      std::snprintf(name, sizeof name, "m%02d", i);
-      mesh::write_mesh(dir + "/" + name + ".off", sm.mesh);
-      std::ofstream lm(dir + "/" + name + ".txt");
-      for (size_t k = 0; k < sm.landmark_vertices.size(); ++k) lm << sm.landmark_vertices[k] << " # " << shape.landmark_names[k] << "\n";
-      list << name << ".off " << name << ".txt class" << (i % 3) << "\n";
-      meshes.push_back(mesh::read_mesh(dir + "/" + name + ".off"));
-    }
-  }
+  const int n = 6;
+  const Collection c = make_collection(dir, n);
   const std::string atlas = dir + "/crash.h5";
-  // measure one uninterrupted run to spread the kill moments over it
+  // one uninterrupted run, to spread the kill moments over it
   io::AtlasWriter::create(atlas, sphere::Grid(24, 48), true);
   const auto t0 = std::chrono::steady_clock::now();
-  REQUIRE(run_atlas({"add", atlas, "--list", dir + "/list.txt"}, -1).status == 0);
+  REQUIRE(run_atlas({"add", atlas, "--list", c.list}, -1).status == 0);
   const long full_us = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0).count();
-  REQUIRE(io::AtlasReader(atlas).shape_ids().size() == n);
-
-  auto check_prefix = [&](int& count) {
-    const io::AtlasReader r(atlas);  // must open after every kill
-    const auto ids = r.shape_ids();
-    count = static_cast<int>(ids.size());
-    for (int i = 0; i < count; ++i) {
-      char want[16], name[16];
-      std::snprintf(want, sizeof want, "s%06d", i + 1);
-      std::snprintf(name, sizeof name, "m%02d", i);
-      REQUIRE(ids[i] == want);
-      const io::ShapeRecord s = r.shape(ids[i]);
-      REQUIRE(s.name == name);
-      REQUIRE((s.mesh.V.array() == meshes[i].V.array()).all());
-      REQUIRE((s.mesh.F.array() == meshes[i].F.array()).all());
-      REQUIRE(s.landmark_vertices.size() == 6);
-    }
-  };
-
+  REQUIRE(check_prefix(atlas, c) == n);
   std::mt19937_64 rng(2026);
-  int kills = 0, rounds = 0, resumed_partial = 0;
-  while (kills < 24 && rounds < 200) {
-    ++rounds;
-    int before = 0;
-    check_prefix(before);
+  int kills = 0, partial = 0;
+  const int rounds = 12;
+  for (int round = 0; round < rounds; ++round) {
+    int before = check_prefix(atlas, c);
     if (before == n) {  // start over on a fresh atlas
       io::AtlasWriter::create(atlas, sphere::Grid(24, 48), true);
       before = 0;
     }
-    const long delay = static_cast<long>(std::uniform_real_distribution<double>(0.0, 1.1)(rng) * full_us);
-    const Result res = run_atlas({"add", atlas, "--list", dir + "/list.txt"}, delay);
-    int after = 0;
-    check_prefix(after);
+    const long delay = static_cast<long>(std::uniform_real_distribution<double>(0.0, 1.0)(rng) * full_us);
+    const Result res = run_atlas({"add", atlas, "--list", c.list}, delay);
+    const int after = check_prefix(atlas, c);
     CHECK(after >= before);
     if (res.killed) {
       ++kills;
-      if (after > before && after < n) ++resumed_partial;
+      if (after > before && after < n) ++partial;
     }
   }
-  INFO("rounds " << rounds << ", kills " << kills << ", partial resumes " << resumed_partial << ", full run " << full_us << " us");
-  CHECK(kills >= 20);
-  CHECK(resumed_partial >= 5);
-  WARN("crash test: " << kills << " SIGKILLs over " << rounds << " runs; " << resumed_partial
-                      << " runs were killed after adding some but not all shapes; every atlas opened as a valid prefix");
-  // a final resumed run completes the collection with each shape exactly once
-  REQUIRE(run_atlas({"add", atlas, "--list", dir + "/list.txt"}, -1).status == 0);
-  int total = 0;
-  check_prefix(total);
-  CHECK(total == n);
-  // no stale working copies after a clean run
-  for (const auto& e : fs::directory_iterator(dir)) CHECK(e.path().filename().string().find(".work-") == std::string::npos);
+  WARN("random kills: " << kills << " SIGKILLs over " << rounds << " runs (" << partial
+                        << " after adding some but not all shapes; full run " << full_us / 1000 << " ms); every atlas opened as a valid prefix");
+  // the delays are spread over one full run, so most runs are killed; the fault points above
+  // cover every moment of a commit deterministically
+  CHECK(kills >= rounds / 2);
+  REQUIRE(run_atlas({"add", atlas, "--list", c.list}, -1).status == 0);
+  CHECK(check_prefix(atlas, c) == n);
+  CHECK_FALSE(has_work_files(dir));
 }
 
 TEST_CASE("a second writer is refused at once with the owner's pid", "[e2e][atlas_io]") {
@@ -172,7 +218,7 @@ TEST_CASE("a second writer is refused at once with the owner's pid", "[e2e][atla
   CHECK(io::AtlasReader(atlas).shape_ids().size() == 1);
 }
 
-TEST_CASE("atlas add and info on the CGAL genus-0 meshes", "[e2e][atlas_io]") {
+TEST_CASE("atlas add and info on the CGAL genus-0 meshes", "[e2e][atlas_io][data]") {
   ATLAS_REQUIRE_DATA(data);
   const std::string dir = test::output_dir("atlas_cgal");
   const std::string atlas = dir + "/cgal.h5";

@@ -27,7 +27,7 @@ mesh::TriMesh load(const std::string& path) {
 }
 }  // namespace
 
-TEST_CASE("real meshes parameterise without flips and resample faithfully", "[param][real]") {
+TEST_CASE("real meshes parameterise without flips and resample faithfully", "[param][data]") {
   ATLAS_REQUIRE_DATA(data);
   const sphere::Grid g;
   for (const char* name : {"tosca_hires/cat0.off", "tosca_hires/horse0.off", "misc_smgtkn/gorilla.off",
@@ -44,7 +44,7 @@ TEST_CASE("real meshes parameterise without flips and resample faithfully", "[pa
   }
 }
 
-TEST_CASE("SHREC'07 model 4 has less area distortion than the authors' Praun-Hoppe tool", "[param][real]") {
+TEST_CASE("SHREC'07 model 4 has less area distortion than the authors' Praun-Hoppe tool", "[param][data]") {
   ATLAS_REQUIRE_DATA(data);
   const mesh::TriMesh m = load(data + "/shrec07_laga_sample/4.off");
   const auto r = param::parameterise_shape(m, {}, std::nullopt, sphere::Grid());
@@ -55,7 +55,7 @@ TEST_CASE("SHREC'07 model 4 has less area distortion than the authors' Praun-Hop
   CHECK(r.distortion.mean_abs_log <= 0.5);
 }
 
-TEST_CASE("TOSCA poses parameterise with their landmarks sent to the first pose's layout", "[param][real]") {
+TEST_CASE("TOSCA poses parameterise with their landmarks sent to the first pose's layout", "[param][data]") {
   ATLAS_REQUIRE_DATA(data);
   const sphere::Grid g;
   // vertex ids correspond across TOSCA poses; four ids spread over the horse
@@ -76,7 +76,7 @@ TEST_CASE("TOSCA poses parameterise with their landmarks sent to the first pose'
 // 0.026 here (the benchmark's 300 random vertices: 0.028); the defaults (area weight 2, floor 0.05)
 // give 0.043 on the same vertices. The bound 0.036 lies between: it catches a return to the old
 // figure and leaves 4 standard errors of the 100-sample mean (about 0.0025) above the measured one.
-TEST_CASE("TOSCA cat0 -> cat1: dense correspondence within the paper's level", "[param][real][registration]") {
+TEST_CASE("TOSCA cat0 -> cat1: dense correspondence within the paper's level", "[param][data][registration]") {
   ATLAS_REQUIRE_DATA(data);
   const sphere::Grid g;
   const mesh::TriMesh a = load(data + "/tosca_hires/cat0.off"), b = load(data + "/tosca_hires/cat1.off");

@@ -19,10 +19,7 @@ namespace atlas::test {
 
 // Time-1 flow of the field sum_i c_i b_i (degree L) from the points p (20 midpoint steps).
 inline Points flow(const Points& p, const Eigen::VectorXd& c, int L) {
-  auto vel = [&](const Points& x) {
-    const Eigen::VectorXd flat = basis::tangent_fields_at(L, x) * c;
-    return Points(Eigen::Map<const Points>(flat.data(), x.rows(), 3));
-  };
+  auto vel = [&](const Points& x) { return basis::tangent_field_at(L, c, x); };
   Points x = p;
   const int steps = 20;
   for (int s = 0; s < steps; ++s) {
@@ -71,7 +68,8 @@ struct Planted {
 
 inline Planted make_planted(const sphere::Grid& grid, double amplitude, unsigned seed,
                             const synth::CreatureOptions& copts = {}) {
-  Planted P{grid};
+  Planted P;
+  P.grid = grid;
   P.shape = synth::creature(copts);
   P.landmarks = sphere::layout_from_positions(grid, P.shape.landmark_params, P.shape.mirror_pairs);
   P.centroid = Vec3::Zero();

@@ -11,9 +11,10 @@
 
 namespace atlas::test {
 
-/// The real-data folder: $ATLAS_DATA_DIR, else ../shared/data beside the repository; "" if absent.
+/// The real-data folder: $ATLAS_DATA_DIR when set (a folder that does not exist means "no data":
+/// the data tests then skip), else ../shared/data beside the repository; "" if absent.
 inline std::string shared_data_dir() {
-  if (const char* env = std::getenv("ATLAS_DATA_DIR"); env && *env && std::filesystem::is_directory(env)) return env;
+  if (const char* env = std::getenv("ATLAS_DATA_DIR"); env && *env) return std::filesystem::is_directory(env) ? env : "";
   if (std::filesystem::is_directory(ATLAS_TEST_SHARED_DATA)) return ATLAS_TEST_SHARED_DATA;
   return "";
 }

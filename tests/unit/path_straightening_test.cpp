@@ -74,7 +74,7 @@ TEST_CASE("a limb bending by 90 degrees: the geodesic is shorter, constant-speed
   CHECK(sphere::norm(g, qmap::dq(g, r.path.back(), r.shoot_b)) == Approx(r.length).epsilon(1e-10));
 }
 
-TEST_CASE("d(f, f) = 0 and d(f, O (f o gamma)) is at the registration floor", "[geodesic]") {
+TEST_CASE("d(f, f) = 0 and d(f, O (f o gamma)) is at the registration floor", "[geodesic][slow]") {
   const test::Planted P = test::make_planted(sphere::Grid(), 0.5, 11);
   const sphere::Grid& g = P.grid;
   const shape_space::DistanceResult self = shape_space::shape_distance(g, P.f1, P.f1);

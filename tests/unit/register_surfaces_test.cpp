@@ -40,7 +40,7 @@ double mean_angle(const sphere::Grid& g, const Points& a, const Points& b) {
 
 
 
-TEST_CASE("planted registration problem (one shared setup)", "[registration]") {
+TEST_CASE("planted registration problem (one shared setup)", "[registration][slow]") {
   SECTION("planted registration recovers gamma* and O* (grid source: down to the resampling floor)") {
     const test::Planted& P = planted();
     const sphere::Grid& g = P.grid;

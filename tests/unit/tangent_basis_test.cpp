@@ -12,7 +12,6 @@ using namespace atlas;
 using namespace atlas::basis;
 
 namespace {
-constexpr double kPi = std::numbers::pi;
 constexpr double kPointwiseTol = 1e-12;  // closed-form identities, double round-off
 }  // namespace
 
@@ -51,13 +50,18 @@ TEST_CASE("fields are tangent, curl = e_r x grad, and satisfy the vector additio
         sum_c += bc.squaredNorm();
       }
       // sum_m |grad Y_lm|^2 / (l(l+1)) = (2l+1)/(4 pi)
-      CHECK(sum_g == Approx((2 * l + 1) / (4 * kPi)).epsilon(1e-11));
-      CHECK(sum_c == Approx((2 * l + 1) / (4 * kPi)).epsilon(1e-11));
+      CHECK(sum_g == Approx((2 * l + 1) / (4 * std::numbers::pi)).epsilon(1e-11));
+      CHECK(sum_c == Approx((2 * l + 1) / (4 * std::numbers::pi)).epsilon(1e-11));
     }
   }
   // evaluation at arbitrary points agrees with the tabulated grid fields
   const Eigen::MatrixXd at = tangent_fields_at(L, g.points());
   CHECK((at - B.fields()).cwiseAbs().maxCoeff() < kPointwiseTol);
+  // a combination evaluated directly is the same combination of the tabulated fields
+  const Eigen::VectorXd c = Eigen::VectorXd::Random(B.size());
+  const Points direct = tangent_field_at(L, c, g.points());
+  CHECK((direct - B.combine(c)).cwiseAbs().maxCoeff() < 100 * kPointwiseTol);
+  CHECK((tangent_field_at(L, c.head(8), g.points()) - B.combine(c.head(8))).cwiseAbs().maxCoeff() < 100 * kPointwiseTol);
 }
 
 TEST_CASE("discrete Gram matrix of the tangent basis is the identity (L = 10)", "[basis]") {

@@ -2,6 +2,7 @@
 #include "atlas/atlas_io/atlas_file.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/file.h>
 #include <unistd.h>
 
@@ -10,7 +11,10 @@
 #include <cstring>
 #include <ctime>
 #include <filesystem>
+#include <cstdlib>
+#include <map>
 #include <set>
+#include <string>
 
 #include "atlas/core/version.h"
 #include "h5_util.h"
@@ -33,6 +37,30 @@ std::string utc_now() {
 }
 
 namespace {
+
+// Fault injection for the crash-safety tests (tests/e2e/atlas_crash_test.cpp): with
+// ATLAS_FAULT=POINT[:N] in the environment, the process kills itself with SIGKILL the N-th time
+// (default 1) it reaches the named point of a write. The points, in the order a commit passes them:
+// work_copied (the working copy exists, nothing changed yet), staged (the changes are in the
+// working copy, not flushed), flushed (flushed, still open), closed (closed, not yet fsynced),
+// synced (fsynced, not yet renamed), renamed (renamed over the atlas, folder not yet fsynced),
+// committed; and create_written (a new atlas written to its temporary name, not yet renamed).
+void fault_point(const char* name) {
+  static const auto spec = [] {
+    std::pair<std::string, int> p{"", 0};
+    if (const char* env = std::getenv("ATLAS_FAULT")) {
+      std::string s = env;
+      const auto colon = s.find(':');
+      p.first = s.substr(0, colon);
+      p.second = colon == std::string::npos ? 1 : std::atoi(s.c_str() + colon + 1);
+    }
+    return p;
+  }();
+  if (spec.first.empty() || spec.first != name) return;
+  static int seen = 0;
+  if (++seen == spec.second) ::kill(::getpid(), SIGKILL);
+}
+
 
 const char* kAxesPoints = "row: vertex or node, col: x y z";
 
@@ -425,6 +453,7 @@ struct AtlasWriter::Impl {
     std::error_code ec;
     fs::copy_file(path, work_path, fs::copy_options::overwrite_existing, ec);
     if (ec) throw IoError(path, "cannot make a working copy: " + ec.message());
+    fault_point("work_copied");
     work_ctx.file = path;  // messages name the atlas, not the temporary
     work = Id(H5Fopen(work_path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT));
     if (!work.valid()) throw IoError(path, "cannot open the working copy for writing");
@@ -472,6 +501,7 @@ void AtlasWriter::create(const std::string& path, const sphere::Grid& grid, bool
     h5::set_attr(c, st, "note", std::string("reserved for mean, PCA, classification and symmetry results"));
   }
   fsync_path(tmp, false);
+  fault_point("create_written");
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     const std::string err = std::strerror(errno);
     ::unlink(tmp.c_str());
@@ -719,15 +749,21 @@ bool AtlasWriter::has_changes() const { return impl_->work.valid(); }
 
 void AtlasWriter::commit() {
   if (!impl_->work.valid()) return;
+  fault_point("staged");
   touch_modified(impl_->work_ctx, impl_->work);
   if (H5Fflush(impl_->work, H5F_SCOPE_GLOBAL) < 0) throw IoError(impl_->path, "cannot flush the working copy");
+  fault_point("flushed");
   impl_->work.reset();  // closes the file
+  fault_point("closed");
   fsync_path(impl_->work_path, false);
+  fault_point("synced");
   if (std::rename(impl_->work_path.c_str(), impl_->path.c_str()) != 0)
     throw IoError(impl_->path, std::string("cannot commit (rename failed): ") + std::strerror(errno));
   impl_->work_path.clear();
+  fault_point("renamed");
   const fs::path p(impl_->path);
   fsync_path(p.has_parent_path() ? p.parent_path().string() : ".", true);
+  fault_point("committed");
 }
 
 }  // namespace atlas::io

@@ -64,6 +64,29 @@ Eigen::MatrixXd tangent_fields_at(int L, const Points& points) {
   return out;
 }
 
+Points tangent_field_at(int L, const Eigen::VectorXd& c, const Points& points) {
+  ATLAS_REQUIRE(L >= 1 && L <= 100, "tangent_field_at: degree must be in [1, 100], got " + std::to_string(L));
+  ATLAS_REQUIRE(c.size() <= tangent_basis_size(L), "tangent_field_at: more coefficients than fields of degree <= L");
+  // v = sum_lm (g_lm grad Y_lm + c_lm e_r x grad Y_lm) / sqrt(l(l+1)): two scalar sums of the
+  // derivatives, then the frame: v = (Dt g - Dp c) e_theta + (Dp g + Dt c) e_phi
+  const int nY = sh_count(L);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(nY), r = Eigen::VectorXd::Zero(nY);
+  for (int k = 0; k < c.size(); ++k) {
+    const FieldIndex f = field_index(k);
+    const double inv = 1.0 / std::sqrt(double(f.l) * (f.l + 1));
+    (f.kind == FieldKind::Gradient ? g : r)[sh_index(f.l, f.m)] = c[k] * inv;
+  }
+  const ShDerivatives d = sh_derivatives(L, points);
+  const Eigen::VectorXd at = d.d_theta * g - d.d_phi_sin * r, ap = d.d_phi_sin * g + d.d_theta * r;
+  Points out(points.rows(), 3);
+  for (Eigen::Index p = 0; p < points.rows(); ++p) {
+    Vec3 et, ep;
+    frame(points.row(p).normalized().transpose(), et, ep);
+    out.row(p) = (at[p] * et + ap[p] * ep).transpose();
+  }
+  return out;
+}
+
 TangentBasis::TangentBasis(const sphere::Grid& grid, int L) : grid_(grid), max_degree_(L) {
   ATLAS_REQUIRE(L >= 1 && L <= 100, "TangentBasis: degree must be in [1, 100], got " + std::to_string(L));
   const int N = grid.size(), M = tangent_basis_size(L);

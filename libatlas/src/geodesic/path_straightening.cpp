@@ -293,20 +293,25 @@ LevelRun run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, c
       double fx = 0;
       if (curv.L < 0) curv = curvature(lg, a, b, max_degree);
       ScaledProblem S{P, inv_sqrt_scales(curv, T, L)};
-      {
-        Eigen::VectorXd g0;
-        const double e0 = P(x, g0);
-        S.inv_e0 = e0 > 0 && std::isfinite(e0) ? 1.0 / e0 : 1.0;
-      }
+      Eigen::VectorXd g0;
+      const double e0 = P(x, g0);
+      // a path whose energy is at round-off level (two copies of one surface) is straight already
+      const double floor = 1e-20 * std::max(sphere::inner(lg, P.q1, P.q1), sphere::inner(lg, P.q2, P.q2));
+      const bool at_floor = !(e0 > floor);
+      S.inv_e0 = !at_floor && std::isfinite(e0) ? 1.0 / e0 : 1.0;
       Eigen::VectorXd y = x.cwiseQuotient(S.inv_sqrt_d);
-      try {
-        const int it = solver.minimize(S, y, fx);
-        out.iterations += it;
-        status = it >= o.levels[li].max_iterations ? PathStatus::MaxIterations : PathStatus::Converged;
-      } catch (const std::exception& e) {
-        if (std::getenv("ATLAS_DEBUG_PATH")) fprintf(stderr, "line search: %s\n", e.what());
-        // the line search could not improve further (at round-off level): keep the best point
-        status = PathStatus::LineSearchStopped;
+      if (at_floor) {
+        status = PathStatus::Converged;
+      } else {
+        try {
+          const int it = solver.minimize(S, y, fx);
+          out.iterations += it;
+          status = it >= o.levels[li].max_iterations ? PathStatus::MaxIterations : PathStatus::Converged;
+        } catch (const std::exception& e) {
+          if (std::getenv("ATLAS_DEBUG_PATH")) fprintf(stderr, "line search: %s\n", e.what());
+          // the line search could not improve further (at round-off level): keep the best point
+          status = PathStatus::LineSearchStopped;
+        }
       }
       x = P.best_x.size() == x.size() ? P.best_x : Eigen::VectorXd(y.cwiseProduct(S.inv_sqrt_d));
     }

@@ -2,11 +2,15 @@
 // Private helpers shared by mesh_check.cpp and mesh_repair.cpp.
 #include <cstdint>
 #include <numeric>
+#include <string>
 #include <vector>
 
 #include "atlas/mesh/tri_mesh.h"
 
 namespace atlas::mesh::detail {
+
+/// "3 faces", "1 face": a count with its noun in messages.
+inline std::string plural(int n, const std::string& what) { return std::to_string(n) + " " + what + (n == 1 ? "" : "s"); }
 
 struct UnionFind {
   std::vector<int> parent;

@@ -247,21 +247,17 @@ MeshReport measure(const TriMesh& m, const CheckOptions& opts) {
   return r;
 }
 
-std::string plural(int n, const std::string& what) {
-  return std::to_string(n) + " " + what + (n == 1 ? "" : "s");
-}
-
 // Reason the mesh cannot be used even after safe repairs ("" when there is none).
 std::string hard_reason(const MeshReport& r, const CheckOptions& opts) {
   if (r.faces == 0) return "no faces";
   if (r.nonfinite_vertices > 0)
-    return plural(r.nonfinite_vertices, "vertex") + " with non-finite (NaN/Inf) coordinates (first: vertex " +
+    return detail::plural(r.nonfinite_vertices, "vertex") + " with non-finite (NaN/Inf) coordinates (first: vertex " +
            std::to_string(r.first_nonfinite_vertex) + ")";
   if (r.degenerate_faces > 0)
-    return plural(r.degenerate_faces, "degenerate (zero-area) face") + " (first: face " +
+    return detail::plural(r.degenerate_faces, "degenerate (zero-area) face") + " (first: face " +
            std::to_string(r.first_degenerate_face) + ")";
   if (r.nonmanifold_edges > 0)
-    return plural(r.nonmanifold_edges, "non-manifold edge") + " (shared by more than two faces; first at face " +
+    return detail::plural(r.nonmanifold_edges, "non-manifold edge") + " (shared by more than two faces; first at face " +
            std::to_string(r.first_nonmanifold_edge_face) + ")";
   if (!r.orientable) return "not orientable (no consistent face orientation exists)";
   for (int s : r.boundary_loop_sizes)
@@ -272,9 +268,9 @@ std::string hard_reason(const MeshReport& r, const CheckOptions& opts) {
 }
 
 std::string topology_reason(const MeshReport& r) {
-  if (r.components > 1) return plural(r.components, "connected component") + " (one closed surface needed)";
-  if (r.nonmanifold_vertices > 0) return plural(r.nonmanifold_vertices, "non-manifold vertex") + " (pinched surface)";
-  if (r.boundary_edges > 0) return "open surface: " + plural(r.boundary_loops, "boundary loop");
+  if (r.components > 1) return detail::plural(r.components, "connected component") + " (one closed surface needed)";
+  if (r.nonmanifold_vertices > 0) return detail::plural(r.nonmanifold_vertices, "non-manifold vertex") + " (pinched surface)";
+  if (r.boundary_edges > 0) return "open surface: " + detail::plural(r.boundary_loops, "boundary loop");
   if (r.genus != 0)
     return r.genus > 0 ? "genus " + std::to_string(r.genus) + " (genus 0 needed)" : "topology undefined";
   return "";

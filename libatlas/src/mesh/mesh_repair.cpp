@@ -10,14 +10,6 @@
 #include "detail_topology.h"
 
 namespace atlas::mesh {
-namespace {
-
-std::string plural(int n, const std::string& what) {
-  return std::to_string(n) + " " + what + (n == 1 ? "" : "s");
-}
-
-}  // namespace
-
 RepairResult repair_mesh(const TriMesh& in, const RepairOptions& opts) {
   const int nv = static_cast<int>(in.V.rows());
   if (in.F.size() && (in.F.minCoeff() < 0 || in.F.maxCoeff() >= nv))
@@ -52,7 +44,7 @@ RepairResult repair_mesh(const TriMesh& in, const RepairOptions& opts) {
     }
     for (Eigen::Index f = 0; f < F.rows(); ++f)
       for (int k = 0; k < 3; ++k) F(f, k) = rep[F(f, k)];
-    if (res.vertices_merged) res.actions.push_back("merged " + plural(res.vertices_merged, "duplicate boundary vertex") + " (closing cracks)");
+    if (res.vertices_merged) res.actions.push_back("merged " + detail::plural(res.vertices_merged, "duplicate boundary vertex") + " (closing cracks)");
   }
 
   // 2. Keep referenced vertices only (in their original order).
@@ -73,7 +65,7 @@ RepairResult repair_mesh(const TriMesh& in, const RepairOptions& opts) {
   // unreferenced = not used by a face and not merged into a used vertex
   for (int v = 0; v < nv; ++v)
     if (rep[v] == v && compact[v] < 0) ++res.vertices_dropped;
-  if (res.vertices_dropped) res.actions.push_back("dropped " + plural(res.vertices_dropped, "unreferenced vertex"));
+  if (res.vertices_dropped) res.actions.push_back("dropped " + detail::plural(res.vertices_dropped, "unreferenced vertex"));
 
   // 3. Consistent orientation.
   if (opts.fix_orientation) {
@@ -86,7 +78,7 @@ RepairResult repair_mesh(const TriMesh& in, const RepairOptions& opts) {
           std::swap(F(f, 1), F(f, 2));
           ++res.faces_flipped;
         }
-      if (res.faces_flipped) res.actions.push_back("reoriented " + plural(res.faces_flipped, "face") + " consistently");
+      if (res.faces_flipped) res.actions.push_back("reoriented " + detail::plural(res.faces_flipped, "face") + " consistently");
     }
   }
 
@@ -113,7 +105,7 @@ RepairResult repair_mesh(const TriMesh& in, const RepairOptions& opts) {
     if (res.holes_closed) {
       res.vertices_added = static_cast<int>(new_vertices.size());
       res.faces_added = static_cast<int>(new_faces.size());
-      res.actions.push_back("closed " + plural(res.holes_closed, "hole") + " (" + plural(res.faces_added, "face") +
+      res.actions.push_back("closed " + detail::plural(res.holes_closed, "hole") + " (" + detail::plural(res.faces_added, "face") +
                             " added)");
     }
   }

@@ -28,6 +28,10 @@ FieldIndex field_index(int k);
 /// Cartesian component c at point p. Cost O(#P L^2). Used for landmark constraints.
 Eigen::MatrixXd tangent_fields_at(int max_degree, const Points& points);
 
+/// The field sum_k c_k b_k (the first c.size() fields) at arbitrary unit points, #P x 3 Cartesian.
+/// The same numbers as tangent_fields_at(L, points) * c without the (3 #P) x M matrix: O(#P L^2).
+Points tangent_field_at(int max_degree, const Eigen::VectorXd& c, const Points& points);
+
 /// The basis tabulated on a grid (precomputed once, reused by every registration iteration).
 /// Memory: 4 M #N doubles (77 MB for L = 10 on the default grid).
 class TangentBasis {
