@@ -11,6 +11,7 @@
 #include <functional>
 
 #include "atlas/core/process.h"
+#include "atlas/core/threads.h"
 #include "atlas/shape_space/shape_distance.h"
 #include "em_pairs.h"
 #include "planted.h"
@@ -19,6 +20,7 @@ using namespace atlas;
 
 int main(int argc, char** argv) {
   atlas::init_process(argv);
+  atlas::set_adaptive_threads(false);  // the table compares exactly 1 and 2 threads
   const std::string data = argc > 1 ? argv[1] : ATLAS_SHARED_DATA;
   const sphere::Grid g;
   struct Pair {

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "atlas/core/process.h"
+#include "atlas/core/threads.h"
 #include "em_pairs.h"
 #include "planted.h"
 
@@ -35,6 +36,7 @@ double median3(const std::function<double()>& run) {
 
 int main(int argc, char** argv) {
   atlas::init_process(argv);
+  atlas::set_adaptive_threads(false);  // the table compares exactly 1 and 2 threads
   const std::string data = argc > 1 ? argv[1] : ATLAS_SHARED_DATA;
   const sphere::Grid g;
   std::vector<Row> rows;

@@ -2,7 +2,7 @@
 // every core busy with other processes (one spinning process per core), for three wait policies:
 // the program's own (core/process.h: GOMP_SPINCOUNT=300), libgomp's default (spinning ~0.3 ms),
 // and passive. Prints min and median wall time of R runs and the 2-thread / 1-thread ratios.
-// Usage: thread_load [--runs R] [DATA_DIR]   (the elasticMetrics horse pair with its landmarks;
+// 1- and 2-thread runs alternate. Usage: thread_load [--runs R (13)] [DATA_DIR]   (the elasticMetrics horse pair with its landmarks;
 // without the data, two synthetic creatures written by `atlas synth`)
 #include <signal.h>
 #include <sys/wait.h>
@@ -51,17 +51,25 @@ double run_once(const std::vector<std::string>& args, const std::vector<std::str
 struct Stat {
   double min, median;
 };
-Stat measure(const std::vector<std::string>& args, const std::vector<std::string>& env, int runs) {
-  std::vector<double> t;
-  for (int i = 0; i < runs; ++i) t.push_back(run_once(args, env));
+Stat stat(std::vector<double> t) {
   std::sort(t.begin(), t.end());
   return {t.front(), t[t.size() / 2]};
+}
+// 1-thread and 2-thread runs interleaved, so that a change of the background load hits both alike
+std::pair<Stat, Stat> measure(const std::vector<std::string>& args, const std::vector<std::string>& env1,
+                              const std::vector<std::string>& env2, int runs) {
+  std::vector<double> t1, t2;
+  for (int i = 0; i < runs; ++i) {
+    t1.push_back(run_once(args, env1));
+    t2.push_back(run_once(args, env2));
+  }
+  return {stat(t1), stat(t2)};
 }
 }  // namespace
 
 int main(int argc, char** argv) {
   atlas::init_process(argv);
-  int runs = 7;
+  int runs = 13;
   std::string data = ATLAS_SHARED_DATA;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -109,7 +117,7 @@ int main(int argc, char** argv) {
       auto env1 = p.env, env2 = p.env;
       env1.push_back("OMP_NUM_THREADS=1");
       env2.push_back("OMP_NUM_THREADS=2");
-      const Stat s1 = measure(cmd, env1, runs), s2 = measure(cmd, env2, runs);
+      const auto [s1, s2] = measure(cmd, env1, env2, runs);
       std::printf("| %s | %s | %.3f / %.3f | %.3f / %.3f | %.2f | %.2f |\n", busy ? "all cores busy" : "idle", p.name, s1.min,
                   s1.median, s2.min, s2.median, s2.min / s1.min, s2.median / s1.median);
       std::fflush(stdout);

@@ -37,7 +37,7 @@ configure_file(include/atlas/core/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/gener
 
 atlas_add_module(core SOURCES src/core/error.cpp src/core/log.cpp src/core/file_util.cpp src/core/sha256.cpp
                               src/core/allocator.cpp src/core/text_parse.cpp
-                              src/core/process.cpp)
+                              src/core/process.cpp src/core/threads.cpp)
 target_include_directories(atlas_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
 
 atlas_add_module(mesh

@@ -2,6 +2,8 @@
 // the tangent projection, and the exp and log maps against each other and the straight line.
 #include <omp.h>
 
+#include "atlas/core/threads.h"
+
 #include "atlas/basis/real_sh.h"
 #include "atlas/geodesic/path_straightening.h"
 #include "atlas/qmap/procrustes.h"
@@ -185,11 +187,13 @@ TEST_CASE("exp gives bitwise the same path on 1 and 2 threads", "[shape_space]")
   const PreShape mu = creature(g);
   const Points v = shape_space::project_tangent(mu, smooth_field(mu, 6, 0.05));
   const int before = omp_get_max_threads();
+  atlas::set_adaptive_threads(false);  // exactly 1 and 2 threads, whatever the load
   omp_set_num_threads(1);
   const shape_space::ExpResult a = shape_space::exp_map(mu, v);
   omp_set_num_threads(2);
   const shape_space::ExpResult b = shape_space::exp_map(mu, v);
   omp_set_num_threads(before);
+  atlas::set_adaptive_threads(true);
   CHECK(a.f == b.f);
   CHECK(a.lambda == b.lambda);
 }

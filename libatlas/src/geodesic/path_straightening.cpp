@@ -15,6 +15,7 @@
 #include "atlas/basis/tangent_transform.h"
 #include "atlas/core/allocator.h"
 #include "atlas/core/error.h"
+#include "atlas/core/threads.h"
 #include "atlas/qmap/q_derivative.h"
 #include "atlas/qmap/surface.h"
 #include "atlas/sphere/grid_ops.h"
@@ -161,12 +162,14 @@ LevelRun run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, c
 
 double straighten_length(const sphere::Grid& g, const Points& f1, const Points& f2, const PathOptions& o) {
   ATLAS_REQUIRE(!o.levels.empty(), "straighten_length: no levels");
+  const ThreadBudget budget;
   return run_levels(g, f1, f2, o, false).last_length;
 }
 
 PathResult straighten(const sphere::Grid& g, const Points& f1, const Points& f2, const PathOptions& o) {
   using clock = std::chrono::steady_clock;
   tune_allocator();
+  const ThreadBudget budget;
   const auto t0 = clock::now();
   ATLAS_REQUIRE(f1.rows() == g.size() && f2.rows() == g.size(), "straighten: surfaces do not match the grid");
   if (!f1.allFinite() || !f2.allFinite()) throw NumericalError("straighten: non-finite surface values");

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "atlas/core/error.h"
+#include "atlas/core/threads.h"
 #include "atlas/param/spherical_mesh.h"
 #include "atlas/qmap/procrustes.h"
 #include "atlas/sphere/landmark_layout.h"
@@ -33,6 +34,7 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
     for (int k = 0; k < n; ++k)
       ATLAS_REQUIRE(std::abs(targets->row(k).norm() - 1) < 1e-9, "parameterise_shape: landmark targets must be unit vectors");
   }
+  const ThreadBudget budget;
   ParamResult r;
   r.area_weight = opts.embed.area_weight;
   auto t0 = Clock::now();

@@ -11,6 +11,7 @@
 #include "atlas/basis/tangent_transform.h"
 #include "atlas/core/allocator.h"
 #include "atlas/core/error.h"
+#include "atlas/core/threads.h"
 #include "atlas/qmap/procrustes.h"
 #include "atlas/qmap/q_derivative.h"
 #include "atlas/qmap/surface.h"
@@ -157,6 +158,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
                                      const RegistrationOptions& o) {
   using clock = std::chrono::steady_clock;
   tune_allocator();
+  const ThreadBudget budget;
   const auto t_start = clock::now();
   ATLAS_REQUIRE(f1.rows() == grid.size(), "register_surfaces: f1 has " + std::to_string(f1.rows()) +
                                               " rows, the grid has " + std::to_string(grid.size()) + " nodes");

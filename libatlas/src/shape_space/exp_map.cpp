@@ -9,6 +9,7 @@
 
 #include "atlas/core/allocator.h"
 #include "atlas/core/error.h"
+#include "atlas/core/threads.h"
 #include "atlas/qmap/q_derivative.h"
 #include "atlas/qmap/surface.h"
 #include "atlas/shape_space/tangent_space.h"
@@ -215,6 +216,7 @@ double min_area_factor(const sphere::Grid& g, const Points& F) {
 ExpResult exp_map(const PreShape& mu, const Points& v, const ExpOptions& o) {
   using clock = std::chrono::steady_clock;
   tune_allocator();
+  const ThreadBudget budget;
   const auto t0 = clock::now();
   const sphere::Grid& g = mu.grid();
   ATLAS_REQUIRE(v.rows() == g.size(), "exp_map: the tangent vector does not match the grid");

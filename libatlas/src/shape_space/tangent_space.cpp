@@ -5,6 +5,7 @@
 #include <string>
 
 #include "atlas/core/error.h"
+#include "atlas/core/threads.h"
 #include "atlas/qmap/q_derivative.h"
 #include "atlas/sphere/grid_ops.h"
 #include "field_space.h"
@@ -31,6 +32,7 @@ Eigen::Vector4d apply_constraints(const PreShape::TangentData& t, const sphere::
 
 const PreShape::TangentData& PreShape::tangent_data() const {
   std::call_once(s_->tangent_once, [this] {
+    const ThreadBudget budget;
     auto t = std::make_shared<TangentData>();
     const sphere::Grid& g = *s_->grid;
     const qmap::QDerivative D(g, s_->f);

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "atlas/core/error.h"
+#include "atlas/core/threads.h"
 #include "atlas/sphere/s2.h"
 #include "atlas/sphere/sphere_map.h"
 
@@ -58,6 +59,7 @@ Points landmark_warp(const Points& points, const Points& from, const Points& to,
 }
 
 WarpResult warp_grid_map(const sphere::Grid& grid, const Points& from, const Points& to, const WarpOptions& o) {
+  const ThreadBudget budget;
   WarpOptions opts = o;
   for (int attempt = 0; attempt < 4; ++attempt) {
     WarpResult r;
