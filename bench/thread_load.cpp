@@ -1,7 +1,8 @@
 // Threads under load: `atlas register` on 1 and 2 OpenMP threads, on an idle machine and with
-// every core busy with other processes (one spinning process per core), for three wait policies:
-// the program's own (core/process.h: GOMP_SPINCOUNT=300), libgomp's default (spinning ~0.3 ms),
-// and passive. Prints min and median wall time of R runs and the 2-thread / 1-thread ratios.
+// every core busy with other processes (one spinning process per core): as atlas runs by default
+// (core/threads.h: a thread budget from the idle cores; core/process.h: GOMP_SPINCOUNT=300), and
+// with the thread count fixed under three wait policies (GOMP_SPINCOUNT=300, libgomp's default
+// spinning ~0.3 ms, passive). Prints min and median wall time of R runs and the 2-thread / 1-thread ratios.
 // 1- and 2-thread runs alternate. Usage: thread_load [--runs R (13)] [DATA_DIR]   (the elasticMetrics horse pair with its landmarks;
 // without the data, two synthetic creatures written by `atlas synth`)
 #include <signal.h>
@@ -32,6 +33,7 @@ double run_once(const std::vector<std::string>& args, const std::vector<std::str
     ::unsetenv("OMP_WAIT_POLICY");
     ::unsetenv("GOMP_SPINCOUNT");
     ::unsetenv("ATLAS_KEEP_OPENMP_WAIT");
+    ::unsetenv("ATLAS_FIXED_THREADS");
     for (const auto& e : env) ::putenv(const_cast<char*>(e.c_str()));
     std::vector<char*> argv;
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
@@ -97,9 +99,11 @@ int main(int argc, char** argv) {
     const char* name;
     std::vector<std::string> env;
   };
-  const std::vector<Policy> policies = {{"atlas (GOMP_SPINCOUNT=300)", {}},
-                                        {"libgomp default", {"ATLAS_KEEP_OPENMP_WAIT=1"}},
-                                        {"passive", {"OMP_WAIT_POLICY=passive"}}};
+  const std::vector<Policy> policies = {
+      {"atlas (thread budget, GOMP_SPINCOUNT=300)", {}},
+      {"fixed threads, GOMP_SPINCOUNT=300", {"ATLAS_FIXED_THREADS=1"}},
+      {"fixed threads, libgomp default", {"ATLAS_FIXED_THREADS=1", "ATLAS_KEEP_OPENMP_WAIT=1"}},
+      {"fixed threads, passive", {"ATLAS_FIXED_THREADS=1", "OMP_WAIT_POLICY=passive"}}};
   for (int busy = 0; busy < 2; ++busy) {
     std::vector<pid_t> hogs;
     if (busy)
