@@ -41,7 +41,8 @@ atlas_add_module(core SOURCES src/core/error.cpp src/core/log.cpp src/core/file_
 target_include_directories(atlas_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
 
 atlas_add_module(mesh
-  SOURCES src/mesh/tri_mesh.cpp src/mesh/mesh_io.cpp src/mesh/off_format.cpp src/mesh/mesh_check.cpp
+  SOURCES src/mesh/tri_mesh.cpp src/mesh/mesh_io.cpp src/mesh/off_format.cpp src/mesh/ply_format.cpp
+          src/mesh/obj_format.cpp src/mesh/stl_format.cpp src/mesh/mesh_check.cpp
           src/mesh/mesh_repair.cpp src/mesh/closest_point.cpp src/mesh/heat_geodesic.cpp
   DEPS atlas::core
   PRIVATE_DEPS OpenMeshCore)

@@ -1,100 +1,126 @@
-// Mesh I/O. OFF is parsed here (exact doubles, precise errors); OBJ/PLY/STL are parsed by
-// OpenMesh's readers into a capturing importer, so the raw polygon soup reaches the validator.
+// Mesh I/O: dispatch by extension, the helpers the format readers share, PLY output through
+// OpenMesh. OFF is parsed in off_format.cpp, OBJ/PLY/STL in obj_/ply_/stl_format.cpp.
 #include "atlas/mesh/mesh_io.h"
 
-#include <OpenMesh/Core/IO/IOManager.hh>
 #include <OpenMesh/Core/IO/MeshIO.hh>
-#include <OpenMesh/Core/IO/importer/BaseImporter.hh>
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
 #include <OpenMesh/Core/System/omstream.hh>
 
-#include <array>
-#include <charconv>
-#include <cstdint>
-#include <cstring>
+#include <cctype>
+#include <climits>
+#include <cmath>
+#include <cstdio>
+#include <new>
 #include <sstream>
 #include <vector>
 
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
+#include "mesh_formats.h"
 
 namespace atlas::mesh {
+namespace io_detail {
+
+std::string_view skip_bom(std::string_view text) {
+  if (text.size() >= 3 && text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.remove_prefix(3);
+  return text;
+}
+
+bool LineCursor::next(TextLine& line) {
+  if (pos_ >= text_.size()) return false;
+  size_t end = text_.find('\n', pos_);
+  if (end == std::string_view::npos) end = text_.size();
+  std::string_view t = text_.substr(pos_, end - pos_);
+  if (!t.empty() && t.back() == '\r') t.remove_suffix(1);
+  line = {++number_, t};
+  pos_ = end < text_.size() ? end + 1 : end;
+  return true;
+}
+
+std::string at_line(int line) { return line > 0 ? "line " + std::to_string(line) + ": " : std::string(); }
+
+std::string quoted(std::string_view s) {
+  std::string q;
+  for (char c : s.substr(0, 20)) q += (std::isprint(static_cast<unsigned char>(c)) ? c : '?');
+  return "'" + q + (s.size() > 20 ? "...'" : "'");
+}
+
+bool keyword_is(std::string_view token, std::string_view lower) {
+  if (token.size() != lower.size()) return false;
+  for (size_t i = 0; i < token.size(); ++i)
+    if (std::tolower(static_cast<unsigned char>(token[i])) != lower[i]) return false;
+  return true;
+}
+
+void throw_bad_point(const std::string& path, const double* p, int line, const std::string& what, bool nonfinite_ok) {
+  for (int k = 0; k < 3; ++k) {
+    const double x = p[k];
+    if (!std::isfinite(x)) {
+      if (nonfinite_ok) continue;
+      throw IoError(path, at_line(line) + what + " has a non-finite coordinate (" +
+                              (std::isnan(x) ? "nan"
+                               : x > 0       ? "inf"
+                                             : "-inf") +
+                              ")");
+    }
+    if (std::fabs(x) > kMaxCoordinate) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.6g", x);
+      throw IoError(path, at_line(line) + what + " has coordinate " + buf +
+                              ", too large (|x| > 1e30 would overflow products of lengths and areas)");
+    }
+  }
+  throw IoError(path, at_line(line) + what + " has an invalid coordinate");
+}
+
+void SoupBuilder::add_vertex(const double* p, int line) {
+  const long long v = vertex_count();
+  if (!point_ok(p)) throw_bad_point(path_, p, line, "vertex " + std::to_string(v));
+  if (v >= INT_MAX)
+    throw IoError(path_, at_line(line) + "too many vertices (more than " + std::to_string(INT_MAX) + ")");
+  points_.insert(points_.end(), p, p + 3);
+}
+
+void SoupBuilder::begin_face(int line) {
+  face_start_.push_back(corners_.size());
+  face_line_.push_back(line);
+}
+
+TriMesh SoupBuilder::finish() const {
+  const long long nv = vertex_count();
+  size_t ntri = 0;
+  for (size_t f = 0; f < face_start_.size(); ++f) {
+    const size_t b = face_start_[f], e = f + 1 < face_start_.size() ? face_start_[f + 1] : corners_.size();
+    const auto where = [&] { return at_line(face_line_[f]) + "face " + std::to_string(f); };
+    if (e - b < 3) throw IoError(path_, where() + " has fewer than 3 vertices");
+    for (size_t k = b; k < e; ++k)
+      if (corners_[k] < 0 || corners_[k] >= nv)
+        throw IoError(path_, where() + " refers to vertex " + std::to_string(corners_[k]) +
+                                 ", out of range (the file has " + std::to_string(nv) + " vertices)");
+    ntri += e - b - 2;
+  }
+  TriMesh m;
+  m.V.resize(nv, 3);
+  for (long long v = 0; v < nv; ++v)
+    for (int k = 0; k < 3; ++k) m.V(v, k) = points_[3 * v + k];
+  m.F.resize(static_cast<Eigen::Index>(ntri), 3);
+  Eigen::Index t = 0;
+  for (size_t f = 0; f < face_start_.size(); ++f) {
+    const size_t b = face_start_[f], e = f + 1 < face_start_.size() ? face_start_[f + 1] : corners_.size();
+    for (size_t k = b + 1; k + 1 < e; ++k, ++t) {
+      m.F(t, 0) = static_cast<int>(corners_[b]);
+      m.F(t, 1) = static_cast<int>(corners_[k]);
+      m.F(t, 2) = static_cast<int>(corners_[k + 1]);
+    }
+  }
+  return m;
+}
+
+}  // namespace io_detail
+
 namespace {
 
-using OpenMesh::EdgeHandle;
-using OpenMesh::FaceHandle;
-using OpenMesh::HalfedgeHandle;
-using OpenMesh::Vec2f;
-using OpenMesh::Vec3d;
-using OpenMesh::Vec3f;
-using OpenMesh::Vec3uc;
-using OpenMesh::Vec4f;
-using OpenMesh::Vec4uc;
-using OpenMesh::VertexHandle;
-using OpenMesh::IO::BaseImporter;
-
-// Records vertices and faces exactly as the reader reports them; ignores all attributes.
-class SoupImporter final : public BaseImporter {
- public:
-  std::vector<std::array<double, 3>> points;
-  std::vector<std::vector<int>> faces;
-
-  VertexHandle add_vertex(const Vec3f& p) override { return add_vertex(Vec3d(p[0], p[1], p[2])); }
-  VertexHandle add_vertex(const Vec3d& p) override {
-    points.push_back({p[0], p[1], p[2]});
-    return VertexHandle(static_cast<int>(points.size()) - 1);
-  }
-  VertexHandle add_vertex() override { return add_vertex(Vec3d(0, 0, 0)); }
-  HalfedgeHandle add_edge(VertexHandle, VertexHandle) override { return HalfedgeHandle(); }
-  FaceHandle add_face(const VHandles& idx) override {
-    std::vector<int> f;
-    f.reserve(idx.size());
-    for (const auto& vh : idx) f.push_back(vh.idx());
-    faces.push_back(std::move(f));
-    return FaceHandle(static_cast<int>(faces.size()) - 1);
-  }
-  FaceHandle add_face(HalfedgeHandle) override { return FaceHandle(); }
-  void add_face_texcoords(FaceHandle, VertexHandle, const std::vector<Vec2f>&) override {}
-  void add_face_texcoords(FaceHandle, VertexHandle, const std::vector<Vec3f>&) override {}
-  void set_face_texindex(FaceHandle, int) override {}
-  void set_point(VertexHandle vh, const Vec3f& p) override {
-    if (vh.idx() >= 0 && vh.idx() < static_cast<int>(points.size())) points[vh.idx()] = {p[0], p[1], p[2]};
-  }
-  void set_halfedge(VertexHandle, HalfedgeHandle) override {}
-  void set_normal(VertexHandle, const Vec3f&) override {}
-  void set_normal(VertexHandle, const Vec3d&) override {}
-  void set_color(VertexHandle, const Vec3uc&) override {}
-  void set_color(VertexHandle, const Vec4uc&) override {}
-  void set_color(VertexHandle, const Vec3f&) override {}
-  void set_color(VertexHandle, const Vec4f&) override {}
-  void set_texcoord(VertexHandle, const Vec2f&) override {}
-  void set_status(VertexHandle, const OpenMesh::Attributes::StatusInfo&) override {}
-  void set_next(HalfedgeHandle, HalfedgeHandle) override {}
-  void set_face(HalfedgeHandle, FaceHandle) override {}
-  void request_face_texcoords2D() override {}
-  void set_texcoord(HalfedgeHandle, const Vec2f&) override {}
-  void set_texcoord(VertexHandle, const Vec3f&) override {}
-  void set_texcoord(HalfedgeHandle, const Vec3f&) override {}
-  void set_status(HalfedgeHandle, const OpenMesh::Attributes::StatusInfo&) override {}
-  void set_color(EdgeHandle, const Vec3uc&) override {}
-  void set_color(EdgeHandle, const Vec4uc&) override {}
-  void set_color(EdgeHandle, const Vec3f&) override {}
-  void set_color(EdgeHandle, const Vec4f&) override {}
-  void set_status(EdgeHandle, const OpenMesh::Attributes::StatusInfo&) override {}
-  void set_normal(FaceHandle, const Vec3f&) override {}
-  void set_normal(FaceHandle, const Vec3d&) override {}
-  void set_color(FaceHandle, const Vec3uc&) override {}
-  void set_color(FaceHandle, const Vec4uc&) override {}
-  void set_color(FaceHandle, const Vec3f&) override {}
-  void set_color(FaceHandle, const Vec4f&) override {}
-  void set_status(FaceHandle, const OpenMesh::Attributes::StatusInfo&) override {}
-  void add_texture_information(int, std::string) override {}
-  size_t n_vertices() const override { return points.size(); }
-  size_t n_faces() const override { return faces.size(); }
-  size_t n_edges() const override { return 0; }
-};
-
-// OpenMesh prints diagnostics on its own streams; keep the library silent while it reads.
+// OpenMesh prints diagnostics on its own streams; keep the library silent while it writes.
 struct QuietOpenMesh {
   QuietOpenMesh() {
     omerr().disable();
@@ -107,81 +133,6 @@ struct QuietOpenMesh {
     omout().enable();
   }
 };
-
-// Sanity checks before OpenMesh sees the bytes, so that a corrupt header cannot make a reader
-// allocate absurd amounts or loop: PLY element counts must be integers no larger than the file,
-// a binary STL must have exactly the size its facet count implies.
-void precheck(const std::string& path, const std::string& ext, const std::string& bytes) {
-  if (ext == ".ply") {
-    if (bytes.compare(0, 3, "ply") != 0) throw IoError(path, "not a PLY file (does not start with 'ply')");
-    const size_t end = bytes.find("end_header");
-    if (end == std::string::npos) throw IoError(path, "malformed PLY: no 'end_header' line");
-    std::istringstream hs(bytes.substr(0, end));
-    std::string line;
-    int lineno = 0;
-    while (std::getline(hs, line)) {
-      ++lineno;
-      std::istringstream ls(line);
-      std::string kw, name, count;
-      ls >> kw;
-      if (kw != "element") continue;
-      ls >> name >> count;
-      long long n = -1;
-      const auto r = std::from_chars(count.data(), count.data() + count.size(), n);
-      if (r.ec != std::errc() || r.ptr != count.data() + count.size() || n < 0)
-        throw IoError(path, "malformed PLY header, line " + std::to_string(lineno) + ": element '" + name +
-                                "' has an invalid count '" + count + "'");
-      if (static_cast<unsigned long long>(n) > bytes.size())
-        throw IoError(path, "malformed PLY header, line " + std::to_string(lineno) + ": element '" + name + "' count " +
-                                count + " exceeds what the file can hold (truncated?)");
-    }
-  } else if (ext == ".stl" && bytes.compare(0, 5, "solid") != 0) {
-    if (bytes.size() < 84) throw IoError(path, "truncated binary STL (shorter than its 84-byte header)");
-    std::uint32_t n = 0;
-    std::memcpy(&n, bytes.data() + 80, 4);
-    if (84 + 50ull * n != bytes.size())
-      throw IoError(path, "malformed binary STL: " + std::to_string(n) + " facets declared, file size " +
-                              std::to_string(bytes.size()) + " bytes does not match");
-  }
-}
-
-TriMesh read_with_openmesh(const std::string& path, const std::string& ext) {
-  const std::string bytes = read_file(path);  // existence, readability, emptiness checked first
-  if (bytes.empty()) throw IoError(path, "empty file");
-  if (bytes.find('\0') != std::string::npos && ext == ".obj") throw IoError(path, "not an OBJ text file (binary data)");
-  precheck(path, ext, bytes);
-  SoupImporter imp;
-  OpenMesh::IO::Options opt;
-  bool ok = false;
-  {
-    QuietOpenMesh quiet;
-    try {
-      ok = OpenMesh::IO::IOManager().read(path, imp, opt);
-    } catch (const std::exception& e) {
-      throw IoError(path, std::string("OpenMesh could not parse the ") + ext + " file: " + e.what());
-    }
-  }
-  if (!ok) throw IoError(path, "OpenMesh could not parse the file as " + ext.substr(1) + " (malformed or unsupported)");
-  TriMesh m;
-  const int nv = static_cast<int>(imp.points.size());
-  m.V.resize(nv, 3);
-  for (int v = 0; v < nv; ++v)
-    for (int k = 0; k < 3; ++k) m.V(v, k) = imp.points[v][k];
-  std::vector<std::array<int, 3>> tris;
-  for (size_t f = 0; f < imp.faces.size(); ++f) {
-    const auto& idx = imp.faces[f];
-    if (idx.size() < 3) throw IoError(path, "face " + std::to_string(f) + " has fewer than 3 vertices");
-    for (int x : idx)
-      if (x < 0 || x >= nv)
-        throw IoError(path, "face " + std::to_string(f) + " refers to vertex " + std::to_string(x) +
-                                ", out of range (the file has " + std::to_string(nv) + " vertices)");
-    for (size_t k = 1; k + 1 < idx.size(); ++k) tris.push_back({idx[0], idx[k], idx[k + 1]});
-  }
-  m.F.resize(static_cast<Eigen::Index>(tris.size()), 3);
-  for (size_t f = 0; f < tris.size(); ++f)
-    for (int k = 0; k < 3; ++k) m.F(f, k) = tris[f][k];
-  return m;
-}
 
 struct DoubleTraits : public OpenMesh::DefaultTraits {
   typedef OpenMesh::Vec3d Point;
@@ -228,7 +179,17 @@ void check_indices(const std::string& path, const TriMesh& m) {
 TriMesh read_mesh(const std::string& path) {
   const std::string ext = file_extension(path);
   if (ext == ".off") return parse_off(read_file(path), path);
-  if (ext == ".obj" || ext == ".ply" || ext == ".stl") return read_with_openmesh(path, ext);
+  if (ext == ".obj" || ext == ".ply" || ext == ".stl") {
+    const std::string bytes = read_file(path);  // existence and readability checked there
+    if (bytes.empty()) throw IoError(path, "empty file");
+    try {
+      if (ext == ".obj") return io_detail::read_obj(bytes, path);
+      if (ext == ".ply") return io_detail::read_ply(bytes, path);
+      return io_detail::read_stl(bytes, path);
+    } catch (const std::bad_alloc&) {
+      throw IoError(path, "not enough memory to read the mesh");
+    }
+  }
   throw IoError(path, "unknown mesh format '" + ext + "' (supported: .off .obj .ply .stl)");
 }
 

@@ -1,4 +1,5 @@
 // ASCII OFF reader and writer (exact doubles, line-numbered errors).
+#include <algorithm>
 #include <array>
 #include <cctype>
 #include <charconv>
@@ -11,6 +12,7 @@
 #include "atlas/core/error.h"
 #include "atlas/core/text_parse.h"
 #include "atlas/mesh/mesh_io.h"
+#include "mesh_formats.h"
 
 namespace atlas::mesh {
 namespace {
@@ -56,7 +58,7 @@ TriMesh parse_off(const std::string& text, const std::string& name) {
   if (text.empty()) throw IoError(name, "empty file");
   if (text.find('\0') != std::string::npos)
     throw IoError(name, "not an ASCII OFF file (binary data: NUL bytes found)");
-  const std::vector<Line> lines = content_lines(text);
+  const std::vector<Line> lines = content_lines(io_detail::skip_bom(text));  // a UTF-8 BOM is skipped
   if (lines.empty()) throw IoError(name, "empty file (only comments or blank lines)");
 
   size_t li = 0;
@@ -99,17 +101,20 @@ TriMesh parse_off(const std::string& text, const std::string& name) {
     if (t.size() < 3)
       throw IoError(name, "line " + std::to_string(lines[li].number) + ": vertex " + std::to_string(v) +
                               " needs 3 coordinates, found " + std::to_string(t.size()));
+    double p[3];
     for (int k = 0; k < 3; ++k) {
-      double x;
-      if (!parse_double(t[k], x))
+      if (!parse_double(t[k], p[k]))
         throw IoError(name, "line " + std::to_string(lines[li].number) + ": vertex " + std::to_string(v) +
                                 " has an invalid coordinate " + quote(t[k]));
-      m.V(v, k) = x;
+      m.V(v, k) = p[k];
     }
+    // NaN/Inf are left to the validator (it counts them); finite values beyond 1e30 overflow later
+    if (!io_detail::point_ok(p, true))
+      io_detail::throw_bad_point(name, p, lines[li].number, "vertex " + std::to_string(v), true);
   }
 
   std::vector<std::array<int, 3>> tris;
-  tris.reserve(nf);
+  tris.reserve(std::min(static_cast<size_t>(nf), lines.size() - li));  // one line per face: bounded by the file
   for (long long f = 0; f < nf; ++f, ++li) {
     if (li >= lines.size())
       throw IoError(name, "truncated: header declares " + std::to_string(nf) + " faces, file ends after " +
