@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The main job on the shipped default data: install, build, then validate the shipped meshes
 # (datasets/meshes, CC0 / public domain) and a generated family of synthetic creatures, and
-# print a summary. Outputs go to out/demo/.
+# print a summary. Outputs go to out/demo/ and are replaced on every run (--force).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/build.sh
@@ -10,7 +10,7 @@ mkdir -p out/demo
 echo "== validating the shipped meshes (datasets/meshes)"
 "$ATLAS" validate -q datasets/meshes/*.off
 echo "== generating 4 synthetic creatures with landmarks (out/demo/creatures)"
-"$ATLAS" synth out/demo/creatures --count 4 --seed 7
+"$ATLAS" synth out/demo/creatures --count 4 --seed 7 --force
 echo "== validating them with their landmark files"
 "$ATLAS" validate -q out/demo/creatures/creature{0,1,2,3}.off \
   --landmarks out/demo/creatures/creature{0,1,2,3}.landmarks.txt
@@ -20,7 +20,7 @@ for i in 0 1 2 3; do echo "creatures/creature$i.off creatures/creature$i.landmar
 "$ATLAS" add out/demo/creatures.h5 --list out/demo/creatures.list
 "$ATLAS" info out/demo/creatures.h5
 echo "== registering creature1 onto creature0, both parameterised from their meshes by atlas add (out/demo/registration)"
-"$ATLAS" register out/demo/creatures.h5 --fixed s000001 --moving s000002 --export out/demo/registration
+"$ATLAS" register out/demo/creatures.h5 --fixed s000001 --moving s000002 --export out/demo/registration --force
 echo "== parameterising a shipped mesh (out/demo/bunny.grid.txt)"
-"$ATLAS" param datasets/meshes/bunny.off -o out/demo/bunny.grid.txt --sphere-mesh out/demo/bunny_sphere.off
+"$ATLAS" param datasets/meshes/bunny.off -o out/demo/bunny.grid.txt --sphere-mesh out/demo/bunny_sphere.off --force
 echo "demo finished: see out/demo/"

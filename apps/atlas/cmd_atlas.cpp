@@ -5,6 +5,7 @@
 
 #include "atlas/atlas_io/atlas_file.h"
 #include "atlas/core/error.h"
+#include "atlas/core/file_util.h"
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/pipeline/atlas_workflow.h"
 #include "atlas/sphere/grid.h"
@@ -40,13 +41,13 @@ int run_add(const AddArgs& a) {
   std::vector<pipeline::AddItem> items;
   if (!a.list.empty()) items = pipeline::read_add_list(a.list);
   if (!a.landmarks.empty() && a.landmarks.size() != a.meshes.size())
-    throw InvalidArgument(std::to_string(a.landmarks.size()) + " landmark files for " + std::to_string(a.meshes.size()) +
+    throw UsageError(std::to_string(a.landmarks.size()) + " landmark files for " + std::to_string(a.meshes.size()) +
                           " meshes (give one --landmarks file per mesh, in the same order)");
   if (a.landmarks.empty() && !a.meshes.empty())
-    throw InvalidArgument("--landmarks FILE is required for every mesh (or use --list)");
-  if (!a.name.empty() && a.meshes.size() > 1) throw InvalidArgument("--name needs a single mesh");
+    throw UsageError("--landmarks FILE is required for every mesh (or use --list)");
+  if (!a.name.empty() && a.meshes.size() > 1) throw UsageError("--name needs a single mesh");
   for (size_t i = 0; i < a.meshes.size(); ++i) items.push_back({a.meshes[i], a.landmarks[i], a.label, a.name});
-  if (items.empty()) throw InvalidArgument("no meshes to add");
+  if (items.empty()) throw UsageError("no meshes to add");
   pipeline::AddOptions o;
   o.input.max_hole_edges = a.max_hole;
   o.param.embed.area_weight = a.area_weight;
@@ -85,6 +86,10 @@ struct InfoArgs {
 int run_info(const InfoArgs& a) {
   const io::AtlasReader r(a.atlas);
   const io::AtlasSummary s = r.summary();
+  // every shape record is read (and checked) in both forms of the output: a damaged shape is an
+  // error here, not a normal-looking summary (`atlas check` verifies everything)
+  std::vector<io::ShapeRecord> records;
+  for (const auto& id : r.shape_ids()) records.push_back(r.shape(id));
   if (a.json) {
     nlohmann::json j;
     j["path"] = s.path;
@@ -103,9 +108,8 @@ int run_info(const InfoArgs& a) {
     j["pca_modes"] = s.pca_modes;
     j["file_bytes"] = s.file_bytes;
     nlohmann::json shapes = nlohmann::json::array();
-    for (const auto& id : r.shape_ids()) {
-      const io::ShapeRecord sh = r.shape(id);
-      shapes.push_back({{"id", id},
+    for (const io::ShapeRecord& sh : records) {
+      shapes.push_back({{"id", sh.id},
                         {"name", sh.name},
                         {"label", sh.label},
                         {"vertices", sh.mesh.V.rows()},
@@ -138,12 +142,31 @@ int run_info(const InfoArgs& a) {
   return 0;
 }
 
+struct CheckArgs {
+  std::string atlas;
+  bool quiet = false;
+};
+
+int run_check(const CheckArgs& a) {
+  const io::AtlasCheck c = io::check_atlas(a.atlas);
+  if (!a.quiet)
+    std::cout << a.atlas << ": " << c.shapes << " shapes, " << c.registrations << " registrations, " << c.geodesics
+              << " geodesics; " << c.datasets << " datasets read, " << c.checksummed << " with checksums verified\n";
+  for (const auto& p : c.problems) std::cout << "problem: " << p << "\n";
+  if (c.datasets > c.checksummed && !a.quiet)
+    std::cout << "note: " << c.datasets - c.checksummed
+              << " datasets carry no checksum (written before format 1.1, or empty); their values cannot be verified\n";
+  std::cout << a.atlas << ": " << (c.ok() ? "ok" : std::to_string(c.problems.size()) + " problems") << "\n";
+  return c.ok() ? 0 : 1;
+}
+
 struct ExportArgs {
   std::string atlas, shape, out;
-  bool grid = false;
+  bool grid = false, force = false;
 };
 
 int run_export(const ExportArgs& a) {
+  check_outputs({a.out}, a.force);
   const io::AtlasReader r(a.atlas);
   const std::string id = pipeline::resolve_shape(r, a.shape);
   const io::ShapeRecord s = r.shape(id);
@@ -206,7 +229,16 @@ Runner add_export(CLI::App& app) {
   sub->add_option("shape", args->shape, "Shape id (s000001) or name")->required();
   sub->add_option("-o,--output", args->out, "Output mesh (.off or .ply)")->required();
   sub->add_flag("--grid", args->grid, "Export the resampled grid surface instead of the original mesh");
+  add_force_option(sub, args->force);
   return [args] { return run_export(*args); };
+}
+
+Runner add_check(CLI::App& app) {
+  auto args = std::make_shared<CheckArgs>();
+  auto* sub = app.add_subcommand("check", "Verify every record and checksum of an atlas");
+  sub->add_option("atlas", args->atlas, "Atlas file")->required();
+  sub->add_flag("-q,--quiet", args->quiet, "Print only the problems and the verdict");
+  return [args] { return run_check(*args); };
 }
 
 }  // namespace atlas::app

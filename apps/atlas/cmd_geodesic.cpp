@@ -19,13 +19,13 @@ struct GeodesicArgs {
   std::vector<std::string> landmarks;
   std::vector<int> grid;
   int steps = 8;
-  bool one_way = false, store_path = false;
+  bool one_way = false, store_path = false, force = false;
 };
 
 shape_space::DistanceOptions distance_options(const GeodesicArgs& a) {
   shape_space::DistanceOptions o;
   o.symmetric = !a.one_way;
-  if (a.steps < 2 || a.steps > 64) throw InvalidArgument("--steps must be in [2, 64]");
+  if (a.steps < 2 || a.steps > 64) throw UsageError("--steps must be in [2, 64]");
   const int coarse_t = std::max(2, a.steps / 2);
   o.path.levels = {{coarse_t, 4, 3, 150}, {a.steps, 8, 3, 150}, {a.steps, 8, 1, 60}};
   return o;
@@ -51,15 +51,16 @@ void export_path(const std::string& dir, const sphere::Grid& g, const geodesic::
 
 int run_geodesic(const GeodesicArgs& a) {
   shape_space::DistanceOptions o = distance_options(a);
+  if (!a.export_dir.empty()) check_outputs(pipeline::path_files(a.export_dir, a.steps + 1), a.force);
   if (file_extension(a.a) == ".h5") {
-    if (a.fixed.empty() || a.moving.empty()) throw InvalidArgument("atlas mode needs --fixed ID and --moving ID");
+    if (a.fixed.empty() || a.moving.empty()) throw UsageError("atlas mode needs --fixed ID and --moving ID");
     const pipeline::StoredGeodesic s = pipeline::geodesic_in_atlas(a.a, a.fixed, a.moving, o, a.store_path);
     print(s.result);
     std::cout << "stored geodesic " << s.a << " - " << s.b << " in " << a.a << "\n";
     if (!a.export_dir.empty()) export_path(a.export_dir, s.grid, s.result.path);
     return 0;
   }
-  if (a.b.empty()) throw InvalidArgument("geodesic needs two grid-surface files (or an atlas with --fixed/--moving)");
+  if (a.b.empty()) throw UsageError("geodesic needs two grid-surface files (or an atlas with --fixed/--moving)");
   const pipeline::SurfacePair p = pipeline::read_surface_pair(a.a, a.b, a.grid, a.landmarks);
   o.landmarks = p.standard;
   const auto r = shape_space::shape_distance(*p.grid, p.a.surface(), p.b.surface(), o);
@@ -77,12 +78,13 @@ Runner add_geodesic(CLI::App& app) {
   sub->add_option("b", args->b, "Second grid-surface file");
   sub->add_option("--steps", args->steps, "Path steps T (T+1 surfaces)")->default_val(8);
   sub->add_option("--landmarks", args->landmarks, "Landmark files for A and B")->expected(2);
-  sub->add_option("--grid", args->grid, "Resample both onto an N_THETA x N_PHI grid")->expected(2);
+  sub->add_option("--grid", args->grid, "Resample both onto an N_THETA x N_PHI grid")->expected(2)->check(CLI::Range(2, 8192));
   sub->add_flag("--one-way", args->one_way, "Register B onto A only (faster; the distance is then not symmetric)");
   sub->add_option("--fixed", args->fixed, "Atlas mode: id or name of the first shape");
   sub->add_option("--moving", args->moving, "Atlas mode: id or name of the second shape");
   sub->add_flag("--store-path", args->store_path, "Atlas mode: store the T+1 path surfaces too");
   sub->add_option("--export", args->export_dir, "Write the path as T+1 PLY meshes with correspondence colours");
+  add_force_option(sub, args->force);
   return [args] { return run_geodesic(*args); };
 }
 

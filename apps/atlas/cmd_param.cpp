@@ -22,6 +22,7 @@ struct ParamArgs {
   std::string mesh, landmarks, out, targets, save_targets, landmarks_out, sphere_mesh, report;
   int n_theta = sphere::Grid::kDefaultNTheta, n_phi = sphere::Grid::kDefaultNPhi, max_hole = 100;
   double area_weight = 2.0;
+  bool force = false;
 };
 
 Points read_targets(const std::string& path, int n) {
@@ -47,6 +48,7 @@ Points read_targets(const std::string& path, int n) {
 }
 
 int run_param(const ParamArgs& a) {
+  check_outputs({a.out, a.save_targets, a.landmarks_out, a.sphere_mesh, a.report}, a.force);
   pipeline::MeshInputOptions mo;
   mo.max_hole_edges = a.max_hole;
   const pipeline::MeshInput lm = pipeline::read_mesh_input(a.mesh, a.landmarks, mo);
@@ -54,7 +56,7 @@ int run_param(const ParamArgs& a) {
   const sphere::Grid grid(a.n_theta, a.n_phi);
   std::optional<Points> targets;
   if (!a.targets.empty()) {
-    if (a.landmarks.empty()) throw InvalidArgument("--targets needs --landmarks");
+    if (a.landmarks.empty()) throw UsageError("--targets needs --landmarks");
     targets = read_targets(a.targets, lm.landmarks.size());
   }
   param::ParamOptions o;
@@ -79,7 +81,7 @@ int run_param(const ParamArgs& a) {
     std::cout << "wrote " << a.save_targets << "\n";
   }
   if (!a.landmarks_out.empty()) {
-    if (a.landmarks.empty()) throw InvalidArgument("--landmarks-out needs --landmarks");
+    if (a.landmarks.empty()) throw UsageError("--landmarks-out needs --landmarks");
     // the targets are grid nodes when chosen here; otherwise snap to the nearest node
     landmarks::LandmarkSet set;
     const Points nodes = grid.points();
@@ -124,6 +126,7 @@ Runner add_param(CLI::App& app) {
   add_grid_options(sub, args->n_theta, args->n_phi);
   add_max_hole_option(sub, args->max_hole);
   add_area_weight_option(sub, args->area_weight);
+  add_force_option(sub, args->force);
   return [args] { return run_param(*args); };
 }
 

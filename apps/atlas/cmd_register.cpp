@@ -24,7 +24,7 @@ struct RegisterArgs {
   std::vector<int> degrees = {3, 6, 10}, iterations = {60, 60, 80};
   double min_jacobian = registration::RegistrationOptions().min_jacobian;
   std::string fixed, moving, export_dir, save_gamma;
-  bool no_search = false, no_rotation = false;
+  bool no_search = false, no_rotation = false, force = false;
 };
 
 void report(const registration::RegistrationResult& r, double before) {
@@ -50,10 +50,13 @@ int run_register(const RegisterArgs& a) {
   o.optimise_rotation = !a.no_rotation;
   o.min_jacobian = a.min_jacobian;
   if (o.degrees.size() != o.max_iterations.size())
-    throw InvalidArgument("--degrees and --iterations need the same number of levels");
+    throw UsageError("--degrees and --iterations need the same number of levels");
+  std::vector<std::string> outputs = {a.save_gamma};
+  if (!a.export_dir.empty()) outputs = pipeline::registered_pair_files(a.export_dir), outputs.push_back(a.save_gamma);
+  check_outputs(outputs, a.force);
 
   if (file_extension(a.a) == ".h5") {  // atlas mode
-    if (a.fixed.empty() || a.moving.empty()) throw InvalidArgument("atlas mode needs --fixed ID and --moving ID");
+    if (a.fixed.empty() || a.moving.empty()) throw UsageError("atlas mode needs --fixed ID and --moving ID");
     const pipeline::StoredRegistration s = pipeline::register_in_atlas(a.a, a.fixed, a.moving, o);
     report(s.result, s.energy_before);
     std::cout << "stored registration " << s.fixed << " <- " << s.moving << " in " << a.a << "\n";
@@ -64,7 +67,7 @@ int run_register(const RegisterArgs& a) {
     return 0;
   }
 
-  if (a.b.empty()) throw InvalidArgument("register needs two grid-surface files (or an atlas with --fixed/--moving)");
+  if (a.b.empty()) throw UsageError("register needs two grid-surface files (or an atlas with --fixed/--moving)");
   const pipeline::SurfacePair p = pipeline::read_surface_pair(a.a, a.b, a.grid, a.landmarks);
   const sphere::Grid& g = *p.grid;
   if (p.landmarks > 0) std::cout << p.landmarks << " landmarks; warp steps " << p.warp_a.steps << "/" << p.warp_b.steps << "\n";
@@ -93,18 +96,19 @@ Runner add_register(CLI::App& app) {
   sub->add_option("a", args->a, "Fixed grid-surface file, or an atlas (.h5)")->required();
   sub->add_option("b", args->b, "Moving grid-surface file");
   sub->add_option("--landmarks", args->landmarks, "Landmark files for A and B (sample indices or x y z)")->expected(2);
-  sub->add_option("--grid", args->grid, "Resample both onto an N_THETA x N_PHI grid")->expected(2);
-  sub->add_option("--degrees", args->degrees, "Harmonic degree per level")->delimiter(',');
-  sub->add_option("--iterations", args->iterations, "Maximum steps per level")->delimiter(',');
+  sub->add_option("--grid", args->grid, "Resample both onto an N_THETA x N_PHI grid")->expected(2)->check(CLI::Range(2, 8192));
+  sub->add_option("--degrees", args->degrees, "Harmonic degree per level")->delimiter(',')->check(CLI::Range(1, 64));
+  sub->add_option("--iterations", args->iterations, "Maximum steps per level")->delimiter(',')->check(CLI::Range(0, 100000));
   sub->add_option("--min-jacobian", args->min_jacobian, "Smallest accepted cell area ratio of gamma, initial landmark warp included, on each level's "
                   "grid [0.05]; 0.3 suits articulated poses")
-      ->check(CLI::Range(1e-6, 0.99));
+      ->check(finite_range(1e-6, 0.99));
   sub->add_flag("--no-rotation-search", args->no_search, "Without landmarks: skip the 60 icosahedral starts");
   sub->add_flag("--no-rotation", args->no_rotation, "Do not optimise the rotation");
   sub->add_option("--fixed", args->fixed, "Atlas mode: id or name of the fixed shape");
   sub->add_option("--moving", args->moving, "Atlas mode: id or name of the moving shape");
   sub->add_option("--export", args->export_dir, "Write fixed.ply and moving_registered.ply with correspondence colours");
   sub->add_option("--save-gamma", args->save_gamma, "Write gamma (unit vectors per grid node) as a grid-surface file");
+  add_force_option(sub, args->force);
   return [args] { return run_register(*args); };
 }
 

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "atlas/core/error.h"
+#include "atlas/core/file_util.h"
 #include "atlas/landmarks/landmark_set.h"
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/sphere/grid_io.h"
@@ -23,6 +24,7 @@ struct SynthArgs {
   int subdivisions = 5;
   int n_theta = sphere::Grid::kDefaultNTheta, n_phi = sphere::Grid::kDefaultNPhi;
   double bend = -1000;  // knee bend override (degrees) for creatures
+  bool force = false;
 };
 
 double uniform(std::mt19937_64& rng, double lo, double hi) {
@@ -30,6 +32,13 @@ double uniform(std::mt19937_64& rng, double lo, double hi) {
 }
 
 int run_synth(const SynthArgs& a) {
+  if (a.shape != "creature" && a.shape != "sphere" && a.shape != "ellipsoid" && a.shape != "star")
+    throw UsageError("unknown shape '" + a.shape + "' (creature, sphere, ellipsoid, star)");
+  std::vector<std::string> outputs;
+  for (int i = 0; i < a.count; ++i)
+    for (const char* ext : {".off", ".landmarks.txt", ".grid.txt"})
+      outputs.push_back((std::filesystem::path(a.out_dir) / (a.shape + std::to_string(i) + ext)).string());
+  check_outputs(outputs, a.force);
   std::error_code ec;
   std::filesystem::create_directories(a.out_dir, ec);
   if (ec) throw IoError(a.out_dir, "cannot create folder: " + ec.message());
@@ -59,7 +68,7 @@ int run_synth(const SynthArgs& a) {
       o.seed = a.seed + i;
       s = synth::star_shape(o);
     } else {
-      throw InvalidArgument("unknown shape '" + a.shape + "' (creature, sphere, ellipsoid, star)");
+      throw UsageError("unknown shape '" + a.shape + "' (creature, sphere, ellipsoid, star)");
     }
     name = a.shape + std::to_string(i);
     const auto base = (std::filesystem::path(a.out_dir) / name).string();
@@ -92,9 +101,9 @@ Runner add_synth(CLI::App& app) {
   sub->add_option("--subdivisions", args->subdivisions, "Icosphere level of the meshes")
       ->default_val(5)
       ->check(CLI::Range(0, 7));
-  sub->add_option("--n-theta", args->n_theta, "Grid rings")->default_val(sphere::Grid::kDefaultNTheta);
-  sub->add_option("--n-phi", args->n_phi, "Grid columns (even)")->default_val(sphere::Grid::kDefaultNPhi);
-  sub->add_option("--knee-bend", args->bend, "Creatures: knee bend of every leg in degrees");
+  add_grid_options(sub, args->n_theta, args->n_phi);
+  sub->add_option("--knee-bend", args->bend, "Creatures: knee bend of every leg in degrees")->check(finite_range(-180, 180));
+  add_force_option(sub, args->force);
   return [args] { return run_synth(*args); };
 }
 

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "atlas/core/error.h"
+#include "atlas/core/file_util.h"
 #include "atlas/landmarks/landmark_set.h"
 #include "atlas/mesh/mesh_check.h"
 #include "atlas/mesh/mesh_io.h"
@@ -19,7 +20,7 @@ struct ValidateArgs {
   std::vector<std::string> landmark_files;
   std::string repair_out;
   int max_hole = 100;
-  bool quiet = false;
+  bool quiet = false, force = false;
 };
 
 std::string join_sizes(const std::vector<int>& v) {
@@ -59,12 +60,21 @@ int run_validate(const ValidateArgs& a) {
     return 2;
   }
   const bool many = a.meshes.size() > 1;
+  auto repair_path = [&](const std::string& mesh) {
+    return many ? (std::filesystem::path(a.repair_out) / (std::filesystem::path(mesh).stem().string() + ".off")).string()
+                : a.repair_out;
+  };
+  if (!a.repair_out.empty()) {
+    std::vector<std::string> outs;
+    for (const auto& m : a.meshes) outs.push_back(repair_path(m));
+    check_outputs(outs, a.force);
+  }
   if (!a.repair_out.empty() && many) {
     std::error_code ec;
     std::filesystem::create_directories(a.repair_out, ec);
     if (ec) {
-      std::cerr << "atlas validate: cannot create repair folder " << a.repair_out << ": " << ec.message() << "\n";
-      return 2;
+      std::cerr << "atlas: error: " << a.repair_out << ": cannot create the repair folder: " << ec.message() << "\n";
+      return 1;
     }
   }
   bool landmarks_ok = true;
@@ -92,8 +102,7 @@ int run_validate(const ValidateArgs& a) {
       mesh::RepairOptions ro;
       ro.max_hole_edges = a.max_hole;
       const mesh::RepairResult rep = mesh::repair_mesh(m, ro);
-      std::string out = a.repair_out;
-      if (many) out = (std::filesystem::path(a.repair_out) / (std::filesystem::path(path).stem().string() + ".off")).string();
+      const std::string out = repair_path(path);
       mesh::write_mesh(out, rep.mesh);
       for (const auto& act : rep.actions) std::cout << "  repaired: " << act << "\n";
       std::cout << "  wrote " << out << "\n";
@@ -147,6 +156,7 @@ Runner add_validate(CLI::App& app) {
       ->check(CLI::Range(3, 100000));
   sub->add_option("--landmarks", args->landmark_files, "Landmark file per mesh (same order) to validate too");
   sub->add_flag("-q,--quiet", args->quiet, "One line per mesh");
+  add_force_option(sub, args->force);
   return [args] { return run_validate(*args); };
 }
 

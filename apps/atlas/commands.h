@@ -2,11 +2,34 @@
 // Subcommand registration for the atlas program. Each subcommand parses its options, calls the
 // library and maps exceptions to an exit status; no algorithms live here.
 #include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdlib>
 #include <functional>
+#include <stdexcept>
 
 #include "atlas/sphere/grid.h"
 
 namespace atlas::app {
+
+// A command line that cannot be run as given (missing or conflicting options): exit status 2,
+// like CLI11's own parse errors.
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// A finite number in [lo, hi]. CLI::Range lets NaN through (every comparison with NaN is false).
+inline CLI::Validator finite_range(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& s) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(s.c_str(), &end);
+        if (s.empty() || end != s.c_str() + s.size()) return "'" + s + "' is not a number";
+        if (!std::isfinite(v)) return "'" + s + "' is not a finite number";
+        if (v < lo || v > hi) return "value " + s + " not in range [" + CLI::detail::to_string(lo) + ", " + CLI::detail::to_string(hi) + "]";
+        return "";
+      },
+      "FINITE in [" + CLI::detail::to_string(lo) + " - " + CLI::detail::to_string(hi) + "]");
+}
 
 // The grid options shared by the commands that create grid surfaces (--n-theta, --n-phi).
 inline void add_grid_options(CLI::App* sub, int& n_theta, int& n_phi) {
@@ -15,14 +38,20 @@ inline void add_grid_options(CLI::App* sub, int& n_theta, int& n_phi) {
 }
 // --max-hole for the commands that run the safe repair before using a mesh.
 inline void add_max_hole_option(CLI::App* sub, int& max_hole) {
-  sub->add_option("--max-hole", max_hole, "Largest hole (edges) closed by the safe repair")->default_val(100);
+  sub->add_option("--max-hole", max_hole, "Largest hole (edges) closed by the safe repair")->default_val(100)->check(CLI::Range(0, 1000000));
 }
 // --area-weight for the commands that parameterise meshes: theta of the embedding energy (2 keeps
 // areas best; about 0.5 gives better correspondence between articulated poses, docs/evaluation.md).
 inline void add_area_weight_option(CLI::App* sub, double& area_weight) {
   sub->add_option("--area-weight", area_weight, "Exponent of the area term against the angle term")
       ->default_val(2.0)
-      ->check(CLI::Range(0.0, 10.0));
+      ->check(finite_range(0.0, 10.0));
+}
+
+// --force for the commands that write files: without it an existing output file is an error
+// (checked before any work); an atlas is never overwritten by another kind of output.
+inline void add_force_option(CLI::App* sub, bool& force) {
+  sub->add_flag("--force", force, "Replace existing output files (never an atlas)");
 }
 
 // A subcommand's run function returns the process exit status.
@@ -33,6 +62,7 @@ Runner add_synth(CLI::App& app);
 Runner add_init(CLI::App& app);
 Runner add_add(CLI::App& app);
 Runner add_info(CLI::App& app);
+Runner add_check(CLI::App& app);
 Runner add_export(CLI::App& app);
 Runner add_register(CLI::App& app);
 Runner add_geodesic(CLI::App& app);

@@ -1,6 +1,7 @@
 // atlas: the ShapeAtlas command-line program (see docs/cli.md).
 #include <iostream>
 #include <map>
+#include <new>
 
 #include "atlas/core/error.h"
 #include "atlas/core/process.h"
@@ -24,20 +25,50 @@ int main(int argc, char** argv) {
   add(atlas::app::add_init);
   add(atlas::app::add_add);
   add(atlas::app::add_info);
+  add(atlas::app::add_check);
   add(atlas::app::add_export);
   add(atlas::app::add_register);
   add(atlas::app::add_geodesic);
+  // an unknown command gets its own message (CLI11 would say "A subcommand is required")
+  if (argc > 1 && argv[1][0] != '-') {
+    bool known = false;
+    std::string names;
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+      known = known || sub->get_name() == argv[1];
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!known) {
+      std::cerr << "atlas: error: unknown command '" << argv[1] << "' (commands: " << names << "; see atlas --help)\n";
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // every usage error exits with 2 (docs/cli.md), whatever CLI11's own code for it
+    std::string cmd = "atlas";
+    for (const CLI::App* sub : app.get_subcommands()) cmd += " " + sub->get_name();
+    std::cerr << "atlas: error: " << e.what() << "\n" << "Run '" << cmd << " --help' for the options.\n";
+    return 2;
   }
   try {
     for (auto& [sub, run] : runners)
       if (sub->parsed()) return run();
+  } catch (const atlas::app::UsageError& e) {
+    std::cerr << "atlas: error: " << e.what() << '\n';
+    return 2;
   } catch (const atlas::Error& e) {
     std::cerr << "atlas: error: " << e.what() << '\n';
     return 1;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "atlas: error: out of memory\n";
+    return 3;
   } catch (const std::exception& e) {
     std::cerr << "atlas: internal error: " << e.what() << '\n';
     return 3;

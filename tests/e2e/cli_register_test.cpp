@@ -128,7 +128,7 @@ TEST_CASE("atlas geodesic: files with export, atlas mode stores the geodesic", "
     const std::string f = dir + "/path/path_0" + std::to_string(k) + ".ply";
     CHECK(mesh::check_mesh(mesh::read_mesh(f)).closed_genus0());
   }
-  CHECK(run("geodesic " + dir + "/creature0.grid.txt " + dir + "/creature1.grid.txt --steps 1").status == 1);
+  CHECK(run("geodesic " + dir + "/creature0.grid.txt " + dir + "/creature1.grid.txt --steps 1").status == 2);  // a usage error
   // atlas mode
   const std::string atlas = dir + "/a.h5";
   const sphere::Grid g;

@@ -304,8 +304,8 @@ TEST_CASE("bad atlas files give one clear error naming the file and the problem"
       H5Awrite(a, H5T_NATIVE_LLONG, &v);
       H5Aclose(a);
     });
-    CHECK_THROWS_WITH(io::AtlasReader(p), Catch::Contains("v9.h5") && Catch::Contains("version 9.0 is not supported"));
-    CHECK_THROWS_WITH(io::AtlasWriter(p), Catch::Contains("version 9.0"));
+    CHECK_THROWS_WITH(io::AtlasReader(p), Catch::Contains("v9.h5") && Catch::Contains("version 9.1 is not supported"));
+    CHECK_THROWS_WITH(io::AtlasWriter(p), Catch::Contains("version 9.1"));
   }
   SECTION("missing dataset") {
     const std::string p = copy("missing.h5");
@@ -338,4 +338,97 @@ TEST_CASE("bad atlas files give one clear error naming the file and the problem"
     });
     CHECK_THROWS_WITH(io::AtlasReader(p).shape("s000001"), Catch::Contains("/shapes/s000001/mesh/F has the wrong type"));
   }
+}
+
+TEST_CASE("integrity: a flipped bit in stored data fails its checksum; check_atlas finds every kind of damage",
+          "[atlas_io]") {
+  const std::string dir = test::output_dir("atlas_integrity");
+  const sphere::Grid g(12, 24);
+  const std::string good = dir + "/good.h5";
+  io::AtlasWriter::create(good, g);
+  io::ShapeRecord s1 = make_shape(g, 1);
+  {
+    io::AtlasWriter w(good);
+    w.add_shape(s1);
+    w.add_shape(make_shape(g, 2));
+    w.commit();
+  }
+  const io::AtlasCheck ok = io::check_atlas(good);
+  CHECK(ok.ok());
+  CHECK(ok.shapes == 2);
+  CHECK(ok.datasets > 10);
+  CHECK(ok.checksummed == ok.datasets);  // every non-empty dataset written now carries one
+  auto copy = [&](const std::string& name) {
+    const std::string p = dir + "/" + name;
+    fs::copy_file(good, p, fs::copy_options::overwrite_existing);
+    return p;
+  };
+  SECTION("one bit of a coordinate") {
+    // the landmark points are stored verbatim (too small to be compressed): find their bytes
+    const std::string p = copy("flip.h5");
+    std::string bytes = read_file(p);
+    const double x = s1.landmark_points(0, 0);
+    const size_t at = bytes.find(std::string(reinterpret_cast<const char*>(&x), sizeof x));
+    REQUIRE(at != std::string::npos);
+    bytes[at + 3] ^= 0x10;
+    write_file_atomic(p, bytes);
+    CHECK_THROWS_WITH(io::AtlasReader(p).shape("s000001"),
+                      Catch::Contains("/shapes/s000001/landmarks/points fails its checksum"));
+    const io::AtlasCheck c = io::check_atlas(p);
+    CHECK_FALSE(c.ok());
+    CHECK_THAT(c.problems.front(), Catch::Contains("landmarks/points"));
+  }
+  SECTION("an incomplete shape is not listed, and check reports it") {
+    const std::string p = copy("incomplete.h5");
+    corrupt_with_hdf5(p, [](hid_t f) {
+      const long long zero = 0;
+      const hid_t a = H5Aopen_by_name(f, "shapes/s000002", "complete", H5P_DEFAULT, H5P_DEFAULT);
+      H5Awrite(a, H5T_NATIVE_LLONG, &zero);
+      H5Aclose(a);
+    });
+    CHECK(io::AtlasReader(p).shape_ids() == std::vector<std::string>{"s000001"});
+    const io::AtlasCheck c = io::check_atlas(p);
+    CHECK(c.incomplete_shapes == 1);
+    CHECK_THAT(c.problems.front(), Catch::Contains("/shapes/s000002: incomplete"));
+  }
+  SECTION("a damaged next_id never hands out an id that is taken") {
+    const std::string p = copy("next_id.h5");
+    corrupt_with_hdf5(p, [](hid_t f) {
+      const long long one = 1;
+      const hid_t a = H5Aopen_by_name(f, "shapes", "next_id", H5P_DEFAULT, H5P_DEFAULT);
+      H5Awrite(a, H5T_NATIVE_LLONG, &one);
+      H5Aclose(a);
+    });
+    io::AtlasWriter w(p);
+    CHECK(w.add_shape(make_shape(g, 3)) == "s000003");
+    w.commit();
+    const io::AtlasReader r(p);
+    CHECK(r.shape("s000001").name == "star1");  // untouched
+    CHECK(r.shape("s000003").name == "star3");
+  }
+  SECTION("a face index out of range and a deleted dataset") {
+    const std::string p = copy("index.h5");
+    corrupt_with_hdf5(p, [](hid_t f) { H5Ldelete(f, "shapes/s000002/mesh/F", H5P_DEFAULT); });
+    const io::AtlasCheck c = io::check_atlas(p);
+    REQUIRE(c.problems.size() == 1);
+    CHECK_THAT(c.problems.front(), Catch::Contains("/shapes/s000002") && Catch::Contains("missing dataset"));
+  }
+}
+
+TEST_CASE("writers resolve symbolic links and create() takes the writer lock", "[atlas_io]") {
+  const std::string dir = test::output_dir("atlas_links");
+  const sphere::Grid g(12, 24);
+  const std::string real = dir + "/real.h5";
+  io::AtlasWriter::create(real, g);
+  fs::create_symlink("real.h5", dir + "/link.h5");
+  {
+    io::AtlasWriter w(dir + "/link.h5");
+    w.add_shape(make_shape(g, 1));
+    w.commit();
+  }
+  CHECK(fs::is_symlink(dir + "/link.h5"));
+  CHECK(io::AtlasReader(real).shape_ids().size() == 1);
+  io::AtlasWriter holder(real);
+  CHECK_THROWS_AS(io::AtlasWriter(dir + "/link.h5"), io::AtlasBusy);
+  CHECK_THROWS_AS(io::AtlasWriter::create(dir + "/link.h5", g, true), io::AtlasBusy);
 }

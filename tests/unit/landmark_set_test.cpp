@@ -85,7 +85,7 @@ TEST_CASE("left/right pairs by name: resolved, validated, written back, compared
   CHECK_THROWS_WITH(resolve("0 # a\n1 # b\n2 # c\npair a a\n"), Catch::Contains("its own mirror pair"));
   CHECK_THROWS_WITH(resolve("0 # a\n1 # b\n2 # c\npair a b\npair b c\n"), Catch::Contains("line 5") && Catch::Contains("already in a pair"));
   CHECK_THROWS_WITH(resolve("0 # a\n1 # b\n2 # c\npair a\n"), Catch::Contains("line 4") && Catch::Contains("pair NAME_A NAME_B"));
-  CHECK_THROWS_WITH(resolve("0 # a\n1 # a\n2 # c\npair a c\n"), Catch::Contains("which 2 landmarks are called"));
+  CHECK_THROWS_WITH(resolve("0 # a\n1 # a\n2 # c\npair a c\n"), Catch::Contains("line 2: landmark name 'a' is already used on line 1"));
   // a collection needs the same pairs
   auto other = resolve("4 # head\n0 # left\n1 # right\n5 # tail\n");
   other.source = "other.txt";

@@ -4,8 +4,10 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -16,6 +18,7 @@
 #include <set>
 #include <string>
 
+#include "atlas/core/file_util.h"
 #include "atlas/core/version.h"
 #include "h5_util.h"
 
@@ -41,10 +44,13 @@ namespace {
 // Fault injection for the crash-safety tests (tests/e2e/atlas_crash_test.cpp): with
 // ATLAS_FAULT=POINT[:N] in the environment, the process kills itself with SIGKILL the N-th time
 // (default 1) it reaches the named point of a write. The points, in the order a commit passes them:
-// work_copied (the working copy exists, nothing changed yet), staged (the changes are in the
-// working copy, not flushed), flushed (flushed, still open), closed (closed, not yet fsynced),
-// synced (fsynced, not yet renamed), renamed (renamed over the atlas, folder not yet fsynced),
-// committed; and create_written (a new atlas written to its temporary name, not yet renamed).
+// work_copied (the working copy is in memory, nothing changed yet), staged (the changes are in the
+// working copy), flushed (the new file image is in memory), closed (the working copy is closed),
+// synced (the image is written to a temporary file and fsynced, not yet renamed), renamed (renamed
+// over the atlas, folder not yet fsynced), committed; and create_written (a new atlas written to
+// its temporary name, not yet renamed). Points named fail_* throw an IoError instead (an injected
+// write failure): fail_shape_half (a shape's group half written), fail_commit_write (writing the
+// commit's temporary file).
 void fault_point(const char* name) {
   static const auto spec = [] {
     std::pair<std::string, int> p{"", 0};
@@ -58,9 +64,10 @@ void fault_point(const char* name) {
   }();
   if (spec.first.empty() || spec.first != name) return;
   static int seen = 0;
-  if (++seen == spec.second) ::kill(::getpid(), SIGKILL);
+  if (++seen != spec.second) return;
+  if (spec.first.rfind("fail_", 0) == 0) throw IoError(name, "injected write failure (ATLAS_FAULT)");
+  ::kill(::getpid(), SIGKILL);
 }
-
 
 const char* kAxesPoints = "row: vertex or node, col: x y z";
 
@@ -93,6 +100,7 @@ Id open_file(const std::string& path, unsigned flags) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw IoError(path, "no such atlas file");
   if (fs::is_directory(path, ec)) throw IoError(path, "is a directory, not an atlas file");
+  check_regular_file(path);  // a FIFO or a device would block or never end
   const htri_t is = H5Fis_hdf5(path.c_str());
   if (is <= 0) throw IoError(path, "not an HDF5 file (no HDF5 signature; wrong file or corrupt)");
   Id f(H5Fopen(path.c_str(), flags, H5P_DEFAULT));
@@ -126,6 +134,7 @@ sphere::Grid read_grid(const Ctx& c, hid_t f) {
 // ---- shapes ---------------------------------------------------------------------------------
 
 void write_shape(const Ctx& c, hid_t f, const ShapeRecord& s) {
+  if (h5::exists(f, "shapes/" + s.id)) throw IoError(c.file, "shape id " + s.id + " is taken (damaged /shapes)");
   Id g = h5::create_group(c, f, "shapes/" + s.id);
   h5::set_attr(c, g, "id", s.id);
   h5::set_attr(c, g, "name", s.name);
@@ -140,6 +149,7 @@ void write_shape(const Ctx& c, hid_t f, const ShapeRecord& s) {
   h5::write_i32(c, l, "vertices", s.landmark_vertices.data(), {s.landmark_vertices.size()}, "landmark (0-based vertex id)");
   write_points(c, l, "points", s.landmark_points, "source length units");
   h5::write_strings(c, l, "names", s.landmark_names);
+  fault_point("fail_shape_half");
   if (s.embedding) write_points(c, g, "embedding", *s.embedding, "unit sphere");
   if (s.grid_surface) {
     write_points(c, g, "grid_surface", *s.grid_surface, "normalised (centroid 0, area 1)");
@@ -205,7 +215,8 @@ std::vector<std::string> shape_ids(const Ctx& c, hid_t f) {
   std::vector<std::string> ids;
   for (const auto& name : h5::children(c, g, "/shapes")) {
     Id s(H5Gopen2(g, name.c_str(), H5P_DEFAULT));
-    if (s.valid() && h5::has_attr(s, "complete")) ids.push_back(name);
+    if (s.valid() && h5::has_attr(s, "complete") && h5::attr_int(c, s, "complete", "/shapes/" + name) == 1)
+      ids.push_back(name);
   }
   return ids;
 }
@@ -432,47 +443,147 @@ AtlasSummary AtlasReader::summary() const { return summarise(impl_->ctx, impl_->
 
 // ---- writer ---------------------------------------------------------------------------------
 
+namespace {
+
+// The file a path names, symbolic links resolved (the lock, the working copy and the rename act
+// on it, so that a link to an atlas is never replaced by a copy and two links share one lock).
+std::string resolve_target(const std::string& path) {
+  std::error_code ec;
+  fs::path p = fs::weakly_canonical(fs::absolute(path, ec), ec);
+  if (ec) throw IoError(path, "cannot resolve the path: " + ec.message());
+  return p.string();
+}
+
+std::string sibling(const std::string& real, const std::string& tag) {
+  const fs::path p(real);
+  return (p.parent_path() / ("." + p.filename().string() + tag + std::to_string(::getpid()))).string();
+}
+
+// The exclusive writer lock on `<real>.lock` (flock: dies with its process).
+int take_lock(const std::string& shown, const std::string& real) {
+  const std::string lock = real + ".lock";
+  const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+  if (fd < 0) throw IoError(shown, "cannot open the lock file " + lock + ": " + std::strerror(errno));
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    char buf[32] = {0};
+    const ssize_t n = ::pread(fd, buf, sizeof buf - 1, 0);
+    const long pid = n > 0 ? std::strtol(buf, nullptr, 10) : -1;
+    ::close(fd);
+    throw AtlasBusy(shown, pid);
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, pid.data(), pid.size(), 0) < 0) {
+    // the lock is held; the pid is only informative
+  }
+  return fd;
+}
+
+std::string storage_error(int err) {
+  if (err == ENOSPC) return "no space left on device";
+  if (err == EDQUOT) return "disk quota exceeded";
+  if (err == EFBIG) return "file size limit exceeded";
+  return std::strerror(err);
+}
+
+// Writes `bytes` to `tmp` (mode `mode`) and fsyncs it; on failure removes it and throws
+// AtlasWriteError naming the atlas.
+void write_image(const std::string& shown, const std::string& tmp, const std::vector<char>& bytes, mode_t mode,
+                 const char* what) {
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, mode);
+  if (fd < 0) throw AtlasWriteError(shown, std::string("cannot ") + what + ": cannot create " + tmp + ": " + storage_error(errno));
+  size_t done = 0;
+  int err = 0;
+  try {
+    fault_point("fail_commit_write");
+  } catch (const IoError&) {
+    err = EIO;
+  }
+  while (!err && done < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      err = errno;
+    } else {
+      done += static_cast<size_t>(n);
+    }
+  }
+  if (!err && ::fsync(fd) != 0) err = errno;
+  if (::close(fd) != 0 && !err) err = errno;
+  if (err) {
+    ::unlink(tmp.c_str());
+    throw AtlasWriteError(shown, std::string("cannot ") + what + ": " + storage_error(err) +
+                                     " (nothing was changed: the atlas is as it was)");
+  }
+}
+
+// An HDF5 file held in memory (the core driver, no backing store): writers change it there and
+// write its image to disk themselves, so no HDF5 call ever writes to the disk (a full disk is
+// reported by write_image, never inside HDF5).
+Id open_in_memory(const std::string& real) {
+  Id fapl(H5Pcreate(H5P_FILE_ACCESS));
+  H5Pset_fapl_core(fapl, 1 << 20, 0);
+  return Id(H5Fopen(real.c_str(), H5F_ACC_RDWR, fapl));
+}
+
+std::vector<char> file_image(const Ctx& c, hid_t f) {
+  if (H5Fflush(f, H5F_SCOPE_GLOBAL) < 0) throw AtlasWriteError(c.file, "cannot flush the working copy");
+  const ssize_t n = H5Fget_file_image(f, nullptr, 0);
+  if (n <= 0) throw AtlasWriteError(c.file, "cannot take the image of the working copy");
+  std::vector<char> buf(static_cast<size_t>(n));
+  if (H5Fget_file_image(f, buf.data(), buf.size()) != n) throw AtlasWriteError(c.file, "cannot take the image of the working copy");
+  return buf;
+}
+
+}  // namespace
+
+AtlasWriteError::AtlasWriteError(const std::string& path, const std::string& problem) : IoError(path, problem) {}
+
 struct AtlasWriter::Impl {
-  std::string path, work_path;
+  std::string path, real;  // as given (for messages) and resolved (for the file operations)
   Ctx ctx, work_ctx;
   int lock_fd = -1;
-  Id work;  // open working copy (when there are staged changes)
+  Id work;  // the working copy in memory (when there are staged changes)
   sphere::Grid grid;
   int nodes = 0;
 
   ~Impl() {
     work.reset();
-    if (!work_path.empty()) ::unlink(work_path.c_str());
     if (lock_fd >= 0) ::close(lock_fd);
   }
 
   hid_t working() {
     if (work.valid()) return work;
-    const fs::path p(path);
-    work_path = (p.parent_path() / ("." + p.filename().string() + ".work-" + std::to_string(::getpid()))).string();
-    std::error_code ec;
-    fs::copy_file(path, work_path, fs::copy_options::overwrite_existing, ec);
-    if (ec) throw IoError(path, "cannot make a working copy: " + ec.message());
-    fault_point("work_copied");
     work_ctx.file = path;  // messages name the atlas, not the temporary
-    work = Id(H5Fopen(work_path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT));
-    if (!work.valid()) throw IoError(path, "cannot open the working copy for writing");
+    work = open_in_memory(real);
+    if (!work.valid()) throw AtlasWriteError(path, "cannot load the atlas into memory for writing");
+    fault_point("work_copied");
     return work;
   }
+  void discard() { work.reset(); }
 };
 
 void AtlasWriter::create(const std::string& path, const sphere::Grid& grid, bool overwrite) {
   h5::quiet();
+  const std::string real = resolve_target(path);
+  // the lock first: an init --force during another writer's run would hand it a different grid
+  const int lock_fd = take_lock(path, real);
+  struct Unlock {
+    int fd;
+    ~Unlock() { ::close(fd); }
+  } unlock{lock_fd};
   std::error_code ec;
-  if (fs::exists(path, ec) && !overwrite) throw IoError(path, "already exists (use a new name, or overwrite)");
-  const fs::path p(path);
-  const std::string tmp = (p.parent_path() / ("." + p.filename().string() + ".new-" + std::to_string(::getpid()))).string();
+  if (fs::exists(real, ec) && !overwrite) throw IoError(path, "already exists (use a new name, or overwrite)");
+  if (fs::exists(real, ec) && !fs::is_regular_file(real, ec)) throw IoError(path, "exists and is not a regular file");
+  const std::string tmp = sibling(real, ".new-");
   const Ctx c{path};
+  std::vector<char> image;
   {
     Id fcpl(H5Pcreate(H5P_FILE_CREATE));
     H5Pset_link_creation_order(fcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
-    Id f(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, fcpl, H5P_DEFAULT));
-    if (!f.valid()) throw IoError(path, "cannot create the atlas file (folder missing or not writable?)");
+    Id fapl(H5Pcreate(H5P_FILE_ACCESS));
+    H5Pset_fapl_core(fapl, 1 << 16, 0);
+    Id f(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, fcpl, fapl));
+    if (!f.valid()) throw IoError(path, "cannot create the atlas file in memory");
     Id root(H5Gopen2(f, "/", H5P_DEFAULT));
     h5::set_attr(c, root, "format", std::string(kFormatName));
     h5::set_attr(c, root, "format_version_major", static_cast<long long>(kFormatMajor));
@@ -499,15 +610,16 @@ void AtlasWriter::create(const std::string& path, const sphere::Grid& grid, bool
     h5::create_group(c, f, "geodesics");
     Id st = h5::create_group(c, f, "stats");
     h5::set_attr(c, st, "note", std::string("reserved for mean, PCA, classification and symmetry results"));
+    image = file_image(c, f);
   }
-  fsync_path(tmp, false);
+  write_image(path, tmp, image, 0644, "create the atlas");
   fault_point("create_written");
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+  if (std::rename(tmp.c_str(), real.c_str()) != 0) {
     const std::string err = std::strerror(errno);
     ::unlink(tmp.c_str());
     throw IoError(path, "cannot move the new atlas into place: " + err);
   }
-  fsync_path(p.has_parent_path() ? p.parent_path().string() : ".", true);
+  fsync_path(fs::path(real).parent_path().string(), true);
 }
 
 AtlasWriter::AtlasWriter(const std::string& path) : impl_(std::make_unique<Impl>()) {
@@ -520,26 +632,13 @@ AtlasWriter::AtlasWriter(const std::string& path) : impl_(std::make_unique<Impl>
     impl_->grid = read_grid(impl_->ctx, f);
     impl_->nodes = impl_->grid.size();
   }
-  const std::string lock = path + ".lock";
-  impl_->lock_fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (impl_->lock_fd < 0) throw IoError(path, "cannot open the lock file " + lock + ": " + std::strerror(errno));
-  if (::flock(impl_->lock_fd, LOCK_EX | LOCK_NB) != 0) {
-    char buf[32] = {0};
-    const ssize_t n = ::pread(impl_->lock_fd, buf, sizeof buf - 1, 0);
-    const long pid = n > 0 ? std::strtol(buf, nullptr, 10) : -1;
-    ::close(impl_->lock_fd);
-    impl_->lock_fd = -1;
-    throw AtlasBusy(path, pid);
-  }
-  const std::string pid = std::to_string(::getpid()) + "\n";
-  if (::ftruncate(impl_->lock_fd, 0) != 0 || ::pwrite(impl_->lock_fd, pid.data(), pid.size(), 0) < 0) {
-    // the lock is held; the pid is only informative
-  }
-  // working copies of writers that died are garbage now
-  const fs::path p(path);
+  impl_->real = resolve_target(path);
+  impl_->lock_fd = take_lock(path, impl_->real);
+  // working files of writers that died are garbage now
+  const fs::path p(impl_->real);
   const std::string prefix = "." + p.filename().string() + ".work-";
   std::error_code ec;
-  for (const auto& e : fs::directory_iterator(p.has_parent_path() ? p.parent_path() : fs::path("."), ec))
+  for (const auto& e : fs::directory_iterator(p.parent_path(), ec))
     if (e.path().filename().string().rfind(prefix, 0) == 0) fs::remove(e.path(), ec);
 }
 
@@ -561,13 +660,27 @@ std::string AtlasWriter::add_shape(ShapeRecord s) {
       throw IoError(c.file, "a shape with SHA-256 " + s.sha256.substr(0, 12) + "... is already present (" + *existing + ")");
   hid_t f = impl_->working();
   Id shapes = h5::create_group(impl_->work_ctx, f, "shapes");
+  // the next id: after next_id and after every id present (a damaged next_id never reuses one)
   long long next = h5::has_attr(shapes, "next_id") ? h5::attr_int(c, shapes, "next_id", "/shapes") : 1;
+  for (const auto& name : h5::children(impl_->work_ctx, shapes, "/shapes"))
+    if (name.size() == 7 && name[0] == 's') next = std::max(next, std::atoll(name.c_str() + 1) + 1);
+  if (next < 1 || next > 999999) throw IoError(c.file, "/shapes: next_id " + std::to_string(next) + " is out of range (damaged?)");
   char id[32];
   std::snprintf(id, sizeof id, "s%06lld", next);
   s.id = id;
   if (s.added.empty()) s.added = utc_now();
-  write_shape(impl_->work_ctx, f, s);
-  h5::set_attr(impl_->work_ctx, shapes, "next_id", next + 1);
+  try {
+    write_shape(impl_->work_ctx, f, s);
+    h5::set_attr(impl_->work_ctx, shapes, "next_id", next + 1);
+  } catch (const Error& e) {
+    // roll the shape back: nothing of it may reach a commit
+    if (h5::exists(f, "shapes/" + s.id) && H5Ldelete(f, ("shapes/" + s.id).c_str(), H5P_DEFAULT) < 0) {
+      impl_->discard();
+      throw AtlasWriteError(c.file, std::string("writing shape ") + s.id + " failed (" + e.what() +
+                                        ") and could not be undone: the uncommitted changes were discarded");
+    }
+    throw IoError(c.file, std::string("writing shape ") + s.id + " failed, nothing of it was kept: " + e.what());
+  }
   return s.id;
 }
 
@@ -750,20 +863,175 @@ bool AtlasWriter::has_changes() const { return impl_->work.valid(); }
 void AtlasWriter::commit() {
   if (!impl_->work.valid()) return;
   fault_point("staged");
-  touch_modified(impl_->work_ctx, impl_->work);
-  if (H5Fflush(impl_->work, H5F_SCOPE_GLOBAL) < 0) throw IoError(impl_->path, "cannot flush the working copy");
+  std::vector<char> image;
+  try {
+    touch_modified(impl_->work_ctx, impl_->work);
+    image = file_image(impl_->work_ctx, impl_->work);
+  } catch (const Error& e) {
+    impl_->discard();
+    throw AtlasWriteError(impl_->path, std::string("cannot commit (") + e.what() + "); the atlas is unchanged");
+  }
   fault_point("flushed");
-  impl_->work.reset();  // closes the file
+  impl_->discard();  // closes the in-memory working copy
   fault_point("closed");
-  fsync_path(impl_->work_path, false);
+  struct stat st {};
+  const mode_t mode = ::stat(impl_->real.c_str(), &st) == 0 ? (st.st_mode & 07777) : 0644;
+  const std::string tmp = sibling(impl_->real, ".work-");
+  write_image(impl_->path, tmp, image, mode, "commit");
   fault_point("synced");
-  if (std::rename(impl_->work_path.c_str(), impl_->path.c_str()) != 0)
-    throw IoError(impl_->path, std::string("cannot commit (rename failed): ") + std::strerror(errno));
-  impl_->work_path.clear();
+  if (std::rename(tmp.c_str(), impl_->real.c_str()) != 0) {
+    const std::string err = std::strerror(errno);
+    ::unlink(tmp.c_str());
+    throw AtlasWriteError(impl_->path, "cannot commit (rename failed: " + err + "); the atlas is unchanged");
+  }
   fault_point("renamed");
-  const fs::path p(impl_->path);
-  fsync_path(p.has_parent_path() ? p.parent_path().string() : ".", true);
+  fsync_path(fs::path(impl_->real).parent_path().string(), true);
   fault_point("committed");
+}
+
+// ---- check ----------------------------------------------------------------------------------
+
+namespace {
+
+struct DatasetPass {
+  AtlasCheck* out;
+  const Ctx* c;
+};
+
+// Reads every non-string dataset in full (HDF5 verifies each chunk's checksum on the way).
+herr_t visit_dataset(hid_t root, const char* name, const H5O_info_t* info, void* data) {
+  auto* pass = static_cast<DatasetPass*>(data);
+  if (info->type != H5O_TYPE_DATASET) return 0;
+  const std::string full = std::string("/") + name;
+  Id ds(H5Dopen2(root, name, H5P_DEFAULT));
+  if (!ds.valid()) {
+    pass->out->problems.push_back(full + ": cannot open the dataset");
+    return 0;
+  }
+  Id type(H5Dget_type(ds));
+  if (H5Tget_class(type) == H5T_STRING) return 0;  // read (and checked) by the structural pass
+  Id space(H5Dget_space(ds));
+  const hssize_t n = H5Sget_simple_extent_npoints(space);
+  Id native(H5Tget_native_type(type, H5T_DIR_ASCEND));
+  const size_t size = native.valid() ? H5Tget_size(native) : 0;
+  if (n == 0) return 0;  // nothing stored, nothing to verify
+  ++pass->out->datasets;
+  if (h5::has_checksum(ds)) ++pass->out->checksummed;
+  if (n < 0 || size == 0) {
+    pass->out->problems.push_back(full + ": unreadable type or shape");
+    return 0;
+  }
+  try {
+    h5::check_size(*pass->c, ds, full, static_cast<unsigned long long>(n) * size);
+  } catch (const IoError& e) {
+    pass->out->problems.push_back(e.problem());
+    return 0;
+  }
+  std::vector<char> buf(static_cast<size_t>(n) * size);
+  if (n > 0 && H5Dread(ds, native, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0)
+    pass->out->problems.push_back(h5::read_failure(ds, full));
+  return 0;
+}
+
+bool finite(const Points& p) { return p.allFinite(); }
+bool unit_rows(const Points& p, double tol) {
+  return p.rows() == 0 || ((p.rowwise().norm().array() - 1.0).abs() < tol).all();
+}
+
+}  // namespace
+
+AtlasCheck check_atlas(const std::string& path) {
+  AtlasCheck out;
+  const AtlasReader r(path);  // format, version and grid, or IoError
+  Id f = open_file(path, H5F_ACC_RDONLY);
+  const Ctx c{path};
+  {
+    DatasetPass pass{&out, &c};
+#if H5_VERSION_GE(1, 12, 0)
+    H5Ovisit3(f, H5_INDEX_NAME, H5_ITER_INC, visit_dataset, &pass, H5O_INFO_BASIC);
+#else
+    H5Ovisit(f, H5_INDEX_NAME, H5_ITER_INC, visit_dataset, &pass);
+#endif
+  }
+  auto guard = [&](const std::string& what, auto&& fn) {
+    try {
+      fn();
+    } catch (const IoError& e) {
+      out.problems.push_back(what + ": " + e.problem());
+    } catch (const Error& e) {
+      out.problems.push_back(what + ": " + e.what());
+    }
+  };
+  std::set<std::string> ids;
+  for (const auto& id : r.shape_ids()) ids.insert(id);
+  guard("/shapes", [&] {
+    if (!h5::exists(f, "shapes")) return;
+    Id g = h5::open_group(c, f, "shapes");
+    for (const auto& name : h5::children(c, g, "/shapes"))
+      if (!ids.count(name)) {
+        ++out.incomplete_shapes;
+        out.problems.push_back("/shapes/" + name + ": incomplete (its 'complete' flag is missing or 0; it is not listed)");
+      }
+  });
+  for (const auto& id : ids) {
+    ++out.shapes;
+    guard("/shapes/" + id, [&] {
+      const ShapeRecord s = r.shape(id);
+      if (!s.mesh.V.allFinite()) throw Error("mesh/V has non-finite coordinates");
+      if (!finite(s.landmark_points)) throw Error("landmarks/points has non-finite values");
+      if (s.embedding && (!finite(*s.embedding) || !unit_rows(*s.embedding, 1e-6)))
+        throw Error("embedding has rows that are not unit vectors");
+      if (s.grid_surface && !finite(*s.grid_surface)) throw Error("grid_surface has non-finite values");
+      if (!(s.scale > 0) || !std::isfinite(s.scale)) throw Error("grid_surface scale is not positive");
+    });
+  }
+  guard("/standard_landmarks", [&] {
+    if (auto lm = r.standard_landmarks()) {
+      if (!unit_rows(lm->positions, 1e-6)) throw Error("positions are not unit vectors");
+      const int n = static_cast<int>(lm->names.size());
+      for (auto [a, b] : lm->mirror_pairs)
+        if (a < 0 || b < 0 || a >= n || b >= n || a == b) throw Error("mirror_pairs has an index out of range");
+    }
+  });
+  for (const auto& [fixed, moving] : r.registration_keys()) {
+    ++out.registrations;
+    const std::string where = "/registrations/" + fixed + "__" + moving;
+    guard(where, [&] {
+      const RegistrationRecord g = r.registration(fixed, moving);
+      if (!ids.count(g.fixed)) throw Error("refers to a missing shape " + g.fixed);
+      if (!ids.count(g.moving)) throw Error("refers to a missing shape " + g.moving);
+      if (!finite(g.gamma) || !unit_rows(g.gamma, 1e-6)) throw Error("gamma has rows that are not unit vectors");
+      const double orth = (g.rotation * g.rotation.transpose() - Rotation::Identity()).norm();
+      if (!(orth < 1e-6) || !(std::abs(g.rotation.determinant() - 1) < 1e-6)) throw Error("rotation is not a rotation");
+    });
+  }
+  for (const auto& [a, b] : r.geodesic_keys()) {
+    ++out.geodesics;
+    guard("/geodesics/" + a + "__" + b, [&] {
+      const GeodesicRecord g = r.geodesic(a, b);
+      if (!ids.count(g.a) || !ids.count(g.b)) throw Error("refers to a missing shape");
+      if (!(g.length >= 0) || !std::isfinite(g.length)) throw Error("length is not a finite non-negative number");
+      for (const auto& p : g.path)
+        if (!finite(p)) throw Error("path has non-finite values");
+    });
+  }
+  guard("/distances", [&] {
+    if (auto d = r.distances()) {
+      for (const auto& id : d->ids)
+        if (!ids.count(id)) throw Error("refers to a missing shape " + id);
+      for (Eigen::Index i = 0; i < d->d.rows(); ++i)
+        for (Eigen::Index j = 0; j < d->d.cols(); ++j)
+          if (d->computed(i, j) && !(d->d(i, j) >= 0 && std::isfinite(d->d(i, j))))
+            throw Error("entry (" + std::to_string(i) + ", " + std::to_string(j) + ") is not a finite distance");
+    }
+  });
+  guard("/stats/pca", [&] {
+    if (auto m = r.pca_model()) {
+      if (!finite(m->mean) || !m->basis.allFinite() || !m->variance.allFinite()) throw Error("non-finite values");
+      if ((m->variance.array() < 0).any()) throw Error("negative variance");
+    }
+  });
+  return out;
 }
 
 }  // namespace atlas::io

@@ -53,19 +53,23 @@ Id vlen_string_type() {
   return t;
 }
 
+// Every non-empty dataset is chunked with a Fletcher-32 checksum (verified by HDF5 on every read),
+// and from 4096 values on also shuffled and deflated.
 Id make_dcpl(const std::vector<hsize_t>& dims) {
   Id dcpl(H5Pcreate(H5P_DATASET_CREATE));
   hsize_t total = 1;
   for (auto d : dims) total *= d;
-  if (total >= 4096 && !dims.empty() && dims[0] > 0) {
-    std::vector<hsize_t> chunk = dims;
-    hsize_t row = 1;
-    for (size_t i = 1; i < dims.size(); ++i) row *= dims[i];
-    chunk[0] = std::max<hsize_t>(1, std::min<hsize_t>(dims[0], (1u << 16) / std::max<hsize_t>(row, 1)));
-    H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data());
+  if (total == 0 || dims.empty()) return dcpl;  // chunks need non-zero dims; nothing to check
+  std::vector<hsize_t> chunk = dims;
+  hsize_t row = 1;
+  for (size_t i = 1; i < dims.size(); ++i) row *= dims[i];
+  chunk[0] = std::max<hsize_t>(1, std::min<hsize_t>(dims[0], (1u << 16) / std::max<hsize_t>(row, 1)));
+  H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data());
+  if (total >= 4096) {
     H5Pset_shuffle(dcpl);
     H5Pset_deflate(dcpl, 4);
   }
+  H5Pset_fletcher32(dcpl);
   return dcpl;
 }
 
@@ -109,6 +113,35 @@ Id open_checked(const Ctx& c, hid_t loc, const std::string& name, const std::str
   return ds;
 }
 
+}  // namespace
+
+bool has_checksum(hid_t ds) {
+  Id dcpl(H5Dget_create_plist(ds));
+  if (!dcpl.valid()) return false;
+  unsigned flags = 0;
+  size_t n = 0;
+  char name[32];
+  unsigned config = 0;
+  return H5Pget_filter_by_id2(dcpl, H5Z_FILTER_FLETCHER32, &flags, &n, nullptr, sizeof name, name, &config) >= 0;
+}
+
+std::string read_failure(hid_t ds, const std::string& full) {
+  if (has_checksum(ds))
+    return "dataset " + full + " fails its checksum or cannot be decoded (the file is damaged)";
+  return "cannot read dataset " + full + " (file truncated or corrupt?)";
+}
+
+// A dataset's declared size is untrusted: it must fit in what the file stores for it (deflate
+// expands at most ~1032 : 1), so a damaged header cannot make a reader allocate without bound.
+void check_size(const Ctx& c, hid_t ds, const std::string& full, unsigned long long bytes) {
+  const unsigned long long stored = H5Dget_storage_size(ds);
+  if (bytes > 1100ull * stored + (1u << 20))
+    fail(c, "dataset " + full + " declares " + std::to_string(bytes) + " bytes but stores " + std::to_string(stored) +
+                " (the file is damaged)");
+}
+
+namespace {
+
 template <class T>
 std::vector<T> read_as(const Ctx& c, hid_t loc, const std::string& name, const std::string& where, H5T_class_t cls,
                        const char* cls_name, hid_t mem_type, const std::vector<long long>& expect,
@@ -116,9 +149,10 @@ std::vector<T> read_as(const Ctx& c, hid_t loc, const std::string& name, const s
   Id ds = open_checked(c, loc, name, where, cls, cls_name, expect, dims);
   hsize_t total = 1;
   for (auto d : dims) total *= d;
+  check_size(c, ds, join(where, name), total * sizeof(T));
   std::vector<T> out(total);
   if (total > 0 && H5Dread(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
-    fail(c, "cannot read dataset " + join(where, name) + " (file truncated or corrupt?)");
+    fail(c, read_failure(ds, join(where, name)));
   return out;
 }
 
@@ -324,11 +358,11 @@ std::vector<std::string> read_strings(const Ctx& c, hid_t loc, const std::string
   Id ftype(H5Dget_type(ds));
   std::vector<std::string> out;
   if (dims[0] == 0) return out;
+  check_size(c, ds, join(where, name), dims[0] * std::max<size_t>(H5Tget_size(ftype), 1));
   if (H5Tis_variable_str(ftype) > 0) {
     Id mt = vlen_string_type();
     std::vector<char*> p(dims[0], nullptr);
-    if (H5Dread(ds, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, p.data()) < 0)
-      fail(c, "cannot read dataset " + join(where, name));
+    if (H5Dread(ds, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, p.data()) < 0) fail(c, read_failure(ds, join(where, name)));
     for (char* s : p) out.emplace_back(s ? s : "");
     Id space(H5Dget_space(ds));
     H5Dvlen_reclaim(mt, space, H5P_DEFAULT, p.data());
@@ -337,8 +371,7 @@ std::vector<std::string> read_strings(const Ctx& c, hid_t loc, const std::string
     std::vector<char> buf(n * dims[0] + 1, '\0');
     Id mt(H5Tcopy(H5T_C_S1));
     H5Tset_size(mt, n);
-    if (H5Dread(ds, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0)
-      fail(c, "cannot read dataset " + join(where, name));
+    if (H5Dread(ds, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0) fail(c, read_failure(ds, join(where, name)));
     for (hsize_t i = 0; i < dims[0]; ++i) out.emplace_back(std::string(buf.data() + i * n, strnlen(buf.data() + i * n, n)));
   }
   return out;

@@ -71,6 +71,13 @@ void write_u8(const Ctx& c, hid_t loc, const std::string& name, const std::uint8
               const std::vector<hsize_t>& dims, const std::string& axes);
 void write_strings(const Ctx& c, hid_t loc, const std::string& name, const std::vector<std::string>& v);
 
+// True when the dataset carries a Fletcher-32 checksum (every dataset written since format 1.1).
+bool has_checksum(hid_t ds);
+// The message for a failed read of a dataset (names a checksum failure as damage).
+std::string read_failure(hid_t ds, const std::string& full);
+// @throws IoError when reading `bytes` from the dataset is more than its storage can hold.
+void check_size(const Ctx& c, hid_t ds, const std::string& full, unsigned long long bytes);
+
 // Reads check class (float/integer), rank and every dim given as >= 0 (-1 = any).
 std::vector<double> read_f64(const Ctx& c, hid_t loc, const std::string& name, const std::string& where,
                              std::vector<long long> expect, std::vector<hsize_t>& dims);

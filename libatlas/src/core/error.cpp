@@ -6,11 +6,9 @@ IoError::IoError(const std::string& path, const std::string& problem)
     : Error(path + ": " + problem), path_(path), problem_(problem) {}
 
 namespace detail {
-void throw_requirement(const char* file, int line, const std::string& msg) {
-  std::string f(file);
-  const auto pos = f.find("libatlas/");
-  if (pos != std::string::npos) f = f.substr(pos);
-  throw InvalidArgument(msg + " (" + f + ":" + std::to_string(line) + ")");
+void throw_requirement(const char*, int, const std::string& msg) {
+  // the message names the function and the violated condition; users never see source locations
+  throw InvalidArgument(msg);
 }
 }  // namespace detail
 

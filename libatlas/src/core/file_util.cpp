@@ -9,23 +9,76 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 
 #include "atlas/core/error.h"
 
 namespace atlas {
 
+namespace {
+std::string kind_of(mode_t m) {
+  if (S_ISDIR(m)) return "is a directory, not a file";
+  if (S_ISFIFO(m)) return "is a pipe (FIFO), not a regular file";
+  if (S_ISCHR(m) || S_ISBLK(m)) return "is a device, not a regular file";
+  if (S_ISSOCK(m)) return "is a socket, not a regular file";
+  return "is not a regular file";
+}
+}  // namespace
+
+void check_regular_file(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    if (errno == ENOENT) throw IoError(path, "no such file");
+    throw IoError(path, std::string("cannot access: ") + std::strerror(errno));
+  }
+  if (!S_ISREG(st.st_mode)) throw IoError(path, kind_of(st.st_mode));
+}
+
 std::string read_file(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw IoError(path, "no such file");
-  if (std::filesystem::is_directory(path, ec)) throw IoError(path, "is a directory, not a file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path, std::string("cannot open for reading: ") + std::strerror(errno));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw IoError(path, "read error");
-  return ss.str();
+  // O_NONBLOCK: opening a FIFO must not wait for a writer; the fstat below rejects it
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) {
+    if (errno == ENOENT) throw IoError(path, "no such file");
+    if (errno == EISDIR) throw IoError(path, "is a directory, not a file");
+    throw IoError(path, std::string("cannot open for reading: ") + std::strerror(errno));
+  }
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    const std::string err = std::strerror(errno);
+    ::close(fd);
+    throw IoError(path, "cannot stat: " + err);
+  }
+  if (!S_ISREG(st.st_mode)) {
+    ::close(fd);
+    throw IoError(path, kind_of(st.st_mode));
+  }
+  if (static_cast<unsigned long long>(st.st_size) > kMaxInputBytes) {
+    ::close(fd);
+    throw IoError(path, "file too large (" + std::to_string(st.st_size) + " bytes; inputs are limited to " +
+                            std::to_string(kMaxInputBytes >> 30) + " GiB)");
+  }
+  std::string out;
+  out.resize(static_cast<size_t>(st.st_size));
+  size_t done = 0;
+  while (true) {
+    if (done == out.size()) out.resize(out.size() + 65536);  // the file may have grown
+    const ssize_t n = ::read(fd, out.data() + done, out.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const std::string err = std::strerror(errno);
+      ::close(fd);
+      throw IoError(path, "read error: " + err);
+    }
+    if (n == 0) break;
+    done += static_cast<size_t>(n);
+    if (done > kMaxInputBytes) {
+      ::close(fd);
+      throw IoError(path, "file too large (grew past the input limit while being read)");
+    }
+  }
+  ::close(fd);
+  out.resize(done);
+  return out;
 }
 
 void write_file_atomic(const std::string& path, const std::string& content) {
@@ -56,6 +109,36 @@ void write_file_atomic(const std::string& path, const std::string& content) {
     const std::string err = std::strerror(errno);
     ::unlink(tmp.c_str());
     throw IoError(path, "cannot rename temporary file into place: " + err);
+  }
+}
+
+bool is_hdf5_file(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) return false;
+  struct stat st {};
+  bool hdf5 = false;
+  if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode))
+    for (off_t at : {0, 512, 1024, 2048}) {
+      char sig[8];
+      if (::pread(fd, sig, 8, at) == 8 && std::memcmp(sig, "\x89HDF\r\n\x1a\n", 8) == 0) {
+        hdf5 = true;
+        break;
+      }
+    }
+  ::close(fd);
+  return hdf5;
+}
+
+void check_outputs(const std::vector<std::string>& paths, bool overwrite) {
+  for (const auto& path : paths) {
+    if (path.empty()) continue;
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0) continue;  // a new file
+    if (S_ISDIR(st.st_mode)) throw IoError(path, "is a directory; give a file name for this output");
+    if (!S_ISREG(st.st_mode)) throw IoError(path, "exists and is not a regular file; refusing to write over it");
+    if (is_hdf5_file(path))
+      throw IoError(path, "is an atlas (HDF5 file); refusing to overwrite it with another kind of output (delete it first)");
+    if (!overwrite) throw IoError(path, "exists (use --force to replace it)");
   }
 }
 

@@ -2,6 +2,7 @@
 
 #include <cctype>
 #include <charconv>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -42,7 +43,7 @@ std::vector<std::string> LandmarkSet::names() const {
 LandmarkText parse_landmarks(const std::string& text, const std::string& source) {
   if (text.find('\0') != std::string::npos) throw IoError(source, "not a landmark text file (binary data)");
   LandmarkText out;
-  size_t pos = 0;
+  size_t pos = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;  // a UTF-8 byte-order mark
   int number = 0;
   while (pos < text.size()) {
     size_t end = text.find('\n', pos);
@@ -95,6 +96,23 @@ LandmarkSet resolve_landmarks(const LandmarkText& text, const mesh::TriMesh& mes
     throw IoError(source, std::to_string(entries.size()) + " landmarks given, at least " + std::to_string(min_count) +
                               " needed");
   std::unordered_map<int, int> first_line;
+  std::unordered_map<std::string, int> name_line;
+  // a point landmark must lie on (or near) the surface: within the longest edge (a point inside a
+  // face is at most that far from a vertex) plus 5% of the bounding-box diagonal (rounding, a
+  // point picked on a finer version of the mesh)
+  double snap_limit = -1;
+  auto limit = [&] {
+    if (snap_limit >= 0) return snap_limit;
+    double edge = 0;
+    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        const int i = mesh.F(f, k), j = mesh.F(f, (k + 1) % 3);
+        if (i >= 0 && j >= 0 && i < nv && j < nv) edge = std::max(edge, (mesh.V.row(i) - mesh.V.row(j)).norm());
+      }
+    const double diag = nv ? (mesh.V.colwise().maxCoeff() - mesh.V.colwise().minCoeff()).norm() : 0.0;
+    snap_limit = edge + kSnapDiagonalFraction * diag;
+    return snap_limit;
+  };
   for (const auto& e : entries) {
     const std::string where = "line " + std::to_string(e.line) + ": ";
     Landmark l;
@@ -117,11 +135,21 @@ LandmarkSet resolve_landmarks(const LandmarkText& text, const mesh::TriMesh& mes
       if (l.vertex < 0) throw IoError(source, where + "no finite vertex to snap to");
       l.snap_distance = std::sqrt(best);
       l.snapped = true;
+      if (!(l.snap_distance <= limit())) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, "the point is %.4g from the nearest vertex, more than %.4g (the longest edge + 5%% of the mesh's size): not on this mesh",
+                      l.snap_distance, limit());
+        throw IoError(source, where + buf);
+      }
     }
     l.position = mesh.V.row(l.vertex).transpose();
     if (auto [it, inserted] = first_line.emplace(l.vertex, e.line); !inserted)
       throw IoError(source, where + "landmark vertex " + std::to_string(l.vertex) + " is already used on line " +
                                 std::to_string(it->second) + " (landmarks must be distinct vertices)");
+    if (!l.name.empty())
+      if (auto [it, inserted] = name_line.emplace(l.name, e.line); !inserted)
+        throw IoError(source, where + "landmark name '" + l.name + "' is already used on line " + std::to_string(it->second) +
+                                  " (names must be distinct)");
     set.items.push_back(l);
   }
   // mirror pairs, by name
@@ -129,15 +157,9 @@ LandmarkSet resolve_landmarks(const LandmarkText& text, const mesh::TriMesh& mes
   for (const PairEntry& p : text.pairs) {
     const std::string where = "line " + std::to_string(p.line) + ": ";
     auto find = [&](const std::string& name) {
-      int found = -1, count = 0;
       for (size_t k = 0; k < set.items.size(); ++k)
-        if (set.items[k].name == name) {
-          found = static_cast<int>(k);
-          ++count;
-        }
-      if (count == 0) throw IoError(source, where + "pair names '" + name + "', which is not a landmark name");
-      if (count > 1) throw IoError(source, where + "pair names '" + name + "', which " + std::to_string(count) + " landmarks are called");
-      return found;
+        if (set.items[k].name == name) return static_cast<int>(k);  // names are distinct (checked above)
+      throw IoError(source, where + "pair names '" + name + "', which is not a landmark name");
     };
     const int a = find(p.a), b = find(p.b);
     if (a == b) throw IoError(source, where + "a landmark cannot be its own mirror pair");

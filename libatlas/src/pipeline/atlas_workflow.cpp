@@ -125,6 +125,8 @@ AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& item
       ev.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       emit(ev);
       ++sum.added;
+    } catch (const io::AtlasWriteError&) {  // the atlas cannot be written: stop (it is unchanged)
+      throw;
     } catch (const IoError& e) {  // names the file already
       ev.kind = AddEvent::Kind::Failed;
       ev.message = e.what();

@@ -27,24 +27,36 @@ void make_dir(const std::string& dir) {
 }
 }  // namespace
 
+std::vector<std::string> registered_pair_files(const std::string& dir) {
+  return {dir + "/fixed.ply", dir + "/moving_registered.ply"};
+}
+
+std::vector<std::string> path_files(const std::string& dir, int surfaces) {
+  std::vector<std::string> out;
+  for (int k = 0; k < surfaces; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/path_%02d.ply", k);
+    out.push_back(dir + name);
+  }
+  return out;
+}
+
 void write_registered_pair(const std::string& dir, const sphere::Grid& g, const Points& fixed, const Points& registered) {
   make_dir(dir);
+  const auto files = registered_pair_files(dir);
   const mesh::VertexColors c = node_colours(g);
   mesh::TriMesh m{sphere::grid_mesh_vertices(g, fixed), sphere::grid_triangulation(g)};
-  mesh::write_ply_colored(dir + "/fixed.ply", m, c);
+  mesh::write_ply_colored(files[0], m, c);
   m.V = sphere::grid_mesh_vertices(g, registered);
-  mesh::write_ply_colored(dir + "/moving_registered.ply", m, c);
+  mesh::write_ply_colored(files[1], m, c);
 }
 
 void write_path(const std::string& dir, const sphere::Grid& g, const std::vector<Points>& path) {
   make_dir(dir);
+  const auto files = path_files(dir, static_cast<int>(path.size()));
   const mesh::VertexColors c = node_colours(g);
   const Faces F = sphere::grid_triangulation(g);
-  for (size_t k = 0; k < path.size(); ++k) {
-    char name[32];
-    std::snprintf(name, sizeof name, "/path_%02zu.ply", k);
-    mesh::write_ply_colored(dir + name, {sphere::grid_mesh_vertices(g, path[k]), F}, c);
-  }
+  for (size_t k = 0; k < path.size(); ++k) mesh::write_ply_colored(files[k], {sphere::grid_mesh_vertices(g, path[k]), F}, c);
 }
 
 }  // namespace atlas::pipeline

@@ -14,6 +14,9 @@
 namespace atlas::sphere {
 
 namespace {
+// |coordinate| above this overflows squared lengths and areas (areas multiply two, their norms four: 1e30^4 is still finite)
+constexpr double kMaxCoordinate = 1e30;
+
 struct RawGrid {
   int a = -1, b = -1;
   std::vector<double> vals;
@@ -22,7 +25,7 @@ struct RawGrid {
 RawGrid read_raw(const std::string& path) {
   const std::string text = read_file(path);
   if (text.empty()) throw IoError(path, "empty file");
-  std::istringstream in(text);
+  std::istringstream in(text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? text.substr(3) : text);  // skip a UTF-8 BOM
   std::string line;
   int number = 0;
   int nt = -1, np = -1;
@@ -37,7 +40,14 @@ RawGrid read_raw(const std::string& path) {
       std::istringstream hs(line);
       if (!(hs >> nt >> np) || nt < 2 || np < 3 || nt > 100000 || np > 100000)
         throw IoError(path, "line " + std::to_string(number) + ": expected a grid size 'n_theta n_phi'");
-      vals.reserve(static_cast<size_t>(nt) * np * 3);
+      // the size is untrusted: every value takes at least 2 bytes ("0 "), so a declared size the
+      // text cannot hold is an error before anything is allocated
+      const unsigned long long declared = static_cast<unsigned long long>(nt) * np;
+      if (declared * 3 * 2 > text.size() + 1)
+        throw IoError(path, "line " + std::to_string(number) + ": the header declares " + std::to_string(nt) + " x " +
+                                std::to_string(np) + " = " + std::to_string(declared) + " points, more than the " +
+                                std::to_string(text.size()) + "-byte file can hold (truncated or wrong header)");
+      vals.reserve(static_cast<size_t>(declared) * 3);
       continue;
     }
     double x;
@@ -47,7 +57,9 @@ RawGrid read_raw(const std::string& path) {
       const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), x);
       if (r.ec != std::errc() || r.ptr != tok.data() + tok.size())
         throw IoError(path, "line " + std::to_string(number) + ": '" + tok + "' is not a number");
-      if (!std::isfinite(x)) throw IoError(path, "line " + std::to_string(number) + ": non-finite value");
+      if (!std::isfinite(x)) throw IoError(path, "line " + std::to_string(number) + ": non-finite value '" + tok + "'");
+      if (std::abs(x) > kMaxCoordinate)
+        throw IoError(path, "line " + std::to_string(number) + ": value " + tok + " is too large (|x| > 1e30 overflows areas)");
       vals.push_back(x);
       ++count;
     }
@@ -68,7 +80,7 @@ GridSurface read_grid_surface(const std::string& path) {
   if (r.b % 2 || r.b < 4)
     throw IoError(path, "grid " + std::to_string(r.a) + " x " + std::to_string(r.b) +
                             ": n_phi must be even and >= 4 for a ShapeAtlas grid surface");
-  GridSurface s{Grid(r.a, r.b), Points(r.a * r.b, 3)};
+  GridSurface s{Grid(r.a, r.b), Points(static_cast<Eigen::Index>(r.a) * r.b, 3)};
   for (int k = 0; k < r.a * r.b; ++k)
     for (int c = 0; c < 3; ++c) s.f(k, c) = r.vals[3 * static_cast<size_t>(k) + c];
   return s;

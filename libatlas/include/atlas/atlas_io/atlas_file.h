@@ -2,16 +2,23 @@
 /// The persistent atlas: one HDF5 file per shape collection (schema in docs/atlas-format.md).
 ///
 /// Crash safety (copy-on-write commits): an AtlasWriter never modifies the committed file. Its
-/// first change copies the atlas to a working file `.<name>.work-<pid>` in the same folder; every
-/// change goes there; commit() closes it, fsyncs it and renames it over the atlas (atomic on
-/// POSIX), then fsyncs the folder. A kill at any moment leaves either the previous commit or the
-/// new one, never a mix; stale working files of dead writers are removed by the next writer.
+/// first change loads the atlas into memory (HDF5's core driver); every change goes there;
+/// commit() writes the new file image to `.<name>.work-<pid>` in the same folder, fsyncs it and
+/// renames it over the atlas (atomic on POSIX), then fsyncs the folder. A kill at any moment
+/// leaves either the previous commit or the new one, never a mix; stale working files of dead
+/// writers are removed by the next writer. HDF5 itself never writes to the disk, so a full disk
+/// is one clear AtlasWriteError ("no space left on device ... the atlas is as it was").
+/// A shape whose write fails is rolled back before anything else is written.
+/// Paths are resolved (symbolic links followed) before locking and renaming: a link to an atlas
+/// updates the atlas it points to, and every path to one atlas shares its lock.
 /// Single writer: a writer holds an exclusive lock (flock) on `<atlas>.lock`, which also records
-/// its pid; a second writer fails at once with AtlasBusy ("... in use by process N"). The lock
-/// dies with its process, so a killed writer never leaves a stale lock.
+/// its pid; a second writer (or create() over it) fails at once with AtlasBusy ("... in use by
+/// process N"). The lock dies with its process, so a killed writer never leaves a stale lock.
 /// Readers open the committed file read-only and always see one complete commit.
-/// Every reader check (format name and version, presence, rank, shape and type of each dataset)
-/// throws atlas::IoError naming the file and the dataset.
+/// Integrity: every non-empty dataset carries a Fletcher-32 checksum that HDF5 verifies on each
+/// read (a damaged dataset is an IoError "... fails its checksum"); check_atlas() reads everything.
+/// Every reader check (format name and version, presence, rank, shape and type of each dataset,
+/// index ranges) throws atlas::IoError naming the file and the dataset.
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -27,7 +34,14 @@ namespace atlas::io {
 
 inline constexpr const char* kFormatName = "ShapeAtlas";
 inline constexpr int kFormatMajor = 1;  ///< readers refuse another major version
-inline constexpr int kFormatMinor = 0;  ///< readers accept any minor version of their major
+inline constexpr int kFormatMinor = 1;  ///< readers accept any minor version of their major (1: checksums)
+
+/// Thrown when the atlas itself cannot be written (a full disk, a failed commit, a shape that
+/// could not be stored): the batch must stop. The committed atlas is unchanged.
+class AtlasWriteError : public IoError {
+ public:
+  AtlasWriteError(const std::string& path, const std::string& problem);
+};
 
 /// Thrown when another process holds the atlas for writing.
 class AtlasBusy : public IoError {
@@ -186,6 +200,22 @@ class AtlasWriter {
  private:
   std::unique_ptr<Impl> impl_;
 };
+
+/// What check_atlas found.
+struct AtlasCheck {
+  std::vector<std::string> problems;  ///< one line each (object path and problem); empty = sound
+  int shapes = 0, incomplete_shapes = 0, registrations = 0, geodesics = 0;
+  int datasets = 0;        ///< datasets read in full
+  int checksummed = 0;     ///< of those, with a Fletcher-32 checksum (verified by the read)
+  bool ok() const { return problems.empty(); }
+};
+
+/// Verifies a whole atlas: the format, every dataset read in full (checksums verified), every
+/// shape, registration, geodesic, distance matrix, landmark layout and PCA model read and checked
+/// (sizes, index ranges, finite values, unit vectors where the schema says so, references to
+/// shapes that exist). Cost: one read of the file. @throws IoError only when the file is not an
+/// atlas at all (missing, not HDF5, wrong format); every other problem is listed in the result.
+AtlasCheck check_atlas(const std::string& path);
 
 /// Current UTC time as ISO-8601 ("2026-12-13T22:35:25Z").
 std::string utc_now();

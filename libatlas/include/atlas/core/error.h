@@ -43,7 +43,8 @@ namespace detail {
 
 }  // namespace atlas
 
-/// Always-on cheap precondition check; throws atlas::InvalidArgument with file:line and message.
+/// Always-on cheap precondition check; throws atlas::InvalidArgument with the message (which
+/// names the function; no source location, as it may reach a user).
 #define ATLAS_REQUIRE(cond, msg)                                  \
   do {                                                            \
     if (!(cond)) ::atlas::detail::throw_requirement(__FILE__, __LINE__, (msg)); \

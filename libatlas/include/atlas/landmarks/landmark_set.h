@@ -61,9 +61,14 @@ struct LandmarkSet {
 /// Parse landmark text. @throws IoError naming `source` and the line on malformed content.
 LandmarkText parse_landmarks(const std::string& text, const std::string& source);
 
+/// A point landmark farther from every vertex than the mesh's longest edge plus this fraction of
+/// its bounding-box diagonal is not on the mesh (an error, not a snap).
+inline constexpr double kSnapDiagonalFraction = 0.05;
+
 /// Resolve entries on a mesh: indices checked against #V, points snapped to the nearest vertex,
 /// pairs resolved by name. Validates: at least `min_count` landmarks [3], every index in range,
-/// all vertices distinct, finite coordinates; every pair names two different landmarks that exist
+/// all vertices distinct, non-empty names distinct, finite coordinates, every point on the mesh
+/// (see kSnapDiagonalFraction); every pair names two different landmarks that exist
 /// (with unique names) and are in no other pair. @throws IoError naming `source`, the line and
 /// the problem. Cost: O(n * #V) for n point landmarks.
 LandmarkSet resolve_landmarks(const LandmarkText& text, const mesh::TriMesh& mesh, const std::string& source,

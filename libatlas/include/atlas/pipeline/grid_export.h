@@ -14,6 +14,11 @@ namespace atlas::pipeline {
 /// Colour of every vertex of the grid mesh (#N + 2): RGB from the unit vector, (1 + s) / 2.
 mesh::VertexColors node_colours(const sphere::Grid& grid);
 
+/// The files write_registered_pair writes (to check them before the work: core/file_util.h).
+std::vector<std::string> registered_pair_files(const std::string& dir);
+/// The files write_path writes for a path of `surfaces` surfaces.
+std::vector<std::string> path_files(const std::string& dir, int surfaces);
+
 /// DIR/fixed.ply and DIR/moving_registered.ply (DIR is created). @throws IoError.
 void write_registered_pair(const std::string& dir, const sphere::Grid& grid, const Points& fixed,
                            const Points& registered);
