@@ -4,7 +4,8 @@
 // address-space limit; the only acceptable outcomes are exit status 0, 1 or 2 (no crash, no hang,
 // no runaway allocation, no internal error). Seeded, so a failure reproduces; failing mutants are
 // kept in the test's output folder. ATLAS_FUZZ_MUTANTS (default 160) and ATLAS_FUZZ_SEED (default
-// 13) change the run: `ATLAS_FUZZ_MUTANTS=10000 tests/test_fuzz` is the long run.
+// 13) change the run, ATLAS_FUZZ_ONLY=NAME keeps the seeds whose name contains NAME (or whose
+// extension is NAME): `ATLAS_FUZZ_MUTANTS=10000 build/tests/test_hostile "fuzz*"` is the long run.
 #include <array>
 #include <cstring>
 #include <filesystem>
@@ -143,7 +144,10 @@ int env_int(const char* name, int fallback) {
 
 TEST_CASE("fuzz: mutants of every input kind end with exit 0, 1 or 2, never a crash, hang or runaway", "[e2e][fuzz]") {
   const std::string dir = test::output_dir("fuzz");
-  const std::vector<Seed> all = seeds(dir);
+  std::vector<Seed> all = seeds(dir);
+  if (const char* only = std::getenv("ATLAS_FUZZ_ONLY"); only && *only)  // e.g. "atlas", ".ply"
+    std::erase_if(all, [&](const Seed& s) { return s.name.find(only) == std::string::npos && s.ext != only; });
+  REQUIRE(!all.empty());
   const int mutants = env_int("ATLAS_FUZZ_MUTANTS", 160);
   std::mt19937_64 rng(static_cast<std::uint64_t>(env_int("ATLAS_FUZZ_SEED", 13)));
   // 10 s: a mutant is read in milliseconds; a hang is a failure. 2 GiB of address space: the

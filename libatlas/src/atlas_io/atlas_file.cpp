@@ -519,10 +519,71 @@ void write_image(const std::string& shown, const std::string& tmp, const std::ve
 // An HDF5 file held in memory (the core driver, no backing store): writers change it there and
 // write its image to disk themselves, so no HDF5 call ever writes to the disk (a full disk is
 // reported by write_image, never inside HDF5).
+// File format versions from HDF5 1.8 on: the superblock, object headers, B-trees and heaps carry
+// checksums that HDF5 verifies when it reads them, so a damaged file is an error, not a crash
+// inside the library (which the older structures, without checksums, can cause: found by the
+// fuzzer). Every HDF5 reader since 1.8 (2008) reads them. Not the 1.10 format: its superblock
+// records "open for writing", and an image taken from the open in-memory copy would carry that.
+void set_checksummed_format(hid_t fapl) { H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_V18); }
+
 Id open_in_memory(const std::string& real) {
   Id fapl(H5Pcreate(H5P_FILE_ACCESS));
   H5Pset_fapl_core(fapl, 1 << 20, 0);
+  set_checksummed_format(fapl);
   return Id(H5Fopen(real.c_str(), H5F_ACC_RDWR, fapl));
+}
+
+// Bob Jenkins' lookup3 hash (hashlittle), the checksum of HDF5's metadata.
+std::uint32_t lookup3(const unsigned char* k, size_t length) {
+  auto rot = [](std::uint32_t x, int r) { return (x << r) | (x >> (32 - r)); };
+  std::uint32_t a, b, c;
+  a = b = c = 0xdeadbeefu + static_cast<std::uint32_t>(length);
+  auto word = [&](size_t i, size_t n) {  // n <= 4 little-endian bytes from k + i
+    std::uint32_t w = 0;
+    for (size_t j = 0; j < n; ++j) w |= static_cast<std::uint32_t>(k[i + j]) << (8 * j);
+    return w;
+  };
+  size_t i = 0;
+  while (length > 12) {
+    a += word(i, 4);
+    b += word(i + 4, 4);
+    c += word(i + 8, 4);
+    a -= c; a ^= rot(c, 4);  c += b;
+    b -= a; b ^= rot(a, 6);  a += c;
+    c -= b; c ^= rot(b, 8);  b += a;
+    a -= c; a ^= rot(c, 16); c += b;
+    b -= a; b ^= rot(a, 19); a += c;
+    c -= b; c ^= rot(b, 4);  b += a;
+    length -= 12;
+    i += 12;
+  }
+  if (length == 0) return c;
+  a += word(i, std::min<size_t>(length, 4));
+  if (length > 4) b += word(i + 4, std::min<size_t>(length - 4, 4));
+  if (length > 8) c += word(i + 8, length - 8);
+  c ^= b; c -= rot(b, 14);
+  a ^= c; a -= rot(c, 11);
+  b ^= a; b -= rot(a, 25);
+  c ^= b; c -= rot(b, 16);
+  a ^= c; a -= rot(c, 4);
+  b ^= a; b -= rot(a, 14);
+  c ^= b; c -= rot(b, 24);
+  return c;
+}
+
+// HDF5 1.10's H5Fget_file_image writes the image's end-of-file address into a version 2
+// superblock without updating the superblock's checksum, so the image would not open; the
+// checksum is recomputed here (layout: signature 8, version, offset size O, length size,
+// flags, then 4 addresses of O bytes, then the checksum of all that).
+void fix_superblock_checksum(std::vector<char>& image) {
+  if (image.size() < 12 || std::memcmp(image.data(), "\x89HDF\r\n\x1a\n", 8) != 0) return;
+  const int version = static_cast<unsigned char>(image[8]);
+  if (version < 2) return;  // versions 0 and 1 carry no checksum
+  const size_t O = static_cast<unsigned char>(image[9]);
+  const size_t n = 12 + 4 * O;
+  if (image.size() < n + 4) return;
+  const std::uint32_t sum = lookup3(reinterpret_cast<const unsigned char*>(image.data()), n);
+  for (int j = 0; j < 4; ++j) image[n + j] = static_cast<char>((sum >> (8 * j)) & 0xff);
 }
 
 std::vector<char> file_image(const Ctx& c, hid_t f) {
@@ -531,6 +592,7 @@ std::vector<char> file_image(const Ctx& c, hid_t f) {
   if (n <= 0) throw AtlasWriteError(c.file, "cannot take the image of the working copy");
   std::vector<char> buf(static_cast<size_t>(n));
   if (H5Fget_file_image(f, buf.data(), buf.size()) != n) throw AtlasWriteError(c.file, "cannot take the image of the working copy");
+  fix_superblock_checksum(buf);
   return buf;
 }
 
@@ -582,6 +644,7 @@ void AtlasWriter::create(const std::string& path, const sphere::Grid& grid, bool
     H5Pset_link_creation_order(fcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
     Id fapl(H5Pcreate(H5P_FILE_ACCESS));
     H5Pset_fapl_core(fapl, 1 << 16, 0);
+    set_checksummed_format(fapl);
     Id f(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, fcpl, fapl));
     if (!f.valid()) throw IoError(path, "cannot create the atlas file in memory");
     Id root(H5Gopen2(f, "/", H5P_DEFAULT));
@@ -796,13 +859,15 @@ void AtlasWriter::put_pca_model(const PcaModel& m) {
   for (const char* g : {"version", "model", "representer", "modelinfo"}) h5::remove(c, f, g);
   auto write_float = [&](hid_t loc, const std::string& name, const std::vector<float>& v, const std::vector<hsize_t>& dims) {
     Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
-    Id ds(H5Dcreate2(loc, name.c_str(), H5T_IEEE_F32LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    Id dcpl = h5::dataset_create_plist(dims);
+    Id ds(H5Dcreate2(loc, name.c_str(), H5T_IEEE_F32LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT));
     if (!ds.valid() || (!v.empty() && H5Dwrite(ds, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0))
       throw IoError(c.file, "cannot write statismo dataset " + name);
   };
   auto write_int = [&](hid_t loc, const std::string& name, const std::vector<int>& v, const std::vector<hsize_t>& dims) {
     Id space(dims.empty() ? H5Screate(H5S_SCALAR) : H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr));
-    Id ds(H5Dcreate2(loc, name.c_str(), H5T_STD_I32LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    Id dcpl = h5::dataset_create_plist(dims);
+    Id ds(H5Dcreate2(loc, name.c_str(), H5T_STD_I32LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT));
     if (!ds.valid() || H5Dwrite(ds, H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
       throw IoError(c.file, "cannot write statismo dataset " + name);
   };

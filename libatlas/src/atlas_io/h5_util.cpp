@@ -46,6 +46,18 @@ std::string dims_text(const std::vector<hsize_t>& d) {
   return s + ")";
 }
 
+// Strings are written fixed-length (padded with NULs, UTF-8): they are then stored in the object
+// header or the dataset's chunks, both checksummed, instead of HDF5's global heap, which has no
+// checksum (a damaged heap entry could crash HDF5's reader: found by the fuzzer). Variable-length
+// strings of older files are still read.
+Id fixed_string_type(size_t width) {
+  Id t(H5Tcopy(H5T_C_S1));
+  H5Tset_size(t, std::max<size_t>(1, width));
+  H5Tset_strpad(t, H5T_STR_NULLPAD);
+  H5Tset_cset(t, H5T_CSET_UTF8);
+  return t;
+}
+
 Id vlen_string_type() {
   Id t(H5Tcopy(H5T_C_S1));
   H5Tset_size(t, H5T_VARIABLE);
@@ -114,6 +126,8 @@ Id open_checked(const Ctx& c, hid_t loc, const std::string& name, const std::str
 }
 
 }  // namespace
+
+Id dataset_create_plist(const std::vector<hsize_t>& dims) { return make_dcpl(dims); }
 
 bool has_checksum(hid_t ds) {
   Id dcpl(H5Dget_create_plist(ds));
@@ -217,11 +231,12 @@ std::vector<std::string> children(const Ctx& c, hid_t group, const std::string& 
 
 void set_attr(const Ctx& c, hid_t obj, const std::string& name, const std::string& value) {
   if (H5Aexists(obj, name.c_str()) > 0) H5Adelete(obj, name.c_str());
-  Id type = vlen_string_type();
+  Id type = fixed_string_type(value.size());
   Id space(H5Screate(H5S_SCALAR));
   Id a = check(c, H5Acreate2(obj, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), "cannot create attribute " + name);
-  const char* p = value.c_str();
-  if (H5Awrite(a, type, &p) < 0) fail(c, "cannot write attribute " + name);
+  std::string buf = value;
+  buf.resize(std::max<size_t>(1, value.size()), '\0');
+  if (H5Awrite(a, type, buf.data()) < 0) fail(c, "cannot write attribute " + name);
 }
 
 void set_attr(const Ctx& c, hid_t obj, const std::string& name, long long value) {
@@ -282,8 +297,7 @@ std::string attr_string(const Ctx& c, hid_t obj, const std::string& name, const 
   }
   const size_t n = H5Tget_size(type);
   std::string s(n, '\0');
-  Id mt(H5Tcopy(H5T_C_S1));
-  H5Tset_size(mt, n);
+  Id mt(H5Tcopy(type));  // the file's own size, padding and character set: no conversion
   if (H5Aread(a, mt, s.data()) < 0) fail(c, "cannot read attribute '" + name + "' on " + where);
   s.resize(std::strlen(s.c_str()));
   return s;
@@ -330,13 +344,16 @@ void write_u8(const Ctx& c, hid_t loc, const std::string& name, const std::uint8
 
 void write_strings(const Ctx& c, hid_t loc, const std::string& name, const std::vector<std::string>& v) {
   const hsize_t n = v.size();
-  Id type = vlen_string_type();
+  size_t width = 1;
+  for (const auto& x : v) width = std::max(width, x.size());
+  Id type = fixed_string_type(width);
   Id space = check(c, H5Screate_simple(1, &n, nullptr), "cannot create dataspace for " + name);
-  Id ds = check(c, H5Dcreate2(loc, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+  Id dcpl = make_dcpl({n});
+  Id ds = check(c, H5Dcreate2(loc, name.c_str(), type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT),
                 "cannot create dataset " + name);
-  std::vector<const char*> p;
-  for (const auto& s : v) p.push_back(s.c_str());
-  if (n > 0 && H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, p.data()) < 0) fail(c, "cannot write dataset " + name);
+  std::string buf(width * n, '\0');
+  for (size_t i = 0; i < v.size(); ++i) std::memcpy(buf.data() + i * width, v[i].data(), v[i].size());
+  if (n > 0 && H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0) fail(c, "cannot write dataset " + name);
 }
 
 std::vector<double> read_f64(const Ctx& c, hid_t loc, const std::string& name, const std::string& where,
@@ -369,8 +386,7 @@ std::vector<std::string> read_strings(const Ctx& c, hid_t loc, const std::string
   } else {
     const size_t n = H5Tget_size(ftype);
     std::vector<char> buf(n * dims[0] + 1, '\0');
-    Id mt(H5Tcopy(H5T_C_S1));
-    H5Tset_size(mt, n);
+    Id mt(H5Tcopy(ftype));
     if (H5Dread(ds, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0) fail(c, read_failure(ds, join(where, name)));
     for (hsize_t i = 0; i < dims[0]; ++i) out.emplace_back(std::string(buf.data() + i * n, strnlen(buf.data() + i * n, n)));
   }

@@ -71,6 +71,9 @@ void write_u8(const Ctx& c, hid_t loc, const std::string& name, const std::uint8
               const std::vector<hsize_t>& dims, const std::string& axes);
 void write_strings(const Ctx& c, hid_t loc, const std::string& name, const std::vector<std::string>& v);
 
+// The creation properties of every dataset written: chunked with a Fletcher-32 checksum (and
+// compressed from 4096 values on); the default layout for empty or scalar datasets.
+Id dataset_create_plist(const std::vector<hsize_t>& dims);
 // True when the dataset carries a Fletcher-32 checksum (every dataset written since format 1.1).
 bool has_checksum(hid_t ds);
 // The message for a failed read of a dataset (names a checksum failure as damage).
