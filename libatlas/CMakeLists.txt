@@ -89,10 +89,15 @@ atlas_add_module(shape_space
           src/shape_space/exp_map.cpp src/shape_space/log_map.cpp src/shape_space/shape_distance.cpp
   DEPS atlas::registration atlas::geodesic atlas::qmap atlas::basis atlas::sphere)
 
+atlas_add_module(stats
+  SOURCES src/stats/karcher_mean.cpp src/stats/tangent_pca.cpp
+  DEPS atlas::shape_space atlas::sphere atlas::core
+  PRIVATE_DEPS $<BUILD_INTERFACE:Spectra::Spectra>)  # header-only: nothing to link for consumers
+
 atlas_add_module(pipeline
-  SOURCES src/pipeline/mesh_input.cpp src/pipeline/prepared_shape.cpp src/pipeline/atlas_workflow.cpp
+  SOURCES src/pipeline/mesh_input.cpp src/pipeline/prepared_shape.cpp src/pipeline/atlas_workflow.cpp src/pipeline/statistics_workflow.cpp
           src/pipeline/options_json.cpp src/pipeline/grid_inputs.cpp src/pipeline/grid_export.cpp
-  DEPS atlas::shape_space atlas::registration atlas::geodesic atlas::param atlas::atlas_io atlas::landmarks atlas::mesh
+  DEPS atlas::stats atlas::shape_space atlas::registration atlas::geodesic atlas::param atlas::atlas_io atlas::landmarks atlas::mesh
        atlas::qmap atlas::sphere atlas::core
   PRIVATE_DEPS $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 
@@ -101,4 +106,4 @@ add_library(ShapeAtlas::ShapeAtlas ALIAS atlas_all)
 set_target_properties(atlas_all PROPERTIES EXPORT_NAME ShapeAtlas)
 target_link_libraries(atlas_all INTERFACE atlas_core atlas_mesh atlas_landmarks atlas_sphere atlas_basis atlas_qmap
                                           atlas_synth atlas_param atlas_atlas_io atlas_registration atlas_geodesic
-                                          atlas_shape_space atlas_pipeline)
+                                          atlas_shape_space atlas_stats atlas_pipeline)

@@ -106,6 +106,7 @@ int run_info(const InfoArgs& a) {
     j["geodesics"] = s.geodesics;
     j["distances"] = {{"present", s.has_distances}, {"computed", s.distances_computed}, {"total", s.distances_total}};
     j["pca_modes"] = s.pca_modes;
+    j["means"] = r.mean_names();
     j["file_bytes"] = s.file_bytes;
     nlohmann::json shapes = nlohmann::json::array();
     for (const io::ShapeRecord& sh : records) {
@@ -135,6 +136,7 @@ int run_info(const InfoArgs& a) {
                                       " entries computed"
                                 : "not computed")
             << "\n"
+            << "  means " << (s.means ? std::to_string(s.means) : std::string("none")) << "\n"
             << "  PCA model " << (s.pca_modes ? std::to_string(s.pca_modes) + " modes" : "not built") << "\n"
             << "  file size " << std::fixed << std::setprecision(2) << s.file_bytes / 1048576.0 << " MiB";
   if (s.shapes) std::cout << " (" << std::setprecision(1) << s.file_bytes / 1024.0 / s.shapes << " KiB per shape)";
@@ -155,7 +157,7 @@ int run_check(const CheckArgs& a) {
   for (const auto& p : c.problems) std::cout << "problem: " << p << "\n";
   if (c.datasets > c.checksummed && !a.quiet)
     std::cout << "note: " << c.datasets - c.checksummed
-              << " datasets carry no checksum (written before format 1.1, or empty); their values cannot be verified\n";
+              << " datasets carry no checksum (scalars, and every dataset of files written before format 1.1); their values cannot be verified\n";
   std::cout << a.atlas << ": " << (c.ok() ? "ok" : std::to_string(c.problems.size()) + " problems") << "\n";
   return c.ok() ? 0 : 1;
 }
@@ -168,9 +170,19 @@ struct ExportArgs {
 int run_export(const ExportArgs& a) {
   check_outputs({a.out}, a.force);
   const io::AtlasReader r(a.atlas);
+  mesh::TriMesh m;
+  if (a.shape.rfind("mean:", 0) == 0) {  // a stored mean: its grid surface
+    const io::MeanRecord mean = r.mean(a.shape.substr(5));
+    const sphere::Grid g = r.grid();
+    m.V = sphere::grid_mesh_vertices(g, mean.surface);
+    m.F = sphere::grid_triangulation(g);
+    mesh::write_mesh(a.out, m);
+    std::cout << "wrote " << a.out << " (mean " << mean.name << " of " << mean.shape_ids.size() << " shapes, " << m.V.rows()
+              << " vertices)\n";
+    return 0;
+  }
   const std::string id = pipeline::resolve_shape(r, a.shape);
   const io::ShapeRecord s = r.shape(id);
-  mesh::TriMesh m;
   if (a.grid) {
     if (!s.grid_surface) throw IoError(a.atlas, "shape " + id + " has no grid surface yet (not parameterised)");
     const sphere::Grid g = r.grid();
@@ -226,7 +238,7 @@ Runner add_export(CLI::App& app) {
   auto args = std::make_shared<ExportArgs>();
   auto* sub = app.add_subcommand("export", "Write a shape of an atlas as a mesh");
   sub->add_option("atlas", args->atlas, "Atlas file")->required();
-  sub->add_option("shape", args->shape, "Shape id (s000001) or name")->required();
+  sub->add_option("shape", args->shape, "Shape id (s000001) or name, or mean:NAME for a stored mean")->required();
   sub->add_option("-o,--output", args->out, "Output mesh (.off or .ply)")->required();
   sub->add_flag("--grid", args->grid, "Export the resampled grid surface instead of the original mesh");
   add_force_option(sub, args->force);

@@ -29,6 +29,9 @@ int main(int argc, char** argv) {
   add(atlas::app::add_export);
   add(atlas::app::add_register);
   add(atlas::app::add_geodesic);
+  add(atlas::app::add_mean);
+  add(atlas::app::add_pca);
+  add(atlas::app::add_sample);
   // an unknown command gets its own message (CLI11 would say "A subcommand is required")
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;

@@ -42,6 +42,21 @@ bool same(const Points& a, const Points& b) {
   return a.rows() == b.rows() && (a.array() == b.array()).all();
 }
 
+// Replace an int64 attribute (delete and create: HDF5 1.10 fails to rewrite an attribute in place in
+// version 2 object headers, "can't locate open attribute").
+void set_int_attr(hid_t f, const char* object, const char* name, long long value) {
+  const hid_t o = H5Oopen(f, object, H5P_DEFAULT);
+  REQUIRE(o >= 0);
+  H5Adelete(o, name);
+  const hid_t sp = H5Screate(H5S_SCALAR);
+  const hid_t a = H5Acreate2(o, name, H5T_STD_I64LE, sp, H5P_DEFAULT, H5P_DEFAULT);
+  REQUIRE(a >= 0);
+  REQUIRE(H5Awrite(a, H5T_NATIVE_LLONG, &value) >= 0);
+  H5Aclose(a);
+  H5Sclose(sp);
+  H5Oclose(o);
+}
+
 void corrupt_with_hdf5(const std::string& path, const std::function<void(hid_t)>& edit) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
@@ -231,7 +246,7 @@ TEST_CASE("the PCA model round-trips and is also laid out for statismo-style rea
   CHECK(report.verdict == mesh::Verdict::Usable);
 }
 
-TEST_CASE("uncommitted changes never reach the file; duplicates are refused", "[atlas_io]") {
+TEST_CASE("uncommitted changes never reach the file, and duplicates are refused", "[atlas_io]") {
   const std::string path = test::output_dir("atlas_uncommitted") + "/a.h5";
   const sphere::Grid g(12, 24);
   io::AtlasWriter::create(path, g);
@@ -250,7 +265,16 @@ TEST_CASE("uncommitted changes never reach the file; duplicates are refused", "[
   io::ShapeRecord bad = make_shape(g, 3);
   bad.grid_surface = Points(5, 3);
   CHECK_THROWS_AS(w.add_shape(bad), InvalidArgument);
-  CHECK_THROWS_WITH(io::AtlasWriter::create(path, g), Catch::Contains("already exists"));
+  // creating over it: refused while this writer holds it, and without overwrite when none does
+  CHECK_THROWS_WITH(io::AtlasWriter::create(path, g, true), Catch::Contains("in use by process"));
+}
+
+TEST_CASE("create refuses an existing atlas unless told to overwrite it", "[atlas_io]") {
+  const std::string path = test::output_dir("atlas_create_twice") + "/a.h5";
+  io::AtlasWriter::create(path, sphere::Grid(12, 24));
+  CHECK_THROWS_WITH(io::AtlasWriter::create(path, sphere::Grid(12, 24)), Catch::Contains("already exists"));
+  io::AtlasWriter::create(path, sphere::Grid(8, 16), true);
+  CHECK(io::AtlasReader(path).grid().n_theta() == 8);
 }
 
 TEST_CASE("bad atlas files give one clear error naming the file and the problem", "[atlas_io]") {
@@ -298,12 +322,7 @@ TEST_CASE("bad atlas files give one clear error naming the file and the problem"
   }
   SECTION("wrong format version") {
     const std::string p = copy("v9.h5");
-    corrupt_with_hdf5(p, [](hid_t f) {
-      const long long v = 9;
-      const hid_t a = H5Aopen(f, "format_version_major", H5P_DEFAULT);
-      H5Awrite(a, H5T_NATIVE_LLONG, &v);
-      H5Aclose(a);
-    });
+    corrupt_with_hdf5(p, [](hid_t f) { set_int_attr(f, "/", "format_version_major", 9); });
     CHECK_THROWS_WITH(io::AtlasReader(p), Catch::Contains("v9.h5") && Catch::Contains("version 9.1 is not supported"));
     CHECK_THROWS_WITH(io::AtlasWriter(p), Catch::Contains("version 9.1"));
   }
@@ -340,7 +359,7 @@ TEST_CASE("bad atlas files give one clear error naming the file and the problem"
   }
 }
 
-TEST_CASE("integrity: a flipped bit in stored data fails its checksum; check_atlas finds every kind of damage",
+TEST_CASE("integrity: a flipped bit in stored data fails its checksum, and check_atlas finds every kind of damage",
           "[atlas_io]") {
   const std::string dir = test::output_dir("atlas_integrity");
   const sphere::Grid g(12, 24);
@@ -372,33 +391,25 @@ TEST_CASE("integrity: a flipped bit in stored data fails its checksum; check_atl
     REQUIRE(at != std::string::npos);
     bytes[at + 3] ^= 0x10;
     write_file_atomic(p, bytes);
+    // the landmark points are mesh vertices: whichever dataset holds the first copy is damaged
     CHECK_THROWS_WITH(io::AtlasReader(p).shape("s000001"),
-                      Catch::Contains("/shapes/s000001/landmarks/points fails its checksum"));
+                      Catch::Contains("/shapes/s000001/") && Catch::Contains("fails its checksum"));
     const io::AtlasCheck c = io::check_atlas(p);
     CHECK_FALSE(c.ok());
-    CHECK_THAT(c.problems.front(), Catch::Contains("landmarks/points"));
+    CHECK_THAT(c.problems.front(), Catch::Contains("/shapes/s000001/") && Catch::Contains("fails its checksum"));
   }
   SECTION("an incomplete shape is not listed, and check reports it") {
     const std::string p = copy("incomplete.h5");
-    corrupt_with_hdf5(p, [](hid_t f) {
-      const long long zero = 0;
-      const hid_t a = H5Aopen_by_name(f, "shapes/s000002", "complete", H5P_DEFAULT, H5P_DEFAULT);
-      H5Awrite(a, H5T_NATIVE_LLONG, &zero);
-      H5Aclose(a);
-    });
+    corrupt_with_hdf5(p, [](hid_t f) { set_int_attr(f, "shapes/s000002", "complete", 0); });
     CHECK(io::AtlasReader(p).shape_ids() == std::vector<std::string>{"s000001"});
     const io::AtlasCheck c = io::check_atlas(p);
     CHECK(c.incomplete_shapes == 1);
+    REQUIRE(!c.problems.empty());
     CHECK_THAT(c.problems.front(), Catch::Contains("/shapes/s000002: incomplete"));
   }
   SECTION("a damaged next_id never hands out an id that is taken") {
     const std::string p = copy("next_id.h5");
-    corrupt_with_hdf5(p, [](hid_t f) {
-      const long long one = 1;
-      const hid_t a = H5Aopen_by_name(f, "shapes", "next_id", H5P_DEFAULT, H5P_DEFAULT);
-      H5Awrite(a, H5T_NATIVE_LLONG, &one);
-      H5Aclose(a);
-    });
+    corrupt_with_hdf5(p, [](hid_t f) { set_int_attr(f, "shapes", "next_id", 1); });
     io::AtlasWriter w(p);
     CHECK(w.add_shape(make_shape(g, 3)) == "s000003");
     w.commit();
@@ -431,4 +442,19 @@ TEST_CASE("writers resolve symbolic links and create() takes the writer lock", "
   io::AtlasWriter holder(real);
   CHECK_THROWS_AS(io::AtlasWriter(dir + "/link.h5"), io::AtlasBusy);
   CHECK_THROWS_AS(io::AtlasWriter::create(dir + "/link.h5", g, true), io::AtlasBusy);
+}
+
+TEST_CASE("a writer works while a reader of the same process holds the atlas open", "[atlas_io]") {
+  const std::string dir = test::output_dir("atlas_reader_open");
+  const sphere::Grid g(12, 24);
+  const std::string p = dir + "/a.h5";
+  io::AtlasWriter::create(p, g);
+  const io::AtlasReader reader(p);  // e.g. a caller that listed the shapes first
+  {
+    io::AtlasWriter w(p);
+    w.add_shape(make_shape(g, 1));
+    w.commit();
+  }
+  CHECK(reader.shape_ids().empty());  // the reader keeps its commit
+  CHECK(io::AtlasReader(p).shape_ids().size() == 1);
 }

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -341,7 +342,50 @@ std::optional<PcaModel> read_pca(const Ctx& c, hid_t f, int nodes) {
   m.variance = Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
   m.noise_variance = h5::attr_double(c, g, "noise_variance", where);
   m.shape_ids = h5::read_strings(c, g, "shape_ids", where);
+  if (h5::exists(g, "scores")) {
+    const auto sc = h5::read_f64(c, g, "scores", where, {static_cast<long long>(m.shape_ids.size()), m.variance.size()}, d);
+    m.scores = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+        sc.data(), static_cast<Eigen::Index>(d[0]), static_cast<Eigen::Index>(d[1]));
+  }
+  if (h5::has_attr(g, "mean")) m.mean_name = h5::attr_string(c, g, "mean", where);
   read_stamp(c, g, where, m.options_json, m.software_version, m.created);
+  return m;
+}
+
+std::vector<std::string> mean_names(const Ctx& c, hid_t f) {
+  if (!h5::exists(f, "means")) return {};
+  Id g = h5::open_group(c, f, "means");
+  return h5::children(c, g, "/means");
+}
+
+MeanRecord read_mean(const Ctx& c, hid_t f, const std::string& name, int nodes) {
+  const std::string path = "means/" + name, where = "/" + path;
+  if (name.empty() || name.find('/') != std::string::npos || !h5::exists(f, path))
+    throw IoError(c.file, "no mean named '" + name + "'");
+  Id g = h5::open_group(c, f, path);
+  MeanRecord m;
+  m.name = name;
+  m.status = h5::attr_string(c, g, "status", where);
+  read_stamp(c, g, where, m.options_json, m.software_version, m.created);
+  m.surface = read_points(c, g, "surface", where, nodes);
+  m.landmarks = read_points(c, g, "landmarks", where);
+  m.shape_ids = h5::read_strings(c, g, "shape_ids", where);
+  const long long n = static_cast<long long>(m.shape_ids.size());
+  std::vector<hsize_t> d;
+  auto vec = [&](const char* ds, long long len) {
+    const auto v = h5::read_f64(c, g, ds, where, {len}, d);
+    return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
+  };
+  m.distances = vec("distances", n);
+  m.sum_squares = vec("sum_squares", -1);
+  m.gradient_norm = vec("gradient_norm", m.sum_squares.size());
+  m.step = vec("step", m.sum_squares.size());
+  const auto v = h5::read_f64(c, g, "shooting", where, {n, nodes, 3}, d);
+  for (long long i = 0; i < n; ++i) {
+    Points p(nodes, 3);
+    std::memcpy(p.data(), v.data() + i * nodes * 3, sizeof(double) * nodes * 3);
+    m.shooting.push_back(std::move(p));
+  }
   return m;
 }
 
@@ -377,6 +421,7 @@ AtlasSummary summarise(const Ctx& c, hid_t f) {
     Id sp(H5Dget_space(ds));
     s.pca_modes = static_cast<int>(H5Sget_simple_extent_npoints(sp));
   }
+  s.means = static_cast<int>(mean_names(c, f).size());
   std::error_code ec;
   s.file_bytes = fs::file_size(c.file, ec);
   return s;
@@ -440,6 +485,8 @@ GeodesicRecord AtlasReader::geodesic(const std::string& a, const std::string& b)
 std::optional<DistanceMatrix> AtlasReader::distances() const { return read_distances(impl_->ctx, impl_->file); }
 std::optional<PcaModel> AtlasReader::pca_model() const { return read_pca(impl_->ctx, impl_->file, impl_->nodes); }
 AtlasSummary AtlasReader::summary() const { return summarise(impl_->ctx, impl_->file); }
+std::vector<std::string> AtlasReader::mean_names() const { return io::mean_names(impl_->ctx, impl_->file); }
+MeanRecord AtlasReader::mean(const std::string& name) const { return read_mean(impl_->ctx, impl_->file, name, impl_->nodes); }
 
 // ---- writer ---------------------------------------------------------------------------------
 
@@ -526,11 +573,18 @@ void write_image(const std::string& shown, const std::string& tmp, const std::ve
 // records "open for writing", and an image taken from the open in-memory copy would carry that.
 void set_checksummed_format(hid_t fapl) { H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_V18); }
 
+// The committed file's bytes are read here and handed to HDF5 as a file image under a name of
+// its own, so that the working copy is a different HDF5 file even while readers of the same
+// process hold the committed one open (HDF5 refuses a second, writable open of an open file).
 Id open_in_memory(const std::string& real) {
+  const std::string bytes = read_file(real);
   Id fapl(H5Pcreate(H5P_FILE_ACCESS));
   H5Pset_fapl_core(fapl, 1 << 20, 0);
   set_checksummed_format(fapl);
-  return Id(H5Fopen(real.c_str(), H5F_ACC_RDWR, fapl));
+  if (H5Pset_file_image(fapl, const_cast<char*>(bytes.data()), bytes.size()) < 0) return Id();  // copied by HDF5
+  static std::atomic<long> serial{0};
+  const std::string name = real + ".in-memory-" + std::to_string(::getpid()) + "-" + std::to_string(serial++);
+  return Id(H5Fopen(name.c_str(), H5F_ACC_RDWR, fapl));
 }
 
 // Bob Jenkins' lookup3 hash (hashlittle), the checksum of HDF5's metadata.
@@ -617,7 +671,10 @@ struct AtlasWriter::Impl {
     if (work.valid()) return work;
     work_ctx.file = path;  // messages name the atlas, not the temporary
     work = open_in_memory(real);
-    if (!work.valid()) throw AtlasWriteError(path, "cannot load the atlas into memory for writing");
+    if (!work.valid()) {
+      if (std::getenv("ATLAS_DEBUG_H5")) H5Eprint2(H5E_DEFAULT, stderr);
+      throw AtlasWriteError(path, "cannot load the atlas into memory for writing");
+    }
     fault_point("work_copied");
     return work;
   }
@@ -837,6 +894,13 @@ void AtlasWriter::put_pca_model(const PcaModel& m) {
     h5::write_f64(c, g, "variance", m.variance.data(), {static_cast<hsize_t>(k)}, "mode", "");
     h5::set_attr(c, g, "noise_variance", m.noise_variance);
     h5::write_strings(c, g, "shape_ids", m.shape_ids);
+    if (m.scores.size()) {
+      ATLAS_REQUIRE(m.scores.rows() == static_cast<Eigen::Index>(m.shape_ids.size()) && m.scores.cols() == k,
+                    "put_pca_model: scores must be shapes x k");
+      const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> sc = m.scores;
+      h5::write_f64(c, g, "scores", sc.data(), dims2(sc.rows(), k), "row: shape (order of shape_ids), col: mode", "");
+    }
+    if (!m.mean_name.empty()) h5::set_attr(c, g, "mean", m.mean_name);
     stamp(c, g, m.options_json, m.software_version, m.created);
   }
   // statismo-style layout: points of the grid mesh (nodes + 2 poles), float32, point-major
@@ -910,6 +974,39 @@ void AtlasWriter::put_pca_model(const PcaModel& m) {
     h5::write_strings(c, b, "builderName", {"ShapeAtlas tangent PCA (atlas " + std::string(kVersion) + ")"});
     h5::write_strings(c, b, "buildTime", {m.created.empty() ? utc_now() : m.created});
   }
+}
+
+void AtlasWriter::put_mean(const MeanRecord& m) {
+  const int n = impl_->nodes;
+  const Eigen::Index k = static_cast<Eigen::Index>(m.shape_ids.size());
+  ATLAS_REQUIRE(!m.name.empty() && m.name.find('/') == std::string::npos && m.name.find("__") == std::string::npos,
+                "put_mean: a mean needs a name without '/' or '__'");
+  ATLAS_REQUIRE(m.surface.rows() == n, "put_mean: the surface does not match the atlas grid");
+  ATLAS_REQUIRE(m.distances.size() == k && static_cast<Eigen::Index>(m.shooting.size()) == k,
+                "put_mean: distances and shooting vectors must have one entry per shape");
+  ATLAS_REQUIRE(m.gradient_norm.size() == m.sum_squares.size() && m.step.size() == m.sum_squares.size(),
+                "put_mean: the trace vectors differ in length");
+  for (const auto& v : m.shooting) ATLAS_REQUIRE(v.rows() == n, "put_mean: a shooting vector does not match the grid");
+  hid_t f = impl_->working();
+  const Ctx& c = impl_->work_ctx;
+  const std::string path = "means/" + m.name;
+  h5::remove(c, f, path);
+  Id g = h5::create_group(c, f, path);
+  h5::set_attr(c, g, "status", m.status);
+  stamp(c, g, m.options_json, m.software_version, m.created);
+  write_points(c, g, "surface", m.surface, "normalised (centroid 0, area 1)");
+  write_points(c, g, "landmarks", m.landmarks, "unit sphere");
+  h5::write_strings(c, g, "shape_ids", m.shape_ids);
+  h5::write_f64(c, g, "distances", m.distances.data(), {static_cast<hsize_t>(k)}, "shape (order of shape_ids)", "elastic distance");
+  std::vector<double> flat;
+  flat.reserve(static_cast<size_t>(k) * n * 3);
+  for (const auto& v : m.shooting) flat.insert(flat.end(), v.data(), v.data() + v.size());
+  h5::write_f64(c, g, "shooting", flat.data(), {static_cast<hsize_t>(k), static_cast<hsize_t>(n), 3},
+                "shape, node, x y z: tangent vector at the mean", "");
+  const hsize_t it = static_cast<hsize_t>(m.sum_squares.size());
+  h5::write_f64(c, g, "sum_squares", m.sum_squares.data(), {it}, "iterate (0: the start)", "sum of squared distances");
+  h5::write_f64(c, g, "gradient_norm", m.gradient_norm.data(), {it}, "iterate (0: the start)", "");
+  h5::write_f64(c, g, "step", m.step.data(), {it}, "iterate (0: the start)", "");
 }
 
 std::vector<std::string> AtlasWriter::shape_ids() const {
@@ -1058,12 +1155,27 @@ AtlasCheck check_atlas(const std::string& path) {
         if (a < 0 || b < 0 || a >= n || b >= n || a == b) throw Error("mirror_pairs has an index out of range");
     }
   });
+  std::set<std::string> means;
+  for (const auto& name : r.mean_names()) {
+    means.insert(name);
+    guard("/means/" + name, [&] {
+      const MeanRecord m = r.mean(name);
+      if (!finite(m.surface)) throw Error("surface has non-finite values");
+      for (const auto& id : m.shape_ids)
+        if (!ids.count(id)) throw Error("refers to a missing shape " + id);
+      for (const auto& v : m.shooting)
+        if (!finite(v)) throw Error("shooting has non-finite values");
+      for (Eigen::Index i = 1; i < m.sum_squares.size(); ++i)
+        if (m.sum_squares[i] > m.sum_squares[i - 1]) throw Error("sum_squares rises between iterates");
+    });
+  }
   for (const auto& [fixed, moving] : r.registration_keys()) {
     ++out.registrations;
     const std::string where = "/registrations/" + fixed + "__" + moving;
     guard(where, [&] {
       const RegistrationRecord g = r.registration(fixed, moving);
-      if (!ids.count(g.fixed)) throw Error("refers to a missing shape " + g.fixed);
+      const bool to_mean = g.fixed.rfind("mean:", 0) == 0;
+      if (to_mean ? !means.count(g.fixed.substr(5)) : !ids.count(g.fixed)) throw Error("refers to a missing shape " + g.fixed);
       if (!ids.count(g.moving)) throw Error("refers to a missing shape " + g.moving);
       if (!finite(g.gamma) || !unit_rows(g.gamma, 1e-6)) throw Error("gamma has rows that are not unit vectors");
       const double orth = (g.rotation * g.rotation.transpose() - Rotation::Identity()).norm();

@@ -138,6 +138,15 @@ void fields(V& v, shape_space::ExpOptions& o) {
   v("max_shots", o.max_shots);
 }
 template <class V>
+void fields(V& v, stats::KarcherOptions& o) {
+  v.sub("log", o.log);
+  v("max_iterations", o.max_iterations);
+  v("tolerance", o.tolerance);
+  v("step", o.step);
+  v("max_halvings", o.max_halvings);
+  v("exp_step", o.exp_step);
+}
+template <class V>
 void fields(V& v, param::EmbedOptions& e) {
   v("area_weight", e.area_weight);
   v("level_sweeps", e.level_sweeps);
@@ -225,6 +234,7 @@ std::string to_json(const shape_space::DistanceOptions& o) { return write(o); }
 std::string to_json(const shape_space::LogOptions& o) { return write(o); }
 std::string to_json(const shape_space::ExpOptions& o) { return write(o); }
 std::string to_json(const param::ParamOptions& o) { return write(o); }
+std::string to_json(const stats::KarcherOptions& o) { return write(o); }
 
 registration::RegistrationOptions registration_options_from_json(const std::string& t) { return read<registration::RegistrationOptions>(t); }
 geodesic::PathOptions path_options_from_json(const std::string& t) { return read<geodesic::PathOptions>(t); }
@@ -232,5 +242,6 @@ shape_space::DistanceOptions distance_options_from_json(const std::string& t) { 
 shape_space::LogOptions log_options_from_json(const std::string& t) { return read<shape_space::LogOptions>(t); }
 shape_space::ExpOptions exp_options_from_json(const std::string& t) { return read<shape_space::ExpOptions>(t); }
 param::ParamOptions param_options_from_json(const std::string& t) { return read<param::ParamOptions>(t); }
+stats::KarcherOptions karcher_options_from_json(const std::string& t) { return read<stats::KarcherOptions>(t); }
 
 }  // namespace atlas::pipeline

@@ -103,12 +103,31 @@ struct DistanceMatrix {
 /// (see docs/atlas-format.md).
 struct PcaModel {
   Points mean;                ///< #N x 3 mean grid surface
-  Eigen::MatrixXd basis;      ///< (3 #N) x k orthonormal modes, row 3 i + c = component c at node i
+  Eigen::MatrixXd basis;      ///< (3 #N) x k modes (orthonormal in the metric they were computed in: the pull-back metric at the mean for tangent PCA), row 3 i + c = component c at node i
   Eigen::VectorXd variance;   ///< k variances, decreasing
   double noise_variance = 0;  ///< isotropic noise variance (statismo's noiseVariance)
   std::vector<std::string> shape_ids;  ///< the shapes it was built from
+  Eigen::MatrixXd scores;     ///< shapes x k scores (may be empty)
+  std::string mean_name;      ///< the stored mean it is built at ("" = none)
   std::string options_json, software_version, created;
 };
+
+/// A mean shape (stats/karcher_mean.h) under a name, with what it was computed from. The
+/// registrations of its shapes onto it are stored as registrations with fixed = "mean:NAME".
+struct MeanRecord {
+  std::string name;
+  Points surface;                       ///< #N x 3 normalised grid surface (centroid 0, area 1)
+  Points landmarks;                     ///< n x 3 standard landmark positions (may be empty)
+  std::vector<std::string> shape_ids;   ///< the m shapes it is the mean of
+  Eigen::VectorXd distances;            ///< m distances d(mean, shape)
+  std::vector<Points> shooting;         ///< m shooting vectors at the mean (#N x 3 each)
+  Eigen::VectorXd sum_squares, gradient_norm, step;  ///< per accepted iterate (index 0: the start)
+  std::string status;                   ///< converged, max_iterations or no_descent
+  std::string options_json, software_version, created;
+};
+
+/// The registration key of a mean's shapes: fixed = mean_key(name).
+inline std::string mean_key(const std::string& name) { return "mean:" + name; }
 
 /// The standard landmark layout of the collection on S^2.
 struct StandardLandmarks {
@@ -126,6 +145,7 @@ struct AtlasSummary {
   int landmarks = 0;                    ///< standard landmark count (0 = not set)
   bool has_distances = false;
   int pca_modes = 0;                    ///< modes of the stored PCA model (0 = none)
+  int means = 0;                        ///< stored means
   long long distances_computed = 0, distances_total = 0;
   std::uintmax_t file_bytes = 0;
   int parameterised = 0;                ///< shapes with a grid surface
@@ -155,6 +175,9 @@ class AtlasReader {
   GeodesicRecord geodesic(const std::string& a, const std::string& b) const;
   std::optional<DistanceMatrix> distances() const;
   std::optional<PcaModel> pca_model() const;
+  std::vector<std::string> mean_names() const;  ///< in the order they were stored
+  /// @throws IoError when there is no mean of that name.
+  MeanRecord mean(const std::string& name) const;
   AtlasSummary summary() const;
 
   struct Impl;
@@ -185,6 +208,8 @@ class AtlasWriter {
   void put_distances(DistanceMatrix d);
   /// Also writes the statismo-style /version, /model, /representer, /modelinfo.
   void put_pca_model(const PcaModel& m);
+  /// Replaces a mean of the same name (and its registrations, put separately).
+  void put_mean(const MeanRecord& m);
 
   /// The state including staged changes.
   std::vector<std::string> shape_ids() const;

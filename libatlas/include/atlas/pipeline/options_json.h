@@ -12,6 +12,7 @@
 #include "atlas/shape_space/exp_map.h"
 #include "atlas/shape_space/log_map.h"
 #include "atlas/shape_space/shape_distance.h"
+#include "atlas/stats/karcher_mean.h"
 
 namespace atlas::pipeline {
 
@@ -23,6 +24,8 @@ std::string to_json(const shape_space::LogOptions& o);
 std::string to_json(const shape_space::ExpOptions& o);
 /// The embedding's options (area weight, sweeps, landmark level and stages) and fidelity.
 std::string to_json(const param::ParamOptions& o);
+/// The Karcher mean's log options, iteration limits, tolerance and step rule.
+std::string to_json(const stats::KarcherOptions& o);
 
 /// @throws InvalidArgument naming the key and the problem (unknown key, wrong type, bad value, not JSON).
 registration::RegistrationOptions registration_options_from_json(const std::string& json);
@@ -31,5 +34,6 @@ shape_space::DistanceOptions distance_options_from_json(const std::string& json)
 shape_space::LogOptions log_options_from_json(const std::string& json);
 shape_space::ExpOptions exp_options_from_json(const std::string& json);
 param::ParamOptions param_options_from_json(const std::string& json);
+stats::KarcherOptions karcher_options_from_json(const std::string& json);
 
 }  // namespace atlas::pipeline

@@ -1,0 +1,228 @@
+// atlas mean | pca | sample: statistics of the shapes of an atlas (docs/statistics.md).
+#include <cstdint>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+
+#include "atlas/atlas_io/atlas_file.h"
+#include "atlas/core/error.h"
+#include "atlas/core/file_util.h"
+#include "atlas/mesh/mesh_io.h"
+#include "atlas/pipeline/grid_export.h"
+#include "atlas/pipeline/statistics_workflow.h"
+#include "atlas/sphere/grid.h"
+#include "commands.h"
+#include "progress.h"
+
+namespace atlas::app {
+namespace {
+
+struct MeanArgs {
+  std::string atlas, label, name = "mean";
+  std::vector<std::string> shapes;
+  int max_iterations = 12;
+  double tolerance = 0.1;
+  bool json = false;
+};
+
+int run_mean(const MeanArgs& a) {
+  if (!a.label.empty() && !a.shapes.empty()) throw UsageError("give --class or --shapes, not both");
+  std::vector<std::string> ids = a.shapes;
+  if (ids.empty()) ids = pipeline::shapes_of_class(io::AtlasReader(a.atlas), a.label);
+  stats::KarcherOptions o;
+  o.max_iterations = a.max_iterations;
+  o.tolerance = a.tolerance;
+  std::optional<Progress> bar;
+  int iteration = -1;
+  std::ostream& out = a.json ? std::cerr : std::cout;  // --json keeps stdout for the JSON
+  const auto run = pipeline::mean_in_atlas(a.atlas, ids, a.name, o, [&](const stats::KarcherProgress& p) {
+    if (p.accepted) {
+      const auto& it = *p.accepted;
+      out << "iteration " << p.iteration << ": F " << std::setprecision(6) << it.sum_squares << ", |grad| "
+          << it.gradient_norm << " (" << std::setprecision(3) << it.gradient_norm / std::max(it.spread, 1e-300)
+          << " of the spread " << std::setprecision(6) << it.spread << "), step " << it.step
+          << (it.rejected ? " after " + std::to_string(it.rejected) + " halvings" : std::string())
+          << (it.exp_converged ? "" : " (linear step)") << ", " << std::setprecision(3) << it.seconds << " s\n"
+          << std::defaultfloat;
+      return;
+    }
+    if (p.iteration != iteration) {
+      iteration = p.iteration;
+      bar.emplace("mean", 5.0);
+    }
+    bar->update(p.shapes_done, p.shapes, "log maps, iteration " + std::to_string(p.iteration));
+  });
+  const auto& r = run.result;
+  if (a.json) {
+    nlohmann::json j;
+    j["mean"] = run.name;
+    j["ids"] = run.ids;
+    j["status"] = stats::to_string(r.status);
+    j["iterations"] = static_cast<int>(r.trace.size()) - 1;
+    j["start"] = run.ids[static_cast<size_t>(r.start)];
+    nlohmann::json trace = nlohmann::json::array();
+    for (const auto& it : r.trace)
+      trace.push_back({{"sum_squares", it.sum_squares}, {"gradient_norm", it.gradient_norm}, {"spread", it.spread},
+                       {"step", it.step}, {"rejected", it.rejected}, {"seconds", it.seconds}});
+    j["trace"] = trace;
+    j["sum_squares"] = r.trace.back().sum_squares;
+    nlohmann::json d;
+    for (size_t i = 0; i < r.logs.size(); ++i) d[run.ids[i]] = r.logs[i].distance;
+    j["distances"] = d;
+    j["seconds"] = r.seconds;
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << "mean '" << run.name << "' of " << run.ids.size() << " shapes: " << stats::to_string(r.status) << " after "
+            << r.trace.size() - 1 << " steps, F " << r.trace.front().sum_squares << " -> " << r.trace.back().sum_squares
+            << ", " << r.seconds << " s (started from " << run.ids[static_cast<size_t>(r.start)] << ")\n";
+  for (size_t i = 0; i < r.logs.size(); ++i) std::cout << "  d(mean, " << run.ids[i] << ") = " << r.logs[i].distance << "\n";
+  std::cout << "stored /means/" << run.name << " and the shapes' registrations onto it in " << a.atlas << "\n";
+  return 0;
+}
+
+void write_surfaces(const std::string& dir, const sphere::Grid& g, const std::vector<Points>& surfaces,
+                    const std::vector<std::string>& names) {
+  std::filesystem::create_directories(dir);
+  const mesh::VertexColors c = pipeline::node_colours(g);
+  const Faces F = sphere::grid_triangulation(g);
+  for (size_t i = 0; i < surfaces.size(); ++i)
+    mesh::write_ply_colored(dir + "/" + names[i], {sphere::grid_mesh_vertices(g, surfaces[i]), F}, c);
+}
+
+struct PcaArgs {
+  std::string atlas, mean = "mean", export_dir;
+  int modes = 0, export_modes = 3;
+  bool json = false, force = false;
+};
+
+int run_pca(const PcaArgs& a) {
+  const std::vector<double> ts = {-2, -1, 0, 1, 2};
+  std::vector<std::string> files;
+  auto mode_file = [](int k, double t) {
+    std::ostringstream s;
+    s << "mode" << k + 1 << "_" << (t < 0 ? "m" : "p") << std::abs(t) << ".ply";
+    return s.str();
+  };
+  if (!a.export_dir.empty()) {
+    for (int k = 0; k < a.export_modes; ++k)
+      for (double t : ts) files.push_back(a.export_dir + "/" + mode_file(k, t));
+    check_outputs(files, a.force);
+  }
+  const pipeline::StoredPca run = pipeline::pca_in_atlas(a.atlas, a.mean, a.modes);
+  const auto& p = run.pca;
+  const Eigen::VectorXd ex = p.explained();
+  if (a.json) {
+    nlohmann::json j;
+    j["mean"] = run.mean;
+    j["eigenvalues"] = std::vector<double>(p.variance.data(), p.variance.data() + p.variance.size());
+    j["explained"] = std::vector<double>(ex.data(), ex.data() + ex.size());
+    j["total_variance"] = p.total_variance;
+    nlohmann::json sc;
+    for (size_t i = 0; i < run.ids.size(); ++i) {
+      std::vector<double> row(static_cast<size_t>(p.scores.cols()));
+      for (Eigen::Index k = 0; k < p.scores.cols(); ++k) row[static_cast<size_t>(k)] = p.scores(static_cast<Eigen::Index>(i), k);
+      sc[run.ids[i]] = row;
+    }
+    j["scores"] = sc;
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::cout << "tangent PCA at mean '" << run.mean << "' of " << run.ids.size() << " shapes: " << p.variance.size()
+              << " modes, total variance " << p.total_variance << "\n";
+    double cum = 0;
+    for (Eigen::Index k = 0; k < p.variance.size(); ++k) {
+      cum += ex[k];
+      std::cout << "  mode " << k + 1 << ": variance " << std::setprecision(6) << p.variance[k] << ", explains "
+                << std::setprecision(3) << 100 * ex[k] << "% (cumulative " << 100 * cum << "%)\n" << std::defaultfloat;
+    }
+    std::cout << "stored the model (/stats/pca, and the statismo-style /model) in " << a.atlas << "\n";
+  }
+  if (!a.export_dir.empty()) {
+    const sphere::Grid g = io::AtlasReader(a.atlas).grid();
+    const int k_max = std::min<int>(a.export_modes, static_cast<int>(p.modes.size()));
+    for (int k = 0; k < k_max; ++k) {
+      std::vector<std::string> names;
+      for (double t : ts) names.push_back(mode_file(k, t));
+      write_surfaces(a.export_dir, g, pipeline::mode_shapes(a.atlas, k, ts), names);
+    }
+    (a.json ? std::cerr : std::cout) << "wrote modes 1.." << k_max << " at t = -2..2 standard deviations to " << a.export_dir << "\n";
+  }
+  return 0;
+}
+
+struct SampleArgs {
+  std::string atlas, out;
+  int n = 5;
+  std::uint64_t seed = 1;
+  bool json = false, force = false;
+};
+
+int run_sample(const SampleArgs& a) {
+  std::vector<std::string> names, files;
+  for (int i = 0; i < a.n; ++i) {
+    char b[32];
+    std::snprintf(b, sizeof b, "sample%03d.ply", i);
+    names.push_back(b);
+    files.push_back(a.out + "/" + b);
+  }
+  check_outputs(files, a.force);
+  const auto shapes = pipeline::sample_shapes(a.atlas, a.n, a.seed);
+  write_surfaces(a.out, io::AtlasReader(a.atlas).grid(), shapes, names);
+  if (a.json) {
+    nlohmann::json j;
+    j["samples"] = files;
+    j["seed"] = a.seed;
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::cout << "wrote " << a.n << " shapes drawn from the PCA model (seed " << a.seed << ") to " << a.out << "\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+Runner add_mean(CLI::App& app) {
+  auto args = std::make_shared<MeanArgs>();
+  auto* sub = app.add_subcommand("mean", "Karcher mean of shapes of an atlas (stored under a name)");
+  sub->add_option("atlas", args->atlas, "Atlas file")->required();
+  sub->add_option("--class", args->label, "The shapes of this class (default: every parameterised shape)");
+  sub->add_option("--shapes", args->shapes, "The shapes, by id or name (comma separated)")->delimiter(',');
+  sub->add_option("--name", args->name, "Name of the mean (default: mean)");
+  sub->add_option("--max-iterations", args->max_iterations, "Descent steps at most")->default_val(12)->check(CLI::Range(0, 1000));
+  sub->add_option("--tolerance", args->tolerance, "Stop when |gradient| <= this x the spread")
+      ->default_val(0.1)
+      ->check(finite_range(0.0, 1.0));
+  sub->add_flag("--json", args->json, "Machine-readable summary on stdout (progress on stderr)");
+  return [args] { return run_mean(*args); };
+}
+
+Runner add_pca(CLI::App& app) {
+  auto args = std::make_shared<PcaArgs>();
+  auto* sub = app.add_subcommand("pca", "Tangent PCA at a stored mean (stored as the atlas's model)");
+  sub->add_option("atlas", args->atlas, "Atlas file")->required();
+  sub->add_option("--mean", args->mean, "Name of the mean (default: mean)");
+  sub->add_option("--modes", args->modes, "Modes to keep (default: all)")->check(CLI::Range(0, 100000));
+  sub->add_option("--export-modes", args->export_dir, "Write the first modes at -2..2 standard deviations as PLY meshes here");
+  sub->add_option("--export-count", args->export_modes, "How many modes --export-modes writes (default 3)")->check(CLI::Range(1, 100));
+  sub->add_flag("--json", args->json, "Machine-readable summary (eigenvalues, explained variance, scores by shape)");
+  add_force_option(sub, args->force);
+  return [args] { return run_pca(*args); };
+}
+
+Runner add_sample(CLI::App& app) {
+  auto args = std::make_shared<SampleArgs>();
+  auto* sub = app.add_subcommand("sample", "Random shapes from the atlas's PCA model, by the exp map at its mean");
+  sub->add_option("atlas", args->atlas, "Atlas file")->required();
+  sub->add_option("-n", args->n, "How many")->default_val(5)->check(CLI::Range(1, 100000));
+  sub->add_option("--seed", args->seed, "Random seed")->default_val(1);
+  sub->add_option("-o,--output", args->out, "Output folder (sampleNNN.ply)")->required();
+  sub->add_flag("--json", args->json, "Machine-readable summary");
+  add_force_option(sub, args->force);
+  return [args] { return run_sample(*args); };
+}
+
+}  // namespace atlas::app

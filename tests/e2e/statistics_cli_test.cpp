@@ -1,0 +1,106 @@
+// atlas mean | pca | sample | export mean:NAME on a small synthetic atlas: what is stored, the
+// JSON summaries, and a mean killed mid-run that leaves the atlas as it was.
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "atlas/atlas_io/atlas_file.h"
+#include "atlas/mesh/mesh_io.h"
+#include "atlas/synth/shapes.h"
+#include "subprocess.h"
+#include "test_support.h"
+
+using namespace atlas;
+namespace fs = std::filesystem;
+using test::run_atlas_cli;
+
+namespace {
+
+// n star shapes (162 vertices, six landmarks) in an atlas on a 16 x 32 grid: a mean step takes
+// tenths of a second there
+std::string small_atlas(const std::string& dir, int n) {
+  std::ofstream list(dir + "/list.txt");
+  for (int i = 0; i < n; ++i) {
+    const auto shape = synth::star_shape({4, 0.25, static_cast<std::uint64_t>(40 + i)});
+    const auto sm = synth::sample_mesh(shape, 2);
+    const std::string name = dir + "/star" + std::to_string(i);
+    mesh::write_mesh(name + ".off", sm.mesh);
+    std::ofstream lm(name + ".txt");
+    for (size_t k = 0; k < sm.landmark_vertices.size(); ++k) lm << sm.landmark_vertices[k] << " # " << shape.landmark_names[k] << "\n";
+    list << name << ".off " << name << ".txt " << (i < n - 1 ? "star" : "other") << "\n";
+  }
+  list.close();
+  const std::string atlas = dir + "/a.h5";
+  io::AtlasWriter::create(atlas, sphere::Grid(16, 32), true);
+  REQUIRE(run_atlas_cli({"add", atlas, "--list", dir + "/list.txt"}).status == 0);
+  return atlas;
+}
+
+}  // namespace
+
+TEST_CASE("atlas mean, pca, sample and export mean:NAME store and report what they computed", "[e2e][stats]") {
+  const std::string dir = test::output_dir("stats_cli");
+  const std::string atlas = small_atlas(dir, 4);
+  auto r = run_atlas_cli({"mean", atlas, "--class", "star", "--name", "stars", "--json"});
+  INFO(r.output);
+  REQUIRE(r.status == 0);
+  const auto j = nlohmann::json::parse(r.output.substr(r.output.find('{')));
+  CHECK(j["ids"].size() == 3);
+  CHECK(j["distances"].size() == 3);
+  const auto& trace = j["trace"];
+  for (size_t i = 1; i < trace.size(); ++i) CHECK(trace[i]["sum_squares"] <= trace[i - 1]["sum_squares"]);
+  CHECK(trace.back()["sum_squares"] < trace.front()["sum_squares"]);  // the descent moved
+  {
+    const io::AtlasReader a(atlas);
+    REQUIRE(a.mean_names() == std::vector<std::string>{"stars"});
+    const io::MeanRecord m = a.mean("stars");
+    CHECK(m.shape_ids.size() == 3);
+    CHECK(m.shooting.size() == 3);
+    CHECK(m.sum_squares.size() == static_cast<Eigen::Index>(trace.size()));
+    // the stored distances are the lengths of the stored shooting vectors' geodesics: sum of
+    // squares at the last iterate
+    CHECK(m.distances.squaredNorm() == Approx(m.sum_squares[m.sum_squares.size() - 1]).epsilon(1e-12));
+    for (const auto& id : m.shape_ids) CHECK(a.registration(io::mean_key("stars"), id).gamma.rows() == 16 * 32);
+  }
+  CHECK(io::check_atlas(atlas).ok());
+  // PCA at the mean: sorted non-negative eigenvalues, explained variance summing to 1, scores per shape
+  r = run_atlas_cli({"pca", atlas, "--mean", "stars", "--json", "--export-modes", dir + "/modes", "--export-count", "1"});
+  INFO(r.output);
+  REQUIRE(r.status == 0);
+  const auto p = nlohmann::json::parse(r.output.substr(r.output.find('{'), r.output.rfind('}') - r.output.find('{') + 1));
+  const std::vector<double> ev = p["eigenvalues"], ex = p["explained"];
+  REQUIRE(!ev.empty());
+  for (size_t k = 0; k + 1 < ev.size(); ++k) CHECK(ev[k] >= ev[k + 1]);
+  CHECK(ev.back() >= 0);
+  double sum = 0;
+  for (double x : ex) sum += x;
+  CHECK(sum == Approx(1.0).epsilon(1e-9));
+  CHECK(p["scores"].size() == 3);
+  for (const char* f : {"mode1_m2.ply", "mode1_m1.ply", "mode1_p0.ply", "mode1_p1.ply", "mode1_p2.ply"})
+    CHECK(fs::exists(dir + "/modes/" + f));
+  CHECK(io::AtlasReader(atlas).pca_model()->mean_name == "stars");
+  // samples and the mean as a mesh
+  CHECK(run_atlas_cli({"sample", atlas, "-n", "2", "--seed", "3", "-o", dir + "/samples"}).status == 0);
+  CHECK(fs::exists(dir + "/samples/sample001.ply"));
+  CHECK(run_atlas_cli({"export", atlas, "mean:stars", "-o", dir + "/mean.off"}).status == 0);
+  CHECK(mesh::read_mesh(dir + "/mean.off").V.rows() == 16 * 32 + 2);
+  CHECK(run_atlas_cli({"export", atlas, "mean:nothing", "-o", dir + "/none.off"}).status == 1);
+  CHECK(run_atlas_cli({"mean", atlas, "--class", "star", "--shapes", "s000001"}).status == 2);
+  CHECK(io::check_atlas(atlas).ok());
+}
+
+TEST_CASE("atlas mean killed mid-run leaves the atlas as it was, and the rerun finishes", "[e2e][stats]") {
+  const std::string dir = test::output_dir("stats_kill");
+  const std::string atlas = small_atlas(dir, 3);
+  const auto before = fs::file_size(atlas);
+  // killed after 0.3 s: the mean takes longer (its log maps, then one commit at the end)
+  const auto killed = run_atlas_cli({"mean", atlas, "--name", "m"}, {0.3, 0, {}});
+  REQUIRE(killed.timed_out);
+  CHECK(fs::file_size(atlas) == before);
+  CHECK(io::AtlasReader(atlas).mean_names().empty());
+  CHECK(io::check_atlas(atlas).ok());
+  const auto rerun = run_atlas_cli({"mean", atlas, "--name", "m"});
+  INFO(rerun.output);
+  CHECK(rerun.status == 0);
+  CHECK(io::AtlasReader(atlas).mean_names() == std::vector<std::string>{"m"});
+}
