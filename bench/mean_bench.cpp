@@ -15,6 +15,7 @@
 #include "atlas/pipeline/grid_export.h"
 #include "atlas/pipeline/statistics_workflow.h"
 #include "atlas/shape_space/shape_distance.h"
+#include "render.h"
 
 using namespace atlas;
 namespace fs = std::filesystem;
@@ -105,14 +106,23 @@ int main(int argc, char** argv) {
     const mesh::VertexColors colours = pipeline::node_colours(g);
     const Faces F = sphere::grid_triangulation(g);
     mesh::write_ply_colored(out + "/mean.ply", {sphere::grid_mesh_vertices(g, r.mean.surface()), F}, colours);
+    // rendered from the left (TOSCA: y runs head to tail, z up): camera x = world y, y = world z
+    Eigen::Matrix3d side;
+    side << 0, 1, 0, 0, 0, 1, 1, 0, 0;
+    std::vector<mesh::TriMesh> strip;
     for (int k = 0; k < std::min<int>(2, static_cast<int>(pca.pca.modes.size())); ++k) {
       const auto along = pipeline::mode_shapes(atlas, k, {-2, 0, 2});
       const char* tag[] = {"m2", "p0", "p2"};
-      for (int t = 0; t < 3; ++t)
-        mesh::write_ply_colored(out + "/mode" + std::to_string(k + 1) + "_" + tag[t] + ".ply",
-                                {sphere::grid_mesh_vertices(g, along[static_cast<size_t>(t)]), F}, colours);
+      for (int t = 0; t < 3; ++t) {
+        const mesh::TriMesh m{sphere::grid_mesh_vertices(g, along[static_cast<size_t>(t)]), F};
+        mesh::write_ply_colored(out + "/mode" + std::to_string(k + 1) + "_" + tag[t] + ".ply", m, colours);
+        strip.push_back(m);
+      }
+      bench::render_strip(strip, side, 200).write(out + "/mode" + std::to_string(k + 1) + ".png");
+      strip.clear();
     }
-    std::printf("wrote %s/mean.ply and mode{1,2}_{m2,p0,p2}.ply\n\n", out.c_str());
+    std::printf("wrote %s/mean.ply, mode{1,2}_{m2,p0,p2}.ply and mode{1,2}.png (-2, 0, +2 standard deviations)\n\n",
+                out.c_str());
     std::fflush(stdout);
   }
   return 0;

@@ -26,7 +26,7 @@ struct MeanArgs {
   std::vector<std::string> shapes;
   int max_iterations = 12;
   double tolerance = 0.1;
-  bool json = false;
+  bool json = false, serial_shapes = false;
 };
 
 int run_mean(const MeanArgs& a) {
@@ -36,6 +36,7 @@ int run_mean(const MeanArgs& a) {
   stats::KarcherOptions o;
   o.max_iterations = a.max_iterations;
   o.tolerance = a.tolerance;
+  o.parallel_shapes = !a.serial_shapes;
   std::optional<Progress> bar;
   int iteration = -1;
   std::ostream& out = a.json ? std::cerr : std::cout;  // --json keeps stdout for the JSON
@@ -196,6 +197,7 @@ Runner add_mean(CLI::App& app) {
   sub->add_option("--tolerance", args->tolerance, "Stop when |gradient| <= this x the spread")
       ->default_val(0.1)
       ->check(finite_range(0.0, 1.0));
+  sub->add_flag("--serial-shapes", args->serial_shapes, "Log maps one after the other, each on all threads (less memory)");
   sub->add_flag("--json", args->json, "Machine-readable summary on stdout (progress on stderr)");
   return [args] { return run_mean(*args); };
 }

@@ -1,5 +1,7 @@
 #pragma once
 // Shared helpers for the tests: data locations, temporary folders, matrix comparison.
+#include <omp.h>
+
 #include <catch2/catch.hpp>
 #include <cstdlib>
 #include <filesystem>
@@ -7,6 +9,7 @@
 #include <string>
 
 #include "atlas/core/error.h"
+#include "atlas/core/threads.h"
 #include "atlas/core/types.h"
 
 namespace atlas::test {
@@ -51,6 +54,23 @@ inline Points random_unit_points(int n, unsigned seed) {
   Points p = random_vectors(n, seed);
   for (int i = 0; i < n; ++i) p.row(i).normalize();
   return p;
+}
+
+/// fn() run with exactly `threads` OpenMP threads (the thread budget off, whatever the load), the
+/// caller's settings restored after: for the tests that results are bitwise the same on 1 and 2.
+template <class F>
+auto with_threads(int threads, F&& fn) {
+  const int before = omp_get_max_threads();
+  atlas::set_adaptive_threads(false);
+  omp_set_num_threads(threads);
+  struct Restore {
+    int n;
+    ~Restore() {
+      omp_set_num_threads(n);
+      atlas::set_adaptive_threads(true);
+    }
+  } restore{before};
+  return fn();
 }
 
 inline double max_abs_diff(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {

@@ -106,14 +106,8 @@ TEST_CASE("path straightening gives bitwise the same path on 1 and 2 threads", "
   const Points f2 = qmap::normalise(g, synth::sample_grid(g, synth::creature(bent)));
   geodesic::PathOptions o;
   o.levels = {{4, 4, 3, 40}, {4, 6, 1, 20}};
-  const int before = omp_get_max_threads();
-  atlas::set_adaptive_threads(false);  // exactly 1 and 2 threads, whatever the load
-  omp_set_num_threads(1);
-  const geodesic::PathResult a = geodesic::straighten(g, f1, f2, o);
-  omp_set_num_threads(2);
-  const geodesic::PathResult b = geodesic::straighten(g, f1, f2, o);
-  omp_set_num_threads(before);
-  atlas::set_adaptive_threads(true);
+  const geodesic::PathResult a = test::with_threads(1, [&] { return geodesic::straighten(g, f1, f2, o); });
+  const geodesic::PathResult b = test::with_threads(2, [&] { return geodesic::straighten(g, f1, f2, o); });
   REQUIRE(a.path.size() == b.path.size());
   for (size_t k = 0; k < a.path.size(); ++k) CHECK((a.path[k].array() == b.path[k].array()).all());
   CHECK(a.length == b.length);

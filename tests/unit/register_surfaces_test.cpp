@@ -165,14 +165,8 @@ TEST_CASE("planted registration problem (one shared setup)", "[registration][slo
     const GridSurfaceSource src(P.grid, P.f2);
     RegistrationOptions o;
     o.max_iterations = {20, 20, 20};
-    const int before = omp_get_max_threads();
-    atlas::set_adaptive_threads(false);  // exactly 1 and 2 threads, whatever the load
-    omp_set_num_threads(1);
-    const RegistrationResult a = register_surfaces(P.grid, P.f1, src, P.landmarks, Points(), o);
-    omp_set_num_threads(2);
-    const RegistrationResult b = register_surfaces(P.grid, P.f1, src, P.landmarks, Points(), o);
-    omp_set_num_threads(before);
-    atlas::set_adaptive_threads(true);
+    const RegistrationResult a = test::with_threads(1, [&] { return register_surfaces(P.grid, P.f1, src, P.landmarks, Points(), o); });
+    const RegistrationResult b = test::with_threads(2, [&] { return register_surfaces(P.grid, P.f1, src, P.landmarks, Points(), o); });
     CHECK((a.gamma.array() == b.gamma.array()).all());
     CHECK((a.rotation.array() == b.rotation.array()).all());
     CHECK(a.final_energy == b.final_energy);

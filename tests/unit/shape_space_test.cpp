@@ -186,14 +186,8 @@ TEST_CASE("exp gives bitwise the same path on 1 and 2 threads", "[shape_space]")
   const sphere::Grid g(24, 48);
   const PreShape mu = creature(g);
   const Points v = shape_space::project_tangent(mu, smooth_field(mu, 6, 0.05));
-  const int before = omp_get_max_threads();
-  atlas::set_adaptive_threads(false);  // exactly 1 and 2 threads, whatever the load
-  omp_set_num_threads(1);
-  const shape_space::ExpResult a = shape_space::exp_map(mu, v);
-  omp_set_num_threads(2);
-  const shape_space::ExpResult b = shape_space::exp_map(mu, v);
-  omp_set_num_threads(before);
-  atlas::set_adaptive_threads(true);
+  const shape_space::ExpResult a = test::with_threads(1, [&] { return shape_space::exp_map(mu, v); });
+  const shape_space::ExpResult b = test::with_threads(2, [&] { return shape_space::exp_map(mu, v); });
   CHECK(a.f == b.f);
   CHECK(a.lambda == b.lambda);
 }

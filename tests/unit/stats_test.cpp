@@ -1,7 +1,11 @@
 // Statistics on the shape space: the Karcher mean (planted: copies of one shape; two shapes: the
 // geodesic midpoint) and tangent PCA (planted directions, metric orthonormality, exact
 // reconstruction, sampling).
+#include <omp.h>
+
 #include <cmath>
+
+#include "atlas/core/threads.h"
 
 #include "atlas/shape_space/shape_distance.h"
 #include "atlas/shape_space/tangent_space.h"
@@ -150,4 +154,21 @@ TEST_CASE("the Karcher mean of rotated, re-parameterised copies of one shape is 
   // q-map distance at the exact answer) is 0.0159 on this grid
   CHECK(d < 0.0159);
   for (const auto& l : r.logs) CHECK(l.distance < 0.0159);  // every copy is as close to the mean
+}
+
+TEST_CASE("the Karcher mean is bitwise the same on 1 and 2 threads", "[stats]") {
+  const sphere::Grid g(16, 32);
+  std::vector<PreShape> shapes;
+  for (double bend : {0.0, 30.0, -20.0}) {
+    synth::CreatureOptions o;
+    o.leg_bend_deg = {bend, 15, -15, -bend};
+    shapes.push_back(creature(g, o));
+  }
+  stats::KarcherOptions ko;
+  ko.max_iterations = 2;
+  const stats::KarcherResult a = test::with_threads(1, [&] { return stats::karcher_mean(shapes, ko); });
+  const stats::KarcherResult b = test::with_threads(2, [&] { return stats::karcher_mean(shapes, ko); });
+  REQUIRE(a.trace.size() == b.trace.size());
+  CHECK((a.mean.surface().array() == b.mean.surface().array()).all());
+  for (size_t i = 0; i < a.trace.size(); ++i) CHECK(a.trace[i].sum_squares == b.trace[i].sum_squares);
 }

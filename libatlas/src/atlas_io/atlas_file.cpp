@@ -671,10 +671,7 @@ struct AtlasWriter::Impl {
     if (work.valid()) return work;
     work_ctx.file = path;  // messages name the atlas, not the temporary
     work = open_in_memory(real);
-    if (!work.valid()) {
-      if (std::getenv("ATLAS_DEBUG_H5")) H5Eprint2(H5E_DEFAULT, stderr);
-      throw AtlasWriteError(path, "cannot load the atlas into memory for writing");
-    }
+    if (!work.valid()) throw AtlasWriteError(path, "cannot load the atlas into memory for writing");
     fault_point("work_copied");
     return work;
   }

@@ -145,6 +145,7 @@ void fields(V& v, stats::KarcherOptions& o) {
   v("step", o.step);
   v("max_halvings", o.max_halvings);
   v("exp_step", o.exp_step);
+  v("parallel_shapes", o.parallel_shapes);
 }
 template <class V>
 void fields(V& v, param::EmbedOptions& e) {

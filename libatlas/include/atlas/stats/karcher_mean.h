@@ -35,6 +35,7 @@ struct KarcherOptions {
   double step = 1.0;        ///< first trial step along vbar
   int max_halvings = 2;     ///< step halvings while F rises
   bool exp_step = true;     ///< step with exp_map (false: mu + s vbar, renormalised)
+  bool parallel_shapes = true;  ///< one log map per thread (false: one after the other, each on all threads)
   static shape_space::LogOptions default_log();
 };
 
