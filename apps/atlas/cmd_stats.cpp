@@ -184,7 +184,66 @@ int run_sample(const SampleArgs& a) {
   return 0;
 }
 
+struct DistancesArgs {
+  std::string atlas;
+  std::vector<std::string> shapes;
+  int batch = 8;
+  bool one_way = false, json = false;
+};
+
+int run_distances(const DistancesArgs& a) {
+  shape_space::DistanceOptions o;
+  o.symmetric = !a.one_way;
+  std::optional<Progress> bar;
+  const auto run = pipeline::distances_in_atlas(a.atlas, a.shapes, o, a.batch, [&](const pipeline::DistancesProgress& p) {
+    if (!bar) bar.emplace("distances", 5.0);
+    bar->update(p.done, p.total, "pairs");
+  });
+  const auto& m = run.matrix;
+  if (a.json) {
+    nlohmann::json j;
+    j["ids"] = m.ids;
+    nlohmann::json rows = nlohmann::json::array();
+    for (Eigen::Index i = 0; i < m.d.rows(); ++i) {
+      std::vector<double> row(static_cast<size_t>(m.d.cols()));
+      for (Eigen::Index k = 0; k < m.d.cols(); ++k) row[static_cast<size_t>(k)] = m.d(i, k);
+      rows.push_back(row);
+    }
+    j["matrix"] = rows;
+    j["computed"] = run.computed;
+    j["reused"] = run.reused;
+    j["one_way"] = a.one_way;
+    j["seconds"] = run.seconds;
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << "distances of " << m.ids.size() << " shapes: " << run.computed << " pairs computed, " << run.reused
+            << " already stored, " << std::setprecision(3) << run.seconds << " s\n" << std::defaultfloat;
+  std::cout << std::setw(9) << "";
+  for (const auto& id : m.ids) std::cout << std::setw(9) << id;
+  std::cout << "\n";
+  for (Eigen::Index i = 0; i < m.d.rows(); ++i) {
+    std::cout << std::setw(9) << m.ids[static_cast<size_t>(i)];
+    for (Eigen::Index k = 0; k < m.d.cols(); ++k) std::cout << std::setw(9) << std::fixed << std::setprecision(5) << m.d(i, k);
+    std::cout << std::defaultfloat << "\n";
+  }
+  std::cout << "stored /distances in " << a.atlas << "\n";
+  return 0;
+}
+
 }  // namespace
+
+Runner add_distances(CLI::App& app) {
+  auto args = std::make_shared<DistancesArgs>();
+  auto* sub = app.add_subcommand("distances", "Pairwise shape distances of an atlas (only the missing pairs are computed)");
+  sub->add_option("atlas", args->atlas, "Atlas file")->required();
+  sub->add_option("--shapes", args->shapes, "The shapes, by id or name (comma separated; default: every parameterised shape)")
+      ->delimiter(',');
+  sub->add_option("--batch", args->batch, "Commit after this many pairs per thread")->default_val(8)->check(CLI::Range(1, 100000));
+  sub->add_flag("--one-way", args->one_way, "Register B onto A only (half the cost; not symmetric)");
+  sub->add_flag("--json", args->json, "The matrix with the shape ids as JSON");
+  return [args] { return run_distances(*args); };
+}
 
 Runner add_mean(CLI::App& app) {
   auto args = std::make_shared<MeanArgs>();

@@ -104,3 +104,69 @@ TEST_CASE("atlas mean killed mid-run leaves the atlas as it was, and the rerun f
   CHECK(rerun.status == 0);
   CHECK(io::AtlasReader(atlas).mean_names() == std::vector<std::string>{"m"});
 }
+
+TEST_CASE("atlas distances: symmetric, zero diagonal, triangle inequality, the same on 1 and 2 threads, resumable",
+          "[e2e][stats]") {
+  const std::string dir = test::output_dir("stats_distances");
+  const std::string atlas = small_atlas(dir, 4);
+  auto matrix = [](const std::string& out) {
+    const auto j = nlohmann::json::parse(out.substr(out.find('{')));
+    return j;
+  };
+  const auto r2 = run_atlas_cli({"distances", atlas, "--json", "--batch", "1"}, {60, 0, {"OMP_NUM_THREADS=2", "ATLAS_FIXED_THREADS=1"}});
+  INFO(r2.output);
+  REQUIRE(r2.status == 0);
+  const auto j2 = matrix(r2.output);
+  CHECK(j2["computed"] == 6);
+  const std::vector<std::vector<double>> D = j2["matrix"];
+  REQUIRE(D.size() == 4);
+  for (size_t i = 0; i < 4; ++i) {
+    CHECK(D[i][i] == 0);
+    for (size_t k = 0; k < 4; ++k) {
+      CHECK(D[i][k] == D[k][i]);  // the symmetric distance is one value per pair
+      if (i != k) CHECK(D[i][k] > 0);
+    }
+  }
+  // triangle inequality; 2% slack: each distance is an upper bound from a local registration
+  // (measured violations on the real pairs of docs/geodesics.md: none; 2% leaves room)
+  for (size_t i = 0; i < 4; ++i)
+    for (size_t k = 0; k < 4; ++k)
+      for (size_t l = 0; l < 4; ++l)
+        if (i != k && k != l && i != l) CHECK(D[i][l] <= 1.02 * (D[i][k] + D[k][l]));
+  // a rerun computes nothing; on one thread from scratch, the same values bitwise
+  const auto again = matrix(run_atlas_cli({"distances", atlas, "--json"}).output);
+  CHECK(again["computed"] == 0);
+  CHECK(again["reused"] == 6);
+  const std::string copy = dir + "/one.h5";
+  fs::copy_file(atlas, copy);
+  {
+    io::AtlasWriter w(copy);  // drop the stored matrix: put an empty one
+    io::DistanceMatrix empty;
+    w.put_distances(empty);
+    w.commit();
+  }
+  const auto r1 = run_atlas_cli({"distances", copy, "--json"}, {60, 0, {"OMP_NUM_THREADS=1", "ATLAS_FIXED_THREADS=1"}});
+  REQUIRE(r1.status == 0);
+  CHECK(matrix(r1.output)["matrix"] == j2["matrix"]);
+  // a subset reuses the stored pairs
+  const auto sub = matrix(run_atlas_cli({"distances", atlas, "--shapes", "s000001,s000003", "--json"}).output);
+  CHECK(sub["computed"] == 0);
+  CHECK(sub["matrix"][0][1] == D[0][2]);
+  // killed after its first committed pairs: the rerun computes only the rest
+  const std::string k = dir + "/kill.h5";
+  fs::copy_file(copy, k);
+  {
+    io::AtlasWriter w(k);
+    io::DistanceMatrix empty;
+    w.put_distances(empty);
+    w.commit();
+  }
+  const auto killed = run_atlas_cli({"distances", k, "--batch", "1"}, {1.2, 0, {"OMP_NUM_THREADS=1", "ATLAS_FIXED_THREADS=1"}});
+  const auto stored = io::AtlasReader(k).distances();
+  const long long done = stored ? (stored->computed.cast<long long>().sum() - static_cast<long long>(stored->ids.size())) / 2 : 0;
+  const auto rest = matrix(run_atlas_cli({"distances", k, "--json"}).output);
+  CHECK(rest["computed"] == 6 - done);
+  CHECK(rest["matrix"] == j2["matrix"]);
+  WARN("killed after " << done << " of 6 pairs (" << (killed.timed_out ? "killed" : "finished") << "); the rerun computed "
+                       << rest["computed"]);
+}

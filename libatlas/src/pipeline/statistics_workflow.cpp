@@ -1,9 +1,14 @@
 #include "atlas/pipeline/statistics_workflow.h"
 
 #include <algorithm>
+#include <chrono>
+#include <exception>
+#include <map>
 #include <memory>
+#include <optional>
 
 #include "atlas/core/error.h"
+#include "atlas/core/threads.h"
 #include "atlas/pipeline/atlas_workflow.h"
 #include "atlas/pipeline/options_json.h"
 
@@ -176,6 +181,112 @@ std::vector<Points> sample_shapes(const std::string& atlas, int n, std::uint64_t
   const Model m = load_model(atlas);
   std::vector<Points> out;
   for (const Points& v : stats::sample_tangent(m.pca, n, seed)) out.push_back(shoot(m.mean, v, o));
+  return out;
+}
+
+StoredDistances distances_in_atlas(const std::string& atlas, const std::vector<std::string>& wanted,
+                                   const shape_space::DistanceOptions& opts, int batch,
+                                   const std::function<void(const DistancesProgress&)>& progress) {
+  ATLAS_REQUIRE(batch >= 1, "distances_in_atlas: batch must be >= 1");
+  const auto t0 = std::chrono::steady_clock::now();
+  StoredDistances out;
+  std::vector<shape_space::PreShape> shapes;
+  shape_space::DistanceOptions o = opts;
+  std::optional<io::DistanceMatrix> old;
+  std::vector<std::string> ids;
+  {
+    const io::AtlasReader r(atlas);
+    if (wanted.empty()) {
+      ids = shapes_of_class(r, "");
+    } else {
+      for (const auto& w : wanted) {
+        ids.push_back(resolve_shape(r, w));
+        if (std::count(ids.begin(), ids.end(), ids.back()) > 1)
+          throw InvalidArgument("distances_in_atlas: shape " + ids.back() + " is given twice");
+      }
+    }
+    auto grid = std::make_shared<const sphere::Grid>(r.grid());
+    for (const auto& id : ids) shapes.push_back(load_pre_shape(r, id, grid));
+    o.landmarks = shapes.front().landmarks();
+    old = r.distances();
+  }
+  const std::string options = to_json(o);
+  // the stored matrix covers every shape ever asked for (under these options): the union of the
+  // stored ids and these; the result is the requested block of it
+  std::vector<std::string> all = old && old->options_json == options ? old->ids : std::vector<std::string>();
+  for (const auto& id : ids)
+    if (std::find(all.begin(), all.end(), id) == all.end()) all.push_back(id);
+  const Eigen::Index N = static_cast<Eigen::Index>(all.size()), n = static_cast<Eigen::Index>(ids.size());
+  io::DistanceMatrix M;
+  M.ids = all;
+  M.d = Eigen::MatrixXd::Zero(N, N);
+  M.computed = Eigen::Matrix<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic>::Zero(N, N);
+  M.computed.diagonal().setOnes();
+  M.options_json = options;
+  if (old && old->options_json == options) {
+    const Eigen::Index n_old = static_cast<Eigen::Index>(old->ids.size());  // the first n_old of `all`
+    M.d.topLeftCorner(n_old, n_old) = old->d;
+    M.computed.topLeftCorner(n_old, n_old) = old->computed;
+  }
+  std::vector<Eigen::Index> at(static_cast<size_t>(n));  // requested shape -> row of M
+  for (Eigen::Index i = 0; i < n; ++i)
+    at[static_cast<size_t>(i)] = std::find(all.begin(), all.end(), ids[static_cast<size_t>(i)]) - all.begin();
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> tasks;  // indices into `ids`
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = i + 1; j < n; ++j) {
+      const Eigen::Index a = at[static_cast<size_t>(i)], b = at[static_cast<size_t>(j)];
+      if (M.computed(a, b) && M.computed(b, a)) ++out.reused;
+      else tasks.emplace_back(i, j);
+    }
+  const int total = static_cast<int>(tasks.size());
+  auto store = [&] {
+    io::AtlasWriter w(atlas);
+    w.put_distances(M);
+    w.commit();
+  };
+  const bool unchanged = old && old->options_json == options && old->ids == all;
+  ThreadBudget budget;
+  const int threads = budget.threads();
+  for (int start = 0; start < total; start += batch * threads) {
+    const int end = std::min(total, start + batch * threads);
+    std::vector<double> d(static_cast<size_t>(end - start));
+    std::vector<std::exception_ptr> errors(d.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1)
+    for (int t = start; t < end; ++t) {
+      try {
+        const auto [i, j] = tasks[static_cast<size_t>(t)];
+        d[static_cast<size_t>(t - start)] =
+            shape_space::shape_distance(shapes[static_cast<size_t>(i)].grid(), shapes[static_cast<size_t>(i)].surface(),
+                                        shapes[static_cast<size_t>(j)].surface(), o)
+                .distance;
+      } catch (...) {
+        errors[static_cast<size_t>(t - start)] = std::current_exception();
+      }
+    }
+    for (const auto& e : errors)
+      if (e) std::rethrow_exception(e);
+    for (int t = start; t < end; ++t) {
+      const auto [i, j] = tasks[static_cast<size_t>(t)];
+      const Eigen::Index a = at[static_cast<size_t>(i)], b = at[static_cast<size_t>(j)];
+      M.d(a, b) = M.d(b, a) = d[static_cast<size_t>(t - start)];
+      M.computed(a, b) = M.computed(b, a) = 1;
+    }
+    out.computed = end;
+    store();  // what is finished is kept, whatever happens next
+    if (progress) progress({end, total});
+  }
+  if (total == 0 && !unchanged) store();  // new shapes or options, nothing to compute: store the layout
+  io::DistanceMatrix& m = out.matrix;
+  m.ids = ids;
+  m.d.resize(n, n);
+  m.computed.resize(n, n);
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = 0; j < n; ++j) {
+      m.d(i, j) = M.d(at[static_cast<size_t>(i)], at[static_cast<size_t>(j)]);
+      m.computed(i, j) = M.computed(at[static_cast<size_t>(i)], at[static_cast<size_t>(j)]);
+    }
+  m.options_json = options;
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
 

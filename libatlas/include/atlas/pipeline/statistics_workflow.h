@@ -15,6 +15,7 @@
 
 #include "atlas/atlas_io/atlas_file.h"
 #include "atlas/shape_space/exp_map.h"
+#include "atlas/shape_space/shape_distance.h"
 #include "atlas/stats/karcher_mean.h"
 #include "atlas/stats/tangent_pca.h"
 
@@ -57,5 +58,30 @@ std::vector<Points> mode_shapes(const std::string& atlas, int k, const std::vect
 /// takes the linear step mu + v. @throws IoError (no model).
 std::vector<Points> sample_shapes(const std::string& atlas, int n, std::uint64_t seed,
                                   const shape_space::ExpOptions& opts = {});
+
+/// What distances_in_atlas reports as pairs finish (from the calling thread).
+struct DistancesProgress {
+  int done = 0, total = 0;  ///< pairs computed in this run, of those to compute
+};
+
+struct StoredDistances {
+  io::DistanceMatrix matrix;  ///< over `ids` (the requested shapes, in that order), every pair computed
+  int computed = 0;           ///< pairs computed by this run
+  int reused = 0;             ///< pairs already in the atlas (not recomputed)
+  double seconds = 0;
+};
+
+/// The distance matrix of the shapes `ids` (ids or names; empty = every parameterised shape).
+/// /distances holds every pair computed so far under one set of options (over the union of the
+/// shapes ever asked for); pairs already there are reused; the missing ones
+/// are computed in parallel (OpenMP over pairs, one shape_distance per thread; each is
+/// deterministic, so the matrix does not depend on the thread count) and committed every `batch`
+/// pairs, so an interrupted run loses at most the pairs in flight and a rerun computes only what is
+/// missing. Stored options that differ from `opts` discard the old matrix. d(a, b) = d(b, a) with
+/// the symmetric distance (`opts.symmetric`); with one-way distances both entries hold d(a onto b)
+/// for a < b in the order of `ids`. @throws IoError (no such shape), AtlasBusy, InvalidArgument.
+StoredDistances distances_in_atlas(const std::string& atlas, const std::vector<std::string>& ids,
+                                   const shape_space::DistanceOptions& opts = {}, int batch = 8,
+                                   const std::function<void(const DistancesProgress&)>& progress = {});
 
 }  // namespace atlas::pipeline
