@@ -90,7 +90,7 @@ atlas_add_module(shape_space
   DEPS atlas::registration atlas::geodesic atlas::qmap atlas::basis atlas::sphere)
 
 atlas_add_module(stats
-  SOURCES src/stats/karcher_mean.cpp src/stats/tangent_pca.cpp
+  SOURCES src/stats/karcher_mean.cpp src/stats/tangent_pca.cpp src/stats/classify.cpp
   DEPS atlas::shape_space atlas::sphere atlas::core
   PRIVATE_DEPS $<BUILD_INTERFACE:Spectra::Spectra>)  # header-only: nothing to link for consumers
 

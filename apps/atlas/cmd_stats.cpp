@@ -15,6 +15,7 @@
 #include "atlas/pipeline/grid_export.h"
 #include "atlas/pipeline/statistics_workflow.h"
 #include "atlas/sphere/grid.h"
+#include "atlas/stats/classify.h"
 #include "commands.h"
 #include "progress.h"
 
@@ -187,7 +188,7 @@ int run_sample(const SampleArgs& a) {
 struct DistancesArgs {
   std::string atlas;
   std::vector<std::string> shapes;
-  int batch = 8;
+  int batch = 8, mds = 0;
   bool one_way = false, json = false;
 };
 
@@ -214,6 +215,16 @@ int run_distances(const DistancesArgs& a) {
     j["reused"] = run.reused;
     j["one_way"] = a.one_way;
     j["seconds"] = run.seconds;
+    if (a.mds > 0) {
+      const Eigen::MatrixXd X = stats::classical_mds(m.d, a.mds);
+      nlohmann::json pts = nlohmann::json::array();
+      for (Eigen::Index i = 0; i < X.rows(); ++i) {
+        std::vector<double> row(static_cast<size_t>(X.cols()));
+        for (Eigen::Index c = 0; c < X.cols(); ++c) row[static_cast<size_t>(c)] = X(i, c);
+        pts.push_back(row);
+      }
+      j["mds"] = pts;
+    }
     std::cout << j.dump(2) << "\n";
     return 0;
   }
@@ -227,11 +238,97 @@ int run_distances(const DistancesArgs& a) {
     for (Eigen::Index k = 0; k < m.d.cols(); ++k) std::cout << std::setw(9) << std::fixed << std::setprecision(5) << m.d(i, k);
     std::cout << std::defaultfloat << "\n";
   }
+  if (a.mds > 0) {
+    const Eigen::MatrixXd X = stats::classical_mds(m.d, a.mds);
+    std::cout << "classical MDS in " << a.mds << " dimensions:\n";
+    for (Eigen::Index i = 0; i < X.rows(); ++i) {
+      std::cout << std::setw(9) << m.ids[static_cast<size_t>(i)];
+      for (Eigen::Index c = 0; c < X.cols(); ++c) std::cout << std::setw(11) << std::fixed << std::setprecision(5) << X(i, c);
+      std::cout << std::defaultfloat << "\n";
+    }
+  }
   std::cout << "stored /distances in " << a.atlas << "\n";
   return 0;
 }
 
+struct ClassifyArgs {
+  std::string atlas;
+  std::vector<int> k = {1, 3};
+  bool loo = false, baseline = false, json = false;
+};
+
+nlohmann::json loo_json(const stats::LooResult& r) {
+  nlohmann::json j;
+  j["accuracy"] = r.accuracy;
+  j["classes"] = r.classes;
+  std::vector<std::vector<int>> conf;
+  for (Eigen::Index i = 0; i < r.confusion.rows(); ++i) {
+    std::vector<int> row;
+    for (Eigen::Index c = 0; c < r.confusion.cols(); ++c) row.push_back(r.confusion(i, c));
+    conf.push_back(row);
+  }
+  j["confusion"] = conf;
+  j["class_accuracy"] = std::vector<double>(r.class_accuracy.data(), r.class_accuracy.data() + r.class_accuracy.size());
+  return j;
+}
+
+void print_loo(const std::string& what, int k, const stats::LooResult& r) {
+  std::cout << what << ", k = " << k << ": accuracy " << std::setprecision(3) << 100 * r.accuracy << "%\n"
+            << std::defaultfloat << "  confusion (rows: true class, columns: predicted)\n  " << std::setw(12) << "";
+  for (const auto& c : r.classes) std::cout << std::setw(10) << c;
+  std::cout << "\n";
+  for (size_t i = 0; i < r.classes.size(); ++i) {
+    std::cout << "  " << std::setw(12) << r.classes[i];
+    for (size_t c = 0; c < r.classes.size(); ++c) std::cout << std::setw(10) << r.confusion(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(c));
+    std::cout << "   (" << std::setprecision(3) << 100 * r.class_accuracy[static_cast<Eigen::Index>(i)] << "%)\n" << std::defaultfloat;
+  }
+}
+
+int run_classify(const ClassifyArgs& a) {
+  if (!a.loo) throw UsageError("classify needs --loo (classifying a new mesh is not in yet)");
+  std::vector<std::string> ids, labels;
+  {
+    const io::AtlasReader r(a.atlas);
+    for (const auto& id : pipeline::shapes_of_class(r, ""))
+      if (!r.shape(id).label.empty()) ids.push_back(id);
+    if (ids.size() < 2) throw IoError(a.atlas, "fewer than 2 labelled, parameterised shapes");
+    labels = pipeline::labels_of(r, ids);
+  }
+  std::optional<Progress> bar;
+  const auto run = pipeline::distances_in_atlas(a.atlas, ids, {}, 8, [&](const pipeline::DistancesProgress& p) {
+    if (!bar) bar.emplace("distances", 5.0);
+    bar->update(p.done, p.total, "pairs");
+  });
+  const Eigen::MatrixXd Q = a.baseline ? pipeline::q_distance_matrix(io::AtlasReader(a.atlas), ids) : Eigen::MatrixXd();
+  nlohmann::json j;
+  j["ids"] = ids;
+  j["labels"] = labels;
+  for (int k : a.k) {
+    const auto r = stats::knn_leave_one_out(run.matrix.d, labels, k);
+    if (a.json) j["elastic"][std::to_string(k)] = loo_json(r);
+    else print_loo("leave-one-out k-NN, elastic distance", k, r);
+    if (a.baseline) {
+      const auto b = stats::knn_leave_one_out(Q, labels, k);
+      if (a.json) j["q_map_baseline"][std::to_string(k)] = loo_json(b);
+      else print_loo("leave-one-out k-NN, q-map L2 distance without registration (baseline)", k, b);
+    }
+  }
+  if (a.json) std::cout << j.dump(2) << "\n";
+  return 0;
+}
+
 }  // namespace
+
+Runner add_classify(CLI::App& app) {
+  auto args = std::make_shared<ClassifyArgs>();
+  auto* sub = app.add_subcommand("classify", "Leave-one-out k-nearest-neighbour classification of the labelled shapes");
+  sub->add_option("atlas", args->atlas, "Atlas file")->required();
+  sub->add_flag("--loo", args->loo, "Leave-one-out over the labelled shapes (computes the missing distances)");
+  sub->add_option("--k", args->k, "Neighbours (comma separated; default 1,3)")->delimiter(',')->check(CLI::Range(1, 1000));
+  sub->add_flag("--baseline", args->baseline, "Also the q-map L2 distance without registration");
+  sub->add_flag("--json", args->json, "Accuracy, per-class accuracy and confusion matrices as JSON");
+  return [args] { return run_classify(*args); };
+}
 
 Runner add_distances(CLI::App& app) {
   auto args = std::make_shared<DistancesArgs>();
@@ -241,6 +338,7 @@ Runner add_distances(CLI::App& app) {
       ->delimiter(',');
   sub->add_option("--batch", args->batch, "Commit after this many pairs per thread")->default_val(8)->check(CLI::Range(1, 100000));
   sub->add_flag("--one-way", args->one_way, "Register B onto A only (half the cost; not symmetric)");
+  sub->add_option("--mds", args->mds, "Also a classical MDS embedding in this many dimensions")->check(CLI::Range(1, 100));
   sub->add_flag("--json", args->json, "The matrix with the shape ids as JSON");
   return [args] { return run_distances(*args); };
 }

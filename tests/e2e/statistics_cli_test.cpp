@@ -170,3 +170,35 @@ TEST_CASE("atlas distances: symmetric, zero diagonal, triangle inequality, the s
   WARN("killed after " << done << " of 6 pairs (" << (killed.timed_out ? "killed" : "finished") << "); the rerun computed "
                        << rest["computed"]);
 }
+
+TEST_CASE("atlas classify --loo: confusion matrices for the elastic distance and the q-map baseline, and MDS", "[e2e][stats]") {
+  const std::string dir = test::output_dir("stats_classify");
+  const std::string atlas = small_atlas(dir, 4);  // three of class "star", one "other"
+  const auto r = run_atlas_cli({"classify", atlas, "--loo", "--k", "1,3", "--baseline", "--json"});
+  INFO(r.output);
+  REQUIRE(r.status == 0);
+  const auto j = nlohmann::json::parse(r.output.substr(r.output.find('{')));
+  for (const char* kind : {"elastic", "q_map_baseline"})
+    for (const char* k : {"1", "3"}) {
+      const auto& c = j[kind][k];
+      const std::vector<std::vector<int>> conf = c["confusion"];
+      int total = 0, right = 0;
+      for (size_t i = 0; i < conf.size(); ++i)
+        for (size_t p = 0; p < conf.size(); ++p) {
+          total += conf[i][p];
+          if (i == p) right += conf[i][p];
+        }
+      CHECK(total == 4);
+      CHECK(c["accuracy"].get<double>() == Approx(right / 4.0));
+      CHECK(c["classes"] == std::vector<std::string>{"other", "star"});
+    }
+  // the single "other" shape has no neighbour of its class: leave-one-out must miss it
+  CHECK(j["elastic"]["1"]["confusion"][0][0] == 0);
+  CHECK(run_atlas_cli({"classify", atlas}).status == 2);  // --loo is required for now
+  // MDS of the stored matrix: 4 points in 2-D
+  const auto m = run_atlas_cli({"distances", atlas, "--mds", "2", "--json"});
+  const auto mj = nlohmann::json::parse(m.output.substr(m.output.find('{')));
+  CHECK(mj["mds"].size() == 4);
+  CHECK(mj["mds"][0].size() == 2);
+  CHECK(mj["computed"] == 0);  // classify computed them all
+}

@@ -9,6 +9,7 @@
 
 #include "atlas/shape_space/shape_distance.h"
 #include "atlas/shape_space/tangent_space.h"
+#include "atlas/stats/classify.h"
 #include "atlas/stats/karcher_mean.h"
 #include "atlas/stats/tangent_pca.h"
 #include "atlas/synth/shapes.h"
@@ -171,4 +172,38 @@ TEST_CASE("the Karcher mean is bitwise the same on 1 and 2 threads", "[stats]") 
   REQUIRE(a.trace.size() == b.trace.size());
   CHECK((a.mean.surface().array() == b.mean.surface().array()).all());
   for (size_t i = 0; i < a.trace.size(); ++i) CHECK(a.trace[i].sum_squares == b.trace[i].sum_squares);
+}
+
+TEST_CASE("classical MDS reproduces a Euclidean configuration; k-NN leave-one-out on planted clusters", "[stats]") {
+  // 9 points in the plane: their distance matrix is Euclidean of dimension 2, so MDS in 2-D
+  // returns the configuration up to a rigid motion: every distance to round-off (1e-10)
+  std::mt19937_64 rng(4);
+  std::normal_distribution<double> nd;
+  Eigen::MatrixXd P(9, 2);
+  for (int i = 0; i < 9; ++i) P.row(i) << nd(rng) + 5.0 * (i % 3), nd(rng) + 4.0 * (i % 3 == 1);
+  Eigen::MatrixXd D(9, 9);
+  for (int i = 0; i < 9; ++i)
+    for (int j = 0; j < 9; ++j) D(i, j) = (P.row(i) - P.row(j)).norm();
+  const Eigen::MatrixXd X = stats::classical_mds(D, 2);
+  double worst = 0;
+  for (int i = 0; i < 9; ++i)
+    for (int j = 0; j < 9; ++j) worst = std::max(worst, std::abs((X.row(i) - X.row(j)).norm() - D(i, j)));
+  CHECK(worst < 1e-10);
+  // three well separated clusters (i % 3): every shape's nearest neighbours are of its class
+  std::vector<std::string> labels;
+  for (int i = 0; i < 9; ++i) labels.push_back(std::string("c") + char('a' + i % 3));
+  for (int k : {1, 2}) {
+    const stats::LooResult r = stats::knn_leave_one_out(D, labels, k);
+    CHECK(r.accuracy == 1.0);
+    CHECK(r.confusion.trace() == 9);
+    CHECK(r.classes == std::vector<std::string>{"ca", "cb", "cc"});
+  }
+  // a shape labelled wrongly is predicted as the class it sits in, and counted as an error
+  labels[0] = "cb";
+  const stats::LooResult r = stats::knn_leave_one_out(D, labels, 1);
+  CHECK(r.predicted[0] == 0);  // "ca": its neighbours' class
+  CHECK(r.confusion(1, 0) == 1);
+  CHECK(r.accuracy < 1.0);
+  // a new shape at shape 4's place (distance 0 to it) takes its class
+  CHECK(stats::knn_predict(D.row(4).transpose(), labels, 1) == labels[4]);
 }

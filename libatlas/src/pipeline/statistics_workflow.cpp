@@ -290,4 +290,24 @@ StoredDistances distances_in_atlas(const std::string& atlas, const std::vector<s
   return out;
 }
 
+std::vector<std::string> labels_of(const io::AtlasReader& r, const std::vector<std::string>& ids) {
+  std::vector<std::string> out;
+  for (const auto& id : ids) out.push_back(r.shape(resolve_shape(r, id)).label);
+  return out;
+}
+
+Eigen::MatrixXd q_distance_matrix(const io::AtlasReader& r, const std::vector<std::string>& ids) {
+  auto grid = std::make_shared<const sphere::Grid>(r.grid());
+  std::vector<shape_space::PreShape> s;
+  for (const auto& id : ids) s.push_back(load_pre_shape(r, resolve_shape(r, id), grid));
+  const Eigen::Index n = static_cast<Eigen::Index>(s.size());
+  const Eigen::VectorXd& w = grid->weights();
+  Eigen::MatrixXd D = Eigen::MatrixXd::Zero(n, n);
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = i + 1; j < n; ++j)
+      D(i, j) = D(j, i) =
+          std::sqrt((w.asDiagonal() * (s[static_cast<size_t>(i)].q() - s[static_cast<size_t>(j)].q()).rowwise().squaredNorm()).sum());
+  return D;
+}
+
 }  // namespace atlas::pipeline

@@ -84,4 +84,11 @@ StoredDistances distances_in_atlas(const std::string& atlas, const std::vector<s
                                    const shape_space::DistanceOptions& opts = {}, int batch = 8,
                                    const std::function<void(const DistancesProgress&)>& progress = {});
 
+/// The shapes' class labels (in the order of `ids`). @throws IoError (no such shape).
+std::vector<std::string> labels_of(const io::AtlasReader& atlas, const std::vector<std::string>& ids);
+
+/// The L2 distances of the shapes' q-maps on the grid, without any registration (n x n): the
+/// baseline the elastic distance is compared with. Cost: O(n^2 N).
+Eigen::MatrixXd q_distance_matrix(const io::AtlasReader& atlas, const std::vector<std::string>& ids);
+
 }  // namespace atlas::pipeline

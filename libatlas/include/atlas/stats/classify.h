@@ -1,0 +1,39 @@
+#pragma once
+/// Classification from a distance matrix: k-nearest-neighbour votes and the leave-one-out
+/// estimate of their accuracy, with the confusion matrix. Pure functions of distances and labels
+/// (the pipeline computes the distances, stats/ never reads a file).
+///
+/// Votes: the k nearest labelled shapes (ties in distance broken by index: deterministic); the
+/// class with most votes wins, a tie between classes goes to the class whose voters are closer in
+/// sum (then to the smaller class index). Cost: O(n^2 log n) for the leave-one-out.
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace atlas::stats {
+
+struct LooResult {
+  std::vector<std::string> classes;  ///< the distinct labels, sorted
+  Eigen::MatrixXi confusion;         ///< classes x classes: row = true class, column = predicted
+  std::vector<int> predicted;        ///< per shape: index into classes
+  double accuracy = 0;               ///< fraction predicted right
+  Eigen::VectorXd class_accuracy;    ///< per class
+};
+
+/// Leave-one-out k-NN: each shape is predicted from the others. @param D  n x n distances
+/// (symmetric, zero diagonal), labels  n class labels. @throws InvalidArgument (sizes, k < 1,
+/// fewer than 2 shapes, non-finite distances).
+LooResult knn_leave_one_out(const Eigen::MatrixXd& D, const std::vector<std::string>& labels, int k);
+
+/// The predicted class of a new shape from its distances d (n) to labelled shapes. @throws
+/// InvalidArgument.
+std::string knn_predict(const Eigen::VectorXd& d, const std::vector<std::string>& labels, int k);
+
+/// Classical multidimensional scaling: n points in `dims` dimensions whose Euclidean distances
+/// approximate D (exactly when D is Euclidean of that dimension): double-centred -D^2 / 2,
+/// its top eigenvectors scaled by sqrt(eigenvalue) (negative eigenvalues give 0). Each column's
+/// sign is fixed (its largest |entry| positive). Returns n x dims. @throws InvalidArgument.
+Eigen::MatrixXd classical_mds(const Eigen::MatrixXd& D, int dims);
+
+}  // namespace atlas::stats

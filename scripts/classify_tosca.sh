@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Leave-one-out classification of TOSCA cats, dogs and horses (8 poses each, the class landmarks
+# of datasets/landmarks/tosca/, one 8-landmark layout for all three classes) by the elastic
+# distance and by the q-map baseline without registration (docs/statistics.md).
+# Usage: bash scripts/classify_tosca.sh [DATA_DIR]   (default ../shared/data); writes out/classify/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+DATA="${1:-../shared/data}"
+ATLAS=./build/bin/atlas
+OUT=out/classify
+mkdir -p "$OUT"
+: > "$OUT/list.txt"
+for cls in cat dog horse; do
+  n=0
+  for k in $(seq 0 40); do
+    f="$DATA/tosca_hires/$cls$k.off"
+    [ -f "$f" ] || continue
+    echo "$(realpath "$f") $(realpath datasets/landmarks/tosca/$cls.txt) $cls" >> "$OUT/list.txt"
+    n=$((n + 1))
+    [ "$n" -lt 8 ] || break
+  done
+done
+"$ATLAS" init "$OUT/tosca.h5" --force
+time "$ATLAS" add "$OUT/tosca.h5" --list "$OUT/list.txt" | grep -v "^  "
+time "$ATLAS" classify "$OUT/tosca.h5" --loo --k 1,3 --baseline
+"$ATLAS" classify "$OUT/tosca.h5" --loo --k 1,3 --baseline --json > "$OUT/classify.json"
+echo "wrote $OUT/classify.json"
