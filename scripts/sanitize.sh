@@ -11,6 +11,7 @@ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX
       -DATLAS_SANITIZE=ON -DATLAS_BUILD_BENCH=OFF -DATLAS_INSTALL=OFF
 cmake --build build-asan -j"$(nproc)" --target atlas_tests
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+export LSAN_OPTIONS="suppressions=$PWD/scripts/lsan.supp"  # HDF5's own leaks on damaged files
 cd build-asan
 if [ "${1:-}" = "all" ]; then
   ctest --output-on-failure -j"$(nproc)"

@@ -1,4 +1,5 @@
 // atlas mean | pca | sample: statistics of the shapes of an atlas (docs/statistics.md).
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <iomanip>
@@ -186,15 +187,56 @@ int run_sample(const SampleArgs& a) {
 }
 
 struct DistancesArgs {
-  std::string atlas;
-  std::vector<std::string> shapes;
-  int batch = 8, mds = 0;
-  bool one_way = false, json = false;
+  std::string atlas, out, task;
+  std::vector<std::string> shapes, merge;
+  int batch = 8, mds = 0, plan = 0;
+  bool one_way = false, json = false, force = false;
 };
 
 int run_distances(const DistancesArgs& a) {
   shape_space::DistanceOptions o;
   o.symmetric = !a.one_way;
+  if (!a.task.empty()) {  // run one task of a plan: reads the atlas, writes only the result file
+    if (a.out.empty()) throw UsageError("--task needs -o RESULT.json");
+    check_outputs({a.out}, a.force);
+    const auto task = pipeline::read_distance_task(a.task);
+    const auto t0 = std::chrono::steady_clock::now();
+    pipeline::write_distance_result(a.out, pipeline::run_distance_task(task));
+    std::cout << "computed " << task.pairs.size() << " pairs of " << task.atlas << " in " << std::setprecision(3)
+              << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s; wrote " << a.out
+              << "\n" << std::defaultfloat;
+    return 0;
+  }
+  if (a.atlas.empty()) throw UsageError("distances needs an atlas (or --task FILE)");
+  if (a.plan > 0) {
+    if (a.out.empty()) throw UsageError("--plan needs -o DIR");
+    const auto tasks = pipeline::plan_distances(a.atlas, a.shapes, o, a.plan);
+    std::vector<std::string> files;
+    for (size_t k = 0; k < tasks.size(); ++k) {
+      char b[32];
+      std::snprintf(b, sizeof b, "/task_%03zu.json", k);
+      files.push_back(a.out + b);
+    }
+    check_outputs(files, a.force);
+    std::filesystem::create_directories(a.out);
+    size_t pairs = 0;
+    for (size_t k = 0; k < tasks.size(); ++k) {
+      pipeline::write_distance_task(files[k], tasks[k]);
+      pairs += tasks[k].pairs.size();
+    }
+    std::cout << "planned " << pairs << " missing pairs in " << tasks.size() << " tasks: " << a.out
+              << "/task_NNN.json (run each with: atlas distances --task FILE -o RESULT.json; then atlas distances "
+              << a.atlas << " --merge RESULT...)\n";
+    return 0;
+  }
+  if (!a.merge.empty()) {
+    std::vector<pipeline::DistanceTaskResult> results;
+    for (const auto& f : a.merge) results.push_back(pipeline::read_distance_result(f));
+    const auto m = pipeline::merge_distances(a.atlas, results);
+    std::cout << "merged " << a.merge.size() << " results: " << m.computed << " new pairs, " << m.reused
+              << " already stored; /distances holds " << m.matrix.ids.size() << " shapes\n";
+    return 0;
+  }
   std::optional<Progress> bar;
   const auto run = pipeline::distances_in_atlas(a.atlas, a.shapes, o, a.batch, [&](const pipeline::DistancesProgress& p) {
     if (!bar) bar.emplace("distances", 5.0);
@@ -252,7 +294,7 @@ int run_distances(const DistancesArgs& a) {
 }
 
 struct ClassifyArgs {
-  std::string atlas;
+  std::string atlas, mesh, landmarks;
   std::vector<int> k = {1, 3};
   bool loo = false, baseline = false, json = false;
 };
@@ -285,7 +327,29 @@ void print_loo(const std::string& what, int k, const stats::LooResult& r) {
 }
 
 int run_classify(const ClassifyArgs& a) {
-  if (!a.loo) throw UsageError("classify needs --loo (classifying a new mesh is not in yet)");
+  if (!a.mesh.empty()) {  // a new mesh, not stored
+    if (a.loo) throw UsageError("give a mesh or --loo, not both");
+    if (a.landmarks.empty()) throw UsageError("classifying a mesh needs --landmarks FILE");
+    const int k = a.k.empty() ? 1 : a.k.front();
+    const auto c = pipeline::classify_mesh(a.atlas, a.mesh, a.landmarks, k);
+    if (a.json) {
+      nlohmann::json j;
+      j["mesh"] = a.mesh;
+      j["k"] = k;
+      j["predicted"] = c.predicted;
+      nlohmann::json nb = nlohmann::json::array();
+      for (size_t i = 0; i < c.neighbours.size(); ++i)
+        nb.push_back({{"id", c.neighbours[i].first}, {"label", c.labels[i]}, {"distance", c.neighbours[i].second}});
+      j["neighbours"] = nb;
+      std::cout << j.dump(2) << "\n";
+    } else {
+      std::cout << a.mesh << ": class " << c.predicted << " (k = " << k << ")\n";
+      for (size_t i = 0; i < c.neighbours.size() && i < 5; ++i)
+        std::cout << "  " << c.neighbours[i].first << " (" << c.labels[i] << "): " << c.neighbours[i].second << "\n";
+    }
+    return 0;
+  }
+  if (!a.loo) throw UsageError("classify needs --loo, or a mesh with --landmarks");
   std::vector<std::string> ids, labels;
   {
     const io::AtlasReader r(a.atlas);
@@ -323,8 +387,10 @@ Runner add_classify(CLI::App& app) {
   auto args = std::make_shared<ClassifyArgs>();
   auto* sub = app.add_subcommand("classify", "Leave-one-out k-nearest-neighbour classification of the labelled shapes");
   sub->add_option("atlas", args->atlas, "Atlas file")->required();
+  sub->add_option("mesh", args->mesh, "A new mesh to classify (not stored; needs --landmarks)");
+  sub->add_option("--landmarks", args->landmarks, "The new mesh's landmark file");
   sub->add_flag("--loo", args->loo, "Leave-one-out over the labelled shapes (computes the missing distances)");
-  sub->add_option("--k", args->k, "Neighbours (comma separated; default 1,3)")->delimiter(',')->check(CLI::Range(1, 1000));
+  sub->add_option("--k", args->k, "Neighbours (comma separated; default 1,3; a mesh uses the first)")->delimiter(',')->check(CLI::Range(1, 1000));
   sub->add_flag("--baseline", args->baseline, "Also the q-map L2 distance without registration");
   sub->add_flag("--json", args->json, "Accuracy, per-class accuracy and confusion matrices as JSON");
   return [args] { return run_classify(*args); };
@@ -333,9 +399,14 @@ Runner add_classify(CLI::App& app) {
 Runner add_distances(CLI::App& app) {
   auto args = std::make_shared<DistancesArgs>();
   auto* sub = app.add_subcommand("distances", "Pairwise shape distances of an atlas (only the missing pairs are computed)");
-  sub->add_option("atlas", args->atlas, "Atlas file")->required();
+  sub->add_option("atlas", args->atlas, "Atlas file (not with --task)");
   sub->add_option("--shapes", args->shapes, "The shapes, by id or name (comma separated; default: every parameterised shape)")
       ->delimiter(',');
+  sub->add_option("--plan", args->plan, "Split the missing pairs into this many task files (-o DIR)")->check(CLI::Range(1, 1000000));
+  sub->add_option("--task", args->task, "Compute one task file of a plan (-o RESULT.json); the atlas is only read");
+  sub->add_option("--merge", args->merge, "Store the results of tasks in the atlas");
+  sub->add_option("-o,--output", args->out, "The plan's folder, or the task's result file");
+  add_force_option(sub, args->force);
   sub->add_option("--batch", args->batch, "Commit after this many pairs per thread")->default_val(8)->check(CLI::Range(1, 100000));
   sub->add_flag("--one-way", args->one_way, "Register B onto A only (half the cost; not symmetric)");
   sub->add_option("--mds", args->mds, "Also a classical MDS embedding in this many dimensions")->check(CLI::Range(1, 100));

@@ -153,9 +153,6 @@ TEST_CASE("fuzz: mutants of every input kind end with exit 0, 1 or 2, never a cr
   // 10 s: a mutant is read in milliseconds; a hang is a failure. 2 GiB of address space: the
   // inputs are under 4 KiB, so anything near that is an allocation from an untrusted size.
   test::ProcessLimits lim{10, 2ull << 30, {"OMP_NUM_THREADS=1", "ATLAS_FIXED_THREADS=1"}};
-#if defined(__SANITIZE_ADDRESS__)
-  lim.address_bytes = 0;  // AddressSanitizer reserves terabytes of address space for its shadow
-#endif
   int failures = 0, by_status[4] = {0, 0, 0, 0};
   for (int i = 0; i < mutants; ++i) {
     const Seed& seed = all[static_cast<size_t>(i) % all.size()];

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "atlas/atlas_io/atlas_file.h"
+#include "atlas/core/file_util.h"
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/synth/shapes.h"
 #include "subprocess.h"
@@ -194,11 +195,53 @@ TEST_CASE("atlas classify --loo: confusion matrices for the elastic distance and
     }
   // the single "other" shape has no neighbour of its class: leave-one-out must miss it
   CHECK(j["elastic"]["1"]["confusion"][0][0] == 0);
-  CHECK(run_atlas_cli({"classify", atlas}).status == 2);  // --loo is required for now
+  CHECK(run_atlas_cli({"classify", atlas}).status == 2);  // --loo or a mesh
+  // a new mesh: a copy of star1 (its own shape is in the atlas) is a star, its nearest neighbour
+  // star1 at a distance below the others
+  const auto c = run_atlas_cli({"classify", atlas, dir + "/star1.off", "--landmarks", dir + "/star1.txt", "--k", "1", "--json"});
+  INFO(c.output);
+  REQUIRE(c.status == 0);
+  const auto cj = nlohmann::json::parse(c.output.substr(c.output.find('{')));
+  CHECK(cj["predicted"] == "star");
+  CHECK(cj["neighbours"][0]["id"] == "s000002");
+  CHECK(cj["neighbours"].size() == 4);
+  CHECK(run_atlas_cli({"classify", atlas, dir + "/star1.off"}).status == 2);  // needs --landmarks
   // MDS of the stored matrix: 4 points in 2-D
   const auto m = run_atlas_cli({"distances", atlas, "--mds", "2", "--json"});
   const auto mj = nlohmann::json::parse(m.output.substr(m.output.find('{')));
   CHECK(mj["mds"].size() == 4);
   CHECK(mj["mds"][0].size() == 2);
   CHECK(mj["computed"] == 0);  // classify computed them all
+}
+
+TEST_CASE("atlas distances --plan, --task and --merge give the matrix of one run", "[e2e][stats]") {
+  const std::string dir = test::output_dir("stats_plan");
+  const std::string atlas = small_atlas(dir, 4);
+  const std::string whole = dir + "/whole.h5";
+  fs::copy_file(atlas, whole);
+  const auto one = run_atlas_cli({"distances", whole, "--json"});
+  REQUIRE(one.status == 0);
+  const auto ref = nlohmann::json::parse(one.output.substr(one.output.find('{')));
+  // three tasks, run separately (any order, anywhere that can read the atlas), merged
+  REQUIRE(run_atlas_cli({"distances", atlas, "--plan", "3", "-o", dir + "/plan"}).status == 0);
+  std::vector<std::string> merge = {"distances", atlas, "--merge"};
+  for (int k = 2; k >= 0; --k) {
+    const std::string task = dir + "/plan/task_00" + std::to_string(k) + ".json", res = dir + "/res" + std::to_string(k) + ".json";
+    const auto r = run_atlas_cli({"distances", "--task", task, "-o", res});
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    merge.push_back(res);
+  }
+  CHECK(io::AtlasReader(atlas).distances() == std::nullopt);  // the tasks never write the atlas
+  REQUIRE(run_atlas_cli(merge).status == 0);
+  const auto after = run_atlas_cli({"distances", atlas, "--json"});
+  const auto got = nlohmann::json::parse(after.output.substr(after.output.find('{')));
+  CHECK(got["computed"] == 0);  // everything came from the merge
+  CHECK(got["matrix"] == ref["matrix"]);
+  // a plan of a complete matrix has nothing to do; a bad result file is one clear error
+  REQUIRE(run_atlas_cli({"distances", atlas, "--plan", "2", "-o", dir + "/plan2"}).status == 0);
+  CHECK(read_file(dir + "/plan2/task_000.json").find("\"pairs\": []") != std::string::npos);
+  std::ofstream(dir + "/bad.json") << "{\"kind\": \"distance result\", \"pairs\": [[\"s000001\", \"s000009\"]], \"distances\": [0.1], \"options\": {}}";
+  const auto bad = run_atlas_cli({"distances", atlas, "--merge", dir + "/bad.json"});
+  CHECK(bad.status == 1);
 }

@@ -40,10 +40,12 @@ inline ProcessResult run_process(const std::string& program, const std::vector<s
     ::dup2(fds[1], 2);
     ::close(fds[0]);
     ::close(fds[1]);
+#if !defined(__SANITIZE_ADDRESS__)  // AddressSanitizer reserves terabytes of address space for its shadow
     if (lim.address_bytes) {
       rlimit rl{lim.address_bytes, lim.address_bytes};
       ::setrlimit(RLIMIT_AS, &rl);
     }
+#endif
     for (const auto& e : lim.env) ::putenv(const_cast<char*>(e.c_str()));
     std::vector<char*> argv;
     std::string prog = program;

@@ -1,16 +1,22 @@
 #include "atlas/pipeline/statistics_workflow.h"
 
 #include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
 #include <chrono>
 #include <exception>
 #include <map>
 #include <memory>
+#include <numeric>
 #include <optional>
 
 #include "atlas/core/error.h"
+#include "atlas/core/file_util.h"
 #include "atlas/core/threads.h"
 #include "atlas/pipeline/atlas_workflow.h"
 #include "atlas/pipeline/options_json.h"
+#include "atlas/pipeline/prepared_shape.h"
+#include "atlas/stats/classify.h"
 
 namespace atlas::pipeline {
 namespace {
@@ -287,6 +293,259 @@ StoredDistances distances_in_atlas(const std::string& atlas, const std::vector<s
     }
   m.options_json = options;
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+namespace {
+
+nlohmann::json pairs_json(const std::vector<std::pair<std::string, std::string>>& p) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const auto& [a, b] : p) j.push_back({a, b});
+  return j;
+}
+
+std::vector<std::pair<std::string, std::string>> pairs_from(const nlohmann::json& j, const std::string& path) {
+  std::vector<std::pair<std::string, std::string>> out;
+  if (!j.is_array()) throw IoError(path, "'pairs' must be an array of [id, id]");
+  for (const auto& e : j) {
+    if (!e.is_array() || e.size() != 2 || !e[0].is_string() || !e[1].is_string())
+      throw IoError(path, "'pairs' must be an array of [id, id]");
+    out.emplace_back(e[0].get<std::string>(), e[1].get<std::string>());
+  }
+  return out;
+}
+
+nlohmann::json parse_json_file(const std::string& path, const char* kind) {
+  try {
+    const nlohmann::json j = nlohmann::json::parse(read_file(path));
+    if (!j.is_object() || j.value("kind", "") != kind) throw IoError(path, std::string("not a ShapeAtlas ") + kind + " file");
+    return j;
+  } catch (const nlohmann::json::exception& e) {
+    throw IoError(path, std::string("not valid JSON: ") + e.what());
+  }
+}
+
+shape_space::DistanceOptions task_options(const std::string& json, const std::string& where) {
+  try {
+    return distance_options_from_json(json);
+  } catch (const Error& e) {
+    throw IoError(where, std::string("bad options: ") + e.what());
+  }
+}
+
+}  // namespace
+
+std::vector<DistanceTask> plan_distances(const std::string& atlas, const std::vector<std::string>& wanted,
+                                         const shape_space::DistanceOptions& opts, int parts) {
+  ATLAS_REQUIRE(parts >= 1, "plan_distances: parts must be >= 1");
+  std::vector<std::string> ids;
+  shape_space::DistanceOptions o = opts;
+  std::optional<io::DistanceMatrix> old;
+  {
+    const io::AtlasReader r(atlas);
+    if (wanted.empty()) ids = shapes_of_class(r, "");
+    for (const auto& w : wanted) ids.push_back(resolve_shape(r, w));
+    o.landmarks = load_pre_shape(r, ids.front()).landmarks();
+    old = r.distances();
+  }
+  const std::string options = to_json(o);
+  auto stored = [&](const std::string& a, const std::string& b) {
+    if (!old || old->options_json != options) return false;
+    const auto ia = std::find(old->ids.begin(), old->ids.end(), a), ib = std::find(old->ids.begin(), old->ids.end(), b);
+    return ia != old->ids.end() && ib != old->ids.end() && old->computed(ia - old->ids.begin(), ib - old->ids.begin());
+  };
+  std::vector<DistanceTask> tasks(static_cast<size_t>(parts), DistanceTask{atlas, options, {}});
+  size_t next = 0;
+  for (size_t i = 0; i < ids.size(); ++i)
+    for (size_t j = i + 1; j < ids.size(); ++j)
+      if (!stored(ids[i], ids[j])) tasks[next++ % tasks.size()].pairs.emplace_back(ids[i], ids[j]);
+  return tasks;
+}
+
+void write_distance_task(const std::string& path, const DistanceTask& t) {
+  nlohmann::json j;
+  j["kind"] = "distance task";
+  j["atlas"] = t.atlas;
+  j["options"] = nlohmann::json::parse(t.options_json);
+  j["pairs"] = pairs_json(t.pairs);
+  write_file_atomic(path, j.dump(1) + "\n");
+}
+
+DistanceTask read_distance_task(const std::string& path) {
+  const nlohmann::json j = parse_json_file(path, "distance task");
+  DistanceTask t;
+  if (!j.contains("atlas") || !j["atlas"].is_string() || !j.contains("options") || !j.contains("pairs"))
+    throw IoError(path, "a distance task needs 'atlas', 'options' and 'pairs'");
+  t.atlas = j["atlas"].get<std::string>();
+  t.options_json = j["options"].dump();
+  task_options(t.options_json, path);  // checked here, once
+  t.pairs = pairs_from(j["pairs"], path);
+  return t;
+}
+
+DistanceTaskResult run_distance_task(const DistanceTask& t) {
+  DistanceTaskResult out;
+  out.options_json = t.options_json;
+  out.pairs = t.pairs;
+  out.distances.assign(t.pairs.size(), 0.0);
+  if (t.pairs.empty()) return out;
+  shape_space::DistanceOptions o = task_options(t.options_json, t.atlas);
+  std::map<std::string, shape_space::PreShape> shapes;
+  {
+    const io::AtlasReader r(t.atlas);
+    auto grid = std::make_shared<const sphere::Grid>(r.grid());
+    for (const auto& [a, b] : t.pairs)
+      for (const auto& id : {a, b})
+        if (!shapes.count(id)) shapes.emplace(id, load_pre_shape(r, resolve_shape(r, id), grid));
+    o.landmarks = shapes.begin()->second.landmarks();
+  }
+  const int n = static_cast<int>(t.pairs.size());
+  std::vector<std::exception_ptr> errors(t.pairs.size());
+  ThreadBudget budget;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(budget.threads()) if (budget.threads() > 1)
+  for (int k = 0; k < n; ++k) {
+    try {
+      const auto& [a, b] = t.pairs[static_cast<size_t>(k)];
+      const auto& pa = shapes.at(a);
+      out.distances[static_cast<size_t>(k)] = shape_space::shape_distance(pa.grid(), pa.surface(), shapes.at(b).surface(), o).distance;
+    } catch (...) {
+      errors[static_cast<size_t>(k)] = std::current_exception();
+    }
+  }
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
+  return out;
+}
+
+void write_distance_result(const std::string& path, const DistanceTaskResult& r) {
+  nlohmann::json j;
+  j["kind"] = "distance result";
+  j["options"] = nlohmann::json::parse(r.options_json);
+  j["pairs"] = pairs_json(r.pairs);
+  j["distances"] = r.distances;
+  write_file_atomic(path, j.dump(1) + "\n");
+}
+
+DistanceTaskResult read_distance_result(const std::string& path) {
+  const nlohmann::json j = parse_json_file(path, "distance result");
+  DistanceTaskResult r;
+  if (!j.contains("options") || !j.contains("pairs") || !j.contains("distances") || !j["distances"].is_array())
+    throw IoError(path, "a distance result needs 'options', 'pairs' and 'distances'");
+  r.options_json = j["options"].dump();
+  r.pairs = pairs_from(j["pairs"], path);
+  for (const auto& d : j["distances"]) {
+    if (!d.is_number() || !std::isfinite(d.get<double>()) || d.get<double>() < 0)
+      throw IoError(path, "'distances' must hold finite non-negative numbers");
+    r.distances.push_back(d.get<double>());
+  }
+  if (r.distances.size() != r.pairs.size()) throw IoError(path, "as many distances as pairs are needed");
+  return r;
+}
+
+StoredDistances merge_distances(const std::string& atlas, const std::vector<DistanceTaskResult>& results) {
+  const auto t0 = std::chrono::steady_clock::now();
+  StoredDistances out;
+  if (results.empty()) return out;
+  const std::string options = results.front().options_json;
+  for (const auto& r : results)
+    if (r.options_json != options) throw IoError(atlas, "the results were computed with different options");
+  std::optional<io::DistanceMatrix> old;
+  std::vector<std::string> known;
+  {
+    const io::AtlasReader r(atlas);
+    old = r.distances();
+    known = r.shape_ids();
+  }
+  task_options(options, atlas);  // valid options
+  if (old && !old->ids.empty() && old->options_json != options)
+    throw IoError(atlas, "the results were computed with other options than the stored distances (recompute, or store them elsewhere)");
+  std::vector<std::string> all = old && old->options_json == options ? old->ids : std::vector<std::string>();
+  for (const auto& r : results)
+    for (const auto& [a, b] : r.pairs)
+      for (const auto& id : {a, b}) {
+        if (std::find(known.begin(), known.end(), id) == known.end()) throw IoError(atlas, "no shape " + id + " (from a result)");
+        if (std::find(all.begin(), all.end(), id) == all.end()) all.push_back(id);
+      }
+  const Eigen::Index N = static_cast<Eigen::Index>(all.size());
+  io::DistanceMatrix M;
+  M.ids = all;
+  M.d = Eigen::MatrixXd::Zero(N, N);
+  M.computed = Eigen::Matrix<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic>::Zero(N, N);
+  M.computed.diagonal().setOnes();
+  M.options_json = options;
+  if (old && old->options_json == options) {
+    const Eigen::Index n_old = static_cast<Eigen::Index>(old->ids.size());
+    M.d.topLeftCorner(n_old, n_old) = old->d;
+    M.computed.topLeftCorner(n_old, n_old) = old->computed;
+  }
+  auto index = [&](const std::string& id) { return static_cast<Eigen::Index>(std::find(all.begin(), all.end(), id) - all.begin()); };
+  for (const auto& r : results)
+    for (size_t k = 0; k < r.pairs.size(); ++k) {
+      const Eigen::Index a = index(r.pairs[k].first), b = index(r.pairs[k].second);
+      if (M.computed(a, b)) ++out.reused;
+      else ++out.computed;
+      M.d(a, b) = M.d(b, a) = r.distances[k];
+      M.computed(a, b) = M.computed(b, a) = 1;
+    }
+  io::AtlasWriter w(atlas);
+  w.put_distances(M);
+  w.commit();
+  out.matrix = M;
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+MeshClassification classify_mesh(const std::string& atlas, const std::string& mesh_path, const std::string& landmark_path,
+                                 int k, const shape_space::DistanceOptions& opts) {
+  ATLAS_REQUIRE(k >= 1, "classify_mesh: k >= 1 needed");
+  std::vector<std::string> ids, labels;
+  std::vector<shape_space::PreShape> shapes;
+  std::shared_ptr<const sphere::Grid> grid;
+  Points standard;
+  {
+    const io::AtlasReader r(atlas);
+    grid = std::make_shared<const sphere::Grid>(r.grid());
+    standard = standard_landmarks(r);
+    for (const auto& id : shapes_of_class(r, "")) {
+      const std::string label = r.shape(id).label;
+      if (label.empty()) continue;
+      ids.push_back(id);
+      labels.push_back(label);
+      shapes.push_back(load_pre_shape(r, id, grid));
+    }
+    if (ids.empty()) throw IoError(atlas, "no labelled, parameterised shapes to classify against");
+  }
+  const MeshInput in = read_mesh_input(mesh_path, landmark_path);
+  if (in.landmarks.size() != standard.rows())
+    throw IoError(landmark_path, std::to_string(in.landmarks.size()) + " landmarks, the atlas's shapes have " +
+                                     std::to_string(standard.rows()));
+  const PreparedShape ps = prepare_shape(in.mesh, in.landmarks.vertices(), standard, *grid);
+  const shape_space::PreShape query = to_pre_shape(ps, grid, standard);
+  shape_space::DistanceOptions o = opts;
+  o.landmarks = standard;
+  const int n = static_cast<int>(ids.size());
+  std::vector<double> d(static_cast<size_t>(n));
+  std::vector<std::exception_ptr> errors(d.size());
+  ThreadBudget budget;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(budget.threads()) if (budget.threads() > 1)
+  for (int i = 0; i < n; ++i) {
+    try {
+      d[static_cast<size_t>(i)] = shape_space::shape_distance(*grid, shapes[static_cast<size_t>(i)].surface(), query.surface(), o).distance;
+    } catch (...) {
+      errors[static_cast<size_t>(i)] = std::current_exception();
+    }
+  }
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
+  MeshClassification out;
+  out.predicted = stats::knn_predict(Eigen::Map<const Eigen::VectorXd>(d.data(), n), labels, k);
+  std::vector<int> order(static_cast<size_t>(n));
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return d[static_cast<size_t>(a)] < d[static_cast<size_t>(b)]; });
+  for (int i : order) {
+    out.neighbours.emplace_back(ids[static_cast<size_t>(i)], d[static_cast<size_t>(i)]);
+    out.labels.push_back(labels[static_cast<size_t>(i)]);
+  }
   return out;
 }
 

@@ -84,6 +84,46 @@ StoredDistances distances_in_atlas(const std::string& atlas, const std::vector<s
                                    const shape_space::DistanceOptions& opts = {}, int batch = 8,
                                    const std::function<void(const DistancesProgress&)>& progress = {});
 
+/// Distance tasks for any runner (threads here, a job array or MPI ranks elsewhere): a plan
+/// splits the pairs that are missing from the atlas into `parts` independent tasks (round-robin,
+/// so each has a similar share); run_distance_task computes one task without touching the atlas
+/// (it only reads it); merge_distances stores the results of any number of tasks, checking that
+/// they were computed with the atlas's options and shapes. Task and result files are JSON.
+struct DistanceTask {
+  std::string atlas;                                   ///< the atlas it reads (as given to the plan)
+  std::string options_json;                            ///< shape_space::DistanceOptions, as stored with /distances
+  std::vector<std::pair<std::string, std::string>> pairs;  ///< shape ids
+};
+struct DistanceTaskResult {
+  std::string options_json;
+  std::vector<std::pair<std::string, std::string>> pairs;
+  std::vector<double> distances;
+};
+std::vector<DistanceTask> plan_distances(const std::string& atlas, const std::vector<std::string>& ids,
+                                         const shape_space::DistanceOptions& opts, int parts);
+/// @throws IoError naming the file (unreadable, not a task, bad options).
+void write_distance_task(const std::string& path, const DistanceTask& task);
+DistanceTask read_distance_task(const std::string& path);
+DistanceTaskResult run_distance_task(const DistanceTask& task);
+void write_distance_result(const std::string& path, const DistanceTaskResult& result);
+DistanceTaskResult read_distance_result(const std::string& path);
+/// Store the results' pairs in /distances (over the union of the shapes), one commit.
+/// @throws IoError (options differ from each other, unknown shape), AtlasBusy.
+StoredDistances merge_distances(const std::string& atlas, const std::vector<DistanceTaskResult>& results);
+
+/// A new mesh classified against the labelled shapes of an atlas without storing it: read and
+/// checked (safe repair), parameterised onto the atlas grid with its landmarks sent to the
+/// standard positions (default parameterisation options), its distance to every labelled shape
+/// (in parallel), then the k-NN vote (stats::knn_predict). @throws IoError (mesh, landmarks,
+/// atlas without labelled shapes or standard landmarks), NumericalError (parameterisation).
+struct MeshClassification {
+  std::string predicted;
+  std::vector<std::pair<std::string, double>> neighbours;  ///< (id, distance), nearest first, all labelled shapes
+  std::vector<std::string> labels;                         ///< the neighbours' labels, same order
+};
+MeshClassification classify_mesh(const std::string& atlas, const std::string& mesh, const std::string& landmarks, int k,
+                                 const shape_space::DistanceOptions& opts = {});
+
 /// The shapes' class labels (in the order of `ids`). @throws IoError (no such shape).
 std::vector<std::string> labels_of(const io::AtlasReader& atlas, const std::vector<std::string>& ids);
 
