@@ -192,7 +192,7 @@ std::vector<Points> sample_shapes(const std::string& atlas, int n, std::uint64_t
 
 StoredDistances distances_in_atlas(const std::string& atlas, const std::vector<std::string>& wanted,
                                    const shape_space::DistanceOptions& opts, int batch,
-                                   const std::function<void(const DistancesProgress&)>& progress) {
+                                   const std::function<void(const DistancesProgress&)>& progress, bool parallel_pairs) {
   ATLAS_REQUIRE(batch >= 1, "distances_in_atlas: batch must be >= 1");
   const auto t0 = std::chrono::steady_clock::now();
   StoredDistances out;
@@ -252,9 +252,9 @@ StoredDistances distances_in_atlas(const std::string& atlas, const std::vector<s
   };
   const bool unchanged = old && old->options_json == options && old->ids == all;
   ThreadBudget budget;
-  const int threads = budget.threads();
-  for (int start = 0; start < total; start += batch * threads) {
-    const int end = std::min(total, start + batch * threads);
+  const int threads = parallel_pairs ? budget.threads() : 1;
+  for (int start = 0; start < total; start += batch * std::max(threads, 2)) {
+    const int end = std::min(total, start + batch * std::max(threads, 2));
     std::vector<double> d(static_cast<size_t>(end - start));
     std::vector<std::exception_ptr> errors(d.size());
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1)
@@ -401,7 +401,7 @@ DistanceTaskResult run_distance_task(const DistanceTask& t) {
   }
   const int n = static_cast<int>(t.pairs.size());
   std::vector<std::exception_ptr> errors(t.pairs.size());
-  ThreadBudget budget;
+  ThreadBudget budget;  // one pair per thread, as distances_in_atlas does
 #pragma omp parallel for schedule(dynamic, 1) num_threads(budget.threads()) if (budget.threads() > 1)
   for (int k = 0; k < n; ++k) {
     try {

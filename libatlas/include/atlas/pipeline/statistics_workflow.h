@@ -80,9 +80,15 @@ struct StoredDistances {
 /// missing. Stored options that differ from `opts` discard the old matrix. d(a, b) = d(b, a) with
 /// the symmetric distance (`opts.symmetric`); with one-way distances both entries hold d(a onto b)
 /// for a < b in the order of `ids`. @throws IoError (no such shape), AtlasBusy, InvalidArgument.
+/// `parallel_pairs` (default): one pair per thread, each pair's loops then on one thread; false:
+/// the pairs one after the other, each pair's loops on all threads. Measured (bench/distance_bench,
+/// 8 TOSCA shapes, 2 cores): 24.0 s against 52.8 s; on one thread outside any parallel region a
+/// pair takes 1.87 s, inside one (its loops serialised) 0.81 s: the loops' OpenMP regions cost more
+/// than they gain at this grid size (docs/threads.md).
 StoredDistances distances_in_atlas(const std::string& atlas, const std::vector<std::string>& ids,
                                    const shape_space::DistanceOptions& opts = {}, int batch = 8,
-                                   const std::function<void(const DistancesProgress&)>& progress = {});
+                                   const std::function<void(const DistancesProgress&)>& progress = {},
+                                   bool parallel_pairs = true);
 
 /// Distance tasks for any runner (threads here, a job array or MPI ranks elsewhere): a plan
 /// splits the pairs that are missing from the atlas into `parts` independent tasks (round-robin,
