@@ -50,6 +50,28 @@ Model load_model(const std::string& atlas) {
   return out;
 }
 
+// The stored matrix (when computed with `options`) grown by the shapes of `ids` it lacks, in that
+// order: the stored shapes keep their rows, new rows start uncomputed (diagonal aside).
+io::DistanceMatrix grown_matrix(const std::optional<io::DistanceMatrix>& old, const std::string& options,
+                                const std::vector<std::string>& ids) {
+  const bool reuse = old && old->options_json == options;
+  io::DistanceMatrix M;
+  M.ids = reuse ? old->ids : std::vector<std::string>();
+  for (const auto& id : ids)
+    if (std::find(M.ids.begin(), M.ids.end(), id) == M.ids.end()) M.ids.push_back(id);
+  const Eigen::Index N = static_cast<Eigen::Index>(M.ids.size());
+  M.d = Eigen::MatrixXd::Zero(N, N);
+  M.computed = Eigen::Matrix<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic>::Zero(N, N);
+  M.computed.diagonal().setOnes();
+  M.options_json = options;
+  if (reuse) {
+    const Eigen::Index n_old = static_cast<Eigen::Index>(old->ids.size());  // the first n_old of M.ids
+    M.d.topLeftCorner(n_old, n_old) = old->d;
+    M.computed.topLeftCorner(n_old, n_old) = old->computed;
+  }
+  return M;
+}
+
 Points shoot(const shape_space::PreShape& mu, const Points& v, const shape_space::ExpOptions& o) {
   const shape_space::ExpResult e = shape_space::exp_map(mu, v, o);
   const Points f = e.status == shape_space::ExpStatus::Converged && e.f.allFinite() ? e.f : Points(mu.surface() + v);
@@ -219,21 +241,9 @@ StoredDistances distances_in_atlas(const std::string& atlas, const std::vector<s
   const std::string options = to_json(o);
   // the stored matrix covers every shape ever asked for (under these options): the union of the
   // stored ids and these; the result is the requested block of it
-  std::vector<std::string> all = old && old->options_json == options ? old->ids : std::vector<std::string>();
-  for (const auto& id : ids)
-    if (std::find(all.begin(), all.end(), id) == all.end()) all.push_back(id);
-  const Eigen::Index N = static_cast<Eigen::Index>(all.size()), n = static_cast<Eigen::Index>(ids.size());
-  io::DistanceMatrix M;
-  M.ids = all;
-  M.d = Eigen::MatrixXd::Zero(N, N);
-  M.computed = Eigen::Matrix<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic>::Zero(N, N);
-  M.computed.diagonal().setOnes();
-  M.options_json = options;
-  if (old && old->options_json == options) {
-    const Eigen::Index n_old = static_cast<Eigen::Index>(old->ids.size());  // the first n_old of `all`
-    M.d.topLeftCorner(n_old, n_old) = old->d;
-    M.computed.topLeftCorner(n_old, n_old) = old->computed;
-  }
+  io::DistanceMatrix M = grown_matrix(old, options, ids);
+  const std::vector<std::string>& all = M.ids;
+  const Eigen::Index n = static_cast<Eigen::Index>(ids.size());
   std::vector<Eigen::Index> at(static_cast<size_t>(n));  // requested shape -> row of M
   for (Eigen::Index i = 0; i < n; ++i)
     at[static_cast<size_t>(i)] = std::find(all.begin(), all.end(), ids[static_cast<size_t>(i)]) - all.begin();
@@ -459,25 +469,15 @@ StoredDistances merge_distances(const std::string& atlas, const std::vector<Dist
   task_options(options, atlas);  // valid options
   if (old && !old->ids.empty() && old->options_json != options)
     throw IoError(atlas, "the results were computed with other options than the stored distances (recompute, or store them elsewhere)");
-  std::vector<std::string> all = old && old->options_json == options ? old->ids : std::vector<std::string>();
+  std::vector<std::string> ids;
   for (const auto& r : results)
     for (const auto& [a, b] : r.pairs)
       for (const auto& id : {a, b}) {
         if (std::find(known.begin(), known.end(), id) == known.end()) throw IoError(atlas, "no shape " + id + " (from a result)");
-        if (std::find(all.begin(), all.end(), id) == all.end()) all.push_back(id);
+        ids.push_back(id);
       }
-  const Eigen::Index N = static_cast<Eigen::Index>(all.size());
-  io::DistanceMatrix M;
-  M.ids = all;
-  M.d = Eigen::MatrixXd::Zero(N, N);
-  M.computed = Eigen::Matrix<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic>::Zero(N, N);
-  M.computed.diagonal().setOnes();
-  M.options_json = options;
-  if (old && old->options_json == options) {
-    const Eigen::Index n_old = static_cast<Eigen::Index>(old->ids.size());
-    M.d.topLeftCorner(n_old, n_old) = old->d;
-    M.computed.topLeftCorner(n_old, n_old) = old->computed;
-  }
+  io::DistanceMatrix M = grown_matrix(old, options, ids);
+  const std::vector<std::string>& all = M.ids;
   auto index = [&](const std::string& id) { return static_cast<Eigen::Index>(std::find(all.begin(), all.end(), id) - all.begin()); };
   for (const auto& r : results)
     for (size_t k = 0; k < r.pairs.size(); ++k) {
