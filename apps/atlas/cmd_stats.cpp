@@ -91,10 +91,9 @@ int run_mean(const MeanArgs& a) {
 void write_surfaces(const std::string& dir, const sphere::Grid& g, const std::vector<Points>& surfaces,
                     const std::vector<std::string>& names) {
   std::filesystem::create_directories(dir);
-  const mesh::VertexColors c = pipeline::node_colours(g);
-  const Faces F = sphere::grid_triangulation(g);
-  for (size_t i = 0; i < surfaces.size(); ++i)
-    mesh::write_ply_colored(dir + "/" + names[i], {sphere::grid_mesh_vertices(g, surfaces[i]), F}, c);
+  std::vector<std::string> files;
+  for (const auto& n : names) files.push_back(dir + "/" + n);
+  pipeline::write_surfaces(g, surfaces, files);
 }
 
 struct PcaArgs {

@@ -51,12 +51,17 @@ void write_registered_pair(const std::string& dir, const sphere::Grid& g, const 
   mesh::write_ply_colored(files[1], m, c);
 }
 
-void write_path(const std::string& dir, const sphere::Grid& g, const std::vector<Points>& path) {
-  make_dir(dir);
-  const auto files = path_files(dir, static_cast<int>(path.size()));
+void write_surfaces(const sphere::Grid& g, const std::vector<Points>& surfaces, const std::vector<std::string>& files) {
+  ATLAS_REQUIRE(surfaces.size() == files.size(), "write_surfaces: one file name per surface");
   const mesh::VertexColors c = node_colours(g);
   const Faces F = sphere::grid_triangulation(g);
-  for (size_t k = 0; k < path.size(); ++k) mesh::write_ply_colored(files[k], {sphere::grid_mesh_vertices(g, path[k]), F}, c);
+  for (size_t k = 0; k < surfaces.size(); ++k)
+    mesh::write_ply_colored(files[k], {sphere::grid_mesh_vertices(g, surfaces[k]), F}, c);
+}
+
+void write_path(const std::string& dir, const sphere::Grid& g, const std::vector<Points>& path) {
+  make_dir(dir);
+  write_surfaces(g, path, path_files(dir, static_cast<int>(path.size())));
 }
 
 }  // namespace atlas::pipeline

@@ -23,6 +23,9 @@ std::vector<std::string> path_files(const std::string& dir, int surfaces);
 void write_registered_pair(const std::string& dir, const sphere::Grid& grid, const Points& fixed,
                            const Points& registered);
 
+/// Grid surfaces (#N x 3 each) as coloured PLY meshes, surfaces[k] to files[k]. @throws IoError.
+void write_surfaces(const sphere::Grid& grid, const std::vector<Points>& surfaces, const std::vector<std::string>& files);
+
 /// DIR/path_00.ply ... DIR/path_TT.ply, one per surface (DIR is created). @throws IoError.
 void write_path(const std::string& dir, const sphere::Grid& grid, const std::vector<Points>& path);
 
