@@ -112,3 +112,52 @@ TEST_CASE("path straightening gives bitwise the same path on 1 and 2 threads", "
   for (size_t k = 0; k < a.path.size(); ++k) CHECK((a.path[k].array() == b.path[k].array()).all());
   CHECK(a.length == b.length);
 }
+
+TEST_CASE("the path energy's gradient agrees with central differences, in the pre-shape space and outside it",
+          "[geodesic]") {
+  // E is a smooth function of the offsets (away from |a| = 0): the central-difference error of
+  // the directional derivative falls as eps^2, >= 30x per decade accepted (as for dQ), and is
+  // below 1e-5 relative at eps = 1e-5 (a rough random direction makes the eps^2 term sizeable).
+  const sphere::Grid g(24, 48);
+  synth::CreatureOptions bent;
+  bent.leg_bend_deg = {70, 15, -15, -15};
+  const Points f1 = qmap::normalise(g, synth::sample_grid(g, synth::creature()));
+  const Points f2 = qmap::normalise(g, synth::sample_grid(g, synth::creature(bent)));
+  const int T = 4, L = 4, nY = (L + 1) * (L + 1);
+  for (bool pre : {true, false}) {
+    // offsets, times, and in the pre-shape space the detail amplitudes (headers' layout)
+    const int n = (T - 1) * (3 * nY + 1 + (pre ? 1 : 0));
+    std::mt19937_64 rng(3);
+    std::normal_distribution<double> nd;
+    Eigen::VectorXd x(n), dir(n);
+    for (int i = 0; i < n; ++i) {
+      x[i] = 0.01 * nd(rng);
+      dir[i] = nd(rng);
+    }
+    for (int k = 1; k < T; ++k) x[(T - 1) * 3 * nY + k - 1] = double(k) / T + 0.02 * nd(rng);
+    if (pre)
+      for (int k = 1; k < T; ++k) x[(T - 1) * (3 * nY + 1) + k - 1] = 1.0 + 0.1 * nd(rng);
+    Eigen::VectorXd grad, dummy;
+    std::vector<Points> path;
+    const double e0 = geodesic::offset_energy(g, f1, f2, T, L, pre, x, grad, &path);
+    const double an = grad.dot(dir);
+    double prev = 0;
+    for (double eps : {1e-3, 1e-4, 1e-5}) {
+      const double fd = (geodesic::offset_energy(g, f1, f2, T, L, pre, x + eps * dir, dummy) -
+                         geodesic::offset_energy(g, f1, f2, T, L, pre, x - eps * dir, dummy)) / (2 * eps);
+      const double rel = std::abs(fd - an) / std::abs(an);
+      INFO((pre ? "pre-shape" : "all surfaces") << " eps " << eps << ": E " << e0 << ", dE " << an << " vs " << fd << ", relative " << rel);
+      if (prev > 0 && prev > 1e-11) CHECK(prev / rel > 30);
+      prev = rel;
+    }
+    CHECK(prev < 1e-5);
+    // the interior surfaces are pre-shapes in the pre-shape space (round-off: 1e-12)
+    for (int k = 1; k < T; ++k) {
+      const double area = qmap::surface_area(g, path[k]), c = qmap::centroid(g, path[k]).norm();
+      if (pre) {
+        CHECK(std::abs(area - 1) < 1e-12);
+        CHECK(c < 1e-12);
+      }
+    }
+  }
+}

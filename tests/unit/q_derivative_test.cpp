@@ -75,3 +75,38 @@ TEST_CASE("d|a| agrees with central differences and its adjoint passes the dot-p
   // the class and the free functions give the same numbers
   CHECK(max_abs_diff_points(D.apply(df), qmap::dq(g, f, df)) == 0.0);
 }
+
+TEST_CASE("the derivative of Q o normalise agrees with central differences, its adjoint with the dot-product test",
+          "[qmap]") {
+  // Q o normalise is smooth away from |a| = 0: central differences converge at O(eps^2) (>= 30x
+  // per decade, as for dQ); the adjoint is exact in the weighted product (1e-10 relative).
+  // P h = normalise_derivative(h) is the same derivative before Q: checked the same way.
+  const sphere::Grid g(36, 72);
+  for (const auto& shape : {synth::creature(), synth::star_shape({5, 0.2, 4})}) {
+    const Points f = qmap::normalise(g, synth::sample_grid(g, shape));
+    const qmap::QDerivative D(g, f);
+    const Points h = test::random_vectors(g.size(), 31), u = test::random_vectors(g.size(), 32);
+    const Points an = D.apply_normalised(h), pn = D.normalise_derivative(h);
+    // dQ[P h] by its two routes
+    CHECK(sphere::norm(g, an - D.apply(pn)) <= 1e-10 * sphere::norm(g, an));
+    double prev = 0, prev_p = 0;
+    for (double eps : {1e-3, 1e-4, 1e-5}) {
+      const Points fd = (qmap::q_map(g, qmap::normalise(g, f + eps * h)) - qmap::q_map(g, qmap::normalise(g, f - eps * h))) / (2 * eps);
+      const Points fp = (qmap::normalise(g, f + eps * h) - qmap::normalise(g, f - eps * h)) / (2 * eps);
+      const double rel = sphere::norm(g, fd - an) / sphere::norm(g, an), rel_p = sphere::norm(g, fp - pn) / sphere::norm(g, pn);
+      INFO(shape.name << " eps " << eps << ": relative mismatch " << rel << ", of P: " << rel_p);
+      if (prev > 0) CHECK(prev / rel > 30);
+      if (prev_p > 0) CHECK(prev_p / rel_p > 30);
+      prev = rel;
+      prev_p = rel_p;
+    }
+    CHECK(prev < 1e-3);
+    const double lhs = sphere::inner(g, u, an), rhs = sphere::inner(g, D.adjoint_normalised(u), h);
+    CHECK(std::abs(lhs - rhs) <= 1e-10 * std::max(std::abs(lhs), std::abs(rhs)));
+    // P kills translations and f itself (to round-off of the O(1) sums)
+    Points shift = Points::Zero(g.size(), 3);
+    shift.col(1).setConstant(0.3);
+    CHECK(sphere::norm(g, D.normalise_derivative(shift)) < 1e-12);
+    CHECK(sphere::norm(g, D.normalise_derivative(f)) < 1e-12);
+  }
+}

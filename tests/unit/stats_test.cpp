@@ -7,6 +7,7 @@
 
 #include "atlas/core/threads.h"
 
+#include "atlas/qmap/surface.h"
 #include "atlas/shape_space/shape_distance.h"
 #include "atlas/shape_space/tangent_space.h"
 #include "atlas/stats/classify.h"
@@ -104,7 +105,7 @@ TEST_CASE("tangent PCA recovers two planted directions, metric-orthonormal, sort
   CHECK(stats::tangent_pca(mu, v, 2).modes.size() == 2);
 }
 
-TEST_CASE("the Karcher mean of two shapes: the sum of squares near its lower bound, nearly equidistant", "[stats][slow]") {
+TEST_CASE("the Karcher mean of two shapes is their geodesic midpoint, equidistant from both", "[stats][slow]") {
   const sphere::Grid g(36, 72);
   const PreShape a = creature(g);
   synth::CreatureOptions bent;
@@ -115,25 +116,31 @@ TEST_CASE("the Karcher mean of two shapes: the sum of squares near its lower bou
   CHECK(never_rises(r));
   const auto ab = shape_space::shape_distance(g, a.surface(), b.surface());
   const size_t T = ab.path.path.size() - 1;
-  const PreShape mid = PreShape::normalised(g, ab.path.path[T / 2]);
-  // distances from the mean as its own log maps measured them (registrations warm-started along
-  // the descent; a fresh registration from the identity can stop in a worse local minimum)
-  const double dab = ab.distance, da = r.logs[0].distance, db = r.logs[1].distance;
-  const double F = da * da + db * db;
-  const double dm = geodesic::straighten(g, r.mean.surface(), mid.surface()).length;
-  WARN("two creatures: d(a,b) = " << dab << "; mean after " << r.trace.size() - 1 << " steps (" << to_string(r.status)
-                                  << ", " << r.seconds << " s): d(mean, a) = " << da << ", d(mean, b) = " << db
-                                  << ", F / (d(a,b)^2 / 2) = " << F / (dab * dab / 2)
-                                  << "; d(mean, normalised geodesic midpoint) = " << dm);
-  // the triangle inequality gives d_a + d_b >= d(a, b), so F >= d(a, b)^2 / 2, reached by a
-  // midpoint; the mean comes within 3% of it (measured 0.05%; the distances themselves carry ~1%
-  // of registration error: here d_a + d_b falls 1% below the separately measured d(a, b))
-  CHECK(F <= 1.03 * dab * dab / 2);
-  // equidistance: measured |d_a - d_b| = 0.12 d(a, b). Not the 5% the issue asks: the geodesics
-  // leave the pre-shape space (the midpoint has area 0.986 and a shifted centroid), so the mean
-  // on the pre-shapes is not their normalised midpoint and the descent's gradient (its tangent
-  // part) is small along the geodesic (docs/statistics.md)
-  CHECK(std::abs(da - db) <= 0.15 * dab);
+  // the geodesic runs in the pre-shape space, so its midpoint is a pre-shape as it stands
+  const Points& mid = ab.path.path[T / 2];
+  CHECK(std::abs(qmap::surface_area(g, mid) - 1) < 1e-12);
+  const double dab = ab.distance;
+  // both are in the parameterisation of a (the mean was shot from a), so the geodesic between
+  // them needs no registration
+  const double dm = geodesic::straighten(g, r.mean.surface(), mid).length;
+  // d(mean, x): every computed distance is the length of a path to a registered x, so an upper
+  // bound of the distance up to the path's convergence; the estimate is the smaller of the
+  // descent's log map and a fresh symmetric distance (two registrations)
+  const double fa = shape_space::shape_distance(g, r.mean.surface(), a.surface()).distance;
+  const double fb = shape_space::shape_distance(g, r.mean.surface(), b.surface()).distance;
+  const double da = std::min(r.logs[0].distance, fa), db = std::min(r.logs[1].distance, fb);
+  WARN("two creatures: d(a,b) = " << dab << "; mean after " << r.trace.size() - 1 << " steps (" << to_string(r.status) << ", "
+                                  << r.seconds << " s): d(mean, geodesic midpoint) = " << dm << " (" << dm / dab
+                                  << " of d); d(mean, a) = " << da << " (log map " << r.logs[0].distance << ", fresh " << fa
+                                  << "), d(mean, b) = " << db << " (log map " << r.logs[1].distance << ", fresh " << fb
+                                  << "): |d_a - d_b| = " << std::abs(da - db) / dab << " of d");
+  // the issue's bounds: 5% of d. Measured 0.3% and 4.3%: the split of the distances carries the
+  // registrations' error (registering b onto the midpoint lowers the q-map chord but lengthens the
+  // path: 0.0099 against the 0.0096 of half the geodesic), the midpoint itself does not
+  CHECK(dm <= 0.05 * dab);
+  CHECK(std::abs(da - db) <= 0.05 * dab);
+  // the triangle inequality bounds F below by d^2 / 2 up to the distances' own error (~1%)
+  CHECK(da * da + db * db <= 1.03 * dab * dab / 2);
 }
 
 TEST_CASE("the Karcher mean of rotated, re-parameterised copies of one shape is that shape", "[stats][slow]") {

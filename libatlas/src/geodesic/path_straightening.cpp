@@ -52,37 +52,70 @@ struct PathProblem {
   const Points& f1;
   const Points& f2;
   int T, nY, L;
+  bool pre_shape;
   basis::TangentTransform tr;
   Points q1, q2, d12;  // d12 = f2 - f1
+  Points nh1, nh12;    // the parts of f1 and d12 beyond degree L (pre-shape space only)
   double best_f = std::numeric_limits<double>::infinity();
   Eigen::VectorXd best_x;
   int evaluations = 0;
 
-  PathProblem(const sphere::Grid& grid, const Points& a, const Points& b, int steps, int L)
-      : g(grid), f1(a), f2(b), T(steps), nY(basis::sh_count(L)), L(L), tr(grid, std::max(L, 1)) {
+  PathProblem(const sphere::Grid& grid, const Points& a, const Points& b, int steps, int L, bool pre)
+      : g(grid), f1(a), f2(b), T(steps), nY(basis::sh_count(L)), L(L), pre_shape(pre), tr(grid, std::max(L, 1)) {
     q1 = qmap::q_map(g, f1);
     q2 = qmap::q_map(g, f2);
     d12 = f2 - f1;
+    if (pre_shape) {
+      nh1 = f1 - tr.synthesise_scalar(tr.analyse_scalar(Eigen::MatrixXd(f1), L), L);
+      nh12 = d12 - tr.synthesise_scalar(tr.analyse_scalar(Eigen::MatrixXd(d12), L), L);
+    }
   }
-  int size() const { return (T - 1) * (3 * nY + 1); }
+  static int size_for(int T, int nY, bool pre) { return (T - 1) * (3 * nY + 1 + (pre ? 1 : 0)); }
+  int size() const { return size_for(T, nY, pre_shape); }
   // x: (T-1) blocks of nY x 3 coefficients (column-major within a block: coordinate outer),
-  // then the T-1 times tau_k of the linear part (initially k / T)
+  // then the T-1 times tau_k of the linear part (initially k / T), then in the pre-shape space
+  // the T-1 amplitudes alpha_k of the detail beyond degree L (initially 1)
   double tau(const Eigen::VectorXd& x, int k) const { return x[(T - 1) * 3 * nY + (k - 1)]; }
-  Points surface(const Eigen::VectorXd& x, int k) const {
+  double alpha(const Eigen::VectorXd& x, int k) const { return pre_shape ? x[(T - 1) * (3 * nY + 1) + (k - 1)] : 1.0; }
+  // the raw interior surface G_k: the linear part plus offsets, in the pre-shape space plus
+  // (alpha_k - 1) (nh1 + tau_k nh12). normalise(G_k) does not see the scale of G_k, so alpha_k
+  // adds no surface to the family; it lets the ratio of the detail to the rest (which the scale
+  // sets after normalising) change along one well-scaled variable instead of along a combination
+  // of all the harmonics (measured: the L-BFGS iterations to converge fall ~2x)
+  Points raw(const Eigen::VectorXd& x, int k) const {
     if (k == 0) return f1;
     if (k == T) return f2;
     const Eigen::Map<const Eigen::MatrixXd> C(x.data() + (k - 1) * 3 * nY, nY, 3);
-    Points F = f1 + tau(x, k) * d12;
+    const double t = tau(x, k);
+    Points F = f1 + t * d12;
     F += tr.synthesise_scalar(C, L);
+    if (pre_shape) F += (alpha(x, k) - 1.0) * (nh1 + t * nh12);
     return F;
+  }
+  // F_k: G_k, or in the pre-shape space N(G_k) = (G_k - c(G_k)) / s_k, s_k = sqrt(A(G_k))
+  // (qmap::normalise, without its throw: a collapsed trial surface keeps s = 1)
+  Points surface(const Eigen::VectorXd& x, int k, double* scale = nullptr) const {
+    Points G = raw(x, k);
+    double s = 1;
+    if (pre_shape && k > 0 && k < T) {
+      const double A = qmap::surface_area(g, G);
+      if (A > 0 && std::isfinite(A)) {
+        const Vec3 c = qmap::centroid(g, G);
+        s = std::sqrt(A);
+        G = (G.rowwise() - c.transpose()) / s;
+      }
+    }
+    if (scale) *scale = s;
+    return G;
   }
 
   double operator()(const Eigen::VectorXd& x, Eigen::VectorXd& grad) {
     ++evaluations;
     std::vector<Points> F(T + 1), Q(T + 1);
+    std::vector<double> scale(T + 1, 1.0);
 #pragma omp parallel for schedule(static)
     for (int k = 0; k <= T; ++k) {
-      F[k] = surface(x, k);
+      F[k] = surface(x, k, &scale[k]);
       Q[k] = k == 0 ? q1 : (k == T ? q2 : qmap::q_map(g, F[k]));
     }
     std::vector<double> d2(T);
@@ -98,10 +131,17 @@ struct PathProblem {
     for (int k = 1; k < T; ++k) {
       // dE/dF_k (weighted) = 2T dQ*_{F_k}[D_{k-1} - D_k]
       const Points u = D[k - 1] - D[k];
-      const Points gk = qmap::dq_adjoint(g, F[k], u) * (2.0 * T);
+      // through the normalisation: d(Q o N)_G = d(Q o N)_F / s at F = N(G) (qmap/q_derivative.h)
+      const qmap::QDerivative Dk(g, F[k]);
+      const Points gk = pre_shape ? Points(Dk.adjoint_normalised(u) * (2.0 * T / scale[k])) : Points(Dk.adjoint(u) * (2.0 * T));
       Eigen::Map<Eigen::MatrixXd> G(grad.data() + (k - 1) * 3 * nY, nY, 3);
       G = tr.analyse_scalar(Eigen::MatrixXd(gk), L);
       grad[(T - 1) * 3 * nY + (k - 1)] = sphere::inner(g, gk, d12);
+      if (pre_shape) {
+        const double a = alpha(x, k), t = tau(x, k);
+        grad[(T - 1) * 3 * nY + (k - 1)] += (a - 1.0) * sphere::inner(g, gk, nh12);
+        grad[(T - 1) * (3 * nY + 1) + (k - 1)] = sphere::inner(g, gk, nh1) + t * sphere::inner(g, gk, nh12);
+      }
     }
     if (std::isfinite(E) && E < best_f) {
       best_f = E;
@@ -118,11 +158,22 @@ double min_area_factor(const sphere::Grid& g, const Points& F, double& area) {
 }
 
 // Offsets of one level carried to a finer (T, L): piecewise-linear in t, zero-padded in degree;
-// the times tau likewise (tau = t at the ends).
-Eigen::VectorXd refine(const Eigen::VectorXd& x, int T0, int n0, int T1, int n1) {
-  Eigen::VectorXd out = Eigen::VectorXd::Zero((T1 - 1) * (3 * n1 + 1));
+// the times tau likewise (tau = t at the ends), and the detail amplitudes (1 at the ends).
+Eigen::VectorXd refine(const Eigen::VectorXd& x, int T0, int n0, int T1, int n1, bool pre) {
+  Eigen::VectorXd out = Eigen::VectorXd::Zero(PathProblem::size_for(T1, n1, pre));
   for (int k = 1; k < T1; ++k) out[(T1 - 1) * 3 * n1 + k - 1] = double(k) / T1;
+  if (pre)
+    for (int k = 1; k < T1; ++k) out[(T1 - 1) * (3 * n1 + 1) + k - 1] = 1.0;
   if (x.size() == 0) return out;
+  if (pre) {
+    auto coarse_alpha = [&](int k) { return k <= 0 || k >= T0 ? 1.0 : x[(T0 - 1) * (3 * n0 + 1) + k - 1]; };
+    for (int k = 1; k < T1; ++k) {
+      const double t = double(k) / T1 * T0;
+      const int k0 = static_cast<int>(std::floor(t));
+      const double a = t - k0;
+      out[(T1 - 1) * (3 * n1 + 1) + k - 1] = (1 - a) * coarse_alpha(k0) + a * coarse_alpha(k0 + 1);
+    }
+  }
   auto coarse_tau = [&](int k) { return k <= 0 ? 0.0 : (k >= T0 ? 1.0 : x[(T0 - 1) * 3 * n0 + k - 1]); };
   for (int k = 1; k < T1; ++k) {
     const double t = double(k) / T1 * T0;
@@ -147,6 +198,21 @@ Eigen::VectorXd refine(const Eigen::VectorXd& x, int T0, int n0, int T1, int n1)
 
 }  // namespace
 
+double offset_energy(const sphere::Grid& g, const Points& f1, const Points& f2, int steps, int degree, bool pre_shape,
+                     const Eigen::VectorXd& x, Eigen::VectorXd& grad, std::vector<Points>* path) {
+  ATLAS_REQUIRE(steps >= 2 && degree >= 0 && degree <= 30, "offset_energy: T >= 2 and 0 <= degree <= 30 needed");
+  ATLAS_REQUIRE(f1.rows() == g.size() && f2.rows() == g.size(), "offset_energy: surfaces do not match the grid");
+  PathProblem P(g, f1, f2, steps, degree, pre_shape);
+  ATLAS_REQUIRE(x.size() == P.size(), "offset_energy: x has " + std::to_string(x.size()) + " entries, (T-1)(3 nY + 1 [+ 1]) = " +
+                                          std::to_string(P.size()) + " needed");
+  const double e = P(x, grad);
+  if (path) {
+    path->resize(steps + 1);
+    for (int k = 0; k <= steps; ++k) (*path)[k] = P.surface(x, k);
+  }
+  return e;
+}
+
 namespace {
 // Runs the levels; returns the offsets and the last level's problem data through `last`.
 struct LevelRun {
@@ -160,19 +226,32 @@ struct LevelRun {
 LevelRun run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, const PathOptions& o, bool keep_path);
 }  // namespace
 
-double straighten_length(const sphere::Grid& g, const Points& f1, const Points& f2, const PathOptions& o) {
+namespace {
+// The ends a path joins: in the pre-shape space normalised (a registered surface, resampled
+// through its re-parameterisation, drifts a few percent off unit area and off centre: measured
+// area 0.973 and centroid 0.008 on a 36 x 72 grid; a path held inside the pre-shapes would pay for
+// that drift in its last segment), otherwise as given.
+Points path_end(const sphere::Grid& g, const Points& f, const PathOptions& o) {
+  return o.pre_shape ? qmap::normalise(g, f) : f;
+}
+}  // namespace
+
+double straighten_length(const sphere::Grid& g, const Points& f1_in, const Points& f2_in, const PathOptions& o) {
   ATLAS_REQUIRE(!o.levels.empty(), "straighten_length: no levels");
+  ATLAS_REQUIRE(f1_in.rows() == g.size() && f2_in.rows() == g.size(), "straighten_length: surfaces do not match the grid");
   const ThreadBudget budget;
+  const Points f1 = path_end(g, f1_in, o), f2 = path_end(g, f2_in, o);
   return run_levels(g, f1, f2, o, false).last_length;
 }
 
-PathResult straighten(const sphere::Grid& g, const Points& f1, const Points& f2, const PathOptions& o) {
+PathResult straighten(const sphere::Grid& g, const Points& f1_in, const Points& f2_in, const PathOptions& o) {
   using clock = std::chrono::steady_clock;
   tune_allocator();
   const ThreadBudget budget;
   const auto t0 = clock::now();
-  ATLAS_REQUIRE(f1.rows() == g.size() && f2.rows() == g.size(), "straighten: surfaces do not match the grid");
-  if (!f1.allFinite() || !f2.allFinite()) throw NumericalError("straighten: non-finite surface values");
+  ATLAS_REQUIRE(f1_in.rows() == g.size() && f2_in.rows() == g.size(), "straighten: surfaces do not match the grid");
+  if (!f1_in.allFinite() || !f2_in.allFinite()) throw NumericalError("straighten: non-finite surface values");
+  const Points f1 = path_end(g, f1_in, o), f2 = path_end(g, f2_in, o);
   ATLAS_REQUIRE(!o.levels.empty(), "straighten: no levels");
   for (const auto& lv : o.levels)
     ATLAS_REQUIRE(lv.steps >= 1 && lv.degree >= 0 && lv.degree <= 30 && lv.coarse >= 1,
@@ -187,7 +266,10 @@ PathResult straighten(const sphere::Grid& g, const Points& f1, const Points& f2,
   const int T = static_cast<int>(res.path.size()) - 1;
   path_energy(g, res.path, res.energy, res.length);
   std::vector<Points> lin(T + 1);
-  for (int k = 0; k <= T; ++k) lin[k] = (1 - double(k) / T) * f1 + (double(k) / T) * f2;
+  for (int k = 0; k <= T; ++k) {
+    lin[k] = (1 - double(k) / T) * f1 + (double(k) / T) * f2;
+    if (o.pre_shape && k > 0 && k < T) lin[k] = qmap::normalise(g, lin[k]);
+  }
   path_energy(g, lin, res.linear_energy, res.linear_length);
   const Points dq = qmap::q_map(g, f2) - qmap::q_map(g, f1);
   res.chord = sphere::norm(g, dq);
@@ -202,6 +284,11 @@ PathResult straighten(const sphere::Grid& g, const Points& f1, const Points& f2,
   // shooting vectors: the initial velocities at both ends, scaled to metric norm = length
   auto shoot = [&](const Points& at, const Points& next) {
     Points v = T * (next - at);
+    // in the pre-shape space: its tangent part, P v = d(normalise)_at[v] (qmap/q_derivative.h).
+    // N(at + P v / T) = N(at + c v / T) for a scalar c, so exp (shape_space/exp_map.h, which steps
+    // to N(mu + lambda v / T)) reaches the same first surface; T (F_1 - F_0) itself has a normal
+    // part of a few percent (second order in the segment, large where a limb moves far)
+    if (o.pre_shape) v = qmap::QDerivative(g, at).normalise_derivative(v);
     const double n = sphere::norm(g, qmap::dq(g, at, v));
     return n > 0 ? Points(v * (res.length / n)) : v;
   };
@@ -235,35 +322,47 @@ struct Curvature {
   int L = -1;
   Eigen::VectorXd coeff;  // 3 nY(L): block c holds ||dQ[Y_j e_c]||^2
   double tau = 1;
+  double alpha = 1;  // ||dQ[the detail of the mid surface beyond degree L]||^2
 };
-Curvature curvature(const sphere::Grid& g, const Points& f1, const Points& f2, int L) {
+Curvature curvature(const sphere::Grid& g, const Points& f1, const Points& f2, int L, bool pre) {
   Curvature c;
   c.L = L;
   const int nY = basis::sh_count(L);
-  const qmap::QDerivative D(g, 0.5 * (f1 + f2));
+  // in the pre-shape space the variables move N(G): their curvature is that of d(Q o N) at the
+  // normalised mid surface (zero for the translations, which N removes: floored below)
+  const qmap::QDerivative D(g, pre ? qmap::normalise(g, 0.5 * (f1 + f2)) : Points(0.5 * (f1 + f2)));
+  auto push = [&](const Points& h) { return pre ? D.apply_normalised(h) : D.apply(h); };
   const Eigen::MatrixXd Y = basis::sh_values(L, g.points());
   c.coeff.resize(3 * nY);
   for (int d = 0; d < 3; ++d)
     for (int j = 0; j < nY; ++j) {
       Points col = Points::Zero(g.size(), 3);
       col.col(d) = Y.col(j);
-      const Points p = D.apply(col);
+      const Points p = push(col);
       c.coeff[d * nY + j] = sphere::inner(g, p, p);
     }
-  const Points pd = D.apply(f2 - f1);
+  const Points pd = push(f2 - f1);
   c.tau = sphere::inner(g, pd, pd);
-  const double floor = 1e-12 * std::max(c.coeff.maxCoeff(), c.tau);
+  const basis::TangentTransform tr(g, std::max(L, 1));
+  const Points mid = 0.5 * (f1 + f2);
+  const Points pn = push(mid - tr.synthesise_scalar(tr.analyse_scalar(Eigen::MatrixXd(mid), L), L));
+  c.alpha = sphere::inner(g, pn, pn);
+  // floor: 1e-12 of the largest; in the pre-shape space 1e-3 of the mean, so that the flat
+  // directions (translations) are not scaled up by 1e6 (their gradient is round-off)
+  const double floor = pre ? 1e-3 * c.coeff.mean() : 1e-12 * std::max(c.coeff.maxCoeff(), c.tau);
   c.coeff = c.coeff.cwiseMax(floor);
   c.tau = std::max(c.tau, floor);
+  c.alpha = std::max(c.alpha, floor);
   return c;
 }
-Eigen::VectorXd inv_sqrt_scales(const Curvature& c, int T, int L) {
+Eigen::VectorXd inv_sqrt_scales(const Curvature& c, int T, int L, bool pre) {
   const int nY = basis::sh_count(L), nY0 = basis::sh_count(c.L);
-  Eigen::VectorXd d((T - 1) * (3 * nY + 1));
+  Eigen::VectorXd d(PathProblem::size_for(T, nY, pre));
   for (int k = 1; k < T; ++k) {
     for (int dim = 0; dim < 3; ++dim)
       for (int j = 0; j < nY; ++j) d[(k - 1) * 3 * nY + dim * nY + j] = c.coeff[dim * nY0 + j];
     d[(T - 1) * 3 * nY + k - 1] = c.tau;
+    if (pre) d[(T - 1) * (3 * nY + 1) + k - 1] = c.alpha;
   }
   return d.cwiseSqrt().cwiseInverse();
 }
@@ -279,9 +378,16 @@ LevelRun run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, c
   for (size_t li = 0; li < o.levels.size(); ++li) {
     const int T = o.levels[li].steps, L = o.levels[li].degree;
     const sphere::Grid lg = sphere::coarse_grid(g, o.levels[li].coarse);
-    const Points a = sphere::restrict_nested(g, lg, f1), b = sphere::restrict_nested(g, lg, f2);
-    PathProblem P(lg, a, b, T, L);
-    x = refine(x, T_prev, n_prev, T, P.nY);
+    Points a = sphere::restrict_nested(g, lg, f1), b = sphere::restrict_nested(g, lg, f2);
+    // in the pre-shape space the ends must be pre-shapes on the level's grid too: on a coarse grid
+    // the quadrature gives them an area a few percent off 1, and interior surfaces held at area 1
+    // between them bend the coarse path away from the fine one (measured: longer than the line)
+    if (o.pre_shape && o.levels[li].coarse > 1) {
+      a = qmap::normalise(lg, a);
+      b = qmap::normalise(lg, b);
+    }
+    PathProblem P(lg, a, b, T, L, o.pre_shape);
+    x = refine(x, T_prev, n_prev, T, P.nY, o.pre_shape);
     if (T > 1) {
       LBFGSpp::LBFGSParam<double> param;
       param.m = 8;
@@ -294,8 +400,8 @@ LevelRun run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, c
       param.linesearch = LBFGSpp::LBFGS_LINESEARCH_BACKTRACKING_STRONG_WOLFE;
       LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchNocedalWright> solver(param);
       double fx = 0;
-      if (curv.L < 0) curv = curvature(lg, a, b, max_degree);
-      ScaledProblem S{P, inv_sqrt_scales(curv, T, L)};
+      if (curv.L < 0) curv = curvature(lg, a, b, max_degree, o.pre_shape);
+      ScaledProblem S{P, inv_sqrt_scales(curv, T, L, o.pre_shape)};
       Eigen::VectorXd g0;
       const double e0 = P(x, g0);
       // a path whose energy is at round-off level (two copies of one surface) is straight already

@@ -152,6 +152,62 @@ Points QDerivative::area_factor_adjoint(const Eigen::VectorXd& rho) const {
   return out;
 }
 
+// At a normalised f (sum w |a| = 1, sum w |a| f = 0): N(f + h) = (f + h - c) / sqrt(A), so
+//   P h = h - dc[h] - f dA[h] / 2,  dc[h] = sum w (d|a|[h] f + |a| h),  dA[h] = sum w d|a|[h],
+// and with dQ[const] = sqrt|a| const (d|a| of a constant is 0) and dQ[f] = 2 Q (|a| is
+// quadratic in f): dQ[P h] = dQ[h] - sqrt|a| dc[h] - Q dA[h].
+Points QDerivative::normalise_derivative(const Points& h) const {
+  const sphere::Grid& g = *grid_;
+  ATLAS_REQUIRE(h.rows() == g.size(), "QDerivative: the field does not match the grid");
+  const Eigen::VectorXd da = area_factor_derivative(h);
+  const Eigen::VectorXd& w = g.weights();
+  const Eigen::RowVector3d dc = (w.cwiseProduct(da)).transpose() * f_ + (w.cwiseProduct(area_)).transpose() * h;
+  const double dA = w.dot(da);
+  return (h.rowwise() - dc) - f_ * (0.5 * dA);
+}
+
+Points QDerivative::apply_normalised(const Points& h) const {
+  const sphere::Grid& g = *grid_;
+  ATLAS_REQUIRE(h.rows() == g.size(), "QDerivative: the field does not match the grid");
+  const Eigen::VectorXd da = area_factor_derivative(h);
+  const Eigen::VectorXd& w = g.weights();
+  const Eigen::RowVector3d dc = (w.cwiseProduct(da)).transpose() * f_ + (w.cwiseProduct(area_)).transpose() * h;
+  const double dA = w.dot(da);
+  Points out(g.size(), 3);
+#pragma omp parallel for schedule(static)
+  for (int k = 0; k < g.size(); ++k) {
+    // dQ[f] / 2 = f (sqrt|a| + |a| / sqrt|a|) / 2 with the clamped root, = sqrt|a| f unclamped
+    const double e = 0.5 * (sqrt_area_[k] + area_[k] / sqrt_area_[k]);
+    out.row(k) = sqrt_area_[k] * (h.row(k) - dc) + f_.row(k) * (da[k] / (2.0 * sqrt_area_[k]) - e * dA);
+  }
+  return out;
+}
+
+// The adjoint of h -> dQ[P h] = dQ[h] - sqrt|a| dc[h] - Q dA[h]: with ubar = sum w sqrt|a| u and
+// m = sum w sqrt|a| u . f (the same clamped roots as apply_normalised; so <u, sqrt|a| dc[h]> = ubar . dc[h] and <u, Q dA[h]> = m dA[h]),
+//   = sqrt|a| u - |a| ubar + d|a|^*[ u . f / (2 sqrt|a|) - f . ubar - m ],
+// one pass through d|a|^* like adjoint().
+Points QDerivative::adjoint_normalised(const Points& u) const {
+  const sphere::Grid& g = *grid_;
+  ATLAS_REQUIRE(u.rows() == g.size(), "QDerivative: the field does not match the grid");
+  const Eigen::VectorXd& w = g.weights();
+  Eigen::RowVector3d ubar = Eigen::RowVector3d::Zero();
+  double m = 0;
+  for (int k = 0; k < g.size(); ++k) {  // serial: the same sums whatever the thread count
+    const double e = 0.5 * (sqrt_area_[k] + area_[k] / sqrt_area_[k]);
+    ubar += w[k] * sqrt_area_[k] * u.row(k);
+    m += w[k] * e * u.row(k).dot(f_.row(k));
+  }
+  Eigen::VectorXd rho(g.size());
+#pragma omp parallel for schedule(static)
+  for (int k = 0; k < g.size(); ++k)
+    rho[k] = u.row(k).dot(f_.row(k)) / (2.0 * sqrt_area_[k]) - f_.row(k).dot(ubar) - m;
+  Points out = area_factor_adjoint(rho);
+#pragma omp parallel for schedule(static)
+  for (int k = 0; k < g.size(); ++k) out.row(k) += sqrt_area_[k] * u.row(k) - area_[k] * ubar;
+  return out;
+}
+
 Points dq(const sphere::Grid& g, const Points& f, const Points& df) {
   ATLAS_REQUIRE(f.rows() == g.size() && df.rows() == g.size(), "dq: fields do not match the grid");
   return QDerivative(g, f).apply(df);

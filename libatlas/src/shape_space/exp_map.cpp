@@ -31,6 +31,7 @@ ExpOptions ExpOptions::matching(const geodesic::PathOptions& path) {
   ExpOptions o;
   o.steps = path.levels.back().steps;
   o.degree = path.levels.back().degree;
+  o.pre_shape = path.pre_shape;
   return o;
 }
 
@@ -44,12 +45,32 @@ struct Shot {
   bool converged = true, degenerate = false;
 };
 
+// normalise(G) with its scale sqrt(A(G)); false when G has no area (a collapsed surface)
+bool normalise_scaled(const sphere::Grid& g, const Points& G, Points& F, double& scale) {
+  const double A = qmap::surface_area(g, G);
+  if (!(A > 0) || !std::isfinite(A)) return false;
+  scale = std::sqrt(A);
+  F = (G.rowwise() - qmap::centroid(g, G).transpose()) / scale;
+  return F.allFinite();
+}
+
 class Shooter {
  public:
   Shooter(const PreShape& mu, const Points& v, const ExpOptions& o, const Points& extra)
       : g_(mu.grid()), mu_(mu), v_(v), o_(o), H_(g_, o.degree, extra.rows() ? std::vector<Points>{extra} : std::vector<Points>{}) {
     const qmap::QDerivative D(g_, mu.surface());
-    K_ = H_.metric_gram(D);
+    K_ = H_.metric_gram(D, o.pre_shape);
+    if (o.pre_shape) {
+      // the translations (degree 0) do not move N(G): pinned to 0 (identity rows of the system)
+      const double unit = K_.diagonal().mean();
+      for (int d = 0; d < 3; ++d) {
+        const int i = d * H_.harmonics();
+        K_.row(i).setZero();
+        K_.col(i).setZero();
+        K_(i, i) = unit;
+      }
+      pinned_unit_ = unit;
+    }
     const double ridge = 1e-12 * K_.diagonal().mean();
     K_.diagonal().array() += ridge;
     precond_.compute(K_);
@@ -67,6 +88,11 @@ class Shooter {
     s.F[0] = mu_.surface();
     s.Q[0] = mu_.q();
     s.F[1] = mu_.surface() + (lambda / T) * v_;
+    double scale = 1;
+    if (o_.pre_shape && !normalise_scaled(g_, Points(s.F[1]), s.F[1], scale)) {
+      s.degenerate = true;
+      return s;
+    }
     s.Q[1] = qmap::q_map(g_, s.F[1]);
     Eigen::VectorXd c = Eigen::VectorXd::Zero(H_.size());
     for (int k = 1; k < T; ++k) {
@@ -78,29 +104,38 @@ class Shooter {
       bool step_ok = false;
       double move = std::numeric_limits<double>::infinity();
       // Newton on R(c) = B^T dQ_{F_k}^* (Q(Fhat + B c) - qhat) = 0, with its exact Jacobian
-      // B^T dQ_{F_k}^* dQ_F B (GMRES), damped on the merit R^T K^-1 R (K: the metric at mu)
-      Points F = Fhat + H_.synthesise(c);
+      // B^T dQ_{F_k}^* dQ_F B (GMRES), damped on the merit R^T K^-1 R (K: the metric at mu).
+      // In the pre-shape space F = N(Fhat + B c) and both dQ's go through the normalisation
+      // (qmap::QDerivative::apply_normalised / adjoint_normalised; the scale s of Fhat + B c divides).
+      Points F;
+      if (!next_surface(Fhat, c, F, scale)) {
+        s.degenerate = true;
+        break;
+      }
       Points Q = qmap::q_map(g_, F);
-      Eigen::VectorXd R = H_.analyse(Dk.adjoint(Q - qhat));
+      Eigen::VectorXd R = residual(Dk, Q - qhat);
       double merit = R.dot(precond_.solve(R));
       // inexact Newton: the forcing term follows the residual's decrease (Eisenstat-Walker, choice 2)
       double eta = 1e-2, merit_prev = merit;
       for (int it = 0; it < o_.max_newton && !s.degenerate; ++it) {
         const qmap::QDerivative DF(g_, F);
-        const Eigen::VectorXd delta = gmres(Dk, DF, -R, eta, s.cg);
+        const Eigen::VectorXd delta = gmres(Dk, DF, scale, -R, eta, s.cg);
         ++s.newton;
         move = std::sqrt(std::max(0.0, delta.dot(K_ * delta)));  // ||dQ_mu B delta||
         double t = 1.0;
         bool accepted = false;
         for (int bt = 0; bt < 12; ++bt, t *= 0.5) {
           const Eigen::VectorXd cn = c + t * delta;
-          Points Fn = Fhat + H_.synthesise(cn);
+          Points Fn;
+          double sn = 1;
+          if (!next_surface(Fhat, cn, Fn, sn)) continue;
           Points Qn = qmap::q_map(g_, Fn);
           if (!Qn.allFinite()) continue;
-          Eigen::VectorXd Rn = H_.analyse(Dk.adjoint(Qn - qhat));
+          Eigen::VectorXd Rn = residual(Dk, Qn - qhat);
           const double mn = Rn.dot(precond_.solve(Rn));
           if (mn <= (1 - 1e-4 * t) * merit || move <= o_.newton_tolerance * seg) {
             c = cn;
+            scale = sn;
             F = std::move(Fn);
             Q = std::move(Qn);
             R = std::move(Rn);
@@ -125,7 +160,7 @@ class Shooter {
       s.max_residual = std::max(s.max_residual, seg > 0 ? move / seg : 0.0);
       if (!step_ok) s.converged = false;
       s.corrections[k] = c;
-      s.F[k + 1] = Fhat + H_.synthesise(c);
+      s.F[k + 1] = F;
       s.Q[k + 1] = qmap::q_map(g_, s.F[k + 1]);
       if (!s.Q[k + 1].allFinite()) {
         s.degenerate = true;
@@ -142,11 +177,36 @@ class Shooter {
   }
 
  private:
+  // F_{k+1} = Fhat + B c, or N(Fhat + B c) with the scale of Fhat + B c in the pre-shape space
+  bool next_surface(const Points& Fhat, const Eigen::VectorXd& c, Points& F, double& scale) const {
+    F = Fhat + H_.synthesise(unpinned(c));
+    scale = 1;
+    if (!o_.pre_shape) return F.allFinite();
+    return normalise_scaled(g_, Points(F), F, scale);
+  }
+  // B^T dQ_{F_k}^* u (through the normalisation in the pre-shape space); pinned entries 0
+  Eigen::VectorXd residual(const qmap::QDerivative& Dk, const Points& u) const {
+    Eigen::VectorXd r = H_.analyse(o_.pre_shape ? Dk.adjoint_normalised(u) : Dk.adjoint(u));
+    return unpinned(r);
+  }
+  // x with the pinned (translation) entries set to 0
+  Eigen::VectorXd unpinned(const Eigen::VectorXd& x) const {
+    if (!o_.pre_shape) return x;
+    Eigen::VectorXd y = x;
+    for (int d = 0; d < 3; ++d) y[d * H_.harmonics()] = 0;
+    return y;
+  }
+
   // (B^T dQ_{F_k}^* dQ_F B) x = b by restarted GMRES, right-preconditioned with K^-1 (K: the
   // same matrix at mu, factorised once), to the relative residual `tol`
-  Eigen::VectorXd gmres(const qmap::QDerivative& Dk, const qmap::QDerivative& DF, const Eigen::VectorXd& b,
+  Eigen::VectorXd gmres(const qmap::QDerivative& Dk, const qmap::QDerivative& DF, double scale, const Eigen::VectorXd& b,
                         double tol, int& iterations) const {
-    auto A = [&](const Eigen::VectorXd& x) { return H_.analyse(Dk.adjoint(DF.apply(H_.synthesise(x)))); };
+    auto A = [&](const Eigen::VectorXd& x) -> Eigen::VectorXd {
+      if (!o_.pre_shape) return H_.analyse(Dk.adjoint(DF.apply(H_.synthesise(x))));
+      Eigen::VectorXd y = residual(Dk, DF.apply_normalised(H_.synthesise(unpinned(x))) / scale);
+      for (int d = 0; d < 3; ++d) y[d * H_.harmonics()] = pinned_unit_ * x[d * H_.harmonics()];
+      return y;
+    };
     const int n = static_cast<int>(b.size()), m = 40;
     Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
     const double bn = b.norm();
@@ -203,6 +263,7 @@ class Shooter {
   const ExpOptions& o_;
   detail::FieldSpace H_;
   Eigen::MatrixXd K_;
+  double pinned_unit_ = 1;
   Eigen::LLT<Eigen::MatrixXd> precond_;
 };
 

@@ -30,7 +30,7 @@ Eigen::VectorXd FieldSpace::analyse(const Points& u) const {
   return out;
 }
 
-Eigen::MatrixXd FieldSpace::metric_gram(const qmap::QDerivative& D) const {
+Eigen::MatrixXd FieldSpace::metric_gram(const qmap::QDerivative& D, bool normalised) const {
   const sphere::Grid& g = *grid_;
   const int n = size(), N = g.size();
   const Eigen::MatrixXd Y = basis::sh_values(L_, g.points());  // N x nY
@@ -41,7 +41,7 @@ Eigen::MatrixXd FieldSpace::metric_gram(const qmap::QDerivative& D) const {
     Points col = Points::Zero(N, 3);
     if (j < 3 * nY_) col.col(j / nY_) = Y.col(j % nY_);
     else col = extra_[static_cast<size_t>(j - 3 * nY_)];
-    const Points p = D.apply(col);
+    const Points p = normalised ? D.apply_normalised(col) : D.apply(col);
     for (int k = 0; k < N; ++k)
       for (int d = 0; d < 3; ++d) A(3 * k + d, j) = sw[k] * p(k, d);
   }

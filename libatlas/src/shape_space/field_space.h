@@ -23,7 +23,8 @@ class FieldSpace {
   Eigen::VectorXd analyse(const Points& u) const;
   /// The Gram matrix (dQ B)^T W (dQ B) of the basis pushed forward by D (size x size), and the
   /// pushed-forward columns' squared norms on its diagonal. O(size N + size^2 N).
-  Eigen::MatrixXd metric_gram(const qmap::QDerivative& D) const;
+  /// normalised: the basis pushed forward by d(Q o normalise) instead (D.apply_normalised).
+  Eigen::MatrixXd metric_gram(const qmap::QDerivative& D, bool normalised = false) const;
 
  private:
   const sphere::Grid* grid_;

@@ -7,7 +7,8 @@ namespace atlas::shape_space {
 geodesic::PathOptions LogOptions::tight_path() {
   geodesic::PathOptions p;
   for (auto& level : p.levels) level.max_iterations = 400;
-  p.rel_tol = 1e-9;
+  p.levels.back().max_iterations = 1500;
+  p.rel_tol = 1e-12;
   return p;
 }
 
@@ -25,6 +26,7 @@ LogResult log_map(const PreShape& mu, const PreShape& f, const LogOptions& o, co
     r.registered = f.surface();
   }
   r.path = geodesic::straighten(g, mu.surface(), r.registered, o.path);
+  r.registered = r.path.path.back();  // the path's end (normalised again in the pre-shape space)
   r.distance = r.path.length;
   r.v = r.path.shoot_a;
   return r;

@@ -105,6 +105,7 @@ const char* to_string(KarcherStatus s) {
 shape_space::LogOptions KarcherOptions::default_log() {
   shape_space::LogOptions o;
   o.path = geodesic::PathOptions();
+  o.path.levels.back().max_iterations = 200;
   return o;
 }
 

@@ -6,7 +6,8 @@
 ///   energy  E = T sum_k || Q(F_{k+1}) - Q(F_k) ||^2,   length  l = sum_k || Q(F_{k+1}) - Q(F_k) ||,
 /// with E >= l^2 and equality for constant speed. The interior surfaces are the linear path plus
 /// offsets in real spherical harmonics of degree <= L (each coordinate), F_k = (1 - t_k) f1 +
-/// t_k f2 + sum c_klm Y_lm, and E is minimised over the offsets by L-BFGS (LBFGS++, strong-Wolfe (Nocedal-Wright)
+/// t_k f2 + sum c_klm Y_lm, centred and scaled to unit area (PathOptions::pre_shape, the default:
+/// the path stays in the pre-shape space), and E is minimised over the offsets by L-BFGS (LBFGS++, strong-Wolfe (Nocedal-Wright)
 /// line search) with the exact gradient (the adjoint of dQ, qmap/q_derivative.h), coarse to fine
 /// in T and L. The geodesic distance is the length of the straightened path.
 #include <string>
@@ -28,6 +29,11 @@ struct PathOptions {
   /// The offsets are harmonic coefficients, so they carry over between grids unchanged.
   std::vector<PathLevel> levels = {{4, 4, 3, 150}, {8, 8, 3, 150}, {8, 8, 1, 60}};
   double rel_tol = 1e-6;      ///< stop a level when E changes by less than this (relative) over 5 iterations
+  /// true: the path stays in the pre-shape space (every interior surface centred and of unit
+  /// area: F_k = normalise(G_k), G_k the linear part plus offsets; Kurtek et al. 2013 sec. 2.2),
+  /// so that geodesics between pre-shapes, their midpoints and shooting vectors are pre-shape
+  /// quantities. false: the path runs through all surfaces (shorter or equal, not scale-free).
+  bool pre_shape = true;
 };
 
 enum class PathStatus { Converged, MaxIterations, LineSearchStopped };
@@ -41,7 +47,10 @@ struct PathResult {
   double min_area_factor = 0;      ///< min over path surfaces and nodes of |a| 4 pi / area (1 = uniform)
   double linear_min_area_factor = 0;
   std::vector<double> areas, linear_areas;  ///< surface area of each F_k
-  Points shoot_a, shoot_b;         ///< shooting vectors at f1 and at f2 (#N x 3), metric norm = length
+  /// Shooting vectors at f1 and at f2 (#N x 3), metric norm = length: T (F_1 - F_0) (and at f2
+  /// likewise), in the pre-shape space its tangent part P_f1 [T (F_1 - F_0)]
+  /// (qmap::QDerivative::normalise_derivative), rescaled.
+  Points shoot_a, shoot_b;
   int iterations = 0;
   PathStatus status = PathStatus::MaxIterations;
   double seconds = 0;
@@ -49,7 +58,8 @@ struct PathResult {
   double speed_ratio() const { return length > 0 ? energy / (length * length) : 1.0; }
 };
 
-/// Straighten the path between f1 and f2 (#N x 3 each, normalised, f2 registered to f1).
+/// Straighten the path between f1 and f2 (#N x 3 each, normalised, f2 registered to f1). In the
+/// pre-shape space (the default) both are normalised again first, and the path joins those.
 /// @throws InvalidArgument (sizes, options), NumericalError (non-finite input).
 PathResult straighten(const sphere::Grid& grid, const Points& f1, const Points& f2, const PathOptions& opts = {});
 
@@ -59,5 +69,13 @@ double straighten_length(const sphere::Grid& grid, const Points& f1, const Point
 
 /// Path energy and length of given surfaces (T+1 of them).
 void path_energy(const sphere::Grid& grid, const std::vector<Points>& path, double& energy, double& length);
+
+/// The objective one level of straighten() minimises, E(x), and its exact gradient (`grad`,
+/// resized), over the offsets x: (T-1) blocks of nY x 3 harmonic coefficients (nY = (L+1)^2,
+/// coordinate outer), then the T-1 times tau_k, then (pre_shape) the T-1 amplitudes alpha_k of
+/// the detail of f1 and f2 - f1 beyond degree L. Exposed for the gradient's finite-difference
+/// test and for experiments; `path` (if non-null) receives the surfaces F_0..F_T.
+double offset_energy(const sphere::Grid& grid, const Points& f1, const Points& f2, int steps, int degree, bool pre_shape,
+                     const Eigen::VectorXd& x, Eigen::VectorXd& grad, std::vector<Points>* path = nullptr);
 
 }  // namespace atlas::geodesic

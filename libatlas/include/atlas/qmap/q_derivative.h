@@ -33,6 +33,16 @@ class QDerivative {
   /// <u, df> = sum_k w_k rho_k d|a|_f[df]_k for every df.
   Points area_factor_adjoint(const Eigen::VectorXd& rho) const;
 
+  /// The derivative of Q o normalise (qmap/surface.h) at this surface, which must be normalised
+  /// (centroid 0, area 1): d(Q o N)_f[h] = dQ_f[P_f h] with P_f h = h - dc_f[h] - f dA_f[h] / 2
+  /// (the variation of the centred, unit-area surface; P_f kills translations and f itself).
+  /// At a raw surface G with normalise(G) = f and area s^2 it is this divided by s. #N x 3, O(N).
+  Points apply_normalised(const Points& h) const;
+  /// Its adjoint in the grid inner product: P_f^* dQ_f^*[u], #N x 3, one pass like adjoint().
+  Points adjoint_normalised(const Points& u) const;
+  /// P_f h alone (the derivative of normalise at the normalised f), #N x 3.
+  Points normalise_derivative(const Points& h) const;
+
  private:
   // the adjoint of df -> beta . da (beta #N x 3): sum_k w_k beta_k . da_k = sum_k (dt + dp)_k . df_k
   void through_da(const Points& beta, Points& dt, Points& dp) const;

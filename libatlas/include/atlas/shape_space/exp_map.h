@@ -33,6 +33,10 @@ struct ExpOptions {
   int max_cg = 400;              ///< CG iterations per Newton iteration
   double length_tolerance = 1e-8;   ///< |length - ||v||_mu| <= this x ||v||_mu
   int max_shots = 8;             ///< secant iterations on lambda
+  /// Shoot within the pre-shape space (every F_k centred and of unit area, F_{k+1} = N(2 F_k -
+  /// F_{k-1} + D_k) and the stationarity taken through the normalisation), as path straightening
+  /// does with geodesic::PathOptions::pre_shape [true]; false: through all surfaces.
+  bool pre_shape = true;
   /// T and L of the last level of a straightening (so that exp and log are inverse).
   static ExpOptions matching(const geodesic::PathOptions& path);
 };

@@ -14,9 +14,11 @@ namespace atlas::shape_space {
 
 struct LogOptions {
   registration::RegistrationOptions registration;
-  /// The straightening: the default levels with up to 400 L-BFGS iterations each and a level
-  /// stopping at a 1e-9 relative change of E over 5 iterations (measured: the shot path then
-  /// returns to the registered f to ~1e-4 of the distance on smooth pairs, docs/shape-space.md).
+  /// The straightening: the default levels with up to 400 L-BFGS iterations on the coarse ones
+  /// and 1500 on the last, a level stopping at a 1e-12 relative change of E over 5 iterations
+  /// (measured: the shot path then returns to the registered f to ~1e-4 of the distance on
+  /// smooth pairs, docs/shape-space.md; the shooting vector, a first difference, needs E much
+  /// tighter than the length does).
   geodesic::PathOptions path = tight_path();
   /// false: f is taken as already registered to mu (gamma = identity, no rotation).
   bool register_shapes = true;
@@ -28,7 +30,8 @@ struct LogResult {
   Points v;             ///< #N x 3 tangent vector at mu, ||v||_mu = distance
   double distance = 0;  ///< length of the straightened path
   registration::RegistrationResult registration;  ///< f onto mu (empty gamma when not registered)
-  Points registered;    ///< where the geodesic ends: O (f o gamma), or f itself
+  Points registered;    ///< where the geodesic ends: O (f o gamma), or f itself (normalised again
+                        ///< in the pre-shape space: resampling moves area and centroid slightly)
   geodesic::PathResult path;
 };
 

@@ -26,9 +26,10 @@
 namespace atlas::stats {
 
 struct KarcherOptions {
-  /// Each shape's log map. Default: the distance's straightening (geodesic::PathOptions()), which
-  /// gives shooting vectors to a few percent of d: enough for a gradient, 2-3x cheaper than
-  /// LogOptions::tight_path().
+  /// Each shape's log map. Default: the distance's straightening (geodesic::PathOptions()) with
+  /// up to 200 L-BFGS iterations on the last level instead of 60: the shooting vectors then
+  /// place the mean of two shapes at their geodesic midpoint to 0.3% of d (60: 14%), at about
+  /// half the cost of LogOptions::tight_path(), which gives the same mean.
   shape_space::LogOptions log = default_log();
   int max_iterations = 12;
   double tolerance = 0.1;   ///< stop when ||vbar||_mu <= tolerance x sqrt(F / N)
