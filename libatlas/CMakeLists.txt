@@ -96,6 +96,7 @@ atlas_add_module(stats
 
 atlas_add_module(pipeline
   SOURCES src/pipeline/mesh_input.cpp src/pipeline/prepared_shape.cpp src/pipeline/atlas_workflow.cpp src/pipeline/statistics_workflow.cpp
+          src/pipeline/class_means.cpp
           src/pipeline/options_json.cpp src/pipeline/grid_inputs.cpp src/pipeline/grid_export.cpp
   DEPS atlas::stats atlas::shape_space atlas::registration atlas::geodesic atlas::param atlas::atlas_io atlas::landmarks atlas::mesh
        atlas::qmap atlas::sphere atlas::core

@@ -16,6 +16,7 @@
 #include "atlas/pipeline/grid_export.h"
 #include "atlas/pipeline/statistics_workflow.h"
 #include "atlas/sphere/grid.h"
+#include "atlas/pipeline/class_means.h"
 #include "atlas/stats/classify.h"
 #include "commands.h"
 #include "progress.h"
@@ -314,7 +315,7 @@ nlohmann::json loo_json(const stats::LooResult& r) {
 }
 
 void print_loo(const std::string& what, int k, const stats::LooResult& r) {
-  std::cout << what << ", k = " << k << ": accuracy " << std::setprecision(3) << 100 * r.accuracy << "%\n"
+  std::cout << what << (k > 0 ? ", k = " + std::to_string(k) : std::string()) << ": accuracy " << std::setprecision(3) << 100 * r.accuracy << "%\n"
             << std::defaultfloat << "  confusion (rows: true class, columns: predicted)\n  " << std::setw(12) << "";
   for (const auto& c : r.classes) std::cout << std::setw(10) << c;
   std::cout << "\n";
@@ -374,6 +375,29 @@ int run_classify(const ClassifyArgs& a) {
       const auto b = stats::knn_leave_one_out(Q, labels, k);
       if (a.json) j["q_map_baseline"][std::to_string(k)] = loo_json(b);
       else print_loo("leave-one-out k-NN, q-map L2 distance without registration (baseline)", k, b);
+    }
+  }
+  // nearest class mean, when the atlas holds means of single classes (atlas mean --class C)
+  if (!pipeline::class_means(a.atlas).empty()) {
+    std::optional<Progress> mbar;
+    const auto cm = pipeline::class_mean_distances(a.atlas, ids, {}, [&](int done, int total) {
+      if (!mbar) mbar.emplace("distances to the class means", 5.0);
+      mbar->update(done, total, "distances");
+    });
+    const auto r = stats::nearest_mean(cm.d, cm.labels, cm.classes);
+    if (a.json) {
+      nlohmann::json nm = loo_json(r);
+      nm["means"] = cm.means;
+      nm["mean_classes"] = cm.classes;
+      std::vector<std::vector<double>> rows;
+      for (Eigen::Index i = 0; i < cm.d.rows(); ++i) rows.emplace_back(cm.d.row(i).data(), cm.d.row(i).data() + cm.d.cols());
+      nm["distances"] = rows;
+      j["nearest_mean"] = nm;
+    } else {
+      std::cout << "nearest class mean (means:";
+      for (size_t c = 0; c < cm.means.size(); ++c) std::cout << " " << cm.classes[c] << " = " << cm.means[c];
+      std::cout << "; each shape is part of its own class's mean)\n";
+      print_loo("nearest class mean, elastic distance", 0, r);
     }
   }
   if (a.json) std::cout << j.dump(2) << "\n";

@@ -13,10 +13,10 @@ using namespace atlas;
 TEST_CASE("real pairs: exp(log(f)) returns the registered f", "[shape_space][data][slow]") {
   ATLAS_REQUIRE_DATA(data);
   const sphere::Grid g;
-  // tolerances: measured 1.1e-4 (hands) and 8.6e-3 (cats) of the distance with the log preset; the
-  // cats' straightening stops on its relative-change rule with the path still moving, so their
-  // bound is looser (a decade above each measurement)
-  for (auto [a, b, tol] : {std::tuple{"hand4", "hand5", 1e-3}, {"cat1", "cat2", 5e-2}}) {
+  // tolerances: measured 2.6e-6 (hands) and 3.8e-6 (cats) of the distance with the log preset
+  // (paths in the pre-shape space, a 1e-12 relative-change rule); 1e-4 leaves a factor ~30 for
+  // other summation orders and thread counts
+  for (auto [a, b, tol] : {std::tuple{"hand4", "hand5", 1e-4}, {"cat1", "cat2", 1e-4}}) {
     const auto mu = shape_space::PreShape(g, test::load_em(data, test::source_dir() + "/..", a, g).f);
     const auto f = shape_space::PreShape(g, test::load_em(data, test::source_dir() + "/..", b, g).f);
     const shape_space::LogResult lg = shape_space::log_map(mu, f);

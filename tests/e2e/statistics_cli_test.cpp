@@ -195,6 +195,27 @@ TEST_CASE("atlas classify --loo: confusion matrices for the elastic distance and
     }
   // the single "other" shape has no neighbour of its class: leave-one-out must miss it
   CHECK(j["elastic"]["1"]["confusion"][0][0] == 0);
+  CHECK(!j.contains("nearest_mean"));  // no class means stored yet
+  // with a mean per class: nearest class mean. The "other" class's mean is its one shape, at
+  // distance 0 from it, so that shape is classified right whatever the rest
+  REQUIRE(run_atlas_cli({"mean", atlas, "--class", "star", "--name", "stars", "--max-iterations", "2"}).status == 0);
+  REQUIRE(run_atlas_cli({"mean", atlas, "--class", "other", "--name", "others"}).status == 0);
+  const auto rm = run_atlas_cli({"classify", atlas, "--loo", "--k", "1", "--json"});
+  INFO(rm.output);
+  REQUIRE(rm.status == 0);
+  const auto jm = nlohmann::json::parse(rm.output.substr(rm.output.find('{')));
+  REQUIRE(jm.contains("nearest_mean"));
+  const auto& nm = jm["nearest_mean"];
+  CHECK(nm["means"] == std::vector<std::string>{"others", "stars"});
+  CHECK(nm["mean_classes"] == std::vector<std::string>{"other", "star"});
+  CHECK(nm["confusion"][0][0] == 1);
+  int shapes = 0;
+  for (const auto& row : nm["confusion"])
+    for (int v : row) shapes += v;
+  CHECK(shapes == 4);
+  const std::vector<std::string> ids = jm["ids"], labels = jm["labels"];
+  for (size_t i = 0; i < ids.size(); ++i)
+    if (labels[i] == "other") CHECK(nm["distances"][i][0].get<double>() < 1e-9);
   CHECK(run_atlas_cli({"classify", atlas}).status == 2);  // --loo or a mesh
   // a new mesh: a copy of star1 (its own shape is in the atlas) is a star, its nearest neighbour
   // star1 at a distance below the others

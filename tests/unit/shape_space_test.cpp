@@ -163,14 +163,16 @@ TEST_CASE("exp and log are inverse: log(exp(v)) = v and exp(log(f)) = f on a syn
                            << " s); exp misses f by " << err << " of d (" << back.shots << " shots, " << back.newton_iterations
                            << " Newton, " << back.cg_iterations << " GMRES, " << back.seconds << " s)");
   // the round trip is as good as the straightened path is stationary: the log preset stops at a
-  // 1e-9 relative change of E, measured 1.0e-4 here; 1e-3 leaves a decade for other summation orders
-  CHECK(err < 1e-3);
+  // 1e-12 relative change of E, measured 3.4e-6 here; 1e-4 leaves a factor ~30 for other
+  // summation orders
+  CHECK(err < 1e-4);
   // log(exp(v)) = v for a shorter v (a quarter of the way): the straightening started from the
   // linear path finds the shot path again, so the shooting vector comes back to the same accuracy
   const Points v = 0.25 * lg.v;
   const shape_space::ExpResult shot = shape_space::exp_map(mu, v, shape_space::ExpOptions::matching(lo.path));
   REQUIRE(shot.status == shape_space::ExpStatus::Converged);
-  // straighten back from mu to the endpoint (not normalised: the geodesic leaves the pre-shapes)
+  // straighten back from mu to the endpoint (a pre-shape: the shot path stays in the pre-shapes)
+  CHECK(std::abs(qmap::surface_area(g, shot.f) - 1) < 1e-12);
   const shape_space::LogResult raw = [&] {
     shape_space::LogResult r;
     r.path = geodesic::straighten(g, mu.surface(), shot.f, lo.path);
@@ -179,7 +181,7 @@ TEST_CASE("exp and log are inverse: log(exp(v)) = v and exp(log(f)) = f on a syn
   }();
   const double back_err = shape_space::norm(mu, raw.v - v) / shape_space::norm(mu, v);
   WARN("log(exp(v)): ||v|| = " << shape_space::norm(mu, v) << ", returned with relative error " << back_err);
-  CHECK(back_err < 1e-3);
+  CHECK(back_err < 1e-4);  // measured 3.2e-6
 }
 
 TEST_CASE("exp gives bitwise the same path on 1 and 2 threads", "[shape_space]") {

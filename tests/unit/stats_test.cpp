@@ -199,6 +199,25 @@ TEST_CASE("classical MDS reproduces a Euclidean configuration; k-NN leave-one-ou
   // three well separated clusters (i % 3): every shape's nearest neighbours are of its class
   std::vector<std::string> labels;
   for (int i = 0; i < 9; ++i) labels.push_back(std::string("c") + char('a' + i % 3));
+  // nearest class mean on the same clusters: the cluster centres as the means (given out of
+  // class order) classify every point right; moving one point next to another centre flips it
+  Eigen::MatrixXd C(9, 3);
+  const std::vector<std::string> mean_classes = {"cc", "ca", "cb"};
+  Eigen::MatrixXd centres(3, 2);
+  for (int c = 0; c < 3; ++c) {
+    const int cls = mean_classes[static_cast<size_t>(c)][1] - 'a';
+    centres.row(c) << 5.0 * cls, 4.0 * (cls == 1);
+  }
+  for (int i = 0; i < 9; ++i)
+    for (int c = 0; c < 3; ++c) C(i, c) = (P.row(i) - centres.row(c)).norm();
+  const stats::LooResult nm = stats::nearest_mean(C, labels, mean_classes);
+  CHECK(nm.accuracy == 1.0);
+  CHECK(nm.classes == std::vector<std::string>{"ca", "cb", "cc"});
+  C.row(0) << 1.0, 2.0, 0.5;  // shape 0 (class ca) nearest to the cb mean (means: cc, ca, cb)
+  const stats::LooResult flipped = stats::nearest_mean(C, labels, mean_classes);
+  CHECK(flipped.confusion(0, 1) == 1);
+  CHECK(flipped.accuracy == Approx(8.0 / 9));
+  CHECK_THROWS(stats::nearest_mean(C, labels, {"ca", "ca", "cb"}));
   for (int k : {1, 2}) {
     const stats::LooResult r = stats::knn_leave_one_out(D, labels, k);
     CHECK(r.accuracy == 1.0);

@@ -27,6 +27,33 @@ int vote(const std::vector<int>& order, const std::vector<int>& cls, const Eigen
   return best;
 }
 
+// The distinct labels, sorted, and each label's index among them.
+std::vector<std::string> distinct(std::vector<std::string> labels) {
+  std::sort(labels.begin(), labels.end());
+  labels.erase(std::unique(labels.begin(), labels.end()), labels.end());
+  return labels;
+}
+int index_of(const std::vector<std::string>& classes, const std::string& label) {
+  return static_cast<int>(std::lower_bound(classes.begin(), classes.end(), label) - classes.begin());
+}
+
+// Confusion, accuracy and per-class accuracy from the true and predicted class indices.
+void tally(LooResult& r, const std::vector<int>& cls) {
+  const int C = static_cast<int>(r.classes.size()), n = static_cast<int>(cls.size());
+  r.confusion = Eigen::MatrixXi::Zero(C, C);
+  int right = 0;
+  for (int i = 0; i < n; ++i) {
+    ++r.confusion(cls[static_cast<size_t>(i)], r.predicted[static_cast<size_t>(i)]);
+    right += r.predicted[static_cast<size_t>(i)] == cls[static_cast<size_t>(i)];
+  }
+  r.accuracy = n ? static_cast<double>(right) / n : 0.0;
+  r.class_accuracy.resize(C);
+  for (int c = 0; c < C; ++c) {
+    const int total = r.confusion.row(c).sum();
+    r.class_accuracy[c] = total ? static_cast<double>(r.confusion(c, c)) / total : 0.0;
+  }
+}
+
 std::vector<int> sorted_by(const Eigen::VectorXd& d, const std::vector<int>& candidates) {
   std::vector<int> order = candidates;
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return d[a] < d[b]; });
@@ -41,31 +68,40 @@ LooResult knn_leave_one_out(const Eigen::MatrixXd& D, const std::vector<std::str
   ATLAS_REQUIRE(n >= 2 && k >= 1, "knn_leave_one_out: needs 2 shapes and k >= 1");
   ATLAS_REQUIRE(D.allFinite(), "knn_leave_one_out: non-finite distances");
   LooResult r;
-  r.classes = labels;
-  std::sort(r.classes.begin(), r.classes.end());
-  r.classes.erase(std::unique(r.classes.begin(), r.classes.end()), r.classes.end());
+  r.classes = distinct(labels);
   const int C = static_cast<int>(r.classes.size());
   std::vector<int> cls(static_cast<size_t>(n));
-  for (int i = 0; i < n; ++i)
-    cls[static_cast<size_t>(i)] = static_cast<int>(std::lower_bound(r.classes.begin(), r.classes.end(), labels[static_cast<size_t>(i)]) - r.classes.begin());
-  r.confusion = Eigen::MatrixXi::Zero(C, C);
-  int right = 0;
+  for (int i = 0; i < n; ++i) cls[static_cast<size_t>(i)] = index_of(r.classes, labels[static_cast<size_t>(i)]);
   for (int i = 0; i < n; ++i) {
     std::vector<int> others;
     for (int j = 0; j < n; ++j)
       if (j != i) others.push_back(j);
     const Eigen::VectorXd d = D.row(i).transpose();
-    const int p = vote(sorted_by(d, others), cls, d, k, C);
-    r.predicted.push_back(p);
-    ++r.confusion(cls[static_cast<size_t>(i)], p);
-    right += p == cls[static_cast<size_t>(i)];
+    r.predicted.push_back(vote(sorted_by(d, others), cls, d, k, C));
   }
-  r.accuracy = static_cast<double>(right) / n;
-  r.class_accuracy.resize(C);
-  for (int c = 0; c < C; ++c) {
-    const int total = r.confusion.row(c).sum();
-    r.class_accuracy[c] = total ? static_cast<double>(r.confusion(c, c)) / total : 0.0;
+  tally(r, cls);
+  return r;
+}
+
+LooResult nearest_mean(const Eigen::MatrixXd& D, const std::vector<std::string>& labels,
+                       const std::vector<std::string>& mean_classes) {
+  const int n = static_cast<int>(labels.size()), m = static_cast<int>(mean_classes.size());
+  ATLAS_REQUIRE(m >= 1, "nearest_mean: no class means");
+  ATLAS_REQUIRE(D.rows() == n && D.cols() == m, "nearest_mean: the matrix is not shapes x means");
+  ATLAS_REQUIRE(D.allFinite(), "nearest_mean: non-finite distances");
+  ATLAS_REQUIRE(static_cast<int>(distinct(mean_classes).size()) == m, "nearest_mean: two means of one class");
+  std::vector<std::string> all = labels;
+  all.insert(all.end(), mean_classes.begin(), mean_classes.end());
+  LooResult r;
+  r.classes = distinct(all);
+  std::vector<int> cls(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    cls[static_cast<size_t>(i)] = index_of(r.classes, labels[static_cast<size_t>(i)]);
+    Eigen::Index best = 0;
+    D.row(i).minCoeff(&best);  // the first of equals
+    r.predicted.push_back(index_of(r.classes, mean_classes[static_cast<size_t>(best)]));
   }
+  tally(r, cls);
   return r;
 }
 
@@ -73,13 +109,10 @@ std::string knn_predict(const Eigen::VectorXd& d, const std::vector<std::string>
   const int n = static_cast<int>(labels.size());
   ATLAS_REQUIRE(d.size() == n && n >= 1 && k >= 1, "knn_predict: sizes or k");
   ATLAS_REQUIRE(d.allFinite(), "knn_predict: non-finite distances");
-  std::vector<std::string> classes = labels;
-  std::sort(classes.begin(), classes.end());
-  classes.erase(std::unique(classes.begin(), classes.end()), classes.end());
+  const std::vector<std::string> classes = distinct(labels);
   std::vector<int> cls(static_cast<size_t>(n)), all(static_cast<size_t>(n));
   std::iota(all.begin(), all.end(), 0);
-  for (int i = 0; i < n; ++i)
-    cls[static_cast<size_t>(i)] = static_cast<int>(std::lower_bound(classes.begin(), classes.end(), labels[static_cast<size_t>(i)]) - classes.begin());
+  for (int i = 0; i < n; ++i) cls[static_cast<size_t>(i)] = index_of(classes, labels[static_cast<size_t>(i)]);
   return classes[static_cast<size_t>(vote(sorted_by(d, all), cls, d, k, static_cast<int>(classes.size())))];
 }
 

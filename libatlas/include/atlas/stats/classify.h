@@ -30,6 +30,15 @@ LooResult knn_leave_one_out(const Eigen::MatrixXd& D, const std::vector<std::str
 /// InvalidArgument.
 std::string knn_predict(const Eigen::VectorXd& d, const std::vector<std::string>& labels, int k);
 
+/// Nearest class mean: each shape is given the class whose mean is nearest. @param D  n x m
+/// distances of the n shapes to m class means, labels  the n shapes' classes, mean_classes  the
+/// class of each mean (distinct). A tie goes to the first mean. The result's classes are the
+/// union of both label sets, sorted. Resubstitution, not leave-one-out: a shape is part of its
+/// own class's mean (recomputing a mean without it costs a Karcher mean per shape).
+/// @throws InvalidArgument (sizes, no means, duplicate mean classes, non-finite distances).
+LooResult nearest_mean(const Eigen::MatrixXd& D, const std::vector<std::string>& labels,
+                       const std::vector<std::string>& mean_classes);
+
 /// Classical multidimensional scaling: n points in `dims` dimensions whose Euclidean distances
 /// approximate D (exactly when D is Euclidean of that dimension): double-centred -D^2 / 2,
 /// its top eigenvectors scaled by sqrt(eigenvalue) (negative eigenvalues give 0). Each column's
