@@ -90,12 +90,13 @@ atlas_add_module(shape_space
   DEPS atlas::registration atlas::geodesic atlas::qmap atlas::basis atlas::sphere)
 
 atlas_add_module(stats
-  SOURCES src/stats/karcher_mean.cpp src/stats/tangent_pca.cpp src/stats/classify.cpp
+  SOURCES src/stats/karcher_mean.cpp src/stats/tangent_pca.cpp src/stats/classify.cpp src/stats/retrieval.cpp
   DEPS atlas::shape_space atlas::sphere atlas::core
   PRIVATE_DEPS $<BUILD_INTERFACE:Spectra::Spectra>)  # header-only: nothing to link for consumers
 
 atlas_add_module(pipeline
   SOURCES src/pipeline/mesh_input.cpp src/pipeline/prepared_shape.cpp src/pipeline/atlas_workflow.cpp src/pipeline/statistics_workflow.cpp
+          src/pipeline/retrieval_workflow.cpp
           src/pipeline/options_json.cpp src/pipeline/grid_inputs.cpp src/pipeline/grid_export.cpp
   DEPS atlas::stats atlas::shape_space atlas::registration atlas::geodesic atlas::param atlas::atlas_io atlas::landmarks atlas::mesh
        atlas::qmap atlas::sphere atlas::core

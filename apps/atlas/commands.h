@@ -65,6 +65,7 @@ Runner add_info(CLI::App& app);
 Runner add_check(CLI::App& app);
 Runner add_distances(CLI::App& app);
 Runner add_classify(CLI::App& app);
+Runner add_query(CLI::App& app);
 Runner add_mean(CLI::App& app);
 Runner add_pca(CLI::App& app);
 Runner add_sample(CLI::App& app);

@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   add(atlas::app::add_geodesic);
   add(atlas::app::add_distances);
   add(atlas::app::add_classify);
+  add(atlas::app::add_query);
   add(atlas::app::add_mean);
   add(atlas::app::add_pca);
   add(atlas::app::add_sample);

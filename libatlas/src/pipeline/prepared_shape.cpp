@@ -3,6 +3,7 @@
 #include <string>
 
 #include "atlas/core/error.h"
+#include "atlas/pipeline/mesh_input.h"
 
 namespace atlas::pipeline {
 
@@ -28,6 +29,16 @@ shape_space::PreShape to_pre_shape(const PreparedShape& s, std::shared_ptr<const
   std::shared_ptr<const sphere::SurfaceSource> source;
   if (mesh) source = normalised_mesh_source(*mesh, s.param.embedding, s.normalisation);
   return shape_space::PreShape(std::move(grid), s.f, standard, std::move(source));
+}
+
+shape_space::PreShape mesh_pre_shape(const std::string& mesh_path, const std::string& landmark_path,
+                                     std::shared_ptr<const sphere::Grid> grid, const Points& standard) {
+  const MeshInput in = read_mesh_input(mesh_path, landmark_path);
+  if (in.landmarks.size() != standard.rows())
+    throw IoError(landmark_path, std::to_string(in.landmarks.size()) + " landmarks, the atlas's shapes have " +
+                                     std::to_string(standard.rows()));
+  const PreparedShape ps = prepare_shape(in.mesh, in.landmarks.vertices(), standard, *grid);
+  return to_pre_shape(ps, std::move(grid), standard);
 }
 
 }  // namespace atlas::pipeline

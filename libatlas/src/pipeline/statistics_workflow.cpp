@@ -515,12 +515,7 @@ MeshClassification classify_mesh(const std::string& atlas, const std::string& me
     }
     if (ids.empty()) throw IoError(atlas, "no labelled, parameterised shapes to classify against");
   }
-  const MeshInput in = read_mesh_input(mesh_path, landmark_path);
-  if (in.landmarks.size() != standard.rows())
-    throw IoError(landmark_path, std::to_string(in.landmarks.size()) + " landmarks, the atlas's shapes have " +
-                                     std::to_string(standard.rows()));
-  const PreparedShape ps = prepare_shape(in.mesh, in.landmarks.vertices(), standard, *grid);
-  const shape_space::PreShape query = to_pre_shape(ps, grid, standard);
+  const shape_space::PreShape query = mesh_pre_shape(mesh_path, landmark_path, grid, standard);
   shape_space::DistanceOptions o = opts;
   o.landmarks = standard;
   const int n = static_cast<int>(ids.size());

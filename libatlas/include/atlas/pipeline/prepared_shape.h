@@ -4,6 +4,7 @@
 /// unit area). The step every collection member goes through before registration.
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "atlas/param/parameterise_shape.h"
@@ -35,5 +36,14 @@ std::shared_ptr<const param::SphericalMesh> normalised_mesh_source(const mesh::T
 /// when `mesh` is given, the normalised mesh as its registration source.
 shape_space::PreShape to_pre_shape(const PreparedShape& s, std::shared_ptr<const sphere::Grid> grid,
                                    const Points& standard, const mesh::TriMesh* mesh = nullptr);
+
+/// A mesh file with its landmark file as a pre-shape of a collection, without storing it: read and
+/// checked (pipeline/mesh_input.h, safe repair), parameterised onto `grid` with its landmarks sent
+/// to `standard` (default parameterisation options), normalised; registration then evaluates its
+/// grid surface. What `atlas classify MESH` and `atlas query MESH` do with a new mesh.
+/// @throws IoError (mesh, landmarks, a landmark count other than standard's), NumericalError
+///         (parameterisation).
+shape_space::PreShape mesh_pre_shape(const std::string& mesh, const std::string& landmarks,
+                                     std::shared_ptr<const sphere::Grid> grid, const Points& standard);
 
 }  // namespace atlas::pipeline
