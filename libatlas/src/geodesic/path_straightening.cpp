@@ -236,6 +236,11 @@ Points path_end(const sphere::Grid& g, const Points& f, const PathOptions& o) {
 }
 }  // namespace
 
+double chord(const sphere::Grid& g, const Points& f1_in, const Points& f2_in, const PathOptions& o) {
+  ATLAS_REQUIRE(f1_in.rows() == g.size() && f2_in.rows() == g.size(), "chord: surfaces do not match the grid");
+  return sphere::norm(g, qmap::q_map(g, path_end(g, f2_in, o)) - qmap::q_map(g, path_end(g, f1_in, o)));
+}
+
 double straighten_length(const sphere::Grid& g, const Points& f1_in, const Points& f2_in, const PathOptions& o) {
   ATLAS_REQUIRE(!o.levels.empty(), "straighten_length: no levels");
   ATLAS_REQUIRE(f1_in.rows() == g.size() && f2_in.rows() == g.size(), "straighten_length: surfaces do not match the grid");

@@ -2,25 +2,32 @@
 
 #include <algorithm>
 
+#include "atlas/sphere/surface_source.h"
+
 namespace atlas::shape_space {
 
-DistanceResult shape_distance(const sphere::Grid& grid, const Points& f1, const Points& f2, const DistanceOptions& o) {
+registration::RegistrationResult register_for_distance(const sphere::Grid& grid, const Points& fixed, const Points& moving,
+                                                       const DistanceOptions& o) {
+  const sphere::GridSurfaceSource source(grid, moving);
+  return registration::register_surfaces(grid, fixed, source, o.landmarks, Points(), o.registration);
+}
+
+DistanceResult finish_distance(const sphere::Grid& grid, const Points& f1, const Points& f2,
+                               registration::RegistrationResult forward, registration::RegistrationResult backward,
+                               const DistanceOptions& o) {
   DistanceResult r;
-  const sphere::GridSurfaceSource s2(grid, f2);
-  r.registration = registration::register_surfaces(grid, f1, s2, o.landmarks, Points(), o.registration);
+  r.registration = std::move(forward);
   if (o.symmetric) {
-    const sphere::GridSurfaceSource s1(grid, f1);
-    registration::RegistrationResult back = registration::register_surfaces(grid, f2, s1, o.landmarks, Points(), o.registration);
     // decide by the geodesic length itself, estimated by the path's levels before the last, on
     // their (coarse) grids; the registration energy, a chord, can rank the directions the other way
     geodesic::PathOptions quick = o.path;
     if (quick.levels.size() > 1) quick.levels.pop_back();
     const double ahead = geodesic::straighten_length(grid, f1, r.registration.registered, quick);
-    const double behind = geodesic::straighten_length(grid, f2, back.registered, quick);
-    r.reverse_energy = back.final_energy;
+    const double behind = geodesic::straighten_length(grid, f2, backward.registered, quick);
+    r.reverse_energy = backward.final_energy;
     if (behind < ahead) {
       r.reverse_energy = r.registration.final_energy;
-      r.registration = std::move(back);
+      r.registration = std::move(backward);
       r.flipped = true;
     }
   }
@@ -28,6 +35,13 @@ DistanceResult shape_distance(const sphere::Grid& grid, const Points& f1, const 
                      : geodesic::straighten(grid, f1, r.registration.registered, o.path);
   r.distance = r.path.length;
   return r;
+}
+
+DistanceResult shape_distance(const sphere::Grid& grid, const Points& f1, const Points& f2, const DistanceOptions& o) {
+  registration::RegistrationResult forward = register_for_distance(grid, f1, f2, o);
+  registration::RegistrationResult backward;
+  if (o.symmetric) backward = register_for_distance(grid, f2, f1, o);
+  return finish_distance(grid, f1, f2, std::move(forward), std::move(backward), o);
 }
 
 }  // namespace atlas::shape_space

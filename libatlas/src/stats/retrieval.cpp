@@ -36,29 +36,12 @@ double retrieval_seconds(std::chrono::steady_clock::time_point t0) {
 }
 
 // One candidate pair as shape_space::shape_distance sees it: f1 = a, f2 = b; the registrations
-// of stage 1 (b onto a; a onto b in the symmetric mode), kept as their registered surfaces.
+// of stage 1 (b onto a; a onto b in the symmetric mode), finished by shape_space::finish_distance.
 struct RetrievalPair {
   const Points* a = nullptr;
   const Points* b = nullptr;
-  Points forward, backward;  // registered b (onto a), registered a (onto b)
+  registration::RegistrationResult forward, backward;  // b onto a, a onto b
 };
-
-// shape_space::shape_distance from the stored registrations: the same calls on the same values in
-// the same order (the test "the staged distance is shape_distance's" holds it to that), so the
-// same distance bit for bit.
-double retrieval_geodesic(const sphere::Grid& g, const RetrievalPair& p, const shape_space::DistanceOptions& o, bool& flipped) {
-  flipped = false;
-  if (o.symmetric) {
-    geodesic::PathOptions quick = o.path;
-    if (quick.levels.size() > 1) quick.levels.pop_back();
-    const double ahead = geodesic::straighten_length(g, *p.a, p.forward, quick);
-    const double behind = geodesic::straighten_length(g, *p.b, p.backward, quick);
-    flipped = behind < ahead;
-  }
-  const geodesic::PathResult path = flipped ? geodesic::straighten(g, *p.b, p.backward, o.path)
-                                            : geodesic::straighten(g, *p.a, p.forward, o.path);
-  return path.length;
-}
 
 }  // namespace
 
@@ -120,10 +103,7 @@ RetrievalResult nearest_shapes(const shape_space::PreShape& query, const std::ve
     try {
       RetrievalPair& p = pairs[static_cast<size_t>(t / directions)];
       const bool back = t % directions == 1;
-      const Points& fixed = back ? *p.b : *p.a;
-      const sphere::GridSurfaceSource moving(g, back ? *p.a : *p.b);
-      registration::RegistrationResult r = registration::register_surfaces(g, fixed, moving, o.landmarks, Points(), o.registration);
-      (back ? p.backward : p.forward) = std::move(r.registered);
+      (back ? p.backward : p.forward) = shape_space::register_for_distance(g, back ? *p.b : *p.a, back ? *p.a : *p.b, o);
     } catch (...) {
       errors[static_cast<size_t>(t)] = std::current_exception();
     }
@@ -142,10 +122,11 @@ RetrievalResult nearest_shapes(const shape_space::PreShape& query, const std::ve
   for (int i = 0; i < n; ++i) {
     RetrievalCandidate& c = out.candidates[static_cast<size_t>(i)];
     const RetrievalPair& p = pairs[static_cast<size_t>(i)];
-    c.chord = sphere::norm(g, qmap::q_map(g, p.forward) - qmap::q_map(g, *p.a));
+    // between the ends the path joins (normalised again in the pre-shape space)
+    c.chord = geodesic::chord(g, *p.a, p.forward.registered, o.path);
     double lowest = c.chord;
     if (o.symmetric) {
-      c.reverse_chord = sphere::norm(g, qmap::q_map(g, p.backward) - qmap::q_map(g, *p.b));
+      c.reverse_chord = geodesic::chord(g, *p.b, p.backward.registered, o.path);
       lowest = std::min(lowest, c.reverse_chord);
     }
     c.lower_bound = lowest * factor;
@@ -190,7 +171,10 @@ RetrievalResult nearest_shapes(const shape_space::PreShape& query, const std::ve
       const int i = round[static_cast<size_t>(j)];
       RetrievalCandidate& c = out.candidates[static_cast<size_t>(i)];
       try {
-        c.distance = retrieval_geodesic(g, pairs[static_cast<size_t>(i)], o, c.flipped);
+        RetrievalPair& p = pairs[static_cast<size_t>(i)];
+        const shape_space::DistanceResult d = shape_space::finish_distance(g, *p.a, *p.b, std::move(p.forward), std::move(p.backward), o);
+        c.distance = d.distance;
+        c.flipped = d.flipped;
         if (!std::isfinite(c.distance))
           throw NumericalError("nearest_shapes: candidate " + std::to_string(i) + ": non-finite geodesic length");
         c.computed = true;

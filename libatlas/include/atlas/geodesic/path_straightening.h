@@ -67,6 +67,11 @@ PathResult straighten(const sphere::Grid& grid, const Points& f1, const Points& 
 /// may be coarse, unlike straighten()). Used to compare candidate registrations cheaply.
 double straighten_length(const sphere::Grid& grid, const Points& f1, const Points& f2, const PathOptions& opts);
 
+/// ||Q(F_0) - Q(F_T)|| for the ends straighten() joins (f1 and f2, normalised again in the
+/// pre-shape space): the length of every discrete path between them is at least this (triangle
+/// inequality on its segments), so it bounds the geodesic distance below (docs/statistics.md).
+double chord(const sphere::Grid& grid, const Points& f1, const Points& f2, const PathOptions& opts = {});
+
 /// Path energy and length of given surfaces (T+1 of them).
 void path_energy(const sphere::Grid& grid, const std::vector<Points>& path, double& energy, double& length);
 

@@ -29,4 +29,18 @@ struct DistanceResult {
 /// registrations plus one path straightening.
 DistanceResult shape_distance(const sphere::Grid& grid, const Points& f1, const Points& f2, const DistanceOptions& opts = {});
 
+/// The registration stage of shape_distance: `moving` registered onto `fixed` (rotation and
+/// landmark-preserving re-parameterisation, from the identity, opts.registration, opts.landmarks).
+registration::RegistrationResult register_for_distance(const sphere::Grid& grid, const Points& fixed, const Points& moving,
+                                                       const DistanceOptions& opts);
+
+/// The geodesic stage of shape_distance, from its registrations: `forward` = f2 registered onto
+/// f1, `backward` = f1 registered onto f2 (used in the symmetric mode only: the direction whose
+/// quick path is shorter is kept). shape_distance(g, f1, f2, o) is exactly
+/// finish_distance(g, f1, f2, register_for_distance(g, f1, f2, o), register_for_distance(g, f2, f1, o), o),
+/// so a caller can run the stages apart (e.g. bound every candidate first, docs/statistics.md).
+DistanceResult finish_distance(const sphere::Grid& grid, const Points& f1, const Points& f2,
+                               registration::RegistrationResult forward, registration::RegistrationResult backward,
+                               const DistanceOptions& opts);
+
 }  // namespace atlas::shape_space

@@ -8,13 +8,12 @@
 /// candidates in parallel. (2) The lower bound of each candidate: the chord ||Q(f1) - Q(f2*)||
 /// after registration, less a rounding slack (chord_rounding_factor), the minimum of the two
 /// directions in the symmetric mode. The distance is the length sum_k ||Q(F_{k+1}) - Q(F_k)|| of
-/// a discrete path from F_0 = f1 to F_T = f2*, which the triangle inequality bounds below by the
-/// chord. (3) Candidates in order of (bound, index); the first K geodesics are computed, then
+/// a discrete path from F_0 = f1 to F_T = f2* (both normalised again in the pre-shape space:
+/// geodesic::chord uses the same ends), which the triangle inequality bounds below by the chord. (3) Candidates in order of (bound, index); the first K geodesics are computed, then
 /// rounds of `batch` candidates, until the next candidate's bound exceeds the K-th smallest
 /// distance found so far: it and every later one have a distance above it, so they cannot enter
-/// the top K. The geodesic step reproduces shape_distance from the stored registrations (the
-/// symmetric mode's choice of direction by the quick paths, then the final path); tested to give
-/// shape_distance's distance bit for bit.
+/// the top K. The geodesic step is shape_space::finish_distance on the stored registrations,
+/// shape_distance's own second stage, so the distance is shape_distance's bit for bit (tested).
 ///
 /// Deterministic: every registration and geodesic is; the rounds depend on K and `batch`, not on
 /// the thread count, so the ranking and the number of geodesics skipped do not either.
