@@ -48,6 +48,10 @@ def main():
             f.write('# Made by scripts/tosca_landmarks.py; vertex ids are 0-based into tosca_hires/%sN.off.\n' % c)
             for name, i in lm:
                 f.write('%d  # %s\n' % (i, name))
+            # left/right mirror pairs (symmetry analysis, docs/statistics.md "Symmetry")
+            f.write('pair front_left_foot front_right_foot\n')
+            f.write('pair hind_left_foot hind_right_foot\n')
+            f.write('pair left_ear right_ear\n')
 
 
 if __name__ == '__main__':

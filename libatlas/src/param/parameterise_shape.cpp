@@ -4,7 +4,11 @@
 #include <chrono>
 #include <limits>
 #include <cmath>
+#include <numbers>
 #include <string>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 
 #include "atlas/core/error.h"
 #include "atlas/core/threads.h"
@@ -17,6 +21,54 @@ namespace atlas::param {
 namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// Penalty of landmark directions within 60 degrees of a pole (the layout keeps 30 degrees from them).
+double pole_penalty(const Rotation& Q, const Points& dirs) {
+  double pen = 0;
+  for (Eigen::Index k = 0; k < dirs.rows(); ++k) {
+    const double z = std::abs((Q * dirs.row(k).transpose()).z());
+    pen += std::pow(std::max(0.0, z - 0.5), 2);  // |z| > cos(60 deg)
+  }
+  return pen;
+}
+
+// A rotation that puts the landmarks' plane of symmetry on y = 0 (so that sphere::mirror swaps
+// the pairs) and keeps them away from the poles. The plane's normal n maximises
+// sum_pairs (n . (d_a - d_b))^2 - sum_unpaired (n . d_u)^2: the pairs' chords along n, the unpaired
+// landmarks on the plane; it is the top eigenvector of the 3 x 3 matrix of that quadratic form.
+// Then the best of 72 turns (5 degrees apart) about the y axis, which keep the plane, by the pole
+// penalty. Deterministic (a fixed set of candidates, the first best kept).
+// The eigenvector's sign is chosen so that the first landmark of each pair lies on the y > 0 side.
+Rotation symmetric_frame(const Points& dirs, const std::vector<std::pair<int, int>>& pairs) {
+  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+  std::vector<char> paired(static_cast<size_t>(dirs.rows()), 0);
+  for (auto [a, b] : pairs) {
+    const Vec3 c = (dirs.row(a) - dirs.row(b)).transpose();
+    M += c * c.transpose();
+    paired[static_cast<size_t>(a)] = paired[static_cast<size_t>(b)] = 1;
+  }
+  for (Eigen::Index k = 0; k < dirs.rows(); ++k)
+    if (!paired[static_cast<size_t>(k)]) M -= dirs.row(k).transpose() * dirs.row(k);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(M);
+  Vec3 n = es.eigenvectors().col(2).normalized();
+  // the sign: the first landmark of each pair on the y > 0 side, where the symmetrised layout puts
+  // it (sphere::layout_from_positions); the other sign would send every landmark across the plane
+  double side = 0;
+  for (auto [a, b] : pairs) side += n.dot((dirs.row(a) - dirs.row(b)).transpose());
+  if (side < 0) n = -n;
+  const Rotation R0 = Eigen::Quaterniond::FromTwoVectors(n, Vec3::UnitY()).toRotationMatrix();
+  Rotation best_R = R0;
+  double best = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 72; ++k) {
+    const Rotation Q = Eigen::AngleAxisd(k * std::numbers::pi / 36, Vec3::UnitY()).toRotationMatrix() * R0;
+    const double pen = pole_penalty(Q, dirs);
+    if (pen < best - 1e-15) {
+      best = pen;
+      best_R = Q;
+    }
+  }
+  return best_R;
+}
 
 }  // namespace
 
@@ -34,6 +86,9 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
     for (int k = 0; k < n; ++k)
       ATLAS_REQUIRE(std::abs(targets->row(k).norm() - 1) < 1e-9, "parameterise_shape: landmark targets must be unit vectors");
   }
+  for (auto [a, b] : opts.mirror_pairs)
+    ATLAS_REQUIRE(a >= 0 && b >= 0 && a < n && b < n && a != b,
+                  "parameterise_shape: a mirror pair names a landmark out of range (or one twice)");
   const ThreadBudget budget;
   ParamResult r;
   r.area_weight = opts.embed.area_weight;
@@ -55,16 +110,15 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
         if (targets) {
           r.targets = *targets;
           R = qmap::optimal_rotation(r.targets, dirs);  // brings the landmarks closest to their targets
+        } else if (!opts.mirror_pairs.empty()) {
+          // a mirror-symmetric layout: the landmarks' plane of symmetry onto y = 0 first
+          R = symmetric_frame(dirs, opts.mirror_pairs);
         } else {
           // turn the landmarks away from the poles (the layout keeps 30 degrees from them),
           // choosing among the icosahedral rotations, then snap them to coarse-grid nodes
           double best = std::numeric_limits<double>::infinity();
           for (const Rotation& Q : sphere::icosahedral_rotations()) {
-            double pen = 0;
-            for (int k = 0; k < n; ++k) {
-              const double z = std::abs((Q * dirs.row(k).transpose()).z());
-              pen += std::pow(std::max(0.0, z - 0.5), 2);  // |z| > cos(60 deg): within 60 degrees of a pole
-            }
+            const double pen = pole_penalty(Q, dirs);
             if (pen < best - 1e-15) {
               best = pen;
               R = Q;
@@ -73,7 +127,7 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
         }
         u = qmap::rotate(R, u);
         dirs = qmap::rotate(R, dirs);
-        if (!targets) r.targets = sphere::layout_from_positions(grid, dirs);
+        if (!targets) r.targets = sphere::layout_from_positions(grid, dirs, opts.mirror_pairs);
         start = dirs;
       }
       // this stage's goal: a further part of the great circle from start to target

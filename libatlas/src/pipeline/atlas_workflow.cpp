@@ -99,7 +99,9 @@ AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& item
       if (o.parameterise) {
         std::optional<Points> targets;
         if (standard) targets = standard->positions;
-        const PreparedShape ps = prepare_shape(in.mesh, s.landmark_vertices, targets, grid, o.param);
+        param::ParamOptions po = o.param;
+        po.mirror_pairs = lm.mirror_pairs;  // the first shape's layout is then mirror-symmetric
+        const PreparedShape ps = prepare_shape(in.mesh, s.landmark_vertices, targets, grid, po);
         AddEvent pe = ev;
         pe.kind = AddEvent::Kind::Parameterised;
         pe.param = &ps.param;

@@ -21,6 +21,12 @@ namespace atlas::param {
 struct ParamOptions {
   EmbedOptions embed;  ///< including the landmark level and stages
   bool fidelity = true;       ///< compute the (two-sided) resampling fidelity
+  /// Left/right landmark pairs (indices into the landmarks; landmarks/landmark_set.h), used only
+  /// when no targets are given: the layout chosen is then mirror-symmetric (sphere::mirror maps
+  /// each landmark's position onto its partner's, unpaired ones lie on the mirror plane y = 0),
+  /// which symmetry analysis needs (shape_space/symmetry.h). Landmark data rather than an
+  /// option: not part of the options JSON.
+  std::vector<std::pair<int, int>> mirror_pairs;
 };
 
 struct ParamResult {
@@ -43,7 +49,10 @@ struct ParamResult {
 ///                  landmarks' own embedded positions, turned away from the poles by an
 ///                  icosahedral rotation and snapped to coarse-grid nodes
 ///                  (sphere::layout_from_positions): the first shape of a collection
-///                  defines the layout
+///                  defines the layout. With opts.mirror_pairs the rotation first turns the
+///                  landmarks' plane of symmetry (the plane that best swaps each pair and holds
+///                  the unpaired landmarks) onto y = 0, then turns about the y axis to keep them
+///                  away from the poles, and the layout is symmetrised.
 /// @throws InvalidArgument (not a sphere, bad landmark ids or targets), NumericalError (the
 ///         landmark warp tips over faces that cannot be untangled).
 ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>& landmarks,
