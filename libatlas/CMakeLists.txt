@@ -87,6 +87,7 @@ target_include_directories(atlas_geodesic PRIVATE ${LBFGSPP_INCLUDE_DIR})
 atlas_add_module(shape_space
   SOURCES src/shape_space/pre_shape.cpp src/shape_space/field_space.cpp src/shape_space/tangent_space.cpp
           src/shape_space/exp_map.cpp src/shape_space/log_map.cpp src/shape_space/shape_distance.cpp
+          src/shape_space/symmetry.cpp
   DEPS atlas::registration atlas::geodesic atlas::qmap atlas::basis atlas::sphere)
 
 atlas_add_module(stats
@@ -97,6 +98,7 @@ atlas_add_module(stats
 atlas_add_module(pipeline
   SOURCES src/pipeline/mesh_input.cpp src/pipeline/prepared_shape.cpp src/pipeline/atlas_workflow.cpp src/pipeline/statistics_workflow.cpp
           src/pipeline/options_json.cpp src/pipeline/grid_inputs.cpp src/pipeline/grid_export.cpp
+          src/pipeline/symmetry_workflow.cpp
   DEPS atlas::stats atlas::shape_space atlas::registration atlas::geodesic atlas::param atlas::atlas_io atlas::landmarks atlas::mesh
        atlas::qmap atlas::sphere atlas::core
   PRIVATE_DEPS $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)

@@ -81,6 +81,8 @@ atlas_add_test(test_shape_space unit/shape_space_test.cpp)
 atlas_add_test(test_shape_space_real e2e/shape_space_real_test.cpp)
 atlas_add_test(test_pipeline unit/pipeline_test.cpp)
 atlas_add_test(test_stats unit/stats_test.cpp e2e/statistics_cli_test.cpp)
+atlas_add_test(test_symmetry unit/symmetry_test.cpp)
+add_dependencies(test_symmetry atlas)
 
 # `cmake --build build --target atlas_tests`: the test executables and what they run (not the
 # benchmarks), which is what scripts/test.sh builds.

@@ -72,5 +72,6 @@ Runner add_export(CLI::App& app);
 Runner add_register(CLI::App& app);
 Runner add_geodesic(CLI::App& app);
 Runner add_param(CLI::App& app);
+Runner add_symmetry(CLI::App& app);
 
 }  // namespace atlas::app

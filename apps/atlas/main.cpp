@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
   add(atlas::app::add_mean);
   add(atlas::app::add_pca);
   add(atlas::app::add_sample);
+  add(atlas::app::add_symmetry);
   // an unknown command gets its own message (CLI11 would say "A subcommand is required")
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;

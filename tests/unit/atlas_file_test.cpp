@@ -323,8 +323,8 @@ TEST_CASE("bad atlas files give one clear error naming the file and the problem"
   SECTION("wrong format version") {
     const std::string p = copy("v9.h5");
     corrupt_with_hdf5(p, [](hid_t f) { set_int_attr(f, "/", "format_version_major", 9); });
-    CHECK_THROWS_WITH(io::AtlasReader(p), Catch::Contains("v9.h5") && Catch::Contains("version 9.1 is not supported"));
-    CHECK_THROWS_WITH(io::AtlasWriter(p), Catch::Contains("version 9.1"));
+    CHECK_THROWS_WITH(io::AtlasReader(p), Catch::Contains("v9.h5") && Catch::Contains("version 9.2 is not supported"));
+    CHECK_THROWS_WITH(io::AtlasWriter(p), Catch::Contains("version 9.2"));
   }
   SECTION("missing dataset") {
     const std::string p = copy("missing.h5");

@@ -11,6 +11,7 @@
 #include <atomic>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
@@ -389,6 +390,26 @@ MeanRecord read_mean(const Ctx& c, hid_t f, const std::string& name, int nodes) 
   return m;
 }
 
+std::vector<std::string> symmetry_ids(const Ctx& c, hid_t f) {
+  if (!h5::exists(f, "symmetry")) return {};
+  Id g = h5::open_group(c, f, "symmetry");
+  return h5::children(c, g, "/symmetry");
+}
+
+SymmetryRecord read_symmetry(const Ctx& c, hid_t f, const std::string& id, int nodes) {
+  const std::string path = "symmetry/" + id, where = "/" + path;
+  if (id.empty() || id.find('/') != std::string::npos || !h5::exists(f, path))
+    throw IoError(c.file, "no symmetry analysis of shape '" + id + "' (run atlas symmetry --store)");
+  Id g = h5::open_group(c, f, path);
+  SymmetryRecord r;
+  r.id = id;
+  r.asymmetry = h5::attr_double(c, g, "asymmetry", where);
+  r.chord = h5::attr_double(c, g, "chord", where);
+  read_stamp(c, g, where, r.options_json, r.software_version, r.created);
+  r.symmetrised = read_points(c, g, "symmetrised", where, nodes);
+  return r;
+}
+
 AtlasSummary summarise(const Ctx& c, hid_t f) {
   AtlasSummary s;
   s.path = c.file;
@@ -422,6 +443,7 @@ AtlasSummary summarise(const Ctx& c, hid_t f) {
     s.pca_modes = static_cast<int>(H5Sget_simple_extent_npoints(sp));
   }
   s.means = static_cast<int>(mean_names(c, f).size());
+  s.symmetries = static_cast<int>(symmetry_ids(c, f).size());
   std::error_code ec;
   s.file_bytes = fs::file_size(c.file, ec);
   return s;
@@ -487,6 +509,10 @@ std::optional<PcaModel> AtlasReader::pca_model() const { return read_pca(impl_->
 AtlasSummary AtlasReader::summary() const { return summarise(impl_->ctx, impl_->file); }
 std::vector<std::string> AtlasReader::mean_names() const { return io::mean_names(impl_->ctx, impl_->file); }
 MeanRecord AtlasReader::mean(const std::string& name) const { return read_mean(impl_->ctx, impl_->file, name, impl_->nodes); }
+std::vector<std::string> AtlasReader::symmetry_ids() const { return io::symmetry_ids(impl_->ctx, impl_->file); }
+SymmetryRecord AtlasReader::symmetry(const std::string& id) const {
+  return read_symmetry(impl_->ctx, impl_->file, id, impl_->nodes);
+}
 
 // ---- writer ---------------------------------------------------------------------------------
 
@@ -1006,6 +1032,23 @@ void AtlasWriter::put_mean(const MeanRecord& m) {
   h5::write_f64(c, g, "step", m.step.data(), {it}, "iterate (0: the start)", "");
 }
 
+void AtlasWriter::put_symmetry(const SymmetryRecord& r) {
+  const int n = impl_->nodes;
+  ATLAS_REQUIRE(r.symmetrised.rows() == n, "put_symmetry: the symmetrised surface does not match the atlas grid");
+  ATLAS_REQUIRE(std::isfinite(r.asymmetry) && std::isfinite(r.chord), "put_symmetry: non-finite score");
+  const auto ids = shape_ids();
+  ATLAS_REQUIRE(std::find(ids.begin(), ids.end(), r.id) != ids.end(), "put_symmetry: no shape '" + r.id + "'");
+  hid_t f = impl_->working();
+  const Ctx& c = impl_->work_ctx;
+  const std::string path = "symmetry/" + r.id;
+  h5::remove(c, f, path);
+  Id g = h5::create_group(c, f, path);
+  h5::set_attr(c, g, "asymmetry", r.asymmetry);
+  h5::set_attr(c, g, "chord", r.chord);
+  stamp(c, g, r.options_json, r.software_version, r.created);
+  write_points(c, g, "symmetrised", r.symmetrised, "normalised (centroid 0, area 1)");
+}
+
 std::vector<std::string> AtlasWriter::shape_ids() const {
   if (impl_->work.valid()) return io::shape_ids(impl_->work_ctx, impl_->work);
   return AtlasReader(impl_->path).shape_ids();
@@ -1164,6 +1207,14 @@ AtlasCheck check_atlas(const std::string& path) {
         if (!finite(v)) throw Error("shooting has non-finite values");
       for (Eigen::Index i = 1; i < m.sum_squares.size(); ++i)
         if (m.sum_squares[i] > m.sum_squares[i - 1]) throw Error("sum_squares rises between iterates");
+    });
+  }
+  for (const auto& id : r.symmetry_ids()) {
+    guard("/symmetry/" + id, [&] {
+      const SymmetryRecord m = r.symmetry(id);
+      if (!ids.count(id)) throw Error("refers to a missing shape " + id);
+      if (!finite(m.symmetrised)) throw Error("symmetrised has non-finite values");
+      if (!(m.asymmetry >= 0) || !std::isfinite(m.asymmetry)) throw Error("asymmetry is not a finite non-negative number");
     });
   }
   for (const auto& [fixed, moving] : r.registration_keys()) {

@@ -34,7 +34,7 @@ namespace atlas::io {
 
 inline constexpr const char* kFormatName = "ShapeAtlas";
 inline constexpr int kFormatMajor = 1;  ///< readers refuse another major version
-inline constexpr int kFormatMinor = 1;  ///< readers accept any minor version of their major (1: checksums)
+inline constexpr int kFormatMinor = 2;  ///< readers accept any minor version of their major (1: checksums, 2: /symmetry)
 
 /// Thrown when the atlas itself cannot be written (a full disk, a failed commit, a shape that
 /// could not be stored): the batch must stop. The committed atlas is unchanged.
@@ -129,6 +129,15 @@ struct MeanRecord {
 /// The registration key of a mean's shapes: fixed = mean_key(name).
 inline std::string mean_key(const std::string& name) { return "mean:" + name; }
 
+/// The symmetry analysis of one shape (shape_space/symmetry.h), stored as /symmetry/ID.
+struct SymmetryRecord {
+  std::string id;               ///< the shape
+  double asymmetry = 0;         ///< geodesic length between the shape and its mirror image
+  double chord = 0;             ///< || Q(f) - Q(registered mirror) ||
+  Points symmetrised;           ///< #N x 3 normalised grid surface: the geodesic's midpoint
+  std::string options_json, software_version, created;  ///< set on write when empty
+};
+
 /// The standard landmark layout of the collection on S^2.
 struct StandardLandmarks {
   std::vector<std::string> names;
@@ -146,6 +155,7 @@ struct AtlasSummary {
   bool has_distances = false;
   int pca_modes = 0;                    ///< modes of the stored PCA model (0 = none)
   int means = 0;                        ///< stored means
+  int symmetries = 0;                   ///< shapes with a stored symmetry analysis
   long long distances_computed = 0, distances_total = 0;
   std::uintmax_t file_bytes = 0;
   int parameterised = 0;                ///< shapes with a grid surface
@@ -178,6 +188,9 @@ class AtlasReader {
   std::vector<std::string> mean_names() const;  ///< in the order they were stored
   /// @throws IoError when there is no mean of that name.
   MeanRecord mean(const std::string& name) const;
+  std::vector<std::string> symmetry_ids() const;  ///< shapes with a stored symmetry analysis
+  /// @throws IoError when there is none for that shape.
+  SymmetryRecord symmetry(const std::string& id) const;
   AtlasSummary summary() const;
 
   struct Impl;
@@ -210,6 +223,8 @@ class AtlasWriter {
   void put_pca_model(const PcaModel& m);
   /// Replaces a mean of the same name (and its registrations, put separately).
   void put_mean(const MeanRecord& m);
+  /// Replaces an earlier analysis of the same shape. @throws InvalidArgument (no such shape, sizes).
+  void put_symmetry(const SymmetryRecord& r);
 
   /// The state including staged changes.
   std::vector<std::string> shape_ids() const;

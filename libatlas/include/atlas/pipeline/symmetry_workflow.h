@@ -1,0 +1,41 @@
+#pragma once
+/// Symmetry analysis of the shapes of an atlas (the layer over shape_space/symmetry.h,
+/// docs/statistics.md "Symmetry"): read a shape as a pre-shape with the atlas's standard landmarks
+/// and their left/right pairs (/standard_landmarks/mirror_pairs), score it against its mirror
+/// image, and optionally store the score and the symmetrised shape as /symmetry/ID
+/// (docs/atlas-format.md). Every result of one call is stored in one commit, so an interrupted
+/// run leaves the atlas as it was.
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "atlas/shape_space/symmetry.h"
+
+namespace atlas::pipeline {
+
+struct StoredSymmetry {
+  std::string id, name;                 ///< the shape
+  shape_space::SymmetryResult result;
+  double seconds = 0;                   ///< time of the analysis
+};
+
+/// What symmetry_in_atlas reports after each shape (from the calling thread).
+struct SymmetryProgress {
+  int done = 0, total = 0;
+  const StoredSymmetry* last = nullptr;
+};
+
+/// The atlas's mirror pairs (empty when it has none: every landmark is then taken to lie on the
+/// plane of symmetry). @throws IoError (not an atlas).
+shape_space::MirrorPairs atlas_mirror_pairs(const std::string& atlas);
+
+/// Asymmetry and symmetrised shape of the shapes `ids` (ids or names; empty = every parameterised
+/// shape), one after the other (each analysis uses every thread in its own loops; deterministic).
+/// With `store`, the results go to /symmetry/ID (replacing earlier ones) in one commit at the end,
+/// with the options as JSON. @throws IoError (no such shape, not parameterised), AtlasBusy, and
+/// as shape_space::symmetry_score.
+std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const std::vector<std::string>& ids,
+                                              const shape_space::SymmetryOptions& opts = {}, bool store = false,
+                                              const std::function<void(const SymmetryProgress&)>& progress = {});
+
+}  // namespace atlas::pipeline
