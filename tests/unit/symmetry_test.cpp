@@ -2,7 +2,8 @@
 // landmarks at their standard positions and the orientation), the asymmetry score of a
 // mirror-symmetric creature against one with a bent leg, the symmetrised midpoint, invariance
 // under rotation and landmark-fixing re-parameterisation, the symmetric layout of the
-// parameterisation, and the atlas workflow (stored results, the command).
+// parameterisation, determinism on 1 and 2 threads, and the atlas workflow (stored results, the
+// command).
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -250,3 +251,14 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--export", dir + "/out"}).status == 1);  // exists, no --force
 }
 
+
+TEST_CASE("the symmetry score is bitwise the same on 1 and 2 threads", "[symmetry]") {
+  const sphere::Grid g(24, 48);
+  const PreShape f = creature(g, bent_leg());
+  shape_space::SymmetryOptions o;
+  o.distance.path.levels = {{4, 4, 3, 40}, {4, 4, 1, 20}};
+  const auto a = test::with_threads(1, [&] { return shape_space::symmetry_score(f, kPairs, o); });
+  const auto b = test::with_threads(2, [&] { return shape_space::symmetry_score(f, kPairs, o); });
+  CHECK(a.asymmetry == b.asymmetry);
+  CHECK(test::max_abs_diff(a.symmetrised, b.symmetrised) == 0);
+}
