@@ -30,7 +30,7 @@ std::vector<std::string> export_files(const std::string& dir, const std::string&
 }
 
 int run_symmetry(const SymmetryArgs& a) {
-  if (a.all == !a.shape.empty()) throw UsageError("give a SHAPE or --all, not both");
+  if (a.all == !a.shape.empty()) throw UsageError(a.all ? "give a SHAPE or --all, not both" : "give a SHAPE (id or name) or --all");
   std::vector<std::string> ids;
   sphere::Grid grid;
   {
