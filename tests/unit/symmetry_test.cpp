@@ -134,7 +134,8 @@ TEST_CASE("a mirror-symmetric creature scores at most 1% of one with a bent leg;
   // (docs/statistics.md, "Symmetry"). Bound: 30%, the measured 20% with room for other compilers.
   const PreShape mid(kGrid, a.symmetrised, asym.landmarks());
   const auto m = shape_space::symmetry_score(mid, kPairs);
-  INFO("midpoint " << m.asymmetry);
+  WARN("symmetric creature " << s.asymmetry << ", bent leg " << a.asymmetry << ", its symmetrised midpoint " << m.asymmetry
+                               << " (" << m.asymmetry / a.asymmetry << " of its input)");
   constexpr double kMidpointFraction = 0.30;
   CHECK(m.asymmetry <= kMidpointFraction * a.asymmetry);
   // and it lies half-way: d(f, mid) ~ asymmetry / 2 (the path is straightened, not exact: 10%)
