@@ -2,7 +2,7 @@
 // horse) pose 0 is parameterised with its mirror-symmetric layout, the next pose onto the same layout,
 // and two deliberately asymmetric copies of pose 0 are made by pushing its front-left foot outward
 // (+x, the left side) with a smooth Gaussian bump (standard deviation 0.08 of the bounding-box
-// diagonal, push 0.06 and 0.12 of it) applied to the parameterised surface, so that pose 0 and its
+// diagonal, push 0.06, 0.12 and 0.25 of it) applied to the parameterised surface, so that pose 0 and its
 // deformed copies share one parameterisation and differ only by the deformation; a third copy is
 // the pushed mesh parameterised afresh (what atlas add would store; scripts/deform_mesh.py and
 // scripts/tosca_symmetry.sh); and a copy with its left half (x beyond the plane of the pairs'
@@ -90,12 +90,12 @@ int main(int argc, char** argv) {
       if (in0.landmarks.items[static_cast<size_t>(k)].name == "front_left_foot") foot = k;
     const Vec3 c = in0.landmarks.items[static_cast<size_t>(foot)].position;
     const double diag = (in0.mesh.V.colwise().maxCoeff() - in0.mesh.V.colwise().minCoeff()).norm();
-    for (double push : {0.06, 0.12}) {
+    for (double push : {0.06, 0.12, 0.25}) {
       const Points g = pushed(ps0.param.samples, c, Vec3(push * diag, 0, 0), 0.08 * diag);
       char what[64];
       std::snprintf(what, sizeof what, "pose 0, foot pushed %.2f", push);
       const auto r = score(what, shape_space::PreShape::normalised(grid, g, standard));
-      if (push > 0.1) {
+      if (push > 0.1 && push < 0.2) {
         std::snprintf(what, sizeof what, "  its symmetrised midpoint");
         score(what, shape_space::PreShape(grid, r.symmetrised, standard));
       }
