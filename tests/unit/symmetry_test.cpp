@@ -238,6 +238,10 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
     CHECK_THROWS_WITH(r.symmetry("s000009"), Catch::Contains("no symmetry analysis"));
   }
   CHECK(io::check_atlas(atlas).ok());
+  // the shapes run side by side: the same scores on one thread
+  const auto serial = test::with_threads(1, [&] { return pipeline::symmetry_in_atlas(atlas, {}, {}, false); });
+  REQUIRE(serial.size() == 2);
+  for (size_t i = 0; i < 2; ++i) CHECK(serial[i].result.asymmetry == runs[i].result.asymmetry);
   // the command: usage errors exit 2, a missing shape 1, a run 0 with its exports
   const std::string exe = test::atlas_program();
   CHECK(test::run_process(exe, {"symmetry", atlas}).status == 2);

@@ -8,8 +8,24 @@
 #include "atlas/core/error.h"
 #include "atlas/pipeline/atlas_workflow.h"
 #include "atlas/pipeline/options_json.h"
+#include "atlas/core/threads.h"
+
+#include <exception>
+
+#ifdef ATLAS_WITH_OPENMP
+#include <omp.h>
+#endif
 
 namespace atlas::pipeline {
+namespace {
+int symmetry_thread() {
+#ifdef ATLAS_WITH_OPENMP
+  return omp_get_thread_num();
+#else
+  return 0;
+#endif
+}
+}  // namespace
 
 shape_space::MirrorPairs atlas_mirror_pairs(const std::string& atlas) {
   const io::AtlasReader r(atlas);
@@ -47,31 +63,55 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
       out.push_back(std::move(s));
     }
   }
-  for (size_t i = 0; i < shapes.size(); ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    try {
-      out[i].result = shape_space::symmetry_score(shapes[i], pairs, opts);
-    } catch (const Error& e) {
-      throw IoError(atlas, "shape " + out[i].id + ": " + e.what());
+  // shapes side by side, one analysis per thread (each is deterministic, so the results do not
+  // depend on the thread count); results committed after every chunk of kChunk shapes, so an
+  // interrupted --all keeps the finished chunks
+  constexpr int kChunk = 8;
+  const std::string options = "{\"distance\": " + to_json(opts.distance) + ", \"mirror_pairs\": " +
+                              std::to_string(pairs.size()) + "}";
+  const int n = static_cast<int>(shapes.size());
+  int done = 0;
+  ThreadBudget budget;
+  for (int start = 0; start < n; start += kChunk) {
+    const int end = std::min(n, start + kChunk);
+    std::vector<std::exception_ptr> errors(static_cast<size_t>(end - start));
+#pragma omp parallel for schedule(dynamic, 1) num_threads(budget.threads()) if (budget.threads() > 1 && end - start > 1)
+    for (int i = start; i < end; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      try {
+        try {
+          out[static_cast<size_t>(i)].result = shape_space::symmetry_score(shapes[static_cast<size_t>(i)], pairs, opts);
+        } catch (const Error& e) {
+          throw IoError(atlas, "shape " + out[static_cast<size_t>(i)].id + ": " + e.what());
+        }
+      } catch (...) {
+        errors[static_cast<size_t>(i - start)] = std::current_exception();
+      }
+      out[static_cast<size_t>(i)].seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+#pragma omp critical(symmetry_progress)
+      {
+        ++done;
+        if (progress && symmetry_thread() == 0) progress({done, n, &out[static_cast<size_t>(i)]});
+      }
     }
-    out[i].seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (progress) progress({static_cast<int>(i) + 1, static_cast<int>(shapes.size()), &out[i]});
-  }
-  if (store) {
-    const std::string options = "{\"distance\": " + to_json(opts.distance) + ", \"mirror_pairs\": " +
-                                std::to_string(pairs.size()) + "}";
-    io::AtlasWriter w(atlas);
-    for (const auto& s : out) {
-      io::SymmetryRecord rec;
-      rec.id = s.id;
-      rec.asymmetry = s.result.asymmetry;
-      rec.chord = s.result.chord;
-      rec.symmetrised = s.result.symmetrised;
-      rec.options_json = options;
-      w.put_symmetry(rec);
+    for (const auto& e : errors)
+      if (e) std::rethrow_exception(e);
+    if (store) {
+      io::AtlasWriter w(atlas);
+      for (int i = start; i < end; ++i) {
+        const StoredSymmetry& st = out[static_cast<size_t>(i)];
+        io::SymmetryRecord rec;
+        rec.id = st.id;
+        rec.asymmetry = st.result.asymmetry;
+        rec.chord = st.result.chord;
+        rec.symmetrised = st.result.symmetrised;
+        rec.options_json = options;
+        w.put_symmetry(rec);
+      }
+      w.commit();
     }
-    w.commit();
   }
+  if (progress && n > 0) progress({n, n, &out.back()});
   return out;
 }
 

@@ -3,8 +3,8 @@
 /// docs/statistics.md "Symmetry"): read a shape as a pre-shape with the atlas's standard landmarks
 /// and their left/right pairs (/standard_landmarks/mirror_pairs), score it against its mirror
 /// image, and optionally store the score and the symmetrised shape as /symmetry/ID
-/// (docs/atlas-format.md). Every result of one call is stored in one commit, so an interrupted
-/// run leaves the atlas as it was.
+/// (docs/atlas-format.md). Results are committed after every 8 shapes, so an interrupted run
+/// keeps the finished ones and never leaves a half-written entry.
 #include <functional>
 #include <string>
 #include <vector>
@@ -30,9 +30,10 @@ struct SymmetryProgress {
 shape_space::MirrorPairs atlas_mirror_pairs(const std::string& atlas);
 
 /// Asymmetry and symmetrised shape of the shapes `ids` (ids or names; empty = every parameterised
-/// shape), one after the other (each analysis uses every thread in its own loops; deterministic).
-/// With `store`, the results go to /symmetry/ID (replacing earlier ones) in one commit at the end,
-/// with the options as JSON. @throws IoError (no such shape, not parameterised), AtlasBusy, and
+/// shape), side by side (one analysis per thread; each is deterministic, so the results do not
+/// depend on the thread count). With `store`, the results go to /symmetry/ID (replacing earlier
+/// ones) with the options as JSON, one commit per 8 shapes. Progress is reported from the
+/// calling thread as shapes finish (`last`: one of them). @throws IoError (no such shape, not parameterised), AtlasBusy, and
 /// as shape_space::symmetry_score.
 std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const std::vector<std::string>& ids,
                                               const shape_space::SymmetryOptions& opts = {}, bool store = false,
