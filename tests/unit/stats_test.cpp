@@ -105,6 +105,63 @@ TEST_CASE("tangent PCA recovers two planted directions, metric-orthonormal, sort
   CHECK(stats::tangent_pca(mu, v, 2).modes.size() == 2);
 }
 
+TEST_CASE("tangent PCA of a shape family generated along two known directions finds them", "[stats][slow]") {
+  // The family: shapes f_i = exp_mu(a_i e1 + b_i e2 + c_i e3) with standard deviations 0.03, 0.015
+  // and 0.002 along metric-orthonormal directions, analysed as data: each shape's log map at mu
+  // (registration included) and the tangent PCA of those shooting vectors.
+  // The directions must be shape changes, not re-parameterisations: registration removes from a
+  // deformation its part along the orbit of the re-parameterisations (in the q-map metric even a
+  // normal displacement has one, since moving area around the sphere changes |a| as a growth
+  // does: registered, the smooth fields of the test above lost up to a third of their length).
+  // So each smooth field x is made horizontal first, h = log_mu(exp_mu(eps x)) / eps (its
+  // registered first-order part), and the h are orthonormalised in the metric.
+  const sphere::Grid g(36, 72);
+  const PreShape mu = creature(g);
+  const shape_space::LogOptions lo = stats::KarcherOptions::default_log();
+  Eigen::Matrix3d A1, A2, A3;
+  A1 << 0, 1, 0, 1, 0, 0, 0, 0, 0.5;
+  A2 << 0.3, 0, 1, 0, -0.4, 0, 1, 0, 0;
+  A3 << 0, 0, 0, 0, 0, 1, 0, -1, 0;
+  std::vector<Points> e = {smooth_field(mu, A1, Vec3(0.2, 0, 0)), smooth_field(mu, A2, Vec3(0, 0, 0.3)),
+                           smooth_field(mu, A3, Vec3(0, 0.1, 0))};
+  constexpr double eps = 0.01;
+  for (auto& x : e) {
+    x /= shape_space::norm(mu, x);
+    const shape_space::ExpResult ex = shape_space::exp_map(mu, eps * x);
+    REQUIRE(ex.status == shape_space::ExpStatus::Converged);
+    x = shape_space::log_map(mu, PreShape::normalised(g, ex.f, mu.landmarks()), lo).v / eps;
+  }
+  for (size_t a = 0; a < e.size(); ++a) {  // Gram-Schmidt in the metric
+    for (size_t b = 0; b < a; ++b) e[a] -= shape_space::inner(mu, e[a], e[b]) * e[b];
+    e[a] /= shape_space::norm(mu, e[a]);
+  }
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> nd;
+  std::vector<Points> logs;
+  for (int i = 0; i < 10; ++i) {
+    const Points v = 0.03 * nd(rng) * e[0] + 0.015 * nd(rng) * e[1] + 0.002 * nd(rng) * e[2];
+    const shape_space::ExpResult ex = shape_space::exp_map(mu, v);
+    REQUIRE(ex.status == shape_space::ExpStatus::Converged);
+    logs.push_back(shape_space::log_map(mu, PreShape::normalised(g, ex.f, mu.landmarks()), lo).v);
+  }
+  const stats::TangentPca p = stats::tangent_pca(mu, logs);
+  const Eigen::VectorXd ex = p.explained();
+  const double c1 = std::abs(shape_space::inner(mu, p.modes[0], e[0])), c2 = std::abs(shape_space::inner(mu, p.modes[1], e[1]));
+  WARN("shape family along two directions: explained " << ex[0] << ", " << ex[1] << " (sum " << ex[0] + ex[1]
+                                                       << "); |cos| with the planted directions " << c1 << ", " << c2);
+  // the issue's bounds: 95% in the first two modes, |cos| >= 0.9 in the metric
+  CHECK(ex[0] + ex[1] >= 0.95);
+  CHECK(c1 >= 0.9);
+  CHECK(c2 >= 0.9);
+  for (Eigen::Index k = 0; k + 1 < p.variance.size(); ++k) CHECK(p.variance[k] >= p.variance[k + 1]);
+  CHECK(p.variance.minCoeff() >= 0);
+  // all modes kept: every shooting vector is reproduced (relative 1e-9, sums of 10 terms)
+  for (size_t i = 0; i < logs.size(); ++i) {
+    const Points back = stats::combine_modes(p, p.scores.row(static_cast<Eigen::Index>(i)).transpose());
+    CHECK(shape_space::norm(mu, back - logs[i]) <= 1e-9 * shape_space::norm(mu, logs[i]));
+  }
+}
+
 TEST_CASE("the Karcher mean of two shapes is their geodesic midpoint, equidistant from both", "[stats][slow]") {
   const sphere::Grid g(36, 72);
   const PreShape a = creature(g);
