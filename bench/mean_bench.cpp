@@ -64,11 +64,13 @@ int main(int argc, char** argv) {
     const auto& r = mean.result;
     std::printf("Karcher mean: %s after %zu steps, %.1f s in all (start %s)\n", stats::to_string(r.status), r.trace.size() - 1,
                 since(t0), mean.ids[static_cast<size_t>(r.start)].c_str());
-    std::printf("| iterate | F | gradient | gradient / spread | step | rejected | s |\n|---:|---:|---:|---:|---:|---:|---:|\n");
+    std::printf("| iterate | F | gradient | gradient / spread | step | rejected | exp | s |\n|---:|---:|---:|---:|---:|---:|---|---:|\n");
     for (size_t i = 0; i < r.trace.size(); ++i) {
       const auto& it = r.trace[i];
-      std::printf("| %zu | %.5f | %.5f | %.3f | %.2f | %d | %.1f |\n", i, it.sum_squares, it.gradient_norm,
-                  it.gradient_norm / it.spread, it.step, it.rejected, it.seconds);
+      std::printf("| %zu | %.5f | %.5f | %.3f | %.2f | %d | %s %.1f s | %.1f |\n", i, it.sum_squares, it.gradient_norm,
+                  it.gradient_norm / it.spread, it.step, it.rejected, i == 0 ? "-" : (it.exp_converged ? "converged" : "linear"),
+                  it.exp_seconds, it.seconds);
+      std::fflush(stdout);
     }
     // each member's distance to the mean against its mean distance to the other members
     std::vector<shape_space::PreShape> shapes;

@@ -305,6 +305,7 @@ ExpResult exp_map(const PreShape& mu, const Points& v, const ExpOptions& o) {
   double lam_prev = 0, len_prev = 0, lam = 1.0;
   Shot best, prev;
   bool have_prev = false;
+  bool previous_failed = false;
   for (int shot = 0; shot < o.max_shots; ++shot) {
     Shot s = shooter.shoot(lam, have_prev ? &prev : nullptr, lam_prev);
     ++res.shots;
@@ -326,7 +327,13 @@ ExpResult exp_map(const PreShape& mu, const Points& v, const ExpOptions& o) {
     have_prev = true;
     best = std::move(s);
     if (done) break;
-    if (shot + 1 == o.max_shots || !std::isfinite(next) || next <= 0) {
+    // two shots in a row with a step whose Newton solve failed badly (its last update above 1e-3
+    // of the segment; a near miss at the 1e-9 tolerance is common and later shots recover): they
+    // do not (measured on a Karcher step of TOSCA cats: residual 2.8, 74 s spent before giving up)
+    const bool bad = !best.converged && best.max_residual > 1e-3;
+    const bool failing = bad && previous_failed;
+    previous_failed = bad;
+    if (shot + 1 == o.max_shots || !std::isfinite(next) || next <= 0 || failing) {
       res.status = ExpStatus::NotConverged;
       break;
     }

@@ -79,8 +79,15 @@ Stats summarise(const shape_space::PreShape& mu, const std::vector<shape_space::
   return s;
 }
 
-shape_space::PreShape step_along(const shape_space::PreShape& mu, const Points& v, const KarcherOptions& o, bool& exp_ok) {
+shape_space::PreShape step_along(const shape_space::PreShape& mu, const Points& v, const KarcherOptions& o, bool& exp_ok,
+                                 double& seconds) {
   exp_ok = false;
+  const auto t0 = std::chrono::steady_clock::now();
+  struct Timer {
+    std::chrono::steady_clock::time_point t0;
+    double& out;
+    ~Timer() { out += seconds_since(t0); }
+  } timer{t0, seconds};
   if (o.exp_step) {
     const shape_space::ExpResult e = shape_space::exp_map(mu, v, shape_space::ExpOptions::matching(o.log.path));
     if (e.status == shape_space::ExpStatus::Converged && e.f.allFinite()) {
@@ -156,15 +163,17 @@ KarcherResult karcher_mean(const std::vector<shape_space::PreShape>& shapes, con
     double s = o.step;
     bool accepted = false;
     int rejected = 0;
+    double exp_seconds = 0;
     for (int h = 0; h <= o.max_halvings; ++h, s /= 2) {
       bool exp_ok = true;
-      shape_space::PreShape candidate = step_along(r.mean, s * cur.vbar, o, exp_ok);
+      shape_space::PreShape candidate = step_along(r.mean, s * cur.vbar, o, exp_ok, exp_seconds);
       std::vector<shape_space::LogResult> logs = log_all(candidate, shapes, o.log, r.logs, iter, progress, o.parallel_shapes);
       Stats next = summarise(candidate, logs);
       if (next.it.sum_squares <= cur.it.sum_squares) {
         next.it.step = s;
         next.it.rejected = rejected;
         next.it.exp_converged = exp_ok;
+        next.it.exp_seconds = exp_seconds;
         next.it.seconds = seconds_since(t_it);
         r.mean = std::move(candidate);
         r.logs = std::move(logs);

@@ -48,6 +48,7 @@ struct KarcherIteration {
   double step = 0;           ///< s of the step that reached this iterate (0 for the start)
   int rejected = 0;          ///< trial steps rejected before it (F rose)
   bool exp_converged = true; ///< false: exp_map did not converge and the linear step was used
+  double exp_seconds = 0;    ///< time in exp_map for this iterate's trial steps (the rest: log maps)
   double seconds = 0;        ///< time spent on this iterate (its log maps and step)
 };
 
