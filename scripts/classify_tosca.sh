@@ -9,17 +9,7 @@ DATA="${1:-../shared/data}"
 ATLAS=./build/bin/atlas
 OUT=out/classify
 mkdir -p "$OUT"
-: > "$OUT/list.txt"
-for cls in cat dog horse; do
-  n=0
-  for k in $(seq 0 40); do
-    f="$DATA/tosca_hires/$cls$k.off"
-    [ -f "$f" ] || continue
-    echo "$(realpath "$f") $(realpath datasets/landmarks/tosca/$cls.txt) $cls" >> "$OUT/list.txt"
-    n=$((n + 1))
-    [ "$n" -lt 8 ] || break
-  done
-done
+bash scripts/tosca_list.sh "$DATA" > "$OUT/list.txt"
 "$ATLAS" init "$OUT/tosca.h5" --force
 time "$ATLAS" add "$OUT/tosca.h5" --list "$OUT/list.txt" | grep -v "^  "
 time "$ATLAS" classify "$OUT/tosca.h5" --loo --k 1,3 --baseline

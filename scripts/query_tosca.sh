@@ -18,17 +18,7 @@ OUT=out/query
 A="$OUT/tosca.h5"
 mkdir -p "$OUT/k$K" "$OUT/brute"
 if [ ! -f "$A" ]; then
-  : > "$OUT/list.txt"
-  for cls in cat dog horse; do
-    n=0
-    for k in $(seq 0 40); do
-      f="$DATA/tosca_hires/$cls$k.off"
-      [ -f "$f" ] || continue
-      echo "$(realpath "$f") $(realpath datasets/landmarks/tosca/$cls.txt) $cls" >> "$OUT/list.txt"
-      n=$((n + 1))
-      [ "$n" -lt 8 ] || break
-    done
-  done
+  bash scripts/tosca_list.sh "$DATA" > "$OUT/list.txt"
   "$ATLAS" init "$A.part" --force
   "$ATLAS" add "$A.part" --list "$OUT/list.txt" | grep -v "^  "
   mv "$A.part" "$A"

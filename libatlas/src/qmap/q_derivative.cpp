@@ -156,23 +156,29 @@ Points QDerivative::area_factor_adjoint(const Eigen::VectorXd& rho) const {
 //   P h = h - dc[h] - f dA[h] / 2,  dc[h] = sum w (d|a|[h] f + |a| h),  dA[h] = sum w d|a|[h],
 // and with dQ[const] = sqrt|a| const (d|a| of a constant is 0) and dQ[f] = 2 Q (|a| is
 // quadratic in f): dQ[P h] = dQ[h] - sqrt|a| dc[h] - Q dA[h].
-Points QDerivative::normalise_derivative(const Points& h) const {
+void QDerivative::constraint_variations(const Points& h, Eigen::VectorXd& da, Eigen::RowVector3d& dc, double& dA) const {
   const sphere::Grid& g = *grid_;
   ATLAS_REQUIRE(h.rows() == g.size(), "QDerivative: the field does not match the grid");
-  const Eigen::VectorXd da = area_factor_derivative(h);
+  da = area_factor_derivative(h);
   const Eigen::VectorXd& w = g.weights();
-  const Eigen::RowVector3d dc = (w.cwiseProduct(da)).transpose() * f_ + (w.cwiseProduct(area_)).transpose() * h;
-  const double dA = w.dot(da);
+  dc = (w.cwiseProduct(da)).transpose() * f_ + (w.cwiseProduct(area_)).transpose() * h;
+  dA = w.dot(da);
+}
+
+Points QDerivative::normalise_derivative(const Points& h) const {
+  Eigen::VectorXd da;
+  Eigen::RowVector3d dc;
+  double dA = 0;
+  constraint_variations(h, da, dc, dA);
   return (h.rowwise() - dc) - f_ * (0.5 * dA);
 }
 
 Points QDerivative::apply_normalised(const Points& h) const {
   const sphere::Grid& g = *grid_;
-  ATLAS_REQUIRE(h.rows() == g.size(), "QDerivative: the field does not match the grid");
-  const Eigen::VectorXd da = area_factor_derivative(h);
-  const Eigen::VectorXd& w = g.weights();
-  const Eigen::RowVector3d dc = (w.cwiseProduct(da)).transpose() * f_ + (w.cwiseProduct(area_)).transpose() * h;
-  const double dA = w.dot(da);
+  Eigen::VectorXd da;
+  Eigen::RowVector3d dc;
+  double dA = 0;
+  constraint_variations(h, da, dc, dA);
   Points out(g.size(), 3);
 #pragma omp parallel for schedule(static)
   for (int k = 0; k < g.size(); ++k) {

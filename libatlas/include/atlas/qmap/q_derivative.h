@@ -44,6 +44,8 @@ class QDerivative {
   Points normalise_derivative(const Points& h) const;
 
  private:
+  // d|a|[h], dc[h] and dA[h] at a normalised f (for the two derivatives of normalise)
+  void constraint_variations(const Points& h, Eigen::VectorXd& da, Eigen::RowVector3d& dc, double& dA) const;
   // the adjoint of df -> beta . da (beta #N x 3): sum_k w_k beta_k . da_k = sum_k (dt + dp)_k . df_k
   void through_da(const Points& beta, Points& dt, Points& dp) const;
   const sphere::Grid* grid_;
