@@ -33,7 +33,7 @@ std::string planted_star_atlas(const std::string& dir) {
   list.close();
   const std::string atlas = dir + "/a.h5";
   io::AtlasWriter::create(atlas, sphere::Grid(16, 32), true);
-  REQUIRE(run_atlas_cli({"add", atlas, "--list", dir + "/list.txt"}).status == 0);
+  REQUIRE(run_atlas_cli({"add", atlas, "--list", dir + "/list.txt"}, {300}).status == 0);
   return atlas;
 }
 
@@ -45,10 +45,10 @@ TEST_CASE("atlas query: pruned = brute force = the stored matrix, far shapes ski
           "[e2e][stats][retrieval]") {
   const std::string dir = test::output_dir("retrieval_cli");
   const std::string atlas = planted_star_atlas(dir);
-  const auto p = run_atlas_cli({"query", atlas, "--shape", "s000001", "--k", "2", "--json"});
+  const auto p = run_atlas_cli({"query", atlas, "--shape", "s000001", "--k", "2", "--json"}, {300});
   INFO(p.output);
   REQUIRE(p.status == 0);
-  const auto b = run_atlas_cli({"query", atlas, "--shape", "s000001", "--k", "2", "--json", "--brute-force"});
+  const auto b = run_atlas_cli({"query", atlas, "--shape", "s000001", "--k", "2", "--json", "--brute-force"}, {300});
   INFO(b.output);
   REQUIRE(b.status == 0);
   const auto pj = json_of(p), bj = json_of(b);
@@ -63,7 +63,8 @@ TEST_CASE("atlas query: pruned = brute force = the stored matrix, far shapes ski
   WARN("skipped " << pj["geodesics_skipped"] << " of 5 geodesics");
   for (const auto& c : bj["candidates"]) CHECK(c["lower_bound"].get<double>() <= c["distance"].get<double>());
   // the stored matrix (atlas distances, the same distance function and options) holds the same numbers
-  const auto m = run_atlas_cli({"distances", atlas, "--json"});
+  // (15 pairs: a few seconds, but minutes under the sanitizers, hence the long limit)
+  const auto m = run_atlas_cli({"distances", atlas, "--json"}, {600});
   REQUIRE(m.status == 0);
   const auto mj = json_of(m);
   const std::vector<std::string> ids = mj["ids"];
@@ -72,14 +73,14 @@ TEST_CASE("atlas query: pruned = brute force = the stored matrix, far shapes ski
     CHECK(c["distance"].get<double>() == mj["matrix"][0][at].get<double>());
   }
   // a new mesh: a copy of star0 is nearest to s000001 (its own shape) at distance ~0
-  const auto q = run_atlas_cli({"query", atlas, dir + "/star0.off", "--landmarks", dir + "/star0.txt", "--k", "1", "--json"});
+  const auto q = run_atlas_cli({"query", atlas, dir + "/star0.off", "--landmarks", dir + "/star0.txt", "--k", "1", "--json"}, {300});
   INFO(q.output);
   REQUIRE(q.status == 0);
   const auto qj = json_of(q);
   CHECK(qj["nearest"].size() == 1);
   CHECK(qj["nearest"][0]["id"] == "s000001");
   CHECK(qj["candidates"].size() == 6);
-  const auto t = run_atlas_cli({"query", atlas, "--shape", "s000004", "--k", "2"});
+  const auto t = run_atlas_cli({"query", atlas, "--shape", "s000004", "--k", "2"}, {300});
   CHECK(t.status == 0);
   CHECK(t.output.find("skipped by the lower bound") != std::string::npos);
   // usage errors: 2; bad inputs: 1
