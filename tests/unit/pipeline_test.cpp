@@ -8,6 +8,7 @@
 #include "atlas/pipeline/mesh_input.h"
 #include "atlas/pipeline/options_json.h"
 #include "atlas/synth/shapes.h"
+#include "creature_files.h"
 #include "test_support.h"
 
 using namespace atlas;
@@ -95,14 +96,7 @@ TEST_CASE("the atlas workflow: add with pairs, resume, register and geodesic sto
   for (int i = 0; i < 2; ++i) {
     synth::CreatureOptions o;
     o.leg_bend_deg = {10.0 + 30 * i, 10, -10, -10};
-    const auto shape = synth::creature(o);
-    const auto sm = synth::sample_mesh(shape, 2);
-    const std::string name = "c" + std::to_string(i);
-    mesh::write_mesh(dir + "/" + name + ".off", sm.mesh);
-    std::ofstream lm(dir + "/" + name + ".txt");
-    for (size_t k = 0; k < sm.landmark_vertices.size(); ++k) lm << sm.landmark_vertices[k] << " # " << shape.landmark_names[k] << "\n";
-    for (auto [a, b] : shape.mirror_pairs) lm << "pair " << shape.landmark_names[a] << " " << shape.landmark_names[b] << "\n";
-    items.push_back({dir + "/" + name + ".off", dir + "/" + name + ".txt", "creature", ""});
+    items.push_back(test::write_creature_files(dir, "c" + std::to_string(i), o, 2, "creature"));
   }
   io::AtlasWriter::create(atlas, sphere::Grid(24, 48));
   std::vector<pipeline::AddEvent::Kind> kinds;

@@ -18,6 +18,7 @@
 #include "atlas/sphere/grid_ops.h"
 #include "atlas/sphere/landmark_layout.h"
 #include "atlas/synth/shapes.h"
+#include "creature_files.h"
 #include "planted.h"
 #include "subprocess.h"
 #include "test_support.h"
@@ -202,14 +203,8 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
   for (int i = 0; i < 2; ++i) {
     synth::CreatureOptions o;
     o.leg_bend_deg = {15.0 + 60 * i, 15, -15 + 60 * i, -15};  // c1: both left legs bent 60 degrees further
-    const auto shape = synth::creature(o);
-    const auto sm = synth::sample_mesh(shape, 4);
     const std::string name = "c" + std::to_string(i);
-    mesh::write_mesh(dir + "/" + name + ".off", sm.mesh);
-    std::ofstream lm(dir + "/" + name + ".txt");
-    for (size_t k = 0; k < sm.landmark_vertices.size(); ++k) lm << sm.landmark_vertices[k] << " # " << shape.landmark_names[k] << "\n";
-    for (auto [a, b] : shape.mirror_pairs) lm << "pair " << shape.landmark_names[a] << " " << shape.landmark_names[b] << "\n";
-    items.push_back({dir + "/" + name + ".off", dir + "/" + name + ".txt", "creature", name});
+    items.push_back(test::write_creature_files(dir, name, o, 4, "creature", name));
   }
   io::AtlasWriter::create(atlas, sphere::Grid(36, 72));
   REQUIRE(pipeline::add_shapes(atlas, items).added == 2);
