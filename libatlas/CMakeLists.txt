@@ -70,7 +70,7 @@ atlas_add_module(param
 
 # HDF5 by its library files rather than FindHDF5's imported target, so that the installed
 # package needs no FindHDF5 (which requires the C language) in its consumers.
-atlas_add_module(atlas_io SOURCES src/atlas_io/atlas_file.cpp src/atlas_io/h5_util.cpp
+atlas_add_module(atlas_io SOURCES src/atlas_io/atlas_file.cpp src/atlas_io/h5_util.cpp src/atlas_io/journal.cpp
   DEPS atlas::mesh atlas::sphere
   PRIVATE_DEPS ${HDF5_C_LIBRARIES})
 target_include_directories(atlas_atlas_io PRIVATE ${HDF5_C_INCLUDE_DIRS})

@@ -1,4 +1,5 @@
 // atlas init | add | info | export: building and inspecting the HDF5 atlas.
+#include <chrono>
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -109,6 +110,7 @@ int run_info(const InfoArgs& a) {
     j["means"] = r.mean_names();
     j["symmetry"] = r.symmetry_ids();
     j["file_bytes"] = s.file_bytes;
+    j["journal"] = {{"records", s.journal_records}, {"bytes", s.journal_bytes}};
     nlohmann::json shapes = nlohmann::json::array();
     for (const io::ShapeRecord& sh : records) {
       shapes.push_back({{"id", sh.id},
@@ -143,6 +145,28 @@ int run_info(const InfoArgs& a) {
             << "  file size " << std::fixed << std::setprecision(2) << s.file_bytes / 1048576.0 << " MiB";
   if (s.shapes) std::cout << " (" << std::setprecision(1) << s.file_bytes / 1024.0 / s.shapes << " KiB per shape)";
   std::cout << "\n";
+  if (s.journal_records)
+    std::cout << "  journal " << s.journal_records << " commits, " << std::setprecision(2) << s.journal_bytes / 1048576.0
+              << " MiB not yet in the HDF5 image (atlas compact folds them in)\n";
+  return 0;
+}
+
+struct CompactArgs {
+  std::string atlas;
+};
+
+int run_compact(const CompactArgs& a) {
+  const io::AtlasSummary before = io::AtlasReader(a.atlas).summary();
+  const auto t0 = std::chrono::steady_clock::now();
+  {
+    io::AtlasWriter w(a.atlas);
+    w.compact();
+  }
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const io::AtlasSummary after = io::AtlasReader(a.atlas).summary();
+  std::cout << a.atlas << ": folded " << before.journal_records << " journal commits (" << std::fixed << std::setprecision(2)
+            << before.journal_bytes / 1048576.0 << " MiB) into the HDF5 image; " << after.file_bytes / 1048576.0
+            << " MiB, " << std::setprecision(2) << secs << " s\n";
   return 0;
 }
 
@@ -219,7 +243,7 @@ Runner add_add(CLI::App& app) {
   sub->add_option("--list", args->list, "Text file, one shape per line: MESH LANDMARKS [LABEL [NAME]]");
   sub->add_option("--label", args->label, "Class label of the meshes given on the command line");
   sub->add_option("--name", args->name, "Name of the shape (one mesh only; default: file stem)");
-  sub->add_option("--batch", args->batch, "Commit after this many shapes (each commit copies the file)")
+  sub->add_option("--batch", args->batch, "Commit after this many shapes (each commit appends them to the journal)")
       ->default_val(1)
       ->check(CLI::Range(1, 100000));
   add_max_hole_option(sub, args->max_hole);
@@ -245,6 +269,13 @@ Runner add_export(CLI::App& app) {
   sub->add_flag("--grid", args->grid, "Export the resampled grid surface instead of the original mesh");
   add_force_option(sub, args->force);
   return [args] { return run_export(*args); };
+}
+
+Runner add_compact(CLI::App& app) {
+  auto args = std::make_shared<CompactArgs>();
+  auto* sub = app.add_subcommand("compact", "Fold the commit journal into the atlas's HDF5 image (for other HDF5 readers)");
+  sub->add_option("atlas", args->atlas, "Atlas file")->required();
+  return [args] { return run_compact(*args); };
 }
 
 Runner add_check(CLI::App& app) {

@@ -33,12 +33,16 @@ struct Result {
 
 // Runs atlas with args (and ATLAS_FAULT=fault when not empty); if kill_after_us >= 0, sends
 // SIGKILL after that delay.
-Result run_atlas(const std::vector<std::string>& args, long kill_after_us, const std::string& fault = "") {
+// journal_limit: ATLAS_JOURNAL_LIMIT for the child ("" = the default; "0" = every commit
+// compacts the journal).
+Result run_atlas(const std::vector<std::string>& args, long kill_after_us, const std::string& fault = "",
+                 const std::string& journal_limit = "") {
   const pid_t pid = fork();
   REQUIRE(pid >= 0);
   if (pid == 0) {
     std::freopen("/dev/null", "w", stdout);
     if (!fault.empty()) setenv("ATLAS_FAULT", fault.c_str(), 1);
+    if (!journal_limit.empty()) setenv("ATLAS_JOURNAL_LIMIT", journal_limit.c_str(), 1);
     std::vector<char*> argv;
     std::string bin = atlas_bin();
     argv.push_back(bin.data());
@@ -122,16 +126,20 @@ TEST_CASE("a kill at every fault point of a commit leaves the previous or the ne
   const std::string dir = test::output_dir("atlas_fault_points");
   const Collection c = make_collection(dir, 3);
   const std::string atlas = dir + "/fault.h5";
-  // before the rename the kill loses the commit in progress; from the rename on, it is durable
-  const std::vector<std::pair<std::string, bool>> points = {{"work_copied", false}, {"staged", false}, {"flushed", false},
-                                                            {"closed", false},      {"synced", false}, {"renamed", true},
-                                                            {"committed", true}};
+  // until the journal record is wholly written the kill loses the commit in progress; from then
+  // on it is durable (compact_*: the commit's record is durable before the journal is folded in)
+  const std::vector<std::pair<std::string, bool>> points = {
+      {"work_copied", false}, {"staged", false},         {"flushed", false},        {"torn", false},
+      {"appended", true},     {"synced", true},          {"committed", true},       {"compact_written", true},
+      {"compact_renamed", true}};
   int runs = 0;
   for (const auto& [point, durable] : points)
     for (int occurrence : {1, 2}) {  // the first shape's commit, the second's
       INFO("ATLAS_FAULT=" << point << ":" << occurrence);
       io::AtlasWriter::create(atlas, sphere::Grid(24, 48), true);
-      const Result res = run_atlas({"add", atlas, "--list", c.list}, -1, point + ":" + std::to_string(occurrence));
+      const bool compacting = point.rfind("compact_", 0) == 0;
+      const Result res = run_atlas({"add", atlas, "--list", c.list}, -1, point + ":" + std::to_string(occurrence),
+                                   compacting ? "0" : "");
       ++runs;
       REQUIRE(res.killed);
       const int expected = occurrence - 1 + (durable ? 1 : 0);
@@ -148,7 +156,7 @@ TEST_CASE("a kill at every fault point of a commit leaves the previous or the ne
   CHECK(check_prefix(atlas, c) == 3);
   REQUIRE(run_atlas({"init", atlas, "--force", "--n-theta", "24", "--n-phi", "48"}, -1).status == 0);
   CHECK(check_prefix(atlas, c) == 0);
-  CHECK(runs == 14);
+  CHECK(runs == 18);
 }
 
 TEST_CASE("SIGKILL at random moments never loses or corrupts committed shapes", "[e2e][atlas_io][slow]") {
@@ -172,7 +180,8 @@ TEST_CASE("SIGKILL at random moments never loses or corrupts committed shapes", 
       before = 0;
     }
     const long delay = static_cast<long>(std::uniform_real_distribution<double>(0.0, 1.0)(rng) * full_us);
-    const Result res = run_atlas({"add", atlas, "--list", c.list}, delay);
+    // odd rounds compact at every commit, so kills also land inside compactions
+    const Result res = run_atlas({"add", atlas, "--list", c.list}, delay, "", round % 2 ? "0" : "");
     const int after = check_prefix(atlas, c);
     CHECK(after >= before);
     if (res.killed) {
@@ -257,4 +266,125 @@ TEST_CASE("atlas add and info on the CGAL genus-0 meshes", "[e2e][atlas_io][data
   const auto cow = mesh::read_mesh(dir + "/cow.off");
   const auto orig = mesh::read_mesh(data + "/cgal_genus0/cow.off");
   CHECK((cow.V.array() == orig.V.array()).all());
+}
+
+namespace {
+// The pairs (i < j) of n ids in the order a run commits them, with made-up distances.
+std::vector<std::pair<int, int>> pair_order(int n) {
+  std::vector<std::pair<int, int>> out;
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j) out.emplace_back(i, j);
+  return out;
+}
+double fake_distance(int i, int j) { return 0.001 * (i + 1) + 1e-6 * (j + 1) + 1.0 / 3.0; }
+std::string fake_id(int i) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "s%06d", i + 1);
+  return buf;
+}
+
+// What `atlas distances` does to the store: resume from the committed matrix, then commit the
+// next `batch` results at a time, `total` in all.
+void commit_distance_run(const std::string& atlas, int n, int total, int batch) {
+  std::vector<std::string> ids;
+  for (int i = 0; i < n; ++i) ids.push_back(fake_id(i));
+  io::DistanceMatrix m;
+  if (auto old = io::AtlasReader(atlas).distances()) {
+    m = *old;
+  } else {
+    m.ids = ids;
+    m.d = Eigen::MatrixXd::Zero(n, n);
+    m.computed = Eigen::Matrix<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic>::Identity(n, n);
+    m.options_json = "{\"test\": true}";
+  }
+  const auto order = pair_order(n);
+  int done = 0;
+  while (done < total && m.computed(order[static_cast<size_t>(done)].first, order[static_cast<size_t>(done)].second)) ++done;
+  while (done < total) {
+    const int end = std::min(total, done + batch);
+    for (int t = done; t < end; ++t) {
+      const auto [i, j] = order[static_cast<size_t>(t)];
+      m.d(i, j) = m.d(j, i) = fake_distance(i, j);
+      m.computed(i, j) = m.computed(j, i) = 1;
+    }
+    io::AtlasWriter w(atlas);
+    w.put_distances(m);
+    w.commit();
+    done = end;
+  }
+}
+
+// The committed results are exactly the first k of the run, with their values; returns k.
+int committed_prefix(const std::string& atlas, int n, int total) {
+  const auto m = io::AtlasReader(atlas).distances();
+  if (!m) return 0;
+  REQUIRE(m->ids.size() == static_cast<size_t>(n));
+  const auto order = pair_order(n);
+  int k = 0;
+  while (k < total && m->computed(order[static_cast<size_t>(k)].first, order[static_cast<size_t>(k)].second)) ++k;
+  for (int t = 0; t < static_cast<int>(order.size()); ++t) {
+    const auto [i, j] = order[static_cast<size_t>(t)];
+    REQUIRE(static_cast<bool>(m->computed(i, j)) == (t < k));
+    REQUIRE(m->computed(i, j) == m->computed(j, i));
+    if (t < k) REQUIRE(m->d(i, j) == fake_distance(i, j));
+  }
+  return k;
+}
+}  // namespace
+
+TEST_CASE("SIGKILL during 1000 distance commits: a prefix of batches, resumed",
+          "[e2e][atlas_io][slow]") {
+  const std::string dir = test::output_dir("atlas_crash_distances");
+  const std::string atlas = dir + "/d.h5";
+  const int n = 46, total = 1000, batch = 10;  // 46 ids: 1035 pairs
+  auto run = [&](long kill_after_us) {
+    const pid_t pid = fork();
+    REQUIRE(pid >= 0);
+    if (pid == 0) {
+      try {
+        commit_distance_run(atlas, n, total, batch);
+      } catch (...) {
+        _exit(3);
+      }
+      _exit(0);
+    }
+    if (kill_after_us >= 0) {
+      std::this_thread::sleep_for(std::chrono::microseconds(kill_after_us));
+      kill(pid, SIGKILL);
+    }
+    int st = 0;
+    waitpid(pid, &st, 0);
+    return Result{WIFSIGNALED(st) && WTERMSIG(st) == SIGKILL, WIFEXITED(st) ? WEXITSTATUS(st) : -1};
+  };
+  io::AtlasWriter::create(atlas, sphere::Grid(24, 48), true);
+  const auto t0 = std::chrono::steady_clock::now();
+  REQUIRE(run(-1).status == 0);
+  const long full_us = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - t0).count();
+  CHECK(committed_prefix(atlas, n, total) == total);
+  std::mt19937_64 rng(21);
+  int kills = 0, rounds = 0;
+  while (kills < 24 && rounds < 60) {
+    ++rounds;
+    int before = committed_prefix(atlas, n, total);
+    if (before == total) {
+      io::AtlasWriter::create(atlas, sphere::Grid(24, 48), true);
+      before = 0;
+    }
+    const long delay = static_cast<long>(std::uniform_real_distribution<double>(0.0, 1.0)(rng) * full_us);
+    const Result res = run(delay);
+    const int after = committed_prefix(atlas, n, total);  // opens, and is a prefix of whole batches
+    CHECK(after >= before);
+    CHECK((after % batch == 0 || after == total));
+    if (res.killed) ++kills;
+    else CHECK(res.status == 0);
+  }
+  WARN("distance run: " << kills << " SIGKILLs over " << rounds << " runs (full run " << full_us / 1000
+                        << " ms, 100 commits); every atlas held a prefix of whole batches");
+  CHECK(kills >= 20);
+  REQUIRE(run(-1).status == 0);
+  CHECK(committed_prefix(atlas, n, total) == total);
+  // the only problem check finds: the made-up ids are not shapes of the atlas
+  const io::AtlasCheck c = io::check_atlas(atlas);
+  REQUIRE(c.problems.size() == 1);
+  CHECK_THAT(c.problems.front(), Catch::Contains("/distances") && Catch::Contains("missing shape"));
 }

@@ -285,7 +285,7 @@ TEST_CASE("bad atlas files give one clear error naming the file and the problem"
   {
     io::AtlasWriter w(good);
     w.add_shape(make_shape(g, 1));
-    w.commit();
+    w.compact();  // everything in the HDF5 image: these cases damage the HDF5 layer
   }
   auto copy = [&](const std::string& name) {
     const std::string p = dir + "/" + name;
@@ -370,7 +370,7 @@ TEST_CASE("integrity: a flipped bit in stored data fails its checksum, and check
     io::AtlasWriter w(good);
     w.add_shape(s1);
     w.add_shape(make_shape(g, 2));
-    w.commit();
+    w.compact();  // everything in the HDF5 image: these cases damage the HDF5 layer
   }
   const io::AtlasCheck ok = io::check_atlas(good);
   CHECK(ok.ok());
@@ -457,4 +457,171 @@ TEST_CASE("a writer works while a reader of the same process holds the atlas ope
   }
   CHECK(reader.shape_ids().empty());  // the reader keeps its commit
   CHECK(io::AtlasReader(p).shape_ids().size() == 1);
+}
+
+namespace {
+std::uintmax_t size_of(const std::string& p) { return fs::file_size(p); }
+
+// every kind the reader returns, compared bit for bit
+void check_same_state(const io::AtlasReader& a, const io::AtlasReader& b) {
+  REQUIRE(a.shape_ids() == b.shape_ids());
+  for (const auto& id : a.shape_ids()) {
+    const io::ShapeRecord x = a.shape(id), y = b.shape(id);
+    CHECK(x.name == y.name);
+    CHECK(same(x.mesh.V, y.mesh.V));
+    CHECK(same(*x.grid_surface, *y.grid_surface));
+  }
+  CHECK(a.registration_keys() == b.registration_keys());
+  for (const auto& [f, m] : a.registration_keys()) CHECK(same(a.registration(f, m).gamma, b.registration(f, m).gamma));
+  CHECK(a.geodesic_keys() == b.geodesic_keys());
+  const auto da = a.distances(), db = b.distances();
+  REQUIRE(da.has_value() == db.has_value());
+  if (da) {
+    CHECK(da->ids == db->ids);
+    CHECK((da->d.array() == db->d.array()).all());
+    CHECK((da->computed.array() == db->computed.array()).all());
+    CHECK(da->options_json == db->options_json);
+  }
+  CHECK(a.mean_names() == b.mean_names());
+  CHECK(a.symmetry_ids() == b.symmetry_ids());
+  CHECK(a.find_sha256(sha256_hex("star2")) == b.find_sha256(sha256_hex("star2")));
+}
+}  // namespace
+
+TEST_CASE("journal: a commit appends what it writes, readers apply the records, compact folds them in unchanged",
+          "[atlas_io]") {
+  const std::string dir = test::output_dir("atlas_journal");
+  const sphere::Grid g(12, 24);
+  const std::string p = dir + "/j.h5";
+  io::AtlasWriter::create(p, g, true);
+  const std::uintmax_t empty = size_of(p);
+  {
+    io::AtlasWriter w(p);
+    w.add_shape(make_shape(g, 1));
+    w.commit();
+    w.add_shape(make_shape(g, 2));
+    w.commit();
+  }
+  io::DistanceMatrix dm;
+  dm.ids = {"s000001", "s000002"};
+  dm.d = Eigen::MatrixXd::Zero(2, 2);
+  dm.computed = Eigen::Matrix<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic>::Identity(2, 2);
+  dm.options_json = "{\"x\": 1}";
+  {
+    io::AtlasWriter w(p);
+    io::RegistrationRecord reg;
+    reg.fixed = "s000001";
+    reg.moving = "s000002";
+    reg.gamma = test::random_vectors(g.size(), 5).rowwise().normalized();
+    reg.energy = Eigen::VectorXd::LinSpaced(3, 1, 0.5);
+    w.put_registration(reg);
+    w.put_distances(dm);
+    w.commit();
+    const std::uintmax_t before = size_of(p);
+    dm.d(0, 1) = dm.d(1, 0) = 0.25;
+    dm.computed(0, 1) = dm.computed(1, 0) = 1;
+    w.put_distances(dm);
+    w.commit();
+    // two changed cells: a record of a few hundred bytes, whatever the atlas holds
+    CHECK(size_of(p) - before < 400);
+    w.put_distances(dm);  // nothing changed: no record at all
+    w.commit();
+    CHECK(size_of(p) - before < 400);
+    reg.energy[2] = 0.25;  // a replaced entry: the newest record wins
+    w.put_registration(reg);
+    w.commit();
+  }
+  const io::AtlasReader r(p);
+  const io::AtlasSummary s = r.summary();
+  CHECK(s.journal_records == 5);
+  CHECK(s.journal_bytes == size_of(p) - empty);  // the HDF5 image was not rewritten
+  CHECK(s.shapes == 2);
+  CHECK(s.registrations == 1);
+  CHECK(r.registration("s000001", "s000002").energy[2] == 0.25);
+  REQUIRE(r.distances());
+  CHECK(r.distances()->d(0, 1) == 0.25);
+  CHECK(r.distances()->computed.cast<int>().sum() == 4);
+  CHECK(io::check_atlas(p).ok());
+  const std::string copy = dir + "/compacted.h5";
+  fs::copy_file(p, copy, fs::copy_options::overwrite_existing);
+  {
+    io::AtlasWriter w(copy);
+    w.compact();
+  }
+  const io::AtlasReader rc(copy);
+  CHECK(rc.summary().journal_records == 0);
+  check_same_state(r, rc);
+  CHECK(io::check_atlas(copy).ok());
+  // a plain HDF5 reader sees everything after compact
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(copy.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  CHECK(H5Lexists(f, "shapes/s000002", H5P_DEFAULT) > 0);
+  CHECK(H5Lexists(f, "registrations/s000001__s000002", H5P_DEFAULT) > 0);
+  H5Fclose(f);
+  // and writing goes on after compact: ids continue
+  {
+    io::AtlasWriter w(copy);
+    CHECK(w.add_shape(make_shape(g, 3)) == "s000003");
+    w.commit();
+  }
+  CHECK(io::AtlasReader(copy).shape_ids().size() == 3);
+}
+
+TEST_CASE("journal: a torn final record is ignored and truncated by the next writer, damage is reported", "[atlas_io]") {
+  const std::string dir = test::output_dir("atlas_journal_torn");
+  const sphere::Grid g(12, 24);
+  const std::string good = dir + "/good.h5";
+  io::AtlasWriter::create(good, g, true);
+  std::uintmax_t one = 0;
+  {
+    io::AtlasWriter w(good);
+    w.add_shape(make_shape(g, 1));
+    w.commit();
+    one = size_of(good);
+    w.add_shape(make_shape(g, 2));
+    w.commit();
+  }
+  const std::string bytes = read_file(good);
+  const std::string p = dir + "/torn.h5";
+  // every kind of prefix of the second record: a torn header, a torn index, a torn image
+  for (size_t cut : {size_t(one + 1), size_t(one + 63), size_t(one + 64), size_t(one + 100), size_t(one + (bytes.size() - one) / 2),
+                     bytes.size() - 1}) {
+    INFO("cut at " << cut << " of " << bytes.size());
+    write_file_atomic(p, bytes.substr(0, cut));
+    CHECK(io::AtlasReader(p).shape_ids() == std::vector<std::string>{"s000001"});
+    CHECK(io::check_atlas(p).ok());
+    {
+      io::AtlasWriter w(p);
+      CHECK(w.add_shape(make_shape(g, 3)) == "s000002");
+      w.commit();
+    }
+    const io::AtlasReader r(p);
+    REQUIRE(r.shape_ids() == std::vector<std::string>{"s000001", "s000002"});
+    CHECK(r.shape("s000002").name == "star3");
+    CHECK(io::check_atlas(p).ok());
+  }
+  SECTION("a flipped bit inside a complete record is damage, named, never dropped") {
+    std::string b = bytes;
+    const double x = make_shape(g, 1).landmark_points(0, 0);
+    const size_t at = b.find(std::string(reinterpret_cast<const char*>(&x), sizeof x));
+    REQUIRE(at != std::string::npos);
+    b[at + 3] ^= 0x10;
+    write_file_atomic(p, b);
+    CHECK_THROWS_WITH(io::AtlasReader(p).shape("s000001"),
+                      Catch::Contains("/shapes/s000001/") && Catch::Contains("fails its checksum"));
+    const io::AtlasCheck c = io::check_atlas(p);
+    REQUIRE_FALSE(c.ok());
+    CHECK_THAT(c.problems.front(), Catch::Contains("/shapes/s000001/") && Catch::Contains("fails its checksum"));
+  }
+  SECTION("a damaged record header with more bytes after it: readers and writers refuse") {
+    std::string b = bytes;
+    b[one + 20] ^= 0x01;  // the second record's index length
+    write_file_atomic(p, b);
+    CHECK_THROWS_WITH(io::AtlasReader(p), Catch::Contains("torn.h5") && Catch::Contains("damaged"));
+    CHECK_THROWS_WITH(io::AtlasWriter(p), Catch::Contains("damaged"));
+    const io::AtlasCheck c = io::check_atlas(p);
+    REQUIRE_FALSE(c.ok());
+    CHECK(c.shapes == 1);  // the commits before the damage are still read and checked
+  }
 }

@@ -21,8 +21,10 @@
 #include <string>
 
 #include "atlas/core/file_util.h"
+#include "atlas/core/log.h"
 #include "atlas/core/version.h"
 #include "h5_util.h"
+#include "journal.h"
 
 namespace atlas::io {
 namespace fs = std::filesystem;
@@ -46,14 +48,16 @@ namespace {
 // Fault injection for the crash-safety tests (tests/e2e/atlas_crash_test.cpp): with
 // ATLAS_FAULT=POINT[:N] in the environment, the process kills itself with SIGKILL the N-th time
 // (default 1) it reaches the named point of a write. The points, in the order a commit passes them:
-// work_copied (the working copy is in memory, nothing changed yet), staged (the changes are in the
-// working copy), flushed (the new file image is in memory), closed (the working copy is closed),
-// synced (the image is written to a temporary file and fsynced, not yet renamed), renamed (renamed
-// over the atlas, folder not yet fsynced), committed; and create_written (a new atlas written to
-// its temporary name, not yet renamed). Points named fail_* throw an IoError instead (an injected
-// write failure): fail_shape_half (a shape's group half written), fail_commit_write (writing the
-// commit's temporary file).
-void fault_point(const char* name) {
+// work_copied (the staging file is in memory, nothing changed yet), staged (the changes are in
+// it), flushed (the journal record is in memory), torn (half the record is appended to the atlas),
+// appended (the whole record is written, not yet fsynced), synced (it is fsynced), committed; when
+// the commit compacts the journal: compact_written (the compacted atlas is written to a temporary
+// file and fsynced, not yet renamed), compact_renamed (renamed over the atlas); and create_written
+// (a new atlas written to its temporary name, not yet renamed). Points named fail_* throw an
+// IoError instead (an injected write failure): fail_shape_half (a shape's group half written),
+// fail_commit_write (writing the commit's record or the compacted atlas).
+// True the N-th time the named point is reached (the kill itself is the caller's).
+bool fault_hit(const char* name) {
   static const auto spec = [] {
     std::pair<std::string, int> p{"", 0};
     if (const char* env = std::getenv("ATLAS_FAULT")) {
@@ -64,10 +68,14 @@ void fault_point(const char* name) {
     }
     return p;
   }();
-  if (spec.first.empty() || spec.first != name) return;
+  if (spec.first.empty() || spec.first != name) return false;
   static int seen = 0;
-  if (++seen != spec.second) return;
-  if (spec.first.rfind("fail_", 0) == 0) throw IoError(name, "injected write failure (ATLAS_FAULT)");
+  return ++seen == spec.second;
+}
+
+void fault_point(const char* name) {
+  if (!fault_hit(name)) return;
+  if (std::string(name).rfind("fail_", 0) == 0) throw IoError(name, "injected write failure (ATLAS_FAULT)");
   ::kill(::getpid(), SIGKILL);
 }
 
@@ -247,18 +255,6 @@ void read_stamp(const Ctx& c, hid_t g, const std::string& where, std::string& op
   created = h5::attr_string(c, g, "created", where);
 }
 
-std::vector<std::pair<std::string, std::string>> pair_keys(const Ctx& c, hid_t f, const std::string& group,
-                                                           const char* a, const char* b) {
-  std::vector<std::pair<std::string, std::string>> out;
-  if (!h5::exists(f, group)) return out;
-  Id g = h5::open_group(c, f, group);
-  for (const auto& name : h5::children(c, g, "/" + group)) {
-    Id r = h5::open_group(c, g, name);
-    out.emplace_back(h5::attr_string(c, r, a, "/" + group + "/" + name), h5::attr_string(c, r, b, "/" + group + "/" + name));
-  }
-  return out;
-}
-
 RegistrationRecord read_registration(const Ctx& c, hid_t f, const std::string& fixed, const std::string& moving,
                                      int nodes) {
   const std::string path = "registrations/" + pair_key(fixed, moving), where = "/" + path;
@@ -353,12 +349,6 @@ std::optional<PcaModel> read_pca(const Ctx& c, hid_t f, int nodes) {
   return m;
 }
 
-std::vector<std::string> mean_names(const Ctx& c, hid_t f) {
-  if (!h5::exists(f, "means")) return {};
-  Id g = h5::open_group(c, f, "means");
-  return h5::children(c, g, "/means");
-}
-
 MeanRecord read_mean(const Ctx& c, hid_t f, const std::string& name, int nodes) {
   const std::string path = "means/" + name, where = "/" + path;
   if (name.empty() || name.find('/') != std::string::npos || !h5::exists(f, path))
@@ -390,12 +380,6 @@ MeanRecord read_mean(const Ctx& c, hid_t f, const std::string& name, int nodes) 
   return m;
 }
 
-std::vector<std::string> symmetry_ids(const Ctx& c, hid_t f) {
-  if (!h5::exists(f, "symmetry")) return {};
-  Id g = h5::open_group(c, f, "symmetry");
-  return h5::children(c, g, "/symmetry");
-}
-
 SymmetryRecord read_symmetry(const Ctx& c, hid_t f, const std::string& id, int nodes) {
   const std::string path = "symmetry/" + id, where = "/" + path;
   if (id.empty() || id.find('/') != std::string::npos || !h5::exists(f, path))
@@ -410,7 +394,247 @@ SymmetryRecord read_symmetry(const Ctx& c, hid_t f, const std::string& id, int n
   return r;
 }
 
-AtlasSummary summarise(const Ctx& c, hid_t f) {
+void set_checksummed_format(hid_t fapl) { H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_V18); }
+
+// An HDF5 file image opened in memory under a name of its own (HDF5 copies the bytes).
+Id open_image(const std::string& label, const char* bytes, size_t n, bool writable) {
+  Id fapl(H5Pcreate(H5P_FILE_ACCESS));
+  H5Pset_fapl_core(fapl, 1 << 20, 0);
+  set_checksummed_format(fapl);
+  if (H5Pset_file_image(fapl, const_cast<char*>(bytes), n) < 0) return Id();
+  static std::atomic<long> serial{0};
+  const std::string name = label + ".in-memory-" + std::to_string(::getpid()) + "-" + std::to_string(serial++);
+  return Id(H5Fopen(name.c_str(), writable ? H5F_ACC_RDWR : H5F_ACC_RDONLY, fapl));
+}
+
+// The groups whose children are the atlas's top-level entries; every other entry is a single
+// path (standard_landmarks, distances, stats/pca and the statismo groups).
+const char* const kEntryGroups[] = {"shapes", "registrations", "geodesics", "means", "symmetry"};
+
+}  // namespace
+
+namespace {
+// The first problem HDF5 finds reading every dataset of an image ("" when none): names the
+// dataset of a journal record that fails its hash.
+std::string diagnose_image(const std::string& file, const std::vector<char>& bytes);
+}  // namespace
+
+// The committed state of an atlas: its HDF5 image and the journal records after it (journal.h).
+// An entry (a top-level path such as shapes/s000003) is read from the newest record that holds
+// it, else from the HDF5 image.
+class View {
+ public:
+  // tolerant: open despite a damaged journal record (check_atlas reports it); the state is then
+  // the commits before it
+  explicit View(const std::string& path, bool tolerant = false) {
+    ctx_.file = path;
+    base_ = open_file(path, H5F_ACC_RDONLY);
+    check_format(ctx_, base_);
+    nodes_ = read_grid(ctx_, base_).size();
+    haddr_t eoa = 0;
+    void* handle = nullptr;
+    if (H5Fget_eoa(base_, &eoa) < 0 || H5Fget_vfd_handle(base_, H5P_DEFAULT, &handle) < 0 || !handle)
+      throw IoError(path, "cannot locate the end of the HDF5 image");
+    fd_ = *static_cast<int*>(handle);  // the file HDF5 opened: the journal is read from the same inode
+    try {
+      scan_ = journal::scan(fd_, eoa);
+    } catch (const std::runtime_error& e) {
+      throw IoError(path, e.what());
+    }
+    if (!scan_.damage.empty() && !tolerant)
+      throw IoError(path, scan_.damage + "; `atlas check` lists what precedes it");
+    for (size_t i = 0; i < scan_.records.size(); ++i)
+      for (const auto& e : scan_.records[i].entries) where_[e.path] = i;
+  }
+
+  const Ctx& ctx() const { return ctx_; }
+  hid_t base() const { return base_; }
+  int nodes() const { return nodes_; }
+  const journal::Scan& scan() const { return scan_; }
+
+  // the newest journal entry at a path (nullptr: the HDF5 image holds it, if anything does)
+  const journal::Entry* entry(const std::string& path) const {
+    const auto it = where_.find(path);
+    if (it == where_.end()) return nullptr;
+    for (const auto& e : scan_.records[it->second].entries)
+      if (e.path == path) return &e;
+    return nullptr;
+  }
+
+  // the file to read an entry from
+  hid_t layer(const std::string& path) const {
+    const auto it = where_.find(path);
+    return it == where_.end() ? static_cast<hid_t>(base_) : image(it->second, "/" + path + "/");
+  }
+
+  // a record's HDF5 image, opened once (its data hash checked on the way; `what` names the
+  // entry being read, for the message)
+  hid_t image(size_t i, const std::string& what = "") const {
+    auto it = images_.find(i);
+    if (it != images_.end()) return it->second;
+    std::vector<char> bytes;
+    std::string dist;
+    try {
+      read_record(i, bytes, dist);
+    } catch (const IoError& e) {
+      if (what.empty()) throw;
+      throw IoError(ctx_.file, "cannot read " + what + ": " + e.problem());
+    }
+    if (bytes.empty()) throw IoError(ctx_.file, "journal record " + std::to_string(scan_.records[i].seq) + " holds no HDF5 image");
+    Id f = open_image(ctx_.file, bytes.data(), bytes.size(), false);
+    if (!f.valid()) throw IoError(ctx_.file, "journal record " + std::to_string(scan_.records[i].seq) + " holds a damaged HDF5 image");
+    return images_.emplace(i, std::move(f)).first->second;
+  }
+
+  void read_record(size_t i, std::vector<char>& image, std::string& dist) const {
+    const journal::Record& r = scan_.records[i];
+    bool ok = false;
+    try {
+      ok = journal::read_data(fd_, r, image, dist);
+    } catch (const std::runtime_error& e) {
+      throw IoError(ctx_.file, e.what());
+    }
+    if (!ok) {
+      const std::string which = diagnose_image(ctx_.file, image);
+      throw IoError(ctx_.file, "journal record " + std::to_string(r.seq) + " at byte " + std::to_string(r.offset) +
+                                   " fails its checksum (damaged file)" + (which.empty() ? "" : ": " + which));
+    }
+  }
+
+  // the children of an entry group: those of the HDF5 image first (shapes: complete ones only),
+  // then those the journal adds, in commit order
+  std::vector<std::string> children(const std::string& group) const {
+    std::vector<std::string> out;
+    if (group == "shapes") {
+      out = io::shape_ids(ctx_, base_);
+    } else if (h5::exists(base_, group)) {
+      Id g = h5::open_group(ctx_, base_, group);
+      out = h5::children(ctx_, g, "/" + group);
+    }
+    std::set<std::string> seen(out.begin(), out.end());
+    const std::string prefix = group + "/";
+    for (const auto& r : scan_.records)
+      for (const auto& e : r.entries)
+        if (e.path.rfind(prefix, 0) == 0 && e.path.find('/', prefix.size()) == std::string::npos &&
+            seen.insert(e.path.substr(prefix.size())).second)
+          out.push_back(e.path.substr(prefix.size()));
+    return out;
+  }
+
+  // an attribute of an entry group's child (from the journal index or the HDF5 image)
+  std::string attr(const std::string& path, const std::string& name) const {
+    if (const journal::Entry* e = entry(path)) {
+      const auto it = e->attrs.find(name);
+      if (it == e->attrs.end()) throw IoError(ctx_.file, "journal entry " + path + " lacks attribute " + name);
+      return it->second;
+    }
+    Id g = h5::open_group(ctx_, base_, path);
+    return h5::attr_string(ctx_, g, name, "/" + path);
+  }
+
+  bool has(const std::string& path) const { return where_.count(path) || h5::exists(base_, path); }
+
+  // /distances of the HDF5 image with the journal's changes applied in order
+  std::optional<DistanceMatrix> distances() const {
+    std::optional<DistanceMatrix> m = read_distances(ctx_, base_);
+    for (size_t i = 0; i < scan_.records.size(); ++i) {
+      if (!scan_.records[i].dist_len) continue;
+      std::vector<char> img;
+      std::string text;
+      read_record(i, img, text);
+      journal::DistanceDelta d;
+      try {
+        d = journal::decode_distances(text);
+      } catch (const std::runtime_error& e) {
+        throw IoError(ctx_.file, "journal record " + std::to_string(scan_.records[i].seq) + ": " + e.what());
+      }
+      apply(m, d);
+    }
+    return m;
+  }
+
+  std::string modified() const {
+    if (!scan_.records.empty() && !scan_.records.back().time.empty()) return scan_.records.back().time;
+    Id root(H5Gopen2(base_, "/", H5P_DEFAULT));
+    return h5::attr_string(ctx_, root, "modified", "/");
+  }
+
+  static void apply(std::optional<DistanceMatrix>& m, const journal::DistanceDelta& d) {
+    if (!m) m = DistanceMatrix{};
+    const Eigen::Index n = static_cast<Eigen::Index>(m->ids.size());
+    if (m->d.rows() != n) {
+      m->d = Eigen::MatrixXd::Zero(n, n);
+      m->computed = Eigen::Matrix<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic>::Zero(n, n);
+    }
+    if (d.reset) {
+      m->d.setZero();
+      m->computed.setZero();
+    }
+    if (d.has_ids && d.ids != m->ids) {
+      const Eigen::Index k = static_cast<Eigen::Index>(d.ids.size());
+      Eigen::MatrixXd nd = Eigen::MatrixXd::Zero(k, k);
+      Eigen::Matrix<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic> nc =
+          Eigen::Matrix<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic>::Zero(k, k);
+      std::map<std::string, Eigen::Index> old;
+      for (Eigen::Index i = 0; i < n; ++i) old[m->ids[static_cast<size_t>(i)]] = i;
+      for (Eigen::Index i = 0; i < k; ++i)
+        for (Eigen::Index j = 0; j < k; ++j) {
+          const auto a = old.find(d.ids[static_cast<size_t>(i)]), b = old.find(d.ids[static_cast<size_t>(j)]);
+          if (a != old.end() && b != old.end()) {
+            nd(i, j) = m->d(a->second, b->second);
+            nc(i, j) = m->computed(a->second, b->second);
+          }
+        }
+      m->ids = d.ids;
+      m->d = std::move(nd);
+      m->computed = std::move(nc);
+    }
+    if (d.has_stamp) {
+      m->options_json = d.options;
+      m->software_version = d.version;
+      m->created = d.created;
+    }
+    std::map<std::string, Eigen::Index> at;
+    for (size_t i = 0; i < m->ids.size(); ++i) at[m->ids[i]] = static_cast<Eigen::Index>(i);
+    for (const auto& e : d.entries) {
+      const auto a = at.find(e.row), b = at.find(e.col);
+      if (a == at.end() || b == at.end()) continue;
+      m->d(a->second, b->second) = e.d;
+      m->computed(a->second, b->second) = e.computed ? 1 : 0;
+    }
+  }
+
+ private:
+  Ctx ctx_;
+  Id base_;
+  int fd_ = -1;
+  int nodes_ = 0;
+  journal::Scan scan_;
+  std::map<std::string, size_t> where_;  // entry path -> newest record holding it
+  mutable std::map<size_t, Id> images_;
+};
+
+namespace {
+
+std::vector<std::pair<std::string, std::string>> pair_keys(const View& v, const std::string& group, const char* a,
+                                                           const char* b) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& name : v.children(group)) {
+    const std::string path = group + "/" + name;
+    out.emplace_back(v.attr(path, a), v.attr(path, b));
+  }
+  return out;
+}
+
+std::optional<std::string> find_attr(const View& v, const std::string& attr, const std::string& value) {
+  for (const auto& id : v.children("shapes"))
+    if (v.attr("shapes/" + id, attr) == value) return id;
+  return std::nullopt;
+}
+
+AtlasSummary summarise(const View& v) {
+  const Ctx& c = v.ctx();
+  const hid_t f = v.base();
   AtlasSummary s;
   s.path = c.file;
   Id root(H5Gopen2(f, "/", H5P_DEFAULT));
@@ -418,35 +642,94 @@ AtlasSummary summarise(const Ctx& c, hid_t f) {
                      std::to_string(h5::attr_int(c, root, "format_version_minor", "/"));
   s.software_version = h5::attr_string(c, root, "software_version", "/");
   s.created = h5::attr_string(c, root, "created", "/");
-  s.modified = h5::attr_string(c, root, "modified", "/");
+  s.modified = v.modified();
   const sphere::Grid g = read_grid(c, f);
   s.n_theta = g.n_theta();
   s.n_phi = g.n_phi();
-  for (const auto& id : shape_ids(c, f)) {
-    Id sg = h5::open_group(c, f, "shapes/" + id);
-    s.classes[h5::attr_string(c, sg, "label", "/shapes/" + id)]++;
-    if (h5::exists(sg, "grid_surface")) ++s.parameterised;
+  for (const auto& id : v.children("shapes")) {
+    const std::string path = "shapes/" + id;
+    s.classes[v.attr(path, "label")]++;
+    if (const journal::Entry* e = v.entry(path)) {
+      if (e->attrs.count("grid") && e->attrs.at("grid") == "1") ++s.parameterised;
+    } else {
+      Id sg = h5::open_group(c, f, path);
+      if (h5::exists(sg, "grid_surface")) ++s.parameterised;
+    }
     ++s.shapes;
   }
-  s.registrations = static_cast<int>(pair_keys(c, f, "registrations", "fixed", "moving").size());
-  s.geodesics = static_cast<int>(pair_keys(c, f, "geodesics", "a", "b").size());
-  if (auto lm = read_standard(c, f)) s.landmarks = static_cast<int>(lm->names.size());
-  if (auto d = read_distances(c, f)) {
+  s.registrations = static_cast<int>(v.children("registrations").size());
+  s.geodesics = static_cast<int>(v.children("geodesics").size());
+  if (auto lm = read_standard(c, v.layer("standard_landmarks"))) s.landmarks = static_cast<int>(lm->names.size());
+  if (auto d = v.distances()) {
     s.has_distances = true;
     s.distances_total = static_cast<long long>(d->ids.size()) * static_cast<long long>(d->ids.size());
     s.distances_computed = d->computed.cast<long long>().sum();
   }
-  if (h5::exists(f, "stats/pca")) {
-    Id p = h5::open_group(c, f, "stats/pca");
+  if (v.has("stats/pca")) {
+    Id p = h5::open_group(c, v.layer("stats/pca"), "stats/pca");
     Id ds(H5Dopen2(p, "variance", H5P_DEFAULT));
     Id sp(H5Dget_space(ds));
     s.pca_modes = static_cast<int>(H5Sget_simple_extent_npoints(sp));
   }
-  s.means = static_cast<int>(mean_names(c, f).size());
-  s.symmetries = static_cast<int>(symmetry_ids(c, f).size());
+  s.means = static_cast<int>(v.children("means").size());
+  s.symmetries = static_cast<int>(v.children("symmetry").size());
   std::error_code ec;
   s.file_bytes = fs::file_size(c.file, ec);
+  s.journal_records = static_cast<int>(v.scan().records.size());
+  s.journal_bytes = v.scan().valid_end - v.scan().base_end;
   return s;
+}
+
+void write_distances(const Ctx& c, hid_t f, const DistanceMatrix& d) {
+  const Eigen::Index n = static_cast<Eigen::Index>(d.ids.size());
+  h5::remove(c, f, "distances");
+  Id g = h5::create_group(c, f, "distances");
+  h5::write_strings(c, g, "ids", d.ids);
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> m = d.d;
+  const Eigen::Matrix<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> k = d.computed;
+  h5::write_f64(c, g, "matrix", m.data(), dims2(n, n), "row: shape, col: shape (order of ids)", "elastic distance");
+  h5::write_u8(c, g, "computed", k.data(), dims2(n, n), "row: shape, col: shape; 1 = computed");
+  stamp(c, g, d.options_json, d.software_version, d.created);
+}
+
+// The journal lines that turn the committed matrix `old` into `d` (journal.h).
+journal::DistanceDelta distance_delta(const std::optional<DistanceMatrix>& old, const DistanceMatrix& d) {
+  journal::DistanceDelta out;
+  const Eigen::Index n = static_cast<Eigen::Index>(d.ids.size());
+  std::map<std::string, Eigen::Index> at;
+  if (old)
+    for (size_t i = 0; i < old->ids.size(); ++i) at[old->ids[i]] = static_cast<Eigen::Index>(i);
+  out.has_ids = !old || old->ids != d.ids;
+  if (out.has_ids) out.ids = d.ids;
+  const std::string created = d.created.empty() ? (old ? old->created : utc_now()) : d.created;
+  out.has_stamp = !old || old->options_json != d.options_json || old->software_version != d.software_version ||
+                  old->created != created;
+  out.options = d.options_json;
+  out.version = d.software_version;
+  out.created = created;
+  std::vector<journal::DistanceDelta::Cell> changed, full;
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const double v = d.d(i, j);
+      const bool k = d.computed(i, j) != 0;
+      const journal::DistanceDelta::Cell cell{d.ids[static_cast<size_t>(i)], d.ids[static_cast<size_t>(j)], v, k};
+      if (k || v != 0) full.push_back(cell);
+      double ov = 0;
+      bool ok = false;
+      const auto a = at.find(cell.row), b = at.find(cell.col);
+      if (a != at.end() && b != at.end()) {
+        ov = old->d(a->second, b->second);
+        ok = old->computed(a->second, b->second) != 0;
+      }
+      if (ok != k || !(ov == v || (std::isnan(ov) && std::isnan(v)))) changed.push_back(cell);
+    }
+  if (full.size() < changed.size()) {
+    out.reset = true;
+    out.entries = std::move(full);
+  } else {
+    out.entries = std::move(changed);
+  }
+  return out;
 }
 
 void touch_modified(const Ctx& c, hid_t f) {
@@ -468,50 +751,56 @@ void fsync_path(const std::string& path, bool directory) {
 // ---- reader ---------------------------------------------------------------------------------
 
 struct AtlasReader::Impl {
-  Ctx ctx;
-  Id file;
-  int nodes = 0;
+  Impl(const std::string& path, bool tolerant) : view(path, tolerant) {}
+  View view;
+  const Ctx& ctx() const { return view.ctx(); }
+  int nodes() const { return view.nodes(); }
 };
 
-AtlasReader::AtlasReader(const std::string& path) : impl_(std::make_unique<Impl>()) {
-  impl_->ctx.file = path;
-  impl_->file = open_file(path, H5F_ACC_RDONLY);
-  check_format(impl_->ctx, impl_->file);
-  impl_->nodes = read_grid(impl_->ctx, impl_->file).size();
-}
+AtlasReader::AtlasReader(const std::string& path) : impl_(std::make_unique<Impl>(path, false)) {}
+AtlasReader::AtlasReader(const std::string& path, TolerateDamage) : impl_(std::make_unique<Impl>(path, true)) {}
 AtlasReader::~AtlasReader() = default;
 
-const std::string& AtlasReader::path() const { return impl_->ctx.file; }
-sphere::Grid AtlasReader::grid() const { return read_grid(impl_->ctx, impl_->file); }
-std::vector<std::string> AtlasReader::shape_ids() const { return io::shape_ids(impl_->ctx, impl_->file); }
-ShapeRecord AtlasReader::shape(const std::string& id) const { return read_shape(impl_->ctx, impl_->file, id, impl_->nodes); }
+const std::string& AtlasReader::path() const { return impl_->ctx().file; }
+sphere::Grid AtlasReader::grid() const { return read_grid(impl_->ctx(), impl_->view.base()); }
+std::vector<std::string> AtlasReader::shape_ids() const { return impl_->view.children("shapes"); }
+ShapeRecord AtlasReader::shape(const std::string& id) const {
+  return read_shape(impl_->ctx(), impl_->view.layer("shapes/" + id), id, impl_->nodes());
+}
 std::optional<std::string> AtlasReader::find_sha256(const std::string& sha) const {
-  return find_attr(impl_->ctx, impl_->file, "sha256", sha);
+  return find_attr(impl_->view, "sha256", sha);
 }
 std::optional<std::string> AtlasReader::find_name(const std::string& name) const {
-  return find_attr(impl_->ctx, impl_->file, "name", name);
+  return find_attr(impl_->view, "name", name);
 }
-std::optional<StandardLandmarks> AtlasReader::standard_landmarks() const { return read_standard(impl_->ctx, impl_->file); }
+std::optional<StandardLandmarks> AtlasReader::standard_landmarks() const {
+  return read_standard(impl_->ctx(), impl_->view.layer("standard_landmarks"));
+}
 std::vector<std::pair<std::string, std::string>> AtlasReader::registration_keys() const {
-  return pair_keys(impl_->ctx, impl_->file, "registrations", "fixed", "moving");
+  return pair_keys(impl_->view, "registrations", "fixed", "moving");
 }
 RegistrationRecord AtlasReader::registration(const std::string& fixed, const std::string& moving) const {
-  return read_registration(impl_->ctx, impl_->file, fixed, moving, impl_->nodes);
+  return read_registration(impl_->ctx(), impl_->view.layer("registrations/" + pair_key(fixed, moving)), fixed, moving,
+                           impl_->nodes());
 }
 std::vector<std::pair<std::string, std::string>> AtlasReader::geodesic_keys() const {
-  return pair_keys(impl_->ctx, impl_->file, "geodesics", "a", "b");
+  return pair_keys(impl_->view, "geodesics", "a", "b");
 }
 GeodesicRecord AtlasReader::geodesic(const std::string& a, const std::string& b) const {
-  return read_geodesic(impl_->ctx, impl_->file, a, b, impl_->nodes);
+  return read_geodesic(impl_->ctx(), impl_->view.layer("geodesics/" + pair_key(a, b)), a, b, impl_->nodes());
 }
-std::optional<DistanceMatrix> AtlasReader::distances() const { return read_distances(impl_->ctx, impl_->file); }
-std::optional<PcaModel> AtlasReader::pca_model() const { return read_pca(impl_->ctx, impl_->file, impl_->nodes); }
-AtlasSummary AtlasReader::summary() const { return summarise(impl_->ctx, impl_->file); }
-std::vector<std::string> AtlasReader::mean_names() const { return io::mean_names(impl_->ctx, impl_->file); }
-MeanRecord AtlasReader::mean(const std::string& name) const { return read_mean(impl_->ctx, impl_->file, name, impl_->nodes); }
-std::vector<std::string> AtlasReader::symmetry_ids() const { return io::symmetry_ids(impl_->ctx, impl_->file); }
+std::optional<DistanceMatrix> AtlasReader::distances() const { return impl_->view.distances(); }
+std::optional<PcaModel> AtlasReader::pca_model() const {
+  return read_pca(impl_->ctx(), impl_->view.layer("stats/pca"), impl_->nodes());
+}
+AtlasSummary AtlasReader::summary() const { return summarise(impl_->view); }
+std::vector<std::string> AtlasReader::mean_names() const { return impl_->view.children("means"); }
+MeanRecord AtlasReader::mean(const std::string& name) const {
+  return read_mean(impl_->ctx(), impl_->view.layer("means/" + name), name, impl_->nodes());
+}
+std::vector<std::string> AtlasReader::symmetry_ids() const { return impl_->view.children("symmetry"); }
 SymmetryRecord AtlasReader::symmetry(const std::string& id) const {
-  return read_symmetry(impl_->ctx, impl_->file, id, impl_->nodes);
+  return read_symmetry(impl_->ctx(), impl_->view.layer("symmetry/" + id), id, impl_->nodes());
 }
 
 // ---- writer ---------------------------------------------------------------------------------
@@ -597,20 +886,40 @@ void write_image(const std::string& shown, const std::string& tmp, const std::ve
 // inside the library (which the older structures, without checksums, can cause: found by the
 // fuzzer). Every HDF5 reader since 1.8 (2008) reads them. Not the 1.10 format: its superblock
 // records "open for writing", and an image taken from the open in-memory copy would carry that.
-void set_checksummed_format(hid_t fapl) { H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_V18); }
+// (set_checksummed_format is defined above, with the reader.)
 
-// The committed file's bytes are read here and handed to HDF5 as a file image under a name of
-// its own, so that the working copy is a different HDF5 file even while readers of the same
-// process hold the committed one open (HDF5 refuses a second, writable open of an open file).
-Id open_in_memory(const std::string& real) {
-  const std::string bytes = read_file(real);
+// The HDF5 image of the committed file (its first `bytes` bytes, without the journal) opened in
+// memory under a name of its own, so that it is a different HDF5 file even while readers of the
+// same process hold the committed one open (HDF5 refuses a second, writable open of an open file).
+Id open_in_memory(const std::string& real, std::uint64_t bytes) {
+  std::string data(static_cast<size_t>(bytes), '\0');
+  {
+    const int fd = ::open(real.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return Id();
+    size_t done = 0;
+    while (done < data.size()) {
+      const ssize_t n = ::pread(fd, data.data() + done, data.size() - done, static_cast<off_t>(done));
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) break;
+      done += static_cast<size_t>(n);
+    }
+    ::close(fd);
+    if (done != data.size()) return Id();
+  }
+  return open_image(real, data.data(), data.size(), true);
+}
+
+// A new empty HDF5 file in memory, laid out like an atlas (tracked creation order): the changes
+// of one commit are staged in it and its image becomes the commit's journal record.
+Id create_in_memory(const std::string& label) {
+  Id fcpl(H5Pcreate(H5P_FILE_CREATE));
+  H5Pset_link_creation_order(fcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
   Id fapl(H5Pcreate(H5P_FILE_ACCESS));
-  H5Pset_fapl_core(fapl, 1 << 20, 0);
+  H5Pset_fapl_core(fapl, 1 << 16, 0);
   set_checksummed_format(fapl);
-  if (H5Pset_file_image(fapl, const_cast<char*>(bytes.data()), bytes.size()) < 0) return Id();  // copied by HDF5
   static std::atomic<long> serial{0};
-  const std::string name = real + ".in-memory-" + std::to_string(::getpid()) + "-" + std::to_string(serial++);
-  return Id(H5Fopen(name.c_str(), H5F_ACC_RDWR, fapl));
+  const std::string name = label + ".staged-" + std::to_string(::getpid()) + "-" + std::to_string(serial++);
+  return Id(H5Fcreate(name.c_str(), H5F_ACC_TRUNC, fcpl, fapl));
 }
 
 // Bob Jenkins' lookup3 hash (hashlittle), the checksum of HDF5's metadata.
@@ -684,24 +993,32 @@ struct AtlasWriter::Impl {
   std::string path, real;  // as given (for messages) and resolved (for the file operations)
   Ctx ctx, work_ctx;
   int lock_fd = -1;
-  Id work;  // the working copy in memory (when there are staged changes)
+  Id work;  // the staged changes, an HDF5 file in memory (when there are any)
+  std::optional<DistanceMatrix> distances;  // a staged distance matrix
+  std::unique_ptr<View> committed;          // the committed state (stable: this writer holds the lock)
   sphere::Grid grid;
   int nodes = 0;
 
   ~Impl() {
     work.reset();
+    committed.reset();
     if (lock_fd >= 0) ::close(lock_fd);
   }
 
   hid_t working() {
     if (work.valid()) return work;
-    work_ctx.file = path;  // messages name the atlas, not the temporary
-    work = open_in_memory(real);
-    if (!work.valid()) throw AtlasWriteError(path, "cannot load the atlas into memory for writing");
+    work_ctx.file = path;  // messages name the atlas, not the staging file
+    work = create_in_memory(real);
+    if (!work.valid()) throw AtlasWriteError(path, "cannot create the staging file in memory");
+    for (const char* g : kEntryGroups) h5::create_group(work_ctx, work, g);
     fault_point("work_copied");
     return work;
   }
-  void discard() { work.reset(); }
+  void discard() {
+    work.reset();
+    distances.reset();
+  }
+  void reopen() { committed = std::make_unique<View>(path); }
 };
 
 void AtlasWriter::create(const std::string& path, const sphere::Grid& grid, bool overwrite) {
@@ -770,13 +1087,13 @@ AtlasWriter::AtlasWriter(const std::string& path) : impl_(std::make_unique<Impl>
   impl_->ctx.file = path;
   {
     // validate the committed file first (clear errors for a wrong or damaged file)
-    Id f = open_file(path, H5F_ACC_RDONLY);
-    check_format(impl_->ctx, f);
-    impl_->grid = read_grid(impl_->ctx, f);
+    const View v(path);
+    impl_->grid = read_grid(impl_->ctx, v.base());
     impl_->nodes = impl_->grid.size();
   }
   impl_->real = resolve_target(path);
   impl_->lock_fd = take_lock(path, impl_->real);
+  impl_->reopen();  // the state under the lock
   // working files of writers that died are garbage now
   const fs::path p(impl_->real);
   const std::string prefix = "." + p.filename().string() + ".work-";
@@ -802,11 +1119,18 @@ std::string AtlasWriter::add_shape(ShapeRecord s) {
     if (auto existing = find_sha256(s.sha256))
       throw IoError(c.file, "a shape with SHA-256 " + s.sha256.substr(0, 12) + "... is already present (" + *existing + ")");
   hid_t f = impl_->working();
-  Id shapes = h5::create_group(impl_->work_ctx, f, "shapes");
-  // the next id: after next_id and after every id present (a damaged next_id never reuses one)
-  long long next = h5::has_attr(shapes, "next_id") ? h5::attr_int(c, shapes, "next_id", "/shapes") : 1;
-  for (const auto& name : h5::children(impl_->work_ctx, shapes, "/shapes"))
+  // the next id: after the image's next_id and after every id committed or staged (a damaged
+  // next_id never reuses one)
+  long long next = 1;
+  if (h5::exists(impl_->committed->base(), "shapes")) {
+    Id base_shapes = h5::open_group(c, impl_->committed->base(), "shapes");
+    if (h5::has_attr(base_shapes, "next_id")) next = h5::attr_int(c, base_shapes, "next_id", "/shapes");
+    for (const auto& name : h5::children(c, base_shapes, "/shapes"))
+      if (name.size() == 7 && name[0] == 's') next = std::max(next, std::atoll(name.c_str() + 1) + 1);
+  }
+  for (const auto& name : shape_ids())
     if (name.size() == 7 && name[0] == 's') next = std::max(next, std::atoll(name.c_str() + 1) + 1);
+  Id shapes = h5::open_group(impl_->work_ctx, f, "shapes");
   if (next < 1 || next > 999999) throw IoError(c.file, "/shapes: next_id " + std::to_string(next) + " is out of range (damaged?)");
   char id[32];
   std::snprintf(id, sizeof id, "s%06lld", next);
@@ -888,16 +1212,8 @@ void AtlasWriter::put_distances(DistanceMatrix d) {
   const Eigen::Index n = static_cast<Eigen::Index>(d.ids.size());
   ATLAS_REQUIRE(d.d.rows() == n && d.d.cols() == n && d.computed.rows() == n && d.computed.cols() == n,
                 "put_distances: matrix sizes do not match the ids");
-  hid_t f = impl_->working();
-  const Ctx& c = impl_->work_ctx;
-  h5::remove(c, f, "distances");
-  Id g = h5::create_group(c, f, "distances");
-  h5::write_strings(c, g, "ids", d.ids);
-  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> m = d.d;
-  const Eigen::Matrix<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> k = d.computed;
-  h5::write_f64(c, g, "matrix", m.data(), dims2(n, n), "row: shape, col: shape (order of ids)", "elastic distance");
-  h5::write_u8(c, g, "computed", k.data(), dims2(n, n), "row: shape, col: shape; 1 = computed");
-  stamp(c, g, d.options_json, d.software_version, d.created);
+  if (d.software_version.empty()) d.software_version = kVersion;
+  impl_->distances = std::move(d);  // the commit records only the cells that changed
 }
 
 void AtlasWriter::put_pca_model(const PcaModel& m) {
@@ -1050,45 +1366,205 @@ void AtlasWriter::put_symmetry(const SymmetryRecord& r) {
 }
 
 std::vector<std::string> AtlasWriter::shape_ids() const {
-  if (impl_->work.valid()) return io::shape_ids(impl_->work_ctx, impl_->work);
-  return AtlasReader(impl_->path).shape_ids();
+  std::vector<std::string> ids = impl_->committed->children("shapes");
+  if (impl_->work.valid())
+    for (const auto& id : io::shape_ids(impl_->work_ctx, impl_->work)) ids.push_back(id);
+  return ids;
 }
 
 std::optional<std::string> AtlasWriter::find_sha256(const std::string& sha) const {
+  if (auto id = find_attr(*impl_->committed, "sha256", sha)) return id;
   if (impl_->work.valid()) return find_attr(impl_->work_ctx, impl_->work, "sha256", sha);
-  return AtlasReader(impl_->path).find_sha256(sha);
+  return std::nullopt;
 }
 
 sphere::Grid AtlasWriter::grid() const { return impl_->grid; }
-bool AtlasWriter::has_changes() const { return impl_->work.valid(); }
+bool AtlasWriter::has_changes() const { return impl_->work.valid() || impl_->distances.has_value(); }
+
+namespace {
+
+// The top-level entries staged in `f` (the journal index of a commit), with the attributes the
+// listings read without opening the image.
+std::vector<journal::Entry> staged_entries(const Ctx& c, hid_t f) {
+  std::vector<journal::Entry> out;
+  const std::map<std::string, std::vector<const char*>> listed = {
+      {"shapes", {"sha256", "name", "label"}}, {"registrations", {"fixed", "moving"}}, {"geodesics", {"a", "b"}},
+      {"means", {}}, {"symmetry", {}}};
+  for (const char* group : kEntryGroups) {
+    if (!h5::exists(f, group)) continue;
+    Id g = h5::open_group(c, f, group);
+    for (const auto& name : h5::children(c, g, std::string("/") + group)) {
+      journal::Entry e;
+      e.path = std::string(group) + "/" + name;
+      Id child = h5::open_group(c, g, name);
+      if (std::string(group) == "shapes") {
+        if (!h5::has_attr(child, "complete")) continue;  // a rolled-back shape
+        e.attrs["grid"] = h5::exists(child, "grid_surface") ? "1" : "0";
+      }
+      for (const char* a : listed.at(group)) e.attrs[a] = h5::attr_string(c, child, a, "/" + e.path);
+      out.push_back(std::move(e));
+    }
+  }
+  for (const char* single : {"standard_landmarks", "stats/pca", "version", "model", "representer", "modelinfo"})
+    if (h5::exists(f, single)) out.push_back({single, {}});
+  return out;
+}
+
+}  // namespace
 
 void AtlasWriter::commit() {
-  if (!impl_->work.valid()) return;
+  if (!has_changes()) return;
   fault_point("staged");
-  std::vector<char> image;
+  std::vector<char> record;
+  bool statismo = false;
   try {
-    touch_modified(impl_->work_ctx, impl_->work);
-    image = file_image(impl_->work_ctx, impl_->work);
+    std::vector<journal::Entry> entries;
+    std::vector<char> image;
+    if (impl_->work.valid()) {
+      entries = staged_entries(impl_->work_ctx, impl_->work);
+      if (!entries.empty()) image = file_image(impl_->work_ctx, impl_->work);
+    }
+    std::string dist;
+    if (impl_->distances) {
+      const journal::DistanceDelta d = distance_delta(impl_->committed->distances(), *impl_->distances);
+      if (d.reset || d.has_ids || d.has_stamp || !d.entries.empty()) dist = journal::encode_distances(d);
+    }
+    if (entries.empty() && dist.empty()) {  // nothing differs from the committed state
+      impl_->discard();
+      return;
+    }
+    for (const auto& e : entries) statismo = statismo || e.path == "model";
+    const auto& recs = impl_->committed->scan().records;
+    record = journal::encode(recs.empty() ? 1 : recs.back().seq + 1, utc_now(), entries, image, dist);
+  } catch (const AtlasWriteError&) {
+    impl_->discard();
+    throw;
   } catch (const Error& e) {
     impl_->discard();
     throw AtlasWriteError(impl_->path, std::string("cannot commit (") + e.what() + "); the atlas is unchanged");
   }
   fault_point("flushed");
-  impl_->discard();  // closes the in-memory working copy
-  fault_point("closed");
+  impl_->discard();
+  append_record(record);
+  impl_->reopen();
+  fault_point("committed");
+  // the journal is folded into the HDF5 image when it outgrows it (so that, amortised, every
+  // byte is copied a bounded number of times), and at once for a PCA model, whose statismo
+  // layout is for other programs, which read the HDF5 image only
+  const auto& sc = impl_->committed->scan();
+  const std::uint64_t journal_bytes = sc.valid_end - sc.base_end;
+  std::uint64_t limit = std::uint64_t(64) << 20;
+  bool always = false;  // ATLAS_JOURNAL_LIMIT=0: compact at every commit (the crash tests)
+  if (const char* env = std::getenv("ATLAS_JOURNAL_LIMIT")) {
+    limit = std::strtoull(env, nullptr, 10);
+    always = limit == 0;
+  }
+  if (always || statismo || journal_bytes > std::max(limit, sc.base_end)) {
+    try {
+      compact();
+    } catch (const Error& e) {
+      // the commit itself is durable; the journal stays and is folded in by a later commit
+      log::warn(std::string("atlas: ") + e.what());
+    }
+  }
+}
+
+void AtlasWriter::append_record(const std::vector<char>& record) {
+  const std::uint64_t at = impl_->committed->scan().valid_end;
+  const int fd = ::open(impl_->real.c_str(), O_WRONLY | O_CLOEXEC);
+  if (fd < 0) throw AtlasWriteError(impl_->path, std::string("cannot commit: cannot open the atlas for writing: ") + storage_error(errno));
+  // an interrupted commit left an incomplete record here: it was never committed
+  int err = 0;
+  if (impl_->committed->scan().file_size > at && ::ftruncate(fd, static_cast<off_t>(at)) != 0) err = errno;
+  size_t done = 0;
+  try {
+    fault_point("fail_commit_write");
+  } catch (const IoError&) {
+    err = EIO;
+  }
+  const bool torn = fault_hit("torn");  // the crash tests: die with half the record written
+  const size_t goal = torn ? record.size() / 2 : record.size();
+  while (!err && done < goal) {
+    const ssize_t n = ::pwrite(fd, record.data() + done, goal - done, static_cast<off_t>(at + done));
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      err = errno;
+    } else {
+      done += static_cast<size_t>(n);
+    }
+  }
+  if (torn && !err) {
+    ::fdatasync(fd);
+    ::kill(::getpid(), SIGKILL);
+  }
+  if (!err) fault_point("appended");
+  if (!err && ::fdatasync(fd) != 0) err = errno;
+  if (err) {
+    if (::ftruncate(fd, static_cast<off_t>(at)) == 0) ::fdatasync(fd);  // what was written is not a commit
+    ::close(fd);
+    throw AtlasWriteError(impl_->path, std::string("cannot commit: ") + storage_error(err) +
+                                           " (nothing was changed: the atlas is as it was)");
+  }
+  ::close(fd);
+  fault_point("synced");
+}
+
+void AtlasWriter::compact() {
+  if (impl_->work.valid() || impl_->distances) commit();
+  const View& v = *impl_->committed;
+  const auto& sc = v.scan();
+  if (sc.records.empty() && sc.file_size == sc.base_end) return;
+  const Ctx& c = impl_->ctx;
+  std::vector<char> image;
+  try {
+    Id f = open_in_memory(impl_->real, sc.base_end);
+    if (!f.valid()) throw AtlasWriteError(impl_->path, "cannot load the atlas into memory to compact it");
+    long long next = 1;
+    for (size_t i = 0; i < sc.records.size(); ++i) {
+      const auto& r = sc.records[i];
+      if (r.image_len == 0) continue;
+      const hid_t src = v.image(i);
+      for (const auto& e : r.entries) {
+        h5::remove(c, f, e.path);
+        const auto slash = e.path.rfind('/');
+        if (slash != std::string::npos && !h5::exists(f, e.path.substr(0, slash))) h5::create_group(c, f, e.path.substr(0, slash));
+        Id lcpl(H5Pcreate(H5P_LINK_CREATE));
+        H5Pset_create_intermediate_group(lcpl, 1);
+        if (H5Ocopy(src, e.path.c_str(), f, e.path.c_str(), H5P_DEFAULT, lcpl) < 0)
+          throw AtlasWriteError(impl_->path, "cannot fold journal entry " + e.path + " into the atlas");
+        if (e.path.rfind("shapes/s", 0) == 0 && e.path.size() == 14) next = std::max(next, std::atoll(e.path.c_str() + 8) + 1);
+      }
+    }
+    if (next > 1) {
+      Id shapes = h5::open_group(c, f, "shapes");
+      if (h5::has_attr(shapes, "next_id")) next = std::max(next, h5::attr_int(c, shapes, "next_id", "/shapes"));
+      h5::set_attr(c, shapes, "next_id", next);
+    }
+    for (const auto& r : sc.records)
+      if (r.dist_len) {
+        if (auto d = v.distances()) write_distances(c, f, *d);
+        break;
+      }
+    touch_modified(c, f);
+    image = file_image(c, f);
+  } catch (const AtlasWriteError&) {
+    throw;
+  } catch (const Error& e) {
+    throw AtlasWriteError(impl_->path, std::string("cannot compact (") + e.what() + "); the atlas is unchanged");
+  }
   struct stat st {};
   const mode_t mode = ::stat(impl_->real.c_str(), &st) == 0 ? (st.st_mode & 07777) : 0644;
   const std::string tmp = sibling(impl_->real, ".work-");
-  write_image(impl_->path, tmp, image, mode, "commit");
-  fault_point("synced");
+  write_image(impl_->path, tmp, image, mode, "compact the atlas");
+  fault_point("compact_written");
   if (std::rename(tmp.c_str(), impl_->real.c_str()) != 0) {
     const std::string err = std::strerror(errno);
     ::unlink(tmp.c_str());
-    throw AtlasWriteError(impl_->path, "cannot commit (rename failed: " + err + "); the atlas is unchanged");
+    throw AtlasWriteError(impl_->path, "cannot compact (rename failed: " + err + "); the atlas is unchanged");
   }
-  fault_point("renamed");
+  fault_point("compact_renamed");
   fsync_path(fs::path(impl_->real).parent_path().string(), true);
-  fault_point("committed");
+  impl_->reopen();
 }
 
 // ---- check ----------------------------------------------------------------------------------
@@ -1135,6 +1611,24 @@ herr_t visit_dataset(hid_t root, const char* name, const H5O_info_t* info, void*
   return 0;
 }
 
+}  // namespace
+
+namespace {
+std::string diagnose_image(const std::string& file, const std::vector<char>& bytes) {
+  if (bytes.empty()) return "";
+  Id f = open_image(file, bytes.data(), bytes.size(), false);
+  if (!f.valid()) return "its HDF5 image does not open";
+  AtlasCheck out;
+  const Ctx c{file};
+  DatasetPass pass{&out, &c};
+#if H5_VERSION_GE(1, 12, 0)
+  H5Ovisit3(f, H5_INDEX_NAME, H5_ITER_INC, visit_dataset, &pass, H5O_INFO_BASIC);
+#else
+  H5Ovisit(f, H5_INDEX_NAME, H5_ITER_INC, visit_dataset, &pass);
+#endif
+  return out.problems.empty() ? "" : out.problems.front();
+}
+
 bool finite(const Points& p) { return p.allFinite(); }
 bool unit_rows(const Points& p, double tol) {
   return p.rows() == 0 || ((p.rowwise().norm().array() - 1.0).abs() < tol).all();
@@ -1144,18 +1638,42 @@ bool unit_rows(const Points& p, double tol) {
 
 AtlasCheck check_atlas(const std::string& path) {
   AtlasCheck out;
-  const AtlasReader r(path);  // format, version and grid, or IoError
-  Id f = open_file(path, H5F_ACC_RDONLY);
+  const AtlasReader r(path, AtlasReader::TolerateDamage{});  // format, version and grid, or IoError
+  const View v(path, true);
   const Ctx c{path};
-  {
+  auto visit = [&](hid_t f) {
     DatasetPass pass{&out, &c};
 #if H5_VERSION_GE(1, 12, 0)
     H5Ovisit3(f, H5_INDEX_NAME, H5_ITER_INC, visit_dataset, &pass, H5O_INFO_BASIC);
 #else
     H5Ovisit(f, H5_INDEX_NAME, H5_ITER_INC, visit_dataset, &pass);
 #endif
+  };
+  visit(v.base());
+  // the journal: every record's bytes against their hash, every dataset of its image read in full
+  std::set<std::string> unreadable;  // entries of damaged records (not checked again below)
+  for (size_t i = 0; i < v.scan().records.size(); ++i) {
+    const auto& rec = v.scan().records[i];
+    try {
+      std::vector<char> image;
+      std::string dist;
+      v.read_record(i, image, dist);
+      if (rec.dist_len) journal::decode_distances(dist);
+      if (rec.image_len) visit(v.image(i));
+    } catch (const std::exception& e) {
+      std::string paths;
+      for (const auto& en : rec.entries) {
+        paths += (paths.empty() ? "/" : ", /") + en.path + "/";
+        unreadable.insert(en.path);
+      }
+      out.problems.push_back((paths.empty() ? std::string("/distances") : paths) + ": " +
+                             (dynamic_cast<const IoError*>(&e) ? static_cast<const IoError&>(e).problem() : std::string(e.what())));
+    }
   }
+  if (!v.scan().damage.empty()) out.problems.push_back(v.scan().damage + "; the commits after it are lost");
+  const hid_t f = v.base();
   auto guard = [&](const std::string& what, auto&& fn) {
+    if (unreadable.count(what.substr(1))) return;  // reported with its record
     try {
       fn();
     } catch (const IoError& e) {

@@ -1,16 +1,21 @@
 #pragma once
 /// The persistent atlas: one HDF5 file per shape collection (schema in docs/atlas-format.md).
 ///
-/// Crash safety (copy-on-write commits): an AtlasWriter never modifies the committed file. Its
-/// first change loads the atlas into memory (HDF5's core driver); every change goes there;
-/// commit() writes the new file image to `.<name>.work-<pid>` in the same folder, fsyncs it and
-/// renames it over the atlas (atomic on POSIX), then fsyncs the folder. A kill at any moment
-/// leaves either the previous commit or the new one, never a mix; stale working files of dead
-/// writers are removed by the next writer. HDF5 itself never writes to the disk, so a full disk
-/// is one clear AtlasWriteError ("no space left on device ... the atlas is as it was").
-/// A shape whose write fails is rolled back before anything else is written.
-/// Paths are resolved (symbolic links followed) before locking and renaming: a link to an atlas
-/// updates the atlas it points to, and every path to one atlas shares its lock.
+/// Commits (a journal after the HDF5 image; docs/atlas-format.md, "Commits and the journal"):
+/// an AtlasWriter never changes a byte of a committed state. Its changes are staged in memory (a
+/// small HDF5 file holding only them); commit() appends them to the atlas file, after its HDF5
+/// image, as one journal record (header, index of the entries it holds, the staged file's image,
+/// and the changed distance-matrix cells; hashed), then fsyncs. HDF5 ignores bytes after its end
+/// of file, so the file stays a valid HDF5 atlas; readers apply the records in order (the newest
+/// copy of an entry wins). A kill while appending leaves a prefix of the record, which readers
+/// ignore and the next writer truncates: a commit is all or nothing and costs what it writes.
+/// When the journal outgrows the image (at least 64 MiB), the writer compacts: a new file with
+/// everything in its HDF5 image is written beside the atlas, fsynced and renamed over it
+/// (copy-on-write, atomic on POSIX); stale files of dead writers are removed by the next writer.
+/// A full disk is one clear AtlasWriteError ("no space left on device ... the atlas is as it
+/// was"). A shape whose write fails is rolled back before anything else is written. Only plain
+/// HDF5 readers (h5py, statismo) miss uncompacted commits: `atlas compact` folds them in. Do not
+/// modify an atlas with other HDF5 writers (they would overwrite the journal).
 /// Single writer: a writer holds an exclusive lock (flock) on `<atlas>.lock`, which also records
 /// its pid; a second writer (or create() over it) fails at once with AtlasBusy ("... in use by
 /// process N"). The lock dies with its process, so a killed writer never leaves a stale lock.
@@ -158,6 +163,8 @@ struct AtlasSummary {
   int symmetries = 0;                   ///< shapes with a stored symmetry analysis
   long long distances_computed = 0, distances_total = 0;
   std::uintmax_t file_bytes = 0;
+  int journal_records = 0;              ///< commits not yet folded into the HDF5 image
+  std::uint64_t journal_bytes = 0;      ///< their size
   int parameterised = 0;                ///< shapes with a grid surface
 };
 
@@ -166,6 +173,10 @@ class AtlasReader {
  public:
   /// @throws IoError (missing file, not HDF5, not an atlas, wrong version, ...).
   explicit AtlasReader(const std::string& path);
+  /// For check tools: opens an atlas whose journal has a damaged record, showing the commits
+  /// before it (AtlasReader(path) refuses such a file with an IoError naming the damage).
+  struct TolerateDamage {};
+  AtlasReader(const std::string& path, TolerateDamage);
   ~AtlasReader();
   AtlasReader(const AtlasReader&) = delete;
   AtlasReader& operator=(const AtlasReader&) = delete;
@@ -232,12 +243,21 @@ class AtlasWriter {
   sphere::Grid grid() const;
   bool has_changes() const;
 
-  /// Make the staged changes durable and visible, atomically. No-op without changes.
+  /// Make the staged changes durable and visible, atomically: they are appended to the atlas
+  /// file as one journal record (cost: what is written, not the size of the atlas). No-op
+  /// without changes. When the journal outgrows the HDF5 image (and at least 64 MiB, or
+  /// ATLAS_JOURNAL_LIMIT bytes), and after a PCA model, the commit also compacts.
   void commit();
+
+  /// Commit what is staged, then fold the journal into the HDF5 image (copy-on-write: a new file
+  /// written beside the atlas, fsynced and renamed over it). Cost: one copy of the atlas.
+  /// Afterwards plain HDF5 readers (h5py, statismo) see every result. No-op without a journal.
+  void compact();
 
   struct Impl;
 
  private:
+  void append_record(const std::vector<char>& record);
   std::unique_ptr<Impl> impl_;
 };
 

@@ -30,7 +30,7 @@ struct AddOptions {
   MeshInputOptions input;
   param::ParamOptions param;
   bool parameterise = true;  ///< false: store the meshes only
-  int batch = 1;             ///< commit after this many shapes (each commit copies the file)
+  int batch = 1;             ///< commit after this many shapes (each commit appends them to the journal)
 };
 
 /// What add_shapes reports as it goes (called from the calling thread, in order).
