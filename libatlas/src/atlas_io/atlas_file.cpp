@@ -909,8 +909,9 @@ Id open_in_memory(const std::string& real, std::uint64_t bytes) {
   return open_image(real, data.data(), data.size(), true);
 }
 
-// A new empty HDF5 file in memory, laid out like an atlas (tracked creation order): the changes
-// of one commit are staged in it and its image becomes the commit's journal record.
+// A new empty HDF5 file in memory, laid out like an atlas (tracked creation order): a new atlas
+// is built in one, and the changes of a commit are staged in one (its image becomes the
+// commit's journal record).
 Id create_in_memory(const std::string& label) {
   Id fcpl(H5Pcreate(H5P_FILE_CREATE));
   H5Pset_link_creation_order(fcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
@@ -1037,12 +1038,7 @@ void AtlasWriter::create(const std::string& path, const sphere::Grid& grid, bool
   const Ctx c{path};
   std::vector<char> image;
   {
-    Id fcpl(H5Pcreate(H5P_FILE_CREATE));
-    H5Pset_link_creation_order(fcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
-    Id fapl(H5Pcreate(H5P_FILE_ACCESS));
-    H5Pset_fapl_core(fapl, 1 << 16, 0);
-    set_checksummed_format(fapl);
-    Id f(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, fcpl, fapl));
+    Id f = create_in_memory(tmp);
     if (!f.valid()) throw IoError(path, "cannot create the atlas file in memory");
     Id root(H5Gopen2(f, "/", H5P_DEFAULT));
     h5::set_attr(c, root, "format", std::string(kFormatName));
@@ -1614,18 +1610,22 @@ herr_t visit_dataset(hid_t root, const char* name, const H5O_info_t* info, void*
 }  // namespace
 
 namespace {
-std::string diagnose_image(const std::string& file, const std::vector<char>& bytes) {
-  if (bytes.empty()) return "";
-  Id f = open_image(file, bytes.data(), bytes.size(), false);
-  if (!f.valid()) return "its HDF5 image does not open";
-  AtlasCheck out;
-  const Ctx c{file};
+// Reads every dataset of a file in full, adding what fails to out.
+void visit_datasets(hid_t f, const Ctx& c, AtlasCheck& out) {
   DatasetPass pass{&out, &c};
 #if H5_VERSION_GE(1, 12, 0)
   H5Ovisit3(f, H5_INDEX_NAME, H5_ITER_INC, visit_dataset, &pass, H5O_INFO_BASIC);
 #else
   H5Ovisit(f, H5_INDEX_NAME, H5_ITER_INC, visit_dataset, &pass);
 #endif
+}
+
+std::string diagnose_image(const std::string& file, const std::vector<char>& bytes) {
+  if (bytes.empty()) return "";
+  Id f = open_image(file, bytes.data(), bytes.size(), false);
+  if (!f.valid()) return "its HDF5 image does not open";
+  AtlasCheck out;
+  visit_datasets(f, Ctx{file}, out);
   return out.problems.empty() ? "" : out.problems.front();
 }
 
@@ -1641,14 +1641,7 @@ AtlasCheck check_atlas(const std::string& path) {
   const AtlasReader r(path, AtlasReader::TolerateDamage{});  // format, version and grid, or IoError
   const View v(path, true);
   const Ctx c{path};
-  auto visit = [&](hid_t f) {
-    DatasetPass pass{&out, &c};
-#if H5_VERSION_GE(1, 12, 0)
-    H5Ovisit3(f, H5_INDEX_NAME, H5_ITER_INC, visit_dataset, &pass, H5O_INFO_BASIC);
-#else
-    H5Ovisit(f, H5_INDEX_NAME, H5_ITER_INC, visit_dataset, &pass);
-#endif
-  };
+  auto visit = [&](hid_t f) { visit_datasets(f, c, out); };
   visit(v.base());
   // the journal: every record's bytes against their hash, every dataset of its image read in full
   std::set<std::string> unreadable;  // entries of damaged records (not checked again below)
