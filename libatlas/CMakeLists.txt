@@ -104,9 +104,16 @@ atlas_add_module(pipeline
        atlas::qmap atlas::sphere atlas::core
   PRIVATE_DEPS $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 
+atlas_add_module(report
+  SOURCES src/report/image.cpp src/report/render.cpp src/report/study_report.cpp
+  DEPS atlas::pipeline atlas::stats atlas::atlas_io atlas::mesh atlas::sphere atlas::core)
+
+atlas_add_module(study SOURCES src/study/study.cpp
+  DEPS atlas::report atlas::pipeline atlas::stats atlas::atlas_io atlas::shape_space atlas::mesh atlas::sphere atlas::core)
+
 add_library(atlas_all INTERFACE)
 add_library(ShapeAtlas::ShapeAtlas ALIAS atlas_all)
 set_target_properties(atlas_all PROPERTIES EXPORT_NAME ShapeAtlas)
 target_link_libraries(atlas_all INTERFACE atlas_core atlas_mesh atlas_landmarks atlas_sphere atlas_basis atlas_qmap
                                           atlas_synth atlas_param atlas_atlas_io atlas_registration atlas_geodesic
-                                          atlas_shape_space atlas_stats atlas_pipeline)
+                                          atlas_shape_space atlas_stats atlas_pipeline atlas_report atlas_study)

@@ -7,7 +7,7 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config ccache
   libeigen3-dev libspectra-dev libopenmesh-dev
   libhdf5-dev hdf5-tools
-  catch2 libcli11-dev nlohmann-json3-dev liblbfgspp-dev
+  catch2 libcli11-dev nlohmann-json3-dev liblbfgspp-dev libyaml-cpp-dev
 )
 
 missing=()

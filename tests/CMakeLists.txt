@@ -85,6 +85,8 @@ atlas_add_test(test_retrieval unit/retrieval_test.cpp e2e/retrieval_cli_test.cpp
 add_dependencies(test_retrieval atlas)
 atlas_add_test(test_symmetry unit/symmetry_test.cpp)
 add_dependencies(test_symmetry atlas)
+atlas_add_test(test_study e2e/study_cli_test.cpp)
+add_dependencies(test_study atlas)
 
 # `cmake --build build --target atlas_tests`: the test executables and what they run (not the
 # benchmarks), which is what scripts/test.sh builds.

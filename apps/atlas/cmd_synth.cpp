@@ -81,6 +81,7 @@ int run_synth(const SynthArgs& a) {
       l.name = s.landmark_names[k];
       set.items.push_back(l);
     }
+    set.mirror_pairs = s.mirror_pairs;  // left/right pairs (creatures): `pair` lines
     landmarks::write_landmarks(base + ".landmarks.txt", set);
     sphere::write_grid_surface(base + ".grid.txt", grid, synth::sample_grid(grid, s), "synthetic " + s.name);
     std::cout << "wrote " << base << ".{off,landmarks.txt,grid.txt} (" << sm.mesh.V.rows() << " vertices, "

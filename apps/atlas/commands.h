@@ -64,6 +64,7 @@ Runner add_add(CLI::App& app);
 Runner add_info(CLI::App& app);
 Runner add_check(CLI::App& app);
 Runner add_compact(CLI::App& app);
+Runner add_run(CLI::App& app);
 Runner add_distances(CLI::App& app);
 Runner add_classify(CLI::App& app);
 Runner add_query(CLI::App& app);

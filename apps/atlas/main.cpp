@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   add(atlas::app::add_info);
   add(atlas::app::add_check);
   add(atlas::app::add_compact);
+  add(atlas::app::add_run);
   add(atlas::app::add_export);
   add(atlas::app::add_register);
   add(atlas::app::add_geodesic);

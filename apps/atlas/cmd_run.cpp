@@ -1,0 +1,230 @@
+// atlas run CONFIG.yaml: a study described in one file (docs/config.md), run stage by stage.
+#include <glob.h>
+
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <set>
+#include <tuple>
+#include <yaml-cpp/yaml.h>
+
+#include "atlas/core/error.h"
+#include "atlas/study/study.h"
+#include "commands.h"
+#include "progress.h"
+
+namespace atlas::app {
+namespace {
+namespace fs = std::filesystem;
+
+// One clear message naming the config file, the line and the key.
+[[noreturn]] void fail(const std::string& file, const YAML::Node& n, const std::string& key, const std::string& problem) {
+  const int line = n.Mark().line >= 0 ? n.Mark().line + 1 : 0;
+  throw IoError(file, (line ? "line " + std::to_string(line) + ": " : std::string()) + "'" + key + "': " + problem);
+}
+
+void check_keys(const std::string& file, const YAML::Node& map, const std::string& where, const std::set<std::string>& known) {
+  if (!map.IsMap()) fail(file, map, where, "expected a mapping (key: value lines)");
+  for (const auto& kv : map) {
+    const std::string k = kv.first.as<std::string>();
+    if (!known.count(k)) {
+      std::string list;
+      for (const auto& s : known) list += (list.empty() ? "" : ", ") + s;
+      fail(file, kv.first, where.empty() ? k : where + "." + k, "unknown key (known here: " + list + ")");
+    }
+  }
+}
+
+template <class T>
+T get(const std::string& file, const YAML::Node& map, const std::string& key, const std::string& where, const char* type, T fallback) {
+  const YAML::Node n = map[key];
+  if (!n) return fallback;
+  try {
+    return n.as<T>();
+  } catch (const YAML::Exception&) {
+    fail(file, n, where.empty() ? key : where + "." + key, std::string("expected ") + type);
+  }
+}
+
+std::string resolve(const fs::path& base, const std::string& p) { return fs::path(p).is_absolute() ? p : (base / p).lexically_normal().string(); }
+
+study::StudyConfig read_config(const std::string& file) {
+  if (!fs::is_regular_file(file)) throw IoError(file, "no such config file");
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(file);
+  } catch (const YAML::ParserException& e) {
+    throw IoError(file, "line " + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
+  }
+  if (!root.IsMap()) throw IoError(file, "expected a mapping of keys (atlas, grid, shapes, stages, ...)");
+  check_keys(file, root, "", {"atlas", "grid", "shapes", "stages", "mean", "pca", "distances", "classify", "report"});
+  const fs::path base = fs::absolute(fs::path(file)).parent_path();
+  study::StudyConfig c;
+  c.source = file;
+  if (!root["atlas"]) throw IoError(file, "'atlas': missing (the atlas file to build or use)");
+  c.atlas = resolve(base, get<std::string>(file, root, "atlas", "", "a file name", ""));
+  if (const YAML::Node g = root["grid"]) {
+    if (!g.IsSequence() || g.size() != 2) fail(file, g, "grid", "expected [n_theta, n_phi]");
+    try {
+      c.n_theta = g[0].as<int>();
+      c.n_phi = g[1].as<int>();
+    } catch (const YAML::Exception&) {
+      fail(file, g, "grid", "expected two integers [n_theta, n_phi]");
+    }
+    if (c.n_theta < 6 || c.n_phi < 12 || c.n_phi % 2) fail(file, g, "grid", "n_theta >= 6 and an even n_phi >= 12 are needed");
+  }
+  if (const YAML::Node st = root["stages"]) {
+    if (!st.IsSequence()) fail(file, st, "stages", "expected a list of stages");
+    for (const auto& s : st) {
+      const std::string name = s.as<std::string>();
+      const auto& all = study::stage_names();
+      if (std::find(all.begin(), all.end(), name) == all.end()) {
+        std::string list;
+        for (const auto& x : all) list += (list.empty() ? "" : ", ") + x;
+        fail(file, s, "stages", "unknown stage '" + name + "' (stages: " + list + ")");
+      }
+      c.stages.push_back(name);
+    }
+  } else {
+    c.stages = study::stage_names();
+  }
+  if (const YAML::Node sh = root["shapes"]) {
+    if (!sh.IsSequence()) fail(file, sh, "shapes", "expected a list of {mesh, landmarks, label} or {glob, landmarks, label}");
+    for (size_t i = 0; i < sh.size(); ++i) {
+      const YAML::Node e = sh[i];
+      const std::string where = "shapes[" + std::to_string(i) + "]";
+      check_keys(file, e, where, {"mesh", "glob", "landmarks", "label", "name"});
+      const std::string label = get<std::string>(file, e, "label", where, "a string", "");
+      const std::string lm = get<std::string>(file, e, "landmarks", where, "a file name or pattern", "");
+      std::vector<std::string> meshes;
+      if (e["mesh"] && e["glob"]) fail(file, e, where, "give either 'mesh' or 'glob', not both");
+      if (e["mesh"]) {
+        meshes.push_back(resolve(base, get<std::string>(file, e, "mesh", where, "a file name", "")));
+        if (!fs::is_regular_file(meshes.back())) fail(file, e["mesh"], where + ".mesh", "no such file " + meshes.back());
+      } else if (e["glob"]) {
+        const std::string pattern = resolve(base, get<std::string>(file, e, "glob", where, "a pattern", ""));
+        glob_t gl{};
+        if (::glob(pattern.c_str(), 0, nullptr, &gl) == 0)
+          for (size_t k = 0; k < gl.gl_pathc; ++k) meshes.emplace_back(gl.gl_pathv[k]);
+        ::globfree(&gl);
+        if (meshes.empty()) fail(file, e["glob"], where + ".glob", "matches no file (" + pattern + ")");
+      } else {
+        fail(file, e, where, "needs 'mesh' or 'glob'");
+      }
+      for (const auto& m : meshes) {
+        pipeline::AddItem item;
+        item.mesh = m;
+        item.label = label;
+        if (e["name"] && meshes.size() == 1) item.name = get<std::string>(file, e, "name", where, "a string", "");
+        if (!lm.empty()) {
+          std::string l = lm;
+          for (size_t p; (p = l.find("{stem}")) != std::string::npos;) l.replace(p, 6, fs::path(m).stem().string());
+          item.landmarks = resolve(base, l);
+          if (!fs::is_regular_file(item.landmarks))
+            fail(file, e["landmarks"], where + ".landmarks", "no such file " + item.landmarks + " (for " + m + ")");
+        }
+        c.shapes.push_back(item);
+      }
+    }
+  }
+  if (const YAML::Node m = root["mean"]) {
+    check_keys(file, m, "mean", {"per_class", "max_iterations", "tolerance"});
+    c.mean_per_class = get<bool>(file, m, "per_class", "mean", "true or false", c.mean_per_class);
+    c.mean.max_iterations = get<int>(file, m, "max_iterations", "mean", "an integer", c.mean.max_iterations);
+    c.mean.tolerance = get<double>(file, m, "tolerance", "mean", "a number", c.mean.tolerance);
+    if (c.mean.max_iterations < 0) fail(file, m["max_iterations"], "mean.max_iterations", "must be >= 0");
+  }
+  if (const YAML::Node p = root["pca"]) {
+    check_keys(file, p, "pca", {"mean", "modes"});
+    c.pca_mean = get<std::string>(file, p, "mean", "pca", "a mean name", c.pca_mean);
+    c.pca_modes = get<int>(file, p, "modes", "pca", "an integer", c.pca_modes);
+    if (c.pca_modes < 1) fail(file, p["modes"], "pca.modes", "must be >= 1");
+  }
+  if (const YAML::Node d = root["distances"]) {
+    check_keys(file, d, "distances", {"batch"});
+    c.distances_batch = get<int>(file, d, "batch", "distances", "an integer", c.distances_batch);
+    if (c.distances_batch < 1) fail(file, d["batch"], "distances.batch", "must be >= 1");
+  }
+  if (const YAML::Node k = root["classify"]) {
+    check_keys(file, k, "classify", {"k"});
+    c.classify_k = get<std::vector<int>>(file, k, "k", "classify", "a list of integers", c.classify_k);
+  }
+  if (const YAML::Node r = root["report"]) {
+    check_keys(file, r, "report", {"dir", "title", "modes", "frame"});
+    c.report_dir = get<std::string>(file, r, "dir", "report", "a folder name", c.report_dir);
+    c.report.title = get<std::string>(file, r, "title", "report", "a string", c.report.title);
+    c.report.modes = get<int>(file, r, "modes", "report", "an integer", c.report.modes);
+    c.report.camera.frame = get<int>(file, r, "frame", "report", "an integer (pixels)", c.report.camera.frame);
+    if (c.report.camera.frame < 32 || c.report.camera.frame > 1024) fail(file, r["frame"], "report.frame", "must be 32 to 1024");
+  }
+  c.report_dir = resolve(base, c.report_dir);
+  const bool adds = std::find(c.stages.begin(), c.stages.end(), "parameterise") != c.stages.end();
+  if (adds && c.shapes.empty()) throw IoError(file, "'shapes': the parameterise stage needs shapes");
+  return c;
+}
+
+struct RunArgs {
+  std::string config;
+  bool quiet = false, verbose = false;
+};
+
+int run_run(const RunArgs& a) {
+  const study::StudyConfig c = read_config(a.config);  // every config error before any work
+  if (!a.quiet)
+    std::cout << "study " << a.config << ": " << c.shapes.size() << " shapes, atlas " << c.atlas << ", stages";
+  if (!a.quiet) {
+    for (const auto& s : c.stages) std::cout << " " << s;
+    std::cout << "\n";
+  }
+  std::unique_ptr<Progress> bar;
+  std::string bar_key;  // one bar per stage and message; repeated events are not printed twice
+  std::tuple<std::string, int, int> last;
+  const auto t0 = std::chrono::steady_clock::now();
+  const study::StudyResult r = study::run_study(c, [&](const study::StudyEvent& e) {
+    using K = study::StudyEvent::Kind;
+    if (a.quiet) return;
+    if (e.kind == K::StageStart) {
+      std::cout << "== " << e.stage << "\n" << std::flush;
+      bar.reset();
+    } else if (e.kind == K::Progress && e.total > 0) {
+      const std::string key = e.stage + " " + e.message;
+      if (std::tuple<std::string, int, int>(key, e.done, e.total) == last) return;
+      last = {key, e.done, e.total};
+      if (!bar || key != bar_key) bar = std::make_unique<Progress>(key, 10.0);
+      bar_key = key;
+      bar->update(e.done, e.total);
+    } else if (e.kind == K::Note && (!e.detail || a.verbose)) {
+      std::cout << "   " << e.message << "\n" << std::flush;
+    }
+  });
+  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::cout << std::left << std::setw(14) << "stage" << std::right << std::setw(10) << "computed" << std::setw(10) << "reused"
+            << std::setw(10) << "seconds" << "\n";
+  double parts = 0;
+  for (const auto& s : c.stages) {
+    const auto comp = r.computed.count(s) ? r.computed.at(s) : 0, reuse = r.reused.count(s) ? r.reused.at(s) : 0;
+    const double sec = r.seconds.count(s) ? r.seconds.at(s) : 0;
+    parts += sec;
+    std::cout << std::left << std::setw(14) << s << std::right << std::setw(10) << comp << std::setw(10) << reuse
+              << std::setw(10) << std::fixed << std::setprecision(1) << sec << "\n";
+  }
+  std::cout << std::left << std::setw(14) << "total" << std::right << std::setw(30) << std::fixed << std::setprecision(1) << total
+            << " (stages " << parts << ")\n";
+  if (!r.report_index.empty()) std::cout << "report: " << r.report_index << "\n";
+  return 0;
+}
+
+}  // namespace
+
+Runner add_run(CLI::App& app) {
+  auto args = std::make_shared<RunArgs>();
+  auto* sub = app.add_subcommand("run", "Run a study described in a YAML config (docs/config.md); re-running resumes");
+  sub->add_option("config", args->config, "Study config (.yaml)")->required();
+  sub->add_flag("-q,--quiet", args->quiet, "Print only the final table");
+  sub->add_flag("-v,--verbose", args->verbose, "Print every entry computed or reused");
+  return [args] { return run_run(*args); };
+}
+
+}  // namespace atlas::app

@@ -1,0 +1,38 @@
+#pragma once
+/// The report of a study: a folder with index.html (opens from disk, no server, no network) and
+/// PNG figures made from what the atlas holds: the distance matrix as a heat map ordered by class,
+/// a 2-D MDS embedding coloured by class, leave-one-out k-NN classification, the PCA explained
+/// variance, renders of each stored mean and of the leading PCA modes at -2..+2 standard
+/// deviations, stored symmetry results (shape and symmetrised shape) and a per-shape quality
+/// table sorted worst first. Figures whose data are absent are left out (the page says so).
+/// Cost: one exp map per mode frame (pipeline::mode_shapes) plus rendering (linear in pixels).
+#include <string>
+#include <vector>
+
+#include "atlas/report/render.h"
+
+namespace atlas::report {
+
+struct ReportOptions {
+  Camera camera = camera_from(-1.5707963267948966, 0.35, 160);  ///< looking along +y, slightly from above
+  int modes = 3;               ///< leading modes rendered
+  std::vector<int> knn = {1, 3};
+  std::string title = "ShapeAtlas study";
+};
+
+struct ReportFigure {
+  std::string file;      ///< relative to the report folder
+  std::string caption;
+  int width = 0, height = 0;
+};
+
+struct ReportSummary {
+  std::string index;                  ///< path of index.html
+  std::vector<ReportFigure> figures;  ///< every PNG written
+};
+
+/// Writes the report of `atlas` into `dir` (created; existing report files are replaced).
+/// @throws IoError (the atlas, or a file that cannot be written).
+ReportSummary write_study_report(const std::string& atlas, const std::string& dir, const ReportOptions& opts = {});
+
+}  // namespace atlas::report

@@ -1,0 +1,69 @@
+#pragma once
+/// A study: one description (usually a YAML config read by `atlas run`, docs/config.md) of an
+/// atlas, its shapes and the stages to run on it, and the runner that runs them in order:
+///   validate     every mesh and landmark file is read and checked before any work
+///   parameterise the shapes go into the atlas (created with the study's grid when missing)
+///   mean         Karcher means: one per class (named after the class) and `all` over every shape
+///   pca          tangent PCA at the mean `all` (or the one named in pca_mean)
+///   distances    the pairwise distance matrix of every shape
+///   classify     leave-one-out k-NN on the matrix (reported, not stored)
+///   symmetry     asymmetry and symmetrised shape of every shape (stored)
+///   report       index.html and PNG figures (report/study_report.h)
+/// Re-running resumes: every stage reuses what the atlas holds. Shapes are known by the SHA-256
+/// of their mesh file (add_shapes); a mean is recomputed only when its shapes or its options
+/// (stored as JSON with it) differ; the PCA model when its mean was recomputed or its mean or
+/// number of modes differ; distances reuse every stored pair computed with the same options;
+/// symmetry skips shapes that have a stored analysis. So a changed option invalidates exactly what
+/// was computed with it. Errors: IoError / InvalidArgument from the stages; AtlasBusy.
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "atlas/pipeline/atlas_workflow.h"
+#include "atlas/report/study_report.h"
+#include "atlas/stats/karcher_mean.h"
+
+namespace atlas::study {
+
+/// The stages in the order they run.
+const std::vector<std::string>& stage_names();
+
+struct StudyConfig {
+  std::string source;                       ///< where it was read from (for messages)
+  std::string atlas;                        ///< the atlas file
+  int n_theta = 72, n_phi = 144;            ///< grid of a new atlas
+  std::vector<pipeline::AddItem> shapes;    ///< mesh, landmarks, label, name
+  std::vector<std::string> stages;          ///< a subset of stage_names(), run in their order
+  pipeline::AddOptions add;
+  bool mean_per_class = true;               ///< a mean per class (and `all`)
+  stats::KarcherOptions mean;
+  std::string pca_mean = "all";
+  int pca_modes = 5;
+  int distances_batch = 8;
+  std::vector<int> classify_k = {1, 3};
+  std::string report_dir = "report";
+  report::ReportOptions report;
+};
+
+/// What the runner reports: a stage starting or ending, progress within it, or a note.
+struct StudyEvent {
+  enum class Kind { StageStart, Progress, Note, StageEnd };
+  Kind kind = Kind::Note;
+  std::string stage, message;
+  int done = 0, total = 0;  ///< Progress
+  bool detail = false;      ///< a note for --verbose only
+};
+
+struct StudyResult {
+  std::map<std::string, int> computed;  ///< per stage: entries computed by this run (0: all reused)
+  std::map<std::string, int> reused;    ///< per stage: entries found in the atlas
+  std::map<std::string, double> seconds;
+  std::string report_index;             ///< index.html when the report stage ran
+};
+
+/// Runs the stages. @throws as the stages do; a stage that throws stops the run (what was
+/// committed before stays).
+StudyResult run_study(const StudyConfig& config, const std::function<void(const StudyEvent&)>& on_event = {});
+
+}  // namespace atlas::study

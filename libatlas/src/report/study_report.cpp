@@ -1,0 +1,308 @@
+// The study report: index.html and PNG figures from an atlas (see study_report.h).
+#include "atlas/report/study_report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "atlas/atlas_io/atlas_file.h"
+#include "atlas/core/error.h"
+#include "atlas/pipeline/statistics_workflow.h"
+#include "atlas/sphere/grid.h"
+#include "atlas/stats/classify.h"
+
+namespace atlas::report {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string html_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '<') out += "&lt;";
+    else if (c == '>') out += "&gt;";
+    else if (c == '&') out += "&amp;";
+    else if (c == '"') out += "&quot;";
+    else out += c;
+  }
+  return out;
+}
+
+std::string hex(Rgb c) {
+  char buf[8];
+  std::snprintf(buf, sizeof buf, "#%02x%02x%02x", c[0], c[1], c[2]);
+  return buf;
+}
+
+std::string fmt(double v, int digits = 4) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  return buf;
+}
+
+mesh::TriMesh grid_mesh(const sphere::Grid& g, const Points& f) {
+  mesh::TriMesh m;
+  m.V = sphere::grid_mesh_vertices(g, f);
+  m.F = sphere::grid_triangulation(g);
+  return m;
+}
+
+void fill_disc(Image& img, double cx, double cy, double r, Rgb c) {
+  for (int y = static_cast<int>(cy - r); y <= static_cast<int>(cy + r) + 1; ++y)
+    for (int x = static_cast<int>(cx - r); x <= static_cast<int>(cx + r) + 1; ++x)
+      if ((x + 0.5 - cx) * (x + 0.5 - cx) + (y + 0.5 - cy) * (y + 0.5 - cy) <= r * r) img.pixel(x, y, c);
+}
+
+struct Writer {
+  std::string dir;
+  ReportSummary out;
+  void save(const Image& img, const std::string& file, const std::string& caption) {
+    img.write_png(dir + "/" + file);
+    out.figures.push_back({file, caption, img.width(), img.height()});
+  }
+};
+
+}  // namespace
+
+ReportSummary write_study_report(const std::string& atlas, const std::string& dir, const ReportOptions& opts) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw IoError(dir, "cannot create the report folder: " + ec.message());
+  const io::AtlasReader r(atlas);
+  const sphere::Grid g = r.grid();
+  Writer w{dir, {}};
+  std::ostringstream body;
+
+  // shapes ordered by class
+  const std::vector<std::string> all = r.shape_ids();
+  std::vector<io::ShapeRecord> shapes;
+  for (const auto& id : all) shapes.push_back(r.shape(id));
+  std::vector<std::string> classes;
+  for (const auto& s : shapes)
+    if (std::find(classes.begin(), classes.end(), s.label) == classes.end()) classes.push_back(s.label);
+  std::sort(classes.begin(), classes.end());
+  auto class_of = [&](const std::string& label) {
+    return static_cast<int>(std::find(classes.begin(), classes.end(), label) - classes.begin());
+  };
+  std::map<std::string, const io::ShapeRecord*> by_id;
+  for (const auto& s : shapes) by_id[s.id] = &s;
+
+  body << "<h2>Collection</h2><p>" << shapes.size() << " shapes in " << classes.size() << " classes, grid " << g.n_theta()
+       << " &times; " << g.n_phi() << ". Class colours: ";
+  for (size_t k = 0; k < classes.size(); ++k)
+    body << "<span style=\"color:" << hex(class_colour(static_cast<int>(k))) << "\">&#9632; "
+         << html_escape(classes[k].empty() ? "(none)" : classes[k]) << "</span> ";
+  body << "</p>\n";
+
+  // distances: heat map, MDS, classification
+  body << "<h2>Distances</h2>\n";
+  const auto dm = r.distances();
+  std::vector<int> order;  // rows of dm in class order, parameterised shapes only
+  if (dm) {
+    for (size_t i = 0; i < dm->ids.size(); ++i)
+      if (by_id.count(dm->ids[i])) order.push_back(static_cast<int>(i));
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+      return class_of(by_id[dm->ids[static_cast<size_t>(a)]]->label) < class_of(by_id[dm->ids[static_cast<size_t>(b)]]->label);
+    });
+  }
+  const int n = static_cast<int>(order.size());
+  if (n >= 2) {
+    double dmax = 0;
+    for (int a : order)
+      for (int b : order)
+        if (dm->computed(a, b)) dmax = std::max(dmax, dm->d(a, b));
+    const int cell = std::clamp(480 / n, 2, 24), margin = 10;
+    Image img(n * cell + 2 * margin, n * cell + 2 * margin);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) {
+        const int a = order[static_cast<size_t>(i)], b = order[static_cast<size_t>(j)];
+        const Rgb c = dm->computed(a, b) ? colour_map(dmax > 0 ? dm->d(a, b) / dmax : 0) : Rgb{230, 230, 230};
+        img.fill_rect(margin + j * cell, margin + i * cell, margin + (j + 1) * cell, margin + (i + 1) * cell, c);
+      }
+    for (int i = 0; i < n; ++i) {  // class bands along the edges and class boundaries
+      const Rgb c = class_colour(class_of(by_id[dm->ids[static_cast<size_t>(order[static_cast<size_t>(i)])]]->label));
+      img.fill_rect(margin + i * cell, margin - 6, margin + (i + 1) * cell, margin - 2, c);
+      img.fill_rect(margin - 6, margin + i * cell, margin - 2, margin + (i + 1) * cell, c);
+      if (i > 0 && c != class_colour(class_of(by_id[dm->ids[static_cast<size_t>(order[static_cast<size_t>(i - 1)])]]->label))) {
+        img.line(margin + i * cell, margin, margin + i * cell, margin + n * cell, {255, 255, 255});
+        img.line(margin, margin + i * cell, margin + n * cell, margin + i * cell, {255, 255, 255});
+      }
+    }
+    w.save(img, "distances.png", "Elastic distances, ordered by class (dark: near, yellow: far; grey: not computed); max " + fmt(dmax));
+    body << "<figure><img src=\"distances.png\"><figcaption>" << html_escape(w.out.figures.back().caption)
+         << "</figcaption></figure>\n";
+    // complete block of computed distances: MDS and leave-one-out k-NN
+    bool complete = true;
+    Eigen::MatrixXd D(n, n);
+    std::vector<std::string> labels;
+    for (int i = 0; i < n; ++i) {
+      labels.push_back(by_id[dm->ids[static_cast<size_t>(order[static_cast<size_t>(i)])]]->label);
+      for (int j = 0; j < n; ++j) {
+        const int a = order[static_cast<size_t>(i)], b = order[static_cast<size_t>(j)];
+        complete = complete && dm->computed(a, b);
+        D(i, j) = dm->d(a, b);
+      }
+    }
+    if (complete && n >= 3) {
+      const Eigen::MatrixXd X = stats::classical_mds(0.5 * (D + D.transpose()), 2);
+      const int size = 420, m = 30;
+      Image img2(size, size);
+      img2.line(m - 10, size - m + 10, size - m + 10, size - m + 10, {160, 160, 160});
+      img2.line(m - 10, size - m + 10, m - 10, m - 10, {160, 160, 160});
+      const Eigen::Vector2d lo = X.colwise().minCoeff().transpose(), hi = X.colwise().maxCoeff().transpose();
+      const double span = std::max({hi.x() - lo.x(), hi.y() - lo.y(), 1e-12});
+      for (int i = 0; i < n; ++i) {
+        const double x = m + (X(i, 0) - lo.x()) / span * (size - 2 * m), y = size - m - (X(i, 1) - lo.y()) / span * (size - 2 * m);
+        fill_disc(img2, x, y, 6, {40, 40, 40});
+        fill_disc(img2, x, y, 5, class_colour(class_of(labels[static_cast<size_t>(i)])));
+      }
+      w.save(img2, "mds.png", "Classical MDS of the distance matrix in 2-D, coloured by class");
+      body << "<figure><img src=\"mds.png\"><figcaption>" << html_escape(w.out.figures.back().caption) << "</figcaption></figure>\n";
+      if (classes.size() >= 2) {
+        body << "<h3>Leave-one-out k-NN classification</h3>\n<table><tr><th>k</th><th>accuracy</th>";
+        for (const auto& c : classes) body << "<th>" << html_escape(c) << "</th>";
+        body << "</tr>\n";
+        for (int k : opts.knn) {
+          if (k >= n) continue;
+          const stats::LooResult res = stats::knn_leave_one_out(0.5 * (D + D.transpose()), labels, k);
+          body << "<tr><td>" << k << "</td><td>" << fmt(100 * res.accuracy, 3) << "%</td>";
+          for (Eigen::Index c = 0; c < res.class_accuracy.size(); ++c) body << "<td>" << fmt(100 * res.class_accuracy[c], 3) << "%</td>";
+          body << "</tr>\n";
+        }
+        body << "</table>\n";
+      }
+    } else {
+      body << "<p>MDS and classification need every pair of at least 3 shapes computed.</p>\n";
+    }
+  } else {
+    body << "<p>No distance matrix in the atlas (stage <code>distances</code>).</p>\n";
+  }
+
+  // means and PCA
+  body << "<h2>Means</h2>\n";
+  const auto means = r.mean_names();
+  std::map<std::string, io::MeanRecord> mean_records;
+  if (!means.empty()) {
+    std::vector<mesh::TriMesh> meshes;
+    std::string names;
+    for (const auto& name : means) {
+      mean_records[name] = r.mean(name);
+      meshes.push_back(grid_mesh(g, mean_records[name].surface));
+      names += (names.empty() ? "" : ", ") + name;
+    }
+    w.save(render_strip(meshes, opts.camera), "means.png", "Karcher means, left to right: " + names);
+    body << "<figure><img src=\"means.png\"><figcaption>" << html_escape(w.out.figures.back().caption) << "</figcaption></figure>\n";
+  } else {
+    body << "<p>No mean in the atlas (stage <code>mean</code>).</p>\n";
+  }
+  body << "<h2>Principal modes</h2>\n";
+  if (const auto pca = r.pca_model()) {
+    const Eigen::Index k = pca->variance.size();
+    const double total = pca->variance.sum();
+    const int W = 60 + 40 * static_cast<int>(k), H = 260, base = H - 30;
+    Image img(std::max(W, 200), H);
+    img.line(30, base, img.width() - 10, base, {120, 120, 120});
+    double cum = 0, prev_y = base;
+    for (Eigen::Index j = 0; j < k; ++j) {
+      const double f = total > 0 ? pca->variance[j] / total : 0;
+      const int x0 = 40 + 40 * static_cast<int>(j);
+      img.fill_rect(x0, base - static_cast<int>(f * (base - 20)), x0 + 28, base, {31, 119, 180});
+      cum += f;
+      const double y = base - cum * (base - 20);
+      if (j > 0) img.line(x0 - 26, prev_y, x0 + 14, y, {214, 39, 40}, 2);
+      prev_y = y;
+    }
+    std::string fractions;
+    for (Eigen::Index j = 0; j < k; ++j) fractions += (j ? ", " : "") + fmt(100 * pca->variance[j] / std::max(total, 1e-300), 3) + "%";
+    w.save(img, "pca_variance.png", "Variance of the " + std::to_string(k) + " kept modes (bars; red: cumulative) as a share of the kept total: " + fractions);
+    body << "<figure><img src=\"pca_variance.png\"><figcaption>" << html_escape(w.out.figures.back().caption)
+         << " (model at mean '" << html_escape(pca->mean_name) << "')</figcaption></figure>\n";
+    for (int j = 0; j < std::min<int>(opts.modes, static_cast<int>(k)); ++j) {
+      std::vector<mesh::TriMesh> meshes;
+      for (const Points& f : pipeline::mode_shapes(atlas, j, {-2, -1, 0, 1, 2})) meshes.push_back(grid_mesh(g, f));
+      const std::string file = "mode_" + std::to_string(j + 1) + ".png";
+      w.save(render_strip(meshes, opts.camera), file, "Mode " + std::to_string(j + 1) + " at -2, -1, 0, +1, +2 standard deviations");
+      body << "<figure><img src=\"" << file << "\"><figcaption>" << html_escape(w.out.figures.back().caption) << "</figcaption></figure>\n";
+    }
+  } else {
+    body << "<p>No PCA model in the atlas (stage <code>pca</code>).</p>\n";
+  }
+
+  // symmetry
+  body << "<h2>Symmetry</h2>\n";
+  const auto sym = r.symmetry_ids();
+  if (!sym.empty()) {
+    std::vector<std::pair<double, std::string>> ranked;
+    for (const auto& id : sym) ranked.emplace_back(r.symmetry(id).asymmetry, id);
+    std::sort(ranked.rbegin(), ranked.rend());
+    body << "<table><tr><th>shape</th><th>label</th><th>asymmetry</th></tr>\n";
+    for (const auto& [a, id] : ranked)
+      body << "<tr><td>" << html_escape(by_id.count(id) ? by_id[id]->name : id) << "</td><td>"
+           << html_escape(by_id.count(id) ? by_id[id]->label : "") << "</td><td>" << fmt(a) << "</td></tr>\n";
+    body << "</table>\n";
+    for (size_t i = 0; i < std::min<size_t>(3, ranked.size()); ++i) {
+      const std::string& id = ranked[i].second;
+      if (!by_id.count(id) || !by_id[id]->grid_surface) continue;
+      const io::SymmetryRecord s = r.symmetry(id);
+      const std::string file = "symmetry_" + id + ".png";
+      w.save(render_strip({grid_mesh(g, *by_id[id]->grid_surface), grid_mesh(g, s.symmetrised)}, opts.camera), file,
+             "Shape " + by_id[id]->name + " (asymmetry " + fmt(s.asymmetry) + ") and its symmetrised shape, the midpoint of the geodesic to its mirror image");
+      body << "<figure><img src=\"" << file << "\"><figcaption>" << html_escape(w.out.figures.back().caption) << "</figcaption></figure>\n";
+    }
+  } else {
+    body << "<p>No symmetry analysis in the atlas (stage <code>symmetry</code>).</p>\n";
+  }
+
+  // per-shape quality, worst first
+  body << "<h2>Shapes, worst first</h2>\n";
+  std::set<std::string> keys;
+  for (const auto& s : shapes)
+    for (const auto& [k, v] : s.quality) keys.insert(k);
+  struct Row {
+    const io::ShapeRecord* s;
+    double to_mean;
+  };
+  std::vector<Row> rows;
+  for (const auto& s : shapes) {
+    double d = std::nan("");
+    for (const auto& [name, m] : mean_records)
+      if (name == s.label || mean_records.size() == 1)
+        for (size_t i = 0; i < m.shape_ids.size(); ++i)
+          if (m.shape_ids[i] == s.id) d = m.distances[static_cast<Eigen::Index>(i)];
+    rows.push_back({&s, d});
+  }
+  std::stable_sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) {
+    const double x = std::isnan(a.to_mean) ? -1 : a.to_mean, y = std::isnan(b.to_mean) ? -1 : b.to_mean;
+    return x > y;
+  });
+  body << "<table><tr><th>id</th><th>name</th><th>label</th><th>distance to its class mean</th>";
+  for (const auto& k : keys) body << "<th>" << html_escape(k) << "</th>";
+  body << "</tr>\n";
+  for (const auto& row : rows) {
+    body << "<tr><td>" << row.s->id << "</td><td>" << html_escape(row.s->name) << "</td><td>" << html_escape(row.s->label)
+         << "</td><td>" << (std::isnan(row.to_mean) ? std::string("-") : fmt(row.to_mean)) << "</td>";
+    for (const auto& k : keys) body << "<td>" << (row.s->quality.count(k) ? fmt(row.s->quality.at(k)) : "-") << "</td>";
+    body << "</tr>\n";
+  }
+  body << "</table>\n";
+
+  w.out.index = dir + "/index.html";
+  std::ofstream html(w.out.index);
+  if (!html) throw IoError(w.out.index, "cannot write the report page");
+  html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>" << html_escape(opts.title) << "</title>\n"
+       << "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
+       << "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 8px;text-align:right}"
+       << "figure{margin:1em 0}figcaption{color:#555;font-size:90%}img{max-width:100%}</style></head><body>\n"
+       << "<h1>" << html_escape(opts.title) << "</h1>\n<p>Atlas <code>" << html_escape(atlas) << "</code>, written by "
+       << "<code>atlas run</code>.</p>\n"
+       << body.str() << "</body></html>\n";
+  if (!html) throw IoError(w.out.index, "cannot write the report page");
+  return w.out;
+}
+
+}  // namespace atlas::report

@@ -1,0 +1,239 @@
+// The study runner (see study.h).
+#include "atlas/study/study.h"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <set>
+
+#include "atlas/atlas_io/atlas_file.h"
+#include "atlas/core/error.h"
+#include "atlas/pipeline/mesh_input.h"
+#include "atlas/pipeline/options_json.h"
+#include "atlas/pipeline/statistics_workflow.h"
+#include "atlas/pipeline/symmetry_workflow.h"
+#include "atlas/stats/classify.h"
+
+namespace atlas::study {
+namespace fs = std::filesystem;
+
+const std::vector<std::string>& stage_names() {
+  static const std::vector<std::string> s = {"validate", "parameterise", "mean",     "pca",
+                                             "distances", "classify",    "symmetry", "report"};
+  return s;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Runner {
+  const StudyConfig& c;
+  const std::function<void(const StudyEvent&)>& on_event;
+  StudyResult out;
+  std::set<std::string> recomputed_means;
+
+  void emit(StudyEvent::Kind kind, const std::string& stage, const std::string& message, int done = 0, int total = 0,
+            bool detail = false) {
+    if (on_event) on_event({kind, stage, message, done, total, detail});
+  }
+  void note(const std::string& stage, const std::string& m, bool detail = false) {
+    emit(StudyEvent::Kind::Note, stage, m, 0, 0, detail);
+  }
+
+  void validate() {
+    std::string problems;
+    int n = 0;
+    for (const auto& s : c.shapes) {
+      try {
+        pipeline::read_mesh_input(s.mesh, s.landmarks, c.add.input);
+      } catch (const Error& e) {
+        problems += std::string("\n  ") + e.what();
+      }
+      emit(StudyEvent::Kind::Progress, "validate", "", ++n, static_cast<int>(c.shapes.size()));
+    }
+    if (!problems.empty()) throw IoError(c.source, "the study's inputs are not usable (nothing was changed):" + problems);
+    out.computed["validate"] = n;
+  }
+
+  void parameterise() {
+    std::error_code ec;
+    if (!fs::exists(c.atlas, ec)) {
+      io::AtlasWriter::create(c.atlas, sphere::Grid(c.n_theta, c.n_phi));
+      note("parameterise", "created " + c.atlas + " (grid " + std::to_string(c.n_theta) + " x " + std::to_string(c.n_phi) + ")");
+    } else {
+      const sphere::Grid g = io::AtlasReader(c.atlas).grid();
+      if (g.n_theta() != c.n_theta || g.n_phi() != c.n_phi)
+        throw IoError(c.atlas, "has grid " + std::to_string(g.n_theta()) + " x " + std::to_string(g.n_phi()) +
+                                   " but the study asks for " + std::to_string(c.n_theta) + " x " + std::to_string(c.n_phi) +
+                                   " (use another atlas file, or the atlas's grid)");
+    }
+    int done = 0;
+    const int total = static_cast<int>(c.shapes.size());
+    const pipeline::AddSummary s = pipeline::add_shapes(c.atlas, c.shapes, c.add, [&](const pipeline::AddEvent& e) {
+      using K = pipeline::AddEvent::Kind;
+      if (e.kind == K::Added || e.kind == K::Skipped || e.kind == K::Failed) {
+        emit(StudyEvent::Kind::Progress, "parameterise", "", ++done, total);
+        if (e.kind == K::Failed) note("parameterise", "failed: " + e.message);
+        if (e.kind == K::Added) note("parameterise", "added " + e.id + " (" + e.item->mesh + ")", true);
+      }
+    });
+    out.computed["parameterise"] = s.added;
+    out.reused["parameterise"] = s.skipped;
+    if (s.failed) note("parameterise", std::to_string(s.failed) + " shapes failed and were left out");
+  }
+
+  void mean() {
+    const io::AtlasReader r(c.atlas);
+    std::vector<std::pair<std::string, std::vector<std::string>>> wanted;
+    if (c.mean_per_class) {
+      std::set<std::string> labels;
+      for (const auto& id : pipeline::shapes_of_class(r, "")) labels.insert(r.shape(id).label);
+      for (const auto& l : labels)
+        if (!l.empty() && l != "all") wanted.emplace_back(l, pipeline::shapes_of_class(r, l));
+    }
+    wanted.emplace_back("all", pipeline::shapes_of_class(r, ""));
+    const std::string options = "{\"karcher\": " + pipeline::to_json(c.mean) + ",";
+    const auto stored = r.mean_names();
+    int computed = 0, reused = 0;
+    for (const auto& [name, ids] : wanted) {
+      if (ids.size() < 2) {
+        note("mean", "mean '" + name + "' skipped: it needs at least 2 shapes");
+        continue;
+      }
+      if (std::find(stored.begin(), stored.end(), name) != stored.end()) {
+        const io::MeanRecord m = r.mean(name);
+        if (m.shape_ids == ids && m.options_json.rfind(options, 0) == 0) {
+          ++reused;
+          note("mean", "mean '" + name + "' is up to date", true);
+          continue;
+        }
+      }
+      note("mean", "mean '" + name + "' of " + std::to_string(ids.size()) + " shapes");
+      const auto run = pipeline::mean_in_atlas(c.atlas, ids, name, c.mean, [&](const stats::KarcherProgress& p) {
+        emit(StudyEvent::Kind::Progress, "mean", name + " iteration " + std::to_string(p.iteration), p.shapes_done, p.shapes);
+      });
+      note("mean", "mean '" + name + "': " + stats::to_string(run.result.status) + " after " +
+                       std::to_string(run.result.trace.empty() ? 0 : run.result.trace.size() - 1) + " steps");
+      recomputed_means.insert(name);
+      ++computed;
+    }
+    out.computed["mean"] = computed;
+    out.reused["mean"] = reused;
+  }
+
+  void pca() {
+    {
+      const io::AtlasReader r(c.atlas);
+      const auto names = r.mean_names();
+      if (std::find(names.begin(), names.end(), c.pca_mean) == names.end())
+        throw IoError(c.atlas, "no mean named '" + c.pca_mean + "' for the PCA (run the mean stage first)");
+      if (const auto m = r.pca_model()) {
+        const std::string modes = "\"modes\": " + std::to_string(c.pca_modes) + ",";
+        if (m->mean_name == c.pca_mean && !recomputed_means.count(c.pca_mean) && m->options_json.find(modes) != std::string::npos) {
+          out.reused["pca"] = 1;
+          out.computed["pca"] = 0;
+          note("pca", "the PCA model at '" + c.pca_mean + "' is up to date", true);
+          return;
+        }
+      }
+    }
+    const auto run = pipeline::pca_in_atlas(c.atlas, c.pca_mean, c.pca_modes);
+    note("pca", std::to_string(run.pca.variance.size()) + " modes at mean '" + c.pca_mean + "'");
+    out.computed["pca"] = 1;
+  }
+
+  void distances() {
+    shape_space::DistanceOptions o;
+    const auto run = pipeline::distances_in_atlas(c.atlas, {}, o, c.distances_batch, [&](const pipeline::DistancesProgress& p) {
+      emit(StudyEvent::Kind::Progress, "distances", "pairs", p.done, p.total);
+    });
+    out.computed["distances"] = run.computed;
+    out.reused["distances"] = run.reused;
+    note("distances", std::to_string(run.computed) + " pairs computed, " + std::to_string(run.reused) + " reused");
+  }
+
+  void classify() {
+    const io::AtlasReader r(c.atlas);
+    const auto ids = pipeline::shapes_of_class(r, "");
+    const auto labels = pipeline::labels_of(r, ids);
+    const auto run = pipeline::distances_in_atlas(c.atlas, ids, {}, c.distances_batch);  // reuses the stored pairs
+    out.computed["classify"] = run.computed;
+    out.reused["classify"] = run.reused;
+    if (std::set<std::string>(labels.begin(), labels.end()).size() < 2) {
+      note("classify", "fewer than 2 classes: nothing to classify");
+      return;
+    }
+    for (int k : c.classify_k) {
+      if (k >= static_cast<int>(ids.size())) continue;
+      const auto res = stats::knn_leave_one_out(run.matrix.d, labels, k);
+      note("classify", "leave-one-out " + std::to_string(k) + "-NN accuracy " + std::to_string(100 * res.accuracy).substr(0, 5) + "%");
+    }
+  }
+
+  void symmetry() {
+    const io::AtlasReader r(c.atlas);
+    const auto done = r.symmetry_ids();
+    std::vector<std::string> todo;
+    for (const auto& id : pipeline::shapes_of_class(r, ""))
+      if (std::find(done.begin(), done.end(), id) == done.end()) todo.push_back(id);
+    out.reused["symmetry"] = static_cast<int>(done.size());
+    out.computed["symmetry"] = static_cast<int>(todo.size());
+    if (todo.empty()) return;
+    try {
+      pipeline::symmetry_in_atlas(c.atlas, todo, {}, true, [&](const pipeline::SymmetryProgress& p) {
+        emit(StudyEvent::Kind::Progress, "symmetry", "shapes", p.done, p.total);
+      });
+    } catch (const Error& e) {
+      // one shape failed: the others one by one (what finished is stored), failures reported
+      note("symmetry", std::string("one shape failed (") + e.what() + "); the rest one by one");
+      const auto now = io::AtlasReader(c.atlas).symmetry_ids();
+      int failed = 0;
+      for (const auto& id : todo) {
+        if (std::find(now.begin(), now.end(), id) != now.end()) continue;
+        try {
+          pipeline::symmetry_in_atlas(c.atlas, {id}, {}, true);
+        } catch (const Error& e2) {
+          ++failed;
+          note("symmetry", "shape " + id + " failed: " + e2.what());
+        }
+      }
+      out.computed["symmetry"] -= failed;
+    }
+  }
+
+  void report() {
+    const report::ReportSummary s = report::write_study_report(c.atlas, c.report_dir, c.report);
+    out.report_index = s.index;
+    out.computed["report"] = static_cast<int>(s.figures.size());
+    note("report", "wrote " + s.index + " with " + std::to_string(s.figures.size()) + " figures");
+  }
+};
+
+}  // namespace
+
+StudyResult run_study(const StudyConfig& config, const std::function<void(const StudyEvent&)>& on_event) {
+  for (const auto& s : config.stages)
+    if (std::find(stage_names().begin(), stage_names().end(), s) == stage_names().end())
+      throw InvalidArgument("run_study: unknown stage '" + s + "'");
+  Runner run{config, on_event, {}, {}};
+  for (const auto& stage : stage_names()) {
+    if (std::find(config.stages.begin(), config.stages.end(), stage) == config.stages.end()) continue;
+    run.emit(StudyEvent::Kind::StageStart, stage, "");
+    const auto t0 = Clock::now();
+    if (stage == "validate") run.validate();
+    else if (stage == "parameterise") run.parameterise();
+    else if (stage == "mean") run.mean();
+    else if (stage == "pca") run.pca();
+    else if (stage == "distances") run.distances();
+    else if (stage == "classify") run.classify();
+    else if (stage == "symmetry") run.symmetry();
+    else if (stage == "report") run.report();
+    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+    run.out.seconds[stage] = s;
+    run.emit(StudyEvent::Kind::StageEnd, stage, "");
+  }
+  return run.out;
+}
+
+}  // namespace atlas::study

@@ -1,0 +1,181 @@
+// `atlas run CONFIG.yaml` end to end on a reduced study (2 classes x 3 synthetic creatures, a
+// coarse grid): the atlas holds what every stage computes, every figure of the report is a valid
+// PNG of the stated size and not blank, index.html references only files that exist; config
+// errors name the key and its line before any work; a run killed part way and re-run finishes,
+// and a further re-run recomputes nothing.
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include "atlas/atlas_io/atlas_file.h"
+#include "atlas/core/file_util.h"
+#include "creature_files.h"
+#include "subprocess.h"
+#include "test_support.h"
+
+using namespace atlas;
+namespace fs = std::filesystem;
+
+namespace {
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+// width and height from a PNG's IHDR; false when the file is not a PNG
+bool png_size(const std::string& path, int& w, int& h) {
+  const std::string b = read_file(path);
+  if (b.size() < 33 || b.compare(0, 8, "\x89PNG\r\n\x1a\n", 8) != 0 || b.compare(12, 4, "IHDR") != 0) return false;
+  auto be = [&](size_t i) {
+    return (static_cast<unsigned char>(b[i]) << 24) | (static_cast<unsigned char>(b[i + 1]) << 16) |
+           (static_cast<unsigned char>(b[i + 2]) << 8) | static_cast<unsigned char>(b[i + 3]);
+  };
+  w = static_cast<int>(be(16));
+  h = static_cast<int>(be(20));
+  return true;
+}
+
+// the PNG's pixel bytes are stored uncompressed (report/image.h): count distinct RGB triples in the data
+int distinct_colours(const std::string& path) {
+  const std::string b = read_file(path);
+  std::set<std::string> seen;
+  for (size_t i = 60; i + 3 < b.size() && seen.size() < 50; i += 3) seen.insert(b.substr(i, 3));
+  return static_cast<int>(seen.size());
+}
+
+// computed count of a stage in the final table of `atlas run`
+int computed(const std::string& out, const std::string& stage) {
+  const std::regex re("\n" + stage + " +([0-9]+) +([0-9]+) +[0-9.]+\n");
+  std::smatch m;
+  if (!std::regex_search(out, m, re)) return -1;
+  return std::stoi(m[1]);
+}
+
+struct Study {
+  std::string dir, config;
+};
+
+Study make_study(const std::string& name) {
+  Study s{test::output_dir(name), ""};
+  fs::create_directories(s.dir + "/straight");
+  fs::create_directories(s.dir + "/bent");
+  for (int i = 0; i < 3; ++i) {
+    synth::CreatureOptions a, b;
+    a.leg_length = b.leg_length = 0.9 + 0.08 * i;
+    b.leg_bend_deg = {55.0, 55.0, -40.0, -40.0};
+    test::write_creature_files(s.dir + "/straight", "c" + std::to_string(i), a, 2, "");
+    test::write_creature_files(s.dir + "/bent", "c" + std::to_string(i), b, 2, "");
+  }
+  s.config = s.dir + "/study.yaml";
+  std::ofstream(s.config) << "# a reduced study\n"
+                             "atlas: study.h5\n"
+                             "grid: [18, 36]\n"
+                             "shapes:\n"
+                             "  - {glob: \"straight/c*.off\", landmarks: \"straight/{stem}.txt\", label: straight}\n"
+                             "  - {glob: \"bent/c*.off\", landmarks: \"bent/{stem}.txt\", label: bent}\n"
+                             "stages: [validate, parameterise, mean, pca, distances, classify, symmetry, report]\n"
+                             "mean: {per_class: true, max_iterations: 1}\n"
+                             "pca: {modes: 2}\n"
+                             "report: {dir: report, frame: 64, modes: 2}\n";
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("atlas run: a study from one config, its report, and a resumed run that recomputes nothing",
+          "[e2e][study][slow]") {
+  const Study s = make_study("study_run");
+  // killed part way (SIGKILL at the time limit), then re-run to the end
+  const auto killed = test::run_atlas_cli({"run", s.config}, {3.0});
+  INFO(killed.output);
+  const auto full = test::run_atlas_cli({"run", s.config}, {600});
+  INFO(full.output);
+  REQUIRE(full.status == 0);
+  const io::AtlasReader r(s.dir + "/study.h5");
+  CHECK(r.shape_ids().size() == 6);
+  const auto means = r.mean_names();
+  CHECK(std::set<std::string>(means.begin(), means.end()) == std::set<std::string>{"straight", "bent", "all"});
+  REQUIRE(r.pca_model());
+  CHECK(r.pca_model()->mean_name == "all");
+  REQUIRE(r.distances());
+  CHECK(r.distances()->computed.cast<int>().sum() == 36);
+  CHECK(r.symmetry_ids().size() == 6);
+  // the report: every figure it lists exists, is a PNG of a plausible size and is not blank
+  const std::string index = s.dir + "/report/index.html";
+  REQUIRE(fs::exists(index));
+  const std::string html = read_file(index);
+  const std::regex src("src=\"([^\"]+)\"");
+  int figures = 0;
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), src); it != std::sregex_iterator(); ++it) {
+    const std::string file = s.dir + "/report/" + (*it)[1].str();
+    INFO(file);
+    REQUIRE(fs::exists(file));
+    int w = 0, h = 0;
+    REQUIRE(png_size(file, w, h));
+    CHECK(w >= 64);
+    CHECK(h >= 64);
+    CHECK(distinct_colours(file) > 3);  // not blank
+    ++figures;
+  }
+  // distances, mds, pca variance, means, 2 modes, 3 symmetry strips
+  CHECK(figures == 9);
+  for (const char* f : {"distances.png", "mds.png", "pca_variance.png", "means.png", "mode_1.png", "mode_2.png"})
+    CHECK(contains(html, f));
+  // a further run recomputes nothing
+  const auto again = test::run_atlas_cli({"run", s.config}, {300});
+  INFO(again.output);
+  REQUIRE(again.status == 0);
+  for (const char* stage : {"parameterise", "mean", "pca", "distances", "symmetry"}) {
+    INFO(stage);
+    CHECK(computed(again.output, stage) == 0);
+  }
+}
+
+TEST_CASE("atlas run: config errors name the key and its line before any work", "[e2e][study]") {
+  const Study s = make_study("study_errors");
+  const std::string good = read_file(s.config);
+  auto try_config = [&](const std::string& text) {
+    const std::string p = s.dir + "/bad.yaml";
+    std::ofstream(p) << text;
+    return test::run_atlas_cli({"run", p}, {60});
+  };
+  {
+    const auto r = try_config(good + "mena: {per_class: true}\n");
+    CHECK(r.status == 1);
+    CHECK(contains(r.output, "bad.yaml"));
+    CHECK(contains(r.output, "line 11"));
+    CHECK(contains(r.output, "'mena': unknown key"));
+  }
+  {
+    std::string t = good;
+    t.replace(t.find("modes: 2}"), 9, "modes: two}");
+    const auto r = try_config(t);
+    CHECK(r.status == 1);
+    CHECK(contains(r.output, "line 9"));
+    CHECK(contains(r.output, "'pca.modes': expected an integer"));
+  }
+  {
+    std::string t = good;
+    t.replace(t.find("straight/c*.off"), 15, "curved/c*.off");
+    const auto r = try_config(t);
+    CHECK(r.status == 1);
+    CHECK(contains(r.output, "line 5"));
+    CHECK(contains(r.output, "'shapes[0].glob': matches no file"));
+  }
+  {
+    std::string t = good;
+    t.replace(t.find("bent/{stem}.txt"), 15, "bent/{stem}.lm");
+    const auto r = try_config(t);
+    CHECK(r.status == 1);
+    CHECK(contains(r.output, "'shapes[1].landmarks': no such file"));
+  }
+  {
+    std::string t = good;
+    t.replace(t.find("report]"), 7, "reprot]");
+    const auto r = try_config(t);
+    CHECK(r.status == 1);
+    CHECK(contains(r.output, "unknown stage 'reprot'"));
+  }
+  // none of these started any work
+  CHECK_FALSE(fs::exists(s.dir + "/study.h5"));
+}
