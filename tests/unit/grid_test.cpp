@@ -131,3 +131,51 @@ TEST_CASE("divergence by finite differences of a rotation field is zero", "[sphe
   const Eigen::VectorXd div = sphere::divergence_fd(g, b);
   CHECK((div + 2 * g.points().col(2)).cwiseAbs().maxCoeff() < 2e-3);
 }
+
+TEST_CASE("coarse levels exist on every grid: nested when the sizes divide, else about size / factor", "[sphere]") {
+  // divisible by 3 (n_phi / 3 even): the nested grid, as coarse_grid gives it
+  for (auto [nt, np] : {std::pair{51, 102}, {72, 144}, {36, 72}, {99, 198}}) {
+    const Grid g(nt, np), c = sphere::level_grid(g, 3);
+    CHECK(c == sphere::coarse_grid(g, 3));
+    CHECK(c.n_theta() * 3 == nt);
+    CHECK(sphere::nests(g, c));
+  }
+  // not divisible: coarse_grid gives the grid itself, level_grid a really coarser one (with even n_phi)
+  struct Case {
+    int nt, np, ct, cp;
+  };
+  for (const Case k : {Case{50, 100, 17, 34}, Case{100, 200, 33, 66}, Case{200, 400, 67, 134}, Case{64, 128, 21, 42},
+                       Case{72, 144, 14, 28}}) {
+    const Grid g(k.nt, k.np);
+    const int f = k.nt == 72 ? 5 : 3;  // 72 x 144 by 5: 72 does not divide by 5
+    const Grid c = sphere::level_grid(g, f);
+    INFO(k.nt << " x " << k.np << " by " << f << " -> " << c.n_theta() << " x " << c.n_phi());
+    CHECK(sphere::coarse_grid(g, f) == g);
+    CHECK(c.n_theta() == k.ct);
+    CHECK(c.n_phi() == k.cp);
+    CHECK(c.size() * f * f < 1.2 * g.size());
+    CHECK_FALSE(sphere::nests(g, c));
+  }
+  // nothing to coarsen: factor 1, or fewer than 4 rings left
+  CHECK(sphere::level_grid(Grid(50, 100), 1) == Grid(50, 100));
+  CHECK(sphere::level_grid(Grid(10, 20), 3) == Grid(10, 20));
+  CHECK(sphere::level_grid(Grid(12, 24), 3) == Grid(4, 8));
+}
+
+TEST_CASE("transfer between grids: subsampling when nested, bilinear interpolation otherwise", "[sphere]") {
+  // nested: exactly the fine grid's values at the shared nodes
+  const Grid fine(51, 102), coarse = sphere::level_grid(fine, 3);
+  const Points f = sphere::sample(fine, smooth_fn);
+  CHECK(test::max_abs_diff(sphere::transfer(fine, coarse, f), sphere::restrict_nested(fine, coarse, f)) == 0.0);
+  CHECK(test::max_abs_diff(sphere::transfer(fine, fine, f), f) == 0.0);
+  // not nested (50 x 100 -> 17 x 34): the interpolation error of the fine grid, O(h^2) with h = pi / 50;
+  // smooth_fn has second derivatives of order 1 to 3, so |error| <= ~h^2 = 4e-3 (bilinear: h^2 / 8 per
+  // direction and second derivative, summed)
+  constexpr double kInterpTol = 4e-3;
+  const Grid g50(50, 100), c50 = sphere::level_grid(g50, 3);
+  const Points t = sphere::transfer(g50, c50, sphere::sample(g50, smooth_fn));
+  const Points exact = sphere::sample(c50, smooth_fn);
+  INFO("largest transfer error 50 x 100 -> 17 x 34: " << test::max_abs_diff(t, exact));
+  CHECK(test::max_abs_diff(t, exact) < kInterpTol);
+  CHECK_THROWS_AS(sphere::transfer(g50, c50, Points(3, 3)), InvalidArgument);
+}

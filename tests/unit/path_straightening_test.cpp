@@ -161,3 +161,44 @@ TEST_CASE("the path energy's gradient agrees with central differences, in the pr
     }
   }
 }
+
+TEST_CASE("grids not divisible by 3 get coarse levels: the distance on 50 x 100 matches 51 x 102", "[geodesic][slow]") {
+  // the same pair (a creature and the creature with one knee bent by 60 degrees) on three set-ups:
+  // 51 x 102 (nested coarse grid 17 x 34), 50 x 100 (interpolated coarse grid 17 x 34) and
+  // 50 x 100 with every level on the full grid (what 50 x 100 did before it had coarse levels).
+  // One-way, so that all three keep the same direction (the symmetric mode's quick paths rank the
+  // two directions of this pair differently on 17 x 34 and on 50 x 100: docs/geodesics.md)
+  synth::CreatureOptions bent;
+  bent.leg_bend_deg = {60, 15, -15, -15};
+  const auto sa = synth::creature(), sb = synth::creature(bent);
+  auto distance = [&](const sphere::Grid& g, bool coarse) {
+    shape_space::DistanceOptions o;
+    o.symmetric = false;
+    if (!coarse) {
+      o.registration.coarse_factor = 1;
+      for (auto& lv : o.path.levels) lv.coarse = 1;
+    }
+    return shape_space::shape_distance(g, qmap::normalise(g, synth::sample_grid(g, sa)),
+                                       qmap::normalise(g, synth::sample_grid(g, sb)), o);
+  };
+  const sphere::Grid g51(51, 102), g50(50, 100);
+  const auto d51 = distance(g51, true), d50 = distance(g50, true), d50_full = distance(g50, false);
+  WARN("creature / knee 60, one-way: d = " << d51.distance << " on 51 x 102, " << d50.distance << " on 50 x 100 (coarse "
+                                           << d50.registration.levels.front().n_theta << " x "
+                                           << d50.registration.levels.front().n_phi << "), " << d50_full.distance
+                                           << " on 50 x 100 without coarse levels");
+  // the coarse levels really run on the coarse grid
+  CHECK(d50.registration.levels.front().n_theta == 17);
+  CHECK(d50.registration.levels.front().n_phi == 34);
+  CHECK(d50.registration.levels.back().n_theta == 50);
+  // On one grid the distance is set by the last, full-grid levels; the coarse ones only give them
+  // a start. Measured: 0.1% apart (0.0147157 vs 0.0147314); kCoarseTol = 1% leaves room for a
+  // different local minimum of the registration without letting a wrong coarse level pass.
+  constexpr double kCoarseTol = 0.01;
+  CHECK(std::abs(d50.distance - d50_full.distance) <= kCoarseTol * d50_full.distance);
+  // Between the grids the distance itself moves: with every level on the full grid it is 0.01473 on
+  // 50 x 100, 0.01521 on 51 x 102 and 0.01622 on 72 x 144 (the thin legs resolve better), 3% for a
+  // 2% finer spacing; kGridTol = 5% is that spread plus the 1% above.
+  constexpr double kGridTol = 0.05;
+  CHECK(std::abs(d50.distance - d51.distance) <= kGridTol * d51.distance);
+}

@@ -272,3 +272,30 @@ TEST_CASE("constrained basis: fields vanish at the landmarks and stay orthonorma
   CHECK_THROWS_AS(constrained_basis(6, close), NumericalError);
 }
 
+
+TEST_CASE("landmark registration on a grid not divisible by 3 uses its interpolated coarse grid", "[registration][slow]") {
+  // 50 x 100: the landmarks are nodes of the grid, not of its coarse grid 17 x 34 (no grid nests in
+  // it), so the coarse levels hold them through the constrained fields only; the last level pins them
+  const test::Planted P = test::make_planted(sphere::Grid(50, 100), 0.5, 11);
+  const sphere::Grid& g = P.grid;
+  REQUIRE_THROWS(node_indices(level_grid(g, 3), P.landmarks));
+  const GridSurfaceSource src(g, P.f2);
+  const RegistrationResult r = register_surfaces(g, P.f1, src, P.landmarks);
+  RegistrationOptions full;
+  full.coarse_factor = 1;
+  const RegistrationResult rf = register_surfaces(g, P.f1, src, P.landmarks, Points(), full);
+  const double oracle = RegistrationEnergy(g, P.f1, src, 3).energy(P.gamma_star_inverse(g.points()), P.O_star.transpose());
+  const double err = mean_angle(g, P.gamma_star(r.gamma), g.points());
+  WARN("planted on 50 x 100: E " << r.initial_energy << " -> " << r.final_energy << " (every level on the full grid: "
+                                 << rf.final_energy << "; exact answer " << oracle << "); gamma error " << err << " rad");
+  REQUIRE(r.levels.size() == 3);
+  CHECK(r.levels[0].n_theta == 17);
+  CHECK(r.levels[0].n_phi == 34);
+  CHECK(r.levels[2].n_theta == 50);
+  // the landmarks land exactly on their standard positions (identity start: the positions themselves)
+  for (int k : node_indices(g, P.landmarks)) CHECK((r.gamma.row(k) - g.points().row(k)).norm() == 0.0);
+  // the same bounds as on the default grid (planted test above): down to the resampling floor
+  CHECK(r.final_energy <= oracle);
+  CHECK(err <= 0.02);
+  CHECK(r.min_jacobian > 0);
+}

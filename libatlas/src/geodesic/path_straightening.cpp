@@ -382,12 +382,12 @@ LevelRun run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, c
   Curvature curv;
   for (size_t li = 0; li < o.levels.size(); ++li) {
     const int T = o.levels[li].steps, L = o.levels[li].degree;
-    const sphere::Grid lg = sphere::coarse_grid(g, o.levels[li].coarse);
-    Points a = sphere::restrict_nested(g, lg, f1), b = sphere::restrict_nested(g, lg, f2);
+    const sphere::Grid lg = sphere::level_grid(g, o.levels[li].coarse);
+    Points a = sphere::transfer(g, lg, f1), b = sphere::transfer(g, lg, f2);
     // in the pre-shape space the ends must be pre-shapes on the level's grid too: on a coarse grid
     // the quadrature gives them an area a few percent off 1, and interior surfaces held at area 1
     // between them bend the coarse path away from the fine one (measured: longer than the line)
-    if (o.pre_shape && o.levels[li].coarse > 1) {
+    if (o.pre_shape && lg != g) {
       a = qmap::normalise(lg, a);
       b = qmap::normalise(lg, b);
     }

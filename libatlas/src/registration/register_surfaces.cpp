@@ -117,8 +117,18 @@ Points synthesise(const Level& lv, const Eigen::VectorXd& a) {
   return v;
 }
 
+// f on a level's grid: plain subsampling on a nested coarse grid, else bilinear interpolation
 Points subsample(const sphere::Grid& fine, const sphere::Grid& coarse, const Points& f) {
-  return sphere::restrict_nested(fine, coarse, f);
+  return sphere::transfer(fine, coarse, f);
+}
+
+bool on_nodes(const sphere::Grid& g, const Points& landmarks) {
+  try {
+    sphere::node_indices(g, landmarks);
+    return true;
+  } catch (const InvalidArgument&) {
+    return false;
+  }
 }
 
 }  // namespace
@@ -173,17 +183,14 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
 
   RegistrationResult res;
   const bool constrained = landmarks.rows() > 0;
-  const sphere::Grid coarse = sphere::coarse_grid(grid, o.coarse_factor);
-  // landmarks must be nodes of every grid used
-  const bool use_coarse = !(coarse == grid) && [&] {
-    if (!constrained) return true;
-    try {
-      sphere::node_indices(coarse, landmarks);
-      return true;
-    } catch (const InvalidArgument&) {
-      return false;
-    }
-  }();
+  const sphere::Grid coarse = sphere::level_grid(grid, o.coarse_factor);
+  // A nested coarse grid is used when the landmarks are nodes of it too (they are pinned there);
+  // a coarse grid that does not nest (sizes not divisible by the factor) has no landmark nodes:
+  // its levels hold the landmarks through the constrained fields alone (they vanish there), and
+  // the fine level pins them again.
+  const bool nested = sphere::nests(grid, coarse);
+  const bool coarse_pins = constrained && on_nodes(coarse, landmarks);
+  const bool use_coarse = !(coarse == grid) && (!constrained || !nested || coarse_pins);
   const std::vector<int> fine_lm = constrained ? sphere::node_indices(grid, landmarks) : std::vector<int>();
 
   Points G = initial_gamma.rows() ? initial_gamma : grid.points();
@@ -214,7 +221,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
       const ConstrainedBasis cb = constrained_basis(lv.degree, landmarks);
       lv.projector = cb.projector;
       lv.fields = static_cast<int>(cb.null_space.cols());
-      lv.lm_nodes = sphere::node_indices(lv.grid, landmarks);
+      if (lv.grid == grid || coarse_pins) lv.lm_nodes = sphere::node_indices(lv.grid, landmarks);
     }
     if (!(cur_grid == lv.grid)) {
       G = sphere::resample_map(cur_grid, G, lv.grid);

@@ -78,4 +78,20 @@ Grid coarse_grid(const Grid& g, int f) {
   return g;
 }
 
+Grid level_grid(const Grid& g, int f) {
+  if (f <= 1) return g;
+  const Grid nested = coarse_grid(g, f);
+  if (nested != g) return nested;
+  const int nt = static_cast<int>(std::lround(static_cast<double>(g.n_theta()) / f));
+  const int np = 2 * static_cast<int>(std::lround(static_cast<double>(g.n_phi()) / (2.0 * f)));
+  if (nt < 4 || np < 4 || (nt >= g.n_theta() && np >= g.n_phi())) return g;
+  return Grid(nt, np);
+}
+
+bool nests(const Grid& fine, const Grid& coarse) {
+  if (fine == coarse) return true;
+  const int f = fine.n_theta() / coarse.n_theta();
+  return f > 1 && f % 2 == 1 && f * coarse.n_theta() == fine.n_theta() && f * coarse.n_phi() == fine.n_phi();
+}
+
 }  // namespace atlas::sphere

@@ -157,6 +157,12 @@ Points restrict_nested(const Grid& fine, const Grid& coarse, const Points& f) {
   return out;
 }
 
+Points transfer(const Grid& from, const Grid& to, const Points& f) {
+  require_rows(from, f, "transfer");
+  if (nests(from, to)) return restrict_nested(from, to, f);
+  return interpolate(from, f, to.points());
+}
+
 Points sample(const Grid& g, const std::function<Vec3(const Vec3&)>& fn) {
   Points out(g.size(), 3);
   for (int k = 0; k < g.size(); ++k) out.row(k) = fn(g.points().row(k).transpose()).transpose();

@@ -20,7 +20,8 @@ namespace atlas::geodesic {
 struct PathLevel {
   int steps;        ///< T
   int degree;       ///< harmonic degree of the offsets
-  int coarse = 1;   ///< run on the grid coarsened by this odd factor (1 = the full grid)
+  int coarse = 1;   ///< run on sphere::level_grid(grid, coarse) (1 = the full grid; nested for an
+                    ///< odd factor dividing both sizes, else about size / coarse, ends interpolated)
   int max_iterations = 150;  ///< L-BFGS iterations
 };
 

@@ -38,8 +38,10 @@ struct RegistrationStep {
 struct RegistrationOptions {
   std::vector<int> degrees = {3, 6, 10};         ///< harmonic degree per level (coarse to fine)
   std::vector<int> max_iterations = {60, 60, 80};  ///< gamma steps per level
-  /// Levels before the last run on the grid coarsened by this odd factor (nested nodes), when the
-  /// grid allows it [3]; 1 = every level on the full grid.
+  /// Levels before the last run on the grid coarsened by this factor [3] (sphere::level_grid: the
+  /// nested grid when the sizes divide by it, else a grid of about size / factor reached by
+  /// interpolation); 1 = every level on the full grid. With landmarks and a nested grid the
+  /// landmarks must be its nodes too, else every level runs on the full grid.
   int coarse_factor = 3;
   double rel_tol = 1e-5;      ///< a level stops when 3 steps in a row decrease E by less than this, relatively
   double kappa = 0.5;         ///< displacement cap factor
@@ -82,9 +84,11 @@ struct RegistrationResult {
 /// @param grid       the grid of f1 and of the result
 /// @param f1         #N x 3 target surface (normalised: centroid 0, unit area)
 /// @param f2         source of the surface to re-parameterise (normalised)
-/// @param landmarks  n x 3 standard landmark positions, each a grid node (and a node of the coarse
-///                   grid when coarse levels are used); f1 and f2 o initial_gamma must carry their
-///                   landmarks there. Empty: the unconstrained group.
+/// @param landmarks  n x 3 standard landmark positions, each a grid node (on a nested coarse grid
+///                   also a coarse node, or the coarse levels are skipped; a coarse grid that does
+///                   not nest holds them through the constrained fields only, and the last level
+///                   pins them); f1 and f2 o initial_gamma must carry their landmarks there.
+///                   Empty: the unconstrained group.
 /// @param initial_gamma  #N x 3 initial map (e.g. warp_grid_map), empty = identity
 /// @throws InvalidArgument on size mismatch, non-unit or off-node landmarks, bad options;
 ///         NumericalError on non-finite input or degenerate landmark constraints.

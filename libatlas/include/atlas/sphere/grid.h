@@ -64,6 +64,18 @@ Faces grid_triangulation(const Grid& g);
 /// n_theta and n_phi divisible by it, n_phi / factor even, at least 4 rings left); else `g` itself.
 Grid coarse_grid(const Grid& g, int factor);
 
+/// The grid of a coarse level (registration, path straightening) for any grid: coarse_grid(g,
+/// factor) when that nests (its nodes are nodes of g); otherwise, for factor > 1, a grid of
+/// round(n_theta / factor) rings and the even n_phi nearest n_phi / factor (50 x 100 -> 17 x 34,
+/// 100 x 200 -> 33 x 66), whose nodes are not nodes of g: fields move onto it by interpolation
+/// (transfer() in grid_ops.h). g itself for factor <= 1, or when fewer than 4 rings or 4 columns
+/// would be left, or the result would not be coarser.
+Grid level_grid(const Grid& g, int factor);
+
+/// true when every node of `coarse` is a node of `fine`: the same grid, or `coarse` is `fine`
+/// coarsened by an odd factor that divides both sizes (coarse_grid).
+bool nests(const Grid& fine, const Grid& coarse);
+
 /// Vertex positions for grid_triangulation(): the surface values at the nodes, and at each pole
 /// the mean of the nearest ring. #(N+2) x 3.
 Points grid_mesh_vertices(const Grid& g, const Points& f);

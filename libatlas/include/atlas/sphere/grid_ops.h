@@ -37,9 +37,15 @@ Points interpolate(const Grid& g, const Points& f, const Points& queries);
 Eigen::VectorXd interpolate(const Grid& g, const Eigen::VectorXd& u, const Points& queries);
 
 /// Values at the nodes of `coarse` of a field on `fine`, when the coarse nodes are fine nodes
-/// (registration::coarse_grid with an odd factor): a plain subsampling, no interpolation.
+/// (sphere::coarse_grid with an odd factor): a plain subsampling, no interpolation.
 /// @throws InvalidArgument if the grids do not nest that way.
 Points restrict_nested(const Grid& fine, const Grid& coarse, const Points& f);
+
+/// Values at the nodes of `to` of a field on `from`, for any two grids: restrict_nested (plain
+/// subsampling, exact) when the nodes of `to` are nodes of `from` (nests()), else bilinear
+/// interpolation at them (interpolate(), error O(h^2) of `from`). Both are point samplings: neither
+/// filters detail above the coarse grid's resolution.
+Points transfer(const Grid& from, const Grid& to, const Points& f);
 
 /// Evaluate a function of the unit vector at every node (#N x 3).
 Points sample(const Grid& g, const std::function<Vec3(const Vec3&)>& fn);
