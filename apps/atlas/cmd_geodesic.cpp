@@ -1,5 +1,6 @@
 // atlas geodesic A B [options]                        two grid-surface files
 // atlas geodesic ATLAS --fixed ID --moving ID          two parameterised shapes of an atlas (stored)
+#include <chrono>
 #include <iomanip>
 #include <iostream>
 
@@ -10,6 +11,7 @@
 #include "atlas/pipeline/grid_inputs.h"
 #include "atlas/shape_space/shape_distance.h"
 #include "commands.h"
+#include "timing.h"
 
 namespace atlas::app {
 namespace {
@@ -31,17 +33,34 @@ shape_space::DistanceOptions distance_options(const GeodesicArgs& a) {
   return o;
 }
 
-void print(const shape_space::DistanceResult& r) {
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+void print(const shape_space::DistanceResult& r, bool symmetric) {
   const auto& p = r.path;
   std::cout << std::setprecision(6) << "distance " << r.distance << "\n"
             << "  linear path length " << p.linear_length << ", chord " << p.chord << ", E/length^2 "
             << p.speed_ratio() << "\n"
             << "  registration: E " << r.registration.final_energy << (r.flipped ? " (A registered onto B)" : "")
-            << ", " << r.registration.iterations << " steps, " << r.registration.seconds << " s\n"
-            << "  path: T = " << p.path.size() - 1 << ", " << p.iterations << " L-BFGS iterations, "
+            << ", " << r.registration.iterations << " steps, " << r.registration.seconds << " s\n";
+  if (symmetric)
+    std::cout << "  reverse registration (not kept): E " << r.reverse_energy << ", " << r.reverse_registration_seconds
+              << " s\n"
+              << "  direction choice (two quick paths): " << r.choice_seconds << " s\n";
+  std::cout << "  path: T = " << p.path.size() - 1 << ", " << p.iterations << " L-BFGS iterations, "
             << geodesic::to_string(p.status) << ", " << p.seconds << " s\n"
             << "  min area factor along the path " << p.min_area_factor << " (linear path "
             << p.linear_min_area_factor << ")\n";
+}
+
+// The whole command's wall time and its parts (they add up to it, up to the printing itself).
+std::vector<std::pair<std::string, double>> time_parts(const std::string& input_name, double input,
+                                                      const shape_space::DistanceResult& r, double output) {
+  return {{input_name, input},
+          {"registrations", r.registration_seconds},
+          {"direction choice", r.choice_seconds},
+          {"path", r.path.seconds},
+          {"export", output}};
 }
 
 void export_path(const std::string& dir, const sphere::Grid& g, const geodesic::PathResult& p) {
@@ -50,22 +69,30 @@ void export_path(const std::string& dir, const sphere::Grid& g, const geodesic::
 }
 
 int run_geodesic(const GeodesicArgs& a) {
+  const CommandClock clock;
   shape_space::DistanceOptions o = distance_options(a);
   if (!a.export_dir.empty()) check_outputs(pipeline::path_files(a.export_dir, a.steps + 1), a.force);
   if (file_extension(a.a) == ".h5") {
     if (a.fixed.empty() || a.moving.empty()) throw UsageError("atlas mode needs --fixed ID and --moving ID");
     const pipeline::StoredGeodesic s = pipeline::geodesic_in_atlas(a.a, a.fixed, a.moving, o, a.store_path);
-    print(s.result);
+    // the atlas part (reading the two shapes, storing the result, its commit): the call less the distance
+    const double atlas_io = clock.elapsed() - s.result.seconds;
+    print(s.result, o.symmetric);
     std::cout << "stored geodesic " << s.a << " - " << s.b << " in " << a.a << "\n";
+    const auto t_out = Clock::now();
     if (!a.export_dir.empty()) export_path(a.export_dir, s.grid, s.result.path);
+    std::cout << clock.line(time_parts("atlas read and store", atlas_io, s.result, since(t_out)));
     return 0;
   }
   if (a.b.empty()) throw UsageError("geodesic needs two grid-surface files (or an atlas with --fixed/--moving)");
   const pipeline::SurfacePair p = pipeline::read_surface_pair(a.a, a.b, a.grid, a.landmarks);
   o.landmarks = p.standard;
+  const double input = clock.elapsed();
   const auto r = shape_space::shape_distance(*p.grid, p.a.surface(), p.b.surface(), o);
-  print(r);
+  print(r, o.symmetric);
+  const auto t_out = Clock::now();
   if (!a.export_dir.empty()) export_path(a.export_dir, *p.grid, r.path);
+  std::cout << clock.line(time_parts("input", input, r, since(t_out)));
   return 0;
 }
 

@@ -8,6 +8,7 @@
 
 #include "atlas/pipeline/retrieval_workflow.h"
 #include "commands.h"
+#include "timing.h"
 #include "progress.h"
 
 namespace atlas::app {
@@ -20,6 +21,7 @@ struct QueryArgs {
 };
 
 int run_query(const QueryArgs& a) {
+  const CommandClock clock;
   if (a.mesh.empty() == a.shape.empty()) throw UsageError("query needs a mesh (with --landmarks) or --shape ID, not both");
   if (!a.mesh.empty() && a.landmarks.empty()) throw UsageError("a mesh query needs --landmarks FILE");
   if (!a.shape.empty() && !a.landmarks.empty()) throw UsageError("--landmarks goes with a mesh, not with --shape");
@@ -91,6 +93,7 @@ int run_query(const QueryArgs& a) {
             << std::setprecision(3) << 100 * r.skipped_fraction() << "%)" << (a.brute_force ? ", brute force" : "") << "; "
             << r.seconds << " s (registrations " << r.registration_seconds << " s, geodesics " << r.geodesic_seconds
             << " s)\n" << std::defaultfloat;
+  std::cout << clock.line({{"retrieval", r.seconds}});
   return 0;
 }
 

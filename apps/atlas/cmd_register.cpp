@@ -13,6 +13,7 @@
 #include "atlas/sphere/grid_ops.h"
 #include "atlas/sphere/s2.h"
 #include "commands.h"
+#include "timing.h"
 
 namespace atlas::app {
 namespace {
@@ -43,6 +44,7 @@ void exported(const std::string& dir) {
 }
 
 int run_register(const RegisterArgs& a) {
+  const CommandClock clock;
   registration::RegistrationOptions o;
   o.degrees = a.degrees;
   o.max_iterations = a.iterations;
@@ -58,12 +60,17 @@ int run_register(const RegisterArgs& a) {
   if (file_extension(a.a) == ".h5") {  // atlas mode
     if (a.fixed.empty() || a.moving.empty()) throw UsageError("atlas mode needs --fixed ID and --moving ID");
     const pipeline::StoredRegistration s = pipeline::register_in_atlas(a.a, a.fixed, a.moving, o);
+    // the atlas part (reading the two shapes, storing the result and its commit): the call less the registration
+    const double atlas_io = clock.elapsed() - s.result.seconds;
     report(s.result, s.energy_before);
     std::cout << "stored registration " << s.fixed << " <- " << s.moving << " in " << a.a << "\n";
+    const double t_out = clock.elapsed();
     if (!a.export_dir.empty()) {
       pipeline::write_registered_pair(a.export_dir, s.grid, s.fixed_surface, s.result.registered);
       exported(a.export_dir);
     }
+    std::cout << clock.line({{"atlas read and store", atlas_io}, {"registration", s.result.seconds},
+                             {"export", clock.elapsed() - t_out}});
     return 0;
   }
 
@@ -72,8 +79,10 @@ int run_register(const RegisterArgs& a) {
   const sphere::Grid& g = *p.grid;
   if (p.landmarks > 0) std::cout << p.landmarks << " landmarks; warp steps " << p.warp_a.steps << "/" << p.warp_b.steps << "\n";
   const double before = registration::rigid_energy(g, p.a.surface(), p.b.surface());
+  const double input = clock.elapsed();
   const auto r = registration::register_surfaces(g, p.a.surface(), p.b.source(), p.standard, Points(), o);
   report(r, before);
+  const double t_out = clock.elapsed();
   if (!a.save_gamma.empty()) {
     // gamma of B's own parameterisation: the registration's map, then B's landmark warp
     Points gamma = r.gamma;
@@ -85,6 +94,7 @@ int run_register(const RegisterArgs& a) {
     pipeline::write_registered_pair(a.export_dir, g, p.a.surface(), r.registered);
     exported(a.export_dir);
   }
+  std::cout << clock.line({{"input", input}, {"registration", r.seconds}, {"output", clock.elapsed() - t_out}});
   return 0;
 }
 

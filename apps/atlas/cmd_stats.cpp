@@ -19,6 +19,7 @@
 #include "atlas/pipeline/class_means.h"
 #include "atlas/stats/classify.h"
 #include "commands.h"
+#include "timing.h"
 #include "progress.h"
 
 namespace atlas::app {
@@ -33,6 +34,7 @@ struct MeanArgs {
 };
 
 int run_mean(const MeanArgs& a) {
+  const CommandClock clock;
   if (!a.label.empty() && !a.shapes.empty()) throw UsageError("give --class or --shapes, not both");
   std::vector<std::string> ids = a.shapes;
   if (ids.empty()) ids = pipeline::shapes_of_class(io::AtlasReader(a.atlas), a.label);
@@ -86,6 +88,7 @@ int run_mean(const MeanArgs& a) {
             << ", " << r.seconds << " s (started from " << run.ids[static_cast<size_t>(r.start)] << ")\n";
   for (size_t i = 0; i < r.logs.size(); ++i) std::cout << "  d(mean, " << run.ids[i] << ") = " << r.logs[i].distance << "\n";
   std::cout << "stored /means/" << run.name << " and the shapes' registrations onto it in " << a.atlas << "\n";
+  std::cout << clock.line({{"mean", r.seconds}});
   return 0;
 }
 
@@ -194,6 +197,7 @@ struct DistancesArgs {
 };
 
 int run_distances(const DistancesArgs& a) {
+  const CommandClock clock;
   shape_space::DistanceOptions o;
   o.symmetric = !a.one_way;
   if (!a.task.empty()) {  // run one task of a plan: reads the atlas, writes only the result file
@@ -290,6 +294,7 @@ int run_distances(const DistancesArgs& a) {
     }
   }
   std::cout << "stored /distances in " << a.atlas << "\n";
+  std::cout << clock.line({{"distances", run.seconds}});
   return 0;
 }
 

@@ -14,6 +14,7 @@
 #include "atlas/pipeline/statistics_workflow.h"
 #include "atlas/pipeline/symmetry_workflow.h"
 #include "commands.h"
+#include "timing.h"
 #include "progress.h"
 
 namespace atlas::app {
@@ -30,6 +31,7 @@ std::vector<std::string> export_files(const std::string& dir, const std::string&
 }
 
 int run_symmetry(const SymmetryArgs& a) {
+  const CommandClock clock;
   if (a.all == !a.shape.empty()) throw UsageError(a.all ? "give a SHAPE or --all, not both" : "give a SHAPE (id or name) or --all");
   std::vector<std::string> ids;
   sphere::Grid grid;
@@ -49,11 +51,13 @@ int run_symmetry(const SymmetryArgs& a) {
     check_outputs(files, a.force);
   }
   std::optional<Progress> bar;
+  const double t_call = clock.elapsed();
   const auto runs = pipeline::symmetry_in_atlas(a.atlas, ids, {}, a.store, [&](const pipeline::SymmetryProgress& p) {
     if (!a.all) return;
     if (!bar) bar.emplace("symmetry", 5.0);
     bar->update(p.done, p.total, "shapes");
   });
+  const double analysis = clock.elapsed() - t_call;  // wall time: the shapes run in parallel
   if (!a.export_dir.empty()) {
     std::filesystem::create_directories(a.export_dir);
     for (const auto& s : runs)
@@ -93,6 +97,7 @@ int run_symmetry(const SymmetryArgs& a) {
   if (!files.empty())
     std::cout << "wrote ID.ply, ID_mirror.ply (registered mirror image) and ID_symmetrised.ply (geodesic midpoint) to "
               << a.export_dir << "\n";
+  std::cout << clock.line({{"reading, scores and store", analysis}});
   return 0;
 }
 

@@ -124,6 +124,18 @@ TEST_CASE("atlas geodesic: files with export, atlas mode stores the geodesic", "
   INFO(r.out);
   REQUIRE(r.status == 0);
   CHECK_THAT(r.out, Catch::Contains("distance "));
+  // the printed times cover the whole command (symmetric: the reverse registration and the quick
+  // direction paths too): "time: T s in all = start-up ... + path ... (other R)", R what no part
+  // covers (the bookkeeping between them)
+  CHECK_THAT(r.out, Catch::Contains("reverse registration") && Catch::Contains("direction choice"));
+  const auto at = r.out.find("time: ");
+  REQUIRE(at != std::string::npos);
+  const double total = std::stod(r.out.substr(at + 6));
+  const auto other = r.out.find("(other ", at);
+  REQUIRE(other != std::string::npos);
+  const double rest = std::stod(r.out.substr(other + 7));
+  CHECK(total > 0);
+  CHECK(std::abs(rest) <= 0.1 * total);
   for (int k = 0; k <= 4; ++k) {
     const std::string f = dir + "/path/path_0" + std::to_string(k) + ".ply";
     CHECK(mesh::check_mesh(mesh::read_mesh(f)).closed_genus0());

@@ -1,6 +1,7 @@
 #include "atlas/shape_space/shape_distance.h"
 
 #include <algorithm>
+#include <chrono>
 
 #include "atlas/sphere/surface_source.h"
 
@@ -15,7 +16,11 @@ registration::RegistrationResult register_for_distance(const sphere::Grid& grid,
 DistanceResult finish_distance(const sphere::Grid& grid, const Points& f1, const Points& f2,
                                registration::RegistrationResult forward, registration::RegistrationResult backward,
                                const DistanceOptions& o) {
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
   DistanceResult r;
+  r.registration_seconds = forward.seconds + (o.symmetric ? backward.seconds : 0.0);
+  r.reverse_registration_seconds = o.symmetric ? backward.seconds : 0.0;
   r.registration = std::move(forward);
   if (o.symmetric) {
     // decide by the geodesic length itself, estimated by the path's levels before the last, on
@@ -27,21 +32,27 @@ DistanceResult finish_distance(const sphere::Grid& grid, const Points& f1, const
     r.reverse_energy = backward.final_energy;
     if (behind < ahead) {
       r.reverse_energy = r.registration.final_energy;
+      r.reverse_registration_seconds = r.registration.seconds;
       r.registration = std::move(backward);
       r.flipped = true;
     }
+    r.choice_seconds = std::chrono::duration<double>(clock::now() - t0).count();
   }
   r.path = r.flipped ? geodesic::straighten(grid, f2, r.registration.registered, o.path)
                      : geodesic::straighten(grid, f1, r.registration.registered, o.path);
   r.distance = r.path.length;
+  r.seconds = r.registration_seconds + std::chrono::duration<double>(clock::now() - t0).count();
   return r;
 }
 
 DistanceResult shape_distance(const sphere::Grid& grid, const Points& f1, const Points& f2, const DistanceOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
   registration::RegistrationResult forward = register_for_distance(grid, f1, f2, o);
   registration::RegistrationResult backward;
   if (o.symmetric) backward = register_for_distance(grid, f2, f1, o);
-  return finish_distance(grid, f1, f2, std::move(forward), std::move(backward), o);
+  DistanceResult r = finish_distance(grid, f1, f2, std::move(forward), std::move(backward), o);
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
 }
 
 }  // namespace atlas::shape_space

@@ -23,6 +23,11 @@ struct DistanceResult {
   bool flipped = false;  ///< true: f1 was registered onto f2 (the path then runs f2 -> registered f1)
   geodesic::PathResult path;
   double reverse_energy = 0;  ///< registration energy of the other direction (symmetric mode)
+  /// Wall times, s: they add up to `seconds` (up to the bookkeeping between the stages).
+  double registration_seconds = 0;          ///< both registrations (one in the one-way mode)
+  double reverse_registration_seconds = 0;  ///< of those, the direction not kept (symmetric mode)
+  double choice_seconds = 0;  ///< the two quick paths that choose the direction (symmetric mode)
+  double seconds = 0;         ///< the whole distance: registrations + choice + path.seconds
 };
 
 /// d(f1, f2) for two grid surfaces (#N x 3 each, normalised, on `grid`). Cost: one or two
