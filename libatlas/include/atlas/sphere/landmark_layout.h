@@ -17,7 +17,9 @@ struct LayoutOptions {
   double min_pole_distance_deg = 30.0;
   /// Snap to nodes of the grid coarsened by this factor in both directions [3], so the landmarks
   /// stay nodes on the coarse levels of registration; 1 snaps to the grid itself. Used only when
-  /// the grid is divisible by it (n_theta % f == 0, (n_phi / f) even).
+  /// the grid is divisible by it (coarse_grid nests); on other grids the landmarks snap to the
+  /// grid's own nodes and registration's coarse levels (sphere::level_grid) hold them through the
+  /// constrained fields.
   int coarse_factor = 3;
 };
 
