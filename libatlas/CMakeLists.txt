@@ -52,7 +52,7 @@ atlas_add_module(landmarks SOURCES src/landmarks/landmark_set.cpp DEPS atlas::me
 atlas_add_module(sphere
   SOURCES src/sphere/grid.cpp src/sphere/grid_ops.cpp src/sphere/s2.cpp src/sphere/grid_io.cpp
           src/sphere/sphere_map.cpp src/sphere/surface_source.cpp src/sphere/landmark_layout.cpp
-          src/sphere/landmark_warp.cpp
+          src/sphere/landmark_warp.cpp src/sphere/landmark_flow.cpp
   DEPS atlas::core)
 
 atlas_add_module(basis SOURCES src/basis/real_sh.cpp src/basis/tangent_basis.cpp src/basis/tangent_transform.cpp
