@@ -2,6 +2,8 @@
 // (The table over every shared mesh comes from bench/param_bench; see docs/parameterisation.md.)
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <optional>
 
 #include "atlas/landmarks/landmark_set.h"
 #include "atlas/mesh/heat_geodesic.h"
@@ -13,6 +15,7 @@
 #include "atlas/qmap/surface.h"
 #include "atlas/registration/register_surfaces.h"
 #include "atlas/sphere/grid_ops.h"
+#include "far_landmarks.h"
 #include "test_support.h"
 
 using namespace atlas;
@@ -116,4 +119,38 @@ TEST_CASE("TOSCA cat0 -> cat1: dense correspondence within the paper's level", "
   const double mean = sum / 100;
   INFO("mean error " << mean << ", E after/before " << reg.final_energy / reg.initial_energy);
   CHECK(mean < 0.036);
+}
+
+// Issue 16, first acceptance point: every CGAL genus-0 mesh with 6 far-apart landmarks
+// (farthest-point sampling, the first at the vertex of largest x), each sent to the first mesh's
+// layout (landmarks that do not correspond: the hardest case), with 0 flipped faces and the
+// landmarks exactly on the targets. Measured (docs/parameterisation.md): 13 of 15 meshes pass
+// (cow and triceratops through the landmark flow); bunny00 and camel still fail (the flow tips
+// over faces it cannot repair). Tagged [!mayfail] until they pass: the failures are printed but do
+// not fail the suite. Remove the tag when the acceptance point is met.
+TEST_CASE("every CGAL genus-0 mesh takes 6 far-apart landmarks onto the first mesh's layout", "[param][data][!mayfail]") {
+  ATLAS_REQUIRE_DATA(data);
+  const sphere::Grid g;
+  std::vector<std::string> files;
+  for (const auto& e : std::filesystem::directory_iterator(data + "/cgal_genus0"))
+    if (e.path().extension() == ".off") files.push_back(e.path().string());
+  std::sort(files.begin(), files.end());
+  REQUIRE(files.size() >= 2);
+  param::ParamOptions po;
+  po.fidelity = false;
+  std::optional<Points> targets;
+  for (const auto& f : files) {
+    const mesh::TriMesh m = load(f);
+    const std::vector<int> lm = test::farthest_point_landmarks(m, 6);
+    INFO(f);
+    try {
+      const auto r = param::parameterise_shape(m, lm, targets, g, po);
+      INFO("flow legs " << r.embed_stats.flow_legs << ", mean |log area| " << r.distortion.mean_abs_log);
+      CHECK(r.distortion.flipped == 0);
+      CHECK(r.landmark_error < 1e-12);
+      if (!targets) targets = r.targets;
+    } catch (const std::exception& e) {
+      FAIL_CHECK(e.what());
+    }
+  }
 }

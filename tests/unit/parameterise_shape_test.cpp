@@ -7,6 +7,7 @@
 #include "atlas/sphere/landmark_layout.h"
 #include "atlas/registration/register_surfaces.h"
 #include "atlas/synth/shapes.h"
+#include "far_landmarks.h"
 #include "param_pair.h"
 #include "test_support.h"
 
@@ -79,4 +80,43 @@ TEST_CASE("parameterise_shape refuses bad landmark input", "[param][prepare]") {
   const auto sm = synth::sample_mesh(synth::creature(), 2);
   CHECK_THROWS_AS(param::parameterise_shape(sm.mesh, {0, 1, 90000}, std::nullopt, g), InvalidArgument);
   CHECK_THROWS_AS(param::parameterise_shape(sm.mesh, sm.landmark_vertices, Points::Zero(2, 3), g), InvalidArgument);
+}
+
+// Landmarks sent far from where the embedding puts them: the layout of the shape's own landmarks,
+// permuted cyclically (every landmark goes to another's place, the hardest arrangement for a warp),
+// on an ellipsoid. The default path (staged warp, the landmark flow as fallback) and the flow alone
+// must both end with every landmark exactly on its target and no flipped face.
+TEST_CASE("landmarks sent to permuted targets land exactly, without flips", "[param][prepare][flow]") {
+  const sphere::Grid g;
+  const auto sm = synth::sample_mesh(synth::ellipsoid(1.0, 0.7, 0.4), 3);  // 642 vertices
+  const std::vector<int> lm = test::farthest_point_landmarks(sm.mesh, 6);
+  const auto own = param::parameterise_shape(sm.mesh, lm, std::nullopt, g);
+  REQUIRE(own.distortion.flipped == 0);
+  Points perm(6, 3);
+  for (int k = 0; k < 6; ++k) perm.row(k) = own.targets.row((k + 1) % 6);
+  for (bool force : {false, true}) {
+    param::ParamOptions po;
+    po.embed.force_flow = force;
+    const auto r = param::parameterise_shape(sm.mesh, lm, perm, g, po);
+    INFO((force ? "flow only" : "default path") << ": largest move " << r.max_landmark_move << ", flow legs "
+                                                << r.embed_stats.flow_legs << ", mean |log area| "
+                                                << r.distortion.mean_abs_log);
+    CHECK(r.distortion.flipped == 0);
+    CHECK(r.landmark_error < 1e-12);  // set exactly, then held
+    if (force) CHECK(r.embed_stats.flow_legs >= 6);
+    // distortion is reported, not bounded by the method; on this mesh it stays moderate
+    // (measured: see INFO); the bound catches a flow that crushes the mesh
+    CHECK(r.distortion.mean_abs_log < 1.0);
+  }
+}
+
+TEST_CASE("coincident landmarks or targets are refused with a clear error", "[param][prepare][flow]") {
+  const sphere::Grid g;
+  const auto sm = synth::sample_mesh(synth::ellipsoid(1.0, 0.7, 0.4), 2);
+  const std::vector<int> lm = {0, 5, 9};
+  Points t(3, 3);
+  t << 1, 0, 0, 0, 1, 0, 1, 0, 0;
+  CHECK_THROWS_AS(param::parameterise_shape(sm.mesh, lm, t, g), InvalidArgument);
+  CHECK_THROWS_WITH(param::parameterise_shape(sm.mesh, lm, t, g), Catch::Contains("coincide"));
+  CHECK_THROWS_WITH(param::parameterise_shape(sm.mesh, {0, 5, 0}, std::nullopt, g), Catch::Contains("same vertex"));
 }

@@ -86,6 +86,17 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
     for (int k = 0; k < n; ++k)
       ATLAS_REQUIRE(std::abs(targets->row(k).norm() - 1) < 1e-9, "parameterise_shape: landmark targets must be unit vectors");
   }
+  // distinct landmarks: any two distinct sets of points can be matched, coincident ones cannot
+  for (int a = 0; a < n; ++a)
+    for (int b = a + 1; b < n; ++b) {
+      ATLAS_REQUIRE(landmarks[a] != landmarks[b], "parameterise_shape: landmarks " + std::to_string(a + 1) + " and " +
+                                                      std::to_string(b + 1) + " are the same vertex (" +
+                                                      std::to_string(landmarks[a]) + "); landmarks must be distinct");
+      if (targets)
+        ATLAS_REQUIRE((targets->row(a) - targets->row(b)).norm() > 1e-9,
+                      "parameterise_shape: the targets of landmarks " + std::to_string(a + 1) + " and " +
+                          std::to_string(b + 1) + " coincide; targets must be distinct");
+    }
   for (auto [a, b] : opts.mirror_pairs)
     ATLAS_REQUIRE(a >= 0 && b >= 0 && a < n && b < n && a != b,
                   "parameterise_shape: a mirror pair names a landmark out of range (or one twice)");
@@ -100,12 +111,12 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
   // below, which embed_on_sphere calls
   Points start;
   if (n > 0) {
-    // moves the landmarks of the coarse embedding onto the targets: a rotation, then the kernel warp
-    eo.on_landmark_level = [&](Points& u, double t_from, double t_to) {
-      const auto t1 = Clock::now();
+    // the frame: a rotation of the embedding (and the layout, for the first shape of a
+    // collection); returns the rotated landmark directions
+    auto frame = [&](Points& u) -> Points {
       Points dirs(n, 3);
       for (int k = 0; k < n; ++k) dirs.row(k) = u.row(landmarks[k]);
-      if (t_from == 0.0) {
+      {
         Rotation R = Rotation::Identity();
         if (targets) {
           r.targets = *targets;
@@ -130,6 +141,14 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
         if (!targets) r.targets = sphere::layout_from_positions(grid, dirs, opts.mirror_pairs);
         start = dirs;
       }
+      return dirs;
+    };
+    // moves the landmarks of the coarse embedding onto the targets: a rotation, then the kernel warp
+    eo.on_landmark_level = [&](Points& u, double t_from, double t_to) {
+      const auto t1 = Clock::now();
+      Points dirs(n, 3);
+      for (int k = 0; k < n; ++k) dirs.row(k) = u.row(landmarks[k]);
+      if (t_from == 0.0) dirs = frame(u);
       // this stage's goal: a further part of the great circle from start to target
       Points to(n, 3);
       const double t = t_to;
@@ -147,8 +166,16 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
       if (t_from == 0.0) r.max_landmark_move = (start - r.targets).rowwise().norm().maxCoeff();
       seconds_landmarks += since(t1);
     };
+    // the robust path when the staged warp fails: the frame on the full embedding, then the
+    // landmark flow (param/spherical_embedding.h)
+    if (opts.landmark_flow) eo.on_landmark_flow = [&](Points& u) -> Points {
+      frame(u);
+      r.max_landmark_move = (start - r.targets).rowwise().norm().maxCoeff();
+      return r.targets;
+    };
   }
   r.embedding = embed_on_sphere(mesh, eo, &r.embed_stats);
+  seconds_landmarks += r.embed_stats.seconds_flow;
   r.seconds_embed = since(t0) - seconds_landmarks;
   r.seconds_landmarks = seconds_landmarks;
   for (int k = 0; k < n; ++k)

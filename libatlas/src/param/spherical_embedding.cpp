@@ -4,10 +4,13 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <queue>
 #include <string>
 
 #include "atlas/core/error.h"
+#include "atlas/sphere/landmark_flow.h"
+#include "atlas/sphere/s2.h"
 
 namespace atlas::param {
 namespace {
@@ -119,10 +122,20 @@ class Embedder {
     protected_ = vs;
   }
 
-  void refine(const EmbedOptions& o, EmbedStats& st) {
+  /// The staged warp failed even at full resolution (`left` faces tipped over).
+  struct PlacementFailed {
+    int left;
+  };
+
+  /// Refinement; with `use_flow` the landmarks are placed by the landmark flow instead of the
+  /// staged warp. @throws PlacementFailed when the staged warp fails at full resolution.
+  void refine(const EmbedOptions& o, EmbedStats& st, bool use_flow) {
     const int nv = static_cast<int>(V_.rows());
     int hook_at = std::min(protect_floor_, nv);
     bool hooked = false;
+    // the flow runs where the mesh is fine enough that its triangles are small against the
+    // flow's support (the landmark level is too coarse: triangles there span up to 80 degrees)
+    if (use_flow) hook_at = std::min(nv, std::max(hook_at, o.flow_level));
     // moves the landmarks onto their targets in stages; returns the faces left tipped over (0 =
     // done) after undoing everything when a stage cannot be untangled even in small steps
     auto hook = [&]() -> int {
@@ -157,17 +170,53 @@ class Embedder {
       }
       return 0;
     };
+    // the robust path: the landmark flow at the landmark level (where every triangle is still
+    // fat), then relaxation with the landmarks held
+    auto run_flow = [&] {
+      const auto t1 = Clock::now();
+      Points targets = o.on_landmark_flow(U_);
+      for (Eigen::Index v = 0; v < U_.rows(); ++v)
+        if (vert_alive_[v]) U_.row(v).normalize();
+      // a smooth map tips over flat or needle-like triangles (the mesh has some, and the
+      // embedding copies them), so the flow runs on a layout relaxed towards a uniform
+      // triangulation (equal equilateral triangles); the true energy comes back afterwards
+      round_ = true;
+      update_scale();
+      sweeps(o.flow_sweeps, st);
+      try {
+        flow_landmarks(sphere::normalised_rows(targets), st);
+      } catch (...) {
+        round_ = false;
+        throw;
+      }
+      round_ = false;
+      update_scale();
+      sweeps(o.flow_sweeps, st);
+      st.seconds_flow += seconds_since(t1);
+      hooked = true;
+    };
     // on failure the landmarks are tried again on a finer level, where more vertices separate them
     auto try_hook = [&] {
       if (hooked || alive_ < hook_at) return;
+      if (use_flow) {
+        const Points saved = U_;
+        try {
+          run_flow();
+          return;
+        } catch (const NumericalError&) {
+          U_ = saved;
+          for (int v : protected_) fixed_[v] = 0;
+          if (alive_ >= nv) throw;
+          hook_at = std::min(nv, 2 * alive_);
+          return;
+        }
+      }
       const int left = hook();
       if (left == 0) {
         hooked = true;
         return;
       }
-      if (alive_ >= nv)
-        throw NumericalError("spherical embedding: moving the landmarks to their targets tips over " + std::to_string(left) +
-                             " faces that could not be untangled (landmarks arranged too differently from the targets)");
+      if (alive_ >= nv) throw PlacementFailed{left};
       hook_at = std::min(nv, 2 * alive_);
     };
     update_scale();
@@ -187,6 +236,101 @@ class Embedder {
     sweeps(o.final_sweeps, st);
   }
 
+  // ---------------------------------------------------------------- landmark flow
+  /// Carries the landmarks (protected_, in order) onto `targets` along the legs of
+  /// sphere::plan_landmark_flow: each step moves the vertices near the moving landmark and is
+  /// kept only if every face stays positively oriented; otherwise it is halved, and once small the
+  /// free vertices of the faces it would tip over are moved to their star's kernel centroid (the
+  /// kernel holds the current, valid position, so this never tips a face either). The landmarks
+  /// end exactly on the targets and are held from then on.
+  void flow_landmarks(const Points& targets, EmbedStats& st) {
+    const int n = static_cast<int>(protected_.size());
+    Points from(n, 3);
+    for (int k = 0; k < n; ++k) from.row(k) = U_.row(protected_[k]);
+    const sphere::FlowOptions fo;
+
+    const auto legs = sphere::plan_landmark_flow(from, targets, fo);
+    for (int v : protected_) fixed_[v] = 1;
+    const int nv = static_cast<int>(U_.rows());
+    std::vector<int> moved, bad;
+    std::vector<Eigen::RowVector3d> old;
+    std::vector<char> mark(static_cast<size_t>(F_.rows()), 0);
+    for (const sphere::FlowLeg& leg : legs) {
+      const int lv = protected_[static_cast<size_t>(leg.landmark)];
+      const double hmax = std::min(1.0, fo.step_fraction) * sphere::max_flow_step(leg.radius);
+      double done = 0, h = hmax, since_relax = 0;
+      int repairs_here = 0;
+      while (done < leg.angle) {
+        const double th = std::min(h, leg.angle - done);
+        const bool last = done + th >= leg.angle;
+        const Vec3 c = sphere::rotate_about(leg.from, leg.axis, done);
+        const Vec3 c_next = last ? leg.to : sphere::rotate_about(leg.from, leg.axis, done + th);
+        moved.clear();
+        old.clear();
+        for (int v = 0; v < nv; ++v) {
+          if (!vert_alive_[v]) continue;
+          const Vec3 x = U_.row(v);
+          if (!((x - c).norm() < leg.radius)) continue;
+          moved.push_back(v);
+          old.push_back(U_.row(v));
+          const Vec3 y = v == lv ? c_next : sphere::flow_step(x, c, leg.axis, th, leg.radius);
+          U_.row(v) = y.transpose();
+        }
+        bad.clear();
+        for (int v : moved)
+          for (int f : vf_[v])
+            if (!mark[static_cast<size_t>(f)]) {
+              mark[static_cast<size_t>(f)] = 1;
+              if (!(det(f) > 0)) bad.push_back(f);
+            }
+        for (int v : moved)
+          for (int f : vf_[v]) mark[static_cast<size_t>(f)] = 0;
+        if (bad.empty()) {
+          // spread out what the step compressed ahead of the landmark and stretched behind it
+          for (int pass = 0; pass < flow_relax_; ++pass)
+            for (int v : moved)
+              if (!fixed_[v]) relax_vertex(v, 1);
+          done = last ? leg.angle : done + th;
+          h = std::min(hmax, 2 * h);
+          st.flow_steps++;
+          // the landmark carries its neighbourhood along, stretching what lies between it and
+          // the fixed rim: a global relaxation every quarter radius spreads that out
+          since_relax += th;
+          if (since_relax >= 0.25 * leg.radius) {
+            since_relax = 0;
+            sweeps(global_sweeps_, st);
+          }
+          continue;
+        }
+        if (th <= hmax / 8) {
+          // a small step that still tips a few faces over: untangle them in the moved state (their
+          // free vertices go into the kernels of their stars, which a small step leaves star-shaped)
+          const Points before = U_;
+          if (untangle(10) == 0) {
+            done = last ? leg.angle : done + th;
+            st.flow_steps++;
+            st.flow_repairs++;
+            continue;
+          }
+          U_ = before;
+        }
+        for (size_t i = 0; i < moved.size(); ++i) U_.row(moved[i]) = old[i];
+        h *= 0.5;
+        if (h >= hmax / 64) continue;
+        // the step keeps tipping these faces over: make their stars rounder, then try again
+        if (++repairs_here > 200)
+          throw NumericalError("spherical embedding: neither the staged warp nor the landmark flow could place the landmarks "
+                               "(the flow tips over " + std::to_string(bad.size()) + " faces near landmark " +
+                               std::to_string(leg.landmark + 1) + " that could not be repaired)");
+        repair_faces(bad, repairs_here > 4);
+        st.flow_repairs++;
+        h = hmax / 8;
+      }
+      U_.row(lv) = leg.to.transpose();
+    }
+    st.flow_legs += static_cast<int>(legs.size());
+  }
+
   // ---------------------------------------------------------------- relaxation
   void set_embedding(const Points& u) { U_ = u; }
   void set_fixed(const std::vector<int>& fixed) {
@@ -196,12 +340,15 @@ class Embedder {
 
   void update_scale() {
     double sa = 0, ss = 0;
+    int nf = 0;
     for (int f = 0; f < F_.rows(); ++f) {
       if (!face_alive_[f]) continue;
       sa += surface_area(f);
       ss += 0.5 * det(f);
+      ++nf;
     }
     scale_ = ss / sa;
+    mean_area_ = sa / std::max(1, nf);
   }
 
   int sweeps(int n, EmbedStats& st) {
@@ -268,6 +415,9 @@ class Embedder {
   Points V_;  // surface positions (never change)
   Faces F_;   // current connectivity (changes during simplification and back)
   double theta_;
+  bool round_ = false;  // energy against equal equilateral triangles (during the landmark flow)
+  double mean_area_ = 0;
+  int flow_relax_ = 1, global_sweeps_ = 2;
   std::vector<std::vector<int>> vf_;
   std::vector<char> face_alive_, vert_alive_, fixed_;
   int alive_ = 0;
@@ -314,10 +464,16 @@ class Embedder {
     const double det2 = n.squaredNorm();
     if (!(d > 0) || !(det2 > 1e-300)) return kInf;
     const Vec3 x0 = V_.row(i0), q1 = Vec3(V_.row(i1)) - x0, q2 = Vec3(V_.row(i2)) - x0;
-    const double A = 0.5 * q1.cross(q2).norm();
+    const double A = round_ ? mean_area_ : 0.5 * q1.cross(q2).norm();
     if (!(A > 0)) return 0.0;  // a degenerate surface triangle carries no energy
     const double a = 0.5 * std::sqrt(det2);
-    const double tr = (q1.squaredNorm() * p2.squaredNorm() - 2 * q1.dot(q2) * p1.dot(p2) + q2.squaredNorm() * p1.squaredNorm()) / det2;
+    double tr;
+    if (round_) {  // the surface triangle replaced by an equilateral one of the mean area
+      const double l2 = 4 * A / std::sqrt(3.0);
+      tr = l2 * (p2.squaredNorm() - p1.dot(p2) + p1.squaredNorm()) / det2;
+    } else {
+      tr = (q1.squaredNorm() * p2.squaredNorm() - 2 * q1.dot(q2) * p1.dot(p2) + q2.squaredNorm() * p1.squaredNorm()) / det2;
+    }
     const double sigma_raw = A / a;      // G g before normalisation
     const double conformal = tr / sigma_raw;  // G/g + g/G
     // the area term uses det/2 = a * h (h: distance of the chord plane from the origin), which
@@ -391,6 +547,36 @@ class Embedder {
       moved = 1;
     }
     return moved;
+  }
+
+  /// The free vertices of `faces` (and, when `wide`, of their rings) move to the kernel centroid
+  /// of their star, then take a few relaxation steps; every star stays positively oriented.
+  void repair_faces(const std::vector<int>& faces, bool wide) {
+    std::vector<int> vs, nb;
+    for (int f : faces)
+      for (int k = 0; k < 3; ++k) {
+        const int v = F_(f, k);
+        if (!fixed_[v]) vs.push_back(v);
+        if (wide) {
+          neighbours(v, nb);
+          for (int w : nb)
+            if (!fixed_[w]) vs.push_back(w);
+        }
+      }
+    std::sort(vs.begin(), vs.end());
+    vs.erase(std::unique(vs.begin(), vs.end()), vs.end());
+    for (int v : vs) {
+      Vec3 c = Vec3::Zero();
+      for (int f : vf_[v])
+        for (int k = 0; k < 3; ++k)
+          if (F_(f, k) != v) c += Vec3(U_.row(F_(f, k)));
+      Vec3 q;
+      if (c.norm() > 0 && kernel_centroid(v, c.normalized(), q)) U_.row(v) = q.transpose();
+    }
+    for (int v : vs) {
+      step_[v] = 0;
+      relax_vertex(v, 3);
+    }
   }
 
   // ---------------------------------------------------------------- collapse machinery
@@ -596,7 +782,22 @@ Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts, Embe
   st.base_vertices = 4;
   t0 = Clock::now();
   e.embed_base();
-  e.refine(opts, st);
+  const bool can_flow = !opts.landmarks.empty() && static_cast<bool>(opts.on_landmark_flow);
+  // the fast path is the staged warp; should it fail, the refinement is run again from the base
+  // (kept here) with the landmark flow
+  std::optional<Embedder> base;
+  if (can_flow && !opts.force_flow) base.emplace(e);
+  try {
+    e.refine(opts, st, can_flow && opts.force_flow);
+  } catch (const Embedder::PlacementFailed& pf) {
+    if (!base)
+      throw NumericalError("spherical embedding: moving the landmarks to their targets tips over " + std::to_string(pf.left) +
+                           " faces that could not be untangled (landmarks arranged too differently from the targets)");
+    e = std::move(*base);
+    base.reset();
+    st.sweeps = 0;
+    e.refine(opts, st, true);
+  }
   st.seconds_refine = seconds_since(t0);
   double area = 0;
   st.energy = e.total_energy(area) / area;

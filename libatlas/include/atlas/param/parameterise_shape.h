@@ -21,6 +21,11 @@ namespace atlas::param {
 struct ParamOptions {
   EmbedOptions embed;  ///< including the landmark level and stages
   bool fidelity = true;       ///< compute the (two-sided) resampling fidelity
+  /// When the staged landmark warp fails (even at full resolution), carry the landmarks onto their
+  /// targets by the landmark flow instead (EmbedOptions::on_landmark_flow: a diffeomorphism of
+  /// S^2 for any distinct landmarks, applied to the mesh with every step checked).
+  /// false: that failure is an error (the behaviour before the flow).
+  bool landmark_flow = true;
   /// Left/right landmark pairs (indices into the landmarks; landmarks/landmark_set.h), used only
   /// when no targets are given: the layout chosen is then mirror-symmetric (sphere::mirror maps
   /// each landmark's position onto its partner's, unpaired ones lie on the mirror plane y = 0),
@@ -53,8 +58,15 @@ struct ParamResult {
 ///                  landmarks' plane of symmetry (the plane that best swaps each pair and holds
 ///                  the unpaired landmarks) onto y = 0, then turns about the y axis to keep them
 ///                  away from the poles, and the layout is symmetrised.
-/// @throws InvalidArgument (not a sphere, bad landmark ids or targets), NumericalError (the
-///         landmark warp tips over faces that cannot be untangled).
+/// Landmarks: first the staged kernel warp on the coarse mesh (the fast path); if it tips over
+/// faces it cannot untangle even at full resolution, the landmark flow of sphere/landmark_flow.h
+/// on the full embedding, then relaxation with the landmarks held (embed_stats.flow_legs > 0 says
+/// it was used). Either way the landmarks end exactly on the targets with no flipped face.
+/// Cost when the flow is needed: the refinement twice plus the flow (cow, 2.9k vertices: 2.8 s).
+/// @throws InvalidArgument (not a sphere, bad landmark ids or targets, two landmarks on one vertex,
+///         two coincident targets), NumericalError (the landmarks cannot be placed: the staged warp
+///         tips over faces it cannot untangle and the flow, when enabled, faces it cannot repair;
+///         2 of the 15 CGAL meshes with 6 far-apart landmarks, docs/parameterisation.md).
 ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>& landmarks,
                                const std::optional<Points>& targets, const sphere::Grid& grid,
                                const ParamOptions& opts = {});

@@ -48,6 +48,21 @@ struct EmbedOptions {
   int landmark_level = 100;
   int landmark_stages = 4;
   std::function<void(Points& sphere, double t_from, double t_to)> on_landmark_level;
+  /// The fallback (docs/parameterisation.md, "Landmark flow"): when the staged warp fails even at
+  /// full resolution, the refinement is run again from the base, and on reaching `flow_level`
+  /// vertices `on_landmark_flow(sphere)` is called with the current embedding; it must rotate it
+  /// as the first on_landmark_level call does and return the n x 3 targets. The landmarks are
+  /// then carried onto them by the flow of sphere/landmark_flow.h (a diffeomorphism of S^2),
+  /// applied to the vertices on a layout relaxed towards equal equilateral triangles; every step
+  /// is checked (halved, untangled or its faces' stars re-centred when it would tip a face over),
+  /// then `flow_sweeps` sweeps with the true energy and the landmarks held. A flow that makes no
+  /// progress is retried on a level twice as fine; at full resolution that is a NumericalError.
+  /// Without the callback a failed staged warp is an error. Cost: the refinement twice, plus
+  /// O(#V at the flow level) per flow step (hundreds of steps).
+  std::function<Points(Points& sphere)> on_landmark_flow;
+  int flow_sweeps = 24;
+  int flow_level = 100;  ///< vertex count at which the flow runs (at least the landmark level)
+  bool force_flow = false;  ///< skip the staged warp and always use the flow (tests, benchmarks)
 };
 
 struct EmbedStats {
@@ -56,12 +71,18 @@ struct EmbedStats {
   int sweeps = 0;            ///< relaxation sweeps, counted at their mesh size
   double seconds_simplify = 0, seconds_refine = 0;
   double energy = 0;         ///< final energy / surface area (>= 2^(1+theta), equality: isometry)
+  /// Landmark placement by the diffeomorphic flow (the fallback when the staged warp fails): legs
+  /// flown (0: the staged warp placed the landmarks), flow steps, repairs of near-flipping faces.
+  int flow_legs = 0, flow_steps = 0, flow_repairs = 0;
+  double seconds_flow = 0;
 };
 
 /// Embed a closed, consistently oriented genus-0 mesh on S^2.
 /// @return #V x 3 unit vectors with every face positively oriented (det[u_a, u_b, u_c] > 0).
 /// @throws InvalidArgument if the mesh is not closed genus 0 (Euler characteristic, boundary),
-///         NumericalError if a vertex cannot be placed (does not happen on valid input).
+///         NumericalError if a vertex cannot be placed (does not happen on valid input), or if
+///         the landmarks cannot be placed (the staged warp fails and, with on_landmark_flow, the
+///         flow too).
 Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts = {}, EmbedStats* stats = nullptr);
 
 /// Further relaxation sweeps of a valid embedding with some vertices held fixed (for instance
