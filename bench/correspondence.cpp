@@ -11,7 +11,9 @@
 //        [--landmarks-dir DIR (CLASS.txt files; default datasets/landmarks/tosca)] [--out DIR] [DATA_DIR]
 // Defaults are the correspondence preset of docs/evaluation.md: area weight 0.5 (a more conformal
 // embedding than the parameterisation's default 2) and a Jacobian floor of 0.3 (default 0.05).
-// Prints a Markdown table; writes DIR/curves.csv and DIR/curves.png.
+// Prints a Markdown table; writes DIR/curves.csv and DIR/curves.png. A shape that fails (reading,
+// repair, parameterisation) is reported as a failed row and left out; the rest of its class goes on
+// (exit status 0; 1 only for bad arguments or missing data).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -148,6 +150,7 @@ int run(int argc, char** argv) {
   const sphere::Grid g(n_theta, n_phi);
   param_options.embed.area_weight = area_weight;
   std::vector<PairResult> results;
+  int failed_shapes = 0;
   std::printf("| class | A | B | mean error | mean (sym. flip allowed) | %% < 0.05 | %% < 0.05 (sym) | param only | E after/before | register s | param s (A, B) |\n");
   std::printf("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const auto& cls : classes) {
@@ -166,9 +169,27 @@ int run(int argc, char** argv) {
       return 1;
     }
     const std::string lm_file = lm_dir + "/" + cls + ".txt";
+    // a shape that cannot be read or parameterised is a failed row; the class goes on without it
+    // (without its first pose, which defines the layout, the class cannot)
     std::vector<Shape> shapes;
-    shapes.push_back(load(files[0], lm_file, g, std::nullopt));
-    for (size_t i = 1; i < files.size(); ++i) shapes.push_back(load(files[i], lm_file, g, shapes[0].prep.param.targets));
+    auto failed_row = [&](const std::string& file, const std::string& why) {
+      std::printf("| %s | %s | | failed: %s |||||||\n", cls.c_str(), fs::path(file).stem().string().c_str(), why.c_str());
+      std::fflush(stdout);
+      ++failed_shapes;
+    };
+    try {
+      shapes.push_back(load(files[0], lm_file, g, std::nullopt));
+    } catch (const std::exception& e) {
+      failed_row(files[0], e.what());
+      continue;
+    }
+    for (size_t i = 1; i < files.size(); ++i) {
+      try {
+        shapes.push_back(load(files[i], lm_file, g, shapes[0].prep.param.targets));
+      } catch (const std::exception& e) {
+        failed_row(files[i], e.what());
+      }
+    }
     const int nv = shapes[0].original_vertices;
     const std::vector<int> sym = mirror_map(shapes[0].mesh, nv);
     std::mt19937 rng(12345);
@@ -177,7 +198,7 @@ int run(int argc, char** argv) {
     std::shuffle(pick.begin(), pick.end(), rng);
     pick.resize(std::min(samples, nv));
     for (size_t ia = 0; ia < shapes.size(); ++ia)
-      for (size_t ib = ia + 1; ib < shapes.size(); ++ib) {
+      for (size_t ib = ia + 1; ib < shapes.size(); ++ib) try {
         const Shape& A = shapes[ia];
         const Shape& B = shapes[ib];
         PairResult pr;
@@ -237,6 +258,10 @@ int run(int argc, char** argv) {
                     pr.seconds_register, A.seconds, B.seconds);
         std::fflush(stdout);
         results.push_back(pr);
+      } catch (const std::exception& e) {  // a failed pair is a row too
+        std::printf("| %s | %s | %s | failed: %s |||||||\n", cls.c_str(), shapes[ia].name.c_str(), shapes[ib].name.c_str(), e.what());
+        std::fflush(stdout);
+        ++failed_shapes;
       }
   }
   // per class: mean of the per-pair means, and pooled curves
@@ -285,6 +310,8 @@ int run(int argc, char** argv) {
   }
   std::fclose(csv);
   plot.write(out + "/curves.png");
+  if (failed_shapes > 0)
+    std::printf("\n%d shape(s) or pair(s) failed (rows above); they are left out of the class figures\n", failed_shapes);
   std::printf("\nwrote %s/curves.csv and %s/curves.png (x: error 0..0.25 of sqrt(area); y: fraction of points; "
               "red cat, blue dog, green horse; thick: plain, thin: symmetric flip allowed)\n", out.c_str(), out.c_str());
   return 0;
