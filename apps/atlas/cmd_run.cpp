@@ -152,7 +152,14 @@ study::StudyConfig read_config(const std::string& file) {
     c.classify_k = get<std::vector<int>>(file, k, "k", "classify", "a list of integers", c.classify_k);
   }
   if (const YAML::Node r = root["report"]) {
-    check_keys(file, r, "report", {"dir", "title", "modes", "frame"});
+    check_keys(file, r, "report", {"dir", "title", "modes", "frame", "geodesics"});
+    if (const YAML::Node gs = r["geodesics"]) {
+      if (!gs.IsSequence()) fail(file, gs, "report.geodesics", "expected a list of [shape, shape] pairs");
+      for (const auto& p : gs) {
+        if (!p.IsSequence() || p.size() != 2) fail(file, p, "report.geodesics", "expected [shape, shape] (ids or names)");
+        c.geodesics.emplace_back(p[0].as<std::string>(), p[1].as<std::string>());
+      }
+    }
     c.report_dir = get<std::string>(file, r, "dir", "report", "a folder name", c.report_dir);
     c.report.title = get<std::string>(file, r, "title", "report", "a string", c.report.title);
     c.report.modes = get<int>(file, r, "modes", "report", "an integer", c.report.modes);
@@ -212,7 +219,7 @@ int run_run(const RunArgs& a) {
   }
   std::cout << std::left << std::setw(14) << "total" << std::right << std::setw(30) << std::fixed << std::setprecision(1) << total
             << " (stages " << parts << ")\n";
-  if (!r.report_index.empty()) std::cout << "report: " << r.report_index << "\n";
+  if (!r.report_index.empty()) std::cout << "report: " << r.report_index << " (" << r.figures << " figures)\n";
   return 0;
 }
 

@@ -3,7 +3,14 @@
 // PNG of the stated size and not blank, index.html references only files that exist; config
 // errors name the key and its line before any work; a run killed part way and re-run finishes,
 // and a further re-run recomputes nothing.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
 #include <filesystem>
+#include <thread>
 #include <fstream>
 #include <regex>
 #include <set>
@@ -51,6 +58,28 @@ int computed(const std::string& out, const std::string& stage) {
   return std::stoi(m[1]);
 }
 
+// Runs atlas with args, sends `sig` after `seconds`; returns the signal that ended it (0: exited).
+int interrupt_after(const std::vector<std::string>& args, double seconds, int sig) {
+  const pid_t pid = ::fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    std::freopen("/dev/null", "w", stdout);
+    std::freopen("/dev/null", "w", stderr);
+    std::string bin = test::atlas_program();
+    std::vector<std::string> copy = args;
+    std::vector<char*> argv{bin.data()};
+    for (auto& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(bin.c_str(), argv.data());
+    ::_exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+  ::kill(pid, sig);
+  int st = 0;
+  ::waitpid(pid, &st, 0);
+  return WIFSIGNALED(st) ? WTERMSIG(st) : 0;
+}
+
 struct Study {
   std::string dir, config;
 };
@@ -85,7 +114,9 @@ Study make_study(const std::string& name) {
 TEST_CASE("atlas run: a study from one config, its report, and a resumed run that recomputes nothing",
           "[e2e][study][slow]") {
   const Study s = make_study("study_run");
-  // killed part way (SIGKILL at the time limit), then re-run to the end
+  // interrupted part way: Ctrl-C (SIGINT) after 2 s, then SIGKILL (at the time limit) after 3 s
+  // more, then re-run to the end
+  CHECK(interrupt_after({"run", s.config}, 2.0, SIGINT) == SIGINT);
   const auto killed = test::run_atlas_cli({"run", s.config}, {3.0});
   INFO(killed.output);
   const auto full = test::run_atlas_cli({"run", s.config}, {600});
@@ -117,15 +148,16 @@ TEST_CASE("atlas run: a study from one config, its report, and a resumed run tha
     CHECK(distinct_colours(file) > 3);  // not blank
     ++figures;
   }
-  // distances, mds, pca variance, means, 2 modes, 3 symmetry strips
-  CHECK(figures == 9);
+  // distances, mds, pca variance, means, 2 modes, 3 symmetry strips, 1 geodesic (the default pair)
+  CHECK(figures == 10);
+  CHECK(r.geodesic_keys().size() == 1);
   for (const char* f : {"distances.png", "mds.png", "pca_variance.png", "means.png", "mode_1.png", "mode_2.png"})
     CHECK(contains(html, f));
   // a further run recomputes nothing
   const auto again = test::run_atlas_cli({"run", s.config}, {300});
   INFO(again.output);
   REQUIRE(again.status == 0);
-  for (const char* stage : {"parameterise", "mean", "pca", "distances", "symmetry"}) {
+  for (const char* stage : {"parameterise", "mean", "pca", "distances", "symmetry", "report"}) {
     INFO(stage);
     CHECK(computed(again.output, stage) == 0);
   }

@@ -258,6 +258,36 @@ ReportSummary write_study_report(const std::string& atlas, const std::string& di
     body << "<p>No symmetry analysis in the atlas (stage <code>symmetry</code>).</p>\n";
   }
 
+  // geodesics with a stored path: strips in correspondence colours
+  body << "<h2>Geodesics</h2>\n";
+  int shown = 0;
+  for (const auto& [a, b] : r.geodesic_keys()) {
+    if (shown >= opts.geodesics) break;
+    const io::GeodesicRecord geo = r.geodesic(a, b);
+    if (geo.path.size() < 2) continue;
+    // each grid node coloured by where it lies on S^2: the same colour is the same point of the
+    // parameterisation on every surface of the path (the correspondence the geodesic uses)
+    std::vector<Rgb> node_colours;
+    const Points& u = g.points();
+    for (Eigen::Index i = 0; i < u.rows(); ++i)
+      node_colours.push_back({static_cast<std::uint8_t>(127.5 + 127.5 * u(i, 0)), static_cast<std::uint8_t>(127.5 + 127.5 * u(i, 1)),
+                              static_cast<std::uint8_t>(127.5 + 127.5 * u(i, 2))});
+    node_colours.push_back({127, 127, 255});  // north pole
+    node_colours.push_back({127, 127, 0});    // south pole
+    std::vector<mesh::TriMesh> meshes;
+    const size_t frames = std::min<size_t>(7, geo.path.size());
+    for (size_t k = 0; k < frames; ++k) meshes.push_back(grid_mesh(g, geo.path[k * (geo.path.size() - 1) / (frames - 1)]));
+    const std::vector<std::vector<Rgb>> colours(meshes.size(), node_colours);
+    const std::string name_a = by_id.count(a) ? by_id[a]->name : a, name_b = by_id.count(b) ? by_id[b]->name : b;
+    const std::string file = "geodesic_" + a + "__" + b + ".png";
+    w.save(render_strip(meshes, opts.camera, colours), file,
+           "Geodesic from " + name_a + " to " + name_b + " (length " + fmt(geo.length) + "), " + std::to_string(frames) +
+               " of its " + std::to_string(geo.path.size()) + " surfaces; colours mark corresponding points");
+    body << "<figure><img src=\"" << file << "\"><figcaption>" << html_escape(w.out.figures.back().caption) << "</figcaption></figure>\n";
+    ++shown;
+  }
+  if (!shown) body << "<p>No geodesic with a stored path in the atlas.</p>\n";
+
   // per-shape quality, worst first
   body << "<h2>Shapes, worst first</h2>\n";
   std::set<std::string> keys;

@@ -203,9 +203,41 @@ struct Runner {
   }
 
   void report() {
+    auto pairs = c.geodesics;
+    {
+      const io::AtlasReader r(c.atlas);
+      const auto ids = pipeline::shapes_of_class(r, "");
+      if (pairs.empty() && ids.size() >= 2) {
+        std::string a = ids[0], b = ids[1];
+        const std::string la = r.shape(ids[0]).label;
+        for (const auto& id : ids)
+          if (r.shape(id).label != la) {
+            b = id;
+            break;
+          }
+        pairs.emplace_back(a, b);
+      }
+      for (auto& [a, b] : pairs) {
+        a = pipeline::resolve_shape(r, a);
+        b = pipeline::resolve_shape(r, b);
+      }
+      std::vector<std::pair<std::string, std::string>> missing;
+      for (const auto& [a, b] : pairs) {
+        const auto keys = r.geodesic_keys();
+        const bool have = std::find(keys.begin(), keys.end(), std::make_pair(a, b)) != keys.end() && !r.geodesic(a, b).path.empty();
+        if (have) ++out.reused["report"];
+        else missing.emplace_back(a, b);
+      }
+      pairs = missing;
+    }
+    for (const auto& [a, b] : pairs) {
+      note("report", "geodesic " + a + " - " + b);
+      pipeline::geodesic_in_atlas(c.atlas, a, b, {}, true);
+    }
     const report::ReportSummary s = report::write_study_report(c.atlas, c.report_dir, c.report);
     out.report_index = s.index;
-    out.computed["report"] = static_cast<int>(s.figures.size());
+    out.computed["report"] = static_cast<int>(pairs.size());
+    out.figures = static_cast<int>(s.figures.size());
     note("report", "wrote " + s.index + " with " + std::to_string(s.figures.size()) + " figures");
   }
 };

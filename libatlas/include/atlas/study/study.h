@@ -8,7 +8,8 @@
 ///   distances    the pairwise distance matrix of every shape
 ///   classify     leave-one-out k-NN on the matrix (reported, not stored)
 ///   symmetry     asymmetry and symmetrised shape of every shape (stored)
-///   report       index.html and PNG figures (report/study_report.h)
+///   report       the chosen geodesics (stored with their paths), then index.html and PNG
+///                figures (report/study_report.h)
 /// Re-running resumes: every stage reuses what the atlas holds. Shapes are known by the SHA-256
 /// of their mesh file (add_shapes); a mean is recomputed only when its shapes or its options
 /// (stored as JSON with it) differ; the PCA model when its mean was recomputed or its mean or
@@ -43,6 +44,9 @@ struct StudyConfig {
   int distances_batch = 8;
   std::vector<int> classify_k = {1, 3};
   std::string report_dir = "report";
+  /// geodesics shown in the report (ids or names; computed with their path when the atlas has
+  /// none): empty = one between the first shapes of the first two classes
+  std::vector<std::pair<std::string, std::string>> geodesics;
   report::ReportOptions report;
 };
 
@@ -60,6 +64,7 @@ struct StudyResult {
   std::map<std::string, int> reused;    ///< per stage: entries found in the atlas
   std::map<std::string, double> seconds;
   std::string report_index;             ///< index.html when the report stage ran
+  int figures = 0;                      ///< PNGs it wrote
 };
 
 /// Runs the stages. @throws as the stages do; a stage that throws stops the run (what was
