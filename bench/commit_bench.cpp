@@ -112,26 +112,33 @@ int main(int argc, char** argv) {
   std::printf("commit cost against atlas size (grid 72 x 144; one registration = %.0f KiB of gamma)\n",
               g.size() * 24 / 1024.0);
   std::printf("%10s %8s %14s %14s %14s\n", "atlas MiB", "shapes", "commit min s", "commit med s", "compact s");
+  std::vector<std::string> paths;
+  std::vector<std::vector<std::string>> shape_ids;
   for (int mb : sizes) {
-    const std::string p = atlas_of(dir, mb, g);
-    const auto ids = io::AtlasReader(p).shape_ids();
-    std::vector<double> t;
-    for (int r = 0; r < reps; ++r) {
+    paths.push_back(atlas_of(dir, mb, g));
+    shape_ids.push_back(io::AtlasReader(paths.back()).shape_ids());
+  }
+  // rounds of one commit into each atlas in turn, so that every size sees the same conditions
+  // (an fsync's cost depends on what else the file system is writing); round 0 is a warm-up
+  std::vector<std::vector<double>> t(sizes.size());
+  for (int r = 0; r <= reps; ++r)
+    for (size_t k = 0; k < sizes.size(); ++k) {
       const double t0 = now();
-      io::AtlasWriter w(p);
-      w.put_registration(registration(g, ids[0], ids[1], r));
+      io::AtlasWriter w(paths[k]);
+      w.put_registration(registration(g, shape_ids[k][0], shape_ids[k][1], r));
       w.commit();
-      t.push_back(now() - t0);
+      if (r > 0) t[k].push_back(now() - t0);
     }
-    std::sort(t.begin(), t.end());
-    const std::uintmax_t size = fs::file_size(p);
+  for (size_t k = 0; k < sizes.size(); ++k) {
+    std::sort(t[k].begin(), t[k].end());
+    const std::uintmax_t size = fs::file_size(paths[k]);
     const double c0 = now();
     {
-      io::AtlasWriter w(p);
+      io::AtlasWriter w(paths[k]);
       w.compact();  // also leaves the atlas as it was built, for the next run
     }
     const double compact = now() - c0;
-    std::printf("%10.1f %8zu %14.4f %14.4f %14.3f\n", mib(size), ids.size(), t.front(), t[t.size() / 2], compact);
+    std::printf("%10.1f %8zu %14.4f %14.4f %14.3f\n", mib(size), shape_ids[k].size(), t[k].front(), t[k][t[k].size() / 2], compact);
   }
   // a distance run: `results` pairs, committed one batch at a time
   const std::string p = atlas_of(dir, matrix_mb, g);
