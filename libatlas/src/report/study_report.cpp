@@ -295,27 +295,37 @@ ReportSummary write_study_report(const std::string& atlas, const std::string& di
     for (const auto& [k, v] : s.quality) keys.insert(k);
   struct Row {
     const io::ShapeRecord* s;
-    double to_mean;
+    double to_mean, energy;
   };
+  const auto reg_keys = r.registration_keys();
+  const std::set<std::pair<std::string, std::string>> regs(reg_keys.begin(), reg_keys.end());
   std::vector<Row> rows;
   for (const auto& s : shapes) {
-    double d = std::nan("");
+    double d = std::nan(""), e = std::nan("");
     for (const auto& [name, m] : mean_records)
-      if (name == s.label || mean_records.size() == 1)
+      if (name == s.label || mean_records.size() == 1) {
         for (size_t i = 0; i < m.shape_ids.size(); ++i)
           if (m.shape_ids[i] == s.id) d = m.distances[static_cast<Eigen::Index>(i)];
-    rows.push_back({&s, d});
+        // the registration onto that mean (stored by the mean): its final energy
+        if (regs.count({io::mean_key(name), s.id})) {
+          const io::RegistrationRecord reg = r.registration(io::mean_key(name), s.id);
+          if (reg.energy.size()) e = reg.energy[reg.energy.size() - 1];
+        }
+      }
+    rows.push_back({&s, d, e});
   }
   std::stable_sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) {
     const double x = std::isnan(a.to_mean) ? -1 : a.to_mean, y = std::isnan(b.to_mean) ? -1 : b.to_mean;
     return x > y;
   });
-  body << "<table><tr><th>id</th><th>name</th><th>label</th><th>distance to its class mean</th>";
+  body << "<table><tr><th>id</th><th>name</th><th>label</th><th>distance to its class mean</th>"
+       << "<th>registration energy onto it</th>";
   for (const auto& k : keys) body << "<th>" << html_escape(k) << "</th>";
   body << "</tr>\n";
   for (const auto& row : rows) {
     body << "<tr><td>" << row.s->id << "</td><td>" << html_escape(row.s->name) << "</td><td>" << html_escape(row.s->label)
-         << "</td><td>" << (std::isnan(row.to_mean) ? std::string("-") : fmt(row.to_mean)) << "</td>";
+         << "</td><td>" << (std::isnan(row.to_mean) ? std::string("-") : fmt(row.to_mean)) << "</td><td>"
+         << (std::isnan(row.energy) ? std::string("-") : fmt(row.energy)) << "</td>";
     for (const auto& k : keys) body << "<td>" << (row.s->quality.count(k) ? fmt(row.s->quality.at(k)) : "-") << "</td>";
     body << "</tr>\n";
   }
