@@ -106,7 +106,7 @@ atlas_add_module(pipeline
 
 atlas_add_module(report
   SOURCES src/report/image.cpp src/report/render.cpp src/report/study_report.cpp
-  DEPS atlas::pipeline atlas::stats atlas::atlas_io atlas::mesh atlas::sphere atlas::core)
+  DEPS atlas::pipeline atlas::stats atlas::shape_space atlas::atlas_io atlas::mesh atlas::sphere atlas::core)
 
 atlas_add_module(study SOURCES src/study/study.cpp
   DEPS atlas::report atlas::pipeline atlas::stats atlas::atlas_io atlas::shape_space atlas::mesh atlas::sphere atlas::core)

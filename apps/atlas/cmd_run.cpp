@@ -152,7 +152,7 @@ study::StudyConfig read_config(const std::string& file) {
     c.classify_k = get<std::vector<int>>(file, k, "k", "classify", "a list of integers", c.classify_k);
   }
   if (const YAML::Node r = root["report"]) {
-    check_keys(file, r, "report", {"dir", "title", "modes", "frame", "geodesics"});
+    check_keys(file, r, "report", {"dir", "title", "modes", "frame", "geodesics", "azimuth", "elevation"});
     if (const YAML::Node gs = r["geodesics"]) {
       if (!gs.IsSequence()) fail(file, gs, "report.geodesics", "expected a list of [shape, shape] pairs");
       for (const auto& p : gs) {
@@ -165,6 +165,10 @@ study::StudyConfig read_config(const std::string& file) {
     c.report.modes = get<int>(file, r, "modes", "report", "an integer", c.report.modes);
     c.report.camera.frame = get<int>(file, r, "frame", "report", "an integer (pixels)", c.report.camera.frame);
     if (c.report.camera.frame < 32 || c.report.camera.frame > 1024) fail(file, r["frame"], "report.frame", "must be 32 to 1024");
+    const double deg = 3.14159265358979323846 / 180;
+    const double az = get<double>(file, r, "azimuth", "report", "a number (degrees)", -90.0);
+    const double el = get<double>(file, r, "elevation", "report", "a number (degrees)", 20.0);
+    c.report.camera = report::camera_from(az * deg, el * deg, c.report.camera.frame);
   }
   c.report_dir = resolve(base, c.report_dir);
   const bool adds = std::find(c.stages.begin(), c.stages.end(), "parameterise") != c.stages.end();

@@ -24,6 +24,7 @@ struct SynthArgs {
   int subdivisions = 5;
   int n_theta = sphere::Grid::kDefaultNTheta, n_phi = sphere::Grid::kDefaultNPhi;
   double bend = -1000;  // knee bend override (degrees) for creatures
+  double tail = -1000;  // tail bend override (degrees) for creatures
   bool force = false;
 };
 
@@ -58,6 +59,7 @@ int run_synth(const SynthArgs& a) {
         o.thickness = uniform(rng, 0.8, 1.2);
       }
       if (a.bend > -1000) o.leg_bend_deg = {a.bend, a.bend, -a.bend, -a.bend};
+      if (a.tail > -1000) o.tail_bend_deg = a.tail;
       s = synth::creature(o);
     } else if (a.shape == "sphere") {
       s = synth::unit_sphere();
@@ -104,6 +106,7 @@ Runner add_synth(CLI::App& app) {
       ->check(CLI::Range(0, 7));
   add_grid_options(sub, args->n_theta, args->n_phi);
   sub->add_option("--knee-bend", args->bend, "Creatures: knee bend of every leg in degrees")->check(finite_range(-180, 180));
+  sub->add_option("--tail-bend", args->tail, "Creatures: tail bend in degrees (positive: tip upward)")->check(finite_range(-180, 180));
   add_force_option(sub, args->force);
   return [args] { return run_synth(*args); };
 }

@@ -144,7 +144,8 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
       return dirs;
     };
     // moves the landmarks of the coarse embedding onto the targets: a rotation, then the kernel warp
-    eo.on_landmark_level = [&](Points& u, double t_from, double t_to) {
+    // (frame is copied into the callbacks: they run in embed_on_sphere, after this block ends)
+    eo.on_landmark_level = [&, frame](Points& u, double t_from, double t_to) {
       const auto t1 = Clock::now();
       Points dirs(n, 3);
       for (int k = 0; k < n; ++k) dirs.row(k) = u.row(landmarks[k]);
@@ -168,7 +169,7 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
     };
     // the robust path when the staged warp fails: the frame on the full embedding, then the
     // landmark flow (param/spherical_embedding.h)
-    if (opts.landmark_flow) eo.on_landmark_flow = [&](Points& u) -> Points {
+    if (opts.landmark_flow) eo.on_landmark_flow = [&, frame](Points& u) -> Points {
       frame(u);
       r.max_landmark_move = (start - r.targets).rowwise().norm().maxCoeff();
       return r.targets;

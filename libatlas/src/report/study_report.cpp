@@ -7,12 +7,15 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <set>
 #include <sstream>
 
 #include "atlas/atlas_io/atlas_file.h"
 #include "atlas/core/error.h"
+#include "atlas/pipeline/atlas_workflow.h"
 #include "atlas/pipeline/statistics_workflow.h"
+#include "atlas/pipeline/symmetry_workflow.h"
 #include "atlas/sphere/grid.h"
 #include "atlas/stats/classify.h"
 
@@ -250,8 +253,17 @@ ReportSummary write_study_report(const std::string& atlas, const std::string& di
       if (!by_id.count(id) || !by_id[id]->grid_surface) continue;
       const io::SymmetryRecord s = r.symmetry(id);
       const std::string file = "symmetry_" + id + ".png";
-      w.save(render_strip({grid_mesh(g, *by_id[id]->grid_surface), grid_mesh(g, s.symmetrised)}, opts.camera), file,
-             "Shape " + by_id[id]->name + " (asymmetry " + fmt(s.asymmetry) + ") and its symmetrised shape, the midpoint of the geodesic to its mirror image");
+      std::vector<mesh::TriMesh> strip = {grid_mesh(g, *by_id[id]->grid_surface)};
+      std::string what = "Shape " + by_id[id]->name + " (asymmetry " + fmt(s.asymmetry) + "), ";
+      try {  // the mirror image, as the analysis made it (it can need the landmark warp, which can fail)
+        const auto f = pipeline::load_pre_shape(r, id, std::make_shared<const sphere::Grid>(g));
+        strip.push_back(grid_mesh(g, shape_space::mirror_image(f, pipeline::atlas_mirror_pairs(atlas)).surface()));
+        what += "its mirror image ";
+      } catch (const Error&) {
+      }
+      strip.push_back(grid_mesh(g, s.symmetrised));
+      w.save(render_strip(strip, opts.camera), file,
+             what + "and its symmetrised shape, the midpoint of the geodesic between them");
       body << "<figure><img src=\"" << file << "\"><figcaption>" << html_escape(w.out.figures.back().caption) << "</figcaption></figure>\n";
     }
   } else {

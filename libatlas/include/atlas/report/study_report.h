@@ -3,7 +3,7 @@
 /// PNG figures made from what the atlas holds: the distance matrix as a heat map ordered by class,
 /// a 2-D MDS embedding coloured by class, leave-one-out k-NN classification, the PCA explained
 /// variance, renders of each stored mean and of the leading PCA modes at -2..+2 standard
-/// deviations, stored symmetry results (shape and symmetrised shape), stored geodesics with their
+/// deviations, stored symmetry results (shape, mirror image, symmetrised shape), stored geodesics with their
 /// path as strips in correspondence colours, and a per-shape quality
 /// table sorted worst first. Figures whose data are absent are left out (the page says so).
 /// Cost: one exp map per mode frame (pipeline::mode_shapes) plus rendering (linear in pixels).
@@ -15,7 +15,7 @@
 namespace atlas::report {
 
 struct ReportOptions {
-  Camera camera = camera_from(-1.5707963267948966, 0.35, 160);  ///< looking along +y, slightly from above
+  Camera camera = camera_from(-1.5707963267948966, 0.3490658503988659, 160);  ///< from -y (azimuth -90 deg), 20 deg above
   int modes = 3;               ///< leading modes rendered
   int geodesics = 4;           ///< stored geodesics with a path rendered (at most)
   std::vector<int> knn = {1, 3};
