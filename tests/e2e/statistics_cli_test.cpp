@@ -114,7 +114,7 @@ TEST_CASE("atlas distances: symmetric, zero diagonal, triangle inequality, the s
     const auto j = nlohmann::json::parse(out.substr(out.find('{')));
     return j;
   };
-  const auto r2 = run_atlas_cli({"distances", atlas, "--json", "--batch", "1"}, {60, 0, {"OMP_NUM_THREADS=2", "ATLAS_FIXED_THREADS=1"}});
+  const auto r2 = run_atlas_cli({"distances", atlas, "--json", "--batch", "1"}, {test::kDefaultLimitSeconds, 0, {"OMP_NUM_THREADS=2", "ATLAS_FIXED_THREADS=1"}});
   INFO(r2.output);
   REQUIRE(r2.status == 0);
   const auto j2 = matrix(r2.output);
@@ -146,7 +146,7 @@ TEST_CASE("atlas distances: symmetric, zero diagonal, triangle inequality, the s
     w.put_distances(empty);
     w.commit();
   }
-  const auto r1 = run_atlas_cli({"distances", copy, "--json"}, {60, 0, {"OMP_NUM_THREADS=1", "ATLAS_FIXED_THREADS=1"}});
+  const auto r1 = run_atlas_cli({"distances", copy, "--json"}, {test::kDefaultLimitSeconds, 0, {"OMP_NUM_THREADS=1", "ATLAS_FIXED_THREADS=1"}});
   REQUIRE(r1.status == 0);
   CHECK(matrix(r1.output)["matrix"] == j2["matrix"]);
   // a subset reuses the stored pairs

@@ -22,8 +22,16 @@ struct ProcessResult {
   std::string output;     ///< stdout and stderr together
 };
 
+// The sanitizer build runs several times slower (and CI runs it on a busy 2-core machine): the
+// default limit grows with it; explicit limits (the kill tests' short ones) are kept as given.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+inline constexpr double kDefaultLimitSeconds = 300;
+#else
+inline constexpr double kDefaultLimitSeconds = 60;
+#endif
+
 struct ProcessLimits {
-  double seconds = 60;                   ///< wall-clock limit
+  double seconds = kDefaultLimitSeconds;  ///< wall-clock limit
   unsigned long long address_bytes = 0;  ///< RLIMIT_AS (0: none)
   std::vector<std::string> env;          ///< NAME=VALUE entries added to the environment
 };
