@@ -171,42 +171,27 @@ TEST_CASE("atlas run: config errors name the key and its line before any work", 
     std::ofstream(p) << text;
     return test::run_atlas_cli({"run", p}, {60});
   };
-  {
-    const auto r = try_config(good + "mena: {per_class: true}\n");
-    CHECK(r.status == 1);
-    CHECK(contains(r.output, "bad.yaml"));
-    CHECK(contains(r.output, "line 11"));
-    CHECK(contains(r.output, "'mena': unknown key"));
-  }
-  {
+  // (edit of the good config: replace `from` by `to`, or append `to` when `from` is empty) -> what
+  // the one error message must contain
+  struct Case {
+    std::string from, to;
+    std::vector<std::string> expect;
+  };
+  const std::vector<Case> cases = {
+      {"", "mena: {per_class: true}\n", {"bad.yaml", "line 11", "'mena': unknown key"}},
+      {"modes: 2}", "modes: two}", {"line 9", "'pca.modes': expected an integer"}},
+      {"straight/c*.off", "curved/c*.off", {"line 5", "'shapes[0].glob': matches no file"}},
+      {"bent/{stem}.txt", "bent/{stem}.lm", {"'shapes[1].landmarks': no such file"}},
+      {"report]", "reprot]", {"unknown stage 'reprot'"}},
+  };
+  for (const Case& c : cases) {
     std::string t = good;
-    t.replace(t.find("modes: 2}"), 9, "modes: two}");
+    if (c.from.empty()) t += c.to;
+    else t.replace(t.find(c.from), c.from.size(), c.to);
     const auto r = try_config(t);
+    INFO(c.to << "\n" << r.output);
     CHECK(r.status == 1);
-    CHECK(contains(r.output, "line 9"));
-    CHECK(contains(r.output, "'pca.modes': expected an integer"));
-  }
-  {
-    std::string t = good;
-    t.replace(t.find("straight/c*.off"), 15, "curved/c*.off");
-    const auto r = try_config(t);
-    CHECK(r.status == 1);
-    CHECK(contains(r.output, "line 5"));
-    CHECK(contains(r.output, "'shapes[0].glob': matches no file"));
-  }
-  {
-    std::string t = good;
-    t.replace(t.find("bent/{stem}.txt"), 15, "bent/{stem}.lm");
-    const auto r = try_config(t);
-    CHECK(r.status == 1);
-    CHECK(contains(r.output, "'shapes[1].landmarks': no such file"));
-  }
-  {
-    std::string t = good;
-    t.replace(t.find("report]"), 7, "reprot]");
-    const auto r = try_config(t);
-    CHECK(r.status == 1);
-    CHECK(contains(r.output, "unknown stage 'reprot'"));
+    for (const auto& e : c.expect) CHECK(contains(r.output, e));
   }
   // none of these started any work
   CHECK_FALSE(fs::exists(s.dir + "/study.h5"));

@@ -222,8 +222,8 @@ struct Runner {
         b = pipeline::resolve_shape(r, b);
       }
       std::vector<std::pair<std::string, std::string>> missing;
+      const auto keys = r.geodesic_keys();
       for (const auto& [a, b] : pairs) {
-        const auto keys = r.geodesic_keys();
         const bool have = std::find(keys.begin(), keys.end(), std::make_pair(a, b)) != keys.end() && !r.geodesic(a, b).path.empty();
         if (have) ++out.reused["report"];
         else missing.emplace_back(a, b);
