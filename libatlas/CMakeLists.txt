@@ -104,9 +104,28 @@ atlas_add_module(pipeline
        atlas::qmap atlas::sphere atlas::core
   PRIVATE_DEPS $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 
+# The interactive report pages' JavaScript (the vendored three.js bundle, its licence and the
+# viewer) is compiled into the library, so a report needs no file from the source tree.
+set(ATLAS_VIEWER_ASSETS
+  "three_js=${PROJECT_SOURCE_DIR}/third_party/three/three.min.js"
+  "three_licence=${PROJECT_SOURCE_DIR}/third_party/three/LICENSE"
+  "viewer_js=${CMAKE_CURRENT_SOURCE_DIR}/src/report/viewer/viewer.js")
+string(REPLACE ";" "|" ATLAS_VIEWER_ASSETS "${ATLAS_VIEWER_ASSETS}")  # one argument for the command
+set(ATLAS_VIEWER_FILES ${PROJECT_SOURCE_DIR}/third_party/three/three.min.js ${PROJECT_SOURCE_DIR}/third_party/three/LICENSE
+                       ${CMAKE_CURRENT_SOURCE_DIR}/src/report/viewer/viewer.js)
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/viewer_assets.cpp
+  COMMAND ${CMAKE_COMMAND} "-DASSETS=${ATLAS_VIEWER_ASSETS}" -DOUT=${CMAKE_CURRENT_BINARY_DIR}/generated/viewer_assets.cpp
+          -P ${PROJECT_SOURCE_DIR}/cmake/EmbedText.cmake
+  DEPENDS ${ATLAS_VIEWER_FILES} ${PROJECT_SOURCE_DIR}/cmake/EmbedText.cmake
+  COMMENT "Embedding the report viewer's scripts"
+  VERBATIM)
+
 atlas_add_module(report
-  SOURCES src/report/image.cpp src/report/render.cpp src/report/study_report.cpp
+  SOURCES src/report/image.cpp src/report/render.cpp src/report/study_report.cpp src/report/interactive.cpp
+          ${CMAKE_CURRENT_BINARY_DIR}/generated/viewer_assets.cpp
   DEPS atlas::pipeline atlas::stats atlas::shape_space atlas::atlas_io atlas::mesh atlas::sphere atlas::core)
+set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/generated/viewer_assets.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 
 atlas_add_module(study SOURCES src/study/study.cpp
   DEPS atlas::report atlas::pipeline atlas::stats atlas::atlas_io atlas::shape_space atlas::mesh atlas::sphere atlas::core)

@@ -86,6 +86,10 @@ add_dependencies(test_retrieval atlas)
 atlas_add_test(test_symmetry unit/symmetry_test.cpp)
 add_dependencies(test_symmetry atlas)
 atlas_add_test(test_study e2e/study_cli_test.cpp)
+atlas_add_test(test_report_browser e2e/report_browser_test.cpp)
+find_package(ZLIB REQUIRED)  # the screenshot reader (support/png_read.h)
+target_link_libraries(test_report_browser PRIVATE ZLIB::ZLIB)
+add_dependencies(test_report_browser atlas)
 add_dependencies(test_study atlas)
 
 # `cmake --build build --target atlas_tests`: the test executables and what they run (not the

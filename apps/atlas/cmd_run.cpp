@@ -152,7 +152,7 @@ study::StudyConfig read_config(const std::string& file) {
     c.classify_k = get<std::vector<int>>(file, k, "k", "classify", "a list of integers", c.classify_k);
   }
   if (const YAML::Node r = root["report"]) {
-    check_keys(file, r, "report", {"dir", "title", "modes", "frame", "geodesics", "azimuth", "elevation"});
+    check_keys(file, r, "report", {"dir", "title", "modes", "frame", "geodesics", "azimuth", "elevation", "interactive"});
     if (const YAML::Node gs = r["geodesics"]) {
       if (!gs.IsSequence()) fail(file, gs, "report.geodesics", "expected a list of [shape, shape] pairs");
       for (const auto& p : gs) {
@@ -163,6 +163,7 @@ study::StudyConfig read_config(const std::string& file) {
     c.report_dir = get<std::string>(file, r, "dir", "report", "a folder name", c.report_dir);
     c.report.title = get<std::string>(file, r, "title", "report", "a string", c.report.title);
     c.report.modes = get<int>(file, r, "modes", "report", "an integer", c.report.modes);
+    c.report.interactive = get<bool>(file, r, "interactive", "report", "true or false", c.report.interactive);
     c.report.camera.frame = get<int>(file, r, "frame", "report", "an integer (pixels)", c.report.camera.frame);
     if (c.report.camera.frame < 32 || c.report.camera.frame > 1024) fail(file, r["frame"], "report.frame", "must be 32 to 1024");
     const double deg = 3.14159265358979323846 / 180;

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -16,6 +17,7 @@
 #include "atlas/pipeline/atlas_workflow.h"
 #include "atlas/pipeline/statistics_workflow.h"
 #include "atlas/pipeline/symmetry_workflow.h"
+#include "atlas/report/interactive.h"
 #include "atlas/sphere/grid.h"
 #include "atlas/stats/classify.h"
 
@@ -23,18 +25,6 @@ namespace atlas::report {
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string html_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '&') out += "&amp;";
-    else if (c == '"') out += "&quot;";
-    else out += c;
-  }
-  return out;
-}
 
 std::string hex(Rgb c) {
   char buf[8];
@@ -61,6 +51,9 @@ void fill_disc(Image& img, double cx, double cy, double r, Rgb c) {
       if ((x + 0.5 - cx) * (x + 0.5 - cx) + (y + 0.5 - cy) * (y + 0.5 - cy) <= r * r) img.pixel(x, y, c);
 }
 
+// the file stem of a geodesic's figure and page
+std::string geodesic_page(const std::string& a, const std::string& b) { return "geodesic_" + a + "__" + b; }
+
 struct Writer {
   std::string dir;
   ReportSummary out;
@@ -80,6 +73,14 @@ ReportSummary write_study_report(const std::string& atlas, const std::string& di
   const sphere::Grid g = r.grid();
   Writer w{dir, {}};
   std::ostringstream body;
+  std::unique_ptr<InteractiveWriter> live;  // the interactive pages, in dir/interactive
+  std::optional<MatrixView> matrix_view;
+  std::map<std::string, int> matrix_rows;
+  if (opts.interactive) live = std::make_unique<InteractiveWriter>(dir + "/interactive", g);
+  auto live_link = [&](const InteractivePage& p) {
+    body << "<p class=\"live\"><a href=\"interactive/" << p.file << "\">&#9654; " << html_escape(p.title)
+         << " in 3-D</a></p>\n";
+  };
 
   // shapes ordered by class
   const std::vector<std::string> all = r.shape_ids();
@@ -94,6 +95,11 @@ ReportSummary write_study_report(const std::string& atlas, const std::string& di
   };
   std::map<std::string, const io::ShapeRecord*> by_id;
   for (const auto& s : shapes) by_id[s.id] = &s;
+  auto display = [&](const std::string& id) {  // "name (label)": names repeat across classes
+    if (!by_id.count(id)) return id;
+    const io::ShapeRecord& s = *by_id[id];
+    return s.label.empty() ? s.name : s.name + " (" + s.label + ")";
+  };
 
   body << "<h2>Collection</h2><p>" << shapes.size() << " shapes in " << classes.size() << " classes, grid " << g.n_theta()
        << " &times; " << g.n_phi() << ". Class colours: ";
@@ -139,6 +145,34 @@ ReportSummary write_study_report(const std::string& atlas, const std::string& di
     w.save(img, "distances.png", "Elastic distances, ordered by class (dark: near, yellow: far; grey: not computed); max " + fmt(dmax));
     body << "<figure><img src=\"distances.png\"><figcaption>" << html_escape(w.out.figures.back().caption)
          << "</figcaption></figure>\n";
+    if (live) {
+      matrix_view = MatrixView{};
+      MatrixView& mv = *matrix_view;
+      mv.d.resize(n, n);
+      mv.computed.resize(n, n);
+      std::map<std::string, int> row_of;
+      for (int i = 0; i < n; ++i) {
+        const io::ShapeRecord& s = *by_id[dm->ids[static_cast<size_t>(order[static_cast<size_t>(i)])]];
+        mv.ids.push_back(s.id);
+        mv.names.push_back(s.name);
+        mv.labels.push_back(s.label);
+        mv.class_colours[s.label] = hex(class_colour(class_of(s.label)));
+        row_of[s.id] = i;
+        for (int j = 0; j < n; ++j) {
+          const int a = order[static_cast<size_t>(i)], b = order[static_cast<size_t>(j)];
+          mv.computed(i, j) = dm->computed(a, b);
+          mv.d(i, j) = dm->d(a, b);
+        }
+      }
+      if (n <= opts.interactive_shapes) {
+        bool all = true;
+        for (const auto& id : mv.ids) all = all && by_id[id]->grid_surface.has_value();
+        if (all)
+          for (const auto& id : mv.ids) mv.surfaces.push_back(*by_id[id]->grid_surface);
+      }
+      matrix_rows = row_of;
+      live_link({"distances.html", "Distance matrix"});  // written at the end, when the geodesic pages are known
+    }
     // complete block of computed distances: MDS and leave-one-out k-NN
     bool complete = true;
     Eigen::MatrixXd D(n, n);
@@ -193,13 +227,17 @@ ReportSummary write_study_report(const std::string& atlas, const std::string& di
   if (!means.empty()) {
     std::vector<mesh::TriMesh> meshes;
     std::string names;
+    ViewSurfaces view;
     for (const auto& name : means) {
       mean_records[name] = r.mean(name);
       meshes.push_back(grid_mesh(g, mean_records[name].surface));
       names += (names.empty() ? "" : ", ") + name;
+      view.surfaces.push_back(mean_records[name].surface);
+      view.labels.push_back(name + " (" + std::to_string(mean_records[name].shape_ids.size()) + " shapes)");
     }
     w.save(render_strip(meshes, opts.camera), "means.png", "Karcher means, left to right: " + names);
     body << "<figure><img src=\"means.png\"><figcaption>" << html_escape(w.out.figures.back().caption) << "</figcaption></figure>\n";
+    if (live) live_link(live->side_by_side("means", "Karcher means", "The stored Karcher means: " + names + ".", view));
   } else {
     body << "<p>No mean in the atlas (stage <code>mean</code>).</p>\n";
   }
@@ -225,12 +263,23 @@ ReportSummary write_study_report(const std::string& atlas, const std::string& di
     w.save(img, "pca_variance.png", "Variance of the " + std::to_string(k) + " kept modes (bars; red: cumulative) as a share of the kept total: " + fractions);
     body << "<figure><img src=\"pca_variance.png\"><figcaption>" << html_escape(w.out.figures.back().caption)
          << " (model at mean '" << html_escape(pca->mean_name) << "')</figcaption></figure>\n";
+    // the slider's frames: -3..+3 sd in steps of 0.5; the PNG strip shows -2, -1, 0, +1, +2 of them
+    std::vector<double> ts;
+    for (int i = -6; i <= 6; ++i) ts.push_back(0.5 * i);
     for (int j = 0; j < std::min<int>(opts.modes, static_cast<int>(k)); ++j) {
+      const std::vector<Points> frames = pipeline::mode_shapes(atlas, j, live ? ts : std::vector<double>{-2, -1, 0, 1, 2});
       std::vector<mesh::TriMesh> meshes;
-      for (const Points& f : pipeline::mode_shapes(atlas, j, {-2, -1, 0, 1, 2})) meshes.push_back(grid_mesh(g, f));
+      for (size_t i = 0; i < frames.size(); ++i)
+        if (!live || (i >= 2 && i <= 10 && i % 2 == 0)) meshes.push_back(grid_mesh(g, frames[i]));
       const std::string file = "mode_" + std::to_string(j + 1) + ".png";
       w.save(render_strip(meshes, opts.camera), file, "Mode " + std::to_string(j + 1) + " at -2, -1, 0, +1, +2 standard deviations");
       body << "<figure><img src=\"" << file << "\"><figcaption>" << html_escape(w.out.figures.back().caption) << "</figcaption></figure>\n";
+      if (live)
+        live_link(live->sequence("mode_" + std::to_string(j + 1), "Mode " + std::to_string(j + 1),
+                                 "exp_mu(t sqrt(lambda) e) along mode " + std::to_string(j + 1) + " of the model at mean '" +
+                                     pca->mean_name + "', t from -3 to +3 standard deviations (" +
+                                     fmt(100 * pca->variance[j] / std::max(total, 1e-300), 3) + "% of the kept variance).",
+                                 {frames, {}, ts}, "standard deviations", true, 0.0));
     }
   } else {
     body << "<p>No PCA model in the atlas (stage <code>pca</code>).</p>\n";
@@ -254,10 +303,12 @@ ReportSummary write_study_report(const std::string& atlas, const std::string& di
       const io::SymmetryRecord s = r.symmetry(id);
       const std::string file = "symmetry_" + id + ".png";
       std::vector<mesh::TriMesh> strip = {grid_mesh(g, *by_id[id]->grid_surface)};
-      std::string what = "Shape " + by_id[id]->name + " (asymmetry " + fmt(s.asymmetry) + "), ";
+      std::string what = "Shape " + display(id) + " (asymmetry " + fmt(s.asymmetry) + "), ";
+      std::optional<Points> mirror;
       try {  // the mirror image, as the analysis made it (it can need the landmark warp, which can fail)
         const auto f = pipeline::load_pre_shape(r, id, std::make_shared<const sphere::Grid>(g));
-        strip.push_back(grid_mesh(g, shape_space::mirror_image(f, pipeline::atlas_mirror_pairs(atlas)).surface()));
+        mirror = shape_space::mirror_image(f, pipeline::atlas_mirror_pairs(atlas)).surface();
+        strip.push_back(grid_mesh(g, *mirror));
         what += "its mirror image ";
       } catch (const Error&) {
       }
@@ -265,6 +316,14 @@ ReportSummary write_study_report(const std::string& atlas, const std::string& di
       w.save(render_strip(strip, opts.camera), file,
              what + "and its symmetrised shape, the midpoint of the geodesic between them");
       body << "<figure><img src=\"" << file << "\"><figcaption>" << html_escape(w.out.figures.back().caption) << "</figcaption></figure>\n";
+      if (live) {
+        ViewSurfaces view{{*by_id[id]->grid_surface}, {"shape " + by_id[id]->name}, {}};
+        if (mirror) view.surfaces.push_back(*mirror), view.labels.push_back("mirror image");
+        view.surfaces.push_back(s.symmetrised);
+        view.labels.push_back("symmetrised (midpoint)");
+        live_link(live->side_by_side("symmetry_" + id, "Symmetry of " + display(id),
+                                     what + "and its symmetrised shape, the midpoint of the geodesic between them.", view));
+      }
     }
   } else {
     body << "<p>No symmetry analysis in the atlas (stage <code>symmetry</code>).</p>\n";
@@ -290,15 +349,31 @@ ReportSummary write_study_report(const std::string& atlas, const std::string& di
     const size_t frames = std::min<size_t>(7, geo.path.size());
     for (size_t k = 0; k < frames; ++k) meshes.push_back(grid_mesh(g, geo.path[k * (geo.path.size() - 1) / (frames - 1)]));
     const std::vector<std::vector<Rgb>> colours(meshes.size(), node_colours);
-    const std::string name_a = by_id.count(a) ? by_id[a]->name : a, name_b = by_id.count(b) ? by_id[b]->name : b;
-    const std::string file = "geodesic_" + a + "__" + b + ".png";
+    const std::string name_a = display(a), name_b = display(b);
+    const std::string file = geodesic_page(a, b) + ".png";
     w.save(render_strip(meshes, opts.camera, colours), file,
            "Geodesic from " + name_a + " to " + name_b + " (length " + fmt(geo.length) + "), " + std::to_string(frames) +
                " of its " + std::to_string(geo.path.size()) + " surfaces; colours mark corresponding points");
     body << "<figure><img src=\"" << file << "\"><figcaption>" << html_escape(w.out.figures.back().caption) << "</figcaption></figure>\n";
+    if (live) {
+      ViewSurfaces view{geo.path, {}, {}};
+      for (size_t k = 0; k < geo.path.size(); ++k) view.params.push_back(static_cast<double>(k) / static_cast<double>(geo.path.size() - 1));
+      if (matrix_view && matrix_rows.count(a) && matrix_rows.count(b))
+        matrix_view->geodesic_pages[{matrix_rows[a], matrix_rows[b]}] = geodesic_page(a, b) + ".html";
+      live_link(live->sequence(geodesic_page(a, b), "Geodesic from " + name_a + " to " + name_b,
+                               "The geodesic (length " + fmt(geo.length) + ") through its " + std::to_string(geo.path.size()) +
+                                   " stored surfaces, t from 0 (" + name_a + ") to 1 (" + name_b +
+                                   "); colours mark corresponding points.",
+                               view, "t", true, 0.0));
+    }
     ++shown;
   }
   if (!shown) body << "<p>No geodesic with a stored path in the atlas.</p>\n";
+  if (matrix_view)
+    live->matrix("distances", "Distance matrix",
+                 "Elastic distances ordered by class, as in the heat map of the report; outlined cells open the geodesic of "
+                 "their pair, other cells show the pair's two shapes.",
+                 *matrix_view);
 
   // per-shape quality, worst first
   body << "<h2>Shapes, worst first</h2>\n";

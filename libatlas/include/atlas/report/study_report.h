@@ -6,6 +6,7 @@
 /// deviations, stored symmetry results (shape, mirror image, symmetrised shape), stored geodesics with their
 /// path as strips in correspondence colours, and a per-shape quality
 /// table sorted worst first. Figures whose data are absent are left out (the page says so).
+/// With `interactive`, the same results as WebGL pages (report/interactive.h) in DIR/interactive.
 /// Cost: one exp map per mode frame (pipeline::mode_shapes) plus rendering (linear in pixels).
 #include <string>
 #include <vector>
@@ -20,6 +21,11 @@ struct ReportOptions {
   int geodesics = 4;           ///< stored geodesics with a path rendered (at most)
   std::vector<int> knn = {1, 3};
   std::string title = "ShapeAtlas study";
+  /// also the interactive 3-D pages (report/interactive.h) in DIR/interactive, linked from
+  /// index.html: the means, each rendered mode over -3..+3 sd, each rendered geodesic, the
+  /// symmetry results and the distance matrix
+  bool interactive = true;
+  int interactive_shapes = 400;  ///< the matrix page carries each shape's surface up to this many shapes
 };
 
 struct ReportFigure {
