@@ -34,7 +34,8 @@ target_precompile_headers(atlas_test_main PRIVATE <catch2/catch.hpp> <Eigen/Dens
 set_source_files_properties(support/test_main.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
 # Every Catch2 test case becomes a CTest test, labelled by its tags: `data` (needs ../shared/data;
-# reported as skipped, not passed, when the data are absent), `slow` (more than a few seconds),
+# reported as skipped, not passed, when the data are absent), `slow` (more than a few seconds; the
+# browser test is reported as skipped when no Chromium is installed),
 # `fast` (the rest). `ctest -L fast` is the quick check; the sanitizer build runs the fast ones.
 function(atlas_add_test name)
   add_executable(${name} ${ARGN} $<TARGET_OBJECTS:atlas_test_main>)
@@ -50,7 +51,8 @@ function(atlas_add_test name)
   set(ATLAS_TEST_TARGETS ${ATLAS_TEST_TARGETS} PARENT_SCOPE)
   set(env "OMP_NUM_THREADS=2")
   catch_discover_tests(${name} TEST_SPEC "~[slow]~[data]" PROPERTIES LABELS fast ENVIRONMENT "${env}")
-  catch_discover_tests(${name} TEST_SPEC "[slow]~[data]" PROPERTIES LABELS slow ENVIRONMENT "${env}")
+  catch_discover_tests(${name} TEST_SPEC "[slow]~[data]" PROPERTIES LABELS slow ENVIRONMENT "${env}"
+                       SKIP_REGULAR_EXPRESSION "SKIPPED: no Chromium found")  # the browser test
   catch_discover_tests(${name} TEST_SPEC "[data]" PROPERTIES LABELS data ENVIRONMENT "${env}"
                        SKIP_REGULAR_EXPRESSION "SKIPPED: real data not found")
 endfunction()

@@ -12,69 +12,16 @@
 
 #include "atlas/core/file_util.h"
 #include "creature_files.h"
-#include "png_read.h"
+#include "headless_browser.h"
 #include "subprocess.h"
 #include "test_support.h"
 
 using namespace atlas;
 namespace fs = std::filesystem;
 
-namespace {
-
-std::string find_chromium() {
-  if (const char* e = std::getenv("ATLAS_CHROMIUM")) return e;
-  for (const char* p : {"/usr/bin/chromium", "/usr/bin/chromium-browser", "/usr/bin/google-chrome"})
-    if (fs::exists(p)) return p;
-  return "";
-}
-
-struct PageCheck {
-  bool loaded = false;
-  int frames = -1, errors = -1, webgl = -1, ms = -1;
-  std::string status_text, console_errors;
-  test::PngPixels shot;
-  bool shot_ok = false;
-};
-
-// One headless Chromium run: the DOM after the page settled (virtual time: timers and animation
-// frames run without waiting) and a screenshot. SwiftShader gives WebGL without a GPU; the GPU
-// thread runs in the browser process (--in-process-gpu), which saves starting a GPU process.
-PageCheck open_page(const std::string& chromium, const std::string& page, const std::string& work,
-                    const std::string& fragment = "") {
-  const std::string shot = work + "/" + fs::path(page).stem().string() + (fragment.empty() ? "" : "_pair") + ".screenshot.png";
-  fs::remove(shot);
-  const auto r = test::run_process(chromium, {"--headless", "--no-sandbox", "--no-first-run", "--disable-extensions",
-                                              "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--in-process-gpu",
-                                              "--user-data-dir=" + work + "/profile", "--window-size=1100,900",
-                                              "--hide-scrollbars", "--virtual-time-budget=8000", "--enable-logging=stderr",
-                                              "--v=0", "--screenshot=" + shot, "--dump-dom",
-                                              "file://" + fs::absolute(page).string() + fragment},
-                                   {120, 0, {}});
-  PageCheck c;
-  c.loaded = r.status == 0 && r.output.find("</html>") != std::string::npos;
-  const std::regex status(R"re(<div id="status" data-frames="(-?\d+)" data-errors="(-?\d+)" data-webgl="(-?\d+)" data-ms="(-?\d+)">([^<]*))re");
-  std::smatch m;
-  if (std::regex_search(r.output, m, status)) {
-    c.frames = std::stoi(m[1]);
-    c.errors = std::stoi(m[2]);
-    c.webgl = std::stoi(m[3]);
-    c.ms = std::stoi(m[4]);
-    c.status_text = m[5];
-  }
-  // console messages Chromium logs at error level, and uncaught exceptions
-  std::istringstream lines(r.output);
-  for (std::string line; std::getline(lines, line);)
-    if (line.find(":CONSOLE") != std::string::npos && (line.find("ERROR:CONSOLE") != std::string::npos ||
-                                                       line.find("Uncaught") != std::string::npos))
-      c.console_errors += line + "\n";
-  c.shot_ok = fs::exists(shot) && test::read_png(read_file(shot), c.shot);
-  return c;
-}
-
-}  // namespace
 
 TEST_CASE("report pages in headless chromium", "[e2e][browser][slow]") {
-  const std::string chromium = find_chromium();
+  const std::string chromium = test::find_chromium();
   if (chromium.empty()) {
     WARN("SKIPPED: no Chromium found (install Debian's chromium or set ATLAS_CHROMIUM)");
     return;
@@ -127,7 +74,7 @@ TEST_CASE("report pages in headless chromium", "[e2e][browser][slow]") {
   const std::string work = dir + "/browser";
   fs::create_directories(work);
   {
-    const PageCheck c = open_page(chromium, index, work);
+    const test::PageCheck c = test::open_page(chromium, index, work + "/profile", {"", work + "/index.png"});
     INFO("index.html: " << c.console_errors);
     CHECK(c.loaded);
     CHECK(c.console_errors.empty());
@@ -135,7 +82,8 @@ TEST_CASE("report pages in headless chromium", "[e2e][browser][slow]") {
     CHECK(test::distinct_colours(c.shot) > 16);
   }
   for (const auto& p : pages) {
-    const PageCheck c = open_page(chromium, dir + "/report/" + p, work);
+    const test::PageCheck c =
+        test::open_page(chromium, dir + "/report/" + p, work + "/profile", {"", work + "/" + fs::path(p).stem().string() + ".png"});
     INFO(p << ": status '" << c.status_text << "', console:\n" << c.console_errors);
     CHECK(c.loaded);
     if (p != "interactive/distances.html") CHECK(c.webgl == 1);  // the heat map is a 2-D canvas; WebGL comes with a click
@@ -150,7 +98,8 @@ TEST_CASE("report pages in headless chromium", "[e2e][browser][slow]") {
   }
   // a cell of the matrix without a stored geodesic (two shapes of one class) shows the pair side
   // by side: the page's link to a pair does what a click does
-  const PageCheck c = open_page(chromium, dir + "/report/interactive/distances.html", work, "#pair=0,1");
+  const test::PageCheck c = test::open_page(chromium, dir + "/report/interactive/distances.html", work + "/profile",
+                                            {"#pair=0,1", work + "/distances_pair.png"});
   INFO("distances.html#pair=0,1: status '" << c.status_text << "', console:\n" << c.console_errors);
   CHECK(c.webgl == 1);
   CHECK(c.frames >= 2);  // the heat map, then the two shapes

@@ -160,6 +160,8 @@ InteractivePage InteractiveWriter::page(const std::string& stem, const std::stri
     // errors before the viewer loads, and failed loads of scripts (the capture phase sees those)
     << "<script>window.ATLAS_ERRORS=[];window.addEventListener('error',function(e){ATLAS_ERRORS.push(e.message?String(e.message):"
     << "'cannot load '+((e.target&&(e.target.src||e.target.href))||'a resource'));},true);"
+    << "(function(){var f=console.error.bind(console);console.error=function(){ATLAS_ERRORS.push("
+    << "Array.prototype.map.call(arguments,String).join(' '));f.apply(null,arguments);};})();"
     << "</script>\n<style>body{font-family:sans-serif;max-width:1100px;margin:1.5em auto;color:#222}"
     << "#view{width:100%}canvas{display:block}.labels{display:flex}.labels span{text-align:center;color:#444}"
     << ".controls{margin:.5em 0}.controls label{margin-right:1.5em}input[type=range]{width:320px;vertical-align:middle}"

@@ -28,11 +28,12 @@
     errors.push(String(message));
     status();
   }
-  window.addEventListener("error", function () { status(); });
-  const consoleError = console.error.bind(console);
+  // the page's head script collects window errors, failed loads and console.error calls into
+  // ATLAS_ERRORS (from before three.js loads); shown here when they happen
+  window.addEventListener("error", function () { setTimeout(status, 0); }, true);
+  const consoleError = console.error;
   console.error = function () {
-    errors.push(Array.prototype.map.call(arguments, String).join(" "));
-    consoleError.apply(null, arguments);
+    consoleError.apply(console, arguments);
     status();
   };
   function drew() {
