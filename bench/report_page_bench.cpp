@@ -6,7 +6,10 @@
 // performance.now(), real time) and the browser's whole run (start-up and exit included), min and
 // median, and the page's size on disk. The surfaces are smooth synthetic shapes: the pages' cost
 // depends on the grid and the number of surfaces, not on what they look like.
-// Usage: report_page_bench [--rounds N] [--out DIR]
+// With --report DIR, the pages of an existing report instead (DIR/interactive/*.html, e.g. the
+// demo's out/demo/study/report), each also checked as the browser test does: drawn, no error,
+// screenshot not blank; exit status 1 when one fails.
+// Usage: report_page_bench [--rounds N] [--out DIR] [--report DIR]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -52,16 +55,52 @@ std::uintmax_t page_bytes(const std::string& dir, const std::string& page) {
 
 int main(int argc, char** argv) {
   int rounds = 5;
-  std::string out = "report_page_bench";
+  std::string out = "report_page_bench", existing;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--rounds") rounds = std::max(1, std::atoi(argv[i + 1]));
     else if (a == "--out") out = argv[i + 1];
+    else if (a == "--report") existing = argv[i + 1];
   }
   const std::string chromium = test::find_chromium();
   if (chromium.empty()) {
     std::fprintf(stderr, "report_page_bench: no Chromium found (install Debian's chromium or set ATLAS_CHROMIUM)\n");
     return 1;
+  }
+  if (!existing.empty()) {
+    std::vector<std::string> pages;
+    for (const auto& e : fs::directory_iterator(existing + "/interactive"))
+      if (e.path().extension() == ".html") pages.push_back(e.path().filename().string());
+    std::sort(pages.begin(), pages.end());
+    std::printf("%zu pages of %s, %d rounds each (headless Chromium, SwiftShader)\n", pages.size(), existing.c_str(), rounds);
+    std::printf("%-44s %9s %14s %14s %10s %8s\n", "page", "KiB", "frame min ms", "frame med ms", "run min s", "colours");
+    fs::create_directories(out);
+    int bad = 0;
+    for (const auto& p : pages) {
+      std::vector<double> ms, s;
+      int colours = 0;
+      for (int r = 0; r < rounds; ++r) {
+        const test::PageCheck c = test::open_page(chromium, existing + "/interactive/" + p, out + "/profile",
+                                                  {"", r == 0 ? out + "/shot.png" : "", r == 0 ? 8000 : 0});
+        if (!c.loaded || c.frames < 1 || c.errors != 0 || !c.console_errors.empty() || (r == 0 && !c.shot_ok)) {
+          std::printf("%-44s FAILED: frames %d, errors %d: %s %s\n", p.c_str(), c.frames, c.errors, c.status_text.c_str(),
+                      c.console_errors.c_str());
+          ++bad;
+          break;
+        }
+        if (r == 0) {
+          colours = test::distinct_colours(c.shot);
+          continue;  // the first run (virtual time) checks; the others time
+        }
+        ms.push_back(c.ms);
+        s.push_back(c.seconds);
+      }
+      if (ms.empty()) continue;
+      std::printf("%-44s %9.0f %14.0f %14.0f %10.2f %8d\n", p.c_str(), page_bytes(existing + "/interactive", p) / 1024.0,
+                  *std::min_element(ms.begin(), ms.end()), median(ms), *std::min_element(s.begin(), s.end()), colours);
+      if (colours <= 200) ++bad;
+    }
+    return bad ? 1 : 0;
   }
   const sphere::Grid g(72, 144);
   const int n = 20;

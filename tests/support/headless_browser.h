@@ -2,7 +2,7 @@
 // Headless Chromium for the report's pages (the browser test and bench/report_page_bench): one
 // run per page gives the DOM after load, the page's own status element (report/interactive.h:
 // data-frames, data-errors, data-webgl, data-ms), uncaught errors from the browser's log and,
-// optionally, a screenshot. WebGL without a GPU comes from SwiftShader; the GPU thread runs in the
+// optionally, a screenshot, with the network cut off (a dead proxy). WebGL without a GPU comes from SwiftShader; the GPU thread runs in the
 // browser process (--in-process-gpu), which saves starting a GPU process (about 1 s here).
 #include <chrono>
 #include <cstdlib>
@@ -46,7 +46,10 @@ inline PageCheck open_page(const std::string& chromium, const std::string& page,
   std::vector<std::string> args = {"--headless", "--no-sandbox", "--no-first-run", "--disable-extensions",
                                    "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--in-process-gpu",
                                    "--user-data-dir=" + profile_dir, "--window-size=1100,900", "--hide-scrollbars",
-                                   "--enable-logging=stderr", "--v=0", "--dump-dom"};
+                                   "--enable-logging=stderr", "--v=0", "--dump-dom",
+                                   // the network off: every request that is not a file goes to a
+                                   // proxy on a closed port and fails (file:// pages never use it)
+                                   "--proxy-server=http://127.0.0.1:9", "--proxy-bypass-list=<-loopback>"};
   if (o.virtual_ms > 0) args.push_back("--virtual-time-budget=" + std::to_string(o.virtual_ms));
   if (!o.screenshot.empty()) {
     std::filesystem::remove(o.screenshot);
