@@ -43,11 +43,11 @@ target_include_directories(atlas_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_B
 atlas_add_module(mesh
   SOURCES src/mesh/tri_mesh.cpp src/mesh/mesh_io.cpp src/mesh/off_format.cpp src/mesh/ply_format.cpp
           src/mesh/obj_format.cpp src/mesh/stl_format.cpp src/mesh/mesh_check.cpp
-          src/mesh/mesh_repair.cpp src/mesh/closest_point.cpp src/mesh/heat_geodesic.cpp
+          src/mesh/mesh_repair.cpp src/mesh/closest_point.cpp src/mesh/heat_geodesic.cpp src/mesh/laplace_beltrami.cpp
   DEPS atlas::core
-  PRIVATE_DEPS OpenMeshCore)
+  PRIVATE_DEPS OpenMeshCore $<BUILD_INTERFACE:Spectra::Spectra>)
 
-atlas_add_module(landmarks SOURCES src/landmarks/landmark_set.cpp DEPS atlas::mesh)
+atlas_add_module(landmarks SOURCES src/landmarks/landmark_set.cpp src/landmarks/hks.cpp DEPS atlas::mesh)
 
 atlas_add_module(sphere
   SOURCES src/sphere/grid.cpp src/sphere/grid_ops.cpp src/sphere/s2.cpp src/sphere/grid_io.cpp

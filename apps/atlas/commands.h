@@ -76,5 +76,6 @@ Runner add_register(CLI::App& app);
 Runner add_geodesic(CLI::App& app);
 Runner add_param(CLI::App& app);
 Runner add_symmetry(CLI::App& app);
+Runner add_landmarks(CLI::App& app);
 
 }  // namespace atlas::app

@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
   add(atlas::app::add_pca);
   add(atlas::app::add_sample);
   add(atlas::app::add_symmetry);
+  add(atlas::app::add_landmarks);
   // an unknown command gets its own message (CLI11 would say "A subcommand is required")
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;

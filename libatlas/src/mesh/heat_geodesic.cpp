@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "atlas/core/error.h"
+#include "atlas/mesh/laplace_beltrami.h"
 
 namespace atlas::mesh {
 
@@ -45,11 +46,8 @@ HeatGeodesic::HeatGeodesic(const TriMesh& mesh, double time_factor) : impl_(std:
   const int nv = static_cast<int>(mesh.V.rows()), nf = static_cast<int>(mesh.F.rows());
   ATLAS_REQUIRE(nv > 0 && nf > 0, "HeatGeodesic: empty mesh");
   ATLAS_REQUIRE(mesh.F.minCoeff() >= 0 && mesh.F.maxCoeff() < nv, "HeatGeodesic: a face index is out of range");
-  I.mass = Eigen::VectorXd::Zero(nv);
   I.grad.resize(nf);
   I.area.resize(nf);
-  std::vector<Eigen::Triplet<double>> tri;
-  tri.reserve(static_cast<size_t>(nf) * 9);
   double edge_sum = 0;
   for (int f = 0; f < nf; ++f) {
     const Vec3 p[3] = {mesh.V.row(mesh.F(f, 0)), mesh.V.row(mesh.F(f, 1)), mesh.V.row(mesh.F(f, 2))};
@@ -67,14 +65,12 @@ HeatGeodesic::HeatGeodesic(const TriMesh& mesh, double time_factor) : impl_(std:
       // gradient of the hat function of vertex k: (n x e_k) / (2a), e_k the opposite edge
       const Vec3 e = p[(k + 2) % 3] - p[(k + 1) % 3];
       I.grad[f].row(k) = (nh.cross(e) / a2).transpose();
-      I.mass[mesh.F(f, k)] += a / 3.0;
     }
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j)
-        tri.emplace_back(mesh.F(f, i), mesh.F(f, j), a * I.grad[f].row(i).dot(I.grad[f].row(j)));
   }
-  I.L.resize(nv, nv);
-  I.L.setFromTriplets(tri.begin(), tri.end());
+  // L_ij = sum over faces of area * grad(phi_i) . grad(phi_j): the cotangent stiffness
+  CotanLaplacian cl = cotan_laplacian(mesh);
+  I.L = std::move(cl.stiffness);
+  I.mass = std::move(cl.mass);
   const double h = edge_sum / (3.0 * nf);
   const double t = time_factor * h * h;
   Eigen::SparseMatrix<double> M(nv, nv);

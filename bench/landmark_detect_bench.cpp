@@ -1,0 +1,102 @@
+// Automatic landmarks on the TOSCA classes (issue 18): detection time, and how repeatable the
+// detected landmarks are across the poses of a class. TOSCA's vertex k corresponds to vertex k in
+// every pose of a class, which gives the truth: a pose-0 landmark at vertex v is repeated in pose
+// p when p has a detected landmark within 0.05 sqrt(area) of vertex v (geodesic along the edges,
+// which overestimates the surface distance by a few percent: a conservative count).
+// Also times one detection on each mesh (one thread: run with OMP_NUM_THREADS=1).
+// Usage: landmark_detect_bench [--classes cat,dog,...] [--time T] [--count N] [DATA_DIR]
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "atlas/landmarks/hks.h"
+#include "atlas/pipeline/mesh_input.h"
+
+using namespace atlas;
+namespace fs = std::filesystem;
+
+int main(int argc, char** argv) {
+  std::string data = ATLAS_SHARED_DATA;
+  std::vector<std::string> classes = {"cat", "dog", "horse", "david"};
+  landmarks::DetectOptions o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--time" && i + 1 < argc) o.time = std::atof(argv[++i]);
+    else if (a == "--count" && i + 1 < argc) o.count = std::atoi(argv[++i]);
+    else if (a == "--radius" && i + 1 < argc) o.radius = std::atof(argv[++i]);
+    else if (a == "--classes" && i + 1 < argc) {
+      classes.clear();
+      std::stringstream ss(argv[++i]);
+      for (std::string c; std::getline(ss, c, ',');) classes.push_back(c);
+    } else data = a;
+  }
+  const std::string tosca = data + "/tosca_hires";
+  if (!fs::is_directory(tosca)) {
+    std::fprintf(stderr, "landmark_detect_bench: %s not found (give DATA_DIR)\n", tosca.c_str());
+    return 1;
+  }
+  std::printf("HKS maxima, t = %g, radius %g sqrt(area), at most %d, K = %d eigenpairs\n", o.time, o.radius, o.count,
+              o.eigenpairs);
+  std::printf("| class | pose | vertices | landmarks | detect s | repeated from pose 0 |\n|---|---|---:|---:|---:|---:|\n");
+  double all_rep = 0;
+  int all_n = 0;
+  for (const auto& cls : classes) {
+    std::vector<std::string> files;
+    for (const auto& e : fs::directory_iterator(tosca)) {
+      const std::string stem = e.path().stem().string();
+      if (stem.rfind(cls, 0) == 0 && stem.size() > cls.size() && std::isdigit(static_cast<unsigned char>(stem[cls.size()])))
+        files.push_back(e.path().string());
+    }
+    std::sort(files.begin(), files.end(), [&](const std::string& a, const std::string& b) {
+      return std::stoi(fs::path(a).stem().string().substr(cls.size())) < std::stoi(fs::path(b).stem().string().substr(cls.size()));
+    });
+    std::vector<int> ref;
+    double cls_rep = 0;
+    int cls_n = 0;
+    for (const auto& f : files) {
+      const pipeline::MeshInput in = pipeline::read_mesh_input(f, "");
+      // the safe repair (TOSCA's meshes have holes to close) can renumber vertices: the truth is
+      // kept in the file's numbering, through in.vertex_map
+      std::vector<int> to_file(static_cast<size_t>(in.mesh.V.rows()), -1);
+      for (size_t i = 0; i < in.vertex_map.size(); ++i)
+        if (in.vertex_map[i] >= 0) to_file[static_cast<size_t>(in.vertex_map[i])] = static_cast<int>(i);
+      const auto t0 = std::chrono::steady_clock::now();
+      const landmarks::DetectedLandmarks d = landmarks::detect_landmarks(in.mesh, o);
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::string rep = "(reference)";
+      if (ref.empty()) {
+        for (int v : d.vertices) ref.push_back(to_file[static_cast<size_t>(v)]);
+      } else {
+        const double r = 0.05 * std::sqrt(d.spectrum.area);
+        int hit = 0;
+        for (int v_file : ref) {
+          const int v = v_file >= 0 && v_file < static_cast<int>(in.vertex_map.size()) ? in.vertex_map[static_cast<size_t>(v_file)] : -1;
+          if (v < 0) continue;  // not in this pose's mesh: counted as not repeated
+          const Eigen::VectorXd dist = landmarks::edge_distances(in.mesh, v, r);
+          bool near = false;
+          for (int w : d.vertices) near = near || std::isfinite(dist[w]);
+          hit += near;
+        }
+        const double frac = ref.empty() ? 0 : static_cast<double>(hit) / static_cast<double>(ref.size());
+        cls_rep += frac;
+        ++cls_n;
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "%d of %zu (%.0f%%)", hit, ref.size(), 100 * frac);
+        rep = buf;
+      }
+      std::printf("| %s | %s | %lld | %zu | %.2f | %s |\n", cls.c_str(), fs::path(f).stem().c_str(),
+                  static_cast<long long>(in.mesh.V.rows()), d.vertices.size(), s, rep.c_str());
+      std::fflush(stdout);
+    }
+    if (cls_n) std::printf("| %s | mean | | | | %.0f%% |\n", cls.c_str(), 100 * cls_rep / cls_n);
+    all_rep += cls_rep;
+    all_n += cls_n;
+  }
+  if (all_n) std::printf("repeatability over %d poses: %.1f%%\n", all_n, 100 * all_rep / all_n);
+  return 0;
+}

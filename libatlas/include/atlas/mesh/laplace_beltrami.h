@@ -1,0 +1,51 @@
+#pragma once
+/// The Laplace-Beltrami operator of a triangle mesh and its smallest eigenpairs.
+///
+/// cotan_laplacian: the cotangent stiffness S (#V x #V, symmetric positive semi-definite,
+/// S_ij = -(cot a_ij + cot b_ij)/2 on edges, rows summing to 0; dimensionless, so unchanged by
+/// scaling the mesh) and the lumped mass M (#V, a third of the area of the faces around each
+/// vertex; area units). Cost O(#F). Obtuse faces give negative off-diagonal weights; S stays PSD.
+///
+/// laplace_spectrum: the K smallest eigenpairs of S phi = lambda M phi on the mesh scaled to unit
+/// area (so eigenvalues are scale invariant; a unit-area sphere has lambda = 4 pi l (l + 1) with
+/// multiplicity 2l + 1). Spectra's generalised shift-invert Lanczos (SymGEigsShiftSolver,
+/// ShiftInvert mode) on (S - sigma M)^-1 M with sigma = `shift` < 0 (S - sigma M is then positive
+/// definite: a sparse Cholesky factorisation), ncv = min(#V, 2K + 1) Lanczos vectors, tolerance
+/// 1e-10 relative. Eigenvectors are M-orthonormal (Phi^T M Phi = I, M of the unit-area mesh).
+/// Cost: one factorisation O(#V^1.5) plus O(#V ncv^2) per restart; a 20k-vertex mesh with K = 100
+/// takes about a second. Errors: InvalidArgument (K out of range, empty mesh, shift >= 0),
+/// NumericalError (a degenerate mesh whose factorisation fails); a solver that does not converge
+/// is reported in the result (converged = false, with Spectra's status), not thrown.
+#include <string>
+
+#include <Eigen/Sparse>
+
+#include "atlas/mesh/tri_mesh.h"
+
+namespace atlas::mesh {
+
+struct CotanLaplacian {
+  Eigen::SparseMatrix<double> stiffness;  ///< S, #V x #V
+  Eigen::VectorXd mass;                   ///< diagonal of the lumped M, #V
+  double area = 0;                        ///< total area (sum of mass)
+};
+
+/// @throws InvalidArgument for an empty mesh or a face index out of range.
+CotanLaplacian cotan_laplacian(const TriMesh& mesh);
+
+struct LaplaceSpectrum {
+  Eigen::VectorXd values;   ///< K eigenvalues, ascending (the first ~0: constants)
+  Eigen::MatrixXd vectors;  ///< #V x K, M-orthonormal on the unit-area mesh
+  double area = 0;          ///< the mesh's area before scaling
+  double shift = 0;         ///< sigma used
+  bool converged = false;
+  int iterations = 0;       ///< Lanczos restarts
+  std::string status;       ///< "converged", or why not
+};
+
+/// @param k      number of eigenpairs, 1 <= k < #V
+/// @param shift  sigma < 0 [unit-area eigenvalue units]; the default is below the 0 eigenvalue and
+///               far from lambda_1 (>= about 25 for shapes of unit area)
+LaplaceSpectrum laplace_spectrum(const TriMesh& mesh, int k, double shift = -0.01);
+
+}  // namespace atlas::mesh

@@ -1,0 +1,47 @@
+// `atlas landmarks detect` end to end: a synthetic creature's mesh in, a landmark file out that
+// the project's reader accepts on the same mesh, with a landmark at each of the creature's six
+// tips (feet, head, tail: the planted truth), strongest first; errors exit 1 with the file named.
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+
+#include "atlas/core/file_util.h"
+#include "atlas/landmarks/landmark_set.h"
+#include "atlas/mesh/mesh_io.h"
+#include "atlas/synth/shapes.h"
+#include "subprocess.h"
+#include "test_support.h"
+
+using namespace atlas;
+
+TEST_CASE("atlas landmarks detect writes the tips", "[e2e][landmarks]") {
+  const std::string dir = test::output_dir("landmarks_detect");
+  const synth::SyntheticMesh c = synth::sample_mesh(synth::creature(), 4);
+  const std::string mesh_file = dir + "/creature.off", out = dir + "/creature.hks.txt";
+  mesh::write_mesh(mesh_file, c.mesh);
+  std::filesystem::remove(out);
+  const auto r = test::run_atlas_cli({"landmarks", "detect", mesh_file, "-o", out});
+  INFO(r.output);
+  REQUIRE(r.status == 0);
+  const landmarks::LandmarkSet set = landmarks::read_landmarks(out, c.mesh, 3);
+  CHECK(set.size() >= 6);
+  CHECK(set.size() <= 8);
+  CHECK(set.items[0].name == "hks1");
+  double area = 0;
+  for (Eigen::Index f = 0; f < c.mesh.F.rows(); ++f)
+    area += 0.5 * (c.mesh.V.row(c.mesh.F(f, 1)) - c.mesh.V.row(c.mesh.F(f, 0)))
+                      .cross(c.mesh.V.row(c.mesh.F(f, 2)) - c.mesh.V.row(c.mesh.F(f, 0)))
+                      .norm();
+  for (int t : c.landmark_vertices) {  // 0.1 sqrt(area), as in the unit test of the detector
+    double best = 1e300;
+    for (const auto& l : set.items) best = std::min(best, (c.mesh.V.row(l.vertex) - c.mesh.V.row(t)).norm());
+    CHECK(best < 0.1 * std::sqrt(area));
+  }
+  // an existing output is not replaced without --force; a missing mesh is named
+  const auto again = test::run_atlas_cli({"landmarks", "detect", mesh_file, "-o", out});
+  CHECK(again.status == 1);
+  CHECK(again.output.find("exists") != std::string::npos);
+  const auto missing = test::run_atlas_cli({"landmarks", "detect", dir + "/nope.off"});
+  CHECK(missing.status == 1);
+  CHECK(missing.output.find("nope.off") != std::string::npos);
+}
