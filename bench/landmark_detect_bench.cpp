@@ -4,6 +4,10 @@
 // p when p has a detected landmark within 0.05 sqrt(area) of vertex v (geodesic along the edges,
 // which overestimates the surface distance by a few percent: a conservative count).
 // Also times one detection on each mesh (one thread: run with OMP_NUM_THREADS=1).
+// Matching (issue 18 item 3): pose 0's detected landmarks carried to every other pose by Mobius
+// voting (pipeline::match_shapes); per pair the share of landmarks within 0.05 sqrt(area) of their
+// true partner in the best configuration, and whether a configuration among the top five has
+// them all within it ("correct in top 5").
 // Usage: landmark_detect_bench [--classes cat,dog,...] [--time T] [--count N] [DATA_DIR]
 #include <chrono>
 #include <cmath>
@@ -15,6 +19,7 @@
 #include <vector>
 
 #include "atlas/landmarks/hks.h"
+#include "atlas/pipeline/auto_landmarks.h"
 #include "atlas/pipeline/mesh_input.h"
 
 using namespace atlas;
@@ -24,11 +29,13 @@ int main(int argc, char** argv) {
   std::string data = ATLAS_SHARED_DATA;
   std::vector<std::string> classes = {"cat", "dog", "horse", "david"};
   landmarks::DetectOptions o;
+  landmarks::MatchOptions mo;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--time" && i + 1 < argc) o.time = std::atof(argv[++i]);
     else if (a == "--count" && i + 1 < argc) o.count = std::atoi(argv[++i]);
     else if (a == "--radius" && i + 1 < argc) o.radius = std::atof(argv[++i]);
+    else if (a == "--mobius-weight" && i + 1 < argc) mo.mobius_weight = std::atof(argv[++i]);
     else if (a == "--classes" && i + 1 < argc) {
       classes.clear();
       std::stringstream ss(argv[++i]);
@@ -42,7 +49,10 @@ int main(int argc, char** argv) {
   }
   std::printf("HKS maxima, t = %g, radius %g sqrt(area), at most %d, K = %d eigenpairs\n", o.time, o.radius, o.count,
               o.eigenpairs);
-  std::printf("| class | pose | vertices | landmarks | detect s | repeated from pose 0 |\n|---|---|---:|---:|---:|---:|\n");
+  std::printf("| class | pose | vertices | landmarks | detect s | repeated from pose 0 | matched (best) | correct in top 5 | match s |\n"
+              "|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
+  int pairs = 0, top5 = 0;
+  double matched_sum = 0;
   double all_rep = 0;
   int all_n = 0;
   for (const auto& cls : classes) {
@@ -56,6 +66,9 @@ int main(int argc, char** argv) {
       return std::stoi(fs::path(a).stem().string().substr(cls.size())) < std::stoi(fs::path(b).stem().string().substr(cls.size()));
     });
     std::vector<int> ref;
+    pipeline::MatchingShape ref_shape;
+    mesh::TriMesh ref_mesh;
+    std::vector<int> ref_local;  // pose 0's landmarks in its own (repaired) numbering
     double cls_rep = 0;
     int cls_n = 0;
     for (const auto& f : files) {
@@ -66,12 +79,45 @@ int main(int argc, char** argv) {
       for (size_t i = 0; i < in.vertex_map.size(); ++i)
         if (in.vertex_map[i] >= 0) to_file[static_cast<size_t>(in.vertex_map[i])] = static_cast<int>(i);
       const auto t0 = std::chrono::steady_clock::now();
-      const landmarks::DetectedLandmarks d = landmarks::detect_landmarks(in.mesh, o);
-      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      std::string rep = "(reference)";
+      const pipeline::MatchingShape ms = pipeline::prepare_matching_shape(in.mesh, o);
+      const landmarks::DetectedLandmarks& d = ms.detected;
+      const double s = ms.seconds_spectrum;
+      std::string rep = "(reference)", matched = "", correct = "", match_s = "";
       if (ref.empty()) {
         for (int v : d.vertices) ref.push_back(to_file[static_cast<size_t>(v)]);
+        ref_shape = ms;
+        ref_mesh = in.mesh;
+        ref_local = d.vertices;
       } else {
+        // matching pose 0's landmarks onto this pose
+        const auto m0 = std::chrono::steady_clock::now();
+        const landmarks::MatchResult mr = pipeline::match_shapes(ref_mesh, ref_shape, ref_local, in.mesh, ms, mo);
+        const double msec = std::chrono::duration<double>(std::chrono::steady_clock::now() - m0).count();
+        const double tol = 0.05 * std::sqrt(ms.area);
+        std::vector<Eigen::VectorXd> truth_dist;
+        for (int v_file : ref) {
+          const int v = v_file >= 0 && v_file < static_cast<int>(in.vertex_map.size()) ? in.vertex_map[static_cast<size_t>(v_file)] : -1;
+          truth_dist.push_back(v >= 0 ? landmarks::edge_distances(in.mesh, v, tol)
+                                      : Eigen::VectorXd::Constant(in.mesh.V.rows(), std::numeric_limits<double>::infinity()));
+        }
+        auto within = [&](const landmarks::MatchConfiguration& c) {
+          int w = 0;
+          for (size_t i = 0; i < c.vertices.size(); ++i) w += std::isfinite(truth_dist[i][c.vertices[i]]);
+          return w;
+        };
+        const int best = mr.configurations.empty() ? 0 : within(mr.configurations[0]);
+        bool in_top = false;
+        for (const auto& c : mr.configurations) in_top = in_top || within(c) == static_cast<int>(ref.size());
+        ++pairs;
+        top5 += in_top;
+        matched_sum += static_cast<double>(best) / static_cast<double>(ref.size());
+        char b1[64], b2[16], b3[16];
+        std::snprintf(b1, sizeof b1, "%d of %zu", best, ref.size());
+        std::snprintf(b2, sizeof b2, "%s", in_top ? "yes" : "no");
+        std::snprintf(b3, sizeof b3, "%.2f", msec);
+        matched = b1;
+        correct = b2;
+        match_s = b3;
         const double r = 0.05 * std::sqrt(d.spectrum.area);
         int hit = 0;
         for (int v_file : ref) {
@@ -89,8 +135,9 @@ int main(int argc, char** argv) {
         std::snprintf(buf, sizeof buf, "%d of %zu (%.0f%%)", hit, ref.size(), 100 * frac);
         rep = buf;
       }
-      std::printf("| %s | %s | %lld | %zu | %.2f | %s |\n", cls.c_str(), fs::path(f).stem().c_str(),
-                  static_cast<long long>(in.mesh.V.rows()), d.vertices.size(), s, rep.c_str());
+      std::printf("| %s | %s | %lld | %zu | %.2f | %s | %s | %s | %s |\n", cls.c_str(), fs::path(f).stem().c_str(),
+                  static_cast<long long>(in.mesh.V.rows()), d.vertices.size(), s, rep.c_str(), matched.c_str(), correct.c_str(),
+                  match_s.c_str());
       std::fflush(stdout);
     }
     if (cls_n) std::printf("| %s | mean | | | | %.0f%% |\n", cls.c_str(), 100 * cls_rep / cls_n);
@@ -98,5 +145,9 @@ int main(int argc, char** argv) {
     all_n += cls_n;
   }
   if (all_n) std::printf("repeatability over %d poses: %.1f%%\n", all_n, 100 * all_rep / all_n);
+  if (pairs)
+    std::printf("matching over %d pairs: %.1f%% of landmarks within 0.05 sqrt(area) in the best configuration; correct "
+                "configuration in the top 5 for %d (%.0f%%)\n",
+                pairs, 100 * matched_sum / pairs, top5, 100.0 * top5 / pairs);
   return 0;
 }

@@ -1,6 +1,8 @@
 // atlas landmarks detect MESH [-o FILE] [--count N] [--time T] [--radius R] [--eigenpairs K]
+// atlas landmarks match A --landmarks A.txt B -o B.txt [--configurations N] [--votes V]
 // Automatic landmarks: maxima of the heat kernel signature (landmarks/hks.h), written in the
-// landmark file format (vertex indices of the mesh file as given, strongest first).
+// landmark file format (vertex indices of the mesh file as given, strongest first); and A's
+// landmarks carried to B by signature candidates and Mobius voting (pipeline/auto_landmarks.h).
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -9,6 +11,7 @@
 #include "atlas/core/file_util.h"
 #include "atlas/landmarks/hks.h"
 #include "atlas/landmarks/landmark_set.h"
+#include "atlas/pipeline/auto_landmarks.h"
 #include "atlas/pipeline/mesh_input.h"
 #include "commands.h"
 
@@ -68,6 +71,71 @@ int run_detect(const DetectArgs& a) {
   return set.items.empty() ? 1 : 0;
 }
 
+struct MatchArgs {
+  std::string a, a_landmarks, b, out;
+  landmarks::MatchOptions opts;
+  int max_hole = 100;
+  bool force = false, quiet = false;
+};
+
+// mesh vertex -> vertex of the file as given (the safe repair may renumber)
+std::vector<int> file_numbers(const pipeline::MeshInput& in) {
+  std::vector<int> to_input(static_cast<size_t>(in.mesh.V.rows()), -1);
+  for (size_t i = 0; i < in.vertex_map.size(); ++i)
+    if (in.vertex_map[i] >= 0) to_input[static_cast<size_t>(in.vertex_map[i])] = static_cast<int>(i);
+  for (size_t v = 0; v < to_input.size(); ++v)
+    if (to_input[v] < 0) to_input[v] = static_cast<int>(v);
+  return to_input;
+}
+
+int run_match(const MatchArgs& a) {
+  if (!a.out.empty()) check_outputs({a.out}, a.force);
+  const auto t0 = std::chrono::steady_clock::now();
+  pipeline::MeshInputOptions mo;
+  mo.max_hole_edges = a.max_hole;
+  const pipeline::MeshInput ia = pipeline::read_mesh_input(a.a, a.a_landmarks, mo);
+  const pipeline::MeshInput ib = pipeline::read_mesh_input(a.b, "", mo);
+  if (ia.landmarks.size() < 4)
+    throw IoError(a.a_landmarks, std::to_string(ia.landmarks.size()) +
+                                     " landmarks: matching needs at least 4 (3 fix a Mobius map, the others test it)");
+  const pipeline::MatchingShape sa = pipeline::prepare_matching_shape(ia.mesh), sb = pipeline::prepare_matching_shape(ib.mesh);
+  const landmarks::MatchResult r = pipeline::match_shapes(ia.mesh, sa, ia.landmarks.vertices(), ib.mesh, sb, a.opts);
+  if (r.configurations.empty()) throw NumericalError("landmarks match: no configuration found (too few distinct candidates on " + a.b + ")");
+  const std::vector<int> to_b = file_numbers(ib);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  landmarks::LandmarkSet set;
+  set.source = a.out;
+  set.mirror_pairs = ia.landmarks.mirror_pairs;
+  for (int i = 0; i < ia.landmarks.size(); ++i) {
+    landmarks::Landmark l;
+    const int v = r.configurations[0].vertices[static_cast<size_t>(i)];
+    l.vertex = to_b[static_cast<size_t>(v)];
+    l.name = ia.landmarks.items[static_cast<size_t>(i)].name;
+    l.position = ib.mesh.V.row(v).transpose();
+    set.items.push_back(l);
+  }
+  if (!a.quiet) {
+    std::printf("%s (%d landmarks) -> %s: %zu configurations, most consistent first (cost: relative change of the landmarks' "
+                "geodesic distances + %g x Mobius misfit; votes)\n",
+                a.a.c_str(), ia.landmarks.size(), a.b.c_str(), r.configurations.size(), a.opts.mobius_weight);
+    for (size_t c = 0; c < r.configurations.size(); ++c) {
+      std::printf("  %zu. cost %.4f, votes %.4g:", c + 1, r.configurations[c].error, r.configurations[c].score);
+      for (int v : r.configurations[c].vertices) std::printf(" %d", to_b[static_cast<size_t>(v)]);
+      std::printf("\n");
+    }
+    std::printf("best, in A's order:\n  %-16s %8s %12s %12s %12s\n", "name", "vertex", "x", "y", "z");
+    for (const auto& l : set.items)
+      std::printf("  %-16s %8d %12.6g %12.6g %12.6g\n", l.name.c_str(), l.vertex, l.position.x(), l.position.y(), l.position.z());
+    std::printf("time: %.2f s (embeddings %.2f + %.2f s, spectra %.2f + %.2f s)\n", seconds, sa.seconds_embed, sb.seconds_embed,
+                sa.seconds_spectrum, sb.seconds_spectrum);
+  }
+  if (!a.out.empty()) {
+    landmarks::write_landmarks(a.out, set);
+    if (!a.quiet) std::printf("wrote %s\n", a.out.c_str());
+  }
+  return 0;
+}
+
 }  // namespace
 
 Runner add_landmarks(CLI::App& app) {
@@ -87,9 +155,23 @@ Runner add_landmarks(CLI::App& app) {
   add_max_hole_option(det, a->max_hole);
   add_force_option(det, a->force);
   det->add_flag("-q,--quiet", a->quiet, "Print nothing but errors");
-  return [det, a]() -> int {
-    if (!det->parsed()) return -1;
-    return run_detect(*a);
+  auto* mat = sub->add_subcommand("match", "Carry A's landmarks to B (signature candidates and Mobius voting)");
+  auto m = std::make_shared<MatchArgs>();
+  mat->add_option("a", m->a, "Mesh A (with landmarks)")->required();
+  mat->add_option("--landmarks", m->a_landmarks, "A's landmark file (at least 4)")->required();
+  mat->add_option("b", m->b, "Mesh B")->required();
+  mat->add_option("-o,--output", m->out, "B's landmark file to write (A's order and names)");
+  mat->add_option("--configurations", m->opts.configurations, "Configurations listed")->default_val(5)->check(CLI::Range(1, 100));
+  mat->add_option("--votes", m->opts.votes, "Sampled triplets")->default_val(20000)->check(CLI::Range(1, 10000000));
+  mat->add_option("--candidates", m->opts.candidates, "Candidates per landmark")->default_val(6)->check(CLI::Range(1, 100));
+  mat->add_option("--seed", m->opts.seed, "Random seed of the voting")->default_val(1);
+  add_max_hole_option(mat, m->max_hole);
+  add_force_option(mat, m->force);
+  mat->add_flag("-q,--quiet", m->quiet, "Print nothing but errors");
+  return [det, a, mat, m]() -> int {
+    if (det->parsed()) return run_detect(*a);
+    if (mat->parsed()) return run_match(*m);
+    return -1;
   };
 }
 

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "atlas/core/error.h"
+#include "atlas/landmarks/mobius_voting.h"
 
 namespace atlas::landmarks {
 namespace {
@@ -130,6 +131,54 @@ DetectedLandmarks detect_landmarks(const mesh::TriMesh& mesh, const DetectOption
     if (o.count > 0 && static_cast<int>(out.vertices.size()) >= o.count) break;
     out.vertices.push_back(v);
     out.hks.push_back(h[v]);
+  }
+  return out;
+}
+
+Eigen::MatrixXd edge_distance_matrix(const mesh::TriMesh& mesh, const std::vector<int>& vs) {
+  const int nv = static_cast<int>(mesh.V.rows());
+  for (int v : vs) ATLAS_REQUIRE(v >= 0 && v < nv, "edge_distance_matrix: vertex " + std::to_string(v) + " out of range");
+  const Adjacency g(mesh);
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> dist(static_cast<size_t>(nv), inf);
+  std::vector<int> slot(static_cast<size_t>(nv), -1);
+  for (size_t i = 0; i < vs.size(); ++i) slot[static_cast<size_t>(vs[i])] = static_cast<int>(i);
+  const auto n = static_cast<Eigen::Index>(vs.size());
+  Eigen::MatrixXd D = Eigen::MatrixXd::Constant(n, n, inf);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    Eigen::Index found = 0;
+    bounded_dijkstra(g, vs[static_cast<size_t>(i)], inf, dist, [&](int v, double d) {
+      if (slot[static_cast<size_t>(v)] >= 0) {
+        for (Eigen::Index j = 0; j < n; ++j)  // repeated vertices share a slot
+          if (vs[static_cast<size_t>(j)] == v) D(i, j) = d, ++found;
+      }
+      return found < n;
+    });
+  }
+  return D;
+}
+
+std::vector<int> farthest_points(const mesh::TriMesh& mesh, int count, const std::vector<int>& seeds) {
+  const int nv = static_cast<int>(mesh.V.rows());
+  ATLAS_REQUIRE(nv > 0 && count >= 0, "farthest_points: empty mesh or negative count");
+  for (int s : seeds) ATLAS_REQUIRE(s >= 0 && s < nv, "farthest_points: seed vertex out of range");
+  const Adjacency g(mesh);
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<double> dist(static_cast<size_t>(nv), inf), scratch(static_cast<size_t>(nv), inf);
+  std::vector<int> out = seeds.empty() ? std::vector<int>{0} : seeds;
+  auto add = [&](int s) {  // dist = min(dist, distance from s); a search stops where dist is already smaller
+    bounded_dijkstra(g, s, inf, scratch, [&](int v, double d) {
+      dist[static_cast<size_t>(v)] = std::min(dist[static_cast<size_t>(v)], d);
+      return true;
+    });
+  };
+  for (int s : out) add(s);
+  const size_t want = static_cast<size_t>(count) + seeds.size();
+  while (out.size() < want && out.size() < static_cast<size_t>(nv)) {
+    const auto far = std::max_element(dist.begin(), dist.end()) - dist.begin();
+    if (!(dist[static_cast<size_t>(far)] > 0)) break;
+    out.push_back(static_cast<int>(far));
+    add(static_cast<int>(far));
   }
   return out;
 }

@@ -1,0 +1,69 @@
+// Automatic landmarks between two meshes (see auto_landmarks.h).
+#include "atlas/pipeline/auto_landmarks.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "atlas/param/spherical_embedding.h"
+
+namespace atlas::pipeline {
+
+MatchingShape prepare_matching_shape(const mesh::TriMesh& mesh, const landmarks::DetectOptions& detect) {
+  MatchingShape m;
+  auto t0 = std::chrono::steady_clock::now();
+  m.shape.sphere = param::embed_on_sphere(mesh);
+  auto t1 = std::chrono::steady_clock::now();
+  m.detected = landmarks::detect_landmarks(mesh, detect);
+  m.shape.signature = landmarks::hks_descriptor(m.detected.spectrum);
+  m.area = m.detected.spectrum.area;
+  auto t2 = std::chrono::steady_clock::now();
+  m.seconds_embed = std::chrono::duration<double>(t1 - t0).count();
+  m.seconds_spectrum = std::chrono::duration<double>(t2 - t1).count();
+  return m;
+}
+
+landmarks::MatchResult match_shapes(const mesh::TriMesh& a_mesh, const MatchingShape& a, const std::vector<int>& a_landmarks,
+                                    const mesh::TriMesh& b_mesh, const MatchingShape& b, const landmarks::MatchOptions& opts,
+                                    int pool_fps) {
+  std::vector<int> pool = landmarks::farthest_points(b_mesh, pool_fps, b.detected.vertices);
+  std::sort(pool.begin(), pool.end());
+  pool.erase(std::unique(pool.begin(), pool.end()), pool.end());
+  // geodesic distances among the landmarks and among the pool, in units of sqrt(area)
+  landmarks::MatchDistances geo{landmarks::edge_distance_matrix(a_mesh, a_landmarks) / std::sqrt(a.area),
+                                landmarks::edge_distance_matrix(b_mesh, pool) / std::sqrt(b.area)};
+  landmarks::MatchResult r = landmarks::match_landmarks(a.shape, a_landmarks, b.shape, pool, opts, {}, &geo);
+  // The pool is coarse (farthest-point samples about 0.15 sqrt(area) apart, plus the HKS maxima),
+  // while A's landmarks may lie anywhere: each configuration is refined by moving every landmark,
+  // in turn, to the vertex near its pool point whose geodesic distances to the other landmarks'
+  // partners best match A's (trilateration; two rounds). The ranking is kept.
+  const double unit_b = std::sqrt(b.area), reach = 0.2 * unit_b;
+  const int n = static_cast<int>(a_landmarks.size());
+  for (auto& c : r.configurations) {
+    for (int round = 0; round < 2; ++round) {
+      std::vector<Eigen::VectorXd> from(static_cast<size_t>(n));
+      for (int j = 0; j < n; ++j)
+        from[static_cast<size_t>(j)] = landmarks::edge_distances(b_mesh, c.vertices[static_cast<size_t>(j)], 1e300) / unit_b;
+      for (int i = 0; i < n; ++i) {
+        const Eigen::VectorXd near = landmarks::edge_distances(b_mesh, c.vertices[static_cast<size_t>(i)], reach);
+        double best = 1e300;
+        int best_v = c.vertices[static_cast<size_t>(i)];
+        for (Eigen::Index v = 0; v < near.size(); ++v) {
+          if (!std::isfinite(near[v])) continue;
+          double cost = 0;
+          for (int j = 0; j < n; ++j) {
+            if (j == i) continue;
+            const double da = geo.a(i, j), db = from[static_cast<size_t>(j)][v];
+            cost += std::abs(da - db) / std::max(0.5 * (da + db), 1e-12);
+          }
+          if (cost < best) best = cost, best_v = static_cast<int>(v);
+        }
+        c.vertices[static_cast<size_t>(i)] = best_v;
+        from[static_cast<size_t>(i)] = landmarks::edge_distances(b_mesh, best_v, 1e300) / unit_b;
+      }
+    }
+  }
+  return r;
+}
+
+}  // namespace atlas::pipeline
