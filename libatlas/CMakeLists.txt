@@ -105,7 +105,7 @@ atlas_add_module(pipeline
   PRIVATE_DEPS $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 
 atlas_add_module(report
-  SOURCES src/report/image.cpp src/report/render.cpp src/report/study_report.cpp
+  SOURCES src/report/image.cpp src/report/render.cpp src/report/shape_quality.cpp src/report/study_report.cpp
   DEPS atlas::pipeline atlas::stats atlas::shape_space atlas::atlas_io atlas::mesh atlas::sphere atlas::core)
 
 atlas_add_module(study SOURCES src/study/study.cpp

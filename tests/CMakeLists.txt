@@ -85,6 +85,7 @@ atlas_add_test(test_retrieval unit/retrieval_test.cpp e2e/retrieval_cli_test.cpp
 add_dependencies(test_retrieval atlas)
 atlas_add_test(test_symmetry unit/symmetry_test.cpp)
 add_dependencies(test_symmetry atlas)
+atlas_add_test(test_report unit/shape_quality_test.cpp)
 atlas_add_test(test_study e2e/study_cli_test.cpp)
 add_dependencies(test_study atlas)
 

@@ -16,6 +16,7 @@
 #include "atlas/pipeline/atlas_workflow.h"
 #include "atlas/pipeline/statistics_workflow.h"
 #include "atlas/pipeline/symmetry_workflow.h"
+#include "atlas/report/shape_quality.h"
 #include "atlas/sphere/grid.h"
 #include "atlas/stats/classify.h"
 
@@ -300,45 +301,24 @@ ReportSummary write_study_report(const std::string& atlas, const std::string& di
   }
   if (!shown) body << "<p>No geodesic with a stored path in the atlas.</p>\n";
 
-  // per-shape quality, worst first
-  body << "<h2>Shapes, worst first</h2>\n";
+  // per-shape quality, worst first (report/shape_quality.h)
+  body << "<h2>Shapes, worst first</h2>\n<p>Shapes whose registration onto their class mean has a minimum Jacobian "
+       << "(smallest cell area ratio of its re-parameterisation) below " << fmt(kLowJacobian)
+       << " come first (marked), then by distance to the class mean.</p>\n";
+  const std::vector<ShapeQuality> rows = shape_quality(r);
   std::set<std::string> keys;
-  for (const auto& s : shapes)
-    for (const auto& [k, v] : s.quality) keys.insert(k);
-  struct Row {
-    const io::ShapeRecord* s;
-    double to_mean, energy;
-  };
-  const auto reg_keys = r.registration_keys();
-  const std::set<std::pair<std::string, std::string>> regs(reg_keys.begin(), reg_keys.end());
-  std::vector<Row> rows;
-  for (const auto& s : shapes) {
-    double d = std::nan(""), e = std::nan("");
-    for (const auto& [name, m] : mean_records)
-      if (name == s.label || mean_records.size() == 1) {
-        for (size_t i = 0; i < m.shape_ids.size(); ++i)
-          if (m.shape_ids[i] == s.id) d = m.distances[static_cast<Eigen::Index>(i)];
-        // the registration onto that mean (stored by the mean): its final energy
-        if (regs.count({io::mean_key(name), s.id})) {
-          const io::RegistrationRecord reg = r.registration(io::mean_key(name), s.id);
-          if (reg.energy.size()) e = reg.energy[reg.energy.size() - 1];
-        }
-      }
-    rows.push_back({&s, d, e});
-  }
-  std::stable_sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) {
-    const double x = std::isnan(a.to_mean) ? -1 : a.to_mean, y = std::isnan(b.to_mean) ? -1 : b.to_mean;
-    return x > y;
-  });
+  for (const auto& q : rows)
+    for (const auto& [k, v] : q.figures) keys.insert(k);
+  auto number = [](double v) { return std::isnan(v) ? std::string("-") : fmt(v); };
   body << "<table><tr><th>id</th><th>name</th><th>label</th><th>distance to its class mean</th>"
-       << "<th>registration energy onto it</th>";
+       << "<th>registration energy onto it</th><th>minimum Jacobian of that registration</th>";
   for (const auto& k : keys) body << "<th>" << html_escape(k) << "</th>";
   body << "</tr>\n";
-  for (const auto& row : rows) {
-    body << "<tr><td>" << row.s->id << "</td><td>" << html_escape(row.s->name) << "</td><td>" << html_escape(row.s->label)
-         << "</td><td>" << (std::isnan(row.to_mean) ? std::string("-") : fmt(row.to_mean)) << "</td><td>"
-         << (std::isnan(row.energy) ? std::string("-") : fmt(row.energy)) << "</td>";
-    for (const auto& k : keys) body << "<td>" << (row.s->quality.count(k) ? fmt(row.s->quality.at(k)) : "-") << "</td>";
+  for (const auto& q : rows) {
+    body << "<tr><td>" << q.id << "</td><td>" << html_escape(q.name) << "</td><td>" << html_escape(q.label) << "</td><td>"
+         << number(q.to_mean) << "</td><td>" << number(q.energy) << "</td><td"
+         << (q.low_jacobian() ? " style=\"background:#f4c7c3\"" : "") << ">" << number(q.min_jacobian) << "</td>";
+    for (const auto& k : keys) body << "<td>" << (q.figures.count(k) ? fmt(q.figures.at(k)) : "-") << "</td>";
     body << "</tr>\n";
   }
   body << "</table>\n";

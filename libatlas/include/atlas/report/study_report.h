@@ -5,7 +5,8 @@
 /// variance, renders of each stored mean and of the leading PCA modes at -2..+2 standard
 /// deviations, stored symmetry results (shape, mirror image, symmetrised shape), stored geodesics with their
 /// path as strips in correspondence colours, and a per-shape quality
-/// table sorted worst first. Figures whose data are absent are left out (the page says so).
+/// table sorted worst first (report/shape_quality.h: distance to the class mean, registration
+/// energy and minimum Jacobian onto it, parameterisation figures). Figures whose data are absent are left out (the page says so).
 /// Cost: one exp map per mode frame (pipeline::mode_shapes) plus rendering (linear in pixels).
 #include <string>
 #include <vector>
