@@ -190,7 +190,7 @@ int run_run(const RunArgs& a) {
     std::cout << "\n";
   }
   std::unique_ptr<Progress> bar;
-  std::string bar_key;  // one bar per stage and message; repeated events are not printed twice
+  std::string bar_key;  // the stage of the bar; repeated events are not printed twice
   std::tuple<std::string, int, int> last;
   const auto t0 = std::chrono::steady_clock::now();
   const study::StudyResult r = study::run_study(c, [&](const study::StudyEvent& e) {
@@ -200,12 +200,12 @@ int run_run(const RunArgs& a) {
       std::cout << "== " << e.stage << "\n" << std::flush;
       bar.reset();
     } else if (e.kind == K::Progress && e.total > 0) {
-      const std::string key = e.stage + " " + e.message;
-      if (std::tuple<std::string, int, int>(key, e.done, e.total) == last) return;
-      last = {key, e.done, e.total};
-      if (!bar || key != bar_key) bar = std::make_unique<Progress>(key, 10.0);
-      bar_key = key;
-      bar->update(e.done, e.total);
+      // one bar per stage (its rate and ETA over the whole stage); the message is its note
+      if (std::tuple<std::string, int, int>(e.stage + " " + e.message, e.done, e.total) == last) return;
+      last = {e.stage + " " + e.message, e.done, e.total};
+      if (!bar || e.stage != bar_key) bar = std::make_unique<Progress>(e.stage, 10.0);
+      bar_key = e.stage;
+      bar->update(e.done, e.total, e.message);
     } else if (e.kind == K::Note && (!e.detail || a.verbose)) {
       std::cout << "   " << e.message << "\n" << std::flush;
     }

@@ -3,6 +3,7 @@
 // reconstruction, sampling).
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "atlas/core/threads.h"
@@ -231,11 +232,23 @@ TEST_CASE("the Karcher mean is bitwise the same on 1 and 2 threads", "[stats]") 
   }
   stats::KarcherOptions ko;
   ko.max_iterations = 2;
-  const stats::KarcherResult a = test::with_threads(1, [&] { return stats::karcher_mean(shapes, ko); });
-  const stats::KarcherResult b = test::with_threads(2, [&] { return stats::karcher_mean(shapes, ko); });
+  // progress: log_maps counts every log map of every round (rejected trial steps included), never
+  // goes back, and ends at the same count on any thread count
+  std::vector<int> seen[2];
+  auto on = [&](int t) { return [&seen, t](const stats::KarcherProgress& p) { seen[t].push_back(p.log_maps); }; };
+  const stats::KarcherResult a = test::with_threads(1, [&] { return stats::karcher_mean(shapes, ko, on(0)); });
+  const stats::KarcherResult b = test::with_threads(2, [&] { return stats::karcher_mean(shapes, ko, on(1)); });
   REQUIRE(a.trace.size() == b.trace.size());
   CHECK((a.mean.surface().array() == b.mean.surface().array()).all());
   for (size_t i = 0; i < a.trace.size(); ++i) CHECK(a.trace[i].sum_squares == b.trace[i].sum_squares);
+  int rounds = 1;
+  for (size_t i = 1; i < a.trace.size(); ++i) rounds += 1 + a.trace[i].rejected;
+  if (a.status == stats::KarcherStatus::NoDescent) rounds += ko.max_halvings + 1;
+  for (const auto& s : seen) {
+    REQUIRE(!s.empty());
+    CHECK(std::is_sorted(s.begin(), s.end()));
+    CHECK(s.back() == rounds * static_cast<int>(shapes.size()));
+  }
 }
 
 TEST_CASE("classical MDS reproduces a Euclidean configuration; k-NN leave-one-out on planted clusters", "[stats]") {

@@ -29,7 +29,8 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 std::vector<shape_space::LogResult> log_all(const shape_space::PreShape& mu, const std::vector<shape_space::PreShape>& shapes,
                                             const shape_space::LogOptions& o,
                                             const std::vector<shape_space::LogResult>& previous, int iteration,
-                                            const std::function<void(const KarcherProgress&)>& progress, bool parallel) {
+                                            const std::function<void(const KarcherProgress&)>& progress, bool parallel,
+                                            int& log_maps) {
   const int n = static_cast<int>(shapes.size());
   std::vector<shape_space::LogResult> out(shapes.size());
   std::vector<std::exception_ptr> errors(shapes.size());
@@ -48,12 +49,13 @@ std::vector<shape_space::LogResult> log_all(const shape_space::PreShape& mu, con
 #pragma omp critical(karcher_progress)
     {
       ++done;
-      if (progress && omp_get_thread_num() == 0) progress({iteration, done, n, nullptr});
+      if (progress && omp_get_thread_num() == 0) progress({iteration, done, n, log_maps + done, nullptr});
     }
   }
   for (const auto& e : errors)
     if (e) std::rethrow_exception(e);
-  if (progress) progress({iteration, n, n, nullptr});
+  log_maps += n;
+  if (progress) progress({iteration, n, n, log_maps, nullptr});
   return out;
 }
 
@@ -145,11 +147,12 @@ KarcherResult karcher_mean(const std::vector<shape_space::PreShape>& shapes, con
   const int start = closest_to_extrinsic_mean(shapes);
   KarcherResult r{shapes[static_cast<size_t>(start)], start, {}, {}, KarcherStatus::MaxIterations, 0};
   auto t_it = std::chrono::steady_clock::now();
-  r.logs = log_all(r.mean, shapes, o.log, {}, 0, progress, o.parallel_shapes);
+  int log_maps = 0;
+  r.logs = log_all(r.mean, shapes, o.log, {}, 0, progress, o.parallel_shapes, log_maps);
   Stats cur = summarise(r.mean, r.logs);
   cur.it.seconds = seconds_since(t_it);
   r.trace.push_back(cur.it);
-  if (progress) progress({0, static_cast<int>(shapes.size()), static_cast<int>(shapes.size()), &r.trace.back()});
+  if (progress) progress({0, static_cast<int>(shapes.size()), static_cast<int>(shapes.size()), log_maps, &r.trace.back()});
   for (int iter = 1;; ++iter) {
     if (cur.it.gradient_norm <= o.tolerance * cur.it.spread) {
       r.status = KarcherStatus::Converged;
@@ -167,7 +170,7 @@ KarcherResult karcher_mean(const std::vector<shape_space::PreShape>& shapes, con
     for (int h = 0; h <= o.max_halvings; ++h, s /= 2) {
       bool exp_ok = true;
       shape_space::PreShape candidate = step_along(r.mean, s * cur.vbar, o, exp_ok, exp_seconds);
-      std::vector<shape_space::LogResult> logs = log_all(candidate, shapes, o.log, r.logs, iter, progress, o.parallel_shapes);
+      std::vector<shape_space::LogResult> logs = log_all(candidate, shapes, o.log, r.logs, iter, progress, o.parallel_shapes, log_maps);
       Stats next = summarise(candidate, logs);
       if (next.it.sum_squares <= cur.it.sum_squares) {
         next.it.step = s;
@@ -188,7 +191,7 @@ KarcherResult karcher_mean(const std::vector<shape_space::PreShape>& shapes, con
       break;
     }
     r.trace.push_back(cur.it);
-    if (progress) progress({iter, static_cast<int>(shapes.size()), static_cast<int>(shapes.size()), &r.trace.back()});
+    if (progress) progress({iter, static_cast<int>(shapes.size()), static_cast<int>(shapes.size()), log_maps, &r.trace.back()});
   }
   r.seconds = seconds_since(t0);
   return r;

@@ -95,7 +95,8 @@ struct Runner {
     wanted.emplace_back("all", pipeline::shapes_of_class(r, ""));
     const std::string options = "{\"karcher\": " + pipeline::to_json(c.mean) + ",";
     const auto stored = r.mean_names();
-    int computed = 0, reused = 0;
+    int reused = 0;
+    std::vector<std::pair<std::string, std::vector<std::string>>> todo;
     for (const auto& [name, ids] : wanted) {
       if (ids.size() < 2) {
         note("mean", "mean '" + name + "' skipped: it needs at least 2 shapes");
@@ -109,15 +110,32 @@ struct Runner {
           continue;
         }
       }
+      todo.emplace_back(name, ids);
+    }
+    // Progress over the whole stage, in log maps: each mean to compute is budgeted one round of
+    // its shapes at the start and one per iteration, (max_iterations + 1) x shapes; a mean that
+    // converges early gives back what it did not use, one that needs more (rejected trial steps)
+    // adds it: the total is exact once every mean is done, and the ETA is the whole stage's
+    auto budget = [&](const std::vector<std::string>& ids) { return (c.mean.max_iterations + 1) * static_cast<int>(ids.size()); };
+    int total = 0, done = 0;
+    for (const auto& t : todo) total += budget(t.second);
+    for (const auto& [name, ids] : todo) {
       note("mean", "mean '" + name + "' of " + std::to_string(ids.size()) + " shapes");
+      const int planned = budget(ids);
+      int used = 0;
       const auto run = pipeline::mean_in_atlas(c.atlas, ids, name, c.mean, [&](const stats::KarcherProgress& p) {
-        emit(StudyEvent::Kind::Progress, "mean", name + " iteration " + std::to_string(p.iteration), p.shapes_done, p.shapes);
+        used = p.log_maps;
+        emit(StudyEvent::Kind::Progress, "mean", "mean '" + name + "' iteration " + std::to_string(p.iteration), done + used,
+             total - planned + std::max(planned, used));
       });
+      total += used - planned;
+      done += used;
       note("mean", "mean '" + name + "': " + stats::to_string(run.result.status) + " after " +
                        std::to_string(run.result.trace.empty() ? 0 : run.result.trace.size() - 1) + " steps");
       recomputed_means.insert(name);
-      ++computed;
     }
+    if (!todo.empty()) emit(StudyEvent::Kind::Progress, "mean", "", done, done);  // the bar ends at the exact total
+    const int computed = static_cast<int>(todo.size());
     out.computed["mean"] = computed;
     out.reused["mean"] = reused;
   }

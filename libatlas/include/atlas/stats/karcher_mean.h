@@ -58,7 +58,10 @@ const char* to_string(KarcherStatus s);
 /// Reported after each shape's log map and after each iterate.
 struct KarcherProgress {
   int iteration = 0;            ///< 0: the start
-  int shapes_done = 0, shapes = 0;
+  int shapes_done = 0, shapes = 0;  ///< log maps of this round (one trial iterate) finished, of all
+  /// Log maps finished since the start, every round counted (rejected trial steps included): at
+  /// most (max_iterations x (max_halvings + 1) + 1) x shapes, usually (iterations + 1) x shapes.
+  int log_maps = 0;
   const KarcherIteration* accepted = nullptr;  ///< set when an iterate was accepted
 };
 
