@@ -109,6 +109,7 @@ int run_info(const InfoArgs& a) {
     j["pca_modes"] = s.pca_modes;
     j["means"] = r.mean_names();
     j["symmetry"] = r.symmetry_ids();
+    j["queries"] = r.query_names();
     j["file_bytes"] = s.file_bytes;
     j["journal"] = {{"records", s.journal_records}, {"bytes", s.journal_bytes}};
     nlohmann::json shapes = nlohmann::json::array();
@@ -141,6 +142,7 @@ int run_info(const InfoArgs& a) {
             << "\n"
             << "  means " << (s.means ? std::to_string(s.means) : std::string("none")) << "\n"
             << "  symmetry analyses " << (s.symmetries ? std::to_string(s.symmetries) : std::string("none")) << "\n"
+            << "  queries " << (s.queries ? std::to_string(s.queries) : std::string("none")) << "\n"
             << "  PCA model " << (s.pca_modes ? std::to_string(s.pca_modes) + " modes" : "not built") << "\n"
             << "  file size " << std::fixed << std::setprecision(2) << s.file_bytes / 1048576.0 << " MiB";
   if (s.shapes) std::cout << " (" << std::setprecision(1) << s.file_bytes / 1024.0 / s.shapes << " KiB per shape)";

@@ -102,6 +102,26 @@ TEST_CASE("every stored kind round-trips bit-exactly", "[atlas_io]") {
   dm.d << 0, 0.5, 0.5000000000000001, 0;
   dm.computed.resize(2, 2);
   dm.computed << 1, 1, 0, 1;
+  io::QueryRecord q;
+  q.name = "new_star";
+  q.mesh = "/data/new_star.off";
+  q.landmarks = "/data/new_star.txt";
+  q.label = "odd";
+  q.surface = test::random_vectors(g.size(), 40);
+  q.nearest = {"s000002", "s000001"};
+  q.distances = Eigen::Vector2d(0.25, 1.0 / 3.0);
+  q.predicted = "even";
+  q.mean_classes = {"even"};
+  q.mean_distances = Eigen::VectorXd::Constant(1, 0.2);
+  q.nearest_mean = "even";
+  q.geodesics_computed = 2;
+  q.geodesics_skipped = 0;
+  q.options_json = R"({"k": 2})";
+  io::QueryRecord q2 = q;  // no class mean
+  q2.name = "plain";
+  q2.mean_classes.clear();
+  q2.mean_distances.resize(0);
+  q2.nearest_mean.clear();
   io::StandardLandmarks lm;
   lm.names = {"a", "b", "c", "d"};
   lm.positions = test::random_vectors(4, 30);
@@ -114,6 +134,11 @@ TEST_CASE("every stored kind round-trips bit-exactly", "[atlas_io]") {
     w.put_geodesic(geo);
     w.put_distances(dm);
     w.set_standard_landmarks(lm);
+    w.put_query(q);
+    w.put_query(q2);
+    io::QueryRecord bad = q;
+    bad.nearest = {"s000009", "s000001"};
+    CHECK_THROWS_AS(w.put_query(bad), InvalidArgument);
     w.commit();
   }
   const io::AtlasReader r(path);
@@ -171,6 +196,25 @@ TEST_CASE("every stored kind round-trips bit-exactly", "[atlas_io]") {
   CHECK(sum.geodesics == 1);
   CHECK(sum.distances_computed == 3);
   CHECK(sum.landmarks == 4);
+  CHECK(sum.queries == 2);
+  REQUIRE(r.query_names() == std::vector<std::string>{"new_star", "plain"});
+  for (const io::QueryRecord& x : {q, q2}) {
+    const io::QueryRecord b = r.query(x.name);
+    CHECK(b.mesh == x.mesh);
+    CHECK(b.landmarks == x.landmarks);
+    CHECK(b.label == x.label);
+    CHECK(same(b.surface, x.surface));
+    CHECK(b.nearest == x.nearest);
+    CHECK((b.distances.array() == x.distances.array()).all());
+    CHECK(b.predicted == x.predicted);
+    CHECK(b.mean_classes == x.mean_classes);
+    CHECK((b.mean_distances.array() == x.mean_distances.array()).all());
+    CHECK(b.nearest_mean == x.nearest_mean);
+    CHECK(b.geodesics_computed == 2);
+    CHECK(b.options_json == x.options_json);
+    CHECK(!b.created.empty());
+  }
+  CHECK_THROWS_AS(r.query("missing"), IoError);
 }
 
 TEST_CASE("the PCA model round-trips and is also laid out for statismo-style readers", "[atlas_io]") {
@@ -323,8 +367,8 @@ TEST_CASE("bad atlas files give one clear error naming the file and the problem"
   SECTION("wrong format version") {
     const std::string p = copy("v9.h5");
     corrupt_with_hdf5(p, [](hid_t f) { set_int_attr(f, "/", "format_version_major", 9); });
-    CHECK_THROWS_WITH(io::AtlasReader(p), Catch::Contains("v9.h5") && Catch::Contains("version 9.2 is not supported"));
-    CHECK_THROWS_WITH(io::AtlasWriter(p), Catch::Contains("version 9.2"));
+    CHECK_THROWS_WITH(io::AtlasReader(p), Catch::Contains("v9.h5") && Catch::Contains("version 9." + std::to_string(io::kFormatMinor) + " is not supported"));
+    CHECK_THROWS_WITH(io::AtlasWriter(p), Catch::Contains("version 9." + std::to_string(io::kFormatMinor)));
   }
   SECTION("missing dataset") {
     const std::string p = copy("missing.h5");

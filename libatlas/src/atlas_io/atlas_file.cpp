@@ -394,6 +394,34 @@ SymmetryRecord read_symmetry(const Ctx& c, hid_t f, const std::string& id, int n
   return r;
 }
 
+QueryRecord read_query(const Ctx& c, hid_t f, const std::string& name, int nodes) {
+  const std::string path = "queries/" + name, where = "/" + path;
+  if (name.empty() || name.find('/') != std::string::npos || !h5::exists(f, path))
+    throw IoError(c.file, "no query named '" + name + "'");
+  Id g = h5::open_group(c, f, path);
+  QueryRecord q;
+  q.name = name;
+  q.mesh = h5::attr_string(c, g, "mesh", where);
+  q.landmarks = h5::attr_string(c, g, "landmarks", where);
+  q.label = h5::attr_string(c, g, "label", where);
+  q.predicted = h5::attr_string(c, g, "predicted", where);
+  q.nearest_mean = h5::attr_string(c, g, "nearest_mean", where);
+  q.geodesics_computed = static_cast<int>(h5::attr_int(c, g, "geodesics_computed", where));
+  q.geodesics_skipped = static_cast<int>(h5::attr_int(c, g, "geodesics_skipped", where));
+  read_stamp(c, g, where, q.options_json, q.software_version, q.created);
+  q.surface = read_points(c, g, "surface", where, nodes);
+  std::vector<hsize_t> d;
+  auto vec = [&](const char* ds, size_t len) {
+    const auto v = h5::read_f64(c, g, ds, where, {static_cast<long long>(len)}, d);
+    return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())));
+  };
+  q.nearest = h5::read_strings(c, g, "nearest", where);
+  q.distances = vec("distances", q.nearest.size());
+  q.mean_classes = h5::read_strings(c, g, "mean_classes", where);
+  q.mean_distances = vec("mean_distances", q.mean_classes.size());
+  return q;
+}
+
 void set_checksummed_format(hid_t fapl) { H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_V18); }
 
 // An HDF5 file image opened in memory under a name of its own (HDF5 copies the bytes).
@@ -409,7 +437,7 @@ Id open_image(const std::string& label, const char* bytes, size_t n, bool writab
 
 // The groups whose children are the atlas's top-level entries; every other entry is a single
 // path (standard_landmarks, distances, stats/pca and the statismo groups).
-const char* const kEntryGroups[] = {"shapes", "registrations", "geodesics", "means", "symmetry"};
+const char* const kEntryGroups[] = {"shapes", "registrations", "geodesics", "means", "symmetry", "queries"};
 
 }  // namespace
 
@@ -673,6 +701,7 @@ AtlasSummary summarise(const View& v) {
   }
   s.means = static_cast<int>(v.children("means").size());
   s.symmetries = static_cast<int>(v.children("symmetry").size());
+  s.queries = static_cast<int>(v.children("queries").size());
   std::error_code ec;
   s.file_bytes = fs::file_size(c.file, ec);
   s.journal_records = static_cast<int>(v.scan().records.size());
@@ -801,6 +830,10 @@ MeanRecord AtlasReader::mean(const std::string& name) const {
 std::vector<std::string> AtlasReader::symmetry_ids() const { return impl_->view.children("symmetry"); }
 SymmetryRecord AtlasReader::symmetry(const std::string& id) const {
   return read_symmetry(impl_->ctx(), impl_->view.layer("symmetry/" + id), id, impl_->nodes());
+}
+std::vector<std::string> AtlasReader::query_names() const { return impl_->view.children("queries"); }
+QueryRecord AtlasReader::query(const std::string& name) const {
+  return read_query(impl_->ctx(), impl_->view.layer("queries/" + name), name, impl_->nodes());
 }
 
 // ---- writer ---------------------------------------------------------------------------------
@@ -1361,6 +1394,39 @@ void AtlasWriter::put_symmetry(const SymmetryRecord& r) {
   write_points(c, g, "symmetrised", r.symmetrised, "normalised (centroid 0, area 1)");
 }
 
+void AtlasWriter::put_query(const QueryRecord& q) {
+  const int n = impl_->nodes;
+  ATLAS_REQUIRE(!q.name.empty() && q.name.find('/') == std::string::npos, "put_query: a query needs a name without '/'");
+  ATLAS_REQUIRE(q.surface.rows() == n, "put_query: the surface does not match the atlas grid");
+  ATLAS_REQUIRE(q.distances.size() == static_cast<Eigen::Index>(q.nearest.size()) &&
+                    q.mean_distances.size() == static_cast<Eigen::Index>(q.mean_classes.size()),
+                "put_query: one distance per nearest shape and per class mean needed");
+  ATLAS_REQUIRE(q.surface.allFinite() && q.distances.allFinite() && q.mean_distances.allFinite(), "put_query: non-finite values");
+  const auto ids = shape_ids();
+  for (const auto& id : q.nearest)
+    ATLAS_REQUIRE(std::find(ids.begin(), ids.end(), id) != ids.end(), "put_query: no shape '" + id + "'");
+  hid_t f = impl_->working();
+  const Ctx& c = impl_->work_ctx;
+  const std::string path = "queries/" + q.name;
+  h5::remove(c, f, path);
+  Id g = h5::create_group(c, f, path);
+  h5::set_attr(c, g, "mesh", q.mesh);
+  h5::set_attr(c, g, "landmarks", q.landmarks);
+  h5::set_attr(c, g, "label", q.label);
+  h5::set_attr(c, g, "predicted", q.predicted);
+  h5::set_attr(c, g, "nearest_mean", q.nearest_mean);
+  h5::set_attr(c, g, "geodesics_computed", static_cast<long long>(q.geodesics_computed));
+  h5::set_attr(c, g, "geodesics_skipped", static_cast<long long>(q.geodesics_skipped));
+  stamp(c, g, q.options_json, q.software_version, q.created);
+  write_points(c, g, "surface", q.surface, "normalised (centroid 0, area 1)");
+  h5::write_strings(c, g, "nearest", q.nearest);
+  h5::write_f64(c, g, "distances", q.distances.data(), {static_cast<hsize_t>(q.distances.size())}, "shape (order of nearest)",
+                "elastic distance");
+  h5::write_strings(c, g, "mean_classes", q.mean_classes);
+  h5::write_f64(c, g, "mean_distances", q.mean_distances.data(), {static_cast<hsize_t>(q.mean_distances.size())},
+                "class mean (order of mean_classes)", "elastic distance");
+}
+
 std::vector<std::string> AtlasWriter::shape_ids() const {
   std::vector<std::string> ids = impl_->committed->children("shapes");
   if (impl_->work.valid())
@@ -1385,7 +1451,7 @@ std::vector<journal::Entry> staged_entries(const Ctx& c, hid_t f) {
   std::vector<journal::Entry> out;
   const std::map<std::string, std::vector<const char*>> listed = {
       {"shapes", {"sha256", "name", "label"}}, {"registrations", {"fixed", "moving"}}, {"geodesics", {"a", "b"}},
-      {"means", {}}, {"symmetry", {}}};
+      {"means", {}}, {"symmetry", {}}, {"queries", {}}};
   for (const char* group : kEntryGroups) {
     if (!h5::exists(f, group)) continue;
     Id g = h5::open_group(c, f, group);
@@ -1726,6 +1792,18 @@ AtlasCheck check_atlas(const std::string& path) {
       if (!ids.count(id)) throw Error("refers to a missing shape " + id);
       if (!finite(m.symmetrised)) throw Error("symmetrised has non-finite values");
       if (!(m.asymmetry >= 0) || !std::isfinite(m.asymmetry)) throw Error("asymmetry is not a finite non-negative number");
+    });
+  }
+  for (const auto& name : r.query_names()) {
+    guard("/queries/" + name, [&] {
+      const QueryRecord q = r.query(name);
+      for (const auto& id : q.nearest)
+        if (!ids.count(id)) throw Error("refers to a missing shape " + id);
+      if (!finite(q.surface)) throw Error("surface has non-finite values");
+      for (Eigen::Index i = 0; i < q.distances.size(); ++i)
+        if (!(q.distances[i] >= 0) || !std::isfinite(q.distances[i]) || (i > 0 && q.distances[i] < q.distances[i - 1]))
+          throw Error("distances are not finite, non-negative and nearest first");
+      if (!q.mean_distances.allFinite()) throw Error("mean_distances has non-finite values");
     });
   }
   for (const auto& [fixed, moving] : r.registration_keys()) {

@@ -39,7 +39,7 @@ namespace atlas::io {
 
 inline constexpr const char* kFormatName = "ShapeAtlas";
 inline constexpr int kFormatMajor = 1;  ///< readers refuse another major version
-inline constexpr int kFormatMinor = 2;  ///< readers accept any minor version of their major (1: checksums, 2: /symmetry)
+inline constexpr int kFormatMinor = 3;  ///< readers accept any minor version of their major (1: checksums, 2: /symmetry, 3: /queries)
 
 /// Thrown when the atlas itself cannot be written (a full disk, a failed commit, a shape that
 /// could not be stored): the batch must stop. The committed atlas is unchanged.
@@ -143,6 +143,25 @@ struct SymmetryRecord {
   std::string options_json, software_version, created;  ///< set on write when empty
 };
 
+/// A query: a new mesh compared with the atlas's shapes without being stored as one (the query
+/// stage of `atlas run`, pipeline/retrieval_workflow.h), stored as /queries/NAME.
+struct QueryRecord {
+  std::string name;                  ///< its key (no '/')
+  std::string mesh, landmarks;       ///< the source files, as given
+  std::string label;                 ///< its known class ("" when none), shown beside the prediction
+  Points surface;                    ///< #N x 3 its normalised grid surface (centroid 0, area 1)
+  std::vector<std::string> nearest;  ///< the nearest shapes' ids, nearest first
+  Eigen::VectorXd distances;         ///< their distances (same order)
+  std::string predicted;             ///< the k-NN vote of the labelled ones among them ("" when none)
+  std::vector<std::string> mean_classes;  ///< classes with a class mean it was compared with (may be empty)
+  Eigen::VectorXd mean_distances;         ///< d(class mean, query) per mean_classes
+  std::string nearest_mean;          ///< the class of the nearest class mean ("" when none)
+  int geodesics_computed = 0, geodesics_skipped = 0;  ///< retrieval's pruning
+  /// What the result was computed from (JSON: the SHA-256 of the mesh and landmark files, the
+  /// options, the candidates and the class means); a rerun reuses the record when it is equal.
+  std::string options_json, software_version, created;  ///< set on write when empty
+};
+
 /// The standard landmark layout of the collection on S^2.
 struct StandardLandmarks {
   std::vector<std::string> names;
@@ -161,6 +180,7 @@ struct AtlasSummary {
   int pca_modes = 0;                    ///< modes of the stored PCA model (0 = none)
   int means = 0;                        ///< stored means
   int symmetries = 0;                   ///< shapes with a stored symmetry analysis
+  int queries = 0;                      ///< stored queries
   long long distances_computed = 0, distances_total = 0;
   std::uintmax_t file_bytes = 0;
   int journal_records = 0;              ///< commits not yet folded into the HDF5 image
@@ -202,6 +222,9 @@ class AtlasReader {
   std::vector<std::string> symmetry_ids() const;  ///< shapes with a stored symmetry analysis
   /// @throws IoError when there is none for that shape.
   SymmetryRecord symmetry(const std::string& id) const;
+  std::vector<std::string> query_names() const;  ///< stored queries, in the order they were stored
+  /// @throws IoError when there is no query of that name.
+  QueryRecord query(const std::string& name) const;
   AtlasSummary summary() const;
 
   struct Impl;
@@ -236,6 +259,9 @@ class AtlasWriter {
   void put_mean(const MeanRecord& m);
   /// Replaces an earlier analysis of the same shape. @throws InvalidArgument (no such shape, sizes).
   void put_symmetry(const SymmetryRecord& r);
+  /// Replaces a query of the same name. @throws InvalidArgument (name, sizes, a nearest shape that
+  /// is not in the atlas).
+  void put_query(const QueryRecord& q);
 
   /// The state including staged changes.
   std::vector<std::string> shape_ids() const;
@@ -271,7 +297,8 @@ struct AtlasCheck {
 };
 
 /// Verifies a whole atlas: the format, every dataset read in full (checksums verified), every
-/// shape, registration, geodesic, distance matrix, landmark layout and PCA model read and checked
+/// shape, registration, geodesic, distance matrix, landmark layout, PCA model, mean, symmetry
+/// analysis and query read and checked
 /// (sizes, index ranges, finite values, unit vectors where the schema says so, references to
 /// shapes that exist). Cost: one read of the file. @throws IoError only when the file is not an
 /// atlas at all (missing, not HDF5, wrong format); every other problem is listed in the result.
