@@ -121,12 +121,14 @@ struct Runner {
     for (const auto& t : todo) total += budget(t.second);
     for (const auto& [name, ids] : todo) {
       note("mean", "mean '" + name + "' of " + std::to_string(ids.size()) + " shapes");
-      const int planned = budget(ids);
+      const int planned = budget(ids), m = static_cast<int>(ids.size());
       int used = 0;
       const auto run = pipeline::mean_in_atlas(c.atlas, ids, name, c.mean, [&](const stats::KarcherProgress& p) {
         used = p.log_maps;
+        // past its budget (rejected trial steps), a mean is counted to the end of its next round
+        const int estimate = used < planned ? planned : (used / m + 1) * m;
         emit(StudyEvent::Kind::Progress, "mean", "mean '" + name + "' iteration " + std::to_string(p.iteration), done + used,
-             total - planned + std::max(planned, used));
+             total - planned + estimate);
       });
       total += used - planned;
       done += used;
