@@ -1,11 +1,15 @@
 // atlas query on a small synthetic atlas: the pruned neighbours equal --brute-force and the stored
 // distance matrix bit for bit, far shapes skip their geodesics, a new mesh can be the query, and
-// bad command lines exit 2, bad inputs 1.
+// bad command lines exit 2, bad inputs 1. query_in_atlas (the study's query stage) on the same
+// atlas: query_mesh's ranking, the vote, class-mean distances, and what makes it recompute.
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "atlas/atlas_io/atlas_file.h"
 #include "atlas/mesh/mesh_io.h"
+#include "atlas/pipeline/prepared_shape.h"
+#include "atlas/pipeline/retrieval_workflow.h"
+#include "atlas/pipeline/statistics_workflow.h"
 #include "atlas/synth/shapes.h"
 #include "subprocess.h"
 #include "test_support.h"
@@ -90,4 +94,65 @@ TEST_CASE("atlas query: pruned = brute force = the stored matrix, far shapes ski
   CHECK(run_atlas_cli({"query", atlas, "--shape", "s000001", "--k", "0"}).status == 2);                // K < 1
   CHECK(run_atlas_cli({"query", atlas, "--shape", "s999999"}).status == 1);                            // no such shape
   CHECK(run_atlas_cli({"query", atlas, dir + "/nothing.off", "--landmarks", dir + "/star0.txt"}).status == 1);
+}
+
+TEST_CASE("query_in_atlas: query_mesh ranking, the vote, class means, resumed", "[pipeline][retrieval]") {
+  const std::string dir = test::output_dir("query_in_atlas");
+  const std::string atlas = planted_star_atlas(dir);
+  const pipeline::QueryItem item{"q", dir + "/star1.off", dir + "/star1.txt", "near"};
+  pipeline::QueryOptions o;
+  o.k = 3;
+  // no class mean yet: the nearest shapes are query_mesh's, bit for bit, and the 3-NN vote
+  const pipeline::StoredQuery a = pipeline::query_in_atlas(atlas, item, o);
+  CHECK(a.computed);
+  stats::RetrievalOptions ro;
+  ro.k = 3;
+  const pipeline::AtlasQuery ref = pipeline::query_mesh(atlas, item.mesh, item.landmarks, ro);
+  REQUIRE(a.record.nearest.size() == 3);
+  for (size_t i = 0; i < 3; ++i) {
+    CHECK(a.record.nearest[i] == ref.ids[static_cast<size_t>(ref.result.nearest[i])]);
+    CHECK(a.record.distances[static_cast<Eigen::Index>(i)] == ref.result.distances[i]);
+  }
+  CHECK(a.record.nearest[0] == "s000002");  // its own mesh
+  CHECK(a.record.predicted == "near");
+  CHECK(a.record.mean_classes.empty());
+  CHECK(a.record.nearest_mean.empty());
+  {
+    const io::AtlasReader r(atlas);
+    REQUIRE(r.query_names() == std::vector<std::string>{"q"});
+    CHECK(r.query("q").options_json == a.record.options_json);
+    CHECK(r.query("q").predicted == "near");
+  }
+  // unchanged: reused; a changed label is rewritten, nothing computed
+  CHECK_FALSE(pipeline::query_in_atlas(atlas, item, o).computed);
+  pipeline::QueryItem relabelled = item;
+  relabelled.label = "far";
+  CHECK_FALSE(pipeline::query_in_atlas(atlas, relabelled, o).computed);
+  CHECK(io::AtlasReader(atlas).query("q").label == "far");
+  // class means change the inputs: recomputed, with d(mean, query) by shape_distance, bit for bit
+  stats::KarcherOptions ko;
+  ko.max_iterations = 0;
+  pipeline::mean_in_atlas(atlas, {"s000001", "s000002", "s000003"}, "near", ko);
+  pipeline::mean_in_atlas(atlas, {"s000004", "s000005", "s000006"}, "far", ko);
+  const pipeline::StoredQuery b = pipeline::query_in_atlas(atlas, item, o);
+  CHECK(b.computed);
+  REQUIRE(b.record.mean_classes == std::vector<std::string>{"far", "near"});
+  CHECK(b.record.nearest_mean == "near");
+  {
+    const io::AtlasReader r(atlas);
+    const auto grid = std::make_shared<const sphere::Grid>(r.grid());
+    const shape_space::PreShape q = pipeline::mesh_pre_shape(item.mesh, item.landmarks, grid, r.standard_landmarks()->positions);
+    for (size_t c = 0; c < 2; ++c) {
+      const shape_space::PreShape mu = pipeline::load_mean(r, b.record.mean_classes[c]);
+      shape_space::DistanceOptions d;
+      d.landmarks = mu.landmarks();
+      CHECK(b.record.mean_distances[static_cast<Eigen::Index>(c)] == shape_space::shape_distance(*grid, mu.surface(), q.surface(), d).distance);
+    }
+  }
+  // another k: recomputed
+  o.k = 2;
+  const pipeline::StoredQuery k2 = pipeline::query_in_atlas(atlas, item, o);
+  CHECK(k2.computed);
+  CHECK(k2.record.nearest.size() == 2);
+  CHECK(io::check_atlas(atlas).ok());
 }

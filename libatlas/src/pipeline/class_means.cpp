@@ -41,6 +41,38 @@ std::vector<std::pair<std::string, std::string>> class_means(const std::string& 
   return class_means_of(io::AtlasReader(atlas));
 }
 
+namespace {
+// d(mean c, shape i) for every pair, in parallel over the pairs (deterministic)
+Eigen::MatrixXd distances_to_means(const sphere::Grid& grid, const std::vector<shape_space::PreShape>& means,
+                                   const std::vector<shape_space::PreShape>& shapes, const shape_space::DistanceOptions& o,
+                                   const std::function<void(int, int)>& progress) {
+  const int n = static_cast<int>(shapes.size()), m = static_cast<int>(means.size()), total = n * m;
+  Eigen::MatrixXd d(n, m);
+  std::vector<std::exception_ptr> errors(static_cast<size_t>(total));
+  int done = 0;
+  ThreadBudget budget;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(budget.threads()) if (budget.threads() > 1)
+  for (int t = 0; t < total; ++t) {
+    const int i = t / m, c = t % m;
+    try {
+      d(i, c) = shape_space::shape_distance(grid, means[static_cast<size_t>(c)].surface(), shapes[static_cast<size_t>(i)].surface(), o)
+                    .distance;
+    } catch (...) {
+      errors[static_cast<size_t>(t)] = std::current_exception();
+    }
+#pragma omp critical(class_mean_progress)
+    {
+      ++done;
+      if (progress && omp_get_thread_num() == 0) progress(done, total);
+    }
+  }
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
+  if (progress) progress(total, total);
+  return d;
+}
+}  // namespace
+
 ClassMeanDistances class_mean_distances(const std::string& atlas, const std::vector<std::string>& ids,
                                         const shape_space::DistanceOptions& opts, const std::function<void(int, int)>& progress) {
   ClassMeanDistances out;
@@ -63,29 +95,27 @@ ClassMeanDistances class_mean_distances(const std::string& atlas, const std::vec
     for (const auto& name : out.means) means.push_back(load_mean(r, name));
     o.landmarks = means.front().landmarks();
   }
-  const int n = static_cast<int>(ids.size()), m = static_cast<int>(out.means.size()), total = n * m;
-  out.d.resize(n, m);
-  std::vector<std::exception_ptr> errors(static_cast<size_t>(total));
-  int done = 0;
-  ThreadBudget budget;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(budget.threads()) if (budget.threads() > 1)
-  for (int t = 0; t < total; ++t) {
-    const int i = t / m, c = t % m;
-    try {
-      out.d(i, c) = shape_space::shape_distance(*grid, means[static_cast<size_t>(c)].surface(),
-                                                shapes[static_cast<size_t>(i)].surface(), o).distance;
-    } catch (...) {
-      errors[static_cast<size_t>(t)] = std::current_exception();
+  out.d = distances_to_means(*grid, means, shapes, o, progress);
+  return out;
+}
+
+ClassMeanDistances class_mean_distances(const std::string& atlas, const shape_space::PreShape& shape,
+                                        const shape_space::DistanceOptions& opts, const std::function<void(int, int)>& progress) {
+  ClassMeanDistances out;
+  std::vector<shape_space::PreShape> means;
+  shape_space::DistanceOptions o = opts;
+  {
+    const io::AtlasReader r(atlas);
+    ATLAS_REQUIRE(r.grid() == shape.grid(), "class_mean_distances: the shape is not on the atlas's grid");
+    for (const auto& [label, name] : class_means_of(r)) {
+      out.classes.push_back(label);
+      out.means.push_back(name);
     }
-#pragma omp critical(class_mean_progress)
-    {
-      ++done;
-      if (progress && omp_get_thread_num() == 0) progress(done, total);
-    }
+    if (out.means.empty()) return out;
+    for (const auto& name : out.means) means.push_back(load_mean(r, name));
+    o.landmarks = means.front().landmarks();
   }
-  for (const auto& e : errors)
-    if (e) std::rethrow_exception(e);
-  if (progress) progress(total, total);
+  out.d = distances_to_means(shape.grid(), means, {shape}, o, progress);
   return out;
 }
 

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "atlas/shape_space/pre_shape.h"
 #include "atlas/shape_space/shape_distance.h"
 
 namespace atlas::pipeline {
@@ -30,6 +31,13 @@ std::vector<std::pair<std::string, std::string>> class_means(const std::string& 
 /// (done, total) after each distance. Empty `classes` when the atlas holds no class mean.
 /// @throws IoError (no such shape, an unlabelled shape), AtlasBusy, NumericalError.
 ClassMeanDistances class_mean_distances(const std::string& atlas, const std::vector<std::string>& ids,
+                                        const shape_space::DistanceOptions& opts = {},
+                                        const std::function<void(int, int)>& progress = {});
+
+/// Distances of a shape that is not in the atlas (a query, pipeline/retrieval_workflow.h) to every
+/// class mean, by the same function: the result has one row, empty ids and labels. @throws
+/// IoError, NumericalError; InvalidArgument when the shape is on another grid.
+ClassMeanDistances class_mean_distances(const std::string& atlas, const shape_space::PreShape& shape,
                                         const shape_space::DistanceOptions& opts = {},
                                         const std::function<void(int, int)>& progress = {});
 
