@@ -50,6 +50,58 @@ T get(const std::string& file, const YAML::Node& map, const std::string& key, co
 
 std::string resolve(const fs::path& base, const std::string& p) { return fs::path(p).is_absolute() ? p : (base / p).lexically_normal().string(); }
 
+// One mesh of a `shapes` or `queries` list, with the node and key it came from (for messages).
+struct MeshEntry {
+  std::string mesh, landmarks, label, name, where;
+  YAML::Node node;
+};
+
+// A list of {mesh, landmarks, label, name} or {glob, landmarks, label} entries; {stem} in
+// `landmarks` is each mesh's file stem. Missing files and globs that match nothing are errors.
+std::vector<MeshEntry> read_mesh_list(const std::string& file, const YAML::Node& root, const std::string& key, const fs::path& base,
+                                      bool need_landmarks) {
+  std::vector<MeshEntry> out;
+  const YAML::Node sh = root[key];
+  if (!sh) return out;
+  if (!sh.IsSequence()) fail(file, sh, key, "expected a list of {mesh, landmarks, label} or {glob, landmarks, label}");
+  for (size_t i = 0; i < sh.size(); ++i) {
+    const YAML::Node e = sh[i];
+    const std::string where = key + "[" + std::to_string(i) + "]";
+    check_keys(file, e, where, {"mesh", "glob", "landmarks", "label", "name"});
+    const std::string label = get<std::string>(file, e, "label", where, "a string", "");
+    const std::string lm = get<std::string>(file, e, "landmarks", where, "a file name or pattern", "");
+    if (need_landmarks && lm.empty()) fail(file, e, where + ".landmarks", "missing (each of '" + key + "' needs its landmark file)");
+    std::vector<std::string> meshes;
+    if (e["mesh"] && e["glob"]) fail(file, e, where, "give either 'mesh' or 'glob', not both");
+    if (e["mesh"]) {
+      meshes.push_back(resolve(base, get<std::string>(file, e, "mesh", where, "a file name", "")));
+      if (!fs::is_regular_file(meshes.back())) fail(file, e["mesh"], where + ".mesh", "no such file " + meshes.back());
+    } else if (e["glob"]) {
+      const std::string pattern = resolve(base, get<std::string>(file, e, "glob", where, "a pattern", ""));
+      glob_t gl{};
+      if (::glob(pattern.c_str(), 0, nullptr, &gl) == 0)
+        for (size_t k = 0; k < gl.gl_pathc; ++k) meshes.emplace_back(gl.gl_pathv[k]);
+      ::globfree(&gl);
+      if (meshes.empty()) fail(file, e["glob"], where + ".glob", "matches no file (" + pattern + ")");
+    } else {
+      fail(file, e, where, "needs 'mesh' or 'glob'");
+    }
+    for (const auto& m : meshes) {
+      MeshEntry item{m, "", label, "", where, e};
+      if (e["name"] && meshes.size() == 1) item.name = get<std::string>(file, e, "name", where, "a string", "");
+      if (!lm.empty()) {
+        std::string l = lm;
+        for (size_t p; (p = l.find("{stem}")) != std::string::npos;) l.replace(p, 6, fs::path(m).stem().string());
+        item.landmarks = resolve(base, l);
+        if (!fs::is_regular_file(item.landmarks))
+          fail(file, e["landmarks"], where + ".landmarks", "no such file " + item.landmarks + " (for " + m + ")");
+      }
+      out.push_back(item);
+    }
+  }
+  return out;
+}
+
 study::StudyConfig read_config(const std::string& file) {
   if (!fs::is_regular_file(file)) throw IoError(file, "no such config file");
   YAML::Node root;
@@ -59,7 +111,8 @@ study::StudyConfig read_config(const std::string& file) {
     throw IoError(file, "line " + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
   }
   if (!root.IsMap()) throw IoError(file, "expected a mapping of keys (atlas, grid, shapes, stages, ...)");
-  check_keys(file, root, "", {"atlas", "grid", "shapes", "stages", "mean", "pca", "distances", "classify", "report"});
+  check_keys(file, root, "",
+             {"atlas", "grid", "shapes", "stages", "mean", "pca", "distances", "classify", "queries", "query", "report"});
   const fs::path base = fs::absolute(fs::path(file)).parent_path();
   study::StudyConfig c;
   c.source = file;
@@ -90,44 +143,26 @@ study::StudyConfig read_config(const std::string& file) {
   } else {
     c.stages = study::stage_names();
   }
-  if (const YAML::Node sh = root["shapes"]) {
-    if (!sh.IsSequence()) fail(file, sh, "shapes", "expected a list of {mesh, landmarks, label} or {glob, landmarks, label}");
-    for (size_t i = 0; i < sh.size(); ++i) {
-      const YAML::Node e = sh[i];
-      const std::string where = "shapes[" + std::to_string(i) + "]";
-      check_keys(file, e, where, {"mesh", "glob", "landmarks", "label", "name"});
-      const std::string label = get<std::string>(file, e, "label", where, "a string", "");
-      const std::string lm = get<std::string>(file, e, "landmarks", where, "a file name or pattern", "");
-      std::vector<std::string> meshes;
-      if (e["mesh"] && e["glob"]) fail(file, e, where, "give either 'mesh' or 'glob', not both");
-      if (e["mesh"]) {
-        meshes.push_back(resolve(base, get<std::string>(file, e, "mesh", where, "a file name", "")));
-        if (!fs::is_regular_file(meshes.back())) fail(file, e["mesh"], where + ".mesh", "no such file " + meshes.back());
-      } else if (e["glob"]) {
-        const std::string pattern = resolve(base, get<std::string>(file, e, "glob", where, "a pattern", ""));
-        glob_t gl{};
-        if (::glob(pattern.c_str(), 0, nullptr, &gl) == 0)
-          for (size_t k = 0; k < gl.gl_pathc; ++k) meshes.emplace_back(gl.gl_pathv[k]);
-        ::globfree(&gl);
-        if (meshes.empty()) fail(file, e["glob"], where + ".glob", "matches no file (" + pattern + ")");
-      } else {
-        fail(file, e, where, "needs 'mesh' or 'glob'");
-      }
-      for (const auto& m : meshes) {
-        pipeline::AddItem item;
-        item.mesh = m;
-        item.label = label;
-        if (e["name"] && meshes.size() == 1) item.name = get<std::string>(file, e, "name", where, "a string", "");
-        if (!lm.empty()) {
-          std::string l = lm;
-          for (size_t p; (p = l.find("{stem}")) != std::string::npos;) l.replace(p, 6, fs::path(m).stem().string());
-          item.landmarks = resolve(base, l);
-          if (!fs::is_regular_file(item.landmarks))
-            fail(file, e["landmarks"], where + ".landmarks", "no such file " + item.landmarks + " (for " + m + ")");
-        }
-        c.shapes.push_back(item);
-      }
-    }
+  for (const MeshEntry& e : read_mesh_list(file, root, "shapes", base, false)) {
+    pipeline::AddItem item;
+    item.mesh = e.mesh;
+    item.landmarks = e.landmarks;
+    item.label = e.label;
+    item.name = e.name;
+    c.shapes.push_back(item);
+  }
+  std::map<std::string, std::string> query_names;  // name -> where it was given
+  for (const MeshEntry& e : read_mesh_list(file, root, "queries", base, true)) {
+    pipeline::QueryItem item{e.name.empty() ? fs::path(e.mesh).stem().string() : e.name, e.mesh, e.landmarks, e.label};
+    const YAML::Node at = e.node["name"] ? e.node["name"] : e.node;
+    if (item.name.empty() || item.name.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-.") !=
+                                 std::string::npos)
+      fail(file, at, e.where + ".name", "'" + item.name + "' is not a usable query name (letters, digits, '_', '-', '.')");
+    if (query_names.count(item.name))
+      fail(file, at, e.where + ".name",
+           "'" + item.name + "' is already the name of a query in " + query_names[item.name] + " (give each query a name)");
+    query_names[item.name] = e.where;
+    c.queries.push_back(item);
   }
   if (const YAML::Node m = root["mean"]) {
     check_keys(file, m, "mean", {"per_class", "max_iterations", "tolerance"});
@@ -151,6 +186,12 @@ study::StudyConfig read_config(const std::string& file) {
     check_keys(file, k, "classify", {"k"});
     c.classify_k = get<std::vector<int>>(file, k, "k", "classify", "a list of integers", c.classify_k);
   }
+  if (const YAML::Node q = root["query"]) {
+    check_keys(file, q, "query", {"k", "class_means"});
+    c.query.k = get<int>(file, q, "k", "query", "an integer", c.query.k);
+    if (c.query.k < 1) fail(file, q["k"], "query.k", "must be >= 1");
+    c.query.class_means = get<bool>(file, q, "class_means", "query", "true or false", c.query.class_means);
+  }
   if (const YAML::Node r = root["report"]) {
     check_keys(file, r, "report", {"dir", "title", "modes", "frame", "geodesics", "azimuth", "elevation"});
     if (const YAML::Node gs = r["geodesics"]) {
@@ -173,6 +214,8 @@ study::StudyConfig read_config(const std::string& file) {
   c.report_dir = resolve(base, c.report_dir);
   const bool adds = std::find(c.stages.begin(), c.stages.end(), "parameterise") != c.stages.end();
   if (adds && c.shapes.empty()) throw IoError(file, "'shapes': the parameterise stage needs shapes");
+  if (c.queries.empty() && root["stages"] && std::find(c.stages.begin(), c.stages.end(), "query") != c.stages.end())
+    fail(file, root["stages"], "stages", "the query stage needs 'queries' (a list of {mesh, landmarks, name, label})");
   return c;
 }
 
@@ -223,6 +266,16 @@ int run_run(const RunArgs& a) {
   }
   std::cout << std::left << std::setw(14) << "total" << std::right << std::setw(30) << std::fixed << std::setprecision(1) << total
             << " (stages " << parts << ")\n";
+  if (!r.queries.empty()) {  // one line: each query's predicted class (and its known class where it differs)
+    std::cout << "queries:";
+    for (size_t i = 0; i < r.queries.size(); ++i) {
+      const io::QueryRecord& q = r.queries[i].record;
+      std::cout << (i ? ", " : " ") << q.name << " -> " << (q.predicted.empty() ? "-" : q.predicted);
+      if (!q.nearest_mean.empty() && q.nearest_mean != q.predicted) std::cout << " (nearest mean " << q.nearest_mean << ")";
+      if (!q.label.empty() && q.label != q.predicted) std::cout << " (known " << q.label << ")";
+    }
+    std::cout << "\n";
+  }
   if (!r.report_index.empty()) std::cout << "report: " << r.report_index << " (" << r.figures << " figures)\n";
   return 0;
 }

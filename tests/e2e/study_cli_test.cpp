@@ -1,6 +1,7 @@
 // `atlas run CONFIG.yaml` end to end on a reduced study (2 classes x 3 synthetic creatures, a
-// coarse grid): the atlas holds what every stage computes, every figure of the report is a valid
-// PNG of the stated size and not blank, index.html references only files that exist; config
+// coarse grid, two query creatures): the atlas holds what every stage computes (the queries
+// included), every figure of the report is a valid PNG of the stated size and not blank,
+// index.html references only files that exist, the per-shape table has the minimum Jacobian; config
 // errors name the key and its line before any work; a run killed part way and re-run finishes,
 // and a further re-run recomputes nothing.
 #include <signal.h>
@@ -84,10 +85,16 @@ struct Study {
   std::string dir, config;
 };
 
+// the queries block of the reduced config: one new creature of each class (lines 10-12)
+const char* const kQueries = "queries:\n"
+                             "  - {mesh: query/q0.off, landmarks: \"query/q0.txt\", name: q_straight, label: straight}\n"
+                             "  - {mesh: query/q1.off, landmarks: \"query/q1.txt\", name: q_bent, label: bent}\n";
+
 Study make_study(const std::string& name) {
   Study s{test::output_dir(name), ""};
   fs::create_directories(s.dir + "/straight");
   fs::create_directories(s.dir + "/bent");
+  fs::create_directories(s.dir + "/query");
   for (int i = 0; i < 3; ++i) {
     synth::CreatureOptions a, b;
     a.leg_length = b.leg_length = 0.9 + 0.08 * i;
@@ -95,6 +102,11 @@ Study make_study(const std::string& name) {
     test::write_creature_files(s.dir + "/straight", "c" + std::to_string(i), a, 2, "");
     test::write_creature_files(s.dir + "/bent", "c" + std::to_string(i), b, 2, "");
   }
+  synth::CreatureOptions qa, qb;  // between the classes' leg lengths, bent like their class
+  qa.leg_length = qb.leg_length = 0.95;
+  qb.leg_bend_deg = {55.0, 55.0, -40.0, -40.0};
+  test::write_creature_files(s.dir + "/query", "q0", qa, 2, "");
+  test::write_creature_files(s.dir + "/query", "q1", qb, 2, "");
   s.config = s.dir + "/study.yaml";
   std::ofstream(s.config) << "# a reduced study\n"
                              "atlas: study.h5\n"
@@ -102,9 +114,11 @@ Study make_study(const std::string& name) {
                              "shapes:\n"
                              "  - {glob: \"straight/c*.off\", landmarks: \"straight/{stem}.txt\", label: straight}\n"
                              "  - {glob: \"bent/c*.off\", landmarks: \"bent/{stem}.txt\", label: bent}\n"
-                             "stages: [validate, parameterise, mean, pca, distances, classify, symmetry, report]\n"
+                             "stages: [validate, parameterise, mean, pca, distances, classify, query, symmetry, report]\n"
                              "mean: {per_class: true, max_iterations: 1}\n"
                              "pca: {modes: 2}\n"
+                          << kQueries
+                          << "query: {k: 2}\n"
                              "report: {dir: report, frame: 64, modes: 2}\n";
   return s;
 }
@@ -131,6 +145,18 @@ TEST_CASE("atlas run: a study from one config, its report, and a resumed run tha
   REQUIRE(r.distances());
   CHECK(r.distances()->computed.cast<int>().sum() == 36);
   CHECK(r.symmetry_ids().size() == 6);
+  // the queries: 2 nearest shapes each, nearest first, a k-NN class, a nearest class mean
+  REQUIRE(r.query_names() == std::vector<std::string>{"q_straight", "q_bent"});
+  for (const auto& name : r.query_names()) {
+    const io::QueryRecord q = r.query(name);
+    INFO(name);
+    REQUIRE(q.nearest.size() == 2);
+    CHECK(q.distances[0] <= q.distances[1]);
+    CHECK_FALSE(q.predicted.empty());
+    CHECK(q.mean_classes == std::vector<std::string>{"bent", "straight"});
+    CHECK_FALSE(q.nearest_mean.empty());
+  }
+  CHECK(contains(full.output, "queries: q_straight -> "));
   // the report: every figure it lists exists, is a PNG of a plausible size and is not blank
   const std::string index = s.dir + "/report/index.html";
   REQUIRE(fs::exists(index));
@@ -148,16 +174,31 @@ TEST_CASE("atlas run: a study from one config, its report, and a resumed run tha
     CHECK(distinct_colours(file) > 3);  // not blank
     ++figures;
   }
-  // distances, mds, pca variance, means, 2 modes, 3 symmetry strips, 1 geodesic (the default pair)
-  CHECK(figures == 10);
+  // distances, mds, pca variance, means, 2 modes, 3 symmetry strips, 1 geodesic (the default
+  // pair), 2 queries
+  CHECK(figures == 12);
   CHECK(r.geodesic_keys().size() == 1);
-  for (const char* f : {"distances.png", "mds.png", "pca_variance.png", "means.png", "mode_1.png", "mode_2.png"})
+  for (const char* f : {"distances.png", "mds.png", "pca_variance.png", "means.png", "mode_1.png", "mode_2.png",
+                        "query_q_straight.png", "query_q_bent.png"})
     CHECK(contains(html, f));
+  // the per-shape table has the minimum Jacobian of every shape's registration onto its class
+  // mean: a number in (0, 1] in each of the 6 rows (no registration folds)
+  CHECK(contains(html, "<th>minimum Jacobian of that registration</th>"));
+  const std::regex jac("<tr><td>s0000[0-9]{2}</td>(?:<td[^>]*>[^<]*</td>){4}<td[^>]*>([-0-9.e+]+)</td>");
+  int rows = 0;
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), jac); it != std::sregex_iterator(); ++it) {
+    const double j = std::stod((*it)[1].str());
+    INFO("minimum Jacobian " << j);
+    CHECK(j > 0);
+    CHECK(j <= 1 + 1e-9);
+    ++rows;
+  }
+  CHECK(rows == 6);
   // a further run recomputes nothing
   const auto again = test::run_atlas_cli({"run", s.config}, {300});
   INFO(again.output);
   REQUIRE(again.status == 0);
-  for (const char* stage : {"parameterise", "mean", "pca", "distances", "symmetry", "report"}) {
+  for (const char* stage : {"parameterise", "mean", "pca", "distances", "query", "symmetry", "report"}) {
     INFO(stage);
     CHECK(computed(again.output, stage) == 0);
   }
@@ -178,11 +219,20 @@ TEST_CASE("atlas run: config errors name the key and its line before any work", 
     std::vector<std::string> expect;
   };
   const std::vector<Case> cases = {
-      {"", "mena: {per_class: true}\n", {"bad.yaml", "line 11", "'mena': unknown key"}},
+      {"", "mena: {per_class: true}\n", {"bad.yaml", "line 15", "'mena': unknown key"}},
       {"modes: 2}", "modes: two}", {"line 9", "'pca.modes': expected an integer"}},
       {"straight/c*.off", "curved/c*.off", {"line 5", "'shapes[0].glob': matches no file"}},
       {"bent/{stem}.txt", "bent/{stem}.lm", {"'shapes[1].landmarks': no such file"}},
       {"report]", "reprot]", {"unknown stage 'reprot'"}},
+      // the query keys
+      {", landmarks: \"query/q0.txt\"", "", {"line 11", "'queries[0].landmarks': missing"}},
+      {"query/q1.off", "query/q9.off", {"line 12", "'queries[1].mesh': no such file"}},
+      {"name: q_bent", "name: q_straight", {"line 12", "'queries[1].name': 'q_straight' is already the name"}},
+      {"name: q_bent", "name: q/bent", {"line 12", "'queries[1].name': 'q/bent' is not a usable query name"}},
+      {"query: {k: 2}", "query: {k: 0}", {"line 13", "'query.k': must be >= 1"}},
+      {"query: {k: 2}", "query: {kk: 2}", {"line 13", "'query.kk': unknown key"}},
+      {"query: {k: 2}", "query: {class_means: maybe}", {"line 13", "'query.class_means': expected true or false"}},
+      {kQueries, "", {"line 7", "'stages': the query stage needs 'queries'"}},
   };
   for (const Case& c : cases) {
     std::string t = good;

@@ -301,6 +301,49 @@ ReportSummary write_study_report(const std::string& atlas, const std::string& di
   }
   if (!shown) body << "<p>No geodesic with a stored path in the atlas.</p>\n";
 
+  // queries (the study's query stage): a table, and each query rendered beside its nearest shapes
+  body << "<h2>Queries</h2>\n";
+  const auto query_names = r.query_names();
+  if (!query_names.empty()) {
+    body << "<table><tr><th>query</th><th>mesh</th><th>known class</th><th>k-NN class</th><th>nearest class mean</th>"
+         << "<th>nearest shapes (distance)</th></tr>\n";
+    auto verdict = [](const std::string& known, const std::string& got) {
+      if (known.empty() || got.empty()) return std::string();
+      return std::string(got == known ? " style=\"background:#cdebc5\"" : " style=\"background:#f4c7c3\"");
+    };
+    std::vector<size_t> strips;  // figures shown below the table
+    for (const auto& name : query_names) {
+      const io::QueryRecord q = r.query(name);
+      std::string nearest;
+      std::vector<mesh::TriMesh> strip = {grid_mesh(g, q.surface)};
+      std::string caption = "Query " + name + (q.label.empty() ? "" : " (known class " + q.label + ")") + " and its nearest shapes:";
+      for (size_t i = 0; i < q.nearest.size(); ++i) {
+        const auto it = by_id.find(q.nearest[i]);
+        const std::string who = it != by_id.end() ? it->second->name + (it->second->label.empty() ? "" : " (" + it->second->label + ")")
+                                                  : q.nearest[i];
+        const std::string d = fmt(q.distances[static_cast<Eigen::Index>(i)]);
+        nearest += (i ? ", " : "") + html_escape(who) + " " + d;
+        caption += (i ? ", " : " ") + who + " " + d;
+        if (it != by_id.end() && it->second->grid_surface) strip.push_back(grid_mesh(g, *it->second->grid_surface));
+      }
+      body << "<tr><td>" << html_escape(name) << "</td><td>" << html_escape(fs::path(q.mesh).filename().string()) << "</td><td>"
+           << html_escape(q.label.empty() ? "-" : q.label) << "</td><td" << verdict(q.label, q.predicted) << ">"
+           << html_escape(q.predicted.empty() ? "-" : q.predicted) << "</td><td" << verdict(q.label, q.nearest_mean) << ">"
+           << html_escape(q.nearest_mean.empty() ? "-" : q.nearest_mean) << "</td><td style=\"text-align:left\">" << nearest
+           << "</td></tr>\n";
+      if (static_cast<int>(strips.size()) < opts.queries) {
+        w.save(render_strip(strip, opts.camera), "query_" + name + ".png", caption + " (distances d(shape, query))");
+        strips.push_back(w.out.figures.size() - 1);
+      }
+    }
+    body << "</table>\n";
+    for (size_t i : strips)
+      body << "<figure><img src=\"" << w.out.figures[i].file << "\"><figcaption>" << html_escape(w.out.figures[i].caption)
+           << "</figcaption></figure>\n";
+  } else {
+    body << "<p>No query in the atlas (stage <code>query</code>).</p>\n";
+  }
+
   // per-shape quality, worst first (report/shape_quality.h)
   body << "<h2>Shapes, worst first</h2>\n<p>Shapes whose registration onto their class mean has a minimum Jacobian "
        << "(smallest cell area ratio of its re-parameterisation) below " << fmt(kLowJacobian)

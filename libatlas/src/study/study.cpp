@@ -3,11 +3,13 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <set>
 
 #include "atlas/atlas_io/atlas_file.h"
 #include "atlas/core/error.h"
+#include "atlas/pipeline/class_means.h"
 #include "atlas/pipeline/mesh_input.h"
 #include "atlas/pipeline/options_json.h"
 #include "atlas/pipeline/statistics_workflow.h"
@@ -18,14 +20,20 @@ namespace atlas::study {
 namespace fs = std::filesystem;
 
 const std::vector<std::string>& stage_names() {
-  static const std::vector<std::string> s = {"validate", "parameterise", "mean",     "pca",
-                                             "distances", "classify",    "symmetry", "report"};
+  static const std::vector<std::string> s = {"validate", "parameterise", "mean",  "pca",      "distances",
+                                             "classify", "query",        "symmetry", "report"};
   return s;
 }
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
 
 struct Runner {
   const StudyConfig& c;
@@ -44,14 +52,17 @@ struct Runner {
   void validate() {
     std::string problems;
     int n = 0;
-    for (const auto& s : c.shapes) {
+    const int total = static_cast<int>(c.shapes.size() + c.queries.size());
+    auto check = [&](const std::string& mesh, const std::string& landmarks) {
       try {
-        pipeline::read_mesh_input(s.mesh, s.landmarks, c.add.input);
+        pipeline::read_mesh_input(mesh, landmarks, c.add.input);
       } catch (const Error& e) {
         problems += std::string("\n  ") + e.what();
       }
-      emit(StudyEvent::Kind::Progress, "validate", "", ++n, static_cast<int>(c.shapes.size()));
-    }
+      emit(StudyEvent::Kind::Progress, "validate", "", ++n, total);
+    };
+    for (const auto& s : c.shapes) check(s.mesh, s.landmarks);
+    for (const auto& q : c.queries) check(q.mesh, q.landmarks);
     if (!problems.empty()) throw IoError(c.source, "the study's inputs are not usable (nothing was changed):" + problems);
     out.computed["validate"] = n;
   }
@@ -191,6 +202,75 @@ struct Runner {
     }
   }
 
+  void query() {
+    if (c.queries.empty()) {
+      note("query", "no queries in the config");
+      return;
+    }
+    // progress over the whole stage in distance units (pipeline::query_in_atlas): each query is
+    // budgeted candidates + k + class means; a reused query gives its budget back, a computed one
+    // replaces it by what it did
+    int budget = 0;
+    {
+      const io::AtlasReader r(c.atlas);
+      const int n = static_cast<int>(pipeline::shapes_of_class(r, "").size());
+      budget = n + std::min(c.query.k, n) + (c.query.class_means ? static_cast<int>(pipeline::class_means(c.atlas).size()) : 0);
+    }
+    int total = budget * static_cast<int>(c.queries.size()), done = 0, failed = 0, right_knn = 0, right_mean = 0, known = 0;
+    for (const auto& item : c.queries) {
+      int last_done = 0, last_total = budget;
+      try {
+        pipeline::StoredQuery q = pipeline::query_in_atlas(c.atlas, item, c.query, [&](int d, int t) {
+          last_done = d;
+          last_total = t;
+          emit(StudyEvent::Kind::Progress, "query", item.name, done + d, total - budget + std::max(t, d));
+        });
+        const io::QueryRecord& rec = q.record;
+        std::string line = item.name + ": class " + (rec.predicted.empty() ? "-" : rec.predicted) + " (" +
+                           std::to_string(c.query.k) + "-NN)";
+        if (!rec.nearest_mean.empty()) line += ", nearest class mean " + rec.nearest_mean;
+        if (!item.label.empty()) line += "; known class " + item.label;
+        line += "; nearest";
+        const io::AtlasReader r(c.atlas);
+        for (size_t i = 0; i < rec.nearest.size(); ++i) {
+          const io::ShapeRecord s = r.shape(rec.nearest[i]);
+          line += (i ? ", " : " ") + s.name + (s.label.empty() ? "" : " (" + s.label + ")") + " " +
+                  number(rec.distances[static_cast<Eigen::Index>(i)]);
+        }
+        note("query", line + (q.computed ? "" : " (up to date)"));
+        if (!item.label.empty()) {
+          ++known;
+          right_knn += rec.predicted == item.label;
+          right_mean += rec.nearest_mean == item.label;
+        }
+        ++(q.computed ? out.computed : out.reused)["query"];
+        if (q.computed) {
+          total += last_total - budget;
+          done += last_done;
+        } else {
+          total -= budget;
+        }
+        out.queries.push_back(std::move(q));
+      } catch (const io::AtlasBusy&) {
+        throw;
+      } catch (const io::AtlasWriteError&) {
+        throw;
+      } catch (const Error& e) {  // a query that fails (its mesh cannot be parameterised) is reported; the others go on
+        ++failed;
+        total -= budget;
+        note("query", "query " + item.name + " failed: " + e.what());
+      }
+    }
+    std::string summary = std::to_string(out.queries.size()) + " queries";
+    if (known) {
+      summary += "; of the " + std::to_string(known) + " with a known class, " + std::to_string(right_knn) + " predicted right by " +
+                 std::to_string(c.query.k) + "-NN";
+      if (c.query.class_means) summary += ", " + std::to_string(right_mean) + " by the nearest class mean";
+    }
+    if (failed) summary += "; " + std::to_string(failed) + " failed";
+    note("query", summary);
+  }
+
   void symmetry() {
     const io::AtlasReader r(c.atlas);
     const auto done = r.symmetry_ids();
@@ -279,6 +359,7 @@ StudyResult run_study(const StudyConfig& config, const std::function<void(const 
     else if (stage == "pca") run.pca();
     else if (stage == "distances") run.distances();
     else if (stage == "classify") run.classify();
+    else if (stage == "query") run.query();
     else if (stage == "symmetry") run.symmetry();
     else if (stage == "report") run.report();
     const double s = std::chrono::duration<double>(Clock::now() - t0).count();

@@ -4,7 +4,8 @@
 /// a 2-D MDS embedding coloured by class, leave-one-out k-NN classification, the PCA explained
 /// variance, renders of each stored mean and of the leading PCA modes at -2..+2 standard
 /// deviations, stored symmetry results (shape, mirror image, symmetrised shape), stored geodesics with their
-/// path as strips in correspondence colours, and a per-shape quality
+/// path as strips in correspondence colours, stored queries (their nearest shapes, k-NN class and
+/// nearest class mean, in a table and rendered beside their nearest shapes), and a per-shape quality
 /// table sorted worst first (report/shape_quality.h: distance to the class mean, registration
 /// energy and minimum Jacobian onto it, parameterisation figures). Figures whose data are absent are left out (the page says so).
 /// Cost: one exp map per mode frame (pipeline::mode_shapes) plus rendering (linear in pixels).
@@ -19,6 +20,7 @@ struct ReportOptions {
   Camera camera = camera_from(-1.5707963267948966, 0.3490658503988659, 160);  ///< from -y (azimuth -90 deg), 20 deg above
   int modes = 3;               ///< leading modes rendered
   int geodesics = 4;           ///< stored geodesics with a path rendered (at most)
+  int queries = 8;             ///< stored queries rendered beside their nearest shapes (at most; all are in the table)
   std::vector<int> knn = {1, 3};
   std::string title = "ShapeAtlas study";
 };

@@ -7,6 +7,8 @@
 ///   pca          tangent PCA at the mean `all` (or the one named in pca_mean)
 ///   distances    the pairwise distance matrix of every shape
 ///   classify     leave-one-out k-NN on the matrix (reported, not stored)
+///   query        new meshes (not added as shapes): the k nearest shapes, the k-NN class and the
+///                nearest class mean of each (pipeline::query_in_atlas; stored as /queries/NAME)
 ///   symmetry     asymmetry and symmetrised shape of every shape (stored)
 ///   report       the chosen geodesics (stored with their paths), then index.html and PNG
 ///                figures (report/study_report.h)
@@ -14,14 +16,17 @@
 /// of their mesh file (add_shapes); a mean is recomputed only when its shapes or its options
 /// (stored as JSON with it) differ; the PCA model when its mean was recomputed or its mean or
 /// number of modes differ; distances reuse every stored pair computed with the same options;
-/// symmetry skips shapes that have a stored analysis. So a changed option invalidates exactly what
-/// was computed with it. Errors: IoError / InvalidArgument from the stages; AtlasBusy.
+/// a query is reused while its mesh and landmark files (SHA-256), its options, the candidate
+/// shapes and the class means are unchanged (pipeline::query_inputs); symmetry skips shapes that
+/// have a stored analysis. So a changed option invalidates exactly what was computed with it.
+/// Errors: IoError / InvalidArgument from the stages; AtlasBusy.
 #include <functional>
 #include <map>
 #include <string>
 #include <vector>
 
 #include "atlas/pipeline/atlas_workflow.h"
+#include "atlas/pipeline/retrieval_workflow.h"
 #include "atlas/report/study_report.h"
 #include "atlas/stats/karcher_mean.h"
 
@@ -43,6 +48,8 @@ struct StudyConfig {
   int pca_modes = 5;
   int distances_batch = 8;
   std::vector<int> classify_k = {1, 3};
+  std::vector<pipeline::QueryItem> queries;  ///< new meshes for the query stage (names unique)
+  pipeline::QueryOptions query;
   std::string report_dir = "report";
   /// geodesics shown in the report (ids or names; computed with their path when the atlas has
   /// none): empty = one between the first shapes of the first two classes
@@ -65,6 +72,7 @@ struct StudyResult {
   std::map<std::string, double> seconds;
   std::string report_index;             ///< index.html when the report stage ran
   int figures = 0;                      ///< PNGs it wrote
+  std::vector<pipeline::StoredQuery> queries;  ///< the query stage's results (computed or reused), in config order
 };
 
 /// Runs the stages. @throws as the stages do; a stage that throws stops the run (what was
