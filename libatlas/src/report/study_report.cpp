@@ -326,7 +326,9 @@ ReportSummary write_study_report(const std::string& atlas, const std::string& di
         caption += (i ? ", " : " ") + who + " " + d;
         if (it != by_id.end() && it->second->grid_surface) strip.push_back(grid_mesh(g, *it->second->grid_surface));
       }
-      body << "<tr><td>" << html_escape(name) << "</td><td>" << html_escape(fs::path(q.mesh).filename().string()) << "</td><td>"
+      const fs::path mesh_path(q.mesh);  // the file and its folder: enough to tell the queries apart
+      body << "<tr><td>" << html_escape(name) << "</td><td>"
+           << html_escape((mesh_path.parent_path().filename() / mesh_path.filename()).string()) << "</td><td>"
            << html_escape(q.label.empty() ? "-" : q.label) << "</td><td" << verdict(q.label, q.predicted) << ">"
            << html_escape(q.predicted.empty() ? "-" : q.predicted) << "</td><td" << verdict(q.label, q.nearest_mean) << ">"
            << html_escape(q.nearest_mean.empty() ? "-" : q.nearest_mean) << "</td><td style=\"text-align:left\">" << nearest
