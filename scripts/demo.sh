@@ -23,10 +23,14 @@ echo "== registering creature1 onto creature0, both parameterised from their mes
 "$ATLAS" register out/demo/creatures.h5 --fixed s000001 --moving s000002 --export out/demo/registration --force
 echo "== parameterising a shipped mesh (out/demo/bunny.grid.txt)"
 "$ATLAS" param datasets/meshes/bunny.off -o out/demo/bunny.grid.txt --sphere-mesh out/demo/bunny_sphere.off --force
-echo "== a config-driven study (configs/creatures.yaml): 3 classes of 5 creatures, every stage, a report"
+echo "== a config-driven study (configs/demo.yaml): 3 classes of 5 creatures, 3 query creatures, every stage, a report"
 "$ATLAS" synth out/demo/study/straight --count 5 --seed 11 --subdivisions 3 --knee-bend 0 --tail-bend 20 --force > /dev/null
 "$ATLAS" synth out/demo/study/bent --count 5 --seed 12 --subdivisions 3 --knee-bend 50 --tail-bend 20 --force > /dev/null
 "$ATLAS" synth out/demo/study/tail_down --count 5 --seed 13 --subdivisions 3 --knee-bend 0 --tail-bend -70 --force > /dev/null
+# one more creature of each class from other seeds: the queries (classified, not added)
+"$ATLAS" synth out/demo/study/queries/straight --count 1 --seed 21 --subdivisions 3 --knee-bend 0 --tail-bend 20 --force > /dev/null
+"$ATLAS" synth out/demo/study/queries/bent --count 1 --seed 22 --subdivisions 3 --knee-bend 50 --tail-bend 20 --force > /dev/null
+"$ATLAS" synth out/demo/study/queries/tail_down --count 1 --seed 23 --subdivisions 3 --knee-bend 0 --tail-bend -70 --force > /dev/null
 rm -f out/demo/study/creatures.h5
-"$ATLAS" run configs/creatures.yaml
+"$ATLAS" run configs/demo.yaml
 echo "demo finished: see out/demo/ (the study's report: out/demo/study/report/index.html)"
