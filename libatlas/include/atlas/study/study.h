@@ -1,7 +1,7 @@
 #pragma once
 /// A study: one description (usually a YAML config read by `atlas run`, docs/config.md) of an
 /// atlas, its shapes and the stages to run on it, and the runner that runs them in order:
-///   validate     every mesh and landmark file is read and checked before any work
+///   validate     every mesh and landmark file (shapes and queries) is read and checked before any work
 ///   parameterise the shapes go into the atlas (created with the study's grid when missing)
 ///   mean         Karcher means: one per class (named after the class) and `all` over every shape
 ///   pca          tangent PCA at the mean `all` (or the one named in pca_mean)
