@@ -122,7 +122,7 @@ add_custom_command(
   VERBATIM)
 
 atlas_add_module(report
-  SOURCES src/report/image.cpp src/report/render.cpp src/report/study_report.cpp src/report/interactive.cpp
+  SOURCES src/report/image.cpp src/report/render.cpp src/report/shape_quality.cpp src/report/study_report.cpp src/report/interactive.cpp
           ${CMAKE_CURRENT_BINARY_DIR}/generated/viewer_assets.cpp
   DEPS atlas::pipeline atlas::stats atlas::shape_space atlas::atlas_io atlas::mesh atlas::sphere atlas::core)
 set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/generated/viewer_assets.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

@@ -18,6 +18,7 @@
 #include "atlas/pipeline/statistics_workflow.h"
 #include "atlas/pipeline/symmetry_workflow.h"
 #include "atlas/report/interactive.h"
+#include "atlas/report/shape_quality.h"
 #include "atlas/sphere/grid.h"
 #include "atlas/stats/classify.h"
 
@@ -375,45 +376,69 @@ ReportSummary write_study_report(const std::string& atlas, const std::string& di
                  "their pair, other cells show the pair's two shapes.",
                  *matrix_view);
 
-  // per-shape quality, worst first
-  body << "<h2>Shapes, worst first</h2>\n";
-  std::set<std::string> keys;
-  for (const auto& s : shapes)
-    for (const auto& [k, v] : s.quality) keys.insert(k);
-  struct Row {
-    const io::ShapeRecord* s;
-    double to_mean, energy;
-  };
-  const auto reg_keys = r.registration_keys();
-  const std::set<std::pair<std::string, std::string>> regs(reg_keys.begin(), reg_keys.end());
-  std::vector<Row> rows;
-  for (const auto& s : shapes) {
-    double d = std::nan(""), e = std::nan("");
-    for (const auto& [name, m] : mean_records)
-      if (name == s.label || mean_records.size() == 1) {
-        for (size_t i = 0; i < m.shape_ids.size(); ++i)
-          if (m.shape_ids[i] == s.id) d = m.distances[static_cast<Eigen::Index>(i)];
-        // the registration onto that mean (stored by the mean): its final energy
-        if (regs.count({io::mean_key(name), s.id})) {
-          const io::RegistrationRecord reg = r.registration(io::mean_key(name), s.id);
-          if (reg.energy.size()) e = reg.energy[reg.energy.size() - 1];
-        }
+  // queries (the study's query stage): a table, and each query rendered beside its nearest shapes
+  body << "<h2>Queries</h2>\n";
+  const auto query_names = r.query_names();
+  if (!query_names.empty()) {
+    body << "<table><tr><th>query</th><th>mesh</th><th>known class</th><th>k-NN class</th><th>nearest class mean</th>"
+         << "<th>nearest shapes (distance)</th></tr>\n";
+    auto verdict = [](const std::string& known, const std::string& got) {
+      if (known.empty() || got.empty()) return std::string();
+      return std::string(got == known ? " style=\"background:#cdebc5\"" : " style=\"background:#f4c7c3\"");
+    };
+    std::vector<size_t> strips;  // figures shown below the table
+    for (const auto& name : query_names) {
+      const io::QueryRecord q = r.query(name);
+      std::string nearest;
+      std::vector<mesh::TriMesh> strip = {grid_mesh(g, q.surface)};
+      std::string caption = "Query " + name + (q.label.empty() ? "" : " (known class " + q.label + ")") + " and its nearest shapes:";
+      for (size_t i = 0; i < q.nearest.size(); ++i) {
+        const auto it = by_id.find(q.nearest[i]);
+        const std::string who = it != by_id.end() ? it->second->name + (it->second->label.empty() ? "" : " (" + it->second->label + ")")
+                                                  : q.nearest[i];
+        const std::string d = fmt(q.distances[static_cast<Eigen::Index>(i)]);
+        nearest += (i ? ", " : "") + html_escape(who) + " " + d;
+        caption += (i ? ", " : " ") + who + " " + d;
+        if (it != by_id.end() && it->second->grid_surface) strip.push_back(grid_mesh(g, *it->second->grid_surface));
       }
-    rows.push_back({&s, d, e});
+      const fs::path mesh_path(q.mesh);  // the file and its folder: enough to tell the queries apart
+      body << "<tr><td>" << html_escape(name) << "</td><td>"
+           << html_escape((mesh_path.parent_path().filename() / mesh_path.filename()).string()) << "</td><td>"
+           << html_escape(q.label.empty() ? "-" : q.label) << "</td><td" << verdict(q.label, q.predicted) << ">"
+           << html_escape(q.predicted.empty() ? "-" : q.predicted) << "</td><td" << verdict(q.label, q.nearest_mean) << ">"
+           << html_escape(q.nearest_mean.empty() ? "-" : q.nearest_mean) << "</td><td style=\"text-align:left\">" << nearest
+           << "</td></tr>\n";
+      if (static_cast<int>(strips.size()) < opts.queries) {
+        w.save(render_strip(strip, opts.camera), "query_" + name + ".png", caption + " (distances d(shape, query))");
+        strips.push_back(w.out.figures.size() - 1);
+      }
+    }
+    body << "</table>\n";
+    for (size_t i : strips)
+      body << "<figure><img src=\"" << w.out.figures[i].file << "\"><figcaption>" << html_escape(w.out.figures[i].caption)
+           << "</figcaption></figure>\n";
+  } else {
+    body << "<p>No query in the atlas (stage <code>query</code>).</p>\n";
   }
-  std::stable_sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) {
-    const double x = std::isnan(a.to_mean) ? -1 : a.to_mean, y = std::isnan(b.to_mean) ? -1 : b.to_mean;
-    return x > y;
-  });
+
+  // per-shape quality, worst first (report/shape_quality.h)
+  body << "<h2>Shapes, worst first</h2>\n<p>Shapes whose registration onto their class mean has a minimum Jacobian "
+       << "(smallest cell area ratio of its re-parameterisation) below " << fmt(kLowJacobian)
+       << " come first (marked), then by distance to the class mean.</p>\n";
+  const std::vector<ShapeQuality> rows = shape_quality(r);
+  std::set<std::string> keys;
+  for (const auto& q : rows)
+    for (const auto& [k, v] : q.figures) keys.insert(k);
+  auto number = [](double v) { return std::isnan(v) ? std::string("-") : fmt(v); };
   body << "<table><tr><th>id</th><th>name</th><th>label</th><th>distance to its class mean</th>"
-       << "<th>registration energy onto it</th>";
+       << "<th>registration energy onto it</th><th>minimum Jacobian of that registration</th>";
   for (const auto& k : keys) body << "<th>" << html_escape(k) << "</th>";
   body << "</tr>\n";
-  for (const auto& row : rows) {
-    body << "<tr><td>" << row.s->id << "</td><td>" << html_escape(row.s->name) << "</td><td>" << html_escape(row.s->label)
-         << "</td><td>" << (std::isnan(row.to_mean) ? std::string("-") : fmt(row.to_mean)) << "</td><td>"
-         << (std::isnan(row.energy) ? std::string("-") : fmt(row.energy)) << "</td>";
-    for (const auto& k : keys) body << "<td>" << (row.s->quality.count(k) ? fmt(row.s->quality.at(k)) : "-") << "</td>";
+  for (const auto& q : rows) {
+    body << "<tr><td>" << q.id << "</td><td>" << html_escape(q.name) << "</td><td>" << html_escape(q.label) << "</td><td>"
+         << number(q.to_mean) << "</td><td>" << number(q.energy) << "</td><td"
+         << (q.low_jacobian() ? " style=\"background:#f4c7c3\"" : "") << ">" << number(q.min_jacobian) << "</td>";
+    for (const auto& k : keys) body << "<td>" << (q.figures.count(k) ? fmt(q.figures.at(k)) : "-") << "</td>";
     body << "</tr>\n";
   }
   body << "</table>\n";

@@ -3,11 +3,13 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <set>
 
 #include "atlas/atlas_io/atlas_file.h"
 #include "atlas/core/error.h"
+#include "atlas/pipeline/class_means.h"
 #include "atlas/pipeline/mesh_input.h"
 #include "atlas/pipeline/options_json.h"
 #include "atlas/pipeline/statistics_workflow.h"
@@ -18,14 +20,20 @@ namespace atlas::study {
 namespace fs = std::filesystem;
 
 const std::vector<std::string>& stage_names() {
-  static const std::vector<std::string> s = {"validate", "parameterise", "mean",     "pca",
-                                             "distances", "classify",    "symmetry", "report"};
+  static const std::vector<std::string> s = {"validate", "parameterise", "mean",  "pca",      "distances",
+                                             "classify", "query",        "symmetry", "report"};
   return s;
 }
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
 
 struct Runner {
   const StudyConfig& c;
@@ -44,14 +52,17 @@ struct Runner {
   void validate() {
     std::string problems;
     int n = 0;
-    for (const auto& s : c.shapes) {
+    const int total = static_cast<int>(c.shapes.size() + c.queries.size());
+    auto check = [&](const std::string& mesh, const std::string& landmarks) {
       try {
-        pipeline::read_mesh_input(s.mesh, s.landmarks, c.add.input);
+        pipeline::read_mesh_input(mesh, landmarks, c.add.input);
       } catch (const Error& e) {
         problems += std::string("\n  ") + e.what();
       }
-      emit(StudyEvent::Kind::Progress, "validate", "", ++n, static_cast<int>(c.shapes.size()));
-    }
+      emit(StudyEvent::Kind::Progress, "validate", "", ++n, total);
+    };
+    for (const auto& s : c.shapes) check(s.mesh, s.landmarks);
+    for (const auto& q : c.queries) check(q.mesh, q.landmarks);
     if (!problems.empty()) throw IoError(c.source, "the study's inputs are not usable (nothing was changed):" + problems);
     out.computed["validate"] = n;
   }
@@ -95,7 +106,8 @@ struct Runner {
     wanted.emplace_back("all", pipeline::shapes_of_class(r, ""));
     const std::string options = "{\"karcher\": " + pipeline::to_json(c.mean) + ",";
     const auto stored = r.mean_names();
-    int computed = 0, reused = 0;
+    int reused = 0;
+    std::vector<std::pair<std::string, std::vector<std::string>>> todo;
     for (const auto& [name, ids] : wanted) {
       if (ids.size() < 2) {
         note("mean", "mean '" + name + "' skipped: it needs at least 2 shapes");
@@ -109,15 +121,34 @@ struct Runner {
           continue;
         }
       }
+      todo.emplace_back(name, ids);
+    }
+    // Progress over the whole stage, in log maps: each mean to compute is budgeted one round of
+    // its shapes at the start and one per iteration, (max_iterations + 1) x shapes; a mean that
+    // converges early gives back what it did not use, one that needs more (rejected trial steps)
+    // adds it: the total is exact once every mean is done, and the ETA is the whole stage's
+    auto budget = [&](const std::vector<std::string>& ids) { return (c.mean.max_iterations + 1) * static_cast<int>(ids.size()); };
+    int total = 0, done = 0;
+    for (const auto& t : todo) total += budget(t.second);
+    for (const auto& [name, ids] : todo) {
       note("mean", "mean '" + name + "' of " + std::to_string(ids.size()) + " shapes");
+      const int planned = budget(ids), m = static_cast<int>(ids.size());
+      int used = 0;
       const auto run = pipeline::mean_in_atlas(c.atlas, ids, name, c.mean, [&](const stats::KarcherProgress& p) {
-        emit(StudyEvent::Kind::Progress, "mean", name + " iteration " + std::to_string(p.iteration), p.shapes_done, p.shapes);
+        used = p.log_maps;
+        // past its budget (rejected trial steps), a mean is counted to the end of its next round
+        const int estimate = used < planned ? planned : (used / m + 1) * m;
+        emit(StudyEvent::Kind::Progress, "mean", "mean '" + name + "' iteration " + std::to_string(p.iteration), done + used,
+             total - planned + estimate);
       });
+      total += used - planned;
+      done += used;
       note("mean", "mean '" + name + "': " + stats::to_string(run.result.status) + " after " +
                        std::to_string(run.result.trace.empty() ? 0 : run.result.trace.size() - 1) + " steps");
       recomputed_means.insert(name);
-      ++computed;
     }
+    if (!todo.empty()) emit(StudyEvent::Kind::Progress, "mean", "", done, done);  // the bar ends at the exact total
+    const int computed = static_cast<int>(todo.size());
     out.computed["mean"] = computed;
     out.reused["mean"] = reused;
   }
@@ -169,6 +200,75 @@ struct Runner {
       const auto res = stats::knn_leave_one_out(run.matrix.d, labels, k);
       note("classify", "leave-one-out " + std::to_string(k) + "-NN accuracy " + std::to_string(100 * res.accuracy).substr(0, 5) + "%");
     }
+  }
+
+  void query() {
+    if (c.queries.empty()) {
+      note("query", "no queries in the config");
+      return;
+    }
+    // progress over the whole stage in distance units (pipeline::query_in_atlas): each query is
+    // budgeted candidates + k + class means; a reused query gives its budget back, a computed one
+    // replaces it by what it did
+    int budget = 0;
+    {
+      const io::AtlasReader r(c.atlas);
+      const int n = static_cast<int>(pipeline::shapes_of_class(r, "").size());
+      budget = n + std::min(c.query.k, n) + (c.query.class_means ? static_cast<int>(pipeline::class_means(c.atlas).size()) : 0);
+    }
+    int total = budget * static_cast<int>(c.queries.size()), done = 0, failed = 0, right_knn = 0, right_mean = 0, known = 0;
+    for (const auto& item : c.queries) {
+      int last_done = 0, last_total = budget;
+      try {
+        pipeline::StoredQuery q = pipeline::query_in_atlas(c.atlas, item, c.query, [&](int d, int t) {
+          last_done = d;
+          last_total = t;
+          emit(StudyEvent::Kind::Progress, "query", item.name, done + d, total - budget + std::max(t, d));
+        });
+        const io::QueryRecord& rec = q.record;
+        std::string line = item.name + ": class " + (rec.predicted.empty() ? "-" : rec.predicted) + " (" +
+                           std::to_string(c.query.k) + "-NN)";
+        if (!rec.nearest_mean.empty()) line += ", nearest class mean " + rec.nearest_mean;
+        if (!item.label.empty()) line += "; known class " + item.label;
+        line += "; nearest";
+        const io::AtlasReader r(c.atlas);
+        for (size_t i = 0; i < rec.nearest.size(); ++i) {
+          const io::ShapeRecord s = r.shape(rec.nearest[i]);
+          line += (i ? ", " : " ") + s.name + (s.label.empty() ? "" : " (" + s.label + ")") + " " +
+                  number(rec.distances[static_cast<Eigen::Index>(i)]);
+        }
+        note("query", line + (q.computed ? "" : " (up to date)"));
+        if (!item.label.empty()) {
+          ++known;
+          right_knn += rec.predicted == item.label;
+          right_mean += rec.nearest_mean == item.label;
+        }
+        ++(q.computed ? out.computed : out.reused)["query"];
+        if (q.computed) {
+          total += last_total - budget;
+          done += last_done;
+        } else {
+          total -= budget;
+        }
+        out.queries.push_back(std::move(q));
+      } catch (const io::AtlasBusy&) {
+        throw;
+      } catch (const io::AtlasWriteError&) {
+        throw;
+      } catch (const Error& e) {  // a query that fails (its mesh cannot be parameterised) is reported; the others go on
+        ++failed;
+        total -= budget;
+        note("query", "query " + item.name + " failed: " + e.what());
+      }
+    }
+    std::string summary = std::to_string(out.queries.size()) + " queries";
+    if (known) {
+      summary += "; of the " + std::to_string(known) + " with a known class, " + std::to_string(right_knn) + " predicted right by " +
+                 std::to_string(c.query.k) + "-NN";
+      if (c.query.class_means) summary += ", " + std::to_string(right_mean) + " by the nearest class mean";
+    }
+    if (failed) summary += "; " + std::to_string(failed) + " failed";
+    note("query", summary);
   }
 
   void symmetry() {
@@ -259,6 +359,7 @@ StudyResult run_study(const StudyConfig& config, const std::function<void(const 
     else if (stage == "pca") run.pca();
     else if (stage == "distances") run.distances();
     else if (stage == "classify") run.classify();
+    else if (stage == "query") run.query();
     else if (stage == "symmetry") run.symmetry();
     else if (stage == "report") run.report();
     const double s = std::chrono::duration<double>(Clock::now() - t0).count();
