@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "atlas/core/file_util.h"
+#include "atlas/landmarks/hks.h"
 #include "atlas/landmarks/landmark_set.h"
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/synth/shapes.h"
@@ -44,4 +45,47 @@ TEST_CASE("atlas landmarks detect writes the tips", "[e2e][landmarks]") {
   const auto missing = test::run_atlas_cli({"landmarks", "detect", dir + "/nope.off"});
   CHECK(missing.status == 1);
   CHECK(missing.output.find("nope.off") != std::string::npos);
+}
+
+TEST_CASE("atlas landmarks match carries named landmarks", "[e2e][landmarks][slow]") {
+  // two poses of the creature on one icosphere: vertex k of one is vertex k of the other (the
+  // truth); A's landmarks are its six tips with names, B's file must give them in A's order
+  // with A's names and pairs, each within 0.05 sqrt(area) of the truth
+  const std::string dir = test::output_dir("landmarks_match");
+  synth::CreatureOptions bent;
+  bent.leg_bend_deg = {50.0, 45.0, -40.0, -35.0};
+  bent.tail_bend_deg = -30;
+  const synth::SyntheticShape sa = synth::creature(), sb = synth::creature(bent);
+  const synth::SyntheticMesh a = synth::sample_mesh(sa, 4), b = synth::sample_mesh(sb, 4);
+  mesh::write_mesh(dir + "/a.off", a.mesh);
+  mesh::write_mesh(dir + "/b.off", b.mesh);
+  landmarks::LandmarkSet la;
+  for (size_t i = 0; i < a.landmark_vertices.size(); ++i) {
+    landmarks::Landmark l;
+    l.vertex = a.landmark_vertices[i];
+    l.name = sa.landmark_names[i];
+    la.items.push_back(l);
+  }
+  la.mirror_pairs = sa.mirror_pairs;
+  landmarks::write_landmarks(dir + "/a.txt", la);
+  std::filesystem::remove(dir + "/b.txt");
+  const auto r = test::run_atlas_cli({"landmarks", "match", dir + "/a.off", "--landmarks", dir + "/a.txt", dir + "/b.off", "-o",
+                                      dir + "/b.txt"});
+  INFO(r.output);
+  REQUIRE(r.status == 0);
+  const landmarks::LandmarkSet lb = landmarks::read_landmarks(dir + "/b.txt", b.mesh, 3);
+  REQUIRE(lb.size() == la.size());
+  CHECK(lb.mirror_pairs == la.mirror_pairs);
+  double area = 0;
+  for (Eigen::Index f = 0; f < b.mesh.F.rows(); ++f)
+    area += 0.5 * (b.mesh.V.row(b.mesh.F(f, 1)) - b.mesh.V.row(b.mesh.F(f, 0)))
+                      .cross(b.mesh.V.row(b.mesh.F(f, 2)) - b.mesh.V.row(b.mesh.F(f, 0)))
+                      .norm();
+  for (int i = 0; i < lb.size(); ++i) {
+    INFO(lb.items[static_cast<size_t>(i)].name);
+    CHECK(lb.items[static_cast<size_t>(i)].name == la.items[static_cast<size_t>(i)].name);
+    // geodesic (along the edges, which overestimates it: a strict check) to the true partner
+    const Eigen::VectorXd d = landmarks::edge_distances(b.mesh, a.landmark_vertices[static_cast<size_t>(i)], 1e300);
+    CHECK(d[lb.items[static_cast<size_t>(i)].vertex] < 0.05 * std::sqrt(area));
+  }
 }
