@@ -10,6 +10,7 @@
 #include "atlas/landmarks/landmark_set.h"
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/synth/shapes.h"
+#include "creature_files.h"
 #include "subprocess.h"
 #include "test_support.h"
 
@@ -55,19 +56,10 @@ TEST_CASE("atlas landmarks match carries named landmarks", "[e2e][landmarks][slo
   synth::CreatureOptions bent;
   bent.leg_bend_deg = {50.0, 45.0, -40.0, -35.0};
   bent.tail_bend_deg = -30;
-  const synth::SyntheticShape sa = synth::creature(), sb = synth::creature(bent);
-  const synth::SyntheticMesh a = synth::sample_mesh(sa, 4), b = synth::sample_mesh(sb, 4);
-  mesh::write_mesh(dir + "/a.off", a.mesh);
-  mesh::write_mesh(dir + "/b.off", b.mesh);
-  landmarks::LandmarkSet la;
-  for (size_t i = 0; i < a.landmark_vertices.size(); ++i) {
-    landmarks::Landmark l;
-    l.vertex = a.landmark_vertices[i];
-    l.name = sa.landmark_names[i];
-    la.items.push_back(l);
-  }
-  la.mirror_pairs = sa.mirror_pairs;
-  landmarks::write_landmarks(dir + "/a.txt", la);
+  const synth::SyntheticMesh a = synth::sample_mesh(synth::creature(), 4), b = synth::sample_mesh(synth::creature(bent), 4);
+  test::write_creature_files(dir, "a", {}, 4, "");
+  test::write_creature_files(dir, "b", bent, 4, "");
+  const landmarks::LandmarkSet la = landmarks::read_landmarks(dir + "/a.txt", a.mesh, 3);
   std::filesystem::remove(dir + "/b.txt");
   const auto r = test::run_atlas_cli({"landmarks", "match", dir + "/a.off", "--landmarks", dir + "/a.txt", dir + "/b.off", "-o",
                                       dir + "/b.txt"});

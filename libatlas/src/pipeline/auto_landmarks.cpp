@@ -34,12 +34,13 @@ landmarks::MatchResult match_shapes(const mesh::TriMesh& a_mesh, const MatchingS
                                 landmarks::edge_distance_matrix(b_mesh, pool) / std::sqrt(b.area)};
   landmarks::MatchResult r = landmarks::match_landmarks(a.shape, a_landmarks, b.shape, pool, opts, {}, &geo);
   // The pool is coarse (farthest-point samples about 0.15 sqrt(area) apart, plus the HKS maxima),
-  // while A's landmarks may lie anywhere: each configuration is refined by moving every landmark,
+  // while A's landmarks may lie anywhere: the best configuration is refined by moving every landmark,
   // in turn, to the vertex near its pool point whose geodesic distances to the other landmarks'
   // partners best match A's (trilateration; two rounds). The ranking is kept.
   const double unit_b = std::sqrt(b.area), reach = 0.2 * unit_b;
   const int n = static_cast<int>(a_landmarks.size());
   for (auto& c : r.configurations) {
+    if (&c != &r.configurations.front()) break;  // the best only (each refinement costs 4n Dijkstras)
     for (int round = 0; round < 2; ++round) {
       std::vector<Eigen::VectorXd> from(static_cast<size_t>(n));
       for (int j = 0; j < n; ++j)

@@ -27,7 +27,7 @@ MatchingShape prepare_matching_shape(const mesh::TriMesh& mesh, const landmarks:
 
 /// The source's landmarks (vertex ids of `a`) on `b`: configurations best first.
 /// B's pool is its HKS maxima plus `pool_fps` farthest-point samples; the ranking uses the
-/// landmarks' geodesic distances (along the edges, in sqrt(area)); then each configuration is
+/// landmarks' geodesic distances (along the edges, in sqrt(area)); then the best configuration is
 /// refined: every landmark in turn moves to the vertex within 0.2 sqrt(area) of its point whose
 /// geodesic distances to the other landmarks' partners best match A's (two rounds), so that
 /// landmarks that are not HKS maxima land where they belong rather than on the coarse pool.
