@@ -8,7 +8,9 @@
 // voting (pipeline::match_shapes); per pair the share of landmarks within 0.05 sqrt(area) of their
 // true partner in the best configuration, and whether a configuration among the top five has
 // them all within it ("correct in top 5").
-// Usage: landmark_detect_bench [--classes cat,dog,...] [--time T] [--count N] [DATA_DIR]
+// With --landmarks-dir DIR (e.g. datasets/landmarks/tosca), the landmarks matched are the hand-rule
+// ones of DIR/CLASS.txt (vertex ids of pose 0) instead of pose 0's detected ones.
+// Usage: landmark_detect_bench [--classes cat,dog,...] [--time T] [--count N] [--landmarks-dir DIR] [DATA_DIR]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -30,12 +32,14 @@ int main(int argc, char** argv) {
   std::vector<std::string> classes = {"cat", "dog", "horse", "david"};
   landmarks::DetectOptions o;
   landmarks::MatchOptions mo;
+  std::string lm_dir;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--time" && i + 1 < argc) o.time = std::atof(argv[++i]);
     else if (a == "--count" && i + 1 < argc) o.count = std::atoi(argv[++i]);
     else if (a == "--radius" && i + 1 < argc) o.radius = std::atof(argv[++i]);
     else if (a == "--mobius-weight" && i + 1 < argc) mo.mobius_weight = std::atof(argv[++i]);
+    else if (a == "--landmarks-dir" && i + 1 < argc) lm_dir = argv[++i];
     else if (a == "--classes" && i + 1 < argc) {
       classes.clear();
       std::stringstream ss(argv[++i]);
@@ -72,7 +76,13 @@ int main(int argc, char** argv) {
     double cls_rep = 0;
     int cls_n = 0;
     for (const auto& f : files) {
-      const pipeline::MeshInput in = pipeline::read_mesh_input(f, "");
+      const bool first = f == files.front();
+      const std::string lm_file = lm_dir.empty() || !first ? "" : lm_dir + "/" + cls + ".txt";
+      if (!lm_file.empty() && !fs::exists(lm_file)) {
+        std::printf("| %s | (no %s: class skipped) |\n", cls.c_str(), lm_file.c_str());
+        break;
+      }
+      const pipeline::MeshInput in = pipeline::read_mesh_input(f, lm_file);
       // the safe repair (TOSCA's meshes have holes to close) can renumber vertices: the truth is
       // kept in the file's numbering, through in.vertex_map
       std::vector<int> to_file(static_cast<size_t>(in.mesh.V.rows()), -1);
@@ -84,10 +94,10 @@ int main(int argc, char** argv) {
       const double s = ms.seconds_spectrum;
       std::string rep = "(reference)", matched = "", correct = "", match_s = "";
       if (ref.empty()) {
-        for (int v : d.vertices) ref.push_back(to_file[static_cast<size_t>(v)]);
+        ref_local = lm_file.empty() ? d.vertices : in.landmarks.vertices();
+        for (int v : ref_local) ref.push_back(to_file[static_cast<size_t>(v)]);
         ref_shape = ms;
         ref_mesh = in.mesh;
-        ref_local = d.vertices;
       } else {
         // matching pose 0's landmarks onto this pose
         const auto m0 = std::chrono::steady_clock::now();

@@ -36,7 +36,8 @@ landmarks::MatchResult match_shapes(const mesh::TriMesh& a_mesh, const MatchingS
   // The pool is coarse (farthest-point samples about 0.15 sqrt(area) apart, plus the HKS maxima),
   // while A's landmarks may lie anywhere: the best configuration is refined by moving every landmark,
   // in turn, to the vertex near its pool point whose geodesic distances to the other landmarks'
-  // partners best match A's (trilateration; two rounds). The ranking is kept.
+  // partners best match A's (trilateration; two rounds); landmarks on B's HKS maxima stay. The
+  // ranking is kept.
   const double unit_b = std::sqrt(b.area), reach = 0.2 * unit_b;
   const int n = static_cast<int>(a_landmarks.size());
   for (auto& c : r.configurations) {
@@ -46,6 +47,10 @@ landmarks::MatchResult match_shapes(const mesh::TriMesh& a_mesh, const MatchingS
       for (int j = 0; j < n; ++j)
         from[static_cast<size_t>(j)] = landmarks::edge_distances(b_mesh, c.vertices[static_cast<size_t>(j)], 1e300) / unit_b;
       for (int i = 0; i < n; ++i) {
+        // a landmark on one of B's HKS maxima stays: a maximum is a precise feature, the
+        // farthest-point samples are not
+        const auto& mx = b.detected.vertices;
+        if (std::find(mx.begin(), mx.end(), c.vertices[static_cast<size_t>(i)]) != mx.end()) continue;
         const Eigen::VectorXd near = landmarks::edge_distances(b_mesh, c.vertices[static_cast<size_t>(i)], reach);
         double best = 1e300;
         int best_v = c.vertices[static_cast<size_t>(i)];

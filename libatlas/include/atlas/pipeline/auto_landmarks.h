@@ -29,7 +29,8 @@ MatchingShape prepare_matching_shape(const mesh::TriMesh& mesh, const landmarks:
 /// B's pool is its HKS maxima plus `pool_fps` farthest-point samples; the ranking uses the
 /// landmarks' geodesic distances (along the edges, in sqrt(area)); then the best configuration is
 /// refined: every landmark in turn moves to the vertex within 0.2 sqrt(area) of its point whose
-/// geodesic distances to the other landmarks' partners best match A's (two rounds), so that
+/// geodesic distances to the other landmarks' partners best match A's (two rounds; a landmark on
+/// one of B's HKS maxima stays), so that
 /// landmarks that are not HKS maxima land where they belong rather than on the coarse pool.
 landmarks::MatchResult match_shapes(const mesh::TriMesh& a_mesh, const MatchingShape& a, const std::vector<int>& a_landmarks,
                                     const mesh::TriMesh& b_mesh, const MatchingShape& b, const landmarks::MatchOptions& opts = {},
