@@ -9,12 +9,17 @@ export CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file
 # -O1 with line tables: quick to build, readable reports; assertions (Eigen's bounds checks) stay on
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" \
       -DATLAS_SANITIZE=ON -DATLAS_BUILD_BENCH=OFF -DATLAS_INSTALL=OFF
-cmake --build build-asan -j"$(nproc)" --target atlas_tests
+if [ "${1:-}" = "all" ]; then target=atlas_tests; else target=atlas_fast_tests; fi
+cmake --build build-asan -j"$(nproc)" --target "$target"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS="suppressions=$PWD/scripts/lsan.supp"  # HDF5's own leaks on damaged files
 cd build-asan
 if [ "${1:-}" = "all" ]; then
   ctest --output-on-failure -j"$(nproc)"
 else
-  ctest --output-on-failure -j"$(nproc)" -L fast
+  # Left out of the instrumented fast run (CI's time budget): the checks that a result is bitwise
+  # the same on 1 and 2 threads (they rerun code the other tests instrument, 75-80 s each under
+  # ASan) and the exp map's long convergence check (120 s; the exp map runs instrumented in the
+  # PCA, mode and sampling tests). `bash scripts/sanitize.sh all` runs everything.
+  ctest --output-on-failure -j"$(nproc)" -L fast -E "bitwise the same on 1 and 2 threads|^exp: zero is mu"
 fi

@@ -101,3 +101,12 @@ add_custom_target(atlas_tests DEPENDS ${ATLAS_TEST_TARGETS})
 if(TARGET atlas)
   add_dependencies(atlas_tests atlas)
 endif()
+# `--target atlas_fast_tests`: only the executables that hold fast tests (what scripts/sanitize.sh
+# runs), leaving out those whose every test is slow or needs the data.
+set(ATLAS_FAST_TEST_TARGETS ${ATLAS_TEST_TARGETS})
+list(REMOVE_ITEM ATLAS_FAST_TEST_TARGETS test_real_data test_registration_real test_geodesic_real test_param_real
+                                          test_shape_space_real test_report_browser)
+add_custom_target(atlas_fast_tests DEPENDS ${ATLAS_FAST_TEST_TARGETS})
+if(TARGET atlas)
+  add_dependencies(atlas_fast_tests atlas)
+endif()
