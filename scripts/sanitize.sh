@@ -21,5 +21,5 @@ else
   # the same on 1 and 2 threads (they rerun code the other tests instrument, 75-80 s each under
   # ASan) and the exp map's long convergence check (120 s; the exp map runs instrumented in the
   # PCA, mode and sampling tests). `bash scripts/sanitize.sh all` runs everything.
-  ctest --output-on-failure -j"$(nproc)" -L fast -E "bitwise the same on 1 and 2 threads|^exp: zero is mu"
+  ctest --output-on-failure -j"$(nproc)" -L fast -E "bitwise the same (path )?on 1 and 2 threads|^exp: zero is mu"
 fi
