@@ -85,9 +85,7 @@ int main(int argc, char** argv) {
       const pipeline::MeshInput in = pipeline::read_mesh_input(f, lm_file);
       // the safe repair (TOSCA's meshes have holes to close) can renumber vertices: the truth is
       // kept in the file's numbering, through in.vertex_map
-      std::vector<int> to_file(static_cast<size_t>(in.mesh.V.rows()), -1);
-      for (size_t i = 0; i < in.vertex_map.size(); ++i)
-        if (in.vertex_map[i] >= 0) to_file[static_cast<size_t>(in.vertex_map[i])] = static_cast<int>(i);
+      const std::vector<int> to_file = pipeline::file_vertex_numbers(in);
       const auto t0 = std::chrono::steady_clock::now();
       const pipeline::MatchingShape ms = pipeline::prepare_matching_shape(in.mesh, o);
       const landmarks::DetectedLandmarks& d = ms.detected;

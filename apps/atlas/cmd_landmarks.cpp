@@ -25,6 +25,14 @@ struct DetectArgs {
   bool force = false, quiet = false;
 };
 
+// mesh vertex -> vertex of the file as given (a vertex the repair added keeps its own number)
+std::vector<int> file_numbers(const pipeline::MeshInput& in) {
+  std::vector<int> to_input = pipeline::file_vertex_numbers(in);
+  for (size_t v = 0; v < to_input.size(); ++v)
+    if (to_input[v] < 0) to_input[v] = static_cast<int>(v);
+  return to_input;
+}
+
 int run_detect(const DetectArgs& a) {
   if (!a.out.empty()) check_outputs({a.out}, a.force);
   const auto t0 = std::chrono::steady_clock::now();
@@ -32,16 +40,13 @@ int run_detect(const DetectArgs& a) {
   mo.max_hole_edges = a.max_hole;
   const pipeline::MeshInput in = pipeline::read_mesh_input(a.mesh, "", mo);
   const landmarks::DetectedLandmarks d = landmarks::detect_landmarks(in.mesh, a.opts);
-  // back to the vertex numbers of the file (the safe repair may have renumbered them)
-  std::vector<int> to_input(static_cast<size_t>(in.mesh.V.rows()), -1);
-  for (size_t i = 0; i < in.vertex_map.size(); ++i)
-    if (in.vertex_map[i] >= 0) to_input[static_cast<size_t>(in.vertex_map[i])] = static_cast<int>(i);
+  const std::vector<int> to_input = file_numbers(in);  // the safe repair may have renumbered them
   landmarks::LandmarkSet set;
   set.source = a.out;
   for (size_t k = 0; k < d.vertices.size(); ++k) {
     landmarks::Landmark l;
     const int v = d.vertices[k];
-    l.vertex = to_input[static_cast<size_t>(v)] >= 0 ? to_input[static_cast<size_t>(v)] : v;
+    l.vertex = to_input[static_cast<size_t>(v)];
     l.name = "hks" + std::to_string(k + 1);
     l.position = in.mesh.V.row(v).transpose();
     set.items.push_back(l);
@@ -77,16 +82,6 @@ struct MatchArgs {
   int max_hole = 100;
   bool force = false, quiet = false;
 };
-
-// mesh vertex -> vertex of the file as given (the safe repair may renumber)
-std::vector<int> file_numbers(const pipeline::MeshInput& in) {
-  std::vector<int> to_input(static_cast<size_t>(in.mesh.V.rows()), -1);
-  for (size_t i = 0; i < in.vertex_map.size(); ++i)
-    if (in.vertex_map[i] >= 0) to_input[static_cast<size_t>(in.vertex_map[i])] = static_cast<int>(i);
-  for (size_t v = 0; v < to_input.size(); ++v)
-    if (to_input[v] < 0) to_input[v] = static_cast<int>(v);
-  return to_input;
-}
 
 int run_match(const MatchArgs& a) {
   if (!a.out.empty()) check_outputs({a.out}, a.force);

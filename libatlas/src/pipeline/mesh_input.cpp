@@ -43,4 +43,11 @@ MeshInput read_mesh_input(const std::string& mesh_path, const std::string& landm
   return out;
 }
 
+std::vector<int> file_vertex_numbers(const MeshInput& in) {
+  std::vector<int> to_file(static_cast<size_t>(in.mesh.V.rows()), -1);
+  for (size_t i = 0; i < in.vertex_map.size(); ++i)
+    if (in.vertex_map[i] >= 0) to_file[static_cast<size_t>(in.vertex_map[i])] = static_cast<int>(i);
+  return to_file;
+}
+
 }  // namespace atlas::pipeline

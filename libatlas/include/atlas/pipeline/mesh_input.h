@@ -36,4 +36,8 @@ struct MeshInput {
 MeshInput read_mesh_input(const std::string& mesh_path, const std::string& landmark_path,
                           const MeshInputOptions& opts = {});
 
+/// The inverse of `vertex_map`: for each vertex of `in.mesh`, its number in the file as given
+/// (-1 for a vertex the repair added). Outputs that name vertices (landmark files) use these.
+std::vector<int> file_vertex_numbers(const MeshInput& in);
+
 }  // namespace atlas::pipeline
