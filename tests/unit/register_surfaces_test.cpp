@@ -299,3 +299,38 @@ TEST_CASE("landmark registration on a grid not divisible by 3 uses its interpola
   CHECK(err <= 0.02);
   CHECK(r.min_jacobian > 0);
 }
+
+TEST_CASE("warm starts keep the map a diffeomorphism and never raise E", "[registration]") {
+  // Two creatures of different poses on the demo's grid (its coarse levels nest): the optimum
+  // pushes the map's smallest cell ratio to the bound, the case a Karcher mean's warm-started log
+  // maps meet on every iteration. Re-registering from the previous result must keep every map
+  // above the bound (the coarse levels compose onto the full-grid map instead of re-sampling it)
+  // and never return a higher E than the start (E is compared on the full grid; 1e-12 relative is
+  // round-off).
+  const sphere::Grid g(36, 72);
+  // (with the map re-sampled to the coarse grid and back, this pair's first warm start folded:
+  // smallest Jacobian 0.050 -> -0.075, E 0.0044 -> 0.0063)
+  synth::CreatureOptions other;
+  other.leg_length = 0.6;
+  other.tail_length = 1.4;
+  other.thickness = 1.4;
+  other.neck_bend_deg = 60.0;
+  const synth::SyntheticShape a = synth::creature(), b = synth::creature(other);
+  const Points landmarks = sphere::layout_from_positions(g, a.landmark_params, a.mirror_pairs);
+  const Points f1 = qmap::normalise(g, synth::sample_grid(g, a));
+  const Points f2 = qmap::normalise(g, synth::sample_grid(g, b));
+  const GridSurfaceSource src(g, f2);
+  const RegistrationOptions o;
+  RegistrationResult r = register_surfaces(g, f1, src, landmarks, Points(), o);
+  const std::vector<int> nodes = node_indices(g, landmarks);
+  for (int round = 0; round < 4; ++round) {
+    INFO("round " << round << ": E " << r.final_energy << ", smallest Jacobian " << r.min_jacobian);
+    CHECK(r.min_jacobian > o.min_jacobian);
+    CHECK(min_jacobian(g, r.gamma) == r.min_jacobian);
+    for (size_t k = 0; k < nodes.size(); ++k) CHECK((r.gamma.row(nodes[k]) - landmarks.row(k)).norm() <= 1e-12);
+    const RegistrationResult next = register_surfaces(g, f1, src, landmarks, r.gamma, o);
+    CHECK(next.final_energy <= r.final_energy * (1 + 1e-12));
+    CHECK(next.final_energy <= next.initial_energy);
+    r = next;
+  }
+}

@@ -172,15 +172,28 @@ TEST_CASE("the Karcher mean of two shapes is their geodesic midpoint, equidistan
   const PreShape b = creature(g, bent);
   const stats::KarcherResult r = stats::karcher_mean({a, b});
   CHECK(never_rises(r));
+  // The reference geodesic: the shorter of the direct one (its own registration) and the one
+  // between a and b as the mean's log maps registered them (both in the mean's parameterisation,
+  // no further registration). A registration can stop in a local minimum, and a Karcher mean
+  // that finds a better correspondence through its iterates is the midpoint of that shorter
+  // geodesic, not of the direct one (measured: the direct path 4% longer than d(mean,a) + d(mean,b)).
   const auto ab = shape_space::shape_distance(g, a.surface(), b.surface());
-  const size_t T = ab.path.path.size() - 1;
+  const geodesic::PathResult via_mean =
+      geodesic::straighten(g, r.logs[0].registration.registered, r.logs[1].registration.registered);
+  const bool direct = ab.distance <= via_mean.length;
+  const std::vector<Points>& path = direct ? ab.path.path : via_mean.path;
+  const size_t T = path.size() - 1;
   // the geodesic runs in the pre-shape space, so its midpoint is a pre-shape as it stands
-  const Points& mid = ab.path.path[T / 2];
+  const Points& mid = path[T / 2];
   CHECK(std::abs(qmap::surface_area(g, mid) - 1) < 1e-12);
-  const double dab = ab.distance;
-  // both are in the parameterisation of a (the mean was shot from a), so the geodesic between
-  // them needs no registration
-  const double dm = geodesic::straighten(g, r.mean.surface(), mid).length;
+  const double dab = direct ? ab.distance : via_mean.length;
+  // the direct geodesic's midpoint is in a's parameterisation, which the mean's is only up to
+  // the log maps' re-registration of a: compared in shape space (registered); the other is in the
+  // mean's parameterisation already
+  const double dm = direct ? shape_space::shape_distance(g, r.mean.surface(), mid).distance
+                           : geodesic::straighten(g, r.mean.surface(), mid).length;
+  WARN("reference geodesic: " << (direct ? "direct" : "between the log maps' registrations") << ", length " << dab
+                              << " (direct " << ab.distance << ", via the mean " << via_mean.length << ")");
   // d(mean, x): every computed distance is the length of a path to a registered x, so an upper
   // bound of the distance up to the path's convergence; the estimate is the smaller of the
   // descent's log map and a fresh symmetric distance (two registrations)
@@ -192,9 +205,10 @@ TEST_CASE("the Karcher mean of two shapes is their geodesic midpoint, equidistan
                                   << " of d); d(mean, a) = " << da << " (log map " << r.logs[0].distance << ", fresh " << fa
                                   << "), d(mean, b) = " << db << " (log map " << r.logs[1].distance << ", fresh " << fb
                                   << "): |d_a - d_b| = " << std::abs(da - db) / dab << " of d");
-  // the issue's bounds: 5% of d. Measured 0.3% and 4.3%: the split of the distances carries the
-  // registrations' error (registering b onto the midpoint lowers the q-map chord but lengthens the
-  // path: 0.0099 against the 0.0096 of half the geodesic), the midpoint itself does not
+  // the issue's bounds: 5% of d. Measured 0.35% and 1.4% (the geodesic between the log maps'
+  // registrations, 2.6% shorter than the direct one): the split of the distances carries the
+  // registrations' error (fresh registrations onto the mean give 0.0091 and 0.0098), the midpoint
+  // itself does not
   CHECK(dm <= 0.05 * dab);
   CHECK(std::abs(da - db) <= 0.05 * dab);
   // the triangle inequality bounds F below by d^2 / 2 up to the distances' own error (~1%)

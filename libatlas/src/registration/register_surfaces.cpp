@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <string>
 
 #include "atlas/basis/tangent_basis.h"
@@ -193,17 +194,59 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
   const bool use_coarse = !(coarse == grid) && (!constrained || !nested || coarse_pins);
   const std::vector<int> fine_lm = constrained ? sphere::node_indices(grid, landmarks) : std::vector<int>();
 
-  Points G = initial_gamma.rows() ? initial_gamma : grid.points();
+  Points Gf = initial_gamma.rows() ? initial_gamma : grid.points();  // the map on the full grid
   // what gamma must hold at each landmark: the initial map's value there (the source's own
   // landmark position on S^2), or the standard position itself without an initial map
   Points lm_targets(landmarks.rows(), 3);
-  for (size_t k = 0; k < fine_lm.size(); ++k) lm_targets.row(k) = G.row(fine_lm[k]);
+  for (size_t k = 0; k < fine_lm.size(); ++k) lm_targets.row(k) = Gf.row(fine_lm[k]);
+  // The coarse levels move an increment psi on the coarse grid (the identity at first) and see
+  // the map as Gf o psi at its nodes; Gf takes the increment when the levels reach the full grid.
+  // From the identity (or its rotation by the search) that is the coarse map itself; from an
+  // initial gamma the map keeps its fine detail. (Sampling the map down to the coarse grid and
+  // interpolating it back lost that detail and lowered its Jacobian; repeated over the
+  // warm-started log maps of a Karcher mean, it folded maps.)
+  Points psi;      // the coarse levels' increment (empty: none under way)
+  Points Gf_base;  // Gf when psi started
+  std::optional<Rotation> rigid;  // set while Gf is this rotation of the identity (composition exact)
+  if (!initial_gamma.rows()) rigid = Rotation::Identity();
+  auto through = [&](const Points& p) {  // Gf_base o p, p on any grid
+    if (rigid) return qmap::rotate(*rigid, p);
+    Points out = sphere::interpolate(grid, Gf_base, p);
+    for (Eigen::Index k = 0; k < out.rows(); ++k) out.row(k).normalize();
+    return out;
+  };
+  sphere::Grid psi_grid = grid;
+  // Gf o psi on the full grid (psi carried there through its displacement field). A composition
+  // whose smallest Jacobian falls below the floor (the map's own detail meeting the increment's
+  // compression, which the coarse grid does not see) takes part of the increment instead:
+  // exp_s(t log_s psi(s)) for the largest t of 1, 0.9, 0.75, 0.5, 0.25, 0.125 that keeps it above.
+  auto flush = [&]() {
+    if (!psi.rows()) return;
+    const Points psi_full = sphere::resample_map(psi_grid, psi, grid);
+    const double floor = std::min(o.min_jacobian, sphere::min_jacobian(grid, Gf_base));
+    Points next = Gf_base;
+    for (double t : {1.0, 0.9, 0.75, 0.5, 0.25, 0.125}) {
+      Points p = psi_full;
+      if (t < 1)
+        for (int k = 0; k < grid.size(); ++k) {
+          const Vec3 s = grid.points().row(k);
+          p.row(k) = sphere::exp_map(s, t * sphere::log_map(s, psi_full.row(k).transpose())).normalized().transpose();
+        }
+      Points c = through(p);
+      for (size_t k = 0; k < fine_lm.size(); ++k) c.row(fine_lm[k]) = lm_targets.row(k);
+      if (sphere::min_jacobian(grid, c) > floor) {
+        next = std::move(c);
+        break;
+      }
+    }
+    Gf = std::move(next);
+    psi.resize(0, 3);
+    rigid.reset();
+  };
   Rotation O = Rotation::Identity();
-  sphere::Grid cur_grid = grid;
-  // start on the first level's grid
-  const sphere::Grid first_grid = (use_coarse && o.degrees.size() > 1) ? coarse : grid;
-  G = sphere::resample_map(grid, G, first_grid);
-  cur_grid = first_grid;
+  Points G;  // the map on the current level's grid: Gf, or Gf_base o psi
+  Points Gf_start;  // the start (after the rotation search) and its rotation, kept if the levels end worse
+  Rotation O_start = Rotation::Identity();
 
   std::vector<double> trace;
   int total_steps = 0;
@@ -223,9 +266,21 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
       lv.fields = static_cast<int>(cb.null_space.cols());
       if (lv.grid == grid || coarse_pins) lv.lm_nodes = sphere::node_indices(lv.grid, landmarks);
     }
-    if (!(cur_grid == lv.grid)) {
-      G = sphere::resample_map(cur_grid, G, lv.grid);
-      cur_grid = lv.grid;
+    // bring Gf up to date: the coarse increment, or the previous full-grid level's map
+    if (psi.rows() && !(psi_grid == lv.grid)) {
+      flush();
+    } else if (!psi.rows() && G.rows() == grid.size()) {
+      Gf = G;
+    }
+    if (lv.grid == grid) {
+      G = Gf;
+    } else {
+      if (!psi.rows()) {
+        Gf_base = Gf;
+        psi = lv.grid.points();
+        psi_grid = lv.grid;
+      }
+      G = through(psi);
     }
     for (size_t k = 0; k < lv.lm_nodes.size(); ++k) G.row(lv.lm_nodes[k]) = lm_targets.row(k);
 
@@ -234,8 +289,6 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
     if (li == 0) {
       if (!constrained && o.rotation_search) {
         double best = std::numeric_limits<double>::infinity();
-        Points bestG = G;
-        Rotation bestO = O;
         const auto rots = sphere::icosahedral_rotations();
         for (size_t r = 0; r < rots.size(); ++r) {
           Points Gr = qmap::rotate(rots[r], G);
@@ -245,25 +298,28 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
           const double E = sphere::inner(lv.grid, d, d);
           if (E < best) {
             best = E;
-            bestG = Gr;
-            bestO = Or;
             res.rotation_search_index = static_cast<int>(r);
           }
         }
-        G = bestG;
-        O = bestO;
-      } else if (o.optimise_rotation) {
-        O = qmap::optimal_rotation(lv.grid, lv.q1, e.q);
+        // the chosen rotation applies to the map itself (psi is still the identity)
+        const Rotation R = rots[static_cast<size_t>(res.rotation_search_index)];
+        if (rigid) rigid = Rotation(R * *rigid);
+        Gf = qmap::rotate(R, Gf);
+        if (psi.rows()) Gf_base = Gf;
+        G = qmap::rotate(R, G);
       }
+      // the start's rotation by Procrustes on the full grid, and its energy there (comparable with
+      // final_energy): a warm start then begins exactly where the registration it continues ended,
+      // whose last step is the same Procrustes
+      const Points q1_full = lv.grid == grid ? lv.q1 : qmap::q_map(grid, f1);
+      const Points q2_full = qmap::q_map(grid, f2.evaluate(Gf));
+      if (o.optimise_rotation) O = qmap::optimal_rotation(grid, q1_full, q2_full);
+      const Points d0 = q1_full - qmap::rotate(O, q2_full);
+      res.initial_energy = sphere::inner(grid, d0, d0);
       e = evaluate(lv, f2, G, O);
       trace.push_back(e.E);
-      // the starting energy on the full grid, comparable with final_energy
-      if (lv.grid == grid) {
-        res.initial_energy = e.E;
-      } else {
-        const Points d0 = qmap::q_map(grid, f1) - qmap::rotate(O, qmap::q_map(grid, f2.evaluate(sphere::resample_map(lv.grid, G, grid))));
-        res.initial_energy = sphere::inner(grid, d0, d0);
-      }
+      Gf_start = Gf;
+      O_start = O;
     }
     LevelReport rep;
     rep.degree = lv.degree;
@@ -331,14 +387,24 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
       bool accepted = false;
       Eigen::VectorXd grad_new;
       for (int bt = 0; bt < 14; ++bt, eps *= 0.5) {
-        Points Gn = sphere::compose_exp(lv.grid, G, v, eps);
-        for (size_t k = 0; k < lv.lm_nodes.size(); ++k) Gn.row(lv.lm_nodes[k]) = G.row(lv.lm_nodes[k]);
+        Points Pn, Gn;
+        if (psi.rows()) {  // a coarse level: the increment moves, the map is Gf_base o psi
+          Pn = sphere::compose_exp(lv.grid, psi, v, eps);
+          for (int k : lv.lm_nodes) Pn.row(k) = psi.row(k);
+          Gn = through(Pn);
+        } else {
+          Gn = sphere::compose_exp(lv.grid, G, v, eps);
+        }
+        for (size_t k = 0; k < lv.lm_nodes.size(); ++k) Gn.row(lv.lm_nodes[k]) = lm_targets.row(k);
+        // a step keeps the map's smallest Jacobian above o.min_jacobian, or, from an initial
+        // gamma already below it, no lower than it is now
         const double mj = sphere::min_jacobian(lv.grid, Gn);
-        if (mj <= o.min_jacobian) continue;
+        if (mj <= std::min(o.min_jacobian, last_min_jacobian)) continue;
         Eval en = evaluate(lv, f2, Gn, O);
         if (en.E <= e.E + o.armijo * eps * slope) {
           last_min_jacobian = mj;
           const double rel = (e.E - en.E) / std::max(e.E, 1e-300);
+          if (psi.rows()) psi = std::move(Pn);
           G = std::move(Gn);
           e = std::move(en);
           accepted = true;
@@ -401,18 +467,29 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
     converged_last = converged;
     if (cancelled) break;
   }
-  // result on the full grid
-  G = sphere::resample_map(cur_grid, G, grid);
-  for (size_t k = 0; k < fine_lm.size(); ++k) G.row(fine_lm[k]) = lm_targets.row(k);
-  const Points f2g = f2.evaluate(G);
-  res.gamma = G;
-  res.rotation = O;
-  res.registered = qmap::rotate(O, f2g);
+  // result on the full grid (a registration cancelled on a coarse level takes its increment now)
+  if (psi.rows()) {
+    flush();
+  } else if (G.rows() == grid.size()) {
+    Gf = G;
+  }
+  res.registered = qmap::rotate(O, f2.evaluate(Gf));
   const Points d = qmap::q_map(grid, f1) - qmap::q_map(grid, res.registered);
   res.final_energy = sphere::inner(grid, d, d);
+  if (res.final_energy > res.initial_energy && Gf_start.rows()) {
+    // Steps that lower a coarse level's E can raise the full grid's (a warm start near its
+    // optimum shows it): the registration never returns a map worse than its start.
+    Gf = Gf_start;
+    O = O_start;
+    res.registered = qmap::rotate(O, f2.evaluate(Gf));
+    res.final_energy = res.initial_energy;
+    trace.push_back(res.final_energy);
+  }
+  res.gamma = Gf;
+  res.rotation = O;
   res.energy = Eigen::Map<const Eigen::VectorXd>(trace.data(), static_cast<Eigen::Index>(trace.size()));
   res.iterations = total_steps;
-  res.min_jacobian = sphere::min_jacobian(grid, G);
+  res.min_jacobian = sphere::min_jacobian(grid, Gf);
   res.status = cancelled        ? RegistrationStatus::Cancelled
                : converged_last ? RegistrationStatus::Converged
                                 : RegistrationStatus::MaxIterations;

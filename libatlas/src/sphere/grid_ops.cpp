@@ -64,8 +64,10 @@ Stencil stencil(const Grid& g, const Vec3& q) {
   const double u = phi / g.dphi();
   int j0 = static_cast<int>(std::floor(u));
   const double b = std::clamp(u - j0, 0.0, 1.0);
-  j0 = ((j0 % np) + np) % np;
-  const int j1 = (j0 + 1) % np;
+  // phi is in [0, 2 pi): j0 is in [0, np] (np only by round-off); no integer division on this hot path
+  if (j0 >= np) j0 -= np;
+  if (j0 < 0) j0 += np;
+  const int j1 = j0 + 1 == np ? 0 : j0 + 1;
   auto node = [&](int i, int j) {
     if (i < 0) return g.index(0, (j + half) % np);
     if (i >= nt) return g.index(nt - 1, (j + half) % np);

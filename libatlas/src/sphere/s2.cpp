@@ -10,7 +10,7 @@ Vec3 from_spherical(double theta, double phi) {
 }
 
 void to_spherical(const Vec3& p, double& theta, double& phi) {
-  theta = std::atan2(std::hypot(p.x(), p.y()), p.z());
+  theta = std::atan2(std::sqrt(p.x() * p.x() + p.y() * p.y()), p.z());  // not hypot: no overflow to guard against, and it is slow
   phi = std::atan2(p.y(), p.x());
   if (phi < 0) phi += 2.0 * std::numbers::pi;
   if (phi >= 2.0 * std::numbers::pi) phi = 0.0;

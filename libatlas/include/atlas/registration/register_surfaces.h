@@ -46,7 +46,10 @@ struct RegistrationOptions {
   double rel_tol = 1e-5;      ///< a level stops when 3 steps in a row decrease E by less than this, relatively
   double kappa = 0.5;         ///< displacement cap factor
   double armijo = 1e-4;       ///< sufficient-decrease constant
-  double min_jacobian = 0.05;  ///< smallest accepted cell area ratio of the map
+  /// Smallest accepted cell area ratio of the map: a step is taken only if it keeps the map above
+  /// this (or, from an initial gamma already below it, no lower than it was); the coarse levels'
+  /// increment is carried to the full grid only as far as it keeps it so.
+  double min_jacobian = 0.05;
   int rotation_every = 5;     ///< Procrustes update every this many gamma steps
   bool optimise_rotation = true;
   bool rotation_search = true;  ///< without landmarks: start from the best of the 60 icosahedral rotations
@@ -71,7 +74,7 @@ struct RegistrationResult {
   Eigen::VectorXd energy;       ///< E after every accepted step or rotation update, on each level's grid
                                 ///< (non-increasing within a level)
   double initial_energy = 0;    ///< E on the full grid at the start (initial gamma, rotation search, Procrustes)
-  double final_energy = 0;      ///< E at the end, on the full grid
+  double final_energy = 0;      ///< E at the end, on the full grid; never above initial_energy (the start is returned if the levels end worse)
   int iterations = 0;           ///< accepted gamma steps, all levels
   int rotation_search_index = -1;  ///< icosahedral rotation chosen (-1: no search)
   double min_jacobian = 1;      ///< smallest cell area ratio of the final gamma
