@@ -9,6 +9,8 @@
 //        [--grid N_THETA N_PHI] [--area-weight THETA] [--min-jacobian J] [--rel-tol R]
 //        [--both-ways (register in both directions, keep the lower energy)]
 //        [--landmarks-dir DIR (CLASS.txt files; default datasets/landmarks/tosca)] [--out DIR] [DATA_DIR]
+//        [--auto-landmarks (only the first pose takes CLASS.txt; the others get its landmarks by
+//         matching, pipeline/auto_landmarks.h, and the landmarks' own error is reported)]
 // Defaults are the correspondence preset of docs/evaluation.md: area weight 0.5 (a more conformal
 // embedding than the parameterisation's default 2) and a Jacobian floor of 0.3 (default 0.05).
 // Prints a Markdown table; writes DIR/curves.csv and DIR/curves.png. A shape that fails (reading,
@@ -28,6 +30,8 @@
 #include "atlas/mesh/closest_point.h"
 #include "atlas/mesh/heat_geodesic.h"
 #include "atlas/param/spherical_mesh.h"
+#include "atlas/landmarks/hks.h"
+#include "atlas/pipeline/auto_landmarks.h"
 #include "atlas/pipeline/mesh_input.h"
 #include "atlas/pipeline/prepared_shape.h"
 #include "atlas/registration/register_surfaces.h"
@@ -51,16 +55,32 @@ struct Shape {
   pipeline::PreparedShape prep;  // parameterisation, normalised grid surface
   double area = 0;
   double seconds = 0;       // read + repair + parameterise
+  // with --auto-landmarks: the carried landmarks' error (edge distance to the template's vertex of
+  // the same number, the truth on TOSCA, / sqrt(area)) and the matching's time
+  std::vector<double> landmark_error;
+  double seconds_landmarks = 0;
 };
 
-Shape load(const std::string& path, const std::string& lm_file, const sphere::Grid& g, const std::optional<Points>& targets) {
+// A shape: its landmarks from lm_file, or (tpl given) carried from the template by matching.
+Shape load(const std::string& path, const std::string& lm_file, const sphere::Grid& g, const std::optional<Points>& targets,
+           const pipeline::LandmarkTemplate* tpl = nullptr) {
   const auto t0 = Clock::now();
   Shape s;
   s.name = fs::path(path).stem().string();
-  pipeline::MeshInput in = pipeline::read_mesh_input(path, lm_file);
+  pipeline::MeshInput in = pipeline::read_mesh_input(path, tpl ? "" : lm_file);
   s.original_vertices = static_cast<int>(in.vertex_map.size());
   for (int v = 0; v < s.original_vertices; ++v)
     if (in.vertex_map[v] != v) throw std::runtime_error(path + ": repair renumbered vertices; ground truth would be lost");
+  if (tpl) {
+    const pipeline::CarriedLandmarks c = pipeline::carry_landmarks(*tpl, in.mesh, path);
+    in.landmarks = c.set;
+    s.seconds_landmarks = c.seconds;
+    const double norm = std::sqrt(mesh::face_areas(in.mesh).sum());
+    for (int k = 0; k < c.set.size(); ++k) {
+      const int truth = tpl->landmarks.items[static_cast<size_t>(k)].vertex;
+      s.landmark_error.push_back(landmarks::edge_distances(in.mesh, c.set.items[static_cast<size_t>(k)].vertex, INFINITY)[truth] / norm);
+    }
+  }
   s.mesh = std::move(in.mesh);
   try {
     s.prep = pipeline::prepare_shape(s.mesh, in.landmarks.vertices(), targets, g, param_options);
@@ -115,7 +135,7 @@ int run(int argc, char** argv) {
   ro.min_jacobian = 0.3;
   int n_theta = sphere::Grid::kDefaultNTheta, n_phi = sphere::Grid::kDefaultNPhi;
   double area_weight = 0.5;
-  bool both_ways = false;
+  bool both_ways = false, auto_landmarks = false;
   std::vector<std::string> classes = {"cat", "dog", "horse"};
   std::string out = "out/correspondence", data = ATLAS_SHARED_DATA;
   std::string lm_dir = std::string(ATLAS_SOURCE_DIR) + "/datasets/landmarks/tosca";
@@ -132,6 +152,7 @@ int run(int argc, char** argv) {
     } else if (a == "--area-weight" && i + 1 < argc) area_weight = std::atof(argv[++i]);
     else if (a == "--min-jacobian" && i + 1 < argc) ro.min_jacobian = std::atof(argv[++i]);
     else if (a == "--both-ways") both_ways = true;
+    else if (a == "--auto-landmarks") auto_landmarks = true;
     else if (a == "--rel-tol" && i + 1 < argc) ro.rel_tol = std::atof(argv[++i]);
     else if (a == "--degrees" && i + 1 < argc) bench::set_degrees(ro, argv[++i]);
     else if (a == "--classes" && i + 1 < argc) {
@@ -151,6 +172,7 @@ int run(int argc, char** argv) {
   param_options.embed.area_weight = area_weight;
   std::vector<PairResult> results;
   int failed_shapes = 0;
+  int landmarks_within = 0, landmarks_total = 0;  // --auto-landmarks: carried landmarks near their truth
   std::printf("| class | A | B | mean error | mean (sym. flip allowed) | %% < 0.05 | %% < 0.05 (sym) | param only | E after/before | register s | param s (A, B) |\n");
   std::printf("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const auto& cls : classes) {
@@ -183,9 +205,24 @@ int run(int argc, char** argv) {
       failed_row(files[0], e.what());
       continue;
     }
+    std::optional<pipeline::LandmarkTemplate> tpl;
+    if (auto_landmarks) tpl = pipeline::load_landmark_template(files[0], lm_file);
     for (size_t i = 1; i < files.size(); ++i) {
       try {
-        shapes.push_back(load(files[i], lm_file, g, shapes[0].prep.param.targets));
+        shapes.push_back(load(files[i], lm_file, g, shapes[0].prep.param.targets, tpl ? &*tpl : nullptr));
+        const Shape& s = shapes.back();
+        if (tpl) {
+          int within = 0;
+          double mean = 0;
+          for (double e : s.landmark_error) {
+            within += e <= 0.05;
+            mean += e / static_cast<double>(s.landmark_error.size());
+          }
+          landmarks_within += within;
+          landmarks_total += static_cast<int>(s.landmark_error.size());
+          std::fprintf(stderr, "%s: landmarks carried from %s in %.1f s: %d of %zu within 0.05 sqrt(area), mean error %.4f\n",
+                       s.name.c_str(), shapes[0].name.c_str(), s.seconds_landmarks, within, s.landmark_error.size(), mean);
+        }
       } catch (const std::exception& e) {
         failed_row(files[i], e.what());
       }
@@ -310,6 +347,10 @@ int run(int argc, char** argv) {
   }
   std::fclose(csv);
   plot.write(out + "/curves.png");
+  if (auto_landmarks)
+    std::printf("\nlandmarks: the first pose of each class from its CLASS.txt, the others carried by matching: %d of %d "
+                "(%.0f%%) within 0.05 sqrt(area) of their true vertex\n",
+                landmarks_within, landmarks_total, landmarks_total ? 100.0 * landmarks_within / landmarks_total : 0.0);
   if (failed_shapes > 0)
     std::printf("\n%d shape(s) or pair(s) failed (rows above); they are left out of the class figures\n", failed_shapes);
   std::printf("\nwrote %s/curves.csv and %s/curves.png (x: error 0..0.25 of sqrt(area); y: fraction of points; "

@@ -9,6 +9,7 @@
 #include "atlas/core/file_util.h"
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/pipeline/atlas_workflow.h"
+#include "atlas/pipeline/auto_landmarks.h"
 #include "atlas/sphere/grid.h"
 #include "commands.h"
 #include "param_report.h"
@@ -32,6 +33,7 @@ struct AddArgs {
   std::string atlas;
   std::vector<std::string> meshes, landmarks;
   std::string list, label, name;
+  std::string auto_landmarks, template_mesh;
   int batch = 1;
   int max_hole = 100;
   double area_weight = 2.0;
@@ -44,12 +46,26 @@ int run_add(const AddArgs& a) {
   if (!a.landmarks.empty() && a.landmarks.size() != a.meshes.size())
     throw UsageError(std::to_string(a.landmarks.size()) + " landmark files for " + std::to_string(a.meshes.size()) +
                           " meshes (give one --landmarks file per mesh, in the same order)");
-  if (a.landmarks.empty() && !a.meshes.empty())
-    throw UsageError("--landmarks FILE is required for every mesh (or use --list)");
+  if (a.auto_landmarks.empty() != a.template_mesh.empty())
+    throw UsageError("--auto-landmarks LANDMARKS and --template MESH go together (the template's landmark file and mesh)");
+  if (a.landmarks.empty() && !a.meshes.empty() && a.auto_landmarks.empty())
+    throw UsageError("--landmarks FILE is required for every mesh (or use --list, or --auto-landmarks with --template)");
   if (!a.name.empty() && a.meshes.size() > 1) throw UsageError("--name needs a single mesh");
-  for (size_t i = 0; i < a.meshes.size(); ++i) items.push_back({a.meshes[i], a.landmarks[i], a.label, a.name});
+  for (size_t i = 0; i < a.meshes.size(); ++i)
+    items.push_back({a.meshes[i], a.landmarks.empty() ? std::string() : a.landmarks[i], a.label, a.name});
   if (items.empty()) throw UsageError("no meshes to add");
   pipeline::AddOptions o;
+  if (!a.auto_landmarks.empty()) {
+    const auto t0 = std::chrono::steady_clock::now();
+    pipeline::MeshInputOptions mo;
+    mo.max_hole_edges = a.max_hole;
+    o.auto_landmarks = std::make_shared<const pipeline::LandmarkTemplate>(
+        pipeline::load_landmark_template(a.template_mesh, a.auto_landmarks, mo));
+    std::cout << "landmark template " << a.template_mesh << ": " << o.auto_landmarks->landmarks.size() << " landmarks from "
+              << a.auto_landmarks << ", " << o.auto_landmarks->mesh.V.rows() << " vertices, prepared in " << std::fixed
+              << std::setprecision(1) << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
+              << " s\n" << std::defaultfloat;
+  }
   o.input.max_hole_edges = a.max_hole;
   o.param.embed.area_weight = a.area_weight;
   o.parameterise = a.param;
@@ -62,6 +78,9 @@ int run_add(const AddArgs& a) {
         break;
       case Kind::Repaired:
         std::cout << e.item->mesh << ": repaired (" << e.message << ")\n";
+        break;
+      case Kind::LandmarksCarried:
+        std::cout << e.item->mesh << ": " << e.message << "\n";
         break;
       case Kind::Parameterised:
         print_param_report(e.item->mesh, e.vertices, *e.param);
@@ -244,6 +263,10 @@ Runner add_add(CLI::App& app) {
   sub->add_option("--landmarks", args->landmarks, "Landmark file per mesh, same order");
   sub->add_option("--list", args->list, "Text file, one shape per line: MESH LANDMARKS [LABEL [NAME]]");
   sub->add_option("--label", args->label, "Class label of the meshes given on the command line");
+  sub->add_option("--auto-landmarks", args->auto_landmarks,
+                  "Template mode: the template's landmark file (with --template); meshes without landmarks get them "
+                  "by matching (docs/landmarks.md)");
+  sub->add_option("--template", args->template_mesh, "The template's mesh (with --auto-landmarks)");
   sub->add_option("--name", args->name, "Name of the shape (one mesh only; default: file stem)");
   sub->add_option("--batch", args->batch, "Commit after this many shapes (each commit appends them to the journal)")
       ->default_val(1)

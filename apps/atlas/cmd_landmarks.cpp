@@ -88,31 +88,19 @@ int run_match(const MatchArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   pipeline::MeshInputOptions mo;
   mo.max_hole_edges = a.max_hole;
-  const pipeline::MeshInput ia = pipeline::read_mesh_input(a.a, a.a_landmarks, mo);
+  const pipeline::LandmarkTemplate ta = pipeline::load_landmark_template(a.a, a.a_landmarks, mo);
   const pipeline::MeshInput ib = pipeline::read_mesh_input(a.b, "", mo);
-  if (ia.landmarks.size() < 4)
-    throw IoError(a.a_landmarks, std::to_string(ia.landmarks.size()) +
-                                     " landmarks: matching needs at least 4 (3 fix a Mobius map, the others test it)");
-  const pipeline::MatchingShape sa = pipeline::prepare_matching_shape(ia.mesh), sb = pipeline::prepare_matching_shape(ib.mesh);
-  const landmarks::MatchResult r = pipeline::match_shapes(ia.mesh, sa, ia.landmarks.vertices(), ib.mesh, sb, a.opts);
-  if (r.configurations.empty()) throw NumericalError("landmarks match: no configuration found (too few distinct candidates on " + a.b + ")");
-  const std::vector<int> to_b = file_numbers(ib);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  landmarks::LandmarkSet set;
+  const pipeline::CarriedLandmarks carried = pipeline::carry_landmarks(ta, ib.mesh, a.b, a.opts);
+  const landmarks::MatchResult& r = carried.match;
+  const std::vector<int> to_b = file_numbers(ib);  // the output names vertices of the file as given
+  landmarks::LandmarkSet set = carried.set;
   set.source = a.out;
-  set.mirror_pairs = ia.landmarks.mirror_pairs;
-  for (int i = 0; i < ia.landmarks.size(); ++i) {
-    landmarks::Landmark l;
-    const int v = r.configurations[0].vertices[static_cast<size_t>(i)];
-    l.vertex = to_b[static_cast<size_t>(v)];
-    l.name = ia.landmarks.items[static_cast<size_t>(i)].name;
-    l.position = ib.mesh.V.row(v).transpose();
-    set.items.push_back(l);
-  }
+  for (auto& l : set.items) l.vertex = to_b[static_cast<size_t>(l.vertex)];
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!a.quiet) {
     std::printf("%s (%d landmarks) -> %s: %zu configurations, most consistent first (cost: relative change of the landmarks' "
                 "geodesic distances + %g x Mobius misfit; votes)\n",
-                a.a.c_str(), ia.landmarks.size(), a.b.c_str(), r.configurations.size(), a.opts.mobius_weight);
+                a.a.c_str(), ta.landmarks.size(), a.b.c_str(), r.configurations.size(), a.opts.mobius_weight);
     for (size_t c = 0; c < r.configurations.size(); ++c) {
       std::printf("  %zu. cost %.4f, votes %.4g:", c + 1, r.configurations[c].error, r.configurations[c].score);
       for (int v : r.configurations[c].vertices) std::printf(" %d", to_b[static_cast<size_t>(v)]);
@@ -121,8 +109,8 @@ int run_match(const MatchArgs& a) {
     std::printf("best, in A's order:\n  %-16s %8s %12s %12s %12s\n", "name", "vertex", "x", "y", "z");
     for (const auto& l : set.items)
       std::printf("  %-16s %8d %12.6g %12.6g %12.6g\n", l.name.c_str(), l.vertex, l.position.x(), l.position.y(), l.position.z());
-    std::printf("time: %.2f s (embeddings %.2f + %.2f s, spectra %.2f + %.2f s)\n", seconds, sa.seconds_embed, sb.seconds_embed,
-                sa.seconds_spectrum, sb.seconds_spectrum);
+    std::printf("time: %.2f s (A read and prepared: embedding %.2f s, spectrum %.2f s; B prepared and matched: %.2f s)\n",
+                seconds, ta.shape.seconds_embed, ta.shape.seconds_spectrum, carried.seconds);
   }
   if (!a.out.empty()) {
     landmarks::write_landmarks(a.out, set);

@@ -112,7 +112,8 @@ study::StudyConfig read_config(const std::string& file) {
   }
   if (!root.IsMap()) throw IoError(file, "expected a mapping of keys (atlas, grid, shapes, stages, ...)");
   check_keys(file, root, "",
-             {"atlas", "grid", "shapes", "stages", "mean", "pca", "distances", "classify", "queries", "query", "report"});
+             {"atlas", "grid", "shapes", "auto_landmarks", "stages", "mean", "pca", "distances", "classify", "queries", "query",
+              "report"});
   const fs::path base = fs::absolute(fs::path(file)).parent_path();
   study::StudyConfig c;
   c.source = file;
@@ -150,6 +151,16 @@ study::StudyConfig read_config(const std::string& file) {
     item.label = e.label;
     item.name = e.name;
     c.shapes.push_back(item);
+  }
+  if (const YAML::Node al = root["auto_landmarks"]) {  // the template mode: shapes without landmarks get them by matching
+    check_keys(file, al, "auto_landmarks", {"template", "landmarks"});
+    c.auto_landmarks_mesh = resolve(base, get<std::string>(file, al, "template", "auto_landmarks", "a mesh file", ""));
+    c.auto_landmarks_file = resolve(base, get<std::string>(file, al, "landmarks", "auto_landmarks", "a landmark file", ""));
+    if (!al["template"] || !fs::is_regular_file(c.auto_landmarks_mesh))
+      fail(file, al, "auto_landmarks.template", al["template"] ? "no such file " + c.auto_landmarks_mesh : "missing (the template's mesh)");
+    if (!al["landmarks"] || !fs::is_regular_file(c.auto_landmarks_file))
+      fail(file, al, "auto_landmarks.landmarks",
+           al["landmarks"] ? "no such file " + c.auto_landmarks_file : "missing (the template's landmark file)");
   }
   std::map<std::string, std::string> query_names;  // name -> where it was given
   for (const MeshEntry& e : read_mesh_list(file, root, "queries", base, true)) {

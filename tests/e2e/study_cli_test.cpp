@@ -233,6 +233,12 @@ TEST_CASE("atlas run: config errors name the key and its line before any work", 
       {"query: {k: 2}", "query: {kk: 2}", {"line 13", "'query.kk': unknown key"}},
       {"query: {k: 2}", "query: {class_means: maybe}", {"line 13", "'query.class_means': expected true or false"}},
       {kQueries, "", {"line 7", "'stages': the query stage needs 'queries'"}},
+      // the template mode's keys
+      {"", "auto_landmarks: {template: straight/c9.off, landmarks: straight/c0.txt}\n",
+       {"line 15", "'auto_landmarks.template': no such file"}},
+      {"", "auto_landmarks: {template: straight/c0.off}\n", {"line 15", "'auto_landmarks.landmarks': missing"}},
+      {"", "auto_landmarks: {template: straight/c0.off, landmarks: straight/c0.txt, count: 4}\n",
+       {"line 15", "'auto_landmarks.count': unknown key"}},
   };
   for (const Case& c : cases) {
     std::string t = good;

@@ -2,12 +2,15 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <sstream>
 
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
 #include "atlas/core/sha256.h"
+#include "atlas/pipeline/auto_landmarks.h"
 #include "atlas/pipeline/options_json.h"
 #include "atlas/pipeline/prepared_shape.h"
 #include "atlas/registration/register_surfaces.h"
@@ -33,7 +36,7 @@ std::vector<AddItem> read_add_list(const std::string& path) {
       throw IoError(path, "line " + std::to_string(number) + ": expected 'MESH LANDMARKS [LABEL [NAME]]'");
     ls >> it.label >> it.name;
     it.mesh = resolve(it.mesh);
-    it.landmarks = resolve(it.landmarks);
+    it.landmarks = it.landmarks == "-" ? std::string() : resolve(it.landmarks);  // '-': none (the template mode)
     items.push_back(it);
   }
   return items;
@@ -71,12 +74,29 @@ AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& item
         ++sum.skipped;
         continue;
       }
-      MeshInput in = read_mesh_input(it.mesh, it.landmarks, o.input);
+      // the template mode: no landmark file, the template's landmarks carried over by matching
+      // (the template's own mesh takes its landmark file)
+      const LandmarkTemplate* tpl = it.landmarks.empty() ? o.auto_landmarks.get() : nullptr;
+      const bool is_template = tpl && sha == tpl->sha256;
+      MeshInput in = read_mesh_input(it.mesh, is_template ? tpl->landmark_path : it.landmarks, o.input);
       if (in.repaired()) {
         AddEvent rep = ev;
         rep.kind = AddEvent::Kind::Repaired;
         rep.message = in.repair_note;
         emit(rep);
+      }
+      std::map<std::string, double> carried_figures;
+      if (tpl && !is_template) {
+        CarriedLandmarks c = carry_landmarks(*tpl, in.mesh, it.mesh);
+        in.landmarks = std::move(c.set);
+        carried_figures = {{"auto_landmarks_cost", c.cost}, {"auto_landmarks_seconds", c.seconds}};
+        if (std::isfinite(c.margin)) carried_figures["auto_landmarks_margin"] = c.margin;  // none without a runner-up
+        AddEvent ce = ev;
+        ce.kind = AddEvent::Kind::LandmarksCarried;
+        char figures[96];
+        std::snprintf(figures, sizeof figures, " (cost %.3f, runner-up %+.3f, %.2f s)", c.cost, c.margin, c.seconds);
+        ce.message = std::to_string(in.landmarks.size()) + " landmarks carried from " + tpl->mesh_path + figures;
+        emit(ce);
       }
       const landmarks::LandmarkSet& lm = in.landmarks;
       if (ref_names.empty()) ref_names = lm.names();
@@ -88,6 +108,7 @@ AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& item
         throw IoError(it.landmarks, "its left/right pairs differ from the collection's (every shape needs the same pairs)");
       io::ShapeRecord s;
       s.quality = in.repair;
+      for (const auto& [k, v] : carried_figures) s.quality[k] = v;
       s.name = it.name.empty() ? std::filesystem::path(it.mesh).stem().string() : it.name;
       s.label = it.label;
       s.source_path = std::filesystem::absolute(it.mesh).string();

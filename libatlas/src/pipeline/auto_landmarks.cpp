@@ -5,6 +5,9 @@
 #include <chrono>
 #include <cmath>
 
+#include "atlas/core/error.h"
+#include "atlas/core/file_util.h"
+#include "atlas/core/sha256.h"
 #include "atlas/param/spherical_embedding.h"
 
 namespace atlas::pipeline {
@@ -70,6 +73,47 @@ landmarks::MatchResult match_shapes(const mesh::TriMesh& a_mesh, const MatchingS
     }
   }
   return r;
+}
+
+LandmarkTemplate load_landmark_template(const std::string& mesh_path, const std::string& landmark_path,
+                                        const MeshInputOptions& opts) {
+  LandmarkTemplate t;
+  t.mesh_path = mesh_path;
+  t.landmark_path = landmark_path;
+  if (landmark_path.empty()) throw IoError(mesh_path, "a landmark template needs its landmark file");
+  MeshInput in = read_mesh_input(mesh_path, landmark_path, opts);
+  if (in.landmarks.size() < 4)
+    throw IoError(landmark_path, std::to_string(in.landmarks.size()) +
+                                     " landmarks: a template needs at least 4 (3 fix a Mobius map, the others test it)");
+  t.sha256 = sha256_hex(read_file(mesh_path));
+  t.mesh = std::move(in.mesh);
+  t.landmarks = std::move(in.landmarks);
+  t.shape = prepare_matching_shape(t.mesh);
+  return t;
+}
+
+CarriedLandmarks carry_landmarks(const LandmarkTemplate& t, const mesh::TriMesh& target, const std::string& source,
+                                 const landmarks::MatchOptions& opts) {
+  const auto t0 = std::chrono::steady_clock::now();
+  CarriedLandmarks c;
+  const MatchingShape b = prepare_matching_shape(target);
+  c.match = match_shapes(t.mesh, t.shape, t.landmarks.vertices(), target, b, opts);
+  if (c.match.configurations.empty())
+    throw NumericalError(source + ": no landmark configuration found (too few distinct candidates)");
+  const landmarks::MatchConfiguration& best = c.match.configurations.front();
+  c.cost = best.error;
+  c.margin = c.match.configurations.size() > 1 ? c.match.configurations[1].error - best.error : INFINITY;
+  c.set.source = source;
+  c.set.mirror_pairs = t.landmarks.mirror_pairs;
+  for (int i = 0; i < t.landmarks.size(); ++i) {
+    landmarks::Landmark l;
+    l.vertex = best.vertices[static_cast<size_t>(i)];
+    l.name = t.landmarks.items[static_cast<size_t>(i)].name;
+    l.position = target.V.row(l.vertex).transpose();
+    c.set.items.push_back(l);
+  }
+  c.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return c;
 }
 
 }  // namespace atlas::pipeline

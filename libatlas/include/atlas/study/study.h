@@ -40,6 +40,9 @@ struct StudyConfig {
   std::string atlas;                        ///< the atlas file
   int n_theta = 72, n_phi = 144;            ///< grid of a new atlas
   std::vector<pipeline::AddItem> shapes;    ///< mesh, landmarks, label, name
+  /// The template mode (docs/config.md, `auto_landmarks`): shapes without a landmark file get the
+  /// template's landmarks by matching (pipeline/auto_landmarks.h). "" = off.
+  std::string auto_landmarks_mesh, auto_landmarks_file;
   std::vector<std::string> stages;          ///< a subset of stage_names(), run in their order
   pipeline::AddOptions add;
   bool mean_per_class = true;               ///< a mean per class (and `all`)
