@@ -10,7 +10,10 @@
 // them all within it ("correct in top 5").
 // With --landmarks-dir DIR (e.g. datasets/landmarks/tosca), the landmarks matched are the hand-rule
 // ones of DIR/CLASS.txt (vertex ids of pose 0) instead of pose 0's detected ones.
-// Usage: landmark_detect_bench [--classes cat,dog,...] [--time T] [--count N] [--landmarks-dir DIR] [DATA_DIR]
+// With --pictures FILE.png, pose 0 of each class is rendered with its landmarks (red discs of
+// geodesic radius 0.05 sqrt(area), the matching's tolerance) into one strip (docs/landmarks.md).
+// Usage: landmark_detect_bench [--classes cat,dog,...] [--time T] [--count N] [--landmarks-dir DIR]
+//        [--pictures FILE.png] [--poses N (the first N of each class)] [DATA_DIR]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -23,6 +26,7 @@
 #include "atlas/landmarks/hks.h"
 #include "atlas/pipeline/auto_landmarks.h"
 #include "atlas/pipeline/mesh_input.h"
+#include "atlas/report/render.h"
 
 using namespace atlas;
 namespace fs = std::filesystem;
@@ -32,7 +36,10 @@ int main(int argc, char** argv) {
   std::vector<std::string> classes = {"cat", "dog", "horse", "david"};
   landmarks::DetectOptions o;
   landmarks::MatchOptions mo;
-  std::string lm_dir;
+  std::string lm_dir, pictures;
+  int max_poses = 1000;
+  std::vector<mesh::TriMesh> picture_meshes;
+  std::vector<std::vector<report::Rgb>> picture_colours;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--time" && i + 1 < argc) o.time = std::atof(argv[++i]);
@@ -40,6 +47,8 @@ int main(int argc, char** argv) {
     else if (a == "--radius" && i + 1 < argc) o.radius = std::atof(argv[++i]);
     else if (a == "--mobius-weight" && i + 1 < argc) mo.mobius_weight = std::atof(argv[++i]);
     else if (a == "--landmarks-dir" && i + 1 < argc) lm_dir = argv[++i];
+    else if (a == "--pictures" && i + 1 < argc) pictures = argv[++i];
+    else if (a == "--poses" && i + 1 < argc) max_poses = std::atoi(argv[++i]);
     else if (a == "--classes" && i + 1 < argc) {
       classes.clear();
       std::stringstream ss(argv[++i]);
@@ -69,6 +78,7 @@ int main(int argc, char** argv) {
     std::sort(files.begin(), files.end(), [&](const std::string& a, const std::string& b) {
       return std::stoi(fs::path(a).stem().string().substr(cls.size())) < std::stoi(fs::path(b).stem().string().substr(cls.size()));
     });
+    if (static_cast<int>(files.size()) > max_poses) files.resize(static_cast<size_t>(std::max(1, max_poses)));
     std::vector<int> ref;
     pipeline::MatchingShape ref_shape;
     mesh::TriMesh ref_mesh;
@@ -96,6 +106,23 @@ int main(int argc, char** argv) {
         for (int v : ref_local) ref.push_back(to_file[static_cast<size_t>(v)]);
         ref_shape = ms;
         ref_mesh = in.mesh;
+        if (!pictures.empty()) {
+          // at unit area, centred, its longer horizontal side along y (the camera looks along x)
+          mesh::TriMesh m = in.mesh;
+          const double scale = 1 / std::sqrt(ms.area);
+          const Vec3 c = 0.5 * (m.V.colwise().minCoeff() + m.V.colwise().maxCoeff()).transpose();
+          m.V = ((m.V.rowwise() - c.transpose()) * scale).eval();
+          const Vec3 ext = m.V.colwise().maxCoeff() - m.V.colwise().minCoeff();
+          if (ext.x() > ext.y()) m.V.col(0).swap(m.V.col(1));
+          std::vector<report::Rgb> col(static_cast<size_t>(m.V.rows()), report::Rgb{225, 225, 225});
+          for (size_t k = 0; k < ref_local.size(); ++k) {
+            const Eigen::VectorXd d = landmarks::edge_distances(in.mesh, ref_local[k], 0.05 * std::sqrt(ms.area));
+            for (Eigen::Index v = 0; v < d.size(); ++v)
+              if (std::isfinite(d[v])) col[static_cast<size_t>(v)] = {215, 25, 25};
+          }
+          picture_meshes.push_back(std::move(m));
+          picture_colours.push_back(std::move(col));
+        }
       } else {
         // matching pose 0's landmarks onto this pose
         const auto m0 = std::chrono::steady_clock::now();
@@ -153,6 +180,10 @@ int main(int argc, char** argv) {
     all_n += cls_n;
   }
   if (all_n) std::printf("repeatability over %d poses: %.1f%%\n", all_n, 100 * all_rep / all_n);
+  if (!pictures.empty() && !picture_meshes.empty()) {
+    report::render_strip(picture_meshes, report::camera_from(0.6, 0.3, 180), picture_colours).write_png(pictures);
+    std::printf("wrote %s\n", pictures.c_str());
+  }
   if (pairs)
     std::printf("matching over %d pairs: %.1f%% of landmarks within 0.05 sqrt(area) in the best configuration; correct "
                 "configuration in the top 5 for %d (%.0f%%)\n",
