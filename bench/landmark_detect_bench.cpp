@@ -12,7 +12,7 @@
 // ones of DIR/CLASS.txt (vertex ids of pose 0) instead of pose 0's detected ones.
 // With --pictures FILE.png, pose 0 of each class is rendered with its landmarks (red discs of
 // geodesic radius 0.05 sqrt(area), the matching's tolerance) into one strip (docs/landmarks.md).
-// Usage: landmark_detect_bench [--classes cat,dog,...] [--time T] [--count N] [--landmarks-dir DIR]
+// Usage: landmark_detect_bench [--classes cat,dog,...] [--time T] [--count N] [--eigenpairs K] [--landmarks-dir DIR]
 //        [--pictures FILE.png] [--poses N (the first N of each class)] [DATA_DIR]
 #include <chrono>
 #include <cmath>
@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
     if (a == "--time" && i + 1 < argc) o.time = std::atof(argv[++i]);
     else if (a == "--count" && i + 1 < argc) o.count = std::atoi(argv[++i]);
     else if (a == "--radius" && i + 1 < argc) o.radius = std::atof(argv[++i]);
+    else if (a == "--eigenpairs" && i + 1 < argc) o.eigenpairs = std::atoi(argv[++i]);
     else if (a == "--mobius-weight" && i + 1 < argc) mo.mobius_weight = std::atof(argv[++i]);
     else if (a == "--landmarks-dir" && i + 1 < argc) lm_dir = argv[++i];
     else if (a == "--pictures" && i + 1 < argc) pictures = argv[++i];

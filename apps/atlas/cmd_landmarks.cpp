@@ -131,7 +131,7 @@ Runner add_landmarks(CLI::App& app) {
   det->add_option("--count", a->opts.count, "At most this many landmarks (0: every maximum)")->default_val(10)->check(CLI::Range(0, 1000));
   det->add_option("--time", a->opts.time, "HKS time t on the unit-area mesh")->default_val(0.1)->check(finite_range(1e-6, 100.0));
   det->add_option("--radius", a->opts.radius, "Radius of the maximum filter, in sqrt(area)")->default_val(0.1)->check(finite_range(1e-4, 2.0));
-  det->add_option("--eigenpairs", a->opts.eigenpairs, "Laplace eigenpairs of the HKS")->default_val(100)->check(CLI::Range(2, 2000));
+  det->add_option("--eigenpairs", a->opts.eigenpairs, "Laplace eigenpairs of the HKS")->default_val(50)->check(CLI::Range(2, 2000));
   det->add_option("--min-relative", a->opts.min_relative, "Drop maxima below mean + this x (strongest - mean)")
       ->default_val(0.02)
       ->check(finite_range(0.0, 1.0));

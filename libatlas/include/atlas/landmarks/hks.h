@@ -27,7 +27,10 @@ namespace atlas::landmarks {
 Eigen::VectorXd heat_kernel_signature(const mesh::LaplaceSpectrum& spectrum, double t);
 
 struct DetectOptions {
-  int eigenpairs = 100;        ///< K of the spectrum
+  /// K of the spectrum: 50 keeps the truncation exp(-lambda_49 t) below 1e-24 at t = 0.1 (about 6e-6
+  /// at the descriptor's t = 0.02) and gave the same landmarks and matches on TOSCA as 100, at a
+  /// third of the time (docs/landmarks.md)
+  int eigenpairs = 50;
   double time = 0.1;           ///< t of the HKS (unit area)
   double radius = 0.1;         ///< r / sqrt(area) of the maximum filter
   int count = 10;              ///< at most this many landmarks (strongest first); 0 = all maxima
