@@ -3,7 +3,10 @@
 
 nose = min y, tail tip = max y, each foot = the lowest vertex (min z) of its quadrant (x > 0 is
 called left, y below the body centre is front), each ear = the highest vertex (max z) of the head
-(y within a quarter of the body length of the nose) on its side. TOSCA poses share vertex ids, so the same ids are
+(y within a quarter of the body length of the nose) on its side. The human (david, standing along
+z, arms along x, toes towards -y): head top = max z, nose = min y of the head (|x| below 6% of the
+height, within 12% of the height of the top), each hand = extreme x (x > 0 left), each foot =
+the lowest vertex of its side. TOSCA poses share vertex ids, so the same ids are
 the landmarks of every pose. Usage: scripts/tosca_landmarks.py [DATA_DIR] (default ../shared/data).
 """
 import os
@@ -52,6 +55,25 @@ def main():
             f.write('pair front_left_foot front_right_foot\n')
             f.write('pair hind_left_foot hind_right_foot\n')
             f.write('pair left_ear right_ear\n')
+    V = read_off(os.path.join(data, 'tosca_hires', 'david0.off'))
+    n = len(V)
+    zs = [v[2] for v in V]
+    height = max(zs) - min(zs)
+    top = max(range(n), key=lambda i: V[i][2])
+    head = [i for i in range(n) if abs(V[i][0]) < 0.06 * height and V[i][2] > V[top][2] - 0.12 * height]
+    lm = [('head_top', top), ('nose', min(head, key=lambda i: V[i][1])),
+          ('left_hand', max(range(n), key=lambda i: V[i][0])), ('right_hand', min(range(n), key=lambda i: V[i][0])),
+          ('left_foot', min((i for i in range(n) if V[i][0] > 0), key=lambda i: V[i][2])),
+          ('right_foot', min((i for i in range(n) if V[i][0] < 0), key=lambda i: V[i][2]))]
+    with open(os.path.join(out_dir, 'david.txt'), 'w') as f:
+        f.write('# TOSCA david class: landmarks chosen on david0 by a fixed rule (head top = max z; nose = min y of\n')
+        f.write('# the head, |x| < 6% and z within 12% of the height of the top; each hand = extreme x, x > 0 "left";\n')
+        f.write('# each foot = lowest z of its side), carried to the other poses by the TOSCA ground truth.\n')
+        f.write('# Made by scripts/tosca_landmarks.py; vertex ids are 0-based into tosca_hires/davidN.off.\n')
+        for name, i in lm:
+            f.write('%d  # %s\n' % (i, name))
+        f.write('pair left_hand right_hand\n')
+        f.write('pair left_foot right_foot\n')
 
 
 if __name__ == '__main__':
