@@ -23,7 +23,7 @@ for p in "${PACKAGES[@]}"; do
 done
 
 browser_missing=0
-if [ $BROWSER -eq 1 ] && ! command -v chromium > /dev/null; then browser_missing=1; fi
+if [ $BROWSER -eq 1 ] && ! command -v chromium chromium-browser google-chrome > /dev/null; then browser_missing=1; fi  # the names the test looks for
 
 if [ ${#missing[@]} -eq 0 ] && [ $browser_missing -eq 0 ]; then
   echo "install-deps: all ${#PACKAGES[@]} packages already installed"
@@ -33,7 +33,13 @@ fi
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
+# the package lists: required for missing build packages; for the browser alone a failed update
+# (an offline machine) only means the browser test is skipped
+if [ ${#missing[@]} -gt 0 ]; then
+  $SUDO apt-get update -qq
+else
+  $SUDO apt-get update -qq || echo "install-deps: apt-get update failed; trying with the package lists as they are"
+fi
 if [ ${#missing[@]} -gt 0 ]; then
   echo "install-deps: installing ${missing[*]}"
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
