@@ -4,6 +4,7 @@
 // landmark file format (vertex indices of the mesh file as given, strongest first); and A's
 // landmarks carried to B by signature candidates and Mobius voting (pipeline/auto_landmarks.h).
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
@@ -25,12 +26,21 @@ struct DetectArgs {
   bool force = false, quiet = false;
 };
 
-// mesh vertex -> vertex of the file as given (a vertex the repair added keeps its own number)
+// mesh vertex -> vertex of the file as given. A vertex the repair added (the centre of a closed
+// hole) is not in the file: it takes the nearest vertex that is, which the file can name.
 std::vector<int> file_numbers(const pipeline::MeshInput& in) {
   std::vector<int> to_input = pipeline::file_vertex_numbers(in);
-  for (size_t v = 0; v < to_input.size(); ++v)
-    if (to_input[v] < 0) to_input[v] = static_cast<int>(v);
-  return to_input;
+  std::vector<int> out = to_input;
+  for (size_t v = 0; v < out.size(); ++v) {
+    if (out[v] >= 0) continue;
+    double best = INFINITY;
+    for (size_t u = 0; u < to_input.size(); ++u) {
+      if (to_input[u] < 0) continue;
+      const double d = (in.mesh.V.row(static_cast<Eigen::Index>(u)) - in.mesh.V.row(static_cast<Eigen::Index>(v))).squaredNorm();
+      if (d < best) best = d, out[v] = to_input[u];
+    }
+  }
+  return out;
 }
 
 int run_detect(const DetectArgs& a) {
@@ -48,7 +58,7 @@ int run_detect(const DetectArgs& a) {
     const int v = d.vertices[k];
     l.vertex = to_input[static_cast<size_t>(v)];
     l.name = "hks" + std::to_string(k + 1);
-    l.position = in.mesh.V.row(v).transpose();
+    l.position = in.mesh.V.row(in.vertex_map[static_cast<size_t>(l.vertex)]).transpose();  // the vertex the file names
     set.items.push_back(l);
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -95,7 +105,10 @@ int run_match(const MatchArgs& a) {
   const std::vector<int> to_b = file_numbers(ib);  // the output names vertices of the file as given
   landmarks::LandmarkSet set = carried.set;
   set.source = a.out;
-  for (auto& l : set.items) l.vertex = to_b[static_cast<size_t>(l.vertex)];
+  for (auto& l : set.items) {
+    l.vertex = to_b[static_cast<size_t>(l.vertex)];
+    l.position = ib.mesh.V.row(ib.vertex_map[static_cast<size_t>(l.vertex)]).transpose();
+  }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!a.quiet) {
     std::printf("%s (%d landmarks) -> %s: %zu configurations, most consistent first (cost: relative change of the landmarks' "
