@@ -9,7 +9,6 @@
 #include "atlas/core/file_util.h"
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/pipeline/atlas_workflow.h"
-#include "atlas/pipeline/auto_landmarks.h"
 #include "atlas/sphere/grid.h"
 #include "commands.h"
 #include "param_report.h"
@@ -55,17 +54,8 @@ int run_add(const AddArgs& a) {
     items.push_back({a.meshes[i], a.landmarks.empty() ? std::string() : a.landmarks[i], a.label, a.name});
   if (items.empty()) throw UsageError("no meshes to add");
   pipeline::AddOptions o;
-  if (!a.auto_landmarks.empty()) {
-    const auto t0 = std::chrono::steady_clock::now();
-    pipeline::MeshInputOptions mo;
-    mo.max_hole_edges = a.max_hole;
-    o.auto_landmarks = std::make_shared<const pipeline::LandmarkTemplate>(
-        pipeline::load_landmark_template(a.template_mesh, a.auto_landmarks, mo));
-    std::cout << "landmark template " << a.template_mesh << ": " << o.auto_landmarks->landmarks.size() << " landmarks from "
-              << a.auto_landmarks << ", " << o.auto_landmarks->mesh.V.rows() << " vertices, prepared in " << std::fixed
-              << std::setprecision(1) << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
-              << " s\n" << std::defaultfloat;
-  }
+  o.template_mesh = a.template_mesh;
+  o.template_landmarks = a.auto_landmarks;
   o.input.max_hole_edges = a.max_hole;
   o.param.embed.area_weight = a.area_weight;
   o.parameterise = a.param;
@@ -78,6 +68,9 @@ int run_add(const AddArgs& a) {
         break;
       case Kind::Repaired:
         std::cout << e.item->mesh << ": repaired (" << e.message << ")\n";
+        break;
+      case Kind::TemplatePrepared:
+        std::cout << e.message << "\n";
         break;
       case Kind::LandmarksCarried:
         std::cout << e.item->mesh << ": " << e.message << "\n";

@@ -154,13 +154,13 @@ study::StudyConfig read_config(const std::string& file) {
   }
   if (const YAML::Node al = root["auto_landmarks"]) {  // the template mode: shapes without landmarks get them by matching
     check_keys(file, al, "auto_landmarks", {"template", "landmarks"});
-    c.auto_landmarks_mesh = resolve(base, get<std::string>(file, al, "template", "auto_landmarks", "a mesh file", ""));
-    c.auto_landmarks_file = resolve(base, get<std::string>(file, al, "landmarks", "auto_landmarks", "a landmark file", ""));
-    if (!al["template"] || !fs::is_regular_file(c.auto_landmarks_mesh))
-      fail(file, al, "auto_landmarks.template", al["template"] ? "no such file " + c.auto_landmarks_mesh : "missing (the template's mesh)");
-    if (!al["landmarks"] || !fs::is_regular_file(c.auto_landmarks_file))
+    c.add.template_mesh = resolve(base, get<std::string>(file, al, "template", "auto_landmarks", "a mesh file", ""));
+    c.add.template_landmarks = resolve(base, get<std::string>(file, al, "landmarks", "auto_landmarks", "a landmark file", ""));
+    if (!al["template"] || !fs::is_regular_file(c.add.template_mesh))
+      fail(file, al, "auto_landmarks.template", al["template"] ? "no such file " + c.add.template_mesh : "missing (the template's mesh)");
+    if (!al["landmarks"] || !fs::is_regular_file(c.add.template_landmarks))
       fail(file, al, "auto_landmarks.landmarks",
-           al["landmarks"] ? "no such file " + c.auto_landmarks_file : "missing (the template's landmark file)");
+           al["landmarks"] ? "no such file " + c.add.template_landmarks : "missing (the template's landmark file)");
   }
   std::map<std::string, std::string> query_names;  // name -> where it was given
   for (const MeshEntry& e : read_mesh_list(file, root, "queries", base, true)) {

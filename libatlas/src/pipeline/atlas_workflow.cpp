@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 
 #include "atlas/core/error.h"
@@ -48,6 +49,11 @@ AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& item
   auto emit = [&](AddEvent e) {
     if (on_event) on_event(e);
   };
+  // the template mode: the template read and checked now (a bad one stops everything before any
+  // work), prepared when the first new shape without landmarks needs it
+  std::optional<LandmarkTemplate> tpl_store;
+  bool tpl_prepared = false;
+  if (!o.template_mesh.empty()) tpl_store = read_landmark_template(o.template_mesh, o.template_landmarks, o.input);
   io::AtlasWriter w(atlas);
   const sphere::Grid grid = w.grid();
   // the collection's landmark names (from the first shape) and its standard layout with pairs
@@ -76,8 +82,21 @@ AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& item
       }
       // the template mode: no landmark file, the template's landmarks carried over by matching
       // (the template's own mesh takes its landmark file)
-      const LandmarkTemplate* tpl = it.landmarks.empty() ? o.auto_landmarks.get() : nullptr;
+      const LandmarkTemplate* tpl = it.landmarks.empty() && tpl_store ? &*tpl_store : nullptr;
       const bool is_template = tpl && sha == tpl->sha256;
+      if (tpl && !is_template && !tpl_prepared) {
+        const auto tp = std::chrono::steady_clock::now();
+        tpl_store->shape = prepare_matching_shape(tpl_store->mesh);
+        tpl_prepared = true;
+        AddEvent te = ev;
+        te.kind = AddEvent::Kind::TemplatePrepared;
+        char figures[64];
+        std::snprintf(figures, sizeof figures, " vertices, prepared in %.1f s",
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
+        te.message = "landmark template " + tpl->mesh_path + ": " + std::to_string(tpl->landmarks.size()) + " landmarks from " +
+                     tpl->landmark_path + ", " + std::to_string(tpl->mesh.V.rows()) + figures;
+        emit(te);
+      }
       MeshInput in = read_mesh_input(it.mesh, is_template ? tpl->landmark_path : it.landmarks, o.input);
       if (in.repaired()) {
         AddEvent rep = ev;
@@ -99,13 +118,17 @@ AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& item
         emit(ce);
       }
       const landmarks::LandmarkSet& lm = in.landmarks;
+      // what a landmark mismatch names: the shape's landmark file, the template's, or the mesh
+      const std::string lm_source = !it.landmarks.empty() ? it.landmarks
+                                    : tpl ? tpl->landmark_path + " (the template's landmarks, for " + it.mesh + ")"
+                                          : it.mesh + " (given without landmarks)";
       if (ref_names.empty()) ref_names = lm.names();
       if (lm.names() != ref_names)
-        throw IoError(it.landmarks, std::to_string(lm.size()) + " landmarks named differently from the collection's " +
+        throw IoError(lm_source, std::to_string(lm.size()) + " landmarks named differently from the collection's " +
                                         std::to_string(ref_names.size()) +
                                         " (every shape needs the same landmarks, same names, same order)");
       if (standard && standard->positions.rows() > 0 && lm.mirror_pairs != standard->mirror_pairs)
-        throw IoError(it.landmarks, "its left/right pairs differ from the collection's (every shape needs the same pairs)");
+        throw IoError(lm_source, "its left/right pairs differ from the collection's (every shape needs the same pairs)");
       io::ShapeRecord s;
       s.quality = in.repair;
       for (const auto& [k, v] : carried_figures) s.quality[k] = v;

@@ -44,11 +44,12 @@ landmarks::MatchResult match_shapes(const mesh::TriMesh& a_mesh, const MatchingS
   const double unit_b = std::sqrt(b.area), reach = 0.2 * unit_b;
   const int n = static_cast<int>(a_landmarks.size());
   for (auto& c : r.configurations) {
-    if (&c != &r.configurations.front()) break;  // the best only (each refinement costs 4n Dijkstras)
+    if (&c != &r.configurations.front()) break;  // the best only (it costs up to 5n Dijkstras)
+    // the partners' distance fields, kept up to date as landmarks move (round 2 reuses round 1's)
+    std::vector<Eigen::VectorXd> from(static_cast<size_t>(n));
+    for (int j = 0; j < n; ++j)
+      from[static_cast<size_t>(j)] = landmarks::edge_distances(b_mesh, c.vertices[static_cast<size_t>(j)], 1e300) / unit_b;
     for (int round = 0; round < 2; ++round) {
-      std::vector<Eigen::VectorXd> from(static_cast<size_t>(n));
-      for (int j = 0; j < n; ++j)
-        from[static_cast<size_t>(j)] = landmarks::edge_distances(b_mesh, c.vertices[static_cast<size_t>(j)], 1e300) / unit_b;
       for (int i = 0; i < n; ++i) {
         // a landmark on one of B's HKS maxima stays: a maximum is a precise feature, the
         // farthest-point samples are not
@@ -59,6 +60,10 @@ landmarks::MatchResult match_shapes(const mesh::TriMesh& a_mesh, const MatchingS
         int best_v = c.vertices[static_cast<size_t>(i)];
         for (Eigen::Index v = 0; v < near.size(); ++v) {
           if (!std::isfinite(near[v])) continue;
+          // landmarks stay on distinct vertices (as in the configurations)
+          if (v != c.vertices[static_cast<size_t>(i)] &&
+              std::find(c.vertices.begin(), c.vertices.end(), static_cast<int>(v)) != c.vertices.end())
+            continue;
           double cost = 0;
           for (int j = 0; j < n; ++j) {
             if (j == i) continue;
@@ -67,6 +72,7 @@ landmarks::MatchResult match_shapes(const mesh::TriMesh& a_mesh, const MatchingS
           }
           if (cost < best) best = cost, best_v = static_cast<int>(v);
         }
+        if (best_v == c.vertices[static_cast<size_t>(i)]) continue;
         c.vertices[static_cast<size_t>(i)] = best_v;
         from[static_cast<size_t>(i)] = landmarks::edge_distances(b_mesh, best_v, 1e300) / unit_b;
       }
@@ -75,7 +81,7 @@ landmarks::MatchResult match_shapes(const mesh::TriMesh& a_mesh, const MatchingS
   return r;
 }
 
-LandmarkTemplate load_landmark_template(const std::string& mesh_path, const std::string& landmark_path,
+LandmarkTemplate read_landmark_template(const std::string& mesh_path, const std::string& landmark_path,
                                         const MeshInputOptions& opts) {
   LandmarkTemplate t;
   t.mesh_path = mesh_path;
@@ -88,6 +94,12 @@ LandmarkTemplate load_landmark_template(const std::string& mesh_path, const std:
   t.sha256 = sha256_hex(read_file(mesh_path));
   t.mesh = std::move(in.mesh);
   t.landmarks = std::move(in.landmarks);
+  return t;
+}
+
+LandmarkTemplate load_landmark_template(const std::string& mesh_path, const std::string& landmark_path,
+                                        const MeshInputOptions& opts) {
+  LandmarkTemplate t = read_landmark_template(mesh_path, landmark_path, opts);
   t.shape = prepare_matching_shape(t.mesh);
   return t;
 }
@@ -99,7 +111,7 @@ CarriedLandmarks carry_landmarks(const LandmarkTemplate& t, const mesh::TriMesh&
   const MatchingShape b = prepare_matching_shape(target);
   c.match = match_shapes(t.mesh, t.shape, t.landmarks.vertices(), target, b, opts);
   if (c.match.configurations.empty())
-    throw NumericalError(source + ": no landmark configuration found (too few distinct candidates)");
+    throw IoError(source, "no landmark configuration found (too few distinct candidates)");
   const landmarks::MatchConfiguration& best = c.match.configurations.front();
   c.cost = best.error;
   c.margin = c.match.configurations.size() > 1 ? c.match.configurations[1].error - best.error : INFINITY;

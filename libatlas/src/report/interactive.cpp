@@ -2,14 +2,15 @@
 #include "atlas/report/interactive.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "atlas/core/error.h"
+#include "atlas/core/file_util.h"
 #include "atlas/report/image.h"
 
 namespace atlas::report {
@@ -54,13 +55,8 @@ namespace {
 // little-endian bytes of a vector of numbers (the viewer reads them as typed arrays)
 template <class T>
 std::string b64_le(const std::vector<T>& v) {
-  std::vector<unsigned char> b(v.size() * sizeof(T));
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    unsigned char tmp[sizeof(T)];
-    std::memcpy(tmp, &v[i], sizeof(T));
-    for (std::size_t k = 0; k < sizeof(T); ++k) b[i * sizeof(T) + k] = tmp[k];  // x86/ARM: already little-endian
-  }
-  return base64(b.data(), b.size());
+  static_assert(std::endian::native == std::endian::little, "the viewer's typed arrays are little-endian");
+  return base64(reinterpret_cast<const unsigned char*>(v.data()), v.size() * sizeof(T));
 }
 
 std::string js_string(const std::string& s) {
@@ -83,12 +79,8 @@ std::string num(double v) {
   return buf;
 }
 
-void write_file(const std::string& path, const std::string& text) {
-  std::ofstream f(path, std::ios::binary);
-  if (!f) throw IoError(path, "cannot write the report file");
-  f << text;
-  if (!f.flush()) throw IoError(path, "cannot write the report file");
-}
+// every page and data file whole or not at all (an interrupted report leaves no truncated script)
+void write_file(const std::string& path, const std::string& text) { write_file_atomic(path, text); }
 
 // file stems become file names and JS keys: keep them to a safe alphabet
 std::string safe_stem(const std::string& s) {

@@ -271,7 +271,7 @@ ReportSummary write_study_report(const std::string& atlas, const std::string& di
       const std::vector<Points> frames = pipeline::mode_shapes(atlas, j, live ? ts : std::vector<double>{-2, -1, 0, 1, 2});
       std::vector<mesh::TriMesh> meshes;
       for (size_t i = 0; i < frames.size(); ++i)
-        if (!live || (i >= 2 && i <= 10 && i % 2 == 0)) meshes.push_back(grid_mesh(g, frames[i]));
+        if (!live || (std::abs(ts[i]) <= 2 && ts[i] == std::round(ts[i]))) meshes.push_back(grid_mesh(g, frames[i]));  // t = -2..2
       const std::string file = "mode_" + std::to_string(j + 1) + ".png";
       w.save(render_strip(meshes, opts.camera), file, "Mode " + std::to_string(j + 1) + " at -2, -1, 0, +1, +2 standard deviations");
       body << "<figure><img src=\"" << file << "\"><figcaption>" << html_escape(w.out.figures.back().caption) << "</figcaption></figure>\n";
@@ -318,7 +318,7 @@ ReportSummary write_study_report(const std::string& atlas, const std::string& di
              what + "and its symmetrised shape, the midpoint of the geodesic between them");
       body << "<figure><img src=\"" << file << "\"><figcaption>" << html_escape(w.out.figures.back().caption) << "</figcaption></figure>\n";
       if (live) {
-        ViewSurfaces view{{*by_id[id]->grid_surface}, {"shape " + by_id[id]->name}, {}};
+        ViewSurfaces view{{*by_id[id]->grid_surface}, {"shape " + display(id)}, {}};
         if (mirror) view.surfaces.push_back(*mirror), view.labels.push_back("mirror image");
         view.surfaces.push_back(s.symmetrised);
         view.labels.push_back("symmetrised (midpoint)");

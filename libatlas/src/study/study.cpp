@@ -9,9 +9,6 @@
 
 #include "atlas/atlas_io/atlas_file.h"
 #include "atlas/core/error.h"
-#include "atlas/core/file_util.h"
-#include "atlas/core/sha256.h"
-#include "atlas/pipeline/auto_landmarks.h"
 #include "atlas/pipeline/class_means.h"
 #include "atlas/pipeline/mesh_input.h"
 #include "atlas/pipeline/options_json.h"
@@ -55,7 +52,7 @@ struct Runner {
   void validate() {
     std::string problems;
     int n = 0;
-    const int total = static_cast<int>(c.shapes.size() + c.queries.size());
+    const int total = static_cast<int>(c.shapes.size() + c.queries.size() + (c.add.template_mesh.empty() ? 0 : 1));
     auto check = [&](const std::string& mesh, const std::string& landmarks) {
       try {
         pipeline::read_mesh_input(mesh, landmarks, c.add.input);
@@ -66,17 +63,9 @@ struct Runner {
     };
     for (const auto& s : c.shapes) check(s.mesh, s.landmarks);
     for (const auto& q : c.queries) check(q.mesh, q.landmarks);
-    if (!c.auto_landmarks_mesh.empty()) check(c.auto_landmarks_mesh, c.auto_landmarks_file);
+    if (!c.add.template_mesh.empty()) check(c.add.template_mesh, c.add.template_landmarks);
     if (!problems.empty()) throw IoError(c.source, "the study's inputs are not usable (nothing was changed):" + problems);
     out.computed["validate"] = n;
-  }
-
-  // a shape without landmarks that is not in the atlas yet (the template is prepared only then)
-  bool needs_template() const {
-    const io::AtlasReader r(c.atlas);
-    for (const auto& s : c.shapes)
-      if (s.landmarks.empty() && !r.find_sha256(sha256_hex(read_file(s.mesh)))) return true;
-    return false;
   }
 
   void parameterise() {
@@ -93,22 +82,14 @@ struct Runner {
     }
     int done = 0;
     const int total = static_cast<int>(c.shapes.size());
-    pipeline::AddOptions add = c.add;
-    if (!c.auto_landmarks_mesh.empty() && needs_template()) {
-      const auto t0 = std::chrono::steady_clock::now();
-      add.auto_landmarks = std::make_shared<const pipeline::LandmarkTemplate>(
-          pipeline::load_landmark_template(c.auto_landmarks_mesh, c.auto_landmarks_file, c.add.input));
-      note("parameterise", "landmark template " + c.auto_landmarks_mesh + " (" +
-                               std::to_string(add.auto_landmarks->landmarks.size()) + " landmarks) prepared in " +
-                               number(std::chrono::duration<double>(Clock::now() - t0).count()) + " s");
-    }
-    const pipeline::AddSummary s = pipeline::add_shapes(c.atlas, c.shapes, add, [&](const pipeline::AddEvent& e) {
+    const pipeline::AddSummary s = pipeline::add_shapes(c.atlas, c.shapes, c.add, [&](const pipeline::AddEvent& e) {
       using K = pipeline::AddEvent::Kind;
       if (e.kind == K::Added || e.kind == K::Skipped || e.kind == K::Failed) {
         emit(StudyEvent::Kind::Progress, "parameterise", "", ++done, total);
         if (e.kind == K::Failed) note("parameterise", "failed: " + e.message);
         if (e.kind == K::Added) note("parameterise", "added " + e.id + " (" + e.item->mesh + ")", true);
       }
+      if (e.kind == K::TemplatePrepared) note("parameterise", e.message);
       if (e.kind == K::LandmarksCarried) note("parameterise", e.item->mesh + ": " + e.message, true);
     });
     out.computed["parameterise"] = s.added;

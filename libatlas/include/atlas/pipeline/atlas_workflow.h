@@ -17,15 +17,13 @@
 
 namespace atlas::pipeline {
 
-struct LandmarkTemplate;  // auto_landmarks.h
-
 /// One shape to add: mesh file, landmark file, class label and name ("" = the file stem).
 struct AddItem {
   std::string mesh, landmarks, label, name;
 };
 
 /// Read a list file: one shape per line, `MESH LANDMARKS [LABEL [NAME]]`; `#` starts a comment;
-/// relative paths are relative to the list's folder; LANDMARKS `-` = none (AddOptions::auto_landmarks). @throws IoError naming the file and line.
+/// relative paths are relative to the list's folder; LANDMARKS `-` = none (AddOptions::template_mesh). @throws IoError naming the file and line.
 std::vector<AddItem> read_add_list(const std::string& path);
 
 struct AddOptions {
@@ -33,18 +31,20 @@ struct AddOptions {
   param::ParamOptions param;
   bool parameterise = true;  ///< false: store the meshes only
   int batch = 1;             ///< commit after this many shapes (each commit appends them to the journal)
-  /// The template mode (auto_landmarks.h): a shape without a landmark file gets the template's
-  /// landmarks carried to it by matching (the template's own mesh keeps its landmarks). Null: off.
-  std::shared_ptr<const LandmarkTemplate> auto_landmarks;
+  /// The template mode (auto_landmarks.h): a shape without a landmark file gets the landmarks of
+  /// the template (this mesh with that landmark file) carried to it by matching; the template's own
+  /// mesh keeps its file. The template is read and checked at the start (a bad one is an IoError
+  /// before any work) and prepared (its spectrum) only when a new shape needs it. "" = off.
+  std::string template_mesh, template_landmarks;
 };
 
 /// What add_shapes reports as it goes (called from the calling thread, in order).
 struct AddEvent {
-  enum class Kind { Skipped, Repaired, LandmarksCarried, Parameterised, Added, Failed };
+  enum class Kind { Skipped, TemplatePrepared, Repaired, LandmarksCarried, Parameterised, Added, Failed };
   Kind kind = Kind::Added;
   const AddItem* item = nullptr;
   std::string id;       ///< Skipped: the shape already present; Added: the new id
-  std::string message;  ///< Repaired: what the repair did; LandmarksCarried: the match; Failed: the error (names the file)
+  std::string message;  ///< Repaired: what the repair did; TemplatePrepared, LandmarksCarried: what was done; Failed: the error (names the file)
   const param::ParamResult* param = nullptr;  ///< Parameterised
   int vertices = 0;     ///< Parameterised: the mesh's vertices
   double seconds = 0;   ///< Added: time for this shape, its commit included

@@ -51,8 +51,13 @@ struct LandmarkTemplate {
   MatchingShape shape;
 };
 
-/// @throws IoError naming the file (unreadable mesh, bad landmarks, fewer than 4 landmarks);
-///         NumericalError when the spectrum does not converge.
+/// Read and check the template (mesh, landmarks, SHA-256) without preparing it (`shape` empty).
+/// @throws IoError naming the file (unreadable mesh, bad landmarks, fewer than 4 landmarks).
+LandmarkTemplate read_landmark_template(const std::string& mesh_path, const std::string& landmark_path,
+                                        const MeshInputOptions& opts = {});
+
+/// read_landmark_template and then prepare_matching_shape of its mesh (1-9 s for 20-50k vertices).
+/// @throws as read_landmark_template; NumericalError when the spectrum does not converge.
 LandmarkTemplate load_landmark_template(const std::string& mesh_path, const std::string& landmark_path,
                                         const MeshInputOptions& opts = {});
 

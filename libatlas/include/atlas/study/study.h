@@ -40,11 +40,8 @@ struct StudyConfig {
   std::string atlas;                        ///< the atlas file
   int n_theta = 72, n_phi = 144;            ///< grid of a new atlas
   std::vector<pipeline::AddItem> shapes;    ///< mesh, landmarks, label, name
-  /// The template mode (docs/config.md, `auto_landmarks`): shapes without a landmark file get the
-  /// template's landmarks by matching (pipeline/auto_landmarks.h). "" = off.
-  std::string auto_landmarks_mesh, auto_landmarks_file;
   std::vector<std::string> stages;          ///< a subset of stage_names(), run in their order
-  pipeline::AddOptions add;
+  pipeline::AddOptions add;                 ///< with the template mode (`auto_landmarks`, docs/config.md)
   bool mean_per_class = true;               ///< a mean per class (and `all`)
   stats::KarcherOptions mean;
   std::string pca_mean = "all";

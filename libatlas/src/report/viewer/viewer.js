@@ -258,7 +258,7 @@
   // geodesic page when the atlas holds its path, and otherwise shows the two shapes side by side.
   A.matrix = guard(function (opts) {
     const M = A.matrixData;
-    if (!M) throw new Error("data/matrix.js did not load");
+    if (!M) throw new Error("data/distances.js did not load");
     const view = document.getElementById(opts.view || "view"), n = M.names.length;
     const cell = Math.max(3, Math.min(40, Math.floor(560 / Math.max(n, 1)))), margin = 12;
     const legend = el("p", view);
