@@ -35,3 +35,18 @@ endif()
 if(ATLAS_BUILD_TESTS)
   atlas_require_package(Catch2 catch2)
 endif()
+# MPI (the distance-matrix runner over ranks, docs/cluster.md) is optional: AUTO builds it when
+# CMake finds an MPI library (Debian: libopenmpi-dev), ON requires it, OFF leaves it out (the
+# sanitizer build does: OpenMPI's own allocations would read as leaks).
+set(ATLAS_WITH_MPI AUTO CACHE STRING "Build the MPI runner: AUTO (when MPI is found), ON or OFF")
+set_property(CACHE ATLAS_WITH_MPI PROPERTY STRINGS AUTO ON OFF)
+set(ATLAS_MPI_ENABLED OFF)
+if(NOT ATLAS_WITH_MPI STREQUAL "OFF")
+  find_package(MPI COMPONENTS CXX QUIET)
+  if(MPI_CXX_FOUND)
+    set(ATLAS_MPI_ENABLED ON)
+  elseif(ATLAS_WITH_MPI STREQUAL "ON")
+    message(FATAL_ERROR "ATLAS_WITH_MPI=ON needs MPI: install the Debian package 'libopenmpi-dev'")
+  endif()
+endif()
+message(STATUS "ShapeAtlas: MPI runner ${ATLAS_MPI_ENABLED}")

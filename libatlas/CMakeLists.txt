@@ -130,9 +130,20 @@ set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/generated/viewer_assets.
 atlas_add_module(study SOURCES src/study/study.cpp
   DEPS atlas::report atlas::pipeline atlas::stats atlas::atlas_io atlas::shape_space atlas::mesh atlas::sphere atlas::core)
 
+# The MPI runner of distance matrices: always built; without MPI its session throws (mpi_distances.h).
+if(ATLAS_MPI_ENABLED)
+  set(ATLAS_MPI_LINK MPI::MPI_CXX)
+else()
+  set(ATLAS_MPI_LINK "")
+endif()
+atlas_add_module(cluster SOURCES src/cluster/mpi_distances.cpp
+  DEPS atlas::pipeline atlas::shape_space atlas::sphere atlas::core
+  PRIVATE_DEPS ${ATLAS_MPI_LINK})
+target_compile_definitions(atlas_cluster PRIVATE ATLAS_WITH_MPI=$<BOOL:${ATLAS_MPI_ENABLED}>)
+
 add_library(atlas_all INTERFACE)
 add_library(ShapeAtlas::ShapeAtlas ALIAS atlas_all)
 set_target_properties(atlas_all PROPERTIES EXPORT_NAME ShapeAtlas)
 target_link_libraries(atlas_all INTERFACE atlas_core atlas_mesh atlas_landmarks atlas_sphere atlas_basis atlas_qmap
                                           atlas_synth atlas_param atlas_atlas_io atlas_registration atlas_geodesic
-                                          atlas_shape_space atlas_stats atlas_pipeline atlas_report atlas_study)
+                                          atlas_shape_space atlas_stats atlas_pipeline atlas_report atlas_study atlas_cluster)

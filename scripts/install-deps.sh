@@ -13,6 +13,8 @@ PACKAGES=(
   libeigen3-dev libspectra-dev libopenmesh-dev
   libhdf5-dev hdf5-tools
   catch2 libcli11-dev nlohmann-json3-dev liblbfgspp-dev libyaml-cpp-dev zlib1g-dev
+  libopenmpi-dev openmpi-bin                                  # optional: the MPI runner (docs/cluster.md)
+  pybind11-dev python3-dev python3-numpy python3-pytest       # optional: the Python package (docs/python.md)
 )
 
 missing=()

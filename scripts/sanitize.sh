@@ -6,9 +6,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 export CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
-# -O1 with line tables: quick to build, readable reports; assertions (Eigen's bounds checks) stay on
+# -O1 with line tables: quick to build, readable reports; assertions (Eigen's bounds checks) stay on;
+# without MPI and the Python module (their runtimes' own allocations would read as leaks)
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" \
-      -DATLAS_SANITIZE=ON -DATLAS_BUILD_BENCH=OFF -DATLAS_INSTALL=OFF
+      -DATLAS_SANITIZE=ON -DATLAS_BUILD_BENCH=OFF -DATLAS_INSTALL=OFF \
+      -DATLAS_WITH_MPI=OFF -DATLAS_WITH_PYTHON=OFF
 if [ "${1:-}" = "all" ]; then target=atlas_tests; else target=atlas_fast_tests; fi
 cmake --build build-asan -j"$(nproc)" --target "$target"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1

@@ -110,3 +110,24 @@ add_custom_target(atlas_fast_tests DEPENDS ${ATLAS_FAST_TEST_TARGETS})
 if(TARGET atlas)
   add_dependencies(atlas_fast_tests atlas)
 endif()
+
+# The MPI runner of atlas distances (when built with MPI): 3 ranks against one process, and
+# resumption after a killed rank and a stopped job (tests/mpi/mpi_distances_test.sh).
+if(ATLAS_MPI_ENABLED AND MPIEXEC_EXECUTABLE AND TARGET atlas)
+  add_test(NAME mpi_distances COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_distances_test.sh $<TARGET_FILE:atlas>
+                                      ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_BINARY_DIR}/out/mpi_distances)
+  set_tests_properties(mpi_distances PROPERTIES LABELS slow TIMEOUT 300 PASS_REGULAR_EXPRESSION "PASSED")
+endif()
+
+# The Python package (when built): pytest on python/tests against the atlas command of this build;
+# the real-data round trips apart (label data, reported as skipped without ../shared/data).
+if(ATLAS_PYTHON_ENABLED AND TARGET atlas)
+  set(py_env "PYTHONPATH=${CMAKE_BINARY_DIR}/python;ATLAS_BIN=$<TARGET_FILE:atlas>;ATLAS_TEST_WORK=${CMAKE_CURRENT_BINARY_DIR}/out/python;OMP_NUM_THREADS=2")
+  set(pytest ${ATLAS_PYTHON_EXECUTABLE} -m pytest -q -rs -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
+  add_test(NAME python_package COMMAND ${pytest} -k "not real_pairs")
+  set_tests_properties(python_package PROPERTIES LABELS slow TIMEOUT 600 ENVIRONMENT "${py_env}")
+  add_test(NAME python_package_real_data COMMAND ${pytest} -k "real_pairs")
+  set_tests_properties(python_package_real_data PROPERTIES LABELS data TIMEOUT 600 ENVIRONMENT "${py_env}"
+                       SKIP_REGULAR_EXPRESSION "SKIPPED: real data not found")
+  add_dependencies(atlas_tests shapeatlas_core)
+endif()

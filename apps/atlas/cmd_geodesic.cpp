@@ -3,6 +3,7 @@
 #include <chrono>
 #include <iomanip>
 #include <iostream>
+#include <nlohmann/json.hpp>
 
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
@@ -21,7 +22,7 @@ struct GeodesicArgs {
   std::vector<std::string> landmarks;
   std::vector<int> grid;
   int steps = 8;
-  bool one_way = false, store_path = false, force = false;
+  bool one_way = false, store_path = false, force = false, json = false;
 };
 
 shape_space::DistanceOptions distance_options(const GeodesicArgs& a) {
@@ -35,6 +36,24 @@ shape_space::DistanceOptions distance_options(const GeodesicArgs& a) {
 
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// --json: the figures with every digit (17 significant), for scripts and for the Python package's
+// round-trip tests
+void print_json(const shape_space::DistanceResult& r, bool symmetric, const std::string& a, const std::string& b) {
+  nlohmann::json j;
+  j["a"] = a;
+  j["b"] = b;
+  j["distance"] = r.distance;
+  j["symmetric"] = symmetric;
+  j["flipped"] = r.flipped;
+  j["registration_energy"] = r.registration.final_energy;
+  j["path_energy"] = r.path.energy;
+  j["speed_ratio"] = r.path.speed_ratio();
+  j["chord"] = r.path.chord;
+  j["path_status"] = geodesic::to_string(r.path.status);
+  j["seconds"] = r.seconds;
+  std::cout << j.dump(2) << "\n";
+}
 
 void print(const shape_space::DistanceResult& r, bool symmetric) {
   const auto& p = r.path;
@@ -77,6 +96,11 @@ int run_geodesic(const GeodesicArgs& a) {
     const pipeline::StoredGeodesic s = pipeline::geodesic_in_atlas(a.a, a.fixed, a.moving, o, a.store_path);
     // the atlas part (reading the two shapes, storing the result, its commit): the call less the distance
     const double atlas_io = clock.elapsed() - s.result.seconds;
+    if (a.json) {
+      print_json(s.result, o.symmetric, s.a, s.b);
+      if (!a.export_dir.empty()) export_path(a.export_dir, s.grid, s.result.path);
+      return 0;
+    }
     print(s.result, o.symmetric);
     std::cout << "stored geodesic " << s.a << " - " << s.b << " in " << a.a << "\n";
     const auto t_out = Clock::now();
@@ -89,6 +113,11 @@ int run_geodesic(const GeodesicArgs& a) {
   o.landmarks = p.standard;
   const double input = clock.elapsed();
   const auto r = shape_space::shape_distance(*p.grid, p.a.surface(), p.b.surface(), o);
+  if (a.json) {
+    print_json(r, o.symmetric, a.a, a.b);
+    if (!a.export_dir.empty()) export_path(a.export_dir, *p.grid, r.path);
+    return 0;
+  }
   print(r, o.symmetric);
   const auto t_out = Clock::now();
   if (!a.export_dir.empty()) export_path(a.export_dir, *p.grid, r.path);
@@ -112,6 +141,7 @@ Runner add_geodesic(CLI::App& app) {
   sub->add_flag("--store-path", args->store_path, "Atlas mode: store the T+1 path surfaces too");
   sub->add_option("--export", args->export_dir, "Write the path as T+1 PLY meshes with correspondence colours");
   add_force_option(sub, args->force);
+  sub->add_flag("--json", args->json, "The distance and the path's figures as JSON (every digit)");
   return [args] { return run_geodesic(*args); };
 }
 

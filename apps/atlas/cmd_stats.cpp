@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "atlas/atlas_io/atlas_file.h"
+#include "atlas/cluster/mpi_distances.h"
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
 #include "atlas/mesh/mesh_io.h"
@@ -193,7 +194,7 @@ struct DistancesArgs {
   std::string atlas, out, task;
   std::vector<std::string> shapes, merge;
   int batch = 8, mds = 0, plan = 0;
-  bool one_way = false, json = false, force = false;
+  bool one_way = false, json = false, force = false, mpi = false;
 };
 
 int run_distances(const DistancesArgs& a) {
@@ -212,6 +213,7 @@ int run_distances(const DistancesArgs& a) {
     return 0;
   }
   if (a.atlas.empty()) throw UsageError("distances needs an atlas (or --task FILE)");
+  if (a.mpi && (a.plan > 0 || !a.merge.empty())) throw UsageError("--mpi computes the missing pairs itself: not with --plan or --merge");
   if (a.plan > 0) {
     if (a.out.empty()) throw UsageError("--plan needs -o DIR");
     const auto tasks = pipeline::plan_distances(a.atlas, a.shapes, o, a.plan);
@@ -242,10 +244,27 @@ int run_distances(const DistancesArgs& a) {
     return 0;
   }
   std::optional<Progress> bar;
-  const auto run = pipeline::distances_in_atlas(a.atlas, a.shapes, o, a.batch, [&](const pipeline::DistancesProgress& p) {
+  const auto show = [&](const pipeline::DistancesProgress& p) {
     if (!bar) bar.emplace("distances", 5.0);
     bar->update(p.done, p.total, "pairs");
-  });
+  };
+  pipeline::StoredDistances run;
+  std::optional<cluster::MpiDistances> ranks;  // --mpi: what each rank did
+  if (a.mpi) {
+    if (!cluster::mpi_available())
+      throw UsageError("--mpi: this atlas program was built without MPI (install libopenmpi-dev and rebuild; docs/cluster.md)");
+    const cluster::MpiSession session;
+    try {
+      ranks = cluster::distances_over_mpi(session, a.atlas, a.shapes, o, a.batch,
+                                          session.rank() == 0 ? std::function<void(const pipeline::DistancesProgress&)>(show) : nullptr);
+    } catch (const cluster::RemoteFailure&) {
+      return 1;  // rank 0 reports the error
+    }
+    if (session.rank() != 0) return 0;  // rank 0 reports the result
+    run = ranks->result;
+  } else {
+    run = pipeline::distances_in_atlas(a.atlas, a.shapes, o, a.batch, show);
+  }
   const auto& m = run.matrix;
   if (a.json) {
     nlohmann::json j;
@@ -261,6 +280,12 @@ int run_distances(const DistancesArgs& a) {
     j["reused"] = run.reused;
     j["one_way"] = a.one_way;
     j["seconds"] = run.seconds;
+    if (ranks) {
+      j["ranks"] = ranks->ranks;
+      j["threads_per_rank"] = ranks->threads;
+      j["pairs_per_rank"] = ranks->pairs_per_rank;
+      j["commits"] = ranks->commits;
+    }
     if (a.mds > 0) {
       const Eigen::MatrixXd X = stats::classical_mds(m.d, a.mds);
       nlohmann::json pts = nlohmann::json::array();
@@ -276,6 +301,11 @@ int run_distances(const DistancesArgs& a) {
   }
   std::cout << "distances of " << m.ids.size() << " shapes: " << run.computed << " pairs computed, " << run.reused
             << " already stored, " << std::setprecision(3) << run.seconds << " s\n" << std::defaultfloat;
+  if (ranks) {
+    std::cout << "over MPI: " << ranks->ranks << " ranks x " << ranks->threads << " threads; pairs per rank:";
+    for (int c : ranks->pairs_per_rank) std::cout << " " << c;
+    std::cout << "; " << ranks->commits << " commits\n";
+  }
   std::cout << std::setw(9) << "";
   for (const auto& id : m.ids) std::cout << std::setw(9) << id;
   std::cout << "\n";
@@ -439,6 +469,8 @@ Runner add_distances(CLI::App& app) {
   sub->add_flag("--one-way", args->one_way, "Register B onto A only (half the cost; not symmetric)");
   sub->add_option("--mds", args->mds, "Also a classical MDS embedding in this many dimensions")->check(CLI::Range(1, 100));
   sub->add_flag("--json", args->json, "The matrix with the shape ids as JSON");
+  sub->add_flag("--mpi", args->mpi,
+                "Compute over the ranks of an MPI job (mpirun -n P atlas distances ATLAS --mpi); rank 0 reads and writes the atlas (docs/cluster.md)");
   return [args] { return run_distances(*args); };
 }
 

@@ -212,55 +212,87 @@ std::vector<Points> sample_shapes(const std::string& atlas, int n, std::uint64_t
   return out;
 }
 
+void DistanceJob::record(size_t task, double d) {
+  const auto [i, j] = missing.at(task);
+  const auto row = [&](int k) {
+    return static_cast<Eigen::Index>(std::find(stored.ids.begin(), stored.ids.end(), ids[static_cast<size_t>(k)]) -
+                                     stored.ids.begin());
+  };
+  const Eigen::Index a = row(i), b = row(j);
+  stored.d(a, b) = stored.d(b, a) = d;
+  stored.computed(a, b) = stored.computed(b, a) = 1;
+}
+
+io::DistanceMatrix DistanceJob::requested() const {
+  const Eigen::Index n = static_cast<Eigen::Index>(ids.size());
+  std::vector<Eigen::Index> at(ids.size());  // requested shape -> row of stored
+  for (size_t i = 0; i < ids.size(); ++i)
+    at[i] = std::find(stored.ids.begin(), stored.ids.end(), ids[i]) - stored.ids.begin();
+  io::DistanceMatrix m;
+  m.ids = ids;
+  m.d.resize(n, n);
+  m.computed.resize(n, n);
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = 0; j < n; ++j) {
+      m.d(i, j) = stored.d(at[static_cast<size_t>(i)], at[static_cast<size_t>(j)]);
+      m.computed(i, j) = stored.computed(at[static_cast<size_t>(i)], at[static_cast<size_t>(j)]);
+    }
+  m.options_json = options_json;
+  return m;
+}
+
+DistanceJob prepare_distance_job(const std::string& atlas, const std::vector<std::string>& wanted,
+                                 const shape_space::DistanceOptions& opts) {
+  DistanceJob job;
+  job.options = opts;
+  std::optional<io::DistanceMatrix> old;
+  {
+    const io::AtlasReader r(atlas);
+    if (wanted.empty()) {
+      job.ids = shapes_of_class(r, "");
+    } else {
+      for (const auto& w : wanted) {
+        job.ids.push_back(resolve_shape(r, w));
+        if (std::count(job.ids.begin(), job.ids.end(), job.ids.back()) > 1)
+          throw InvalidArgument("distances_in_atlas: shape " + job.ids.back() + " is given twice");
+      }
+    }
+    auto grid = std::make_shared<const sphere::Grid>(r.grid());
+    for (const auto& id : job.ids) job.shapes.push_back(load_pre_shape(r, id, grid));
+    job.options.landmarks = job.shapes.front().landmarks();
+    old = r.distances();
+  }
+  job.options_json = to_json(job.options);
+  job.stored = grown_matrix(old, job.options_json, job.ids);
+  const auto& all = job.stored.ids;
+  const int n = static_cast<int>(job.ids.size());
+  std::vector<Eigen::Index> at(job.ids.size());
+  for (size_t i = 0; i < job.ids.size(); ++i) at[i] = std::find(all.begin(), all.end(), job.ids[i]) - all.begin();
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j) {
+      const Eigen::Index a = at[static_cast<size_t>(i)], b = at[static_cast<size_t>(j)];
+      if (job.stored.computed(a, b) && job.stored.computed(b, a)) ++job.reused;
+      else job.missing.emplace_back(i, j);
+    }
+  job.layout_changed = !(old && old->options_json == job.options_json && old->ids == all);
+  return job;
+}
+
+void store_distance_job(const std::string& atlas, const DistanceJob& job) {
+  io::AtlasWriter w(atlas);
+  w.put_distances(job.stored);
+  w.commit();
+}
+
 StoredDistances distances_in_atlas(const std::string& atlas, const std::vector<std::string>& wanted,
                                    const shape_space::DistanceOptions& opts, int batch,
                                    const std::function<void(const DistancesProgress&)>& progress, bool parallel_pairs) {
   ATLAS_REQUIRE(batch >= 1, "distances_in_atlas: batch must be >= 1");
   const auto t0 = std::chrono::steady_clock::now();
   StoredDistances out;
-  std::vector<shape_space::PreShape> shapes;
-  shape_space::DistanceOptions o = opts;
-  std::optional<io::DistanceMatrix> old;
-  std::vector<std::string> ids;
-  {
-    const io::AtlasReader r(atlas);
-    if (wanted.empty()) {
-      ids = shapes_of_class(r, "");
-    } else {
-      for (const auto& w : wanted) {
-        ids.push_back(resolve_shape(r, w));
-        if (std::count(ids.begin(), ids.end(), ids.back()) > 1)
-          throw InvalidArgument("distances_in_atlas: shape " + ids.back() + " is given twice");
-      }
-    }
-    auto grid = std::make_shared<const sphere::Grid>(r.grid());
-    for (const auto& id : ids) shapes.push_back(load_pre_shape(r, id, grid));
-    o.landmarks = shapes.front().landmarks();
-    old = r.distances();
-  }
-  const std::string options = to_json(o);
-  // the stored matrix covers every shape ever asked for (under these options): the union of the
-  // stored ids and these; the result is the requested block of it
-  io::DistanceMatrix M = grown_matrix(old, options, ids);
-  const std::vector<std::string>& all = M.ids;
-  const Eigen::Index n = static_cast<Eigen::Index>(ids.size());
-  std::vector<Eigen::Index> at(static_cast<size_t>(n));  // requested shape -> row of M
-  for (Eigen::Index i = 0; i < n; ++i)
-    at[static_cast<size_t>(i)] = std::find(all.begin(), all.end(), ids[static_cast<size_t>(i)]) - all.begin();
-  std::vector<std::pair<Eigen::Index, Eigen::Index>> tasks;  // indices into `ids`
-  for (Eigen::Index i = 0; i < n; ++i)
-    for (Eigen::Index j = i + 1; j < n; ++j) {
-      const Eigen::Index a = at[static_cast<size_t>(i)], b = at[static_cast<size_t>(j)];
-      if (M.computed(a, b) && M.computed(b, a)) ++out.reused;
-      else tasks.emplace_back(i, j);
-    }
-  const int total = static_cast<int>(tasks.size());
-  auto store = [&] {
-    io::AtlasWriter w(atlas);
-    w.put_distances(M);
-    w.commit();
-  };
-  const bool unchanged = old && old->options_json == options && old->ids == all;
+  DistanceJob job = prepare_distance_job(atlas, wanted, opts);
+  out.reused = job.reused;
+  const int total = static_cast<int>(job.missing.size());
   ThreadBudget budget;
   const int threads = parallel_pairs ? budget.threads() : 1;
   for (int start = 0; start < total; start += batch * std::max(threads, 2)) {
@@ -270,38 +302,23 @@ StoredDistances distances_in_atlas(const std::string& atlas, const std::vector<s
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1)
     for (int t = start; t < end; ++t) {
       try {
-        const auto [i, j] = tasks[static_cast<size_t>(t)];
+        const auto [i, j] = job.missing[static_cast<size_t>(t)];
+        const auto& a = job.shapes[static_cast<size_t>(i)];
         d[static_cast<size_t>(t - start)] =
-            shape_space::shape_distance(shapes[static_cast<size_t>(i)].grid(), shapes[static_cast<size_t>(i)].surface(),
-                                        shapes[static_cast<size_t>(j)].surface(), o)
-                .distance;
+            shape_space::shape_distance(a.grid(), a.surface(), job.shapes[static_cast<size_t>(j)].surface(), job.options).distance;
       } catch (...) {
         errors[static_cast<size_t>(t - start)] = std::current_exception();
       }
     }
     for (const auto& e : errors)
       if (e) std::rethrow_exception(e);
-    for (int t = start; t < end; ++t) {
-      const auto [i, j] = tasks[static_cast<size_t>(t)];
-      const Eigen::Index a = at[static_cast<size_t>(i)], b = at[static_cast<size_t>(j)];
-      M.d(a, b) = M.d(b, a) = d[static_cast<size_t>(t - start)];
-      M.computed(a, b) = M.computed(b, a) = 1;
-    }
+    for (int t = start; t < end; ++t) job.record(static_cast<size_t>(t), d[static_cast<size_t>(t - start)]);
     out.computed = end;
-    store();  // what is finished is kept, whatever happens next
+    store_distance_job(atlas, job);  // what is finished is kept, whatever happens next
     if (progress) progress({end, total});
   }
-  if (total == 0 && !unchanged) store();  // new shapes or options, nothing to compute: store the layout
-  io::DistanceMatrix& m = out.matrix;
-  m.ids = ids;
-  m.d.resize(n, n);
-  m.computed.resize(n, n);
-  for (Eigen::Index i = 0; i < n; ++i)
-    for (Eigen::Index j = 0; j < n; ++j) {
-      m.d(i, j) = M.d(at[static_cast<size_t>(i)], at[static_cast<size_t>(j)]);
-      m.computed(i, j) = M.computed(at[static_cast<size_t>(i)], at[static_cast<size_t>(j)]);
-    }
-  m.options_json = options;
+  if (total == 0 && job.layout_changed) store_distance_job(atlas, job);  // new shapes or options, nothing to compute: store the layout
+  out.matrix = job.requested();
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
@@ -348,27 +365,11 @@ shape_space::DistanceOptions task_options(const std::string& json, const std::st
 std::vector<DistanceTask> plan_distances(const std::string& atlas, const std::vector<std::string>& wanted,
                                          const shape_space::DistanceOptions& opts, int parts) {
   ATLAS_REQUIRE(parts >= 1, "plan_distances: parts must be >= 1");
-  std::vector<std::string> ids;
-  shape_space::DistanceOptions o = opts;
-  std::optional<io::DistanceMatrix> old;
-  {
-    const io::AtlasReader r(atlas);
-    if (wanted.empty()) ids = shapes_of_class(r, "");
-    for (const auto& w : wanted) ids.push_back(resolve_shape(r, w));
-    o.landmarks = load_pre_shape(r, ids.front()).landmarks();
-    old = r.distances();
-  }
-  const std::string options = to_json(o);
-  auto stored = [&](const std::string& a, const std::string& b) {
-    if (!old || old->options_json != options) return false;
-    const auto ia = std::find(old->ids.begin(), old->ids.end(), a), ib = std::find(old->ids.begin(), old->ids.end(), b);
-    return ia != old->ids.end() && ib != old->ids.end() && old->computed(ia - old->ids.begin(), ib - old->ids.begin());
-  };
-  std::vector<DistanceTask> tasks(static_cast<size_t>(parts), DistanceTask{atlas, options, {}});
+  const DistanceJob job = prepare_distance_job(atlas, wanted, opts);
+  std::vector<DistanceTask> tasks(static_cast<size_t>(parts), DistanceTask{atlas, job.options_json, {}});
   size_t next = 0;
-  for (size_t i = 0; i < ids.size(); ++i)
-    for (size_t j = i + 1; j < ids.size(); ++j)
-      if (!stored(ids[i], ids[j])) tasks[next++ % tasks.size()].pairs.emplace_back(ids[i], ids[j]);
+  for (const auto& [i, j] : job.missing)
+    tasks[next++ % tasks.size()].pairs.emplace_back(job.ids[static_cast<size_t>(i)], job.ids[static_cast<size_t>(j)]);
   return tasks;
 }
 

@@ -90,6 +90,31 @@ StoredDistances distances_in_atlas(const std::string& atlas, const std::vector<s
                                    const std::function<void(const DistancesProgress&)>& progress = {},
                                    bool parallel_pairs = true);
 
+/// One distance-matrix run as every runner (the threads of distances_in_atlas, the MPI ranks of
+/// cluster/mpi_distances.h) sees it: the requested shapes loaded, the stored matrix grown to hold
+/// them (the union of the shapes ever asked for under these options), and the pairs still missing.
+/// A runner computes shape_distance(grid, shapes[i], shapes[j], options) for each missing pair
+/// (any order, anywhere: each is deterministic), records it, and commits with store_distance_job.
+struct DistanceJob {
+  std::vector<std::string> ids;                ///< the requested shapes (ids), in the order asked
+  std::vector<shape_space::PreShape> shapes;   ///< their pre-shapes, same order, one shared grid
+  shape_space::DistanceOptions options;        ///< with the atlas's standard landmarks
+  std::string options_json;                    ///< as stored with /distances
+  io::DistanceMatrix stored;                   ///< the grown matrix, with what is recorded so far
+  std::vector<std::pair<int, int>> missing;    ///< pairs (i < j, indices into ids) to compute
+  int reused = 0;                              ///< requested pairs already stored
+  bool layout_changed = false;                 ///< new shapes or options: store even with nothing to compute
+  /// Record the distance of missing[task] (both entries of the symmetric matrix).
+  void record(size_t task, double d);
+  /// The requested block of `stored` (ids in the order asked).
+  io::DistanceMatrix requested() const;
+};
+/// Load a job (the first half of distances_in_atlas). @throws as distances_in_atlas.
+DistanceJob prepare_distance_job(const std::string& atlas, const std::vector<std::string>& ids,
+                                 const shape_space::DistanceOptions& opts = {});
+/// Commit job.stored as /distances (one atomic commit). @throws AtlasBusy, AtlasWriteError.
+void store_distance_job(const std::string& atlas, const DistanceJob& job);
+
 /// Distance tasks for any runner (threads here, a job array or MPI ranks elsewhere): a plan
 /// splits the pairs that are missing from the atlas into `parts` independent tasks (round-robin,
 /// so each has a similar share); run_distance_task computes one task without touching the atlas

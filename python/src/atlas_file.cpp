@@ -1,0 +1,224 @@
+// shapeatlas._core: the atlas file. An Atlas is a path: every call opens the file (read-only for
+// reads, as the one writer for writes: io::AtlasWriter, atomic commits, AtlasBusy when another
+// writer holds it) and closes it again, so a Python session and the atlas commands can take turns
+// on one file. The computations are the pipeline's, as in the commands.
+#include <pybind11/eigen.h>
+#include <pybind11/functional.h>
+#include <pybind11/stl.h>
+
+#include <optional>
+
+#include "atlas/atlas_io/atlas_file.h"
+#include "atlas/pipeline/atlas_workflow.h"
+#include "atlas/pipeline/statistics_workflow.h"
+#include "bindings.h"
+
+namespace py = pybind11;
+using py::arg;
+
+namespace atlas::python {
+namespace {
+
+struct Atlas {
+  std::string path;
+};
+
+py::dict shape_dict(const io::ShapeRecord& s) {
+  py::dict d;
+  d["id"] = s.id;
+  d["name"] = s.name;
+  d["label"] = s.label;
+  d["source"] = s.source_path;
+  d["sha256"] = s.sha256;
+  d["added"] = s.added;
+  d["vertices"] = s.mesh.V;
+  d["faces"] = s.mesh.F;
+  d["landmarks"] = s.landmark_vertices;
+  d["landmark_names"] = s.landmark_names;
+  d["landmark_points"] = s.landmark_points;
+  d["surface"] = s.grid_surface ? py::cast(*s.grid_surface) : py::none();
+  d["quality"] = s.quality;
+  return d;
+}
+
+py::dict matrix_dict(const io::DistanceMatrix& m) {
+  py::dict d;
+  d["ids"] = m.ids;
+  d["matrix"] = m.d;
+  d["computed"] = Eigen::MatrixXi(m.computed.cast<int>());
+  d["options"] = m.options_json;
+  return d;
+}
+
+std::vector<std::string> ids_or_class(const std::string& atlas, const std::vector<std::string>& ids, const std::string& label) {
+  if (!ids.empty()) return ids;
+  const io::AtlasReader r(atlas);
+  return pipeline::shapes_of_class(r, label);
+}
+
+}  // namespace
+
+void bind_atlas(py::module_& m) {
+  static py::exception<io::AtlasBusy> busy(m, "AtlasBusy", m.attr("Error").ptr());
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const io::AtlasBusy& e) {
+      PyErr_SetString(busy.ptr(), e.what());
+    }
+  });
+
+  py::class_<Atlas>(m, "Atlas", R"(An HDF5 atlas file (docs/atlas-format.md): shapes, landmarks, registrations,
+geodesics, distances, means and the PCA model. Atlas(path) opens an existing one;
+Atlas.create(path, grid) makes a new one. Each call opens and closes the file.)")
+      .def(py::init([](const std::string& path) {
+             io::AtlasReader r(path);  // it exists and is an atlas
+             return Atlas{path};
+           }),
+           arg("path"))
+      .def_static(
+          "create",
+          [](const std::string& path, const sphere::Grid& grid, bool overwrite) {
+            io::AtlasWriter::create(path, grid, overwrite);
+            return Atlas{path};
+          },
+          arg("path"), arg("grid") = sphere::Grid(), arg("overwrite") = false, "A new, empty atlas on `grid` (`atlas init`).")
+      .def_readonly("path", &Atlas::path)
+      .def_property_readonly("grid", [](const Atlas& a) { return std::make_shared<sphere::Grid>(io::AtlasReader(a.path).grid()); })
+      .def("shape_ids", [](const Atlas& a) { return io::AtlasReader(a.path).shape_ids(); }, "Shape ids in the order they were added.")
+      .def("shape", [](const Atlas& a, const std::string& id) {
+             const io::AtlasReader r(a.path);
+             return shape_dict(r.shape(pipeline::resolve_shape(r, id)));
+           }, arg("id"), "One shape (by id or name) as a dict: mesh, landmarks, grid surface (None if not parameterised), quality.")
+      .def("pre_shape", [](const Atlas& a, const std::string& id) {
+             const io::AtlasReader r(a.path);
+             return pipeline::load_pre_shape(r, pipeline::resolve_shape(r, id));
+           }, arg("id"), "A parameterised shape as a PreShape (with the atlas's standard landmarks).")
+      .def("info", [](const Atlas& a) {
+             const io::AtlasSummary s = io::AtlasReader(a.path).summary();
+             py::dict d;
+             d["shapes"] = s.shapes;
+             d["parameterised"] = s.parameterised;
+             d["classes"] = s.classes;
+             d["landmarks"] = s.landmarks;
+             d["grid"] = py::make_tuple(s.n_theta, s.n_phi);
+             d["registrations"] = s.registrations;
+             d["geodesics"] = s.geodesics;
+             d["means"] = s.means;
+             d["pca_modes"] = s.pca_modes;
+             d["distances_computed"] = s.distances_computed;
+             d["distances_total"] = s.distances_total;
+             return d;
+           }, "What `atlas info` prints, as a dict.")
+      .def(
+          "add",
+          [](const Atlas& a, const std::vector<std::tuple<std::string, std::string, std::string, std::string>>& items,
+             const std::string& list, int batch) {
+            std::vector<pipeline::AddItem> todo;
+            if (!list.empty()) todo = pipeline::read_add_list(list);
+            for (const auto& [mesh, lm, label, name] : items) todo.push_back({mesh, lm, label, name});
+            pipeline::AddOptions o;
+            o.batch = batch;
+            std::vector<std::string> added, failed;
+            pipeline::AddSummary s;
+            {
+              py::gil_scoped_release release;
+              s = pipeline::add_shapes(a.path, todo, o, [&](const pipeline::AddEvent& e) {
+                if (e.kind == pipeline::AddEvent::Kind::Added) added.push_back(e.id);
+                if (e.kind == pipeline::AddEvent::Kind::Failed) failed.push_back(e.message);
+              });
+            }
+            py::dict d;
+            d["added"] = added;
+            d["skipped"] = s.skipped;
+            d["failed"] = failed;
+            return d;
+          },
+          arg("items") = std::vector<std::tuple<std::string, std::string, std::string, std::string>>(), arg("list") = "",
+          arg("batch") = 1, R"(Add meshes (`atlas add`): items = [(mesh, landmarks, label, name), ...] ('' for none)
+and/or a list file. Each is checked, parameterised and stored; a file already present is skipped;
+a failure is reported and the others go on. Returns {added: [ids], skipped: n, failed: [messages]}.)")
+      .def(
+          "register",
+          [](const Atlas& a, const std::string& fixed, const std::string& moving) {
+            py::gil_scoped_release release;
+            return pipeline::register_in_atlas(a.path, fixed, moving).result;
+          },
+          arg("fixed"), arg("moving"), "Register and store (/registrations/FIXED__MOVING), as `atlas register`.")
+      .def(
+          "geodesic",
+          [](const Atlas& a, const std::string& x, const std::string& y, bool symmetric, bool store_path) {
+            shape_space::DistanceOptions o;
+            o.symmetric = symmetric;
+            py::gil_scoped_release release;
+            return pipeline::geodesic_in_atlas(a.path, x, y, o, store_path).result;
+          },
+          arg("a"), arg("b"), arg("symmetric") = true, arg("store_path") = false,
+          "The geodesic between two stored shapes, stored under /geodesics (as `atlas geodesic ATLAS --fixed A --moving B`).")
+      .def(
+          "distances",
+          [](const Atlas& a, const std::vector<std::string>& ids, bool symmetric, int batch,
+             const std::function<void(int, int)>& progress) {
+            shape_space::DistanceOptions o;
+            o.symmetric = symmetric;
+            std::optional<pipeline::StoredDistances> r;
+            {
+              py::gil_scoped_release release;
+              r = pipeline::distances_in_atlas(a.path, ids, o, batch, [&](const pipeline::DistancesProgress& p) {
+                if (progress) {
+                  py::gil_scoped_acquire gil;
+                  progress(p.done, p.total);
+                }
+              });
+            }
+            py::dict d = matrix_dict(r->matrix);
+            d["computed_now"] = r->computed;
+            d["reused"] = r->reused;
+            return d;
+          },
+          arg("ids") = std::vector<std::string>(), arg("symmetric") = true, arg("batch") = 8, arg("progress") = nullptr,
+          R"(The distance matrix of the shapes `ids` (default: all parameterised), computing only the
+missing pairs (in parallel, committed every `batch` pairs), as `atlas distances`. Returns
+{ids, matrix (n, n), computed (n, n) 0/1, options, computed_now, reused}.)")
+      .def("stored_distances", [](const Atlas& a) -> py::object {
+             const auto d = io::AtlasReader(a.path).distances();
+             return d ? py::object(matrix_dict(*d)) : py::object(py::none());
+           }, "The stored /distances (every shape ever asked for), or None.")
+      .def(
+          "mean",
+          [](const Atlas& a, const std::string& name, const std::vector<std::string>& ids, const std::string& label,
+             int max_iterations) {
+            const std::vector<std::string> which = ids_or_class(a.path, ids, label);
+            stats::KarcherOptions o;
+            o.max_iterations = max_iterations;
+            py::gil_scoped_release release;
+            return pipeline::mean_in_atlas(a.path, which, name, o).result;
+          },
+          arg("name") = "mean", arg("ids") = std::vector<std::string>(), arg("label") = "",
+          arg("max_iterations") = stats::KarcherOptions().max_iterations,
+          "The Karcher mean of `ids` (or of class `label`, or of all shapes), stored as mean:NAME (`atlas mean`).")
+      .def("mean_names", [](const Atlas& a) { return io::AtlasReader(a.path).mean_names(); })
+      .def("load_mean", [](const Atlas& a, const std::string& name) { return pipeline::load_mean(io::AtlasReader(a.path), name); },
+           arg("name"), "A stored mean as a PreShape.")
+      .def(
+          "pca",
+          [](const Atlas& a, const std::string& mean, int modes) {
+            py::gil_scoped_release release;
+            return pipeline::pca_in_atlas(a.path, mean, modes).pca;
+          },
+          arg("mean") = "mean", arg("modes") = 0, "Tangent PCA at a stored mean, stored as the atlas's PCA model (`atlas pca`).")
+      .def("pca_model", [](const Atlas& a) -> py::object {
+             const auto p = io::AtlasReader(a.path).pca_model();
+             if (!p) return py::none();
+             py::dict d;
+             d["mean_name"] = p->mean_name;
+             d["variance"] = p->variance;
+             d["scores"] = p->scores;
+             d["shape_ids"] = p->shape_ids;
+             d["basis"] = p->basis;
+             return d;
+           }, "The stored PCA model (variance, scores, shape_ids, basis (3N, k)), or None.")
+      .def("__repr__", [](const Atlas& a) { return "Atlas('" + a.path + "')"; });
+}
+
+}  // namespace atlas::python

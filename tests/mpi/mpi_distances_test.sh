@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# The MPI runner of `atlas distances` (docs/cluster.md), on this machine:
+#  1. mpirun -n 3 --oversubscribe gives the single-process matrix bit for bit;
+#  2. a worker rank killed (SIGKILL) mid-run, then the whole job stopped (SIGTERM to mpirun) in the
+#     rerun: each rerun computes exactly the pairs that were not committed, and the finished
+#     matrix is again the single-process one.
+# Usage: mpi_distances_test.sh ATLAS MPIRUN WORKDIR
+set -euo pipefail
+ATLAS=$1 MPIRUN=$2 W=$3
+# root in CI; shared-memory single copy needs ptrace rights that containers often lack
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl_vader_single_copy_mechanism=none
+export OMPI_MCA_rmaps_base_oversubscribe=1 OMP_NUM_THREADS=1 ATLAS_FIXED_THREADS=1
+PY=/usr/bin/python3
+[ -x "$PY" ] || PY=python3
+rm -rf "$W" && mkdir -p "$W" && cd "$W"
+fail() { echo "FAILED: $*"; exit 1; }
+
+# seven creatures on a 24 x 48 grid: 21 pairs of about 0.4 s each
+"$ATLAS" synth c --count 7 --seed 3 --subdivisions 3 --n-theta 24 --n-phi 48 > /dev/null
+"$ATLAS" init a.h5 --n-theta 24 --n-phi 48 > /dev/null
+for i in 0 1 2 3 4 5 6; do echo "c/creature$i.off c/creature$i.landmarks.txt creature"; done > list.txt
+"$ATLAS" add a.h5 --list list.txt > /dev/null
+for f in single mpi kill; do cp a.h5 $f.h5; done
+TOTAL=21
+
+# pairs committed in an atlas: (computed entries - diagonal) / 2, from `atlas info`
+committed() {
+  local e
+  e=$("$ATLAS" info "$1" 2> /dev/null | sed -n 's/.*distance matrix \([0-9]*\) of.*/\1/p')
+  if [ -z "$e" ]; then echo 0; else echo $(((e - 7) / 2)); fi
+}
+same_matrix() {  # same_matrix A.json B.json: the "matrix" entries equal bitwise (JSON keeps 17 digits)
+  "$PY" -c 'import json,sys; a,b=(json.load(open(f)) for f in sys.argv[1:]); sys.exit(0 if a["matrix"]==b["matrix"] else 1)' "$1" "$2"
+}
+field() { "$PY" -c 'import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])' "$1" "$2"; }
+
+"$ATLAS" distances single.h5 --json > single.json
+"$MPIRUN" -n 3 "$ATLAS" distances mpi.h5 --mpi --json > mpi.json 2> mpi.err || { cat mpi.err; fail "mpirun -n 3"; }
+same_matrix single.json mpi.json || fail "the 3-rank matrix differs from the single-process one"
+echo "3 ranks: the matrix equals the single-process one; pairs per rank $(field mpi.json pairs_per_rank)"
+
+# wait_for FILE N PID: until N pairs are committed (or the job ended)
+wait_for() {
+  for _ in $(seq 1 1200); do
+    [ "$(committed "$1")" -ge "$2" ] && return 0
+    kill -0 "$3" 2> /dev/null || return 0
+    sleep 0.05
+  done
+}
+"$MPIRUN" -n 3 "$ATLAS" distances kill.h5 --mpi --batch 1 > kill1.log 2>&1 &
+JOB=$!
+wait_for kill.h5 2 $JOB
+victim=""
+for p in $(pgrep -P $JOB); do
+  if tr '\0' '\n' < /proc/$p/environ 2> /dev/null | grep -qx 'OMPI_COMM_WORLD_RANK=1'; then victim=$p; fi
+done
+[ -n "$victim" ] && kill -KILL "$victim"
+if wait $JOB; then status=0; else status=$?; fi
+c1=$(committed kill.h5)
+echo "worker rank killed (pid ${victim:-none}, mpirun exit $status): $c1 of $TOTAL pairs committed"
+
+"$MPIRUN" -n 2 "$ATLAS" distances kill.h5 --mpi --batch 1 --json > kill2.json 2> kill2.log &
+JOB=$!
+wait_for kill.h5 $((c1 + 2)) $JOB
+kill -TERM $JOB 2> /dev/null || true
+if wait $JOB; then status=0; else status=$?; fi
+c2=$(committed kill.h5)
+echo "whole job stopped (mpirun exit $status): $c2 of $TOTAL pairs committed"
+[ "$c2" -ge "$c1" ] || fail "committed pairs were lost ($c1 -> $c2)"
+
+"$MPIRUN" -n 3 "$ATLAS" distances kill.h5 --mpi --json > rest.json 2> rest.log || { cat rest.log; fail "the rerun"; }
+computed=$(field rest.json computed)
+reused=$(field rest.json reused)
+echo "rerun: $computed pairs computed, $reused reused"
+[ "$computed" -eq $((TOTAL - c2)) ] || fail "the rerun computed $computed pairs, expected $((TOTAL - c2))"
+[ "$reused" -eq "$c2" ] || fail "the rerun reused $reused pairs, expected $c2"
+same_matrix single.json rest.json || fail "the resumed matrix differs from the single-process one"
+echo "PASSED"
