@@ -33,4 +33,18 @@ echo "== a config-driven study (configs/demo.yaml): 3 classes of 5 creatures, 3 
 "$ATLAS" synth out/demo/study/queries/tail_down --count 1 --seed 23 --subdivisions 3 --knee-bend 0 --tail-bend -70 --force > /dev/null
 rm -f out/demo/study/creatures.h5
 "$ATLAS" run configs/demo.yaml
+if [ -f build/python/shapeatlas/__init__.py ]; then
+  echo "== the Python package (docs/python.md): the study's atlas read from Python"
+  PYTHONPATH=build/python /usr/bin/python3 - << 'PY'
+import numpy as np
+import shapeatlas as sa
+atlas = sa.Atlas("out/demo/study/creatures.h5")
+info = atlas.info()
+print(f"{info['shapes']} shapes in classes {info['classes']}, means {atlas.mean_names()}")
+d = atlas.stored_distances()
+print(f"distance matrix {d['matrix'].shape}, mean off-diagonal distance {d['matrix'][~np.eye(len(d['ids']), dtype=bool)].mean():.4f}")
+pca = atlas.pca_model()
+print("PCA eigenvalues", np.array2string(pca["variance"][:4], precision=6) if pca else "(no PCA model)")
+PY
+fi
 echo "demo finished: see out/demo/ (the study's report: out/demo/study/report/index.html)"
