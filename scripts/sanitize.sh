@@ -21,7 +21,11 @@ if [ "${1:-}" = "all" ]; then
 else
   # Left out of the instrumented fast run (CI's time budget): the checks that a result is bitwise
   # the same on 1 and 2 threads (they rerun code the other tests instrument, 75-80 s each under
-  # ASan) and the exp map's long convergence check (120 s; the exp map runs instrumented in the
-  # PCA, mode and sampling tests). `bash scripts/sanitize.sh all` runs everything.
-  ctest --output-on-failure -j"$(nproc)" -L fast -E "bitwise the same (path )?on 1 and 2 threads|^exp: zero is mu"
+  # ASan), the exp map's long convergence check (120 s; the exp map runs instrumented in the
+  # PCA, mode and sampling tests), and the command-line runs of classify, query and distances
+  # (40-75 s each: dozens of distances through code the unit tests instrument; their own parts,
+  # retrieval, k-NN and the distance matrix, run instrumented in test_retrieval, test_stats and
+  # the --plan/--merge test). `bash scripts/sanitize.sh all` runs everything.
+  ctest --output-on-failure -j"$(nproc)" -L fast \
+        -E "bitwise the same (path )?on 1 and 2 threads|^exp: zero is mu|^atlas classify --loo|^atlas query: pruned|^query_in_atlas|^atlas distances: symmetric"
 fi

@@ -82,9 +82,10 @@ std::vector<std::pair<std::string, double>> time_parts(const std::string& input_
           {"export", output}};
 }
 
-void export_path(const std::string& dir, const sphere::Grid& g, const geodesic::PathResult& p) {
+// `out`: stdout, or stderr when stdout carries JSON
+void export_path(const std::string& dir, const sphere::Grid& g, const geodesic::PathResult& p, std::ostream& out = std::cout) {
   pipeline::write_path(dir, g, p.path);
-  std::cout << "wrote " << p.path.size() << " surfaces to " << dir << "/path_*.ply (same colour = corresponding points)\n";
+  out << "wrote " << p.path.size() << " surfaces to " << dir << "/path_*.ply (same colour = corresponding points)\n";
 }
 
 int run_geodesic(const GeodesicArgs& a) {
@@ -98,7 +99,7 @@ int run_geodesic(const GeodesicArgs& a) {
     const double atlas_io = clock.elapsed() - s.result.seconds;
     if (a.json) {
       print_json(s.result, o.symmetric, s.a, s.b);
-      if (!a.export_dir.empty()) export_path(a.export_dir, s.grid, s.result.path);
+      if (!a.export_dir.empty()) export_path(a.export_dir, s.grid, s.result.path, std::cerr);
       return 0;
     }
     print(s.result, o.symmetric);
@@ -115,7 +116,7 @@ int run_geodesic(const GeodesicArgs& a) {
   const auto r = shape_space::shape_distance(*p.grid, p.a.surface(), p.b.surface(), o);
   if (a.json) {
     print_json(r, o.symmetric, a.a, a.b);
-    if (!a.export_dir.empty()) export_path(a.export_dir, *p.grid, r.path);
+    if (!a.export_dir.empty()) export_path(a.export_dir, *p.grid, r.path, std::cerr);
     return 0;
   }
   print(r, o.symmetric);

@@ -201,6 +201,8 @@ int run_distances(const DistancesArgs& a) {
   const CommandClock clock;
   shape_space::DistanceOptions o;
   o.symmetric = !a.one_way;
+  if (a.mpi && (a.plan > 0 || !a.merge.empty() || !a.task.empty()))
+    throw UsageError("--mpi computes the missing pairs itself: not with --plan, --task or --merge");
   if (!a.task.empty()) {  // run one task of a plan: reads the atlas, writes only the result file
     if (a.out.empty()) throw UsageError("--task needs -o RESULT.json");
     check_outputs({a.out}, a.force);
@@ -213,7 +215,6 @@ int run_distances(const DistancesArgs& a) {
     return 0;
   }
   if (a.atlas.empty()) throw UsageError("distances needs an atlas (or --task FILE)");
-  if (a.mpi && (a.plan > 0 || !a.merge.empty())) throw UsageError("--mpi computes the missing pairs itself: not with --plan or --merge");
   if (a.plan > 0) {
     if (a.out.empty()) throw UsageError("--plan needs -o DIR");
     const auto tasks = pipeline::plan_distances(a.atlas, a.shapes, o, a.plan);

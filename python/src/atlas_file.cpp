@@ -59,14 +59,8 @@ std::vector<std::string> ids_or_class(const std::string& atlas, const std::vecto
 }  // namespace
 
 void bind_atlas(py::module_& m) {
-  static py::exception<io::AtlasBusy> busy(m, "AtlasBusy", m.attr("Error").ptr());
-  py::register_exception_translator([](std::exception_ptr p) {
-    try {
-      if (p) std::rethrow_exception(p);
-    } catch (const io::AtlasBusy& e) {
-      PyErr_SetString(busy.ptr(), e.what());
-    }
-  });
+  // AtlasBusy is an IoError in the library, and so in Python
+  py::register_exception<io::AtlasBusy>(m, "AtlasBusy", m.attr("IoError").ptr());
 
   py::class_<Atlas>(m, "Atlas", R"(An HDF5 atlas file (docs/atlas-format.md): shapes, landmarks, registrations,
 geodesics, distances, means and the PCA model. Atlas(path) opens an existing one;

@@ -1,5 +1,6 @@
 // shapeatlas._core: grid, meshes, landmarks, pre-shapes, parameterisation, grid-surface files.
 #include <pybind11/eigen.h>
+#include <pybind11/operators.h>
 #include <pybind11/stl.h>
 
 #include <memory>
@@ -20,24 +21,12 @@ using py::arg;
 namespace atlas::python {
 
 void bind_geometry(py::module_& m) {
-  // the library's errors as Python exceptions (one base class; the message names the file and the problem)
-  static py::exception<Error> error(m, "Error");
-  static py::exception<IoError> io_error(m, "IoError", error.ptr());
-  static py::exception<NumericalError> numerical_error(m, "NumericalError", error.ptr());
-  static py::exception<InvalidArgument> invalid_argument(m, "InvalidArgument", error.ptr());
-  py::register_exception_translator([](std::exception_ptr p) {
-    try {
-      if (p) std::rethrow_exception(p);
-    } catch (const IoError& e) {
-      PyErr_SetString(io_error.ptr(), e.what());
-    } catch (const NumericalError& e) {
-      PyErr_SetString(numerical_error.ptr(), e.what());
-    } catch (const InvalidArgument& e) {
-      PyErr_SetString(invalid_argument.ptr(), e.what());
-    } catch (const Error& e) {
-      PyErr_SetString(error.ptr(), e.what());
-    }
-  });
+  // the library's errors as Python exceptions (one base class; the message names the file and
+  // the problem); registered base first, so the more derived translator is tried first
+  auto& error = py::register_exception<Error>(m, "Error");
+  py::register_exception<IoError>(m, "IoError", error.ptr());
+  py::register_exception<NumericalError>(m, "NumericalError", error.ptr());
+  py::register_exception<InvalidArgument>(m, "InvalidArgument", error.ptr());
 
   py::class_<sphere::Grid, std::shared_ptr<sphere::Grid>>(m, "Grid", R"(An equiangular grid on the sphere: n_theta rings of n_phi nodes
 (node (i, j) at theta = (i + 1/2) pi / n_theta, phi = 2 pi j / n_phi; no node on a pole).
@@ -50,7 +39,8 @@ Default 72 x 144 (10368 nodes). Surfaces on a grid are float64 arrays of shape (
                              "Unit vectors of the nodes, (N, 3), a read-only view.")
       .def_property_readonly("weights", &sphere::Grid::weights, py::return_value_policy::reference_internal,
                              "Quadrature weight of every node, (N,), a read-only view (they sum to 4 pi).")
-      .def("__eq__", [](const sphere::Grid& a, const sphere::Grid& b) { return a == b; })
+      .def(py::self == py::self)
+      .def("__hash__", [](const sphere::Grid& g) { return py::hash(py::make_tuple(g.n_theta(), g.n_phi())); })
       .def("__repr__", [](const sphere::Grid& g) {
         return "Grid(" + std::to_string(g.n_theta()) + ", " + std::to_string(g.n_phi()) + ")";
       });

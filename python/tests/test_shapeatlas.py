@@ -64,6 +64,7 @@ def atlas(stars):
 
 def test_grid_and_views(atlas):
     g = sa.Grid(*GRID)
+    assert g == sa.Grid(*GRID) and g != sa.Grid(8, 16) and len({g, sa.Grid(*GRID)}) == 1 and g != "grid"
     assert g.size == GRID[0] * GRID[1] and g.points.shape == (g.size, 3)
     assert abs(g.weights.sum() - 4 * np.pi) < 1e-12  # the quadrature integrates 1 exactly over S^2
     s = atlas.pre_shape("s000001")
@@ -168,7 +169,9 @@ def test_gil_is_released(atlas):
         ticks += 1
         time.sleep(0.001)
     t.join()
-    assert ticks >= 10, ticks
+    # released: the loop ticks every ~1 ms for the ~0.3 s of the three distances (about 250);
+    # held, it would tick only between the calls (a handful)
+    assert ticks >= 50, ticks
     assert out["d"][0] == out["d"][1] == out["d"][2]
 
 
@@ -176,6 +179,7 @@ def test_errors_name_the_file(tmp_path):
     missing = str(tmp_path / "nothing.h5")
     with pytest.raises(sa.IoError, match="nothing.h5"):
         sa.Atlas(missing)
+    assert issubclass(sa.AtlasBusy, sa.IoError) and issubclass(sa.IoError, sa.Error)
     bad = tmp_path / "bad.off"
     bad.write_text("OFF\n3 1 0\n0 0 0\n1 0 0\nnan 1 0\n3 0 1 2\n")
     with pytest.raises(sa.Error, match="bad.off"):

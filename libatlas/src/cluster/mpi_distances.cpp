@@ -114,7 +114,11 @@ struct Board {
   bool closed = false;             // no more tasks will be queued: a thread with none leaves
   int busy = 0;                    // threads computing a pair
   std::vector<std::pair<int, double>> done;        // finished, not yet taken by the master
-  std::vector<std::pair<int, std::string>> failed;  // pairs that threw, with the error
+  struct Failure {
+    int task;
+    std::string what;  // the error, naming the pair
+  };
+  std::vector<Failure> failed;  // pairs that threw
 };
 
 // A compute thread: pairs from the board until it is closed and empty.
@@ -136,9 +140,16 @@ void compute_loop(Board& b, const std::vector<std::pair<int, int>>& pairs, const
       std::lock_guard<std::mutex> lock(b.mu);
       b.done.emplace_back(t, d);
       --b.busy;
-    } catch (const std::exception& e) {
+    } catch (...) {
+      std::string what = "unknown error";
+      try {
+        throw;
+      } catch (const std::exception& e) {
+        what = e.what();
+      } catch (...) {
+      }
       std::lock_guard<std::mutex> lock(b.mu);
-      b.failed.emplace_back(t, "the distance of " + ids[static_cast<size_t>(i)] + " and " + ids[static_cast<size_t>(j)] + ": " + e.what());
+      b.failed.push_back({t, "the distance of " + ids[static_cast<size_t>(i)] + " and " + ids[static_cast<size_t>(j)] + ": " + what});
       --b.busy;
     }
   }
@@ -210,7 +221,10 @@ MpiDistances distances_over_mpi(const MpiSession& session, const std::string& at
   }
   std::string options_json = rank == 0 ? job->options_json : std::string();
   bcast_string(options_json);
-  shape_space::DistanceOptions o = rank == 0 ? job->options : pipeline::distance_options_from_json(options_json);
+  // every rank (rank 0 too) computes with the options as stored, so a pair's distance does not
+  // depend on the rank that computed it (what JSON does not carry, e.g. callbacks, is left out)
+  shape_space::DistanceOptions o = pipeline::distance_options_from_json(options_json);
+  if (rank == 0) o.landmarks = job->options.landmarks;
   bcast_points(o.landmarks);
   long long n_theta = rank == 0 ? job->shapes.front().grid().n_theta() : 0;
   long long n_phi = rank == 0 ? job->shapes.front().grid().n_phi() : 0;
@@ -341,7 +355,7 @@ MpiDistances distances_over_mpi(const MpiSession& session, const std::string& at
           board.done.clear();
           if (!board.failed.empty()) {
             if (first_failure.empty()) {  // the first failure is the one reported
-              first_failure = board.failed.front().second;
+              first_failure = board.failed.front().what + " (rank 0)";  // thrown as a NumericalError naming the pair
             }
             board.failed.clear();
             board.queue.clear();
@@ -357,10 +371,17 @@ MpiDistances distances_over_mpi(const MpiSession& session, const std::string& at
     };
     try {
       run_rank(board, threads, pairs, surfaces, ids, grid, o, master);
-    } catch (const std::exception& e) {
+    } catch (...) {
       // nothing expected is left to throw here (pairs and commits report through first_failure);
       // the other ranks may wait for an answer, so the job ends at once
-      std::fprintf(stderr, "error: rank 0: %s\n", e.what());
+      std::string what = "unknown error";
+      try {
+        throw;
+      } catch (const std::exception& e) {
+        what = e.what();
+      } catch (...) {
+      }
+      std::fprintf(stderr, "atlas: error: rank 0: %s\n", what.c_str());
       MPI_Abort(MPI_COMM_WORLD, 3);
     }
     failed = first_failure.empty() ? 0 : 1;
@@ -399,7 +420,7 @@ MpiDistances distances_over_mpi(const MpiSession& session, const std::string& at
           }
         }
         std::vector<std::pair<int, double>> done;
-        std::vector<std::pair<int, std::string>> bad;
+        std::vector<Board::Failure> bad;
         int idle;
         {
           std::lock_guard<std::mutex> lock(board.mu);
@@ -407,9 +428,8 @@ MpiDistances distances_over_mpi(const MpiSession& session, const std::string& at
           bad.swap(board.failed);
           idle = threads - board.busy - static_cast<int>(board.queue.size());
         }
-        for (const auto& [t, what] : bad) {
-          (void)t;
-          MPI_Send(what.data(), static_cast<int>(what.size()), MPI_CHAR, 0, kError, MPI_COMM_WORLD);
+        for (const auto& f : bad) {
+          MPI_Send(f.what.data(), static_cast<int>(f.what.size()), MPI_CHAR, 0, kError, MPI_COMM_WORLD);
           did = true;
         }
         computed += static_cast<int>(done.size());

@@ -214,35 +214,28 @@ std::vector<Points> sample_shapes(const std::string& atlas, int n, std::uint64_t
 
 void DistanceJob::record(size_t task, double d) {
   const auto [i, j] = missing.at(task);
-  const auto row = [&](int k) {
-    return static_cast<Eigen::Index>(std::find(stored.ids.begin(), stored.ids.end(), ids[static_cast<size_t>(k)]) -
-                                     stored.ids.begin());
-  };
-  const Eigen::Index a = row(i), b = row(j);
+  const Eigen::Index a = rows[static_cast<size_t>(i)], b = rows[static_cast<size_t>(j)];
   stored.d(a, b) = stored.d(b, a) = d;
   stored.computed(a, b) = stored.computed(b, a) = 1;
 }
 
 io::DistanceMatrix DistanceJob::requested() const {
   const Eigen::Index n = static_cast<Eigen::Index>(ids.size());
-  std::vector<Eigen::Index> at(ids.size());  // requested shape -> row of stored
-  for (size_t i = 0; i < ids.size(); ++i)
-    at[i] = std::find(stored.ids.begin(), stored.ids.end(), ids[i]) - stored.ids.begin();
   io::DistanceMatrix m;
   m.ids = ids;
   m.d.resize(n, n);
   m.computed.resize(n, n);
   for (Eigen::Index i = 0; i < n; ++i)
     for (Eigen::Index j = 0; j < n; ++j) {
-      m.d(i, j) = stored.d(at[static_cast<size_t>(i)], at[static_cast<size_t>(j)]);
-      m.computed(i, j) = stored.computed(at[static_cast<size_t>(i)], at[static_cast<size_t>(j)]);
+      m.d(i, j) = stored.d(rows[static_cast<size_t>(i)], rows[static_cast<size_t>(j)]);
+      m.computed(i, j) = stored.computed(rows[static_cast<size_t>(i)], rows[static_cast<size_t>(j)]);
     }
   m.options_json = options_json;
   return m;
 }
 
 DistanceJob prepare_distance_job(const std::string& atlas, const std::vector<std::string>& wanted,
-                                 const shape_space::DistanceOptions& opts) {
+                                 const shape_space::DistanceOptions& opts, bool load_shapes) {
   DistanceJob job;
   job.options = opts;
   std::optional<io::DistanceMatrix> old;
@@ -254,11 +247,14 @@ DistanceJob prepare_distance_job(const std::string& atlas, const std::vector<std
       for (const auto& w : wanted) {
         job.ids.push_back(resolve_shape(r, w));
         if (std::count(job.ids.begin(), job.ids.end(), job.ids.back()) > 1)
-          throw InvalidArgument("distances_in_atlas: shape " + job.ids.back() + " is given twice");
+          throw InvalidArgument("the distances: shape " + job.ids.back() + " is given twice");
       }
     }
     auto grid = std::make_shared<const sphere::Grid>(r.grid());
-    for (const auto& id : job.ids) job.shapes.push_back(load_pre_shape(r, id, grid));
+    for (const auto& id : job.ids) {
+      job.shapes.push_back(load_pre_shape(r, id, grid));
+      if (!load_shapes) break;
+    }
     job.options.landmarks = job.shapes.front().landmarks();
     old = r.distances();
   }
@@ -266,11 +262,10 @@ DistanceJob prepare_distance_job(const std::string& atlas, const std::vector<std
   job.stored = grown_matrix(old, job.options_json, job.ids);
   const auto& all = job.stored.ids;
   const int n = static_cast<int>(job.ids.size());
-  std::vector<Eigen::Index> at(job.ids.size());
-  for (size_t i = 0; i < job.ids.size(); ++i) at[i] = std::find(all.begin(), all.end(), job.ids[i]) - all.begin();
+  for (const auto& id : job.ids) job.rows.push_back(std::find(all.begin(), all.end(), id) - all.begin());
   for (int i = 0; i < n; ++i)
     for (int j = i + 1; j < n; ++j) {
-      const Eigen::Index a = at[static_cast<size_t>(i)], b = at[static_cast<size_t>(j)];
+      const Eigen::Index a = job.rows[static_cast<size_t>(i)], b = job.rows[static_cast<size_t>(j)];
       if (job.stored.computed(a, b) && job.stored.computed(b, a)) ++job.reused;
       else job.missing.emplace_back(i, j);
     }
@@ -365,7 +360,7 @@ shape_space::DistanceOptions task_options(const std::string& json, const std::st
 std::vector<DistanceTask> plan_distances(const std::string& atlas, const std::vector<std::string>& wanted,
                                          const shape_space::DistanceOptions& opts, int parts) {
   ATLAS_REQUIRE(parts >= 1, "plan_distances: parts must be >= 1");
-  const DistanceJob job = prepare_distance_job(atlas, wanted, opts);
+  const DistanceJob job = prepare_distance_job(atlas, wanted, opts, false);
   std::vector<DistanceTask> tasks(static_cast<size_t>(parts), DistanceTask{atlas, job.options_json, {}});
   size_t next = 0;
   for (const auto& [i, j] : job.missing)

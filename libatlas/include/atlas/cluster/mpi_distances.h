@@ -60,8 +60,11 @@ struct MpiDistances {
 /// The distance matrix of the shapes `ids` of `atlas` over the ranks of the session (called on
 /// every rank with the same arguments; only rank 0 opens the atlas). `progress` is called on
 /// rank 0, from the calling thread, as pairs come in. A pair that fails stops the job: rank 0
-/// commits what is finished and throws the pair's error (naming both shapes), the other ranks
-/// throw RemoteFailure. @throws as pipeline::distances_in_atlas on rank 0.
+/// commits what is finished and throws a NumericalError with the pair's error (naming both
+/// shapes and the rank), the other ranks throw RemoteFailure; an atlas that cannot be written
+/// stops it the same way with the writer's error. The options are those that survive the JSON
+/// stored with /distances (pipeline/options_json.h) on every rank, rank 0 included.
+/// @throws as pipeline::distances_in_atlas on rank 0.
 MpiDistances distances_over_mpi(const MpiSession& session, const std::string& atlas, const std::vector<std::string>& ids,
                                 const shape_space::DistanceOptions& opts = {}, int batch = 8,
                                 const std::function<void(const pipeline::DistancesProgress&)>& progress = {});

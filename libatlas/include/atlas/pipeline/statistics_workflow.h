@@ -101,6 +101,7 @@ struct DistanceJob {
   shape_space::DistanceOptions options;        ///< with the atlas's standard landmarks
   std::string options_json;                    ///< as stored with /distances
   io::DistanceMatrix stored;                   ///< the grown matrix, with what is recorded so far
+  std::vector<Eigen::Index> rows;              ///< ids[i] is row rows[i] of `stored`
   std::vector<std::pair<int, int>> missing;    ///< pairs (i < j, indices into ids) to compute
   int reused = 0;                              ///< requested pairs already stored
   bool layout_changed = false;                 ///< new shapes or options: store even with nothing to compute
@@ -109,9 +110,10 @@ struct DistanceJob {
   /// The requested block of `stored` (ids in the order asked).
   io::DistanceMatrix requested() const;
 };
-/// Load a job (the first half of distances_in_atlas). @throws as distances_in_atlas.
+/// Load a job (the first half of distances_in_atlas). `load_shapes` false: `shapes` holds only
+/// the first shape (for the landmark layout; what a plan needs). @throws as distances_in_atlas.
 DistanceJob prepare_distance_job(const std::string& atlas, const std::vector<std::string>& ids,
-                                 const shape_space::DistanceOptions& opts = {});
+                                 const shape_space::DistanceOptions& opts = {}, bool load_shapes = true);
 /// Commit job.stored as /distances (one atomic commit). @throws AtlasBusy, AtlasWriteError.
 void store_distance_job(const std::string& atlas, const DistanceJob& job);
 
