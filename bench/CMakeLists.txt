@@ -7,7 +7,10 @@ function(atlas_add_bench name)
                                              ATLAS_SHARED_DATA="${ATLAS_SHARED_DATA}"
                                              ATLAS_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
   if(ATLAS_WITH_OPENMP)
+    # the macro too: a bench that sets its thread count (omp_set_num_threads under #ifdef
+    # ATLAS_WITH_OPENMP) would otherwise run on OpenMP's default count, whatever it prints
     target_link_libraries(${name} PRIVATE OpenMP::OpenMP_CXX)
+    target_compile_definitions(${name} PRIVATE ATLAS_WITH_OPENMP=1)
   endif()
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 endfunction()
@@ -29,3 +32,4 @@ atlas_add_bench(commit_bench)
 atlas_add_bench(landmark_bench)
 atlas_add_bench(report_page_bench)
 atlas_add_bench(landmark_detect_bench)
+atlas_add_bench(symmetric_distance_bench)

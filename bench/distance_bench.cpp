@@ -88,7 +88,7 @@ int main(int argc, char** argv) {
     }
     std::printf("| %d | %s | %.1f | %.3f | %.2f |%s\n", threads, pairs_parallel ? "pairs" : "each pair's loops", s, s / pairs,
                 t1 / s, threads == 2 ? ((r.matrix.d.array() == first.array()).all() ? "  (bitwise the same matrix)" : "  (MATRIX DIFFERS)") : "");
-    if (threads == 2 && !pairs_parallel) {
+    if (threads == 2 && pairs_parallel) {  // the default mode
       const double per_pair = s / pairs;
       for (int m : {100, 1000})
         std::printf("projected for %d shapes on 2 threads: %d pairs, %.1f hours\n", m, m * (m - 1) / 2,

@@ -113,6 +113,35 @@ TEST_CASE("path straightening gives bitwise the same path on 1 and 2 threads", "
   CHECK(a.length == b.length);
 }
 
+TEST_CASE("a straightening stopped before its last level and finished later is straighten, bit for bit", "[geodesic]") {
+  // what the symmetric distance does: both directions to the last level but one, then the chosen
+  // one finished; it must be the straightening from scratch exactly (same offsets, same scales)
+  const sphere::Grid g(24, 48);
+  synth::CreatureOptions bent;
+  bent.leg_bend_deg = {60, 15, -15, -15};
+  const Points f1 = qmap::normalise(g, synth::sample_grid(g, synth::creature()));
+  const Points f2 = qmap::normalise(g, synth::sample_grid(g, synth::creature(bent)));
+  geodesic::PathOptions o;
+  o.levels = {{4, 4, 3, 40}, {4, 6, 3, 30}, {4, 6, 1, 20}};
+  const geodesic::PathResult whole = geodesic::straighten(g, f1, f2, o);
+  const geodesic::PartialPath part = geodesic::straighten_partial(g, f1, f2, o);
+  geodesic::PathOptions first_two = o;
+  first_two.levels.pop_back();
+  CHECK(part.length == geodesic::straighten_length(g, f1, f2, first_two));  // the length it is chosen by
+  const geodesic::PathResult rest = geodesic::straighten_from(g, f1, f2, o, part);
+  REQUIRE(rest.path.size() == whole.path.size());
+  for (size_t k = 0; k < rest.path.size(); ++k) CHECK((rest.path[k].array() == whole.path[k].array()).all());
+  CHECK(rest.length == whole.length);
+  CHECK(rest.energy == whole.energy);
+  CHECK(rest.iterations == whole.iterations);
+  CHECK((rest.shoot_a.array() == whole.shoot_a.array()).all());
+  // a start made with other levels is refused
+  geodesic::PathOptions other = o;
+  other.levels.push_back({4, 6, 1, 10});
+  CHECK_THROWS_AS(geodesic::straighten_from(g, f1, f2, other, part), InvalidArgument);
+  CHECK_THROWS_AS(geodesic::straighten_partial(g, f1, f2, geodesic::PathOptions{{{4, 4, 1, 10}}, 1e-6, true}), InvalidArgument);
+}
+
 TEST_CASE("the path energy's gradient agrees with central differences, in the pre-shape space and outside it",
           "[geodesic]") {
   // E is a smooth function of the offsets (away from |a| = 0): the central-difference error of

@@ -106,6 +106,17 @@ void bcast_points(Points& p) {
 
 void sleep_a_little() { std::this_thread::sleep_for(std::chrono::milliseconds(1)); }
 
+// The message of the exception being handled (call inside a catch block).
+std::string current_error() {
+  try {
+    throw;
+  } catch (const std::exception& e) {
+    return e.what();
+  } catch (...) {
+    return "unknown error";
+  }
+}
+
 // What the compute threads of one rank share with its master thread.
 struct Board {
   std::mutex mu;
@@ -141,13 +152,7 @@ void compute_loop(Board& b, const std::vector<std::pair<int, int>>& pairs, const
       b.done.emplace_back(t, d);
       --b.busy;
     } catch (...) {
-      std::string what = "unknown error";
-      try {
-        throw;
-      } catch (const std::exception& e) {
-        what = e.what();
-      } catch (...) {
-      }
+      const std::string what = current_error();
       std::lock_guard<std::mutex> lock(b.mu);
       b.failed.push_back({t, "the distance of " + ids[static_cast<size_t>(i)] + " and " + ids[static_cast<size_t>(j)] + ": " + what});
       --b.busy;
@@ -374,13 +379,7 @@ MpiDistances distances_over_mpi(const MpiSession& session, const std::string& at
     } catch (...) {
       // nothing expected is left to throw here (pairs and commits report through first_failure);
       // the other ranks may wait for an answer, so the job ends at once
-      std::string what = "unknown error";
-      try {
-        throw;
-      } catch (const std::exception& e) {
-        what = e.what();
-      } catch (...) {
-      }
+      const std::string what = current_error();
       std::fprintf(stderr, "atlas: error: rank 0: %s\n", what.c_str());
       MPI_Abort(MPI_COMM_WORLD, 3);
     }

@@ -22,6 +22,29 @@
 
 namespace atlas::geodesic {
 
+namespace detail {
+// The curvature scales of the offsets (ScaledProblem below), computed once per straightening.
+struct Curvature {
+  int L = -1;
+  Eigen::VectorXd coeff;  // 3 nY(L): block c holds ||dQ[Y_j e_c]||^2
+  double tau = 1;
+  double alpha = 1;  // ||dQ[the detail of the mid surface beyond degree L]||^2
+};
+}  // namespace detail
+
+// What one level hands to the next: the offsets, their T and harmonic count, the curvature
+// scales (computed once, on the first level's grid), the iterations so far and the status.
+struct PartialPath::State {
+  size_t next = 0;  // the first level still to run
+  Eigen::VectorXd x;
+  int T_prev = 0, n_prev = 0;
+  detail::Curvature curv;
+  int iterations = 0;
+  PathStatus status = PathStatus::Converged;
+  double last_length = 0;
+  std::vector<Points> last_path;
+};
+
 const char* to_string(PathStatus s) {
   switch (s) {
     case PathStatus::Converged: return "converged";
@@ -215,15 +238,12 @@ double offset_energy(const sphere::Grid& g, const Points& f1, const Points& f2, 
 
 namespace {
 // Runs the levels; returns the offsets and the last level's problem data through `last`.
-struct LevelRun {
-  Eigen::VectorXd x;
-  int iterations = 0;
-  PathStatus status = PathStatus::Converged;
-  double last_length = 0;
-  std::vector<Points> last_path;
-};
+using LevelRun = PartialPath::State;
 
-LevelRun run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, const PathOptions& o, bool keep_path);
+// Run levels run.next .. end - 1 of o (end = o.levels.size(): all); the path and its length are
+// those of level end - 1, on its grid.
+void run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, const PathOptions& o, bool keep_path,
+                LevelRun& run, size_t end);
 }  // namespace
 
 namespace {
@@ -246,7 +266,56 @@ double straighten_length(const sphere::Grid& g, const Points& f1_in, const Point
   ATLAS_REQUIRE(f1_in.rows() == g.size() && f2_in.rows() == g.size(), "straighten_length: surfaces do not match the grid");
   const ThreadBudget budget;
   const Points f1 = path_end(g, f1_in, o), f2 = path_end(g, f2_in, o);
-  return run_levels(g, f1, f2, o, false).last_length;
+  LevelRun run;
+  run_levels(g, f1, f2, o, false, run, o.levels.size());
+  return run.last_length;
+}
+
+namespace {
+void check_levels(const PathOptions& o, const char* who) {
+  ATLAS_REQUIRE(!o.levels.empty(), std::string(who) + ": no levels");
+  for (const auto& lv : o.levels)
+    ATLAS_REQUIRE(lv.steps >= 1 && lv.degree >= 0 && lv.degree <= 30 && lv.coarse >= 1,
+                  std::string(who) + ": levels need T >= 1, 0 <= degree <= 30, coarse >= 1");
+  ATLAS_REQUIRE(o.levels.back().coarse == 1, std::string(who) + ": the last level must use the full grid");
+}
+PathResult finish_path(const sphere::Grid& g, const Points& f1, const Points& f2, const PathOptions& o, LevelRun& run);
+}  // namespace
+
+PartialPath straighten_partial(const sphere::Grid& g, const Points& f1_in, const Points& f2_in, const PathOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  tune_allocator();
+  const ThreadBudget budget;
+  ATLAS_REQUIRE(f1_in.rows() == g.size() && f2_in.rows() == g.size(), "straighten_partial: surfaces do not match the grid");
+  if (!f1_in.allFinite() || !f2_in.allFinite()) throw NumericalError("straighten_partial: non-finite surface values");
+  check_levels(o, "straighten_partial");
+  ATLAS_REQUIRE(o.levels.size() >= 2, "straighten_partial: at least two levels are needed");
+  const Points f1 = path_end(g, f1_in, o), f2 = path_end(g, f2_in, o);
+  auto run = std::make_shared<LevelRun>();
+  run_levels(g, f1, f2, o, false, *run, o.levels.size() - 1);
+  run->last_path.clear();
+  PartialPath p;
+  p.length = run->last_length;
+  p.state_ = run;
+  p.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return p;
+}
+
+PathResult straighten_from(const sphere::Grid& g, const Points& f1_in, const Points& f2_in, const PathOptions& o,
+                           const PartialPath& start) {
+  const auto t0 = std::chrono::steady_clock::now();
+  tune_allocator();
+  const ThreadBudget budget;
+  ATLAS_REQUIRE(f1_in.rows() == g.size() && f2_in.rows() == g.size(), "straighten_from: surfaces do not match the grid");
+  ATLAS_REQUIRE(start.state_ && start.state_->next + 1 == o.levels.size(),
+                "straighten_from: the start was not made by straighten_partial with these options");
+  check_levels(o, "straighten_from");
+  const Points f1 = path_end(g, f1_in, o), f2 = path_end(g, f2_in, o);
+  LevelRun run = *start.state_;
+  run_levels(g, f1, f2, o, true, run, o.levels.size());
+  PathResult res = finish_path(g, f1, f2, o, run);
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
 }
 
 PathResult straighten(const sphere::Grid& g, const Points& f1_in, const Points& f2_in, const PathOptions& o) {
@@ -257,13 +326,19 @@ PathResult straighten(const sphere::Grid& g, const Points& f1_in, const Points& 
   ATLAS_REQUIRE(f1_in.rows() == g.size() && f2_in.rows() == g.size(), "straighten: surfaces do not match the grid");
   if (!f1_in.allFinite() || !f2_in.allFinite()) throw NumericalError("straighten: non-finite surface values");
   const Points f1 = path_end(g, f1_in, o), f2 = path_end(g, f2_in, o);
-  ATLAS_REQUIRE(!o.levels.empty(), "straighten: no levels");
-  for (const auto& lv : o.levels)
-    ATLAS_REQUIRE(lv.steps >= 1 && lv.degree >= 0 && lv.degree <= 30 && lv.coarse >= 1,
-                  "straighten: levels need T >= 1, 0 <= degree <= 30, coarse >= 1");
-  ATLAS_REQUIRE(o.levels.back().coarse == 1, "straighten: the last level must use the full grid");
+  check_levels(o, "straighten");
+  LevelRun run;
+  run_levels(g, f1, f2, o, true, run, o.levels.size());
+  PathResult res = finish_path(g, f1, f2, o, run);
+  res.seconds = std::chrono::duration<double>(clock::now() - t0).count();
+  return res;
+}
+
+namespace {
+// The figures of a straightened path (f1, f2 the ends it joins): energy and length, the linear
+// path's, the chord, the area factors and the shooting vectors.
+PathResult finish_path(const sphere::Grid& g, const Points& f1, const Points& f2, const PathOptions& o, LevelRun& run) {
   PathResult res;
-  LevelRun run = run_levels(g, f1, f2, o, true);
   res.path = std::move(run.last_path);
   res.iterations = run.iterations;
   const PathStatus status = run.status;
@@ -299,9 +374,9 @@ PathResult straighten(const sphere::Grid& g, const Points& f1_in, const Points& 
   };
   res.shoot_a = shoot(res.path[0], res.path[1]);
   res.shoot_b = shoot(res.path[T], res.path[T - 1]);
-  res.seconds = std::chrono::duration<double>(clock::now() - t0).count();
   return res;
 }
+}  // namespace
 
 namespace {
 // The problem L-BFGS sees: the offsets in scaled coordinates y = sqrt(d) x, d_j an estimate of
@@ -323,14 +398,8 @@ struct ScaledProblem {
 // ||dQ[Y_lm e_c]||^2 at the middle of the linear path, and ||dQ[f2 - f1]||^2 for the times,
 // computed once on the first level's grid (the offsets are harmonic coefficients, so the same
 // numbers serve every grid). L-BFGS is invariant to a common factor; only the ratios matter.
-struct Curvature {
-  int L = -1;
-  Eigen::VectorXd coeff;  // 3 nY(L): block c holds ||dQ[Y_j e_c]||^2
-  double tau = 1;
-  double alpha = 1;  // ||dQ[the detail of the mid surface beyond degree L]||^2
-};
-Curvature curvature(const sphere::Grid& g, const Points& f1, const Points& f2, int L, bool pre) {
-  Curvature c;
+detail::Curvature curvature(const sphere::Grid& g, const Points& f1, const Points& f2, int L, bool pre) {
+  detail::Curvature c;
   c.L = L;
   const int nY = basis::sh_count(L);
   // in the pre-shape space the variables move N(G): their curvature is that of d(Q o N) at the
@@ -360,7 +429,7 @@ Curvature curvature(const sphere::Grid& g, const Points& f1, const Points& f2, i
   c.alpha = std::max(c.alpha, floor);
   return c;
 }
-Eigen::VectorXd inv_sqrt_scales(const Curvature& c, int T, int L, bool pre) {
+Eigen::VectorXd inv_sqrt_scales(const detail::Curvature& c, int T, int L, bool pre) {
   const int nY = basis::sh_count(L), nY0 = basis::sh_count(c.L);
   Eigen::VectorXd d(PathProblem::size_for(T, nY, pre));
   for (int k = 1; k < T; ++k) {
@@ -372,15 +441,16 @@ Eigen::VectorXd inv_sqrt_scales(const Curvature& c, int T, int L, bool pre) {
   return d.cwiseSqrt().cwiseInverse();
 }
 
-LevelRun run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, const PathOptions& o, bool keep_path) {
-  LevelRun out;
-  Eigen::VectorXd x;
-  int T_prev = 0, n_prev = 0;
-  PathStatus status = PathStatus::Converged;
+void run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, const PathOptions& o, bool keep_path,
+                LevelRun& out, size_t end) {
+  Eigen::VectorXd& x = out.x;
+  int& T_prev = out.T_prev;
+  int& n_prev = out.n_prev;
+  PathStatus& status = out.status;
+  detail::Curvature& curv = out.curv;
   int max_degree = 0;
   for (const auto& lv : o.levels) max_degree = std::max(max_degree, lv.degree);
-  Curvature curv;
-  for (size_t li = 0; li < o.levels.size(); ++li) {
+  for (size_t li = out.next; li < end; ++li) {
     const int T = o.levels[li].steps, L = o.levels[li].degree;
     const sphere::Grid lg = sphere::level_grid(g, o.levels[li].coarse);
     Points a = sphere::transfer(g, lg, f1), b = sphere::transfer(g, lg, f2);
@@ -431,7 +501,8 @@ LevelRun run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, c
     }
     T_prev = T;
     n_prev = P.nY;
-    if (li + 1 == o.levels.size()) {
+    out.next = li + 1;
+    if (li + 1 == end) {
       std::vector<Points> path(T + 1);
       for (int k = 0; k <= T; ++k) path[k] = P.surface(x, k);
       double e = 0;
@@ -439,9 +510,6 @@ LevelRun run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, c
       if (keep_path) out.last_path = std::move(path);
     }
   }
-  out.x = x;
-  out.status = status;
-  return out;
 }
 }  // namespace
 

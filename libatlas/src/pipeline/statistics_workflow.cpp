@@ -294,8 +294,7 @@ StoredDistances distances_in_atlas(const std::string& atlas, const std::vector<s
     const int end = std::min(total, start + batch * std::max(threads, 2));
     std::vector<double> d(static_cast<size_t>(end - start));
     std::vector<std::exception_ptr> errors(d.size());
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1)
-    for (int t = start; t < end; ++t) {
+    auto pair = [&](int t) {
       try {
         const auto [i, j] = job.missing[static_cast<size_t>(t)];
         const auto& a = job.shapes[static_cast<size_t>(i)];
@@ -304,6 +303,13 @@ StoredDistances distances_in_atlas(const std::string& atlas, const std::vector<s
       } catch (...) {
         errors[static_cast<size_t>(t - start)] = std::current_exception();
       }
+    };
+    if (threads > 1) {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+      for (int t = start; t < end; ++t) pair(t);
+    } else {
+      // no region at all: even an inactive one (if(false)) would serialise the pair's own loops
+      for (int t = start; t < end; ++t) pair(t);
     }
     for (const auto& e : errors)
       if (e) std::rethrow_exception(e);

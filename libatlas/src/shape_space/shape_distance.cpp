@@ -22,24 +22,37 @@ DistanceResult finish_distance(const sphere::Grid& grid, const Points& f1, const
   r.registration_seconds = forward.seconds + (o.symmetric ? backward.seconds : 0.0);
   r.reverse_registration_seconds = o.symmetric ? backward.seconds : 0.0;
   r.registration = std::move(forward);
-  if (o.symmetric) {
+  if (o.symmetric && o.path.levels.size() > 1) {
     // decide by the geodesic length itself, estimated by the path's levels before the last, on
-    // their (coarse) grids; the registration energy, a chord, can rank the directions the other way
-    geodesic::PathOptions quick = o.path;
-    if (quick.levels.size() > 1) quick.levels.pop_back();
-    const double ahead = geodesic::straighten_length(grid, f1, r.registration.registered, quick);
-    const double behind = geodesic::straighten_length(grid, f2, backward.registered, quick);
+    // their (coarse) grids; the registration energy, a chord, can rank the directions the other
+    // way. The chosen direction's path then goes on from there: only its last level is left.
+    geodesic::PartialPath ahead = geodesic::straighten_partial(grid, f1, r.registration.registered, o.path);
+    geodesic::PartialPath behind = geodesic::straighten_partial(grid, f2, backward.registered, o.path);
     r.reverse_energy = backward.final_energy;
-    if (behind < ahead) {
+    if (behind.length < ahead.length) {
       r.reverse_energy = r.registration.final_energy;
       r.reverse_registration_seconds = r.registration.seconds;
       r.registration = std::move(backward);
       r.flipped = true;
     }
     r.choice_seconds = std::chrono::duration<double>(clock::now() - t0).count();
+    r.path = r.flipped ? geodesic::straighten_from(grid, f2, r.registration.registered, o.path, behind)
+                       : geodesic::straighten_from(grid, f1, r.registration.registered, o.path, ahead);
+  } else if (o.symmetric) {  // one level: nothing to go on from; choose by the whole paths
+    geodesic::PathResult a = geodesic::straighten(grid, f1, r.registration.registered, o.path);
+    geodesic::PathResult b = geodesic::straighten(grid, f2, backward.registered, o.path);
+    r.reverse_energy = backward.final_energy;
+    if (b.length < a.length) {
+      r.reverse_energy = r.registration.final_energy;
+      r.reverse_registration_seconds = r.registration.seconds;
+      r.registration = std::move(backward);
+      r.flipped = true;
+    }
+    r.choice_seconds = std::chrono::duration<double>(clock::now() - t0).count();
+    r.path = r.flipped ? std::move(b) : std::move(a);
+  } else {
+    r.path = geodesic::straighten(grid, f1, r.registration.registered, o.path);
   }
-  r.path = r.flipped ? geodesic::straighten(grid, f2, r.registration.registered, o.path)
-                     : geodesic::straighten(grid, f1, r.registration.registered, o.path);
   r.distance = r.path.length;
   r.seconds = r.registration_seconds + std::chrono::duration<double>(clock::now() - t0).count();
   return r;

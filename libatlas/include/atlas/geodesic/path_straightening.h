@@ -10,6 +10,7 @@
 /// the path stays in the pre-shape space), and E is minimised over the offsets by L-BFGS (LBFGS++, strong-Wolfe (Nocedal-Wright)
 /// line search) with the exact gradient (the adjoint of dQ, qmap/q_derivative.h), coarse to fine
 /// in T and L. The geodesic distance is the length of the straightened path.
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -67,6 +68,23 @@ PathResult straighten(const sphere::Grid& grid, const Points& f1, const Points& 
 /// The length of the path straightened with `opts`, measured on the grid of its last level (which
 /// may be coarse, unlike straighten()). Used to compare candidate registrations cheaply.
 double straighten_length(const sphere::Grid& grid, const Points& f1, const Points& f2, const PathOptions& opts);
+
+/// A straightening stopped before its last level: what the symmetric shape distance computes for
+/// both registration directions to choose one (by `length`), before it finishes the chosen one
+/// only. straighten_from(g, f1, f2, o, straighten_partial(g, f1, f2, o)) gives what
+/// straighten(g, f1, f2, o) gives, bit for bit (its `seconds` aside: the last level's and the
+/// figures'); `length` is the path's length after the levels before the last, on the grid of the
+/// last of them (straighten_length of those levels). Needs at least two levels.
+struct PartialPath {
+  double length = 0;
+  double seconds = 0;
+  struct State;                        ///< the offsets and scales the last level starts from
+  std::shared_ptr<const State> state_;
+};
+PartialPath straighten_partial(const sphere::Grid& grid, const Points& f1, const Points& f2, const PathOptions& opts);
+/// @throws InvalidArgument when `start` was not made by straighten_partial with options of as many levels.
+PathResult straighten_from(const sphere::Grid& grid, const Points& f1, const Points& f2, const PathOptions& opts,
+                           const PartialPath& start);
 
 /// ||Q(F_0) - Q(F_T)|| for the ends straighten() joins (f1 and f2, normalised again in the
 /// pre-shape space): the length of every discrete path between them is at least this (triangle

@@ -82,9 +82,8 @@ struct StoredDistances {
 /// for a < b in the order of `ids`. @throws IoError (no such shape), AtlasBusy, InvalidArgument.
 /// `parallel_pairs` (default): one pair per thread, each pair's loops then on one thread; false:
 /// the pairs one after the other, each pair's loops on all threads. Measured (bench/distance_bench,
-/// 8 TOSCA shapes, 2 cores): 24.0 s against 52.8 s; on one thread outside any parallel region a
-/// pair takes 1.87 s, inside one (its loops serialised) 0.81 s: the loops' OpenMP regions cost more
-/// than they gain at this grid size (docs/threads.md).
+/// 20 TOSCA shapes, 190 pairs, 2 cores): 0.81 s per pair against 0.93 s, and 1.51 s on one thread
+/// (docs/threads.md).
 StoredDistances distances_in_atlas(const std::string& atlas, const std::vector<std::string>& ids,
                                    const shape_space::DistanceOptions& opts = {}, int batch = 8,
                                    const std::function<void(const DistancesProgress&)>& progress = {},

@@ -1,0 +1,69 @@
+// The symmetric shape distance of the landmarked real pairs (issue 20's table): cat1-cat2,
+// horse0-horse2, hand4-hand5 from ../shared/data/elasticMetrics_50x99 with the landmark files of
+// datasets/landmarks/elasticMetrics, read as `atlas geodesic A B --landmarks LA LB` reads them,
+// on the default grid, one thread. Prints the distance and the median (and minimum) of R runs of
+// the whole distance and of its parts: both registrations, the direction choice (the two quick
+// paths), the final path. Usage: symmetric_distance_bench [--runs R] [DATA_DIR]
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "atlas/core/process.h"
+#include "atlas/core/threads.h"
+#include "atlas/pipeline/grid_inputs.h"
+#include "atlas/shape_space/shape_distance.h"
+
+#ifdef ATLAS_WITH_OPENMP
+#include <omp.h>
+#endif
+
+using namespace atlas;
+
+int main(int argc, char** argv) {
+  atlas::init_process(argv);
+  atlas::set_adaptive_threads(false);
+#ifdef ATLAS_WITH_OPENMP
+  omp_set_num_threads(1);
+#endif
+  std::string data = ATLAS_SHARED_DATA;
+  int runs = 5;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--runs" && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
+    else data = a;
+  }
+  const std::string em = data + "/elasticMetrics_50x99/", lm = std::string(ATLAS_SOURCE_DIR) + "/datasets/landmarks/elasticMetrics/";
+  if (!std::filesystem::is_directory(em)) {
+    std::printf("no data at %s\n", em.c_str());
+    return 1;
+  }
+  std::printf("symmetric distance, default grid 72 x 144, one thread, median (min) of %d runs\n", runs);
+  std::printf("| pair | distance | total s | registrations s | direction choice s | path s | L-BFGS its |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|\n");
+  for (auto [a, b] : {std::pair{"cat1", "cat2"}, {"horse0", "horse2"}, {"hand4", "hand5"}}) {
+    const auto p = pipeline::read_surface_pair(em + a + "_50_99.txt", em + b + "_50_99.txt", {},
+                                               {lm + a + ".txt", lm + b + ".txt"});
+    shape_space::DistanceOptions o;
+    o.landmarks = p.standard;
+    std::vector<double> total, reg, choice, path;
+    shape_space::DistanceResult r;
+    for (int k = 0; k < runs; ++k) {
+      r = shape_space::shape_distance(*p.grid, p.a.surface(), p.b.surface(), o);
+      total.push_back(r.seconds);
+      reg.push_back(r.registration_seconds);
+      choice.push_back(r.choice_seconds);
+      path.push_back(r.path.seconds);
+    }
+    auto med = [](std::vector<double> v) {
+      std::sort(v.begin(), v.end());
+      return v[v.size() / 2];
+    };
+    auto mn = [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); };
+    std::printf("| %s-%s | %.10f | %.3f (%.3f) | %.3f | %.3f | %.3f | %d |\n", a, b, r.distance, med(total), mn(total), med(reg),
+                med(choice), med(path), r.path.iterations);
+    std::fflush(stdout);
+  }
+  return 0;
+}
