@@ -22,34 +22,32 @@ DistanceResult finish_distance(const sphere::Grid& grid, const Points& f1, const
   r.registration_seconds = forward.seconds + (o.symmetric ? backward.seconds : 0.0);
   r.reverse_registration_seconds = o.symmetric ? backward.seconds : 0.0;
   r.registration = std::move(forward);
+  // keep the reverse registration when its path is the shorter one
+  auto choose = [&](bool reverse) {
+    r.reverse_energy = backward.final_energy;
+    if (reverse) {
+      r.reverse_energy = r.registration.final_energy;
+      r.reverse_registration_seconds = r.registration.seconds;
+      r.registration = std::move(backward);
+      r.flipped = true;
+    }
+    r.choice_seconds = std::chrono::duration<double>(clock::now() - t0).count();
+  };
   if (o.symmetric && o.path.levels.size() > 1) {
     // decide by the geodesic length itself, estimated by the path's levels before the last, on
     // their (coarse) grids; the registration energy, a chord, can rank the directions the other
     // way. The chosen direction's path then goes on from there: only its last level is left.
     geodesic::PartialPath ahead = geodesic::straighten_partial(grid, f1, r.registration.registered, o.path);
     geodesic::PartialPath behind = geodesic::straighten_partial(grid, f2, backward.registered, o.path);
-    r.reverse_energy = backward.final_energy;
-    if (behind.length < ahead.length) {
-      r.reverse_energy = r.registration.final_energy;
-      r.reverse_registration_seconds = r.registration.seconds;
-      r.registration = std::move(backward);
-      r.flipped = true;
-    }
-    r.choice_seconds = std::chrono::duration<double>(clock::now() - t0).count();
+    choose(behind.length < ahead.length);
     r.path = r.flipped ? geodesic::straighten_from(grid, f2, r.registration.registered, o.path, behind)
                        : geodesic::straighten_from(grid, f1, r.registration.registered, o.path, ahead);
   } else if (o.symmetric) {  // one level: nothing to go on from; choose by the whole paths
     geodesic::PathResult a = geodesic::straighten(grid, f1, r.registration.registered, o.path);
     geodesic::PathResult b = geodesic::straighten(grid, f2, backward.registered, o.path);
-    r.reverse_energy = backward.final_energy;
-    if (b.length < a.length) {
-      r.reverse_energy = r.registration.final_energy;
-      r.reverse_registration_seconds = r.registration.seconds;
-      r.registration = std::move(backward);
-      r.flipped = true;
-    }
-    r.choice_seconds = std::chrono::duration<double>(clock::now() - t0).count();
+    choose(b.length < a.length);
     r.path = r.flipped ? std::move(b) : std::move(a);
+    r.choice_seconds -= r.path.seconds;  // the kept path is the path's time, the other the choice's
   } else {
     r.path = geodesic::straighten(grid, f1, r.registration.registered, o.path);
   }
