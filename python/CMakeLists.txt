@@ -25,11 +25,18 @@ set_target_properties(shapeatlas_core PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPU
 if(ATLAS_WITH_OPENMP)
   target_link_libraries(shapeatlas_core PRIVATE OpenMP::OpenMP_CXX)
 endif()
-# the package's Python files, copied next to the module on every build
+# the package's Python files, copied next to the module whenever they change
 set(ATLAS_PY_FILES ${CMAKE_CURRENT_SOURCE_DIR}/shapeatlas/__init__.py)
-add_custom_command(TARGET shapeatlas_core POST_BUILD
-  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${ATLAS_PY_FILES} ${ATLAS_PYTHON_DIR}/shapeatlas/
-  VERBATIM)
+set(ATLAS_PY_COPIES "")
+foreach(f IN LISTS ATLAS_PY_FILES)
+  get_filename_component(name ${f} NAME)
+  add_custom_command(OUTPUT ${ATLAS_PYTHON_DIR}/shapeatlas/${name}
+                     COMMAND ${CMAKE_COMMAND} -E copy_if_different ${f} ${ATLAS_PYTHON_DIR}/shapeatlas/${name}
+                     DEPENDS ${f} VERBATIM)
+  list(APPEND ATLAS_PY_COPIES ${ATLAS_PYTHON_DIR}/shapeatlas/${name})
+endforeach()
+add_custom_target(shapeatlas_files ALL DEPENDS ${ATLAS_PY_COPIES})
+add_dependencies(shapeatlas_core shapeatlas_files)
 if(ATLAS_INSTALL)
   # into Python's site directory under the install prefix (Debian, prefix /usr/local:
   # /usr/local/lib/python3.X/dist-packages, on Debian python3's path)

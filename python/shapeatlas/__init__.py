@@ -18,6 +18,16 @@ The computations are the C++ library's (the same calls the `atlas` commands make
 release the GIL. Errors raise shapeatlas.Error (IoError, NumericalError, InvalidArgument,
 AtlasBusy), whose message names the file and the problem.
 """
+import sys as _sys
+
+try:
+    import numpy as _numpy  # noqa: F401  (the native module's arrays are NumPy arrays)
+except ImportError as _e:  # say so, instead of the native module's bare "initialization failed"
+    raise ImportError(
+        "shapeatlas needs NumPy in this interpreter (" + _sys.executable + "): the package is built for "
+        "Debian's /usr/bin/python3 with python3-numpy (docs/python.md); run it with that interpreter "
+        "or install numpy for this one") from _e
+
 from ._core import (  # noqa: F401
     Atlas,
     AtlasBusy,
