@@ -9,7 +9,9 @@
 #include <optional>
 
 #include "atlas/atlas_io/atlas_file.h"
+#include "atlas/core/error.h"
 #include "atlas/pipeline/atlas_workflow.h"
+#include "atlas/pipeline/retrieval_workflow.h"
 #include "atlas/pipeline/statistics_workflow.h"
 #include "bindings.h"
 
@@ -212,6 +214,54 @@ missing pairs (in parallel, committed every `batch` pairs), as `atlas distances`
              d["basis"] = p->basis;
              return d;
            }, "The stored PCA model (variance, scores, shape_ids, basis (3N, k)), or None.")
+      .def(
+          "query",
+          [](const Atlas& a, const std::string& mesh, const std::string& landmarks, const std::string& shape, int k,
+             bool brute_force) {
+            if (mesh.empty() == shape.empty()) throw InvalidArgument("query: give a mesh (with its landmark file) or a stored shape");
+            stats::RetrievalOptions o;
+            o.k = k;
+            o.brute_force = brute_force;
+            std::optional<pipeline::AtlasQuery> q;
+            {
+              py::gil_scoped_release release;
+              q = shape.empty() ? pipeline::query_mesh(a.path, mesh, landmarks, o) : pipeline::query_shape(a.path, shape, o);
+            }
+            std::vector<std::string> ids, labels;
+            for (int i : q->result.nearest) {
+              ids.push_back(q->ids[static_cast<size_t>(i)]);
+              labels.push_back(q->labels[static_cast<size_t>(i)]);
+            }
+            py::dict d;
+            d["ids"] = ids;
+            d["labels"] = labels;
+            d["distances"] = q->result.distances;
+            d["computed"] = q->result.computed;
+            d["skipped"] = q->result.skipped;
+            return d;
+          },
+          arg("mesh") = "", arg("landmarks") = "", arg("shape") = "", arg("k") = 3, arg("brute_force") = false,
+          R"(The k nearest parameterised shapes by the elastic distance (`atlas query`), with the pruning
+that skips geodesics which cannot enter the top k (the ranking is the brute-force one): of a new
+mesh with its landmark file (not stored), or of a stored shape (id or name; left out of the
+candidates). Returns {ids, labels, distances} nearest first, and the geodesics computed and skipped.)")
+      .def(
+          "classify",
+          [](const Atlas& a, const std::string& mesh, const std::string& landmarks, int k) {
+            std::optional<pipeline::MeshClassification> c;
+            {
+              py::gil_scoped_release release;
+              c = pipeline::classify_mesh(a.path, mesh, landmarks, k);
+            }
+            py::dict d;
+            d["predicted"] = c->predicted;
+            d["neighbours"] = c->neighbours;
+            d["labels"] = c->labels;
+            return d;
+          },
+          arg("mesh"), arg("landmarks"), arg("k") = 1,
+          R"(A new mesh (with its landmark file, not stored) classified by its k nearest labelled shapes
+(`atlas classify ATLAS MESH`). Returns {predicted, neighbours [(id, distance)] nearest first, labels}.)")
       .def("__repr__", [](const Atlas& a) { return "Atlas('" + a.path + "')"; });
 }
 

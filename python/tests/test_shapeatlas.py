@@ -106,6 +106,25 @@ def test_distances_equal_the_command(atlas, stars):
     assert np.array_equal(atlas.stored_distances()["matrix"], M)
 
 
+def test_query_and_classify(atlas, stars):
+    _, meshes = stars
+    M = atlas.distances()["matrix"]  # the stored matrix (computed here if it is not yet)
+    q = atlas.query(shape="s000001", k=2)
+    # the two nearest other shapes by the matrix's first row, with its distances (the same pairs,
+    # computed the same way: equal to 1e-12)
+    order = sorted(range(1, 4), key=lambda j: (M[0, j], j))[:2]
+    assert q["ids"] == ["s00000%d" % (j + 1) for j in order]
+    assert np.abs(np.asarray(q["distances"]) - M[0, order]).max() <= 1e-12
+    assert q["computed"] + q["skipped"] == 3 and q["labels"] == ["star", "star"]
+    assert atlas.query(shape="s000001", k=2, brute_force=True)["ids"] == q["ids"]
+    # a mesh of the atlas, parameterised again: its own stored shape is the nearest
+    c = atlas.classify(meshes[0], landmark_file(meshes[0]), k=1)
+    assert c["predicted"] == "star" and c["neighbours"][0][0] == "s000001" and len(c["neighbours"]) == 4
+    assert atlas.query(mesh=meshes[0], landmarks=landmark_file(meshes[0]), k=1)["ids"] == ["s000001"]
+    with pytest.raises(sa.InvalidArgument):
+        atlas.query(k=1)
+
+
 def test_pair_functions_match_the_atlas(atlas):
     a, b = atlas.pre_shape("s000001"), atlas.pre_shape("s000003")
     d_ab = sa.shape_distance(a, b)
