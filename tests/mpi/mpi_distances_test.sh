@@ -65,8 +65,12 @@ wait_for() {
 JOB=$!
 wait_for kill.h5 2 $JOB
 victim=""
-for p in $(pgrep -P $JOB); do
-  if tr '\0' '\n' < /proc/$p/environ 2> /dev/null | grep -qx 'OMPI_COMM_WORLD_RANK=1'; then victim=$p; fi
+for d in /proc/[0-9]*; do  # mpirun's children (from /proc: procps may not be installed)
+  p=${d#/proc/}
+  ppid=""
+  while read -r key value; do [ "$key" = "PPid:" ] && { ppid=$value; break; }; done < "$d/status" 2> /dev/null || true
+  [ "$ppid" = "$JOB" ] || continue
+  if tr '\0' '\n' < "$d/environ" 2> /dev/null | grep -qx 'OMPI_COMM_WORLD_RANK=1'; then victim=$p; fi
 done
 [ -n "$victim" ] || fail "no rank 1 found among mpirun's children"
 kill -KILL "$victim"

@@ -272,7 +272,10 @@ double straighten_length(const sphere::Grid& g, const Points& f1_in, const Point
 }
 
 namespace {
-void check_levels(const PathOptions& o, const char* who) {
+// The checks every straightening entry point makes: sizes, finite values, levels.
+void check_inputs(const sphere::Grid& g, const Points& f1, const Points& f2, const PathOptions& o, const char* who) {
+  ATLAS_REQUIRE(f1.rows() == g.size() && f2.rows() == g.size(), std::string(who) + ": surfaces do not match the grid");
+  if (!f1.allFinite() || !f2.allFinite()) throw NumericalError(std::string(who) + ": non-finite surface values");
   ATLAS_REQUIRE(!o.levels.empty(), std::string(who) + ": no levels");
   for (const auto& lv : o.levels)
     ATLAS_REQUIRE(lv.steps >= 1 && lv.degree >= 0 && lv.degree <= 30 && lv.coarse >= 1,
@@ -286,9 +289,7 @@ PartialPath straighten_partial(const sphere::Grid& g, const Points& f1_in, const
   const auto t0 = std::chrono::steady_clock::now();
   tune_allocator();
   const ThreadBudget budget;
-  ATLAS_REQUIRE(f1_in.rows() == g.size() && f2_in.rows() == g.size(), "straighten_partial: surfaces do not match the grid");
-  if (!f1_in.allFinite() || !f2_in.allFinite()) throw NumericalError("straighten_partial: non-finite surface values");
-  check_levels(o, "straighten_partial");
+  check_inputs(g, f1_in, f2_in, o, "straighten_partial");
   ATLAS_REQUIRE(o.levels.size() >= 2, "straighten_partial: at least two levels are needed");
   const Points f1 = path_end(g, f1_in, o), f2 = path_end(g, f2_in, o);
   auto run = std::make_shared<LevelRun>();
@@ -306,10 +307,9 @@ PathResult straighten_from(const sphere::Grid& g, const Points& f1_in, const Poi
   const auto t0 = std::chrono::steady_clock::now();
   tune_allocator();
   const ThreadBudget budget;
-  ATLAS_REQUIRE(f1_in.rows() == g.size() && f2_in.rows() == g.size(), "straighten_from: surfaces do not match the grid");
+  check_inputs(g, f1_in, f2_in, o, "straighten_from");
   ATLAS_REQUIRE(start.state_ && start.state_->next + 1 == o.levels.size(),
                 "straighten_from: the start was not made by straighten_partial with these options");
-  check_levels(o, "straighten_from");
   const Points f1 = path_end(g, f1_in, o), f2 = path_end(g, f2_in, o);
   LevelRun run = *start.state_;
   run_levels(g, f1, f2, o, true, run, o.levels.size());
@@ -323,10 +323,8 @@ PathResult straighten(const sphere::Grid& g, const Points& f1_in, const Points& 
   tune_allocator();
   const ThreadBudget budget;
   const auto t0 = clock::now();
-  ATLAS_REQUIRE(f1_in.rows() == g.size() && f2_in.rows() == g.size(), "straighten: surfaces do not match the grid");
-  if (!f1_in.allFinite() || !f2_in.allFinite()) throw NumericalError("straighten: non-finite surface values");
+  check_inputs(g, f1_in, f2_in, o, "straighten");
   const Points f1 = path_end(g, f1_in, o), f2 = path_end(g, f2_in, o);
-  check_levels(o, "straighten");
   LevelRun run;
   run_levels(g, f1, f2, o, true, run, o.levels.size());
   PathResult res = finish_path(g, f1, f2, o, run);
