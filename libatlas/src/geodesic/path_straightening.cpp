@@ -377,20 +377,56 @@ PathResult finish_path(const sphere::Grid& g, const Points& f1, const Points& f2
 }  // namespace
 
 namespace {
-// The problem L-BFGS sees: the offsets in scaled coordinates y = sqrt(d) x, d_j an estimate of
-// the curvature of E along variable j, and E divided by its value at the level's start, so that
-// the optimiser's tolerances are relative (LBFGS++ compares changes of E with max(1, |E|)).
+// The problem L-BFGS sees: the offsets in preconditioned coordinates y, x = D^{-1/2} (K^{-1/2} y)
+// with d_j an estimate of the curvature of E along variable j (D, per harmonic and kind) and K the
+// coupling of neighbouring surfaces in time (time_preconditioner, mixing each variable over its T-1
+// copies), and E divided by its value at the level's start, so that the optimiser's tolerances
+// are relative (LBFGS++ compares changes of E with max(1, |E|)).
 struct ScaledProblem {
   PathProblem& P;
   Eigen::VectorXd inv_sqrt_d;  // 1 / sqrt(d_j)
   double inv_e0 = 1;
+  Eigen::MatrixXd M, Minv;     // time preconditioner over the T-1 interior surfaces (empty: none)
+  // v: one value per variable; every variable kind has one value per interior surface k; mix
+  // them over k with A (out_k = sum_j A_kj v_j)
+  Eigen::VectorXd mix(const Eigen::VectorXd& v, const Eigen::MatrixXd& A) const {
+    if (A.size() == 0) return v;
+    const int T1 = P.T - 1, nc = 3 * P.nY;
+    Eigen::VectorXd out(v.size());
+    Eigen::Map<const Eigen::MatrixXd> V(v.data(), nc, T1);
+    Eigen::Map<Eigen::MatrixXd>(out.data(), nc, T1).noalias() = V * A.transpose();
+    for (long base = static_cast<long>(nc) * T1; base < v.size(); base += T1)
+      out.segment(base, T1).noalias() = A * v.segment(base, T1);
+    return out;
+  }
+  Eigen::VectorXd to_x(const Eigen::VectorXd& y) const { return mix(y, M).cwiseProduct(inv_sqrt_d); }
+  Eigen::VectorXd to_y(const Eigen::VectorXd& x) const { return mix(x.cwiseQuotient(inv_sqrt_d), Minv); }
   double operator()(const Eigen::VectorXd& y, Eigen::VectorXd& gy) {
     Eigen::VectorXd gx;
-    const double e = P(y.cwiseProduct(inv_sqrt_d), gx);
-    gy = gx.cwiseProduct(inv_sqrt_d) * inv_e0;
+    const double e = P(to_x(y), gx);
+    gy = mix(gx.cwiseProduct(inv_sqrt_d), M) * inv_e0;  // M is symmetric
     return e * inv_e0;
   }
 };
+
+// The time part of the energy's curvature: E = T sum_k ||Q_{k+1} - Q_k||^2 couples neighbouring
+// surfaces through the second difference in k, the (T-1) x (T-1) matrix K = tridiag(-1, 2, -1),
+// whose eigenvalues 4 sin^2(j pi / 2T) spread over a factor of about (2T / pi)^2 (26 at T = 8).
+// With x = K^{-1/2} y (per variable, over k) the quadratic model in y has that spread removed.
+// K = S diag(lambda) S with S the orthonormal sine transform, so K^{+-1/2} = S diag(lambda^{-+1/2}) S.
+void time_preconditioner(int T, Eigen::MatrixXd& M, Eigen::MatrixXd& Minv) {
+  const int n = T - 1;
+  Eigen::MatrixXd S(n, n);
+  Eigen::VectorXd lam(n);
+  for (int j = 0; j < n; ++j) {
+    lam[j] = 4 * std::pow(std::sin((j + 1) * std::numbers::pi / (2.0 * T)), 2);
+    for (int k = 0; k < n; ++k) S(k, j) = std::sqrt(2.0 / T) * std::sin((j + 1) * (k + 1) * std::numbers::pi / T);
+  }
+  // normalised to the middle of the spectrum (a common factor is immaterial to L-BFGS)
+  const double ref = 2.0;
+  M = S * (lam / ref).cwiseSqrt().cwiseInverse().asDiagonal() * S.transpose();
+  Minv = S * (lam / ref).cwiseSqrt().asDiagonal() * S.transpose();
+}
 
 // d for the harmonic coefficients of degree <= L (nY x 3 per interior surface, then the times):
 // ||dQ[Y_lm e_c]||^2 at the middle of the linear path, and ||dQ[f2 - f1]||^2 for the times,
@@ -459,6 +495,8 @@ void run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, const
       a = qmap::normalise(lg, a);
       b = qmap::normalise(lg, b);
     }
+    const auto level_start = std::chrono::steady_clock::now();
+    const int iterations_before = out.iterations;
     PathProblem P(lg, a, b, T, L, o.pre_shape);
     x = refine(x, T_prev, n_prev, T, P.nY, o.pre_shape);
     if (T > 1) {
@@ -474,14 +512,15 @@ void run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, const
       LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchNocedalWright> solver(param);
       double fx = 0;
       if (curv.L < 0) curv = curvature(lg, a, b, max_degree, o.pre_shape);
-      ScaledProblem S{P, inv_sqrt_scales(curv, T, L, o.pre_shape)};
+      ScaledProblem S{P, inv_sqrt_scales(curv, T, L, o.pre_shape), 1.0, {}, {}};
+      time_preconditioner(T, S.M, S.Minv);
       Eigen::VectorXd g0;
       const double e0 = P(x, g0);
       // a path whose energy is at round-off level (two copies of one surface) is straight already
       const double floor = 1e-20 * std::max(sphere::inner(lg, P.q1, P.q1), sphere::inner(lg, P.q2, P.q2));
       const bool at_floor = !(e0 > floor);
       S.inv_e0 = !at_floor && std::isfinite(e0) ? 1.0 / e0 : 1.0;
-      Eigen::VectorXd y = x.cwiseQuotient(S.inv_sqrt_d);
+      Eigen::VectorXd y = S.to_y(x);
       if (at_floor) {
         status = PathStatus::Converged;
       } else {
@@ -495,7 +534,11 @@ void run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, const
           status = PathStatus::LineSearchStopped;
         }
       }
-      x = P.best_x.size() == x.size() ? P.best_x : Eigen::VectorXd(y.cwiseProduct(S.inv_sqrt_d));
+      x = P.best_x.size() == x.size() ? P.best_x : S.to_x(y);
+      if (std::getenv("ATLAS_DEBUG_PATH"))
+        fprintf(stderr, "path level %zu: T %d L %d grid %d x %d: %d iterations, %d evaluations, %.3f s, E %.9g -> %.9g\n", li, T, L,
+                lg.n_theta(), lg.n_phi(), out.iterations - iterations_before, P.evaluations,
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - level_start).count(), e0, P.best_f);
     }
     T_prev = T;
     n_prev = P.nY;
