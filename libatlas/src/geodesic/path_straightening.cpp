@@ -380,12 +380,12 @@ namespace {
 // The problem L-BFGS sees: the offsets in preconditioned coordinates y, x = D^{-1/2} (K^{-1/2} y)
 // with d_j an estimate of the curvature of E along variable j (D, per harmonic and kind) and K the
 // coupling of neighbouring surfaces in time (time_preconditioner, mixing each variable over its T-1
-// copies), and E divided by its value at the level's start, so that the optimiser's tolerances
-// are relative (LBFGS++ compares changes of E with max(1, |E|)).
+// copies), and E divided by the squared chord of the level's ends (a lower bound of E), so that
+// the optimiser's tolerances are relative (LBFGS++ compares changes of E with max(1, |E|)).
 struct ScaledProblem {
   PathProblem& P;
   Eigen::VectorXd inv_sqrt_d;  // 1 / sqrt(d_j)
-  double inv_e0 = 1;
+  double inv_scale = 1;
   Eigen::MatrixXd M, Minv;     // time preconditioner over the T-1 interior surfaces (empty: none)
   // v: one value per variable; every variable kind has one value per interior surface k; mix
   // them over k with A (out_k = sum_j A_kj v_j)
@@ -404,8 +404,8 @@ struct ScaledProblem {
   double operator()(const Eigen::VectorXd& y, Eigen::VectorXd& gy) {
     Eigen::VectorXd gx;
     const double e = P(to_x(y), gx);
-    gy = mix(gx.cwiseProduct(inv_sqrt_d), M) * inv_e0;  // M is symmetric
-    return e * inv_e0;
+    gy = mix(gx.cwiseProduct(inv_sqrt_d), M) * inv_scale;  // M is symmetric
+    return e * inv_scale;
   }
 };
 
@@ -505,25 +505,31 @@ void run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, const
       param.epsilon = 1e-10;
       param.epsilon_rel = 1e-10;
       param.past = 5;
-      param.delta = o.rel_tol;
+      param.delta = 2 * o.rel_tol;
       param.max_iterations = o.levels[li].max_iterations;
       param.max_linesearch = 40;
       param.linesearch = LBFGSpp::LBFGS_LINESEARCH_BACKTRACKING_STRONG_WOLFE;
-      LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchNocedalWright> solver(param);
       double fx = 0;
       if (curv.L < 0) curv = curvature(lg, a, b, max_degree, o.pre_shape);
       ScaledProblem S{P, inv_sqrt_scales(curv, T, L, o.pre_shape), 1.0, {}, {}};
-      time_preconditioner(T, S.M, S.Minv);
+      if (o.levels[li].precondition) time_preconditioner(T, S.M, S.Minv);
       Eigen::VectorXd g0;
       const double e0 = P(x, g0);
       // a path whose energy is at round-off level (two copies of one surface) is straight already
       const double floor = 1e-20 * std::max(sphere::inner(lg, P.q1, P.q1), sphere::inner(lg, P.q2, P.q2));
       const bool at_floor = !(e0 > floor);
-      S.inv_e0 = !at_floor && std::isfinite(e0) ? 1.0 / e0 : 1.0;
+      // E is divided by the squared chord, a lower bound of it (E >= l^2 >= chord^2), so that
+      // LBFGS++'s test |f_{k-5} - f_k| <= delta max(f_k, 1) is exactly relative, and since
+      // E = l^2 near the geodesic, delta = 2 rel_tol stops when the length has changed by less
+      // than rel_tol of itself over the last 5 iterations
+      const Points dq = P.q2 - P.q1;
+      const double c2 = sphere::inner(lg, dq, dq);
+      S.inv_scale = at_floor || !std::isfinite(e0) ? 1.0 : (c2 > floor ? 1.0 / c2 : 1.0 / e0);
       Eigen::VectorXd y = S.to_y(x);
       if (at_floor) {
         status = PathStatus::Converged;
       } else {
+        LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchNocedalWright> solver(param);
         try {
           const int it = solver.minimize(S, y, fx);
           out.iterations += it;

@@ -107,6 +107,7 @@ void fields(V& v, geodesic::PathLevel& l) {
   v("degree", l.degree);
   v("coarse", l.coarse);
   v("max_iterations", l.max_iterations);
+  v("precondition", l.precondition);
 }
 template <class V>
 void fields(V& v, geodesic::PathOptions& o) {

@@ -8,6 +8,11 @@ geodesic::PathOptions LogOptions::tight_path() {
   geodesic::PathOptions p;
   for (auto& level : p.levels) level.max_iterations = 400;
   p.levels.back().max_iterations = 1500;
+  // the last level without the time preconditioner: exp(log(f)) = f needs the path's minimum
+  // to be one the shooting reproduces, and on cat1-cat2 (unlandmarked) the preconditioned
+  // descent ends in a local minimum 0.27% higher in E whose exp misses f by 3.5e-3 of d, the
+  // plain one (from the same coarse levels) in one it misses by 5e-6
+  p.levels.back().precondition = false;
   p.rel_tol = 1e-12;
   return p;
 }

@@ -115,6 +115,9 @@ shape_space::LogOptions KarcherOptions::default_log() {
   shape_space::LogOptions o;
   o.path = geodesic::PathOptions();
   o.path.levels.back().max_iterations = 200;
+  // the mean steps along the shooting vectors, which converge more slowly than the length the
+  // distance's rel_tol is set for: stop on a length change of 5e-7 (E to 1e-6, as before)
+  o.path.rel_tol = 5e-7;
   return o;
 }
 

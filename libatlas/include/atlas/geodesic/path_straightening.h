@@ -24,13 +24,21 @@ struct PathLevel {
   int coarse = 1;   ///< run on sphere::level_grid(grid, coarse) (1 = the full grid; nested for an
                     ///< odd factor dividing both sizes, else about size / coarse, ends interpolated)
   int max_iterations = 150;  ///< L-BFGS iterations
+  /// Precondition in time [true]: E couples neighbouring surfaces through the second difference
+  /// in k, and L-BFGS runs in variables where that coupling is the identity (docs/geodesics.md).
+  /// It reaches the length's tolerance in about half the iterations; false: the plain scaled
+  /// variables (on a non-convex E the two may end in different local minima).
+  bool precondition = true;
 };
 
 struct PathOptions {
   /// Levels, coarse to fine; the last one gives the path (its T) and must use the full grid.
   /// The offsets are harmonic coefficients, so they carry over between grids unchanged.
   std::vector<PathLevel> levels = {{4, 4, 3, 150}, {8, 8, 3, 150}, {8, 8, 1, 60}};
-  double rel_tol = 1e-6;      ///< stop a level when E changes by less than this (relative) over 5 iterations
+  /// A level stops when the path's length has changed by less than this (relative) over the last
+  /// 5 iterations (tested on E = l^2: |E_{k-5} - E_k| <= 2 rel_tol E_k). The length's own error
+  /// is then of the same size (measured 0.4-0.9 rel_tol on the real pairs, docs/geodesics.md).
+  double rel_tol = 2e-4;
   /// true: the path stays in the pre-shape space (every interior surface centred and of unit
   /// area: F_k = normalise(G_k), G_k the linear part plus offsets; Kurtek et al. 2013 sec. 2.2),
   /// so that geodesics between pre-shapes, their midpoints and shooting vectors are pre-shape

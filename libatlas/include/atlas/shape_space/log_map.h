@@ -15,7 +15,9 @@ namespace atlas::shape_space {
 struct LogOptions {
   registration::RegistrationOptions registration;
   /// The straightening: the default levels with up to 400 L-BFGS iterations on the coarse ones
-  /// and 1500 on the last, a level stopping at a 1e-12 relative change of E over 5 iterations
+  /// and 1500 on the last, a level stopping at a 1e-12 relative change of the length over 5
+  /// iterations, the last level without the time preconditioner (PathLevel::precondition; its
+  /// minimum is then the one the exp map's shooting reproduces, measured on cat1-cat2)
   /// (measured: the shot path then returns to the registered f to ~1e-4 of the distance on
   /// smooth pairs, docs/shape-space.md; the shooting vector, a first difference, needs E much
   /// tighter than the length does).

@@ -27,7 +27,8 @@ namespace atlas::stats {
 
 struct KarcherOptions {
   /// Each shape's log map. Default: the distance's straightening (geodesic::PathOptions()) with
-  /// up to 200 L-BFGS iterations on the last level instead of 60: the shooting vectors then
+  /// up to 200 L-BFGS iterations on the last level instead of 60 and rel_tol 5e-7 instead of
+  /// 2e-4 (the shooting vectors converge more slowly than the length): the shooting vectors then
   /// place the mean of two shapes at their geodesic midpoint to 0.3% of d (60: 14%), at about
   /// half the cost of LogOptions::tight_path(), which gives the same mean.
   shape_space::LogOptions log = default_log();
