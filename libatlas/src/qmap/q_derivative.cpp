@@ -21,7 +21,7 @@ Points diff_theta_t(const sphere::Grid& g, const Points& A) {
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < nt; ++i)
     for (int j = 0; j < np; ++j) {
-      const int jo = (j + half) % np;  // the column across the pole
+      const int jo = j + half < np ? j + half : j + half - np;  // the column across the pole
       double acc[3] = {0, 0, 0};
       auto add = [&](int k, double sign) {
         for (int c = 0; c < 3; ++c) acc[c] += sign * A(k, c);
@@ -46,7 +46,7 @@ Points diff_phi_t(const sphere::Grid& g, const Points& B) {
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < nt; ++i)
     for (int j = 0; j < np; ++j) {
-      const int k = g.index(i, j), km = g.index(i, (j + np - 1) % np), kp = g.index(i, (j + 1) % np);
+      const int k = g.index(i, j), km = g.index(i, j == 0 ? np - 1 : j - 1), kp = g.index(i, j + 1 == np ? 0 : j + 1);
       for (int c = 0; c < 3; ++c) out(k, c) = (B(km, c) - B(kp, c)) * s;
     }
   return out;

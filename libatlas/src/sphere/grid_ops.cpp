@@ -41,9 +41,13 @@ M diff_phi_impl(const Grid& g, const M& f) {
   const double s = 1.0 / (2.0 * g.dphi());
   M out(f.rows(), f.cols());
 #pragma omp parallel for schedule(static)
-  for (int i = 0; i < nt; ++i)
-    for (int j = 0; j < np; ++j)
-      out.row(g.index(i, j)) = (f.row(g.index(i, (j + 1) % np)) - f.row(g.index(i, (j + np - 1) % np))) * s;
+  for (int i = 0; i < nt; ++i) {
+    const int r = g.index(i, 0);  // neighbours wrap around the ring (no integer division: this is a hot loop)
+    for (int j = 0; j < np; ++j) {
+      const int jp = j + 1 == np ? 0 : j + 1, jm = j == 0 ? np - 1 : j - 1;
+      out.row(r + j) = (f.row(r + jp) - f.row(r + jm)) * s;
+    }
+  }
   return out;
 }
 

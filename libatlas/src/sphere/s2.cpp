@@ -19,8 +19,18 @@ void to_spherical(const Vec3& p, double& theta, double& phi) {
 double angle_between(const Vec3& p, const Vec3& q) { return std::atan2(p.cross(q).norm(), p.dot(q)); }
 
 Vec3 exp_map(const Vec3& p, const Vec3& v) {
-  const double n = v.norm();
-  if (n < 1e-300) return p;
+  const double n2 = v.squaredNorm();
+  if (n2 < 1.0 / 16) {
+    // n = |v| < 1/4 (every step of a registration or a flow): the Taylor series of cos n and
+    // sin(n) / n to n^12, in Horner form; the first omitted terms, n^14 / 14! and n^14 / 15!, are
+    // below 1e-19 there, far under round-off. Cheaper than sincos, and no division by n.
+    const double c =
+        1 + n2 * (-1.0 / 2 + n2 * (1.0 / 24 + n2 * (-1.0 / 720 + n2 * (1.0 / 40320 + n2 * (-1.0 / 3628800 + n2 * (1.0 / 479001600))))));
+    const double sn =
+        1 + n2 * (-1.0 / 6 + n2 * (1.0 / 120 + n2 * (-1.0 / 5040 + n2 * (1.0 / 362880 + n2 * (-1.0 / 39916800 + n2 * (1.0 / 6227020800))))));
+    return c * p + sn * v;
+  }
+  const double n = std::sqrt(n2);
   return std::cos(n) * p + std::sin(n) * (v / n);
 }
 
