@@ -386,7 +386,15 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
       double eps = std::min(mem.empty() ? cap / vmax : 1.0, cap / vmax);
       bool accepted = false;
       Eigen::VectorXd grad_new;
-      for (int bt = 0; bt < 14; ++bt, eps *= 0.5) {
+      // Backtracking: eps halves on an Armijo failure. On a Jacobian failure it goes to 80% of
+      // where the smallest cell ratio, taken as linear in eps, meets the floor (between eps / 64
+      // and eps / 2); when that is below eps / 64 at the first trial of a quasi-Newton direction,
+      // the direction is blocked by the floor and the iteration restarts along steepest descent.
+      // A map held at the floor otherwise spends most of its trials there (measured on a hand
+      // pair: 398 of 478 fine-level trials were Jacobian failures, one halving at a time, and the
+      // steps they ended in were ~1e-4 of the first). The smallest step is that of 14 halvings.
+      const double eps_min = std::ldexp(eps, -13);
+      for (int bt = 0; bt < 14 && eps >= eps_min; ++bt) {
         Points Pn, Gn;
         if (psi.rows()) {  // a coarse level: the increment moves, the map is Gf_base o psi
           Pn = sphere::compose_exp(lv.grid, psi, v, eps);
@@ -399,7 +407,14 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
         // a step keeps the map's smallest Jacobian above o.min_jacobian, or, from an initial
         // gamma already below it, no lower than it is now
         const double mj = sphere::min_jacobian(lv.grid, Gn);
-        if (mj <= std::min(o.min_jacobian, last_min_jacobian)) continue;
+        const double floor = std::min(o.min_jacobian, last_min_jacobian);
+        if (mj <= floor) {
+          const double drop = last_min_jacobian - mj;  // > 0: mj <= floor <= last_min_jacobian
+          const double to_floor = drop > 0 ? 0.8 * eps * (last_min_jacobian - floor) / drop : 0.5 * eps;
+          if (bt == 0 && !mem.empty() && to_floor < eps / 64) break;  // blocked
+          eps = eps > eps_min ? std::max(std::clamp(to_floor, eps / 64, eps / 2), eps_min) : 0.5 * eps;
+          continue;
+        }
         Eval en = evaluate(lv, f2, Gn, O);
         if (en.E <= e.E + o.armijo * eps * slope) {
           last_min_jacobian = mj;
@@ -411,9 +426,10 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
           small_steps = rel < o.rel_tol ? small_steps + 1 : 0;
           break;
         }
+        eps *= 0.5;
       }
       if (!accepted) {
-        if (!mem.empty()) {  // retry once along steepest descent
+        if (!mem.empty()) {  // retry once along steepest descent (also when blocked)
           mem.clear();
           continue;
         }
