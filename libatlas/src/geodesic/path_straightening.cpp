@@ -117,16 +117,25 @@ struct PathProblem {
   }
   // F_k: G_k, or in the pre-shape space N(G_k) = (G_k - c(G_k)) / s_k, s_k = sqrt(A(G_k))
   // (qmap::normalise, without its throw: a collapsed trial surface keeps s = 1)
-  Points surface(const Eigen::VectorXd& x, int k, double* scale = nullptr) const {
+  // With `q`, also Q(F_k) (for 0 < k < T). In the pre-shape space the area factor of G_k gives the
+  // area, the centroid and, divided by A, the area factor of F_k (differences do not see the
+  // centroid and scale as 1 / s): one area pass per surface instead of three.
+  Points surface(const Eigen::VectorXd& x, int k, double* scale = nullptr, Points* q = nullptr) const {
     Points G = raw(x, k);
     double s = 1;
     if (pre_shape && k > 0 && k < T) {
-      const double A = qmap::surface_area(g, G);
+      Eigen::VectorXd af = qmap::area_factor(g, G);
+      const double A = sphere::integrate(g, af);
       if (A > 0 && std::isfinite(A)) {
-        const Vec3 c = qmap::centroid(g, G);
+        Vec3 c;
+        for (int d = 0; d < 3; ++d) c[d] = sphere::integrate(g, G.col(d).cwiseProduct(af)) / A;
         s = std::sqrt(A);
         G = (G.rowwise() - c.transpose()) / s;
+        af /= A;
       }
+      if (q) *q = G.array().colwise() * af.array().sqrt();
+    } else if (q) {
+      *q = qmap::q_map(g, G);
     }
     if (scale) *scale = s;
     return G;
@@ -138,8 +147,12 @@ struct PathProblem {
     std::vector<double> scale(T + 1, 1.0);
 #pragma omp parallel for schedule(static)
     for (int k = 0; k <= T; ++k) {
-      F[k] = surface(x, k, &scale[k]);
-      Q[k] = k == 0 ? q1 : (k == T ? q2 : qmap::q_map(g, F[k]));
+      if (k == 0 || k == T) {
+        F[k] = k == 0 ? f1 : f2;
+        Q[k] = k == 0 ? q1 : q2;
+      } else {
+        F[k] = surface(x, k, &scale[k], &Q[k]);
+      }
     }
     std::vector<double> d2(T);
     std::vector<Points> D(T);

@@ -62,14 +62,15 @@ QDerivative::QDerivative(const sphere::Grid& g, const Points& f) : grid_(&g), f_
   clamped_.resize(g.size());
   sqrt_area_.resize(g.size());
 #pragma omp parallel for schedule(static)
-  for (int k = 0; k < g.size(); ++k) {
-    const double inv_s = 1.0 / g.sin_theta()[k / g.n_phi()];
-    const Vec3 a = Vec3(ft_.row(k)).cross(Vec3(fp_.row(k))) * inv_s;
-    a_.row(k) = a.transpose();
-    area_[k] = a.norm();
-    clamped_[k] = std::max(area_[k], kMinArea);
-    sqrt_area_[k] = std::sqrt(clamped_[k]);
-  }
+  for (int i = 0; i < g.n_theta(); ++i)  // ring by ring: no integer division per node
+    for (int k = i * g.n_phi(), end = k + g.n_phi(); k < end; ++k) {
+      const double inv_s = 1.0 / g.sin_theta()[i];
+      const Vec3 a = Vec3(ft_.row(k)).cross(Vec3(fp_.row(k))) * inv_s;
+      a_.row(k) = a.transpose();
+      area_[k] = a.norm();
+      clamped_[k] = std::max(area_[k], kMinArea);
+      sqrt_area_[k] = std::sqrt(clamped_[k]);
+    }
 }
 
 Eigen::VectorXd QDerivative::area_factor_derivative(const Points& df) const {
@@ -78,11 +79,12 @@ Eigen::VectorXd QDerivative::area_factor_derivative(const Points& df) const {
   const Points dft = sphere::diff_theta(g, df), dfp = sphere::diff_phi(g, df);
   Eigen::VectorXd out(g.size());
 #pragma omp parallel for schedule(static)
-  for (int k = 0; k < g.size(); ++k) {
-    const double inv_s = 1.0 / g.sin_theta()[k / g.n_phi()];
-    const Vec3 da = (Vec3(dft.row(k)).cross(Vec3(fp_.row(k))) + Vec3(ft_.row(k)).cross(Vec3(dfp.row(k)))) * inv_s;
-    out[k] = Vec3(a_.row(k)).dot(da) / clamped_[k];
-  }
+  for (int i = 0; i < g.n_theta(); ++i)  // ring by ring: no integer division per node
+    for (int k = i * g.n_phi(), end = k + g.n_phi(); k < end; ++k) {
+      const double inv_s = 1.0 / g.sin_theta()[i];
+      const Vec3 da = (Vec3(dft.row(k)).cross(Vec3(fp_.row(k))) + Vec3(ft_.row(k)).cross(Vec3(dfp.row(k)))) * inv_s;
+      out[k] = Vec3(a_.row(k)).dot(da) / clamped_[k];
+    }
   return out;
 }
 
@@ -116,11 +118,12 @@ Points QDerivative::adjoint(const Points& u) const {
   ATLAS_REQUIRE(u.rows() == g.size(), "dq_adjoint: fields do not match the grid");
   Points beta(g.size(), 3);
 #pragma omp parallel for schedule(static)
-  for (int k = 0; k < g.size(); ++k) {
-    const double inv_s = 1.0 / g.sin_theta()[k / g.n_phi()];
-    // <u, f (n.da)/(2 sqrt|a|)> = beta . da, beta = (u.f) n / (2 sqrt|a|)
-    beta.row(k) = (u.row(k).dot(f_.row(k)) / (2.0 * sqrt_area_[k])) * (Vec3(a_.row(k)) / clamped_[k]) * inv_s;
-  }
+  for (int i = 0; i < g.n_theta(); ++i)  // ring by ring: no integer division per node
+    for (int k = i * g.n_phi(), end = k + g.n_phi(); k < end; ++k) {
+      const double inv_s = 1.0 / g.sin_theta()[i];
+      // <u, f (n.da)/(2 sqrt|a|)> = beta . da, beta = (u.f) n / (2 sqrt|a|)
+      beta.row(k) = (u.row(k).dot(f_.row(k)) / (2.0 * sqrt_area_[k])) * (Vec3(a_.row(k)) / clamped_[k]) * inv_s;
+    }
   Points dt, dp;
   through_da(beta, dt, dp);
   Points out(g.size(), 3);
@@ -137,10 +140,11 @@ Points QDerivative::area_factor_adjoint(const Eigen::VectorXd& rho) const {
   ATLAS_REQUIRE(rho.size() == g.size(), "QDerivative: the scalar field does not match the grid");
   Points beta(g.size(), 3);
 #pragma omp parallel for schedule(static)
-  for (int k = 0; k < g.size(); ++k) {
-    const double inv_s = 1.0 / g.sin_theta()[k / g.n_phi()];
-    beta.row(k) = rho[k] * (Vec3(a_.row(k)) / clamped_[k]) * inv_s;
-  }
+  for (int i = 0; i < g.n_theta(); ++i)  // ring by ring: no integer division per node
+    for (int k = i * g.n_phi(), end = k + g.n_phi(); k < end; ++k) {
+      const double inv_s = 1.0 / g.sin_theta()[i];
+      beta.row(k) = rho[k] * (Vec3(a_.row(k)) / clamped_[k]) * inv_s;
+    }
   Points dt, dp;
   through_da(beta, dt, dp);
   Points out(g.size(), 3);

@@ -22,7 +22,29 @@ Points area_normal(const sphere::Grid& g, const Points& f) {
   return a;
 }
 
-Eigen::VectorXd area_factor(const sphere::Grid& g, const Points& f) { return area_normal(g, f).rowwise().norm(); }
+Eigen::VectorXd area_factor(const sphere::Grid& g, const Points& f) {
+  // area_normal's numbers, node by node in one pass (no f_theta, f_phi and a arrays): the q-map of
+  // every trial surface of a registration or a path goes through here
+  ATLAS_REQUIRE(f.rows() == g.size(), "area_factor: surface has " + std::to_string(f.rows()) + " rows, the grid has " +
+                                          std::to_string(g.size()) + " nodes");
+  const int nt = g.n_theta(), np = g.n_phi(), half = np / 2;
+  const double st = 1.0 / (2.0 * g.dtheta()), sp = 1.0 / (2.0 * g.dphi());
+  Eigen::VectorXd af(g.size());
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < nt; ++i) {
+    const double inv_s = 1.0 / g.sin_theta()[i];
+    for (int j = 0; j < np; ++j) {
+      const int jo = j + half < np ? j + half : j + half - np;  // across the pole (as sphere::diff_theta)
+      const int up = i > 0 ? g.index(i - 1, j) : g.index(0, jo);
+      const int dn = i < nt - 1 ? g.index(i + 1, j) : g.index(nt - 1, jo);
+      const int r = g.index(i, 0), jp = j + 1 == np ? 0 : j + 1, jm = j == 0 ? np - 1 : j - 1;
+      const Vec3 ft = ((f.row(dn) - f.row(up)) * st).transpose();
+      const Vec3 fp = ((f.row(r + jp) - f.row(r + jm)) * sp).transpose();
+      af[r + j] = (ft.cross(fp) * inv_s).norm();
+    }
+  }
+  return af;
+}
 
 double surface_area(const sphere::Grid& g, const Points& f) { return sphere::integrate(g, area_factor(g, f)); }
 

@@ -80,8 +80,9 @@ Eigen::VectorXd gradient_coeffs(const Level& lv, const Eval& e, const Rotation& 
   const Points r = lv.q1 - qr;
   Eigen::VectorXd ut(g.size()), up(g.size());
   if (form == GradientForm::Discrete) {
-    const Points adj = qmap::dq_adjoint(g, e.f, qmap::rotate(O.transpose(), r));
-    const Points ft = sphere::diff_theta(g, e.f), fp = sphere::diff_phi(g, e.f);
+    const qmap::QDerivative dq(g, e.f);
+    const Points adj = dq.adjoint(qmap::rotate(O.transpose(), r));
+    const Points &ft = dq.f_theta(), &fp = dq.f_phi();
 #pragma omp parallel for schedule(static)
     for (int i = 0; i < g.n_theta(); ++i) {
       const double inv_s = 1.0 / g.sin_theta()[i];

@@ -22,6 +22,9 @@ class QDerivative {
   const Points& surface() const { return f_; }
   /// |a| at every node (#N), unclamped.
   const Eigen::VectorXd& area_factor() const { return area_; }
+  /// The central differences f_theta, f_phi (#N x 3 each; sphere::diff_theta / diff_phi of f).
+  const Points& f_theta() const { return ft_; }
+  const Points& f_phi() const { return fp_; }
 
   /// dQ_f[df], #N x 3.
   Points apply(const Points& df) const;
