@@ -114,7 +114,7 @@ TEST_CASE("shape quality: minimum Jacobian of planted warps", "[report]") {
 
 TEST_CASE("shape quality: no mean gives no figures", "[report]") {
   const sphere::Grid g(12, 24);
-  const std::string path = test::output_dir("shape_quality") + "/none.h5";
+  const std::string path = test::output_dir("shape_quality_none") + "/none.h5";
   fs::remove(path);
   io::AtlasWriter::create(path, g);
   {
