@@ -16,13 +16,18 @@ PY=/usr/bin/python3
 rm -rf "$W" && mkdir -p "$W" && cd "$W"
 fail() { echo "FAILED: $*"; exit 1; }
 
-# eight creatures on a 24 x 48 grid: 28 pairs of about 0.4 s each
+# eight creatures on a 24 x 48 grid: 28 pairs of about 0.2 s each
 "$ATLAS" synth c --count 8 --seed 3 --subdivisions 3 --n-theta 24 --n-phi 48 > /dev/null
 "$ATLAS" init a.h5 --n-theta 24 --n-phi 48 > /dev/null
 for i in 0 1 2 3 4 5 6 7; do echo "c/creature$i.off c/creature$i.landmarks.txt creature"; done > list.txt
 "$ATLAS" add a.h5 --list list.txt > /dev/null
-for f in single mpi mpi22 mpi1 kill; do cp a.h5 $f.h5; done
+for f in single mpi mpi22 mpi1; do cp a.h5 $f.h5; done
 TOTAL=28
+# the interrupted runs use the same creatures on a 48 x 96 grid (about 4x the work per pair), so
+# that a stop lands mid-run: on 24 x 48 two ranks finished the pairs left before SIGTERM reached them
+"$ATLAS" init k.h5 --n-theta 48 --n-phi 96 > /dev/null
+"$ATLAS" add k.h5 --list list.txt > /dev/null
+for f in ksingle kill; do cp k.h5 $f.h5; done
 
 # pairs committed in an atlas: (computed entries - diagonal) / 2, from `atlas info`
 committed() {
@@ -52,6 +57,8 @@ same_matrix single.json mpi22.json || fail "the 2 x 2-thread matrix differs from
 "$PY" -c 'import json,sys; a,b=(json.load(open(f)) for f in sys.argv[1:]); sys.exit(0 if [r[:3] for r in a["matrix"][:3]]==b["matrix"] else 1)' single.json mpi1.json ||
   fail "the 1-rank block differs from the single-process matrix"
 echo "2 ranks x 2 threads and 1 rank: the same matrices"
+
+OMP_NUM_THREADS=2 "$ATLAS" distances ksingle.h5 --json > ksingle.json
 
 # wait_for FILE N PID: until N pairs are committed (or the job ended)
 wait_for() {
@@ -96,5 +103,5 @@ reused=$(field rest.json reused)
 echo "rerun: $computed pairs computed, $reused reused"
 [ "$computed" -eq $((TOTAL - c2)) ] || fail "the rerun computed $computed pairs, expected $((TOTAL - c2))"
 [ "$reused" -eq "$c2" ] || fail "the rerun reused $reused pairs, expected $c2"
-same_matrix single.json rest.json || fail "the resumed matrix differs from the single-process one"
+same_matrix ksingle.json rest.json || fail "the resumed matrix differs from the single-process one"
 echo "PASSED"
