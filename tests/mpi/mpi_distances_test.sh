@@ -23,7 +23,7 @@ for i in 0 1 2 3 4 5 6 7; do echo "c/creature$i.off c/creature$i.landmarks.txt c
 "$ATLAS" add a.h5 --list list.txt > /dev/null
 for f in single mpi mpi22 mpi1; do cp a.h5 $f.h5; done
 TOTAL=28
-# the interrupted runs use the same creatures on a 48 x 96 grid (about 4x the work per pair), so
+# the interrupted runs use the same creatures on a 48 x 96 grid (about twice the work per pair), so
 # that a stop lands mid-run: on 24 x 48 two ranks finished the pairs left before SIGTERM reached them
 "$ATLAS" init k.h5 --n-theta 48 --n-phi 96 > /dev/null
 "$ATLAS" add k.h5 --list list.txt > /dev/null

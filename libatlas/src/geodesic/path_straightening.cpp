@@ -127,8 +127,7 @@ struct PathProblem {
       Eigen::VectorXd af = qmap::area_factor(g, G);
       const double A = sphere::integrate(g, af);
       if (A > 0 && std::isfinite(A)) {
-        Vec3 c;
-        for (int d = 0; d < 3; ++d) c[d] = sphere::integrate(g, G.col(d).cwiseProduct(af)) / A;
+        const Vec3 c = qmap::centroid(g, G, af);
         s = std::sqrt(A);
         G = (G.rowwise() - c.transpose()) / s;
         af /= A;

@@ -15,13 +15,13 @@ constexpr double kMinArea = 1e-12;
 // D_theta f (i, j) = (f(dn) - f(up)) s with up/dn the ghost-aware neighbours; hence
 // (D_theta^T A)(n) = s (sum of A over nodes whose dn is n - sum over nodes whose up is n).
 Points diff_theta_t(const sphere::Grid& g, const Points& A) {
-  const int nt = g.n_theta(), np = g.n_phi(), half = np / 2;
+  const int nt = g.n_theta(), np = g.n_phi();
   const double s = 1.0 / (2.0 * g.dtheta());
   Points out(g.size(), 3);
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < nt; ++i)
     for (int j = 0; j < np; ++j) {
-      const int jo = j + half < np ? j + half : j + half - np;  // the column across the pole
+      const int jo = g.across_pole(j);
       double acc[3] = {0, 0, 0};
       auto add = [&](int k, double sign) {
         for (int c = 0; c < 3; ++c) acc[c] += sign * A(k, c);
@@ -46,7 +46,7 @@ Points diff_phi_t(const sphere::Grid& g, const Points& B) {
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < nt; ++i)
     for (int j = 0; j < np; ++j) {
-      const int k = g.index(i, j), km = g.index(i, j == 0 ? np - 1 : j - 1), kp = g.index(i, j + 1 == np ? 0 : j + 1);
+      const int k = g.index(i, j), km = g.index(i, g.prev_column(j)), kp = g.index(i, g.next_column(j));
       for (int c = 0; c < 3; ++c) out(k, c) = (B(km, c) - B(kp, c)) * s;
     }
   return out;

@@ -27,19 +27,19 @@ Eigen::VectorXd area_factor(const sphere::Grid& g, const Points& f) {
   // every trial surface of a registration or a path goes through here
   ATLAS_REQUIRE(f.rows() == g.size(), "area_factor: surface has " + std::to_string(f.rows()) + " rows, the grid has " +
                                           std::to_string(g.size()) + " nodes");
-  const int nt = g.n_theta(), np = g.n_phi(), half = np / 2;
+  const int nt = g.n_theta(), np = g.n_phi();
   const double st = 1.0 / (2.0 * g.dtheta()), sp = 1.0 / (2.0 * g.dphi());
   Eigen::VectorXd af(g.size());
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < nt; ++i) {
     const double inv_s = 1.0 / g.sin_theta()[i];
     for (int j = 0; j < np; ++j) {
-      const int jo = j + half < np ? j + half : j + half - np;  // across the pole (as sphere::diff_theta)
-      const int up = i > 0 ? g.index(i - 1, j) : g.index(0, jo);
-      const int dn = i < nt - 1 ? g.index(i + 1, j) : g.index(nt - 1, jo);
-      const int r = g.index(i, 0), jp = j + 1 == np ? 0 : j + 1, jm = j == 0 ? np - 1 : j - 1;
+      // the neighbours of sphere::diff_theta and diff_phi
+      const int up = i > 0 ? g.index(i - 1, j) : g.index(0, g.across_pole(j));
+      const int dn = i < nt - 1 ? g.index(i + 1, j) : g.index(nt - 1, g.across_pole(j));
+      const int r = g.index(i, 0);
       const Vec3 ft = ((f.row(dn) - f.row(up)) * st).transpose();
-      const Vec3 fp = ((f.row(r + jp) - f.row(r + jm)) * sp).transpose();
+      const Vec3 fp = ((f.row(r + g.next_column(j)) - f.row(r + g.prev_column(j))) * sp).transpose();
       af[r + j] = (ft.cross(fp) * inv_s).norm();
     }
   }
@@ -48,8 +48,10 @@ Eigen::VectorXd area_factor(const sphere::Grid& g, const Points& f) {
 
 double surface_area(const sphere::Grid& g, const Points& f) { return sphere::integrate(g, area_factor(g, f)); }
 
-Vec3 centroid(const sphere::Grid& g, const Points& f) {
-  const Eigen::VectorXd af = area_factor(g, f);
+Vec3 centroid(const sphere::Grid& g, const Points& f) { return centroid(g, f, area_factor(g, f)); }
+
+Vec3 centroid(const sphere::Grid& g, const Points& f, const Eigen::VectorXd& af) {
+  ATLAS_REQUIRE(af.size() == f.rows(), "centroid: the area factor does not match the surface");
   const double A = sphere::integrate(g, af);
   Vec3 c;
   for (int d = 0; d < 3; ++d) c[d] = sphere::integrate(g, f.col(d).cwiseProduct(af)) / A;

@@ -21,14 +21,14 @@ void require_rows(const Grid& g, const M& f, const char* what) {
 template <class M>
 M diff_theta_impl(const Grid& g, const M& f) {
   require_rows(g, f, "diff_theta");
-  const int nt = g.n_theta(), np = g.n_phi(), half = np / 2;
+  const int nt = g.n_theta(), np = g.n_phi();
   const double s = 1.0 / (2.0 * g.dtheta());
   M out(f.rows(), f.cols());
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < nt; ++i)
     for (int j = 0; j < np; ++j) {
-      const int up = i > 0 ? g.index(i - 1, j) : g.index(0, (j + half) % np);
-      const int dn = i < nt - 1 ? g.index(i + 1, j) : g.index(nt - 1, (j + half) % np);
+      const int up = i > 0 ? g.index(i - 1, j) : g.index(0, g.across_pole(j));
+      const int dn = i < nt - 1 ? g.index(i + 1, j) : g.index(nt - 1, g.across_pole(j));
       out.row(g.index(i, j)) = (f.row(dn) - f.row(up)) * s;
     }
   return out;
@@ -42,11 +42,8 @@ M diff_phi_impl(const Grid& g, const M& f) {
   M out(f.rows(), f.cols());
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < nt; ++i) {
-    const int r = g.index(i, 0);  // neighbours wrap around the ring (no integer division: this is a hot loop)
-    for (int j = 0; j < np; ++j) {
-      const int jp = j + 1 == np ? 0 : j + 1, jm = j == 0 ? np - 1 : j - 1;
-      out.row(r + j) = (f.row(r + jp) - f.row(r + jm)) * s;
-    }
+    const int r = g.index(i, 0);
+    for (int j = 0; j < np; ++j) out.row(r + j) = (f.row(r + g.next_column(j)) - f.row(r + g.prev_column(j))) * s;
   }
   return out;
 }
@@ -60,7 +57,7 @@ struct Stencil {
 Stencil stencil(const Grid& g, const Vec3& q) {
   double theta, phi;
   to_spherical(q, theta, phi);
-  const int nt = g.n_theta(), np = g.n_phi(), half = np / 2;
+  const int nt = g.n_theta(), np = g.n_phi();
   const double t = theta / g.dtheta() - 0.5;
   int i0 = static_cast<int>(std::floor(t));
   i0 = std::clamp(i0, -1, nt - 1);
@@ -71,10 +68,10 @@ Stencil stencil(const Grid& g, const Vec3& q) {
   // phi is in [0, 2 pi): j0 is in [0, np] (np only by round-off); no integer division on this hot path
   if (j0 >= np) j0 -= np;
   if (j0 < 0) j0 += np;
-  const int j1 = j0 + 1 == np ? 0 : j0 + 1;
+  const int j1 = g.next_column(j0);
   auto node = [&](int i, int j) {
-    if (i < 0) return g.index(0, (j + half) % np);
-    if (i >= nt) return g.index(nt - 1, (j + half) % np);
+    if (i < 0) return g.index(0, g.across_pole(j));
+    if (i >= nt) return g.index(nt - 1, g.across_pole(j));
     return g.index(i, j);
   };
   Stencil s;

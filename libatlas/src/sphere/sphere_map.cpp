@@ -106,7 +106,7 @@ double min_jacobian(const Grid& g, const Points& G) {
 #pragma omp parallel for schedule(static) reduction(min : worst)
   for (int i = 0; i < nt; ++i)
     for (int j = 0; j < np; ++j) {
-      const int jn = j + 1 == np ? 0 : j + 1;
+      const int jn = g.next_column(j);
       if (i + 1 < nt) {
         const int a = g.index(i, j), b = g.index(i, jn), c = g.index(i + 1, j), d = g.index(i + 1, jn);
         worst = std::min(worst, ratio(S.row(a), S.row(c), S.row(d), G.row(a), G.row(c), G.row(d)));

@@ -20,6 +20,8 @@ Eigen::VectorXd area_factor(const sphere::Grid& g, const Points& f);
 double surface_area(const sphere::Grid& g, const Points& f);
 /// Area-weighted centroid c(f).
 Vec3 centroid(const sphere::Grid& g, const Points& f);
+/// The same from f's area factor af = area_factor(g, f) (#N) when the caller has it already.
+Vec3 centroid(const sphere::Grid& g, const Points& f, const Eigen::VectorXd& af);
 
 /// Translation and scale removed by normalise(): f_normalised = (f - centroid) / scale,
 /// scale = sqrt(A(f)) so the result has unit area.

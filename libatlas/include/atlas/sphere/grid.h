@@ -27,6 +27,11 @@ class Grid {
   double theta(int i) const { return (i + 0.5) * dtheta_; }
   double phi(int j) const { return j * dphi_; }
   int index(int i, int j) const { return i * n_phi_ + j; }
+  /// Column neighbours along a ring (periodic) and the column across a pole, j + n_phi / 2 mod
+  /// n_phi; without an integer division, for the loops that visit every node.
+  int next_column(int j) const { return j + 1 == n_phi_ ? 0 : j + 1; }
+  int prev_column(int j) const { return j == 0 ? n_phi_ - 1 : j - 1; }
+  int across_pole(int j) const { return j < n_phi_ / 2 ? j + n_phi_ / 2 : j - n_phi_ / 2; }
 
   /// Quadrature weight of every node (#N); equal along a ring.
   const Eigen::VectorXd& weights() const { return weights_; }
