@@ -8,16 +8,25 @@
 #include "atlas/core/error.h"
 
 namespace atlas::basis {
+namespace {
+
+// The analyses sum over the nodes of a ring in order, for kCsBlock (cos, sin) entries at a time
+// held in registers; the table's rows are padded with zeros to a whole number of blocks.
+constexpr int kCsBlock = 6;
+int cs_rows(int L) { return (2 * (L + 1) + kCsBlock - 1) / kCsBlock * kCsBlock; }
+
+}  // namespace
 
 TangentTransform::TangentTransform(const sphere::Grid& grid, int L) : grid_(grid), L_(L) {
   ATLAS_REQUIRE(L >= 1 && L <= 100, "TangentTransform: degree must be in [1, 100], got " + std::to_string(L));
   const int nt = grid.n_theta(), np = grid.n_phi();
-  cos_.resize(L + 1, np);
-  sin_.resize(L + 1, np);
+  cos_t_.resize(np, L + 1);
+  sin_t_.resize(np, L + 1);
+  cs_ = Eigen::MatrixXd::Zero(cs_rows(L), np);
   for (int m = 0; m <= L; ++m)
     for (int j = 0; j < np; ++j) {
-      cos_(m, j) = std::cos(m * grid.phi(j));
-      sin_(m, j) = std::sin(m * grid.phi(j));
+      cs_(2 * m, j) = cos_t_(j, m) = std::cos(m * grid.phi(j));
+      cs_(2 * m + 1, j) = sin_t_(j, m) = std::sin(m * grid.phi(j));
     }
   const int nlm = (L + 1) * (L + 2) / 2;
   P_.resize(nt, nlm);
@@ -37,37 +46,43 @@ Eigen::VectorXd TangentTransform::analyse(const Eigen::VectorXd& ut, const Eigen
   const int nt = grid_.n_theta(), np = grid_.n_phi();
   ATLAS_REQUIRE(ut.size() == grid_.size() && up.size() == grid_.size() && (!h || h->size() == grid_.size()),
                 "TangentTransform::analyse: field sizes do not match the grid");
-  // Fourier sums per ring: F(i, m, k) for k in {ut cos, ut sin, up cos, up sin, h cos, h sin}
-  const int nm = L + 1;
+  // Fourier sums per ring: F(i, m, k) for k in {ut cos, ut sin, up cos, up sin, h cos, h sin}.
+  // Each sum runs over j in order; the loop over (m, cos/sin) inside it is vectorised (those
+  // sums are independent, so the numbers are those of a plain loop over j per m).
+  const int nm = L + 1, stride = static_cast<int>(cs_.rows());
   Eigen::MatrixXd F(nt, 6 * nm);
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < nt; ++i) {
     const double* a = ut.data() + i * np;
     const double* b = up.data() + i * np;
     const double* c = h ? h->data() + i * np : nullptr;
-    for (int m = 0; m < nm; ++m) {
-      double s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0;
-      const double* cm = cos_.data();  // column-major (L+1) x np: element (m, j) at m + j*(L_+1)
-      const double* sm = sin_.data();
-      const int stride = L_ + 1;
+    double sa[kCsBlock], sb[kCsBlock], sc[kCsBlock];  // (cos m, sin m) pairs of ut, up, h
+    const double w = grid_.ring_weight(i);
+    for (int k0 = 0; k0 < 2 * nm; k0 += kCsBlock) {  // a block of pairs held in registers over the ring
+      for (int k = 0; k < kCsBlock; ++k) sa[k] = sb[k] = sc[k] = 0;
       for (int j = 0; j < np; ++j) {
-        const double co = cm[m + j * stride], si = sm[m + j * stride];
-        s0 += a[j] * co;
-        s1 += a[j] * si;
-        s2 += b[j] * co;
-        s3 += b[j] * si;
+        const double* cs = cs_.data() + j * stride + k0;  // (cos m phi_j, sin m phi_j), m = k0 / 2 ..
+        const double aj = a[j], bj = b[j];
+#pragma GCC unroll 6
+        for (int k = 0; k < kCsBlock; ++k) {
+          sa[k] += aj * cs[k];
+          sb[k] += bj * cs[k];
+        }
         if (c) {
-          s4 += c[j] * co;
-          s5 += c[j] * si;
+          const double cj = c[j];
+#pragma GCC unroll 6
+          for (int k = 0; k < kCsBlock; ++k) sc[k] += cj * cs[k];
         }
       }
-      const double w = grid_.ring_weight(i);
-      F(i, 6 * m + 0) = w * s0;
-      F(i, 6 * m + 1) = w * s1;
-      F(i, 6 * m + 2) = w * s2;
-      F(i, 6 * m + 3) = w * s3;
-      F(i, 6 * m + 4) = w * s4;
-      F(i, 6 * m + 5) = w * s5;
+      for (int k = 0; k < kCsBlock && k0 + k < 2 * nm; k += 2) {
+        const int m = (k0 + k) / 2;
+        F(i, 6 * m + 0) = w * sa[k];
+        F(i, 6 * m + 1) = w * sa[k + 1];
+        F(i, 6 * m + 2) = w * sb[k];
+        F(i, 6 * m + 3) = w * sb[k + 1];
+        F(i, 6 * m + 4) = w * sc[k];
+        F(i, 6 * m + 5) = w * sc[k + 1];
+      }
     }
   }
   const double r2 = std::sqrt(2.0);
@@ -135,16 +150,20 @@ void TangentTransform::synthesise(const Eigen::VectorXd& a, int L, Eigen::Vector
         sp[m] += -gp * mq + cm * dp;
       }
     }
-    const int stride = L_ + 1;
-    for (int j = 0; j < np; ++j) {
-      double x = 0, y = 0;
-      for (int m = 0; m < nm; ++m) {
-        const double co = cos_.data()[m + j * stride], si = sin_.data()[m + j * stride];
-        x += ct[m] * co + st[m] * si;
-        y += cp[m] * co + sp[m] * si;
+    // v(j) = sum over m in order of (c cos + s sin), vectorised over j with the transposed
+    // tables (n_phi x (L_+1), contiguous in j): the same sums in the same order per node
+    double* x = vt.data() + i * np;
+    double* y = vp.data() + i * np;
+    for (int j = 0; j < np; ++j) x[j] = y[j] = 0;
+    for (int m = 0; m < nm; ++m) {
+      const double* co = cos_t_.data() + m * np;
+      const double* si = sin_t_.data() + m * np;
+      const double a0 = ct[m], a1 = st[m], b0 = cp[m], b1 = sp[m];
+#pragma omp simd
+      for (int j = 0; j < np; ++j) {
+        x[j] += a0 * co[j] + a1 * si[j];
+        y[j] += b0 * co[j] + b1 * si[j];
       }
-      vt[i * np + j] = x;
-      vp[i * np + j] = y;
     }
   }
 }
@@ -152,22 +171,29 @@ void TangentTransform::synthesise(const Eigen::VectorXd& a, int L, Eigen::Vector
 Eigen::MatrixXd TangentTransform::analyse_scalar(const Eigen::MatrixXd& U, int L) const {
   ATLAS_REQUIRE(L >= 0 && L <= L_, "TangentTransform::analyse_scalar: degree out of range");
   ATLAS_REQUIRE(U.rows() == grid_.size(), "TangentTransform::analyse_scalar: field size does not match the grid");
-  const int nt = grid_.n_theta(), np = grid_.n_phi(), nm = L + 1, stride = L_ + 1;
+  const int nt = grid_.n_theta(), np = grid_.n_phi(), nm = L + 1;
   const Eigen::Index nc = U.cols();
   // per ring and column: weighted cos/sin sums, F(i, (c * nm + m) * 2 + {0, 1})
   Eigen::MatrixXd F(nt, nc * nm * 2);
+  // the sums over j in order, a block of (m, cos/sin) pairs at a time (as in analyse)
+  const int stride = static_cast<int>(cs_.rows());
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < nt; ++i)
     for (Eigen::Index c = 0; c < nc; ++c) {
       const double* u = U.col(c).data() + i * np;
-      for (int m = 0; m < nm; ++m) {
-        double sc = 0, ss = 0;
+      for (int k0 = 0; k0 < 2 * nm; k0 += kCsBlock) {
+        double acc[kCsBlock] = {};
         for (int j = 0; j < np; ++j) {
-          sc += u[j] * cos_.data()[m + j * stride];
-          ss += u[j] * sin_.data()[m + j * stride];
+          const double* cs = cs_.data() + j * stride + k0;
+          const double uj = u[j];
+#pragma GCC unroll 6
+          for (int k = 0; k < kCsBlock; ++k) acc[k] += uj * cs[k];
         }
-        F(i, (c * nm + m) * 2) = grid_.ring_weight(i) * sc;
-        F(i, (c * nm + m) * 2 + 1) = grid_.ring_weight(i) * ss;
+        for (int k = 0; k < kCsBlock && k0 + k < 2 * nm; k += 2) {
+          const int m = (k0 + k) / 2;
+          F(i, (c * nm + m) * 2) = grid_.ring_weight(i) * acc[k];
+          F(i, (c * nm + m) * 2 + 1) = grid_.ring_weight(i) * acc[k + 1];
+        }
       }
     }
   const double r2 = std::sqrt(2.0);
@@ -194,7 +220,7 @@ Eigen::MatrixXd TangentTransform::analyse_scalar(const Eigen::MatrixXd& U, int L
 Eigen::MatrixXd TangentTransform::synthesise_scalar(const Eigen::MatrixXd& C, int L) const {
   ATLAS_REQUIRE(L >= 0 && L <= L_, "TangentTransform::synthesise_scalar: degree out of range");
   ATLAS_REQUIRE(C.rows() == sh_count(L), "TangentTransform::synthesise_scalar: coefficient count does not match L");
-  const int nt = grid_.n_theta(), np = grid_.n_phi(), nm = L + 1, stride = L_ + 1;
+  const int nt = grid_.n_theta(), np = grid_.n_phi(), nm = L + 1;
   const double r2 = std::sqrt(2.0);
   Eigen::MatrixXd out(grid_.size(), C.cols());
 #pragma omp parallel for schedule(static)
@@ -210,10 +236,15 @@ Eigen::MatrixXd TangentTransform::synthesise_scalar(const Eigen::MatrixXd& C, in
           as[m] += C(sh_index(l, -m), c) * p;
         }
       }
-      for (int j = 0; j < np; ++j) {
-        double v = 0;
-        for (int m = 0; m < nm; ++m) v += ac[m] * cos_.data()[m + j * stride] + as[m] * sin_.data()[m + j * stride];
-        out(i * np + j, c) = v;
+      // the sums over m in order per node, vectorised over j (as in synthesise)
+      double* v = out.col(c).data() + i * np;
+      for (int j = 0; j < np; ++j) v[j] = 0;
+      for (int m = 0; m < nm; ++m) {
+        const double* co = cos_t_.data() + m * np;
+        const double* si = sin_t_.data() + m * np;
+        const double a = ac[m], b = as[m];
+#pragma omp simd
+        for (int j = 0; j < np; ++j) v[j] += a * co[j] + b * si[j];
       }
     }
   return out;

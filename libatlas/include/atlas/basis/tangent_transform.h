@@ -38,7 +38,8 @@ class TangentTransform {
  private:
   sphere::Grid grid_;
   int L_;
-  Eigen::MatrixXd cos_, sin_;        // (L+1) x n_phi
+  Eigen::MatrixXd cs_;               // 2(L+1) (zero-padded) x n_phi: (cos m phi, sin m phi) pairs, contiguous per node (the analyses' inner loop)
+  Eigen::MatrixXd cos_t_, sin_t_;    // n_phi x (L+1), contiguous in phi (the syntheses' inner loop)
   Eigen::MatrixXd P_, dP_, Q_;       // n_theta x (L+1)(L+2)/2
 };
 
