@@ -52,8 +52,12 @@ atlas_add_module(landmarks SOURCES src/landmarks/landmark_set.cpp src/landmarks/
 atlas_add_module(sphere
   SOURCES src/sphere/grid.cpp src/sphere/grid_ops.cpp src/sphere/s2.cpp src/sphere/grid_io.cpp
           src/sphere/sphere_map.cpp src/sphere/surface_source.cpp src/sphere/landmark_layout.cpp
-          src/sphere/landmark_warp.cpp src/sphere/landmark_flow.cpp
+          src/sphere/landmark_warp.cpp src/sphere/landmark_flow.cpp src/sphere/angles.cpp
   DEPS atlas::core)
+# the vectorised angles of the bilinear lookup: flags that change no result (angles.cpp), so the
+# file is compiled on its own
+set_source_files_properties(src/sphere/angles.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON
+                            COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 
 atlas_add_module(basis SOURCES src/basis/real_sh.cpp src/basis/tangent_basis.cpp src/basis/tangent_transform.cpp
   DEPS atlas::sphere)

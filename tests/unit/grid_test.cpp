@@ -2,6 +2,7 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <vector>
 
 #include "atlas/sphere/grid.h"
 #include "atlas/sphere/grid_ops.h"
@@ -106,6 +107,48 @@ TEST_CASE("interpolation is exact at nodes and for constants, second order elsew
     if (prev > 0) CHECK(prev / err > kSecondOrderRatio);
     prev = err;
   }
+}
+
+TEST_CASE("the lookup's angles are to_spherical's: fields linear in theta or phi are reproduced", "[sphere]") {
+  // interpolate finds a query's cell and weights from its angles (a vectorised atan2 of its own,
+  // angles.cpp); bilinear weights reproduce a field linear in theta (or phi) inside the rings (or
+  // columns), so the interpolated node angles must give the query's own angles. Tolerance: the
+  // polynomial atan2 is within 2 ulp of std::atan2 and the weights add a few more roundings of
+  // angles below 2 pi (measured 1.8e-15 rad), so 1e-14; a wrong octant or branch is off by >= 1e-3.
+  const Grid g(36, 72);
+  Eigen::VectorXd th(g.size()), ph(g.size());
+  for (int i = 0; i < g.n_theta(); ++i)
+    for (int j = 0; j < g.n_phi(); ++j) {
+      th[g.index(i, j)] = g.theta(i);
+      ph[g.index(i, j)] = g.phi(j);
+    }
+  Points q = test::random_unit_points(4000, 11);
+  // the axes, both signs of each coordinate, and points next to them
+  const double e = 1e-9;
+  const std::vector<Vec3> special = {{1, 0, 0.3}, {-1, 0, 0.3},  {0, 1, 0.3},   {0, -1, -0.3}, {1, 1, 0.1},
+                                     {-1, 1, 0},  {-1, -1, -0.5}, {1, -1, 0.7}, {1, e, 0.2},   {-1, e, 0.2},
+                                     {-1, -e, 0.2}, {e, 1, -0.2}, {-e, -1, 0.2}, {0.4142, 1, 0}, {1, 0.4143, 0}};
+  for (size_t k = 0; k < special.size(); ++k) q.row(static_cast<Eigen::Index>(k)) = special[k].normalized().transpose();
+  const Eigen::VectorXd ti = sphere::interpolate(g, th, q), pi = sphere::interpolate(g, ph, q);
+  int checked_t = 0, checked_p = 0;
+  double err_t = 0, err_p = 0;
+  for (int k = 0; k < q.rows(); ++k) {
+    double theta, phi;
+    sphere::to_spherical(q.row(k).transpose(), theta, phi);
+    // between the first and last rings (beyond them the stencil takes the nodes across the pole)
+    if (!(theta > g.theta(0) && theta < g.theta(g.n_theta() - 1))) continue;
+    err_t = std::max(err_t, std::abs(ti[k] - theta));
+    ++checked_t;
+    if (phi < g.phi(g.n_phi() - 1)) {  // not in the seam's column, where phi wraps
+      err_p = std::max(err_p, std::abs(pi[k] - phi));
+      ++checked_p;
+    }
+  }
+  INFO("theta: " << checked_t << " queries, max error " << err_t << "; phi: " << checked_p << ", " << err_p);
+  CHECK(checked_t > 3000);
+  CHECK(checked_p > 3000);
+  CHECK(err_t < 1e-14);
+  CHECK(err_p < 1e-14);
 }
 
 TEST_CASE("inner product and norm use the quadrature", "[sphere]") {

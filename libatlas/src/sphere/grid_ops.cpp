@@ -7,6 +7,7 @@
 
 #include "atlas/core/error.h"
 #include "atlas/sphere/s2.h"
+#include "angles.h"
 
 namespace atlas::sphere {
 namespace {
@@ -54,15 +55,12 @@ struct Stencil {
   double w[4];
 };
 
-Stencil stencil(const Grid& g, const Vec3& q) {
-  double theta, phi;
-  to_spherical(q, theta, phi);
+// t = theta / dtheta - 0.5, u = phi / dphi (detail::grid_coordinates)
+Stencil stencil(const Grid& g, double t, double u) {
   const int nt = g.n_theta(), np = g.n_phi();
-  const double t = theta / g.dtheta() - 0.5;
   int i0 = static_cast<int>(std::floor(t));
   i0 = std::clamp(i0, -1, nt - 1);
   const double a = std::clamp(t - i0, 0.0, 1.0);
-  const double u = phi / g.dphi();
   int j0 = static_cast<int>(std::floor(u));
   const double b = std::clamp(u - j0, 0.0, 1.0);
   // phi is in [0, 2 pi): j0 is in [0, np] (np only by round-off); no integer division on this hot path
@@ -84,6 +82,23 @@ Stencil stencil(const Grid& g, const Vec3& q) {
   s.w[2] = a * (1 - b);
   s.w[3] = a * b;
   return s;
+}
+
+// Calls fn(p, stencil of query p) for every row of queries (N x 3, row-major), in blocks whose
+// angles are computed together (angles.h: vectorised); threads share the blocks (each query
+// independent, so the result does not depend on the thread count).
+template <class Fn>
+void for_each_stencil(const Grid& g, const Points& queries, Fn fn) {
+  constexpr int kBlock = 256;
+  const int n = static_cast<int>(queries.rows());
+  const int blocks = (n + kBlock - 1) / kBlock;
+#pragma omp parallel for schedule(static)
+  for (int b = 0; b < blocks; ++b) {
+    double t[kBlock], u[kBlock];
+    const int p0 = b * kBlock, m = std::min(kBlock, n - p0);
+    detail::grid_coordinates(queries.data() + 3 * static_cast<Eigen::Index>(p0), m, g.dtheta(), g.dphi(), t, u);
+    for (int p = 0; p < m; ++p) fn(p0 + p, stencil(g, t[p], u[p]));
+  }
 }
 
 }  // namespace
@@ -129,22 +144,18 @@ double norm(const Grid& g, const Points& u) { return std::sqrt(inner(g, u, u)); 
 Points interpolate(const Grid& g, const Points& f, const Points& queries) {
   require_rows(g, f, "interpolate");
   Points out(queries.rows(), 3);
-#pragma omp parallel for schedule(static)
-  for (Eigen::Index p = 0; p < queries.rows(); ++p) {
-    const Stencil s = stencil(g, queries.row(p).transpose());
+  for_each_stencil(g, queries, [&](Eigen::Index p, const Stencil& s) {
     out.row(p) = s.w[0] * f.row(s.k[0]) + s.w[1] * f.row(s.k[1]) + s.w[2] * f.row(s.k[2]) + s.w[3] * f.row(s.k[3]);
-  }
+  });
   return out;
 }
 
 Eigen::VectorXd interpolate(const Grid& g, const Eigen::VectorXd& u, const Points& queries) {
   require_rows(g, u, "interpolate");
   Eigen::VectorXd out(queries.rows());
-#pragma omp parallel for schedule(static)
-  for (Eigen::Index p = 0; p < queries.rows(); ++p) {
-    const Stencil s = stencil(g, queries.row(p).transpose());
+  for_each_stencil(g, queries, [&](Eigen::Index p, const Stencil& s) {
     out[p] = s.w[0] * u[s.k[0]] + s.w[1] * u[s.k[1]] + s.w[2] * u[s.k[2]] + s.w[3] * u[s.k[3]];
-  }
+  });
   return out;
 }
 
