@@ -193,3 +193,38 @@ TEST_CASE("exp gives bitwise the same path on 1 and 2 threads", "[shape_space]")
   CHECK(a.f == b.f);
   CHECK(a.lambda == b.lambda);
 }
+
+TEST_CASE("exp with stop_on_failed_step: unchanged when the solves converge, one partial shot when one fails", "[shape_space]") {
+  const sphere::Grid g(36, 72);
+  const PreShape mu = creature(g);
+  const Points v = shape_space::project_tangent(mu, smooth_field(mu, 5, 0.02));  // as in the first exp test
+  shape_space::ExpOptions stop;
+  stop.stop_on_failed_step = true;
+  // every solve converges: the option must not change a bit
+  const shape_space::ExpResult a = shape_space::exp_map(mu, v), b = shape_space::exp_map(mu, v, stop);
+  REQUIRE(a.status == shape_space::ExpStatus::Converged);
+  CHECK(b.status == shape_space::ExpStatus::Converged);
+  CHECK(a.f == b.f);
+  CHECK(a.shots == b.shots);
+  // one Newton iteration per step cannot solve a long step to 1e-9: its first update is far above
+  // 1e-3 of the segment, so the first step fails; the exp stops there, after one shot, with the
+  // surfaces it reached (mu and F_1) and a finite f, where without the option it shoots on
+  shape_space::ExpOptions one = stop;
+  one.max_newton = 1;
+  const Points w = shape_space::project_tangent(mu, smooth_field(mu, 7, 1.0));
+  const shape_space::ExpResult c = shape_space::exp_map(mu, w, one);
+  INFO("stopped: " << c.shots << " shots, " << c.path.size() << " surfaces, residual " << c.max_residual);
+  CHECK(c.status == shape_space::ExpStatus::NotConverged);
+  CHECK(c.shots == 1);
+  CHECK(c.max_residual > 1e-3);
+  CHECK(c.path.size() >= 2);
+  CHECK(c.path.size() < static_cast<size_t>(one.steps + 1));
+  CHECK(c.f.rows() == g.size());
+  CHECK(c.f.allFinite());
+  one.stop_on_failed_step = false;
+  const shape_space::ExpResult d = shape_space::exp_map(mu, w, one);
+  INFO("not stopped: " << d.shots << " shots, " << d.path.size() << " surfaces");
+  CHECK(d.status == shape_space::ExpStatus::NotConverged);
+  CHECK(d.shots > 1);
+  CHECK(d.path.size() == static_cast<size_t>(one.steps + 1));
+}

@@ -43,6 +43,7 @@ struct Shot {
   double length = 0, energy = 0, max_residual = 0;
   int newton = 0, cg = 0;
   bool converged = true, degenerate = false;
+  bool failed_step = false;  // stopped at a step whose Newton solve failed (ExpOptions::stop_on_failed_step)
 };
 
 // normalise(G) with its scale sqrt(A(G)); false when G has no area (a collapsed surface)
@@ -159,6 +160,10 @@ class Shooter {
       if (s.degenerate) break;
       s.max_residual = std::max(s.max_residual, seg > 0 ? move / seg : 0.0);
       if (!step_ok) s.converged = false;
+      if (!step_ok && o_.stop_on_failed_step && move > 1e-3 * seg) {
+        s.failed_step = true;
+        break;
+      }
       s.corrections[k] = c;
       s.F[k + 1] = F;
       s.Q[k + 1] = qmap::q_map(g_, s.F[k + 1]);
@@ -167,7 +172,7 @@ class Shooter {
         break;
       }
     }
-    if (s.degenerate) return s;
+    if (s.degenerate || s.failed_step) return s;
     for (int k = 0; k < T; ++k) {
       const double d2 = sphere::inner(g_, s.Q[k + 1] - s.Q[k], s.Q[k + 1] - s.Q[k]);
       s.length += std::sqrt(d2);
@@ -311,8 +316,8 @@ ExpResult exp_map(const PreShape& mu, const Points& v, const ExpOptions& o) {
     ++res.shots;
     res.newton_iterations += s.newton;
     res.cg_iterations += s.cg;
-    if (s.degenerate) {
-      res.status = ExpStatus::Degenerate;
+    if (s.degenerate || s.failed_step) {
+      res.status = s.degenerate ? ExpStatus::Degenerate : ExpStatus::NotConverged;
       best = std::move(s);
       break;
     }
@@ -340,7 +345,7 @@ ExpResult exp_map(const PreShape& mu, const Points& v, const ExpOptions& o) {
     lam = next;
   }
   if (res.status == ExpStatus::Converged && !best.converged) res.status = ExpStatus::NotConverged;
-  if (res.status != ExpStatus::Degenerate) {
+  if (res.status != ExpStatus::Degenerate && !best.failed_step) {
     res.length = best.length;
     res.energy = best.energy;
     res.max_residual = best.max_residual;
@@ -349,13 +354,14 @@ ExpResult exp_map(const PreShape& mu, const Points& v, const ExpOptions& o) {
     res.f = best.F.back();
     res.path = std::move(best.F);
   } else {
-    // the last surface reached before the collapse
+    // the last surface reached before the collapse (or the failed step)
     for (const Points& F : best.F)
       if (F.size() && F.allFinite()) {
         res.f = F;
         res.path.push_back(F);
       }
-    res.min_area_factor = 0;
+    res.min_area_factor = best.failed_step ? min_area_factor(g, res.f) : 0;
+    if (best.failed_step) res.max_residual = best.max_residual;
   }
   res.seconds = std::chrono::duration<double>(clock::now() - t0).count();
   return res;

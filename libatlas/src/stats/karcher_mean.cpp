@@ -91,7 +91,11 @@ shape_space::PreShape step_along(const shape_space::PreShape& mu, const Points& 
     ~Timer() { out += seconds_since(t0); }
   } timer{t0, seconds};
   if (o.exp_step) {
-    const shape_space::ExpResult e = shape_space::exp_map(mu, v, shape_space::ExpOptions::matching(o.log.path));
+    // a failed Newton solve ends the exp at once: the linear step below is the fallback (the
+    // shots after such a failure converged once in ten on the TOSCA cats, after 2-9 s)
+    shape_space::ExpOptions eo = shape_space::ExpOptions::matching(o.log.path);
+    eo.stop_on_failed_step = true;
+    const shape_space::ExpResult e = shape_space::exp_map(mu, v, eo);
     if (e.status == shape_space::ExpStatus::Converged && e.f.allFinite()) {
       exp_ok = true;
       return shape_space::PreShape::normalised(mu.shared_grid(), e.f, mu.landmarks());

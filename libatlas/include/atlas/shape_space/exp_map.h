@@ -37,6 +37,12 @@ struct ExpOptions {
   /// F_{k-1} + D_k) and the stationarity taken through the normalisation), as path straightening
   /// does with geodesic::PathOptions::pre_shape [true]; false: through all surfaces.
   bool pre_shape = true;
+  /// Give up at the first step whose Newton solve ends with its last update above 1e-3 of the
+  /// segment (a solve that failed, not a near miss of newton_tolerance): status NotConverged at
+  /// once, f the last surface reached, instead of finishing that shot and trying more (false).
+  /// For callers with a fallback (the Karcher mean's linear step): measured on the TOSCA cats'
+  /// mean, such a failure was followed by a converged exp once in ten, after 2-9 s of shots.
+  bool stop_on_failed_step = false;
   /// T and L of the last level of a straightening (so that exp and log are inverse).
   static ExpOptions matching(const geodesic::PathOptions& path);
 };
