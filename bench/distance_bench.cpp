@@ -2,7 +2,9 @@
 // their class landmarks, or synthetic creatures without the data) at the default grid through
 // pipeline::distances_in_atlas, on 1 and on 2 threads (pairs in parallel, one per thread). Prints
 // the wall time, the time per pair, the 2-thread speed-up, and the projected time for 100 and 1000
-// shapes (pairs grow as S (S - 1) / 2). Usage: distance_bench [--shapes S] [DATA_DIR]
+// shapes (pairs grow as S (S - 1) / 2), and the mean distance over the pairs. Usage:
+// distance_bench [--shapes S] [--pairs-only] [--matrix FILE] [DATA_DIR]; --pairs-only runs only the
+// default mode (2 threads, pairs in parallel), --matrix writes the matrix (ids on the first line).
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -26,9 +28,13 @@ int main(int argc, char** argv) {
   atlas::set_adaptive_threads(false);  // exactly 1 and 2 threads
   std::string data = ATLAS_SHARED_DATA;
   int S = 20;
+  std::string matrix_file;  // --matrix FILE: the matrix (ids in the first line), for comparing versions
+  bool pairs_only = false;  // --pairs-only: only the default mode (2 threads, pairs in parallel)
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--shapes" && i + 1 < argc) S = std::atoi(argv[++i]);
+    else if (a == "--matrix" && i + 1 < argc) matrix_file = argv[++i];
+    else if (a == "--pairs-only") pairs_only = true;
     else data = a;
   }
   const std::string out = "out/distance_bench";
@@ -71,6 +77,7 @@ int main(int argc, char** argv) {
   double t1 = 0;
   Eigen::MatrixXd first;
   for (auto [threads, pairs_parallel] : {std::pair{1, false}, {2, false}, {2, true}}) {
+    if (pairs_only && !(threads == 2 && pairs_parallel)) continue;
     {  // start from an empty matrix
       io::AtlasWriter w(atlas);
       w.put_distances(io::DistanceMatrix{});
@@ -82,12 +89,26 @@ int main(int argc, char** argv) {
     const auto t0 = std::chrono::steady_clock::now();
     const auto r = pipeline::distances_in_atlas(atlas, ids, {}, 1000000, {}, pairs_parallel);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (threads == 1) {
+    if (first.size() == 0) {
       t1 = s;
       first = r.matrix.d;
+      double sum = 0;
+      for (int i = 0; i < n; ++i)
+        for (int j = i + 1; j < n; ++j) sum += first(i, j);
+      std::printf("(mean distance over the %d pairs %.6f)\n", pairs, sum / pairs);
+      if (!matrix_file.empty()) {
+        std::FILE* f = std::fopen(matrix_file.c_str(), "w");
+        for (const auto& id : ids) std::fprintf(f, "%s ", id.c_str());
+        std::fprintf(f, "\n");
+        for (int i = 0; i < n; ++i) {
+          for (int j = 0; j < n; ++j) std::fprintf(f, "%.17g ", first(i, j));
+          std::fprintf(f, "\n");
+        }
+        std::fclose(f);
+      }
     }
     std::printf("| %d | %s | %.1f | %.3f | %.2f |%s\n", threads, pairs_parallel ? "pairs" : "each pair's loops", s, s / pairs,
-                t1 / s, threads == 2 ? ((r.matrix.d.array() == first.array()).all() ? "  (bitwise the same matrix)" : "  (MATRIX DIFFERS)") : "");
+                t1 / s, threads == 2 && !pairs_only ? ((r.matrix.d.array() == first.array()).all() ? "  (bitwise the same matrix)" : "  (MATRIX DIFFERS)") : "");
     if (threads == 2 && pairs_parallel) {  // the default mode
       const double per_pair = s / pairs;
       for (int m : {100, 1000})
