@@ -19,7 +19,16 @@ Points diff_theta_t(const sphere::Grid& g, const Points& A) {
   const double s = 1.0 / (2.0 * g.dtheta());
   Points out(g.size(), 3);
 #pragma omp parallel for schedule(static)
-  for (int i = 0; i < nt; ++i)
+  for (int i = 0; i < nt; ++i) {
+    if (i > 0 && i < nt - 1) {
+      // an interior ring: the node below minus the node above, (0 + A(i-1)) - A(i+1) as the
+      // general case below sums it (the same numbers), without its branches
+      const double* up = A.data() + 3 * static_cast<Eigen::Index>(g.index(i - 1, 0));
+      const double* dn = A.data() + 3 * static_cast<Eigen::Index>(g.index(i + 1, 0));
+      double* o = out.data() + 3 * static_cast<Eigen::Index>(g.index(i, 0));
+      for (int c = 0; c < 3 * np; ++c) o[c] = ((0.0 + up[c]) - dn[c]) * s;  // 0.0 + keeps the sign of a zero
+      continue;
+    }
     for (int j = 0; j < np; ++j) {
       const int jo = g.across_pole(j);
       double acc[3] = {0, 0, 0};
@@ -35,6 +44,7 @@ Points diff_theta_t(const sphere::Grid& g, const Points& A) {
       const int k = g.index(i, j);
       for (int c = 0; c < 3; ++c) out(k, c) = acc[c] * s;
     }
+  }
   return out;
 }
 
