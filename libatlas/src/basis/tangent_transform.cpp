@@ -13,6 +13,7 @@ namespace {
 // The analyses sum over the nodes of a ring in order, for kCsBlock (cos, sin) entries at a time
 // held in registers; the table's rows are padded with zeros to a whole number of blocks.
 constexpr int kCsBlock = 6;
+static_assert(kCsBlock % 2 == 0, "a block holds whole (cos, sin) pairs");
 int cs_rows(int L) { return (2 * (L + 1) + kCsBlock - 1) / kCsBlock * kCsBlock; }
 
 }  // namespace
@@ -47,8 +48,8 @@ Eigen::VectorXd TangentTransform::analyse(const Eigen::VectorXd& ut, const Eigen
   ATLAS_REQUIRE(ut.size() == grid_.size() && up.size() == grid_.size() && (!h || h->size() == grid_.size()),
                 "TangentTransform::analyse: field sizes do not match the grid");
   // Fourier sums per ring: F(i, m, k) for k in {ut cos, ut sin, up cos, up sin, h cos, h sin}.
-  // Each sum runs over j in order; the loop over (m, cos/sin) inside it is vectorised (those
-  // sums are independent, so the numbers are those of a plain loop over j per m).
+  // Each sum runs over j in order, kCsBlock of the (m, cos/sin) sums at a time held in registers
+  // (those sums are independent, so the numbers are those of a plain loop over j per m).
   const int nm = L + 1, stride = static_cast<int>(cs_.rows());
   Eigen::MatrixXd F(nt, 6 * nm);
 #pragma omp parallel for schedule(static)
