@@ -98,13 +98,20 @@ int main(int argc, char** argv) {
       std::printf("(mean distance over the %d pairs %.6f)\n", pairs, sum / pairs);
       if (!matrix_file.empty()) {
         std::FILE* f = std::fopen(matrix_file.c_str(), "w");
+        if (!f) {
+          std::fprintf(stderr, "distance_bench: cannot write the matrix to %s\n", matrix_file.c_str());
+          return 1;
+        }
         for (const auto& id : ids) std::fprintf(f, "%s ", id.c_str());
         std::fprintf(f, "\n");
         for (int i = 0; i < n; ++i) {
           for (int j = 0; j < n; ++j) std::fprintf(f, "%.17g ", first(i, j));
           std::fprintf(f, "\n");
         }
-        std::fclose(f);
+        if (std::fclose(f) != 0) {
+          std::fprintf(stderr, "distance_bench: writing the matrix to %s failed\n", matrix_file.c_str());
+          return 1;
+        }
       }
     }
     std::printf("| %d | %s | %.1f | %.3f | %.2f |%s\n", threads, pairs_parallel ? "pairs" : "each pair's loops", s, s / pairs,

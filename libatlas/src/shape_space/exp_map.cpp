@@ -37,6 +37,10 @@ ExpOptions ExpOptions::matching(const geodesic::PathOptions& path) {
 
 namespace {
 
+// A Newton solve that ends with its last update above this fraction of the segment failed (a near
+// miss of newton_tolerance is common and later shots recover from it; such a failure is not)
+constexpr double kFailedSolve = 1e-3;
+
 struct Shot {
   std::vector<Points> F, Q;
   std::vector<Eigen::VectorXd> corrections;  // per step k = 1..T-1 (index k), the converged coefficients
@@ -160,7 +164,7 @@ class Shooter {
       if (s.degenerate) break;
       s.max_residual = std::max(s.max_residual, seg > 0 ? move / seg : 0.0);
       if (!step_ok) s.converged = false;
-      if (!step_ok && o_.stop_on_failed_step && move > 1e-3 * seg) {
+      if (!step_ok && o_.stop_on_failed_step && move > kFailedSolve * seg) {
         s.failed_step = true;
         break;
       }
@@ -332,10 +336,10 @@ ExpResult exp_map(const PreShape& mu, const Points& v, const ExpOptions& o) {
     have_prev = true;
     best = std::move(s);
     if (done) break;
-    // two shots in a row with a step whose Newton solve failed badly (its last update above 1e-3
+    // two shots in a row with a step whose Newton solve failed badly (its last update above kFailedSolve
     // of the segment; a near miss at the 1e-9 tolerance is common and later shots recover): they
     // do not (measured on a Karcher step of TOSCA cats: residual 2.8, 74 s spent before giving up)
-    const bool bad = !best.converged && best.max_residual > 1e-3;
+    const bool bad = !best.converged && best.max_residual > kFailedSolve;
     const bool failing = bad && previous_failed;
     previous_failed = bad;
     if (shot + 1 == o.max_shots || !std::isfinite(next) || next <= 0 || failing) {
