@@ -3,9 +3,10 @@
 // vertex of largest x; tests/support/far_landmarks.h) and is parameterised with them sent to the
 // first mesh's layout, as `atlas add` does for a collection whose landmarks do not correspond: the
 // hardest case for landmark placement. One thread. Prints a Markdown table (docs/parameterisation.md):
-// flips, area distortion, landmark error and move, which path placed the landmarks (staged warp or
-// the diffeomorphic flow), time; a mesh that fails is a row saying why.
-// Usage: landmark_bench [--landmarks N (6)] [--theta T] [--no-flow | --force-flow] [--flow-level V]
+// flips, area distortion, landmark error and move, which path placed the landmarks (staged warp,
+// the checked diffeomorphic flow, or the flow on the finished embedding then untangling), time; a
+// mesh that fails is a row saying why.
+// Usage: landmark_bench [--landmarks N (6)] [--theta T] [--no-flow | --force-flow | --force-untangle] [--flow-level V]
 //        [DIR or MESH...]
 #include <algorithm>
 #include <chrono>
@@ -26,6 +27,15 @@
 using namespace atlas;
 namespace fs = std::filesystem;
 
+// which path placed the landmarks
+static std::string path_of(const param::EmbedStats& st) {
+  if (st.untangle_path)
+    return "flow + untangling (" + std::to_string(st.untangled_faces) + " faces, " +
+           std::to_string(st.untangle_iterations) + " iterations)";
+  if (st.flow_legs > 0) return "flow, " + std::to_string(st.flow_legs) + " legs";
+  return "staged warp";
+}
+
 int main(int argc, char** argv) {
   atlas::init_process(argv);
   param::ParamOptions o;
@@ -38,6 +48,7 @@ int main(int argc, char** argv) {
     else if (a == "--landmarks" && i + 1 < argc) n = std::atoi(argv[++i]);
     else if (a == "--no-flow") o.landmark_flow = false;  // the staged warp only (the behaviour before)
     else if (a == "--force-flow") o.embed.force_flow = true;  // the flow only
+    else if (a == "--force-untangle") o.embed.force_untangle = true;  // the flow on the finished embedding, then untangling
     else if (a == "--flow-level" && i + 1 < argc) o.embed.flow_level = std::atoi(argv[++i]);
     else if (fs::is_directory(a)) {
       for (const auto& e : fs::directory_iterator(a))
@@ -69,13 +80,17 @@ int main(int argc, char** argv) {
       if (rep.verdict == mesh::Verdict::NotUsable) throw std::runtime_error("refused: " + rep.reason);
       if (rep.verdict == mesh::Verdict::Repairable) m = mesh::repair_mesh(m).mesh;
       const std::vector<int> lm = test::farthest_point_landmarks(m, n);
-      const auto r = param::parameterise_shape(m, lm, targets, grid, o);
+      // the first mesh sets the layout by the default path (as in a collection); --force-* apply
+      // to the meshes sent onto it
+      param::ParamOptions po = o;
+      if (!targets) po.embed.force_flow = po.embed.force_untangle = false;
+      const auto r = param::parameterise_shape(m, lm, targets, grid, po);
       const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (!targets) targets = r.targets;
       std::printf("| %s | %d | ok | %d | %.3f | %.2f | %.2f | %.1e | %.2f | %s | %.2f |\n", name.c_str(),
                   static_cast<int>(m.V.rows()), r.distortion.flipped, r.distortion.mean_abs_log, r.distortion.p5,
                   r.distortion.p95, r.landmark_error, r.max_landmark_move,
-                  r.embed_stats.flow_legs > 0 ? ("flow, " + std::to_string(r.embed_stats.flow_legs) + " legs").c_str() : "staged warp",
+                  path_of(r.embed_stats).c_str(),
                   secs);
     } catch (const std::exception& e) {
       ++failed;

@@ -68,7 +68,7 @@ atlas_add_module(synth SOURCES src/synth/shapes.cpp src/synth/icosphere.cpp
   DEPS atlas::mesh atlas::sphere atlas::basis)
 
 atlas_add_module(param
-  SOURCES src/param/spherical_mesh.cpp src/param/spherical_embedding.cpp src/param/param_quality.cpp
+  SOURCES src/param/spherical_mesh.cpp src/param/spherical_embedding.cpp src/param/param_quality.cpp src/param/sphere_untangle.cpp
           src/param/parameterise_shape.cpp
   DEPS atlas::mesh atlas::sphere atlas::qmap)
 

@@ -84,8 +84,9 @@ TEST_CASE("parameterise_shape refuses bad landmark input", "[param][prepare]") {
 
 // Landmarks sent far from where the embedding puts them: the layout of the shape's own landmarks,
 // permuted cyclically (every landmark goes to another's place, the hardest arrangement for a warp),
-// on an ellipsoid. The default path (staged warp, the landmark flow as fallback) and the flow alone
-// must both end with every landmark exactly on its target and no flipped face.
+// on an ellipsoid. The default path (staged warp, the landmark flow as fallback), the flow alone and
+// the last resort (the flow applied to the finished embedding, then untangling) must all end with
+// every landmark exactly on its target and no flipped face.
 TEST_CASE("landmarks sent to permuted targets land exactly, without flips", "[param][prepare][flow]") {
   const sphere::Grid g;
   const auto sm = synth::sample_mesh(synth::ellipsoid(1.0, 0.7, 0.4), 3);  // 642 vertices
@@ -94,16 +95,18 @@ TEST_CASE("landmarks sent to permuted targets land exactly, without flips", "[pa
   REQUIRE(own.distortion.flipped == 0);
   Points perm(6, 3);
   for (int k = 0; k < 6; ++k) perm.row(k) = own.targets.row((k + 1) % 6);
-  for (bool force : {false, true}) {
+  for (int path : {0, 1, 2}) {
     param::ParamOptions po;
-    po.embed.force_flow = force;
+    po.embed.force_flow = path == 1;
+    po.embed.force_untangle = path == 2;
     const auto r = param::parameterise_shape(sm.mesh, lm, perm, g, po);
-    INFO((force ? "flow only" : "default path") << ": largest move " << r.max_landmark_move << ", flow legs "
-                                                << r.embed_stats.flow_legs << ", mean |log area| "
-                                                << r.distortion.mean_abs_log);
+    INFO((path == 0 ? "default path" : path == 1 ? "flow only" : "flow on the finished embedding, then untangling")
+         << ": largest move " << r.max_landmark_move << ", flow legs " << r.embed_stats.flow_legs
+         << ", faces untangled " << r.embed_stats.untangled_faces << ", mean |log area| " << r.distortion.mean_abs_log);
     CHECK(r.distortion.flipped == 0);
     CHECK(r.landmark_error < 1e-12);  // set exactly, then held
-    if (force) CHECK(r.embed_stats.flow_legs >= 6);
+    if (path > 0) CHECK(r.embed_stats.flow_legs >= 6);
+    CHECK(r.embed_stats.untangle_path == (path == 2 ? 1 : 0));  // the forced path ran (and only then)
     // distortion is reported, not bounded by the method; on this mesh it stays moderate
     // (measured: see INFO); the bound catches a flow that crushes the mesh
     CHECK(r.distortion.mean_abs_log < 1.0);

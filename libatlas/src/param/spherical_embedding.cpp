@@ -9,6 +9,7 @@
 #include <string>
 
 #include "atlas/core/error.h"
+#include "atlas/param/sphere_untangle.h"
 #include "atlas/sphere/landmark_flow.h"
 #include "atlas/sphere/s2.h"
 
@@ -127,9 +128,15 @@ class Embedder {
     int left;
   };
 
-  /// Refinement; with `use_flow` the landmarks are placed by the landmark flow instead of the
-  /// staged warp. @throws PlacementFailed when the staged warp fails at full resolution.
-  void refine(const EmbedOptions& o, EmbedStats& st, bool use_flow) {
+  /// How the landmarks are placed: the staged warp on the coarse mesh, the flow checked step by
+  /// step on a finer level, or (the last resort) the flow applied to the finished unconstrained
+  /// embedding followed by untangling.
+  enum class Placement { Staged, Flow, Untangle };
+
+  /// Refinement with the landmarks placed as `how` says.
+  /// @throws PlacementFailed when the staged warp fails at full resolution.
+  void refine(const EmbedOptions& o, EmbedStats& st, Placement how) {
+    const bool use_flow = how == Placement::Flow;
     const int nv = static_cast<int>(V_.rows());
     int hook_at = std::min(protect_floor_, nv);
     bool hooked = false;
@@ -197,7 +204,7 @@ class Embedder {
     };
     // on failure the landmarks are tried again on a finer level, where more vertices separate them
     auto try_hook = [&] {
-      if (hooked || alive_ < hook_at) return;
+      if (how == Placement::Untangle || hooked || alive_ < hook_at) return;
       if (use_flow) {
         const Points saved = U_;
         try {
@@ -232,11 +239,47 @@ class Embedder {
         next_level = static_cast<int>(std::ceil(alive_ * o.level_growth));
       }
     }
+    if (how == Placement::Untangle) place_by_untangling(o, st);
     update_scale();
     sweeps(o.final_sweeps, st);
   }
 
   // ---------------------------------------------------------------- landmark flow
+  /// The last resort, on the full-resolution embedding made without the landmark constraint: the
+  /// rotation (on_landmark_flow), then the continuous landmark flow (a diffeomorphism of S^2)
+  /// applied to every vertex, the landmarks set exactly on their targets and held, the faces
+  /// whose straight edges the smooth map tipped over untangled by param/sphere_untangle.h (equal
+  /// triangles as the reference shapes), a global relaxation towards the surface's triangles,
+  /// then `flow_sweeps` sweeps of the true energy. @throws NumericalError if faces stay tipped over.
+  void place_by_untangling(const EmbedOptions& o, EmbedStats& st) {
+    const auto t1 = Clock::now();
+    const Points targets = sphere::normalised_rows(o.on_landmark_flow(U_));
+    for (Eigen::Index v = 0; v < U_.rows(); ++v) U_.row(v).normalize();
+    const int n = static_cast<int>(protected_.size());
+    Points from(n, 3);
+    for (int k = 0; k < n; ++k) from.row(k) = U_.row(protected_[k]);
+    const Points reference = U_;
+    const sphere::FlowOptions fo;
+    st.flow_legs += static_cast<int>(sphere::plan_landmark_flow(from, targets, fo).size());
+    U_ = sphere::landmark_flow(U_, from, targets, fo);
+    for (int k = 0; k < n; ++k) U_.row(protected_[k]) = targets.row(k);
+    for (int v : protected_) fixed_[v] = 1;
+    const UntangleStats us = untangle_on_sphere(F_, U_, protected_, reference);
+    st.untangle_path = 1;
+    st.untangled_faces = us.flipped_before;
+    st.untangle_iterations = us.iterations;
+    if (us.flipped_after > 0)
+      throw NumericalError("spherical embedding: neither the staged warp, the checked landmark flow nor untangling could "
+                           "place the landmarks (after the flow on the finished embedding " + std::to_string(us.flipped_after) +
+                           " faces stay tipped over, " + std::to_string(us.flipped_before) + " before untangling)");
+    // the untangling compared faces with equal triangles; spread the distortion out again over
+    // the whole sphere (a global step that local sweeps take long to make), then the true energy
+    if (o.untangle_relax_iterations > 0) relax_towards_surface(F_, U_, protected_, V_, o.untangle_relax_iterations);
+    update_scale();
+    sweeps(o.flow_sweeps, st);
+    st.seconds_flow += seconds_since(t1);
+  }
+
   /// Carries the landmarks (protected_, in order) onto `targets` along the legs of
   /// sphere::plan_landmark_flow: each step moves the vertices near the moving landmark and is
   /// kept only if every face stays positively oriented; otherwise it is halved, and once small the
@@ -784,19 +827,35 @@ Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts, Embe
   e.embed_base();
   const bool can_flow = !opts.landmarks.empty() && static_cast<bool>(opts.on_landmark_flow);
   // the fast path is the staged warp; should it fail, the refinement is run again from the base
-  // (kept here) with the landmark flow
+  // (kept here) with the landmark flow, and if that fails too, once more with the flow applied to
+  // the unconstrained embedding and the tipped-over faces untangled
+  using Placement = Embedder::Placement;
   std::optional<Embedder> base;
-  if (can_flow && !opts.force_flow) base.emplace(e);
-  try {
-    e.refine(opts, st, can_flow && opts.force_flow);
-  } catch (const Embedder::PlacementFailed& pf) {
-    if (!base)
-      throw NumericalError("spherical embedding: moving the landmarks to their targets tips over " + std::to_string(pf.left) +
-                           " faces that could not be untangled (landmarks arranged too differently from the targets)");
-    e = std::move(*base);
-    base.reset();
+  if (can_flow) base.emplace(e);
+  auto restart = [&] {
+    e = *base;
     st.sweeps = 0;
-    e.refine(opts, st, true);
+    st.flow_legs = st.flow_steps = st.flow_repairs = 0;
+    st.seconds_flow = 0;
+  };
+  const Placement first = !can_flow ? Placement::Staged
+                          : opts.force_untangle ? Placement::Untangle
+                          : opts.force_flow     ? Placement::Flow
+                                                : Placement::Staged;
+  try {
+    try {
+      e.refine(opts, st, first);
+    } catch (const Embedder::PlacementFailed& pf) {
+      if (!base)
+        throw NumericalError("spherical embedding: moving the landmarks to their targets tips over " + std::to_string(pf.left) +
+                             " faces that could not be untangled (landmarks arranged too differently from the targets)");
+      restart();
+      e.refine(opts, st, Placement::Flow);
+    }
+  } catch (const NumericalError&) {
+    if (!base || first == Placement::Untangle) throw;
+    restart();
+    e.refine(opts, st, Placement::Untangle);
   }
   st.seconds_refine = seconds_since(t0);
   double area = 0;

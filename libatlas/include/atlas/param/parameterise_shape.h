@@ -59,14 +59,18 @@ struct ParamResult {
 ///                  the unpaired landmarks) onto y = 0, then turns about the y axis to keep them
 ///                  away from the poles, and the layout is symmetrised.
 /// Landmarks: first the staged kernel warp on the coarse mesh (the fast path); if it tips over
-/// faces it cannot untangle even at full resolution, the landmark flow of sphere/landmark_flow.h
-/// on the full embedding, then relaxation with the landmarks held (embed_stats.flow_legs > 0 says
-/// it was used). Either way the landmarks end exactly on the targets with no flipped face.
-/// Cost when the flow is needed: the refinement twice plus the flow (cow, 2.9k vertices: 2.8 s).
+/// faces it cannot untangle even at full resolution, the checked landmark flow of
+/// sphere/landmark_flow.h on a finer level, then relaxation with the landmarks held
+/// (embed_stats.flow_legs > 0 says it was used); if that fails too, the flow applied to the
+/// finished unconstrained embedding, then untangling (param/sphere_untangle.h) and relaxation
+/// (embed_stats.untangle_path = 1). Every way the landmarks end exactly on the targets with no
+/// flipped face. Cost when the flow is needed: the refinement twice plus the flow (cow, 2.9k
+/// vertices: 2.8 s); when the last resort is needed, three refinements plus the untangling
+/// (camel, 9.8k vertices: 43 s).
 /// @throws InvalidArgument (not a sphere, bad landmark ids or targets, two landmarks on one vertex,
-///         two coincident targets), NumericalError (the landmarks cannot be placed: the staged warp
-///         tips over faces it cannot untangle and the flow, when enabled, faces it cannot repair;
-///         2 of the 15 CGAL meshes with 6 far-apart landmarks, docs/parameterisation.md).
+///         two coincident targets), NumericalError (the landmarks cannot be placed: all three
+///         paths leave faces tipped over; 1 of the 15 CGAL meshes with 6 far-apart landmarks,
+///         bunny00, docs/parameterisation.md).
 ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>& landmarks,
                                const std::optional<Points>& targets, const sphere::Grid& grid,
                                const ParamOptions& opts = {});

@@ -56,13 +56,21 @@ struct EmbedOptions {
   /// applied to the vertices on a layout relaxed towards equal equilateral triangles; every step
   /// is checked (halved, untangled or its faces' stars re-centred when it would tip a face over),
   /// then `flow_sweeps` sweeps with the true energy and the landmarks held. A flow that makes no
-  /// progress is retried on a level twice as fine; at full resolution that is a NumericalError.
+  /// progress is retried on a level twice as fine; at full resolution the last resort below runs.
   /// Without the callback a failed staged warp is an error. Cost: the refinement twice, plus
   /// O(#V at the flow level) per flow step (hundreds of steps).
   std::function<Points(Points& sphere)> on_landmark_flow;
   int flow_sweeps = 24;
   int flow_level = 100;  ///< vertex count at which the flow runs (at least the landmark level)
   bool force_flow = false;  ///< skip the staged warp and always use the flow (tests, benchmarks)
+  /// The last resort, used when the flow above fails too (docs/parameterisation.md, "Untangling"):
+  /// the whole mesh is embedded without the landmark constraint, the flow is applied to every
+  /// vertex as a map of S^2, the landmarks are set on their targets and held, and the faces whose
+  /// straight edges the map tipped over are untangled (param/sphere_untangle.h), the layout is
+  /// relaxed globally towards the surface's triangles, then `flow_sweeps` sweeps. `force_untangle` skips the other two (tests, benchmarks).
+  bool force_untangle = false;
+  /// L-BFGS iterations of param::relax_towards_surface after the untangling (0: none)
+  int untangle_relax_iterations = 2000;
 };
 
 struct EmbedStats {
@@ -75,6 +83,9 @@ struct EmbedStats {
   /// flown (0: the staged warp placed the landmarks), flow steps, repairs of near-flipping faces.
   int flow_legs = 0, flow_steps = 0, flow_repairs = 0;
   double seconds_flow = 0;
+  /// The last resort (EmbedOptions::force_untangle): 1 when the flow-then-untangle placement was
+  /// used; faces the flow tipped over, L-BFGS iterations of the untangling.
+  int untangle_path = 0, untangled_faces = 0, untangle_iterations = 0;
 };
 
 /// Embed a closed, consistently oriented genus-0 mesh on S^2.
@@ -82,7 +93,8 @@ struct EmbedStats {
 /// @throws InvalidArgument if the mesh is not closed genus 0 (Euler characteristic, boundary),
 ///         NumericalError if a vertex cannot be placed (does not happen on valid input), or if
 ///         the landmarks cannot be placed (the staged warp fails and, with on_landmark_flow, the
-///         flow too).
+///         checked flow and the untangling path too: 1 of the 15 CGAL meshes with 6 far-apart
+///         landmarks, docs/parameterisation.md).
 Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts = {}, EmbedStats* stats = nullptr);
 
 /// Further relaxation sweeps of a valid embedding with some vertices held fixed (for instance

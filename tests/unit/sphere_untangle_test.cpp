@@ -1,0 +1,104 @@
+// Untangling a spherical triangulation (param/sphere_untangle.h): the energy's gradient against
+// finite differences; a tangle planted by a large landmark flow on a coarse icosphere (the flow is
+// a diffeomorphism, the straight-edged faces tip over) is untangled with the held vertices kept
+// bit for bit; a valid layout is returned untouched; a bad reference is refused.
+#include <cmath>
+#include <random>
+
+#include "atlas/core/error.h"
+#include "atlas/param/sphere_untangle.h"
+#include "atlas/sphere/landmark_flow.h"
+#include "atlas/synth/shapes.h"
+#include "test_support.h"
+
+using namespace atlas;
+
+namespace {
+int flipped(const Faces& F, const Points& U) {
+  int n = 0;
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const Vec3 a = U.row(F(f, 0)), b = U.row(F(f, 1)), c = U.row(F(f, 2));
+    if (!(a.dot(b.cross(c)) > 0)) ++n;
+  }
+  return n;
+}
+}  // namespace
+
+TEST_CASE("untangle energy: gradient against central differences", "[param][untangle]") {
+  const mesh::TriMesh m = synth::icosphere(2);  // 162 vertices
+  const Points ref = m.V.rowwise().normalized();
+  // a tangled layout: every vertex pushed by up to 0.15 rad, which tips some faces over
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-0.15, 0.15);
+  Points U = ref;
+  for (Eigen::Index v = 0; v < U.rows(); ++v) U.row(v) = (U.row(v) + Eigen::RowVector3d(u(rng), u(rng), u(rng))).normalized();
+  REQUIRE(flipped(m.F, U) > 0);  // the check covers tipped-over faces, where chi is smallest
+  for (auto shapes : {param::UntangleOptions::Shapes::Uniform, param::UntangleOptions::Shapes::Layout}) {
+    param::UntangleOptions o;
+    o.shapes = shapes;
+    for (double eps : {1.0, 0.05}) {
+      Points G;
+      param::untangle_energy(m.F, U, ref, eps, o, &G);
+      // central differences with h = 1e-6: truncation ~h^2 |E'''| and round-off ~1e-16 |E| / h
+      // both well below 1e-6 of the gradient's scale
+      const double h = 1e-6, scale = G.cwiseAbs().maxCoeff();
+      double worst = 0;
+      for (int v : {0, 17, 55, 120, 161})
+        for (int k = 0; k < 3; ++k) {
+          Points P = U, M = U;
+          P(v, k) += h;
+          M(v, k) -= h;
+          const double fd = (param::untangle_energy(m.F, P, ref, eps, o) - param::untangle_energy(m.F, M, ref, eps, o)) / (2 * h);
+          worst = std::max(worst, std::abs(fd - G(v, k)));
+        }
+      INFO("eps " << eps << ": largest difference " << worst << " against gradient scale " << scale);
+      CHECK(worst < 1e-6 * scale);
+    }
+  }
+}
+
+TEST_CASE("untangling a tangle planted by a large landmark flow", "[param][untangle]") {
+  const mesh::TriMesh m = synth::icosphere(3);  // 642 vertices, faces about 9 degrees across
+  const Points ref = m.V.rowwise().normalized();
+  // six vertices sent to each other's places (a 6-cycle) by the flow: the continuous map is one to
+  // one, but it turns and squeezes whole caps, which straight-edged faces cannot follow
+  const std::vector<int> held = {0, 100, 200, 300, 400, 500};
+  Points from(6, 3), to(6, 3);
+  for (int k = 0; k < 6; ++k) from.row(k) = ref.row(held[static_cast<size_t>(k)]);
+  for (int k = 0; k < 6; ++k) to.row(k) = from.row((k + 1) % 6);
+  Points U = sphere::landmark_flow(ref, from, to);
+  for (int k = 0; k < 6; ++k) U.row(held[static_cast<size_t>(k)]) = to.row(k);
+  const int before = flipped(m.F, U);
+  INFO("faces tipped over by the flow: " << before);
+  REQUIRE(before > 0);  // otherwise the test would not test anything
+  const Points moved = U;
+  for (auto shapes : {param::UntangleOptions::Shapes::Uniform, param::UntangleOptions::Shapes::Layout}) {
+    Points V = moved;
+    param::UntangleOptions o;
+    o.shapes = shapes;
+    const auto st = param::untangle_on_sphere(m.F, V, held, ref, o);
+    INFO("shapes " << static_cast<int>(shapes) << ": " << st.flipped_before << " -> " << st.flipped_after << " in "
+                   << st.iterations << " iterations, " << st.outer << " rounds, " << st.moved << " vertices moved");
+    CHECK(st.flipped_before == before);
+    CHECK(st.flipped_after == 0);
+    CHECK(flipped(m.F, V) == 0);
+    CHECK(st.min_ratio > 0);
+    for (int k = 0; k < 6; ++k) CHECK((V.row(held[static_cast<size_t>(k)]) - to.row(k)).cwiseAbs().maxCoeff() == 0.0);
+    CHECK((V.rowwise().norm().array() - 1).abs().maxCoeff() < 1e-12);  // on the sphere to round-off
+  }
+}
+
+TEST_CASE("untangling: a valid layout is returned as it is; bad input is refused", "[param][untangle]") {
+  const mesh::TriMesh m = synth::icosphere(2);
+  const Points ref = m.V.rowwise().normalized();
+  Points U = ref;
+  const auto st = param::untangle_on_sphere(m.F, U, {0}, ref);
+  CHECK(st.flipped_before == 0);
+  CHECK(st.iterations == 0);
+  CHECK((U - ref).cwiseAbs().maxCoeff() == 0.0);
+  Points bad = ref;
+  bad.row(m.F(0, 0)).swap(bad.row(m.F(0, 1)));  // the reference itself tangled
+  CHECK_THROWS_AS(param::untangle_on_sphere(m.F, U, {}, bad), InvalidArgument);
+  CHECK_THROWS_AS(param::untangle_on_sphere(m.F, U, {100000}, ref), InvalidArgument);
+  CHECK_THROWS_AS(param::untangle_on_sphere(m.F, U, {}, ref.topRows(10)), InvalidArgument);
+}
