@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdio>
@@ -18,6 +19,7 @@
 #include "atlas/atlas_io/atlas_file.h"
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/synth/shapes.h"
+#include "far_landmarks.h"
 #include "test_support.h"
 
 using namespace atlas;
@@ -225,6 +227,44 @@ TEST_CASE("a second writer is refused at once with the owner's pid", "[e2e][atla
   INFO(out);
   CHECK(status == 0);
   CHECK(io::AtlasReader(atlas).shape_ids().size() == 1);
+}
+
+// Issue 16's first acceptance point through the command: every CGAL genus-0 mesh with 6 far-apart
+// landmarks (farthest-point sampling of the file's vertices, the first at the vertex of largest x)
+// added to one atlas, so each is sent to the first mesh's layout; every stored shape has 0 flipped
+// faces and its landmarks on the layout.
+TEST_CASE("atlas add places 6 far-apart landmarks on every CGAL genus-0 mesh", "[e2e][param][data]") {
+  ATLAS_REQUIRE_DATA(data);
+  const std::string dir = test::output_dir("atlas_cgal_landmarks");
+  const std::string atlas = dir + "/cgal.h5";
+  std::vector<fs::path> meshes;
+  for (const auto& e : fs::directory_iterator(data + "/cgal_genus0"))
+    if (e.path().extension() == ".off") meshes.push_back(e.path());
+  std::sort(meshes.begin(), meshes.end());
+  REQUIRE(meshes.size() >= 2);
+  std::ofstream list(dir + "/list.txt");
+  for (const auto& m : meshes) {
+    const std::vector<int> lm = test::farthest_point_landmarks(mesh::read_mesh(m.string()), 6);
+    const std::string file = dir + "/" + m.stem().string() + ".txt";
+    std::ofstream out(file);
+    for (size_t k = 0; k < lm.size(); ++k) out << lm[k] << " # l" << k + 1 << "\n";
+    list << m.string() << " " << file << " cgal\n";
+  }
+  list.close();
+  int status = 0;
+  capture(atlas_bin() + " init " + atlas, status);
+  REQUIRE(status == 0);
+  const auto out = capture(atlas_bin() + " add " + atlas + " --list " + dir + "/list.txt", status);
+  INFO(out);
+  CHECK(status == 0);
+  const io::AtlasReader r(atlas);
+  CHECK(r.shape_ids().size() == meshes.size());
+  for (const auto& id : r.shape_ids()) {
+    const auto s = r.shape(id);
+    INFO(id);
+    CHECK(s.quality.at("param_flipped_faces") == 0);
+    CHECK(s.quality.at("param_landmark_error") < 1e-12);  // set exactly on the layout, then held
+  }
 }
 
 TEST_CASE("atlas add and info on the CGAL genus-0 meshes", "[e2e][atlas_io][data]") {

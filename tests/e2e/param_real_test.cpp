@@ -124,12 +124,9 @@ TEST_CASE("TOSCA cat0 -> cat1: dense correspondence within the paper's level", "
 // Issue 16, first acceptance point: every CGAL genus-0 mesh with 6 far-apart landmarks
 // (farthest-point sampling, the first at the vertex of largest x), each sent to the first mesh's
 // layout (landmarks that do not correspond: the hardest case), with 0 flipped faces and the
-// landmarks exactly on the targets. Measured (docs/parameterisation.md): 14 of 15 meshes pass
-// (cow and triceratops through the checked landmark flow, camel through the untangling path);
-// bunny00 still fails (the untangling stalls). Until it passes (issue 16), the test holds what is
-// reached: every mesh that is placed has 0 flips and exact landmarks, at most 1 mesh fails (a
-// regression bound: 4 before the landmark flow, 2 before the untangling), and the failures are
-// printed.
+// landmarks exactly on the targets. Measured (docs/parameterisation.md): all 15 (bunny00, camel,
+// cow and triceratops through the untangling path, the others by the staged warp). The failures,
+// if any, are printed.
 TEST_CASE("every CGAL genus-0 mesh takes 6 far-apart landmarks onto the first mesh's layout", "[param][data]") {
   ATLAS_REQUIRE_DATA(data);
   const sphere::Grid g;
@@ -156,6 +153,6 @@ TEST_CASE("every CGAL genus-0 mesh takes 6 far-apart landmarks onto the first me
       failures.push_back(std::filesystem::path(f).stem().string() + ": " + e.what());
     }
   }
-  for (const auto& msg : failures) WARN("not placed (issue 16): " << msg);
-  CHECK(failures.size() <= 1);
+  for (const auto& msg : failures) WARN("not placed: " << msg);
+  CHECK(failures.empty());
 }

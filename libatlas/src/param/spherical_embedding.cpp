@@ -203,8 +203,16 @@ class Embedder {
       hooked = true;
     };
     // on failure the landmarks are tried again on a finer level, where more vertices separate them
+    if (how == Placement::Untangle) hook_at = std::min(nv, std::max(hook_at, o.untangle_level));
     auto try_hook = [&] {
-      if (how == Placement::Untangle || hooked || alive_ < hook_at) return;
+      if (how == Placement::Untangle) {
+        if (!hooked && alive_ >= hook_at) {
+          place_by_untangling(o, st);
+          hooked = true;
+        }
+        return;
+      }
+      if (hooked || alive_ < hook_at) return;
       if (use_flow) {
         const Points saved = U_;
         try {
@@ -239,7 +247,6 @@ class Embedder {
         next_level = static_cast<int>(std::ceil(alive_ * o.level_growth));
       }
     }
-    if (how == Placement::Untangle) place_by_untangling(o, st);
     update_scale();
     sweeps(o.final_sweeps, st);
   }
@@ -254,30 +261,48 @@ class Embedder {
   void place_by_untangling(const EmbedOptions& o, EmbedStats& st) {
     const auto t1 = Clock::now();
     const Points targets = sphere::normalised_rows(o.on_landmark_flow(U_));
-    for (Eigen::Index v = 0; v < U_.rows(); ++v) U_.row(v).normalize();
+    // the current level: its vertices and faces
+    std::vector<int> verts;
+    for (Eigen::Index v = 0; v < U_.rows(); ++v)
+      if (vert_alive_[v]) {
+        U_.row(v).normalize();
+        verts.push_back(static_cast<int>(v));
+      }
+    Faces F(alive_faces(), 3);
+    for (Eigen::Index f = 0, k = 0; f < F_.rows(); ++f)
+      if (face_alive_[f]) F.row(k++) = F_.row(f);
     const int n = static_cast<int>(protected_.size());
     Points from(n, 3);
     for (int k = 0; k < n; ++k) from.row(k) = U_.row(protected_[k]);
     const Points reference = U_;
     const sphere::FlowOptions fo;
     st.flow_legs += static_cast<int>(sphere::plan_landmark_flow(from, targets, fo).size());
-    U_ = sphere::landmark_flow(U_, from, targets, fo);
+    Points pts(static_cast<Eigen::Index>(verts.size()), 3);
+    for (size_t i = 0; i < verts.size(); ++i) pts.row(static_cast<Eigen::Index>(i)) = U_.row(verts[i]);
+    pts = sphere::landmark_flow(pts, from, targets, fo);
+    for (size_t i = 0; i < verts.size(); ++i) U_.row(verts[i]) = pts.row(static_cast<Eigen::Index>(i));
     for (int k = 0; k < n; ++k) U_.row(protected_[k]) = targets.row(k);
     for (int v : protected_) fixed_[v] = 1;
-    const UntangleStats us = untangle_on_sphere(F_, U_, protected_, reference);
+    const UntangleStats us = untangle_on_sphere(F, U_, protected_, reference);
     st.untangle_path = 1;
     st.untangled_faces = us.flipped_before;
     st.untangle_iterations = us.iterations;
     if (us.flipped_after > 0)
-      throw NumericalError("spherical embedding: neither the staged warp, the checked landmark flow nor untangling could "
-                           "place the landmarks (after the flow on the finished embedding " + std::to_string(us.flipped_after) +
-                           " faces stay tipped over, " + std::to_string(us.flipped_before) + " before untangling)");
+      throw NumericalError("untangling: after the flow on the " + std::to_string(verts.size()) + "-vertex level " +
+                           std::to_string(us.flipped_after) + " faces stay tipped over (" +
+                           std::to_string(us.flipped_before) + " before)");
     // the untangling compared faces with equal triangles; spread the distortion out again over
     // the whole sphere (a global step that local sweeps take long to make), then the true energy
-    if (o.untangle_relax_iterations > 0) relax_towards_surface(F_, U_, protected_, V_, o.untangle_relax_iterations);
+    if (o.untangle_relax_iterations > 0) relax_towards_surface(F, U_, protected_, V_, o.untangle_relax_iterations);
     update_scale();
     sweeps(o.flow_sweeps, st);
     st.seconds_flow += seconds_since(t1);
+  }
+
+  int alive_faces() const {
+    int k = 0;
+    for (Eigen::Index f = 0; f < F_.rows(); ++f) k += face_alive_[f] ? 1 : 0;
+    return k;
   }
 
   /// Carries the landmarks (protected_, in order) onto `targets` along the legs of
@@ -362,9 +387,8 @@ class Embedder {
         if (h >= hmax / 64) continue;
         // the step keeps tipping these faces over: make their stars rounder, then try again
         if (++repairs_here > 200)
-          throw NumericalError("spherical embedding: neither the staged warp nor the landmark flow could place the landmarks "
-                               "(the flow tips over " + std::to_string(bad.size()) + " faces near landmark " +
-                               std::to_string(leg.landmark + 1) + " that could not be repaired)");
+          throw NumericalError("the checked landmark flow tips over " + std::to_string(bad.size()) + " faces near landmark " +
+                               std::to_string(leg.landmark + 1) + " that could not be repaired");
         repair_faces(bad, repairs_here > 4);
         st.flow_repairs++;
         h = hmax / 8;
@@ -827,8 +851,11 @@ Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts, Embe
   e.embed_base();
   const bool can_flow = !opts.landmarks.empty() && static_cast<bool>(opts.on_landmark_flow);
   // the fast path is the staged warp; should it fail, the refinement is run again from the base
-  // (kept here) with the landmark flow, and if that fails too, once more with the flow applied to
-  // the unconstrained embedding and the tipped-over faces untangled
+  // (kept here) with the checked landmark flow, and if that fails too, with the flow applied to a
+  // level made without the landmark constraint and the faces it tips over untangled. (The
+  // untangling first would be faster when both fallbacks are needed, but on small meshes, where
+  // its level is the whole mesh, it distorts more: the permuted ellipsoid of
+  // parameterise_shape_test, 642 vertices, mean |log area| 0.68 against the checked flow's 0.33.)
   using Placement = Embedder::Placement;
   std::optional<Embedder> base;
   if (can_flow) base.emplace(e);
@@ -838,24 +865,26 @@ Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts, Embe
     st.flow_legs = st.flow_steps = st.flow_repairs = 0;
     st.seconds_flow = 0;
   };
-  const Placement first = !can_flow ? Placement::Staged
-                          : opts.force_untangle ? Placement::Untangle
-                          : opts.force_flow     ? Placement::Flow
-                                                : Placement::Staged;
-  try {
+  std::vector<Placement> order;
+  if (!can_flow) order = {Placement::Staged};
+  else if (opts.force_untangle) order = {Placement::Untangle};
+  else if (opts.force_flow) order = {Placement::Flow};
+  else order = {Placement::Staged, Placement::Flow, Placement::Untangle};
+  std::string failures;
+  for (size_t i = 0; i < order.size(); ++i) {
+    if (i > 0) restart();
     try {
-      e.refine(opts, st, first);
+      e.refine(opts, st, order[i]);
+      failures.clear();
+      break;
     } catch (const Embedder::PlacementFailed& pf) {
-      if (!base)
-        throw NumericalError("spherical embedding: moving the landmarks to their targets tips over " + std::to_string(pf.left) +
-                             " faces that could not be untangled (landmarks arranged too differently from the targets)");
-      restart();
-      e.refine(opts, st, Placement::Flow);
+      failures += "the staged warp tips over " + std::to_string(pf.left) + " faces that could not be untangled";
+    } catch (const NumericalError& err) {
+      if (order[i] == Placement::Staged) throw;  // not a placement failure
+      failures += std::string(failures.empty() ? "" : "; ") + err.what();
     }
-  } catch (const NumericalError&) {
-    if (!base || first == Placement::Untangle) throw;
-    restart();
-    e.refine(opts, st, Placement::Untangle);
+    if (i + 1 == order.size())
+      throw NumericalError("spherical embedding: the landmarks cannot be placed (" + failures + ")");
   }
   st.seconds_refine = seconds_since(t0);
   double area = 0;

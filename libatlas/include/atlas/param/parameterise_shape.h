@@ -22,8 +22,8 @@ struct ParamOptions {
   EmbedOptions embed;  ///< including the landmark level and stages
   bool fidelity = true;       ///< compute the (two-sided) resampling fidelity
   /// When the staged landmark warp fails (even at full resolution), carry the landmarks onto their
-  /// targets by the landmark flow instead (EmbedOptions::on_landmark_flow: a diffeomorphism of
-  /// S^2 for any distinct landmarks, applied to the mesh with every step checked).
+  /// targets by the landmark flow instead (a diffeomorphism of S^2 for any distinct landmarks;
+  /// EmbedOptions::on_landmark_flow: the checked flow, then the untangling path).
   /// false: that failure is an error (the behaviour before the flow).
   bool landmark_flow = true;
   /// Left/right landmark pairs (indices into the landmarks; landmarks/landmark_set.h), used only
@@ -60,17 +60,17 @@ struct ParamResult {
 ///                  away from the poles, and the layout is symmetrised.
 /// Landmarks: first the staged kernel warp on the coarse mesh (the fast path); if it tips over
 /// faces it cannot untangle even at full resolution, the checked landmark flow of
-/// sphere/landmark_flow.h on a finer level, then relaxation with the landmarks held
-/// (embed_stats.flow_legs > 0 says it was used); if that fails too, the flow applied to the
-/// finished unconstrained embedding, then untangling (param/sphere_untangle.h) and relaxation
-/// (embed_stats.untangle_path = 1). Every way the landmarks end exactly on the targets with no
-/// flipped face. Cost when the flow is needed: the refinement twice plus the flow (cow, 2.9k
-/// vertices: 2.8 s); when the last resort is needed, three refinements plus the untangling
-/// (camel, 9.8k vertices: 43 s).
+/// sphere/landmark_flow.h on a finer level (embed_stats.flow_legs > 0); should that fail, the flow
+/// applied to the 1000-vertex level of an embedding made without the landmark constraint, the
+/// faces it tips over untangled (param/sphere_untangle.h) and the refinement continued with the
+/// landmarks held (embed_stats.untangle_path = 1). Every way the landmarks end exactly on the
+/// targets with no flipped face. Cost when a fallback is needed: the refinement two or three
+/// times plus the flow (CGAL cow, 2.9k vertices: 2.0 s by the checked flow; bunny00, 37.7k
+/// vertices, by the untangling: see docs/parameterisation.md).
 /// @throws InvalidArgument (not a sphere, bad landmark ids or targets, two landmarks on one vertex,
 ///         two coincident targets), NumericalError (the landmarks cannot be placed: all three
-///         paths leave faces tipped over; 1 of the 15 CGAL meshes with 6 far-apart landmarks,
-///         bunny00, docs/parameterisation.md).
+///         paths leave faces tipped over; none of the 15 CGAL meshes with 6 far-apart landmarks,
+///         docs/parameterisation.md).
 ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>& landmarks,
                                const std::optional<Points>& targets, const sphere::Grid& grid,
                                const ParamOptions& opts = {});
