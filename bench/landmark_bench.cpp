@@ -4,7 +4,7 @@
 // first mesh's layout, as `atlas add` does for a collection whose landmarks do not correspond: the
 // hardest case for landmark placement. One thread. Prints a Markdown table (docs/parameterisation.md):
 // flips, area distortion, landmark error and move, which path placed the landmarks (staged warp,
-// the checked diffeomorphic flow, or the flow on the finished embedding then untangling), time; a
+// the checked diffeomorphic flow, or the flow on a level of the embedding then untangling), time; a
 // mesh that fails is a row saying why.
 // Usage: landmark_bench [--landmarks N (6)] [--theta T] [--no-flow | --force-flow | --force-untangle] [--flow-level V]
 //        [DIR or MESH...]
@@ -48,7 +48,7 @@ int main(int argc, char** argv) {
     else if (a == "--landmarks" && i + 1 < argc) n = std::atoi(argv[++i]);
     else if (a == "--no-flow") o.landmark_flow = false;  // the staged warp only (the behaviour before)
     else if (a == "--force-flow") o.embed.force_flow = true;  // the flow only
-    else if (a == "--force-untangle") o.embed.force_untangle = true;  // the flow on the finished embedding, then untangling
+    else if (a == "--force-untangle") o.embed.force_untangle = true;  // the flow on a level of the embedding, then untangling
     else if (a == "--flow-level" && i + 1 < argc) o.embed.flow_level = std::atoi(argv[++i]);
     else if (fs::is_directory(a)) {
       for (const auto& e : fs::directory_iterator(a))

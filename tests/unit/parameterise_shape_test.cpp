@@ -85,7 +85,7 @@ TEST_CASE("parameterise_shape refuses bad landmark input", "[param][prepare]") {
 // Landmarks sent far from where the embedding puts them: the layout of the shape's own landmarks,
 // permuted cyclically (every landmark goes to another's place, the hardest arrangement for a warp),
 // on an ellipsoid. The default path (staged warp, the landmark flow as fallback), the flow alone and
-// the last resort (the flow applied to the finished embedding, then untangling) must all end with
+// the last resort (the flow applied to a level of the unconstrained embedding, then untangling) must all end with
 // every landmark exactly on its target and no flipped face.
 TEST_CASE("landmarks sent to permuted targets land exactly, without flips", "[param][prepare][flow]") {
   const sphere::Grid g;
@@ -100,7 +100,7 @@ TEST_CASE("landmarks sent to permuted targets land exactly, without flips", "[pa
     po.embed.force_flow = path == 1;
     po.embed.force_untangle = path == 2;
     const auto r = param::parameterise_shape(sm.mesh, lm, perm, g, po);
-    INFO((path == 0 ? "default path" : path == 1 ? "flow only" : "flow on the finished embedding, then untangling")
+    INFO((path == 0 ? "default path" : path == 1 ? "flow only" : "flow on a level, then untangling")
          << ": largest move " << r.max_landmark_move << ", flow legs " << r.embed_stats.flow_legs
          << ", faces untangled " << r.embed_stats.untangled_faces << ", mean |log area| " << r.distortion.mean_abs_log);
     CHECK(r.distortion.flipped == 0);

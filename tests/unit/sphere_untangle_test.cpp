@@ -102,3 +102,30 @@ TEST_CASE("untangling: a valid layout is returned as it is; bad input is refused
   CHECK_THROWS_AS(param::untangle_on_sphere(m.F, U, {100000}, ref), InvalidArgument);
   CHECK_THROWS_AS(param::untangle_on_sphere(m.F, U, {}, ref.topRows(10)), InvalidArgument);
 }
+
+// The relaxation after untangling runs on a level of the progressive mesh, whose layout matrix also
+// holds rows of vertices not yet inserted (zero rows): those are neither moved nor read, and the
+// level's vertices do move (a first version made every row free, and the zero rows' NaN gradient
+// stopped it before its first step).
+TEST_CASE("relaxation towards the surface: rows outside the faces are left alone", "[param][untangle]") {
+  const mesh::TriMesh m = synth::icosphere(2);
+  // the surface: the sphere stretched into an ellipsoid, so the spherical layout is not its optimum
+  Points surface = m.V;
+  surface.col(0) *= 2.0;
+  Points U(m.V.rows() + 5, 3);
+  U.topRows(m.V.rows()) = m.V.rowwise().normalized();
+  U.bottomRows(5).setZero();
+  Points S(U.rows(), 3);
+  S.topRows(m.V.rows()) = surface;
+  S.bottomRows(5).setZero();
+  const Points before = U;
+  const auto st = param::relax_towards_surface(m.F, U, {0, 40}, S, 200);
+  INFO("iterations " << st.iterations << ", energy " << st.energy_before << " -> " << st.energy_after);
+  CHECK(st.iterations > 0);
+  CHECK(st.energy_after < st.energy_before);
+  CHECK(flipped(m.F, U) == 0);  // the line search keeps every face positive
+  CHECK((U.bottomRows(5).array() == 0.0).all());
+  CHECK((U.row(0) - before.row(0)).cwiseAbs().maxCoeff() == 0.0);
+  CHECK((U.row(40) - before.row(40)).cwiseAbs().maxCoeff() == 0.0);
+  CHECK(U.allFinite());
+}

@@ -117,7 +117,9 @@ Flips flips(const Faces& F, const Points& U, const std::vector<RefFace>& ref) {
     const Vec3 a = U.row(F(f, 0)), b = U.row(F(f, 1)), c = U.row(F(f, 2));
     const double d = a.dot(b.cross(c));
     if (!(d > 0)) ++out.count;
-    out.min_ratio = std::min(out.min_ratio, d / ref[static_cast<size_t>(f)].det);
+    // a non-finite d counts as the worst face (std::min would skip a NaN)
+    out.min_ratio = std::isfinite(d) ? std::min(out.min_ratio, d / ref[static_cast<size_t>(f)].det)
+                                     : -std::numeric_limits<double>::infinity();
   }
   return out;
 }
@@ -292,7 +294,7 @@ std::vector<char> checked_inputs(const Faces& F, const Points& U, const std::vec
 
 double untangle_energy(const Faces& F, const Points& U, const Points& reference, double eps, const UntangleOptions& o,
                        Points* gradient) {
-  ATLAS_REQUIRE(U.rows() == reference.rows(), "untangle_energy: layout and reference sizes differ");
+  checked_inputs(F, U, {}, reference, "untangle_energy", "reference");
   if (gradient) gradient->setZero(U.rows(), 3);
   return energy(F, U, reference_faces(F, reference, o.shapes), eps, o.theta, gradient);
 }
@@ -306,7 +308,8 @@ UntangleStats untangle_on_sphere(const Faces& F, Points& U, const std::vector<in
   st.flipped_before = fl.count;
   st.flipped_after = fl.count;
   st.min_ratio = fl.min_ratio;
-  if (fl.count == 0) return st;
+  // nothing to do, or nothing that can be done (a non-finite position: the caller's failure)
+  if (fl.count == 0 || !std::isfinite(fl.min_ratio)) return st;
 
   // vertex rings, for the active region
   std::vector<std::vector<int>> nb(static_cast<size_t>(U.rows()));
@@ -366,7 +369,7 @@ UntangleStats untangle_on_sphere(const Faces& F, Points& U, const std::vector<in
     fl = flips(F, U, ref);
     st.flipped_after = fl.count;
     st.min_ratio = fl.min_ratio;
-    if (fl.count == 0) break;
+    if (fl.count == 0 || !std::isfinite(fl.min_ratio)) break;
     // the paper's eps update
     const double sigma = std::max(1 - E / E_start, 0.1);
     const double mu = (1 - sigma) * chi(fl.min_ratio, eps);
@@ -382,9 +385,14 @@ RelaxStats relax_towards_surface(const Faces& F, Points& U, const std::vector<in
   for (size_t f = 0; f < all.size(); ++f) all[f] = static_cast<int>(f);
   ATLAS_REQUIRE(!any_tipped(F, U, all), "relax_towards_surface: the layout has faces that are not positively oriented");
   const std::vector<RefFace> ref = surface_faces(F, surface);
+  // the free vertices are those of F that are not held: rows that no face names (vertices of a
+  // finer level not yet inserted, say) are neither moved nor read
+  std::vector<char> in_faces(static_cast<size_t>(U.rows()), 0);
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) in_faces[static_cast<size_t>(F(f, k))] = 1;
   Chart chart;
   for (Eigen::Index v = 0; v < U.rows(); ++v)
-    if (!is_fixed[static_cast<size_t>(v)]) chart.free.push_back(static_cast<int>(v));
+    if (in_faces[static_cast<size_t>(v)] && !is_fixed[static_cast<size_t>(v)]) chart.free.push_back(static_cast<int>(v));
   RelaxStats st;
   // eps far below every D of a valid layout: chi(D, eps) = D to round-off, and the line search
   // refuses any step that tips a face over

@@ -129,12 +129,13 @@ class Embedder {
   };
 
   /// How the landmarks are placed: the staged warp on the coarse mesh, the flow checked step by
-  /// step on a finer level, or (the last resort) the flow applied to the finished unconstrained
-  /// embedding followed by untangling.
+  /// step on a finer level, or (the last resort) the flow applied to the untangle_level level of
+  /// the unconstrained embedding followed by untangling.
   enum class Placement { Staged, Flow, Untangle };
 
   /// Refinement with the landmarks placed as `how` says.
-  /// @throws PlacementFailed when the staged warp fails at full resolution.
+  /// @throws PlacementFailed when the staged warp fails at full resolution, NumericalError when
+  ///         the checked flow or the untangling fails.
   void refine(const EmbedOptions& o, EmbedStats& st, Placement how) {
     const bool use_flow = how == Placement::Flow;
     const int nv = static_cast<int>(V_.rows());
@@ -252,7 +253,7 @@ class Embedder {
   }
 
   // ---------------------------------------------------------------- landmark flow
-  /// The last resort, on the full-resolution embedding made without the landmark constraint: the
+  /// The last resort, on the current level of the embedding made without the landmark constraint: the
   /// rotation (on_landmark_flow), then the continuous landmark flow (a diffeomorphism of S^2)
   /// applied to every vertex, the landmarks set exactly on their targets and held, the faces
   /// whose straight edges the smooth map tipped over untangled by param/sphere_untangle.h (equal
@@ -851,11 +852,13 @@ Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts, Embe
   e.embed_base();
   const bool can_flow = !opts.landmarks.empty() && static_cast<bool>(opts.on_landmark_flow);
   // the fast path is the staged warp; should it fail, the refinement is run again from the base
-  // (kept here) with the checked landmark flow, and if that fails too, with the flow applied to a
-  // level made without the landmark constraint and the faces it tips over untangled. (The
-  // untangling first would be faster when both fallbacks are needed, but on small meshes, where
-  // its level is the whole mesh, it distorts more: the permuted ellipsoid of
-  // parameterise_shape_test, 642 vertices, mean |log area| 0.68 against the checked flow's 0.33.)
+  // (kept here) with the flow applied to the untangle_level level of the unconstrained embedding
+  // and the faces it tips over untangled, then with the checked flow. On a mesh of fewer than
+  // 2 x untangle_level vertices the checked flow goes first: there the untangling's level is (nearly)
+  // the whole mesh, no refinement follows to relax it, and it distorts more (the permuted ellipsoid
+  // of parameterise_shape_test, 642 vertices: mean |log area| 0.68 against the checked flow's 0.33;
+  // on the CGAL meshes of 2.8k-38k vertices the untangling gave 0.26-0.33 against 0.31-0.44 or a
+  // failure, docs/parameterisation.md).
   using Placement = Embedder::Placement;
   std::optional<Embedder> base;
   if (can_flow) base.emplace(e);
@@ -869,7 +872,10 @@ Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts, Embe
   if (!can_flow) order = {Placement::Staged};
   else if (opts.force_untangle) order = {Placement::Untangle};
   else if (opts.force_flow) order = {Placement::Flow};
-  else order = {Placement::Staged, Placement::Flow, Placement::Untangle};
+  else if (mesh.V.rows() >= 2 * static_cast<Eigen::Index>(opts.untangle_level))
+    order = {Placement::Staged, Placement::Untangle, Placement::Flow};
+  else
+    order = {Placement::Staged, Placement::Flow, Placement::Untangle};
   std::string failures;
   for (size_t i = 0; i < order.size(); ++i) {
     if (i > 0) restart();

@@ -23,7 +23,7 @@ struct ParamOptions {
   bool fidelity = true;       ///< compute the (two-sided) resampling fidelity
   /// When the staged landmark warp fails (even at full resolution), carry the landmarks onto their
   /// targets by the landmark flow instead (a diffeomorphism of S^2 for any distinct landmarks;
-  /// EmbedOptions::on_landmark_flow: the checked flow, then the untangling path).
+  /// EmbedOptions::on_landmark_flow: the untangling path and the checked flow).
   /// false: that failure is an error (the behaviour before the flow).
   bool landmark_flow = true;
   /// Left/right landmark pairs (indices into the landmarks; landmarks/landmark_set.h), used only
@@ -59,14 +59,15 @@ struct ParamResult {
 ///                  the unpaired landmarks) onto y = 0, then turns about the y axis to keep them
 ///                  away from the poles, and the layout is symmetrised.
 /// Landmarks: first the staged kernel warp on the coarse mesh (the fast path); if it tips over
-/// faces it cannot untangle even at full resolution, the checked landmark flow of
-/// sphere/landmark_flow.h on a finer level (embed_stats.flow_legs > 0); should that fail, the flow
+/// faces it cannot untangle even at full resolution, the landmark flow of sphere/landmark_flow.h
 /// applied to the 1000-vertex level of an embedding made without the landmark constraint, the
 /// faces it tips over untangled (param/sphere_untangle.h) and the refinement continued with the
-/// landmarks held (embed_stats.untangle_path = 1). Every way the landmarks end exactly on the
-/// targets with no flipped face. Cost when a fallback is needed: the refinement two or three
-/// times plus the flow (CGAL cow, 2.9k vertices: 2.0 s by the checked flow; bunny00, 37.7k
-/// vertices, by the untangling: see docs/parameterisation.md).
+/// landmarks held (embed_stats.untangle_path = 1); should that fail, the checked flow on a finer
+/// level (embed_stats.flow_legs > 0, untangle_path = 0). On meshes of fewer than 2000 vertices the
+/// checked flow goes first. Every way the landmarks end exactly on the targets with no flipped
+/// face. Cost when a fallback is needed: the refinement two or three times plus the untangling
+/// (CGAL cow, 2.9k vertices: 3.3 s in all; camel, 9.8k: 5.1 s; bunny00, 37.7k: 30 s, most of it
+/// the staged warp's retries).
 /// @throws InvalidArgument (not a sphere, bad landmark ids or targets, two landmarks on one vertex,
 ///         two coincident targets), NumericalError (the landmarks cannot be placed: all three
 ///         paths leave faces tipped over; none of the 15 CGAL meshes with 6 far-apart landmarks,

@@ -48,37 +48,38 @@ struct EmbedOptions {
   int landmark_level = 100;
   int landmark_stages = 4;
   std::function<void(Points& sphere, double t_from, double t_to)> on_landmark_level;
-  /// The fallbacks (docs/parameterisation.md, "Landmark flow" and "Untangling"). When the staged
-  /// warp fails even at full resolution, the refinement is run again from the base, and on
-  /// reaching `flow_level` vertices `on_landmark_flow(sphere)` is called with the current
-  /// embedding; it must rotate it as the first on_landmark_level call does and return the n x 3
-  /// targets. The landmarks are then carried onto them by the flow of sphere/landmark_flow.h (a
-  /// diffeomorphism of S^2), *checked*: applied to the vertices on a layout relaxed towards equal
-  /// equilateral triangles, every step is halved, untangled or its faces' stars re-centred when it
-  /// would tip a face over, then `flow_sweeps` sweeps with the true energy and the landmarks held.
-  /// A checked flow that makes no progress is retried on a level twice as fine. If it fails at full
-  /// resolution, the refinement runs once more without the landmark constraint up to
-  /// `untangle_level` vertices, where on_landmark_flow is called again, the flow is applied to
-  /// every vertex of the level, the landmarks are set on the targets and held, the faces whose
-  /// straight edges it tipped over are untangled (param/sphere_untangle.h), the level is relaxed
-  /// globally towards the surface's triangles and by `flow_sweeps` sweeps, and the refinement goes
-  /// on. Faces left tipped over there are a NumericalError naming both failures. Without the
-  /// callback a failed staged warp is an error. Cost: the refinement two or three times, plus
-  /// O(#V at the flow level) per checked step (hundreds of steps) and the untangling (seconds).
+  /// The fallbacks (docs/parameterisation.md, "Landmark flow" and "Untangling"), when the staged
+  /// warp fails even at full resolution; each reruns the refinement from the base and calls
+  /// `on_landmark_flow(sphere)` with the current embedding, which must rotate it as the first
+  /// on_landmark_level call does and return the n x 3 targets.
+  /// - Untangling: the refinement without the landmark constraint up to `untangle_level`
+  ///   vertices; the flow of sphere/landmark_flow.h (a diffeomorphism of S^2) applied to every
+  ///   vertex of that level, the landmarks set on the targets and held, the faces whose straight
+  ///   edges it tipped over untangled (param/sphere_untangle.h), the level relaxed globally
+  ///   towards the surface's triangles and by `flow_sweeps` sweeps; the refinement goes on.
+  /// - Checked flow: at `flow_level` vertices, on a layout relaxed towards equal equilateral
+  ///   triangles, every step of the flow is halved, untangled or its faces' stars re-centred when
+  ///   it would tip a face over, then `flow_sweeps` sweeps with the true energy; a checked flow
+  ///   that makes no progress is retried on a level twice as fine.
+  /// The untangling goes first on meshes of at least 2 x untangle_level vertices, the checked flow
+  /// on smaller ones; both failing is a NumericalError naming both. Without the callback a failed
+  /// staged warp is an error. Cost: the refinement two or three times, plus the untangling
+  /// (seconds) or O(#V at the flow level) per checked step (hundreds of steps).
   std::function<Points(Points& sphere)> on_landmark_flow;
   int flow_sweeps = 24;
   int flow_level = 100;  ///< vertex count at which the flow runs (at least the landmark level)
   bool force_flow = false;  ///< the checked flow alone (tests, benchmarks)
-  /// The untangling path alone, without the staged warp and the checked flow before it (tests,
-  /// benchmarks).
+  /// The untangling path alone, without the staged warp and the checked flow (tests, benchmarks).
   bool force_untangle = false;
   /// The level (vertex count, at least the landmark level) at which the flow is applied and the
   /// faces untangled; the refinement then goes on to full resolution with the landmarks held,
   /// each returning vertex placed in its ring's kernel as always (so no face tips over after).
   /// Measured (CGAL meshes onto armadillo's layout; docs/parameterisation.md): at 1000 vertices
-  /// bunny00 / camel / cow / triceratops end with mean |log area| 0.349 / 0.421 / 0.323 / 0.303;
-  /// at 2000 0.367 / 0.417 / 0.338 / 0.372, slower; at full resolution camel took 43 s and
-  /// bunny00 failed (the tangle too large for the untangling).
+  /// bunny00 / camel / cow / triceratops end with mean |log area| 0.256 / 0.328 / 0.272 / 0.259
+  /// in 1.2-3.6 s; at full resolution camel took 43 s and bunny00 failed (the tangle too large
+  /// for the untangling). The untangling path goes before the checked flow on meshes of at least
+  /// 2 x untangle_level vertices, after it on smaller ones (where the level is nearly the whole
+  /// mesh and it distorts more).
   int untangle_level = 1000;
   /// L-BFGS iterations of param::relax_towards_surface after the untangling (0: none)
   int untangle_relax_iterations = 2000;
@@ -94,8 +95,8 @@ struct EmbedStats {
   /// flown (0: the staged warp placed the landmarks), flow steps, repairs of near-flipping faces.
   int flow_legs = 0, flow_steps = 0, flow_repairs = 0;
   double seconds_flow = 0;
-  /// The untangling path (the last fallback): 1 when it placed the landmarks; faces the flow
-  /// tipped over, L-BFGS iterations of the untangling.
+  /// The untangling path: 1 when it placed the landmarks; faces the flow tipped over, L-BFGS
+  /// iterations of the untangling.
   int untangle_path = 0, untangled_faces = 0, untangle_iterations = 0;
 };
 
@@ -104,7 +105,7 @@ struct EmbedStats {
 /// @throws InvalidArgument if the mesh is not closed genus 0 (Euler characteristic, boundary),
 ///         NumericalError if a vertex cannot be placed (does not happen on valid input), or if
 ///         the landmarks cannot be placed (the staged warp fails and, with on_landmark_flow, the
-///         checked flow and the untangling path too; none of the 15 CGAL meshes with 6 far-apart
+///         untangling path and the checked flow too; none of the 15 CGAL meshes with 6 far-apart
 ///         landmarks, docs/parameterisation.md).
 Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts = {}, EmbedStats* stats = nullptr);
 
