@@ -8,6 +8,7 @@
 #include <string>
 
 #include "atlas/core/error.h"
+#include "atlas/sphere/s2.h"
 
 namespace atlas::param {
 namespace {
@@ -18,6 +19,12 @@ struct RefFace {
   double area;           // chord area |q1 x q2| / 2
   double det;            // det[r_a, r_b, r_c] > 0
 };
+
+// det[u_a, u_b, u_c] of face f of layout U (> 0: positively oriented)
+double face_det(const Faces& F, const Points& U, Eigen::Index f) {
+  const Vec3 a = U.row(F(f, 0)), b = U.row(F(f, 1)), c = U.row(F(f, 2));
+  return a.dot(b.cross(c));
+}
 
 // The edge Gram entries and chord area of triangle (a, b, c) (det left 0).
 RefFace triangle(const Vec3& a, const Vec3& b, const Vec3& c) {
@@ -114,8 +121,7 @@ struct Flips {
 Flips flips(const Faces& F, const Points& U, const std::vector<RefFace>& ref) {
   Flips out;
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
-    const Vec3 a = U.row(F(f, 0)), b = U.row(F(f, 1)), c = U.row(F(f, 2));
-    const double d = a.dot(b.cross(c));
+    const double d = face_det(F, U, f);
     if (!(d > 0)) ++out.count;
     // a non-finite d counts as the worst face (std::min would skip a NaN)
     out.min_ratio = std::isfinite(d) ? std::min(out.min_ratio, d / ref[static_cast<size_t>(f)].det)
@@ -137,11 +143,11 @@ struct Chart {
     e2.resize(n, 3);
     for (Eigen::Index k = 0; k < n; ++k) {
       const Vec3 p = U.row(free[static_cast<size_t>(k)]);
-      Vec3 a = std::abs(p.x()) < 0.9 ? Vec3::UnitX().cross(p) : Vec3::UnitY().cross(p);
-      a.normalize();
+      Vec3 t1, t2;
+      sphere::tangent_frame(p, t1, t2);
       p0.row(k) = p.transpose();
-      e1.row(k) = a.transpose();
-      e2.row(k) = p.cross(a).transpose();
+      e1.row(k) = t1.transpose();
+      e2.row(k) = t2.transpose();
     }
   }
   void place(const Eigen::VectorXd& t, Points& U) const {
@@ -167,15 +173,15 @@ struct Chart {
 };
 
 bool any_tipped(const Faces& F, const Points& U, const std::vector<int>& faces) {
-  for (int f : faces) {
-    const Vec3 a = U.row(F(f, 0)), b = U.row(F(f, 1)), c = U.row(F(f, 2));
-    if (!(a.dot(b.cross(c)) > 0)) return true;
-  }
+  for (int f : faces)
+    if (!(face_det(F, U, f) > 0)) return true;
   return false;
 }
 
 // L-BFGS (two-loop recursion over the last `memory` pairs, Armijo backtracking) of E_eps over
-// the chart of the free vertices, summed over `faces` (those that touch them).
+// the chart of the free vertices, summed over `faces` (those that touch them). Not LBFGS++ (which
+// the geodesic module uses): this line search must be able to refuse steps that tip a face over,
+// and a failed line search ends a round instead of throwing.
 struct Minimiser {
   const Faces& F;
   const std::vector<RefFace>& ref;
@@ -326,11 +332,9 @@ UntangleStats untangle_on_sphere(const Faces& F, Points& U, const std::vector<in
   std::vector<int> faces;
   auto grow = [&] {
     std::vector<int> front;
-    for (Eigen::Index f = 0; f < F.rows(); ++f) {
-      const Vec3 a = U.row(F(f, 0)), b = U.row(F(f, 1)), c = U.row(F(f, 2));
-      if (!(a.dot(b.cross(c)) > 0))
+    for (Eigen::Index f = 0; f < F.rows(); ++f)
+      if (!(face_det(F, U, f) > 0))
         for (int k = 0; k < 3; ++k) front.push_back(F(f, k));
-    }
     std::vector<char> seen(static_cast<size_t>(U.rows()), 0);
     for (int v : front) seen[static_cast<size_t>(v)] = 1;
     for (int ring = 0; ring <= o.rings && !front.empty(); ++ring) {

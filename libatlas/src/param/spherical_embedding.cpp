@@ -857,7 +857,7 @@ Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts, Embe
   // 2 x untangle_level vertices the checked flow goes first: there the untangling's level is (nearly)
   // the whole mesh, no refinement follows to relax it, and it distorts more (the permuted ellipsoid
   // of parameterise_shape_test, 642 vertices: mean |log area| 0.68 against the checked flow's 0.33;
-  // on the CGAL meshes of 2.8k-38k vertices the untangling gave 0.26-0.33 against 0.31-0.44 or a
+  // on the CGAL meshes of 2.8k-38k vertices the untangling gave 0.25-0.33 against 0.31-0.44 or a
   // failure, docs/parameterisation.md).
   using Placement = Embedder::Placement;
   std::optional<Embedder> base;

@@ -66,7 +66,7 @@ struct ParamResult {
 /// level (embed_stats.flow_legs > 0, untangle_path = 0). On meshes of fewer than 2000 vertices the
 /// checked flow goes first. Every way the landmarks end exactly on the targets with no flipped
 /// face. Cost when a fallback is needed: the refinement two or three times plus the untangling
-/// (CGAL cow, 2.9k vertices: 3.3 s in all; camel, 9.8k: 5.1 s; bunny00, 37.7k: 30 s, most of it
+/// (CGAL cow, 2.9k vertices: 3.1 s in all; camel, 9.8k: 5.0 s; bunny00, 37.7k: 27 s, most of it
 /// the staged warp's retries).
 /// @throws InvalidArgument (not a sphere, bad landmark ids or targets, two landmarks on one vertex,
 ///         two coincident targets), NumericalError (the landmarks cannot be placed: all three

@@ -36,7 +36,7 @@ struct UntangleOptions {
   int max_iterations = 100000;  ///< L-BFGS iterations in all (about 2 minutes on 40k vertices)
   /// An eps's minimisation ends when a step lowers E by less than this fraction of it. Measured:
   /// on the planted tangle of tests/unit/sphere_untangle_test.cpp (109 faces) 1e-10 took 63,500
-  /// iterations, 1e-7 18,700, 1e-5 4,900; on CGAL's camel sent to armadillo's layout (1342 faces)
+  /// iterations, 1e-7 18,700 (19,000 with sphere::tangent_frame's charts), 1e-5 4,900; on CGAL's camel sent to armadillo's layout (1342 faces)
   /// 1e-10 took 57,000 (55 s), 1e-8 43,500 (42 s), 1e-7 29,800 (28 s), and 1e-5 failed (the
   /// tangle grew to 4123 faces while eps fell too fast).
   double inner_tol = 1e-7;

@@ -75,7 +75,7 @@ struct EmbedOptions {
   /// faces untangled; the refinement then goes on to full resolution with the landmarks held,
   /// each returning vertex placed in its ring's kernel as always (so no face tips over after).
   /// Measured (CGAL meshes onto armadillo's layout; docs/parameterisation.md): at 1000 vertices
-  /// bunny00 / camel / cow / triceratops end with mean |log area| 0.256 / 0.328 / 0.272 / 0.259
+  /// bunny00 / camel / cow / triceratops end with mean |log area| 0.249 / 0.324 / 0.271 / 0.260
   /// in 1.2-3.6 s; at full resolution camel took 43 s and bunny00 failed (the tangle too large
   /// for the untangling). The untangling path goes before the checked flow on meshes of at least
   /// 2 x untangle_level vertices, after it on smaller ones (where the level is nearly the whole
