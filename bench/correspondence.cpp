@@ -6,13 +6,15 @@
 // also with the left/right symmetric flip allowed (the partner's mirror image counts as correct).
 // Usage: correspondence [--poses N] [--from K (skip the first K poses: a held-out set)] [--samples K]
 //        [--classes cat,dog,horse] [--degrees 3,6,10]
-//        [--grid N_THETA N_PHI] [--area-weight THETA] [--min-jacobian J] [--rel-tol R]
+//        [--grid N_THETA N_PHI] [--area-weight THETA] [--min-jacobian J] [--rel-tol R] [--feature-weight W]
 //        [--both-ways (register in both directions, keep the lower energy)]
 //        [--landmarks-dir DIR (CLASS.txt files; default datasets/landmarks/tosca)] [--out DIR] [DATA_DIR]
 //        [--auto-landmarks (only the first pose takes CLASS.txt; the others get its landmarks by
 //         matching, pipeline/auto_landmarks.h, and the landmarks' own error is reported)]
 // Defaults are the correspondence preset of docs/evaluation.md: area weight 0.5 (a more conformal
-// embedding than the parameterisation's default 2) and a Jacobian floor of 0.3 (default 0.05).
+// embedding than the parameterisation's default 2), the landmark-distance feature term with weight 1
+// (pipeline/feature_maps.h; --feature-weight 0 = the q-map energy alone) and a Jacobian floor of
+// 0.1 (default 0.05).
 // Prints a Markdown table; writes DIR/curves.csv and DIR/curves.png. A shape that fails (reading,
 // repair, parameterisation) is reported as a failed row and left out; the rest of its class goes on
 // (exit status 0; 1 only for bad arguments or missing data).
@@ -32,6 +34,7 @@
 #include "atlas/param/spherical_mesh.h"
 #include "atlas/landmarks/hks.h"
 #include "atlas/pipeline/auto_landmarks.h"
+#include "atlas/pipeline/feature_maps.h"
 #include "atlas/pipeline/mesh_input.h"
 #include "atlas/pipeline/prepared_shape.h"
 #include "atlas/registration/register_surfaces.h"
@@ -47,6 +50,7 @@ using Clock = std::chrono::steady_clock;
 namespace {
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 param::ParamOptions param_options;
+double feature_weight = 1;  // --feature-weight: the registration's landmark-distance feature term (0: none)
 
 struct Shape {
   std::string name;
@@ -59,6 +63,7 @@ struct Shape {
   // the same number, the truth on TOSCA, / sqrt(area)) and the matching's time
   std::vector<double> landmark_error;
   double seconds_landmarks = 0;
+  Eigen::MatrixXd features;  // with --feature-weight: geodesic distances from the landmarks
 };
 
 // A shape: its landmarks from lm_file, or (tpl given) carried from the template by matching.
@@ -88,6 +93,7 @@ Shape load(const std::string& path, const std::string& lm_file, const sphere::Gr
     throw std::runtime_error(path + ": " + e.what());
   }
   s.area = mesh::face_areas(s.mesh).sum();
+  if (feature_weight > 0) s.features = pipeline::landmark_distance_features(s.mesh, in.landmarks.vertices());
   s.seconds = since(t0);
   return s;
 }
@@ -132,7 +138,7 @@ int main(int argc, char** argv) {
 int run(int argc, char** argv) {
   int poses = 4, samples = 300, from = 0;
   registration::RegistrationOptions ro;
-  ro.min_jacobian = 0.3;
+  ro.min_jacobian = 0.1;
   int n_theta = sphere::Grid::kDefaultNTheta, n_phi = sphere::Grid::kDefaultNPhi;
   double area_weight = 0.5;
   bool both_ways = false, auto_landmarks = false;
@@ -152,6 +158,7 @@ int run(int argc, char** argv) {
     } else if (a == "--area-weight" && i + 1 < argc) area_weight = std::atof(argv[++i]);
     else if (a == "--min-jacobian" && i + 1 < argc) ro.min_jacobian = std::atof(argv[++i]);
     else if (a == "--both-ways") both_ways = true;
+    else if (a == "--feature-weight" && i + 1 < argc) feature_weight = std::atof(argv[++i]);
     else if (a == "--auto-landmarks") auto_landmarks = true;
     else if (a == "--rel-tol" && i + 1 < argc) ro.rel_tol = std::atof(argv[++i]);
     else if (a == "--degrees" && i + 1 < argc) bench::set_degrees(ro, argv[++i]);
@@ -245,14 +252,22 @@ int run(int argc, char** argv) {
         auto t0 = Clock::now();
         // register B onto A through B's mesh (normalised like its grid surface)
         const auto sbn = pipeline::normalised_mesh_source(B.mesh, B.prep.param.embedding, B.prep.normalisation);
-        const auto reg = registration::register_surfaces(g, A.prep.f, *sbn, A.prep.param.targets, Points(), ro);
+        registration::RegistrationOptions rab = ro;
+        if (feature_weight > 0)
+          rab.features = pipeline::feature_term(g, A.mesh, A.prep.param.embedding, A.features, B.mesh, B.prep.param.embedding,
+                                                B.features, feature_weight);
+        const auto reg = registration::register_surfaces(g, A.prep.f, *sbn, A.prep.param.targets, Points(), rab);
         pr.energy_ratio = reg.final_energy / reg.initial_energy;
         // optionally also A onto B, keeping the direction with the lower final energy (no ground truth used)
         registration::RegistrationResult back;
         bool use_back = false;
         if (both_ways) {
           const auto san = pipeline::normalised_mesh_source(A.mesh, A.prep.param.embedding, A.prep.normalisation);
-          back = registration::register_surfaces(g, B.prep.f, *san, B.prep.param.targets, Points(), ro);
+          registration::RegistrationOptions rba = ro;
+          if (feature_weight > 0)
+            rba.features = pipeline::feature_term(g, B.mesh, B.prep.param.embedding, B.features, A.mesh, A.prep.param.embedding,
+                                                  A.features, feature_weight);
+          back = registration::register_surfaces(g, B.prep.f, *san, B.prep.param.targets, Points(), rba);
           use_back = back.final_energy < reg.final_energy;
           if (use_back) pr.energy_ratio = back.final_energy / back.initial_energy;
         }

@@ -103,7 +103,7 @@ atlas_add_module(pipeline
   SOURCES src/pipeline/mesh_input.cpp src/pipeline/prepared_shape.cpp src/pipeline/atlas_workflow.cpp src/pipeline/statistics_workflow.cpp
           src/pipeline/class_means.cpp src/pipeline/retrieval_workflow.cpp
           src/pipeline/options_json.cpp src/pipeline/grid_inputs.cpp src/pipeline/grid_export.cpp
-          src/pipeline/symmetry_workflow.cpp src/pipeline/auto_landmarks.cpp
+          src/pipeline/symmetry_workflow.cpp src/pipeline/auto_landmarks.cpp src/pipeline/feature_maps.cpp
   DEPS atlas::stats atlas::shape_space atlas::registration atlas::geodesic atlas::param atlas::atlas_io atlas::landmarks atlas::mesh
        atlas::qmap atlas::sphere atlas::core
   PRIVATE_DEPS $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)

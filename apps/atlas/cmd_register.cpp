@@ -24,14 +24,21 @@ struct RegisterArgs {
   std::vector<int> grid;
   std::vector<int> degrees = {3, 6, 10}, iterations = {60, 60, 80};
   double min_jacobian = registration::RegistrationOptions().min_jacobian;
+  double feature_weight = 0;
   std::string fixed, moving, export_dir, save_gamma;
   bool no_search = false, no_rotation = false, force = false;
 };
 
-void report(const registration::RegistrationResult& r, double before) {
-  std::cout << std::setprecision(6) << "E before " << before << " (identity, best rotation), after "
-            << r.final_energy << " (" << std::setprecision(3) << 100.0 * r.final_energy / before << "%)\n"
-            << "steps " << r.iterations << ", status " << registration::to_string(r.status) << ", min Jacobian "
+void report(const registration::RegistrationResult& r, double before, bool features = false) {
+  if (features)  // the objective is the q-map energy plus the feature term; compare like with like
+    std::cout << std::setprecision(6) << "objective (q-map energy + feature term) at the start " << r.initial_energy
+              << ", after " << r.final_energy << " (" << std::setprecision(3) << 100.0 * r.final_energy / r.initial_energy
+              << "%), of which the feature term " << std::setprecision(6) << r.final_feature_energy << "; q-map E at the identity "
+              << before << "\n";
+  else
+    std::cout << std::setprecision(6) << "E before " << before << " (identity, best rotation), after "
+              << r.final_energy << " (" << std::setprecision(3) << 100.0 * r.final_energy / before << "%)\n";
+  std::cout << "steps " << r.iterations << ", status " << registration::to_string(r.status) << ", min Jacobian "
             << r.min_jacobian << ", " << r.seconds << " s\n";
   for (const auto& l : r.levels)
     std::cout << "  degree " << l.degree << " on " << l.n_theta << " x " << l.n_phi << " (" << l.fields
@@ -59,10 +66,10 @@ int run_register(const RegisterArgs& a) {
 
   if (file_extension(a.a) == ".h5") {  // atlas mode
     if (a.fixed.empty() || a.moving.empty()) throw UsageError("atlas mode needs --fixed ID and --moving ID");
-    const pipeline::StoredRegistration s = pipeline::register_in_atlas(a.a, a.fixed, a.moving, o);
+    const pipeline::StoredRegistration s = pipeline::register_in_atlas(a.a, a.fixed, a.moving, o, a.feature_weight);
     // the atlas part (reading the two shapes, storing the result and its commit): the call less the registration
     const double atlas_io = clock.elapsed() - s.result.seconds;
-    report(s.result, s.energy_before);
+    report(s.result, s.energy_before, a.feature_weight > 0);
     std::cout << "stored registration " << s.fixed << " <- " << s.moving << " in " << a.a << "\n";
     const double t_out = clock.elapsed();
     if (!a.export_dir.empty()) {
@@ -75,6 +82,7 @@ int run_register(const RegisterArgs& a) {
   }
 
   if (a.b.empty()) throw UsageError("register needs two grid-surface files (or an atlas with --fixed/--moving)");
+  if (a.feature_weight > 0) throw UsageError("--feature-weight needs the shapes' meshes: use the atlas mode (ATLAS --fixed ID --moving ID)");
   const pipeline::SurfacePair p = pipeline::read_surface_pair(a.a, a.b, a.grid, a.landmarks);
   const sphere::Grid& g = *p.grid;
   if (p.landmarks > 0) std::cout << p.landmarks << " landmarks; warp steps " << p.warp_a.steps << "/" << p.warp_b.steps << "\n";
@@ -112,6 +120,10 @@ Runner add_register(CLI::App& app) {
   sub->add_option("--min-jacobian", args->min_jacobian, "Smallest accepted cell area ratio of gamma, initial landmark warp included, on each level's "
                   "grid [0.05]; 0.3 suits articulated poses")
       ->check(finite_range(1e-6, 0.99));
+  sub->add_option("--feature-weight", args->feature_weight,
+                  "Atlas mode: weight of the landmark-distance feature term [0 = off]; 1 with --min-jacobian 0.1 is the "
+                  "dense-correspondence preset for poses of one class (docs/evaluation.md)")
+      ->check(finite_range(0, 1e6));
   sub->add_flag("--no-rotation-search", args->no_search, "Without landmarks: skip the 60 icosahedral starts");
   sub->add_flag("--no-rotation", args->no_rotation, "Do not optimise the rotation");
   sub->add_option("--fixed", args->fixed, "Atlas mode: id or name of the fixed shape");

@@ -10,6 +10,7 @@
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/qmap/surface.h"
 #include "atlas/synth/shapes.h"
+#include "creature_files.h"
 #include "test_support.h"
 
 using namespace atlas;
@@ -115,6 +116,35 @@ TEST_CASE("atlas register in an atlas stores the result", "[e2e][cli][registrati
   CHECK(!rec.status.empty());
   CHECK_THAT(rec.options_json, Catch::Contains("\"degrees\""));
   CHECK(run("register " + atlas + " --fixed s000001 --moving s000009").status == 1);
+}
+
+TEST_CASE("atlas register --feature-weight: the feature term from the stored meshes and landmarks", "[e2e][cli][registration]") {
+  const std::string dir = test::output_dir("cli_register_features");
+  const std::string atlas = dir + "/a.h5";
+  io::AtlasWriter::create(atlas, sphere::Grid(36, 72));
+  std::vector<pipeline::AddItem> items;
+  for (int i = 0; i < 2; ++i) {
+    synth::CreatureOptions o;
+    o.leg_bend_deg = {10.0 + 25.0 * i, 10, -10, -10};
+    items.push_back(test::write_creature_files(dir, "c" + std::to_string(i), o, 3, "creature"));
+  }
+  pipeline::add_shapes(atlas, items);
+  const Run r = run("register " + atlas + " --fixed c0 --moving c1 --feature-weight 1 --min-jacobian 0.1 --iterations 20,20,20");
+  INFO(r.out);
+  REQUIRE(r.status == 0);
+  CHECK_THAT(r.out, Catch::Contains("of which the feature term"));
+  const auto rec = io::AtlasReader(atlas).registration("s000001", "s000002");
+  CHECK_THAT(rec.options_json, Catch::Contains("\"feature_weight\":1.0"));
+  CHECK(rec.energy.allFinite());
+  // the feature term needs meshes and landmarks: refused in file mode and on an atlas without landmarks
+  const Run files = run("register " + dir + "/x.grid.txt " + dir + "/y.grid.txt --feature-weight 1");
+  CHECK(files.status == 2);
+  CHECK_THAT(files.out, Catch::Contains("atlas mode"));
+  const std::string bare = dir + "/bare.h5";
+  make_creature_atlas(bare, sphere::Grid(), 20);
+  const Run none = run("register " + bare + " --fixed s000001 --moving s000002 --feature-weight 1");
+  CHECK(none.status == 1);
+  CHECK_THAT(none.out, Catch::Contains("no landmarks"));
 }
 
 TEST_CASE("atlas geodesic: files with export, atlas mode stores the geodesic", "[e2e][cli][geodesic]") {

@@ -12,6 +12,7 @@
 #include "atlas/core/file_util.h"
 #include "atlas/core/sha256.h"
 #include "atlas/pipeline/auto_landmarks.h"
+#include "atlas/pipeline/feature_maps.h"
 #include "atlas/pipeline/options_json.h"
 #include "atlas/pipeline/prepared_shape.h"
 #include "atlas/registration/register_surfaces.h"
@@ -210,8 +211,11 @@ shape_space::PreShape load_pre_shape(const io::AtlasReader& r, const std::string
 }
 
 StoredRegistration register_in_atlas(const std::string& atlas, const std::string& fixed, const std::string& moving,
-                                     const registration::RegistrationOptions& o) {
+                                     const registration::RegistrationOptions& opts, double feature_weight) {
   StoredRegistration out;
+  registration::RegistrationOptions o = opts;
+  if (!(std::isfinite(feature_weight) && feature_weight >= 0))
+    throw InvalidArgument("register_in_atlas: the feature weight must be finite and >= 0");
   shape_space::PreShape a = [&] {
     const io::AtlasReader r(atlas);
     out.fixed = resolve_shape(r, fixed);
@@ -219,6 +223,18 @@ StoredRegistration register_in_atlas(const std::string& atlas, const std::string
     auto grid = std::make_shared<const sphere::Grid>(r.grid());
     shape_space::PreShape pa = load_pre_shape(r, out.fixed, grid);
     out.fixed_surface = pa.surface();
+    if (feature_weight > 0) {
+      const io::ShapeRecord sa = r.shape(out.fixed), sb = r.shape(out.moving);
+      for (const io::ShapeRecord* s : {&sa, &sb}) {
+        if (s->landmark_vertices.empty())
+          throw IoError(r.path(), "shape " + s->id + " has no landmarks; the feature term needs them");
+        if (!s->embedding) throw IoError(r.path(), "shape " + s->id + " has no stored embedding; the feature term needs it");
+      }
+      if (sa.landmark_vertices.size() != sb.landmark_vertices.size())
+        throw IoError(r.path(), "shapes " + sa.id + " and " + sb.id + " have different numbers of landmarks");
+      o.features = feature_term(*grid, sa.mesh, *sa.embedding, landmark_distance_features(sa.mesh, sa.landmark_vertices), sb.mesh,
+                                *sb.embedding, landmark_distance_features(sb.mesh, sb.landmark_vertices), feature_weight);
+    }
     return pa;
   }();
   const shape_space::PreShape b = load_pre_shape(io::AtlasReader(atlas), out.moving, a.shared_grid());

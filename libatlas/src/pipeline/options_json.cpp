@@ -99,6 +99,8 @@ void fields(V& v, registration::RegistrationOptions& o) {
   v("optimise_rotation", o.optimise_rotation);
   v("rotation_search", o.rotation_search);
   v.choice("gradient", o.gradient, {{registration::GradientForm::Discrete, "discrete"}, {registration::GradientForm::Continuum, "continuum"}});
+  // the feature term's weight only (its maps are data, rebuilt from the shapes)
+  v("feature_weight", o.features.weight);
   check(v, o);
 }
 template <class V>

@@ -50,21 +50,65 @@ struct Level {
   std::vector<int> lm_nodes;
   int degree = 0;
   int fields = 0;  // constrained fields (with landmarks)
+  const FeatureTerm* features = nullptr;  // active feature term, or null
+  std::vector<Points> h1;                 // its targets on this level's grid
 };
 
 struct Eval {
   Points f;   // f2 o G
   Points q;   // q(f2 o G), unrotated
-  double E = 0;
+  std::vector<Points> h;  // the feature blocks h2_b o G (with a feature term)
+  double Eh = 0;  // the feature term's energy (independent of O)
+  double E = 0;   // the whole objective: ||q1 - O q||^2 + Eh
 };
+
+// the feature term at G (E_h and the sampled blocks)
+void evaluate_features(const Level& lv, const Points& G, Eval& e) {
+  e.h.clear();
+  e.Eh = 0;
+  if (!lv.features) return;
+  for (size_t b = 0; b < lv.h1.size(); ++b) {
+    e.h.push_back(lv.features->source[b]->evaluate(G));
+    const Points d = lv.h1[b] - e.h.back();
+    e.Eh += lv.features->weight * sphere::inner(lv.grid, d, d);
+  }
+}
+
+// the q-map part of the energy for rotation O
+double q_energy(const Level& lv, const Eval& e, const Rotation& O) {
+  const Points d = lv.q1 - qmap::rotate(O, e.q);
+  return sphere::inner(lv.grid, d, d);
+}
 
 Eval evaluate(const Level& lv, const sphere::SurfaceSource& src, const Points& G, const Rotation& O) {
   Eval e;
   e.f = src.evaluate(G);
   e.q = qmap::q_map(lv.grid, e.f);
-  const Points d = lv.q1 - qmap::rotate(O, e.q);
-  e.E = sphere::inner(lv.grid, d, d);
+  evaluate_features(lv, G, e);
+  e.E = q_energy(lv, e, O) + e.Eh;
   return e;
+}
+
+// adds the feature term's c_i = w sum_b <h1_b - h~_b, Dh~_b[b_i]> to the frame components (ut, up)
+// of the field analysed into the gradient; Dh~ is the central-difference Jacobian of h~ = h2 o G on
+// the grid, as Df~ is for the q-map part
+void add_feature_gradient(const Level& lv, const Eval& e, Eigen::VectorXd& ut, Eigen::VectorXd& up) {
+  if (!lv.features) return;
+  const sphere::Grid& g = lv.grid;
+  const double w = lv.features->weight;
+  for (size_t b = 0; b < lv.h1.size(); ++b) {
+    const Points r = lv.h1[b] - e.h[b];
+    const Points ht = sphere::diff_theta(g, e.h[b]), hp = sphere::diff_phi(g, e.h[b]);
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < g.n_theta(); ++i) {
+      const double inv_s = 1.0 / g.sin_theta()[i];
+      for (int j = 0; j < g.n_phi(); ++j) {
+        const int k = g.index(i, j);
+        ut[k] += w * r.row(k).dot(ht.row(k));
+        up[k] += w * r.row(k).dot(hp.row(k)) * inv_s;
+      }
+    }
+  }
 }
 
 // Gradient coefficients c (full basis of degree L) at the current evaluation: c_i is minus half
@@ -92,6 +136,7 @@ Eigen::VectorXd gradient_coeffs(const Level& lv, const Eval& e, const Rotation& 
         up[k] = adj.row(k).dot(fp.row(k)) * inv_s;
       }
     }
+    add_feature_gradient(lv, e, ut, up);
     return lv.T->analyse(ut, up, nullptr, lv.degree);
   }
   const Points qt = sphere::diff_theta(g, qr), qp = sphere::diff_phi(g, qr);
@@ -105,6 +150,7 @@ Eigen::VectorXd gradient_coeffs(const Level& lv, const Eval& e, const Rotation& 
       h[k] = 0.5 * r.row(k).dot(qr.row(k));
     }
   }
+  add_feature_gradient(lv, e, ut, up);
   return lv.T->analyse(ut, up, &h, lv.degree);
 }
 
@@ -135,14 +181,37 @@ bool on_nodes(const sphere::Grid& g, const Points& landmarks) {
 
 }  // namespace
 
+namespace {
+void check_features(const sphere::Grid& grid, const FeatureTerm& ft) {
+  ATLAS_REQUIRE(std::isfinite(ft.weight) && ft.weight >= 0, "register_surfaces: the feature weight must be finite and >= 0");
+  ATLAS_REQUIRE(ft.target.size() == ft.source.size(), "register_surfaces: the feature term has " +
+                                                          std::to_string(ft.target.size()) + " targets and " +
+                                                          std::to_string(ft.source.size()) + " sources");
+  for (size_t b = 0; b < ft.target.size(); ++b) {
+    ATLAS_REQUIRE(ft.source[b] != nullptr, "register_surfaces: feature source " + std::to_string(b) + " is empty");
+    ATLAS_REQUIRE(ft.target[b].rows() == grid.size(), "register_surfaces: feature target " + std::to_string(b) +
+                                                           " does not match the grid");
+    if (!ft.target[b].allFinite()) throw NumericalError("register_surfaces: feature target " + std::to_string(b) + " has non-finite values");
+  }
+}
+}  // namespace
+
 struct RegistrationEnergy::Impl {
   Level lv;
   const sphere::SurfaceSource* src;
+  FeatureTerm features;
 };
 
-RegistrationEnergy::RegistrationEnergy(const sphere::Grid& grid, const Points& f1, const sphere::SurfaceSource& f2, int L)
+RegistrationEnergy::RegistrationEnergy(const sphere::Grid& grid, const Points& f1, const sphere::SurfaceSource& f2, int L,
+                                       FeatureTerm features)
     : impl_(std::make_unique<Impl>()) {
   ATLAS_REQUIRE(f1.rows() == grid.size(), "RegistrationEnergy: f1 does not match the grid");
+  check_features(grid, features);
+  impl_->features = std::move(features);
+  if (impl_->features.active()) {
+    impl_->lv.features = &impl_->features;
+    impl_->lv.h1 = impl_->features.target;
+  }
   impl_->lv.grid = grid;
   impl_->lv.q1 = qmap::q_map(grid, f1);
   impl_->lv.T = std::make_unique<basis::TangentTransform>(grid, L);
@@ -182,6 +251,18 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
   for (int L : o.degrees) ATLAS_REQUIRE(L >= 1 && L <= 40, "register_surfaces: degrees must be in [1, 40]");
   for (Eigen::Index k = 0; k < landmarks.rows(); ++k)
     ATLAS_REQUIRE(std::abs(landmarks.row(k).norm() - 1) < 1e-9, "register_surfaces: landmark positions must be unit vectors");
+  check_features(grid, o.features);
+  const FeatureTerm* features = o.features.active() ? &o.features : nullptr;
+  // the feature term on the full grid at map Gm (initial and final energies)
+  auto full_feature_energy = [&](const Points& Gm) {
+    double Eh = 0;
+    if (features)
+      for (size_t b = 0; b < features->target.size(); ++b) {
+        const Points dh = features->target[b] - features->source[b]->evaluate(Gm);
+        Eh += features->weight * sphere::inner(grid, dh, dh);
+      }
+    return Eh;
+  };
 
   RegistrationResult res;
   const bool constrained = landmarks.rows() > 0;
@@ -260,6 +341,10 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
     lv.grid = (last || !use_coarse) ? grid : coarse;
     lv.degree = o.degrees[li];
     lv.q1 = qmap::q_map(lv.grid, subsample(grid, lv.grid, f1));
+    if (features) {
+      lv.features = features;
+      for (const Points& h : features->target) lv.h1.push_back(subsample(grid, lv.grid, h));
+    }
     lv.T = std::make_unique<basis::TangentTransform>(lv.grid, lv.degree);
     if (constrained) {
       const ConstrainedBasis cb = constrained_basis(lv.degree, landmarks);
@@ -295,8 +380,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
           Points Gr = qmap::rotate(rots[r], G);
           Eval er = evaluate(lv, f2, Gr, Rotation::Identity());
           const Rotation Or = o.optimise_rotation ? qmap::optimal_rotation(lv.grid, lv.q1, er.q) : Rotation::Identity();
-          const Points d = lv.q1 - qmap::rotate(Or, er.q);
-          const double E = sphere::inner(lv.grid, d, d);
+          const double E = q_energy(lv, er, Or) + er.Eh;
           if (E < best) {
             best = E;
             res.rotation_search_index = static_cast<int>(r);
@@ -316,7 +400,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
       const Points q2_full = qmap::q_map(grid, f2.evaluate(Gf));
       if (o.optimise_rotation) O = qmap::optimal_rotation(grid, q1_full, q2_full);
       const Points d0 = q1_full - qmap::rotate(O, q2_full);
-      res.initial_energy = sphere::inner(grid, d0, d0);
+      res.initial_energy = sphere::inner(grid, d0, d0) + full_feature_energy(Gf);
       e = evaluate(lv, f2, G, O);
       trace.push_back(e.E);
       Gf_start = Gf;
@@ -346,8 +430,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
     for (int it = 0; it < o.max_iterations[li]; ++it) {
       if (o.optimise_rotation && it > 0 && it % o.rotation_every == 0) {
         const Rotation On = qmap::optimal_rotation(lv.grid, lv.q1, e.q);
-        const Points d = lv.q1 - qmap::rotate(On, e.q);
-        const double En = sphere::inner(lv.grid, d, d);
+        const double En = q_energy(lv, e, On) + e.Eh;
         if (En < e.E) {
           O = On;
           e.E = En;
@@ -470,8 +553,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
     }
     if (o.optimise_rotation) {
       const Rotation On = qmap::optimal_rotation(lv.grid, lv.q1, e.q);
-      const Points d = lv.q1 - qmap::rotate(On, e.q);
-      const double En = sphere::inner(lv.grid, d, d);
+      const double En = q_energy(lv, e, On) + e.Eh;
       if (En <= e.E) {
         O = On;
         e.E = En;
@@ -492,7 +574,8 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
   }
   res.registered = qmap::rotate(O, f2.evaluate(Gf));
   const Points d = qmap::q_map(grid, f1) - qmap::q_map(grid, res.registered);
-  res.final_energy = sphere::inner(grid, d, d);
+  res.final_feature_energy = full_feature_energy(Gf);
+  res.final_energy = sphere::inner(grid, d, d) + res.final_feature_energy;
   if (res.final_energy > res.initial_energy && Gf_start.rows()) {
     // Steps that lower a coarse level's E can raise the full grid's (a warm start near its
     // optimum shows it): the registration never returns a map worse than its start.
@@ -500,6 +583,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
     O = O_start;
     res.registered = qmap::rotate(O, f2.evaluate(Gf));
     res.final_energy = res.initial_energy;
+    res.final_feature_energy = full_feature_energy(Gf);
     trace.push_back(res.final_energy);
   }
   res.gamma = Gf;

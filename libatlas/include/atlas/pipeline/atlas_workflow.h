@@ -75,6 +75,11 @@ shape_space::PreShape load_pre_shape(const io::AtlasReader& atlas, const std::st
 
 /// Register shape `moving` onto shape `fixed` (ids or names) and store the result (rotation,
 /// gamma, energy trace, status, options as JSON) under /registrations/FIXED__MOVING.
+/// feature_weight > 0 adds the landmark-distance feature term (pipeline/feature_maps.h) built from
+/// the two shapes' stored meshes, landmarks and embeddings: the registration for dense
+/// correspondence between poses (docs/evaluation.md); 0 = the q-map energy alone.
+/// @throws IoError also when the feature term is asked for and a shape has no landmarks or no
+///         stored embedding.
 struct StoredRegistration {
   std::string fixed, moving;  ///< ids
   registration::RegistrationResult result;
@@ -83,7 +88,7 @@ struct StoredRegistration {
   Points fixed_surface;       ///< for exports
 };
 StoredRegistration register_in_atlas(const std::string& atlas, const std::string& fixed, const std::string& moving,
-                                     const registration::RegistrationOptions& opts = {});
+                                     const registration::RegistrationOptions& opts = {}, double feature_weight = 0);
 
 /// The shape distance and geodesic between shapes `a` and `b` (ids or names), stored under
 /// /geodesics/A__B (length, shooting vectors, options as JSON; the T+1 surfaces with store_path).

@@ -35,6 +35,20 @@ struct RegistrationStep {
   const Points* gamma = nullptr;       ///< the map on that grid
 };
 
+/// An optional intrinsic feature term added to the registration energy:
+///   E_h(G) = weight x sum_b || h1_b - h2_b o G ||^2   (grid L2 on S^2, no Jacobian factor),
+/// where h1_b (#N x 3 on f1's grid) and h2_b (a map S^2 -> R^3 in f2's parameterisation) are blocks
+/// of three scalar features per point, e.g. the geodesic distances to the landmarks
+/// (pipeline/feature_maps.h). Features that do not change with pose (intrinsic ones) pull gamma
+/// towards the isometric correspondence, which the extrinsic q-map energy alone does not see
+/// (docs/evaluation.md). weight 0 (or no blocks) = the plain q-map energy.
+struct FeatureTerm {
+  double weight = 0;
+  std::vector<Points> target;                                     ///< h1_b, #N x 3 each
+  std::vector<std::shared_ptr<const sphere::SurfaceSource>> source;  ///< h2_b, one per target
+  bool active() const { return weight > 0 && !target.empty(); }
+};
+
 struct RegistrationOptions {
   std::vector<int> degrees = {3, 6, 10};         ///< harmonic degree per level (coarse to fine)
   std::vector<int> max_iterations = {60, 60, 80};  ///< gamma steps per level
@@ -54,6 +68,8 @@ struct RegistrationOptions {
   bool optimise_rotation = true;
   bool rotation_search = true;  ///< without landmarks: start from the best of the 60 icosahedral rotations
   GradientForm gradient = GradientForm::Discrete;
+  /// Optional feature term (E = q-map energy + feature energy; the rotation sees only the first).
+  FeatureTerm features;
   /// Called after every accepted step from serial code; returning false stops the registration
   /// (status Cancelled). Empty = no callback.
   std::function<bool(const RegistrationStep&)> on_step;
@@ -73,8 +89,10 @@ struct RegistrationResult {
   Points registered;            ///< #N x 3: O (f2 o gamma), the registered f2
   Eigen::VectorXd energy;       ///< E after every accepted step or rotation update, on each level's grid
                                 ///< (non-increasing within a level)
+  /// The energies below are the whole objective (q-map energy plus the feature term, if any).
   double initial_energy = 0;    ///< E on the full grid at the start (initial gamma, rotation search, Procrustes)
   double final_energy = 0;      ///< E at the end, on the full grid; never above initial_energy (the start is returned if the levels end worse)
+  double final_feature_energy = 0;  ///< the feature term's part of final_energy (0 without one)
   int iterations = 0;           ///< accepted gamma steps, all levels
   int rotation_search_index = -1;  ///< icosahedral rotation chosen (-1: no search)
   double min_jacobian = 1;      ///< smallest cell area ratio of the final gamma
@@ -103,8 +121,9 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
 /// The registration energy on one grid, exposed for tests and diagnostics.
 class RegistrationEnergy {
  public:
-  RegistrationEnergy(const sphere::Grid& grid, const Points& f1, const sphere::SurfaceSource& f2, int max_degree);
-  /// E(O, G) = || q1 - O q(f2 o G) ||^2.
+  RegistrationEnergy(const sphere::Grid& grid, const Points& f1, const sphere::SurfaceSource& f2, int max_degree,
+                     FeatureTerm features = {});
+  /// E(O, G) = || q1 - O q(f2 o G) ||^2 (+ the feature term).
   double energy(const Points& G, const Rotation& O) const;
   /// c_i = <r, phi_*(b_i)>, r = q1 - O q(f2 o G), for the fields of degree <= L: the derivative of
   /// E along G o exp(eps b_i) at eps = 0 is -2 c_i (up to discretisation).

@@ -1,0 +1,70 @@
+#include "atlas/pipeline/feature_maps.h"
+
+#include <cmath>
+#include <string>
+
+#include "atlas/core/error.h"
+#include "atlas/mesh/heat_geodesic.h"
+#include "atlas/param/spherical_mesh.h"
+
+namespace atlas::pipeline {
+
+Eigen::MatrixXd landmark_distance_features(const mesh::TriMesh& mesh, const std::vector<int>& lm,
+                                           const LandmarkFeatureOptions& opts) {
+  ATLAS_REQUIRE(!lm.empty(), "landmark_distance_features: no landmarks");
+  ATLAS_REQUIRE(opts.heat_time > 0 && std::isfinite(opts.heat_time) && opts.saturation >= 0 && std::isfinite(opts.saturation),
+                "landmark_distance_features: heat_time must be > 0 and saturation >= 0");
+  const Eigen::Index nv = mesh.V.rows();
+  for (int v : lm)
+    ATLAS_REQUIRE(v >= 0 && v < nv, "landmark_distance_features: landmark vertex " + std::to_string(v) +
+                                        " out of range (the mesh has " + std::to_string(nv) + " vertices)");
+  const double area = mesh::face_areas(mesh).sum();
+  const double scale = 1.0 / std::sqrt(area);
+  // The heat method's default time (the squared mean edge length) is accurate near the source but
+  // its heat underflows a few dozen edges away (exp(-d^2 / 4t) < 1e-308), where the distance is
+  // then meaningless. A time of heat_time x area keeps the heat representable across the whole
+  // shape (d^2 / 4t < 700 for d up to ~2 sqrt(area) needs t > area / 700) at the price of
+  // smoothing the field over about sqrt(t) (0.045 sqrt(area) at the default 1/500).
+  double edges = 0;
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) edges += (mesh.V.row(mesh.F(f, k)) - mesh.V.row(mesh.F(f, (k + 1) % 3))).norm();
+  const double h = edges / (3.0 * static_cast<double>(mesh.F.rows()));
+  const mesh::HeatGeodesic hg(mesh, opts.heat_time * area / (h * h));
+  Eigen::MatrixXd out(nv, static_cast<Eigen::Index>(lm.size()));
+  for (size_t j = 0; j < lm.size(); ++j) out.col(static_cast<Eigen::Index>(j)) = hg.from_vertex(lm[j]).cwiseMax(0.0) * scale;
+  // saturation: s (1 - exp(-d / s)) keeps the near field (slope 1 at the landmark) and flattens the
+  // far field, where the distances of two poses differ most (the stretch of a pose adds up along a
+  // path: on TOSCA cats the distances from a foot differ by 0.1-0.3 sqrt(area) at the far end)
+  if (opts.saturation > 0) out = opts.saturation * (1.0 - (-out.array() / opts.saturation).exp());
+  if (!out.allFinite()) throw NumericalError("landmark_distance_features: the heat method gave non-finite distances");
+  return out;
+}
+
+std::vector<std::shared_ptr<const sphere::SurfaceSource>> feature_sources(const mesh::TriMesh& mesh, const Points& embedding,
+                                                                          const Eigen::MatrixXd& features) {
+  ATLAS_REQUIRE(features.rows() == mesh.V.rows() && embedding.rows() == mesh.V.rows(),
+                "feature_sources: features, embedding and mesh differ in their number of vertices");
+  std::vector<std::shared_ptr<const sphere::SurfaceSource>> out;
+  for (Eigen::Index c = 0; c < features.cols(); c += 3) {
+    mesh::TriMesh m;
+    m.F = mesh.F;
+    m.V = Points::Zero(mesh.V.rows(), 3);
+    for (Eigen::Index d = 0; d < 3 && c + d < features.cols(); ++d) m.V.col(d) = features.col(c + d);
+    out.push_back(std::make_shared<const param::SphericalMesh>(std::move(m), embedding));
+  }
+  return out;
+}
+
+registration::FeatureTerm feature_term(const sphere::Grid& grid, const mesh::TriMesh& mesh_a, const Points& embedding_a,
+                                       const Eigen::MatrixXd& features_a, const mesh::TriMesh& mesh_b,
+                                       const Points& embedding_b, const Eigen::MatrixXd& features_b, double weight) {
+  ATLAS_REQUIRE(features_a.cols() == features_b.cols(), "feature_term: the shapes have " + std::to_string(features_a.cols()) +
+                                                            " and " + std::to_string(features_b.cols()) + " features");
+  registration::FeatureTerm t;
+  t.weight = weight;
+  for (const auto& s : feature_sources(mesh_a, embedding_a, features_a)) t.target.push_back(s->evaluate(grid.points()));
+  t.source = feature_sources(mesh_b, embedding_b, features_b);
+  return t;
+}
+
+}  // namespace atlas::pipeline
