@@ -12,6 +12,7 @@
 #include "atlas/mesh/mesh_repair.h"
 #include "atlas/param/spherical_mesh.h"
 #include "atlas/param/parameterise_shape.h"
+#include "atlas/pipeline/feature_maps.h"
 #include "atlas/qmap/surface.h"
 #include "atlas/registration/register_surfaces.h"
 #include "atlas/sphere/grid_ops.h"
@@ -73,17 +74,22 @@ TEST_CASE("TOSCA poses parameterise with their landmarks sent to the first pose'
   }
 }
 
-// Correspondence against the TOSCA ground truth (vertex k of cat0 is vertex k of cat1) with the
-// evaluation's preset (docs/evaluation.md): area weight 0.5, Jacobian floor 0.3, the 8 recorded
-// class landmarks. Mean error over 100 fixed vertices, geodesic on B / sqrt(area of B). Measured
-// 0.026 here (the benchmark's 300 random vertices: 0.028); the defaults (area weight 2, floor 0.05)
-// give 0.043 on the same vertices. The bound 0.036 lies between: it catches a return to the old
-// figure and leaves 4 standard errors of the 100-sample mean (about 0.0025) above the measured one.
-TEST_CASE("TOSCA cat0 -> cat1: dense correspondence within the paper's level", "[param][data][registration]") {
-  ATLAS_REQUIRE_DATA(data);
+namespace {
+// Dense correspondence of two poses of one TOSCA class against the ground truth (vertex k of A is
+// vertex k of B), as docs/evaluation.md measures it: both parameterised with area weight 0.5 and
+// the class's 8 recorded landmarks, B registered onto A through its mesh with `ro` (and the
+// landmark-distance feature term of weight `feature_weight`). Mean error over 100 fixed, spread
+// vertices: heat-method geodesic on B from the mapped point to the true partner, / sqrt(area of B).
+// Also the error of the parameterisations alone (gamma = identity).
+struct CorrespondenceError {
+  double registered = 0, param_only = 0, energy_ratio = 0;
+};
+CorrespondenceError tosca_correspondence(const std::string& data, const std::string& cls, const std::string& pose_a,
+                                         const std::string& pose_b, const registration::RegistrationOptions& ro,
+                                         double feature_weight) {
   const sphere::Grid g;
-  const mesh::TriMesh a = load(data + "/tosca_hires/cat0.off"), b = load(data + "/tosca_hires/cat1.off");
-  const auto lm = landmarks::read_landmarks(std::string(ATLAS_TEST_SOURCE_DIR) + "/../datasets/landmarks/tosca/cat.txt", a);
+  const mesh::TriMesh a = load(data + "/tosca_hires/" + pose_a + ".off"), b = load(data + "/tosca_hires/" + pose_b + ".off");
+  const auto lm = landmarks::read_landmarks(std::string(ATLAS_TEST_SOURCE_DIR) + "/../datasets/landmarks/tosca/" + cls + ".txt", a);
   REQUIRE(lm.size() == 8);
   param::ParamOptions po;
   po.embed.area_weight = 0.5;
@@ -95,9 +101,11 @@ TEST_CASE("TOSCA cat0 -> cat1: dense correspondence within the paper's level", "
   mesh::TriMesh bn = b;
   bn.V = nb.apply(bn.V);
   const param::SphericalMesh sbn(bn, pb.embedding);
-  registration::RegistrationOptions ro;
-  ro.min_jacobian = 0.3;
-  const auto reg = registration::register_surfaces(g, fa, sbn, pa.targets, Points(), ro);
+  registration::RegistrationOptions o = ro;
+  if (feature_weight > 0)
+    o.features = pipeline::feature_term(g, a, pa.embedding, pipeline::landmark_distance_features(a, lm.vertices()), b, pb.embedding,
+                                        pipeline::landmark_distance_features(b, lm.vertices()), feature_weight);
+  const auto reg = registration::register_surfaces(g, fa, sbn, pa.targets, Points(), o);
   CHECK(reg.final_energy < reg.initial_energy);
   Points ua(100, 3);
   std::vector<int> ids;
@@ -109,16 +117,53 @@ TEST_CASE("TOSCA cat0 -> cat1: dense correspondence within the paper's level", "
   const param::SphericalMesh sb(b, pb.embedding);
   const mesh::HeatGeodesic hg(b);
   const double norm = std::sqrt(mesh::face_areas(b).sum());
-  double sum = 0;
+  CorrespondenceError out;
   for (int k = 0; k < 100; ++k) {
     Vec3 bary;
-    const int f = sb.locate(ub.row(k).transpose().normalized(), bary);
+    int f = sb.locate(ub.row(k).transpose().normalized(), bary);
     REQUIRE(f >= 0);
-    sum += std::max(0.0, hg.from_point(f, bary)[ids[static_cast<size_t>(k)]]) / norm;
+    out.registered += std::max(0.0, hg.from_point(f, bary)[ids[static_cast<size_t>(k)]]) / norm / 100;
+    f = sb.locate(ua.row(k).transpose(), bary);
+    REQUIRE(f >= 0);
+    out.param_only += std::max(0.0, hg.from_point(f, bary)[ids[static_cast<size_t>(k)]]) / norm / 100;
   }
-  const double mean = sum / 100;
-  INFO("mean error " << mean << ", E after/before " << reg.final_energy / reg.initial_energy);
-  CHECK(mean < 0.036);
+  out.energy_ratio = reg.final_energy / reg.initial_energy;
+  return out;
+}
+}  // namespace
+
+// cat0 -> cat1 with the q-map energy alone (Jacobian floor 0.3, the evaluation's preset before the
+// feature term). Measured 0.026 here (the benchmark's 300 random vertices: 0.028); the defaults
+// (area weight 2, floor 0.05) give 0.043 on the same vertices. The bound 0.036 lies between: it
+// catches a return to the old figure and leaves 4 standard errors of the 100-sample mean (about
+// 0.0025) above the measured one.
+TEST_CASE("TOSCA cat0 -> cat1: dense correspondence within the paper's level", "[param][data][registration]") {
+  ATLAS_REQUIRE_DATA(data);
+  registration::RegistrationOptions ro;
+  ro.min_jacobian = 0.3;
+  const CorrespondenceError e = tosca_correspondence(data, "cat", "cat0", "cat1", ro, 0);
+  INFO("mean error " << e.registered << ", E after/before " << e.energy_ratio);
+  CHECK(e.registered < 0.036);
+}
+
+// Issue 16: the registration must improve on the parameterisation. horse0 -> horse5 is the pair
+// where the q-map energy alone made it worst (docs/evaluation.md: 0.029 from the parameterisations,
+// 0.045 after registering): the energy slides points along the bent legs. With the landmark-distance
+// feature term (weight 1, floor 0.1: the correspondence preset) the benchmark measured 0.020.
+// Bounds: at least 15% below the parameterisations alone (the issue asks 10% per class) and below
+// the q-map registration at the same floor; both differences are several standard errors of a
+// 100-sample mean (about 0.002).
+TEST_CASE("TOSCA horse0 -> horse5: the feature term makes the registration beat the parameterisation", "[param][data][registration]") {
+  ATLAS_REQUIRE_DATA(data);
+  registration::RegistrationOptions ro;
+  ro.min_jacobian = 0.1;
+  const CorrespondenceError plain = tosca_correspondence(data, "horse", "horse0", "horse5", ro, 0);
+  const CorrespondenceError feat = tosca_correspondence(data, "horse", "horse0", "horse5", ro, 1.0);
+  WARN("horse0 -> horse5, mean error on 100 vertices: parameterisations alone " << feat.param_only << ", q-map registration "
+       << plain.registered << ", with the feature term " << feat.registered);
+  CHECK(feat.param_only == plain.param_only);
+  CHECK(feat.registered < 0.85 * feat.param_only);
+  CHECK(feat.registered < plain.registered);
 }
 
 // Issue 16, first acceptance point: every CGAL genus-0 mesh with 6 far-apart landmarks
