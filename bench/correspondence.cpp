@@ -7,6 +7,7 @@
 // Usage: correspondence [--poses N] [--from K (skip the first K poses: a held-out set)] [--samples K]
 //        [--classes cat,dog,horse] [--degrees 3,6,10]
 //        [--grid N_THETA N_PHI] [--area-weight THETA] [--min-jacobian J] [--rel-tol R] [--feature-weight W]
+//        [--feature-saturation S] [--feature-heat-time T (/ area)]
 //        [--both-ways (register in both directions, keep the lower energy)]
 //        [--landmarks-dir DIR (CLASS.txt files; default datasets/landmarks/tosca)] [--out DIR] [DATA_DIR]
 //        [--auto-landmarks (only the first pose takes CLASS.txt; the others get its landmarks by
@@ -51,6 +52,7 @@ namespace {
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 param::ParamOptions param_options;
 double feature_weight = 1;  // --feature-weight: the registration's landmark-distance feature term (0: none)
+pipeline::LandmarkFeatureOptions feature_options;  // --feature-saturation S, --feature-heat-time T
 
 struct Shape {
   std::string name;
@@ -93,7 +95,7 @@ Shape load(const std::string& path, const std::string& lm_file, const sphere::Gr
     throw std::runtime_error(path + ": " + e.what());
   }
   s.area = mesh::face_areas(s.mesh).sum();
-  if (feature_weight > 0) s.features = pipeline::landmark_distance_features(s.mesh, in.landmarks.vertices());
+  if (feature_weight > 0) s.features = pipeline::landmark_distance_features(s.mesh, in.landmarks.vertices(), feature_options);
   s.seconds = since(t0);
   return s;
 }
@@ -159,6 +161,8 @@ int run(int argc, char** argv) {
     else if (a == "--min-jacobian" && i + 1 < argc) ro.min_jacobian = std::atof(argv[++i]);
     else if (a == "--both-ways") both_ways = true;
     else if (a == "--feature-weight" && i + 1 < argc) feature_weight = std::atof(argv[++i]);
+    else if (a == "--feature-saturation" && i + 1 < argc) feature_options.saturation = std::atof(argv[++i]);
+    else if (a == "--feature-heat-time" && i + 1 < argc) feature_options.heat_time = std::atof(argv[++i]);
     else if (a == "--auto-landmarks") auto_landmarks = true;
     else if (a == "--rel-tol" && i + 1 < argc) ro.rel_tol = std::atof(argv[++i]);
     else if (a == "--degrees" && i + 1 < argc) bench::set_degrees(ro, argv[++i]);
