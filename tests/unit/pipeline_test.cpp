@@ -57,6 +57,13 @@ TEST_CASE("options to JSON and back, and clear errors for bad JSON", "[pipeline]
   CHECK(r2.gradient == r.gradient);
   CHECK(r2.rotation_search == false);
   CHECK(pipeline::to_json(r2) == pipeline::to_json(r));
+  // the feature weight is written only when set, so the options strings of plain registrations
+  // (compared by the atlas to reuse stored matrices, means and queries) are what they were
+  CHECK_THAT(pipeline::to_json(r), !Catch::Contains("feature_weight"));
+  r.features.weight = 2.5;
+  CHECK_THAT(pipeline::to_json(r), Catch::Contains("\"feature_weight\":2.5"));
+  CHECK(pipeline::registration_options_from_json(pipeline::to_json(r)).features.weight == 2.5);
+  r.features.weight = 0;
   shape_space::DistanceOptions d;
   d.path.levels = {{3, 2, 3, 11}, {6, 5, 1, 13}};
   d.path.rel_tol = 1e-7;

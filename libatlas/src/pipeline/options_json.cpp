@@ -80,6 +80,15 @@ class Reader {
   std::set<std::string> used_;
 };
 
+// The feature term's weight only (its maps are data, rebuilt from the shapes), and written only
+// when set: the options strings of plain registrations stay what they were, so the records that
+// atlases stored before the feature term existed (distance matrices, means, queries, compared by
+// their options string) are still recognised and reused.
+void feature_weight(Writer& w, registration::RegistrationOptions& o) {
+  if (o.features.weight != 0) w("feature_weight", o.features.weight);
+}
+void feature_weight(Reader& r, registration::RegistrationOptions& o) { r("feature_weight", o.features.weight); }
+
 void check(Writer&, registration::RegistrationOptions&) {}
 void check(Reader& r, registration::RegistrationOptions& o) {
   if (o.degrees.size() != o.max_iterations.size())
@@ -99,8 +108,7 @@ void fields(V& v, registration::RegistrationOptions& o) {
   v("optimise_rotation", o.optimise_rotation);
   v("rotation_search", o.rotation_search);
   v.choice("gradient", o.gradient, {{registration::GradientForm::Discrete, "discrete"}, {registration::GradientForm::Continuum, "continuum"}});
-  // the feature term's weight only (its maps are data, rebuilt from the shapes)
-  v("feature_weight", o.features.weight);
+  feature_weight(v, o);
   check(v, o);
 }
 template <class V>
