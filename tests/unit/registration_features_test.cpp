@@ -11,6 +11,7 @@
 #include "atlas/qmap/surface.h"
 #include "atlas/registration/constrained_basis.h"
 #include "atlas/registration/register_surfaces.h"
+#include "atlas/shape_space/shape_distance.h"
 #include "atlas/sphere/grid_ops.h"
 #include "atlas/sphere/landmark_layout.h"
 #include "atlas/sphere/s2.h"
@@ -104,10 +105,9 @@ TEST_CASE("feature term: a planted map that only the features see is recovered",
   auto error_of = [&](const RegistrationResult& r) {  // gamma* o gamma against the identity
     return feature_mean_angle(g, sphere::normalised_rows(sphere::interpolate(g, P.gamma_star, r.gamma)), g.points());
   };
-  RegistrationOptions plain;
+  RegistrationOptions plain;  // the coarse level (12 x 24) sees the features subsampled
   plain.degrees = {3, 6};
   plain.max_iterations = {60, 60};
-  plain.coarse_factor = 1;
   const RegistrationResult r0 = register_surfaces(g, P.f, f2, P.landmarks, Points(), plain);
   RegistrationOptions o = plain;
   o.features = P.features(100);  // the features dominate the q-map term, which prefers the identity
@@ -120,27 +120,37 @@ TEST_CASE("feature term: a planted map that only the features see is recovered",
   CHECK(e0 > 0.8 * start);
   // With weight 100 the compromise with the q-map term sits about 1/100 of the way back towards
   // the identity; the rest is the bilinear tabulation of gamma* on 36 x 72 and degree 6 of the
-  // fields: 5% of the start (measured 1.2%) leaves room for round-off-level changes of the descent.
+  // fields: 5% of the start (measured 2.8% through the coarse level, 1.2% on the fine grid alone)
+  // leaves room for round-off-level changes of the descent.
   CHECK(e < 0.05 * start);
   CHECK(r.final_energy <= r.initial_energy);
-  CHECK(r.final_feature_energy <= r.final_energy);
+  // the reported feature part is the feature energy at the returned map, far below the identity's
+  auto feature_energy = [&](const Points& G) {
+    const Points d = g.points() - sphere::interpolate(g, P.gamma_star, G);
+    return 100 * sphere::inner(g, d, d);
+  };
+  CHECK(r.final_feature_energy == Approx(feature_energy(r.gamma)).epsilon(1e-12));
+  CHECK(r.final_feature_energy < 0.01 * feature_energy(g.points()));
   CHECK(r.min_jacobian > 0);
   const auto nodes = sphere::node_indices(g, P.landmarks);
   for (size_t k = 0; k < nodes.size(); ++k) CHECK((r.gamma.row(nodes[k]) - P.landmarks.row(k)).norm() <= 1e-10);
 }
 
-TEST_CASE("feature term: weight 0 is the plain registration, bit for bit", "[registration][features]") {
+TEST_CASE("feature term: an inactive term (weight 0) changes nothing, bit for bit", "[registration][features]") {
   const SpherePlanted P;
   const sphere::GridSurfaceSource f2(P.g, P.f2);
   RegistrationOptions a;
   a.max_iterations = {10, 10, 10};
   RegistrationOptions b = a;
   b.features = P.features(0);
-  const RegistrationResult ra = register_surfaces(P.g, P.f1, f2, P.landmarks, Points(), a);
-  const RegistrationResult rb = register_surfaces(P.g, P.f1, f2, P.landmarks, Points(), b);
-  CHECK((ra.gamma.array() == rb.gamma.array()).all());
-  CHECK(ra.final_energy == rb.final_energy);
-  CHECK(rb.final_feature_energy == 0);
+  for (const Points& landmarks : {P.landmarks, Points()}) {  // without landmarks: the rotation search too
+    const RegistrationResult ra = register_surfaces(P.g, P.f1, f2, landmarks, Points(), a);
+    const RegistrationResult rb = register_surfaces(P.g, P.f1, f2, landmarks, Points(), b);
+    CHECK((ra.gamma.array() == rb.gamma.array()).all());
+    CHECK(ra.final_energy == rb.final_energy);
+    CHECK(ra.rotation_search_index == rb.rotation_search_index);
+    CHECK(rb.final_feature_energy == 0);
+  }
 }
 
 TEST_CASE("feature term: bad input gives a clear error", "[registration][features]") {
@@ -163,6 +173,11 @@ TEST_CASE("feature term: bad input gives a clear error", "[registration][feature
   o.features.target = {g.points()};
   o.features.weight = -1;
   CHECK_THROWS_WITH(register_surfaces(g, P.f, f2, P.landmarks, Points(), o), Catch::Contains("feature weight"));
+  // a distance registers both ways: a term made for one ordered pair is refused there
+  shape_space::DistanceOptions d;
+  d.landmarks = P.landmarks;
+  d.registration.features = P.features(1);
+  CHECK_THROWS_WITH(shape_space::shape_distance(g, P.f, P.f, d), Catch::Contains("feature term"));
 }
 
 TEST_CASE("landmark-distance features: great-circle distances on a sphere", "[pipeline][features]") {
@@ -189,8 +204,8 @@ TEST_CASE("landmark-distance features: great-circle distances on a sphere", "[pi
   // The heat time of 1/500 of the area smooths the cone at the source over ~0.045 sqrt(area)
   // (the heat method's known bias near the source grows with t); the largest distance here is
   // pi 3 / sqrt(36 pi) = 0.89. Measured worst 0.0031 and mean 0.0012: 0.01 (about 1% of the
-  // largest distance) and 0.003 bound them; the default time h^2 underflows far from the source,
-  // which would miss both by orders of magnitude.
+  // largest distance) and 0.003 bound them; with the default time h^2 the heat falls below
+  // round-off far from the source and the distances there are noise.
   WARN("landmark features on a radius-3 sphere: mean error " << mean << ", worst " << worst << " (unit-area units)");
   CHECK(worst < 0.01);
   CHECK(mean < 0.003);

@@ -214,6 +214,7 @@ StoredRegistration register_in_atlas(const std::string& atlas, const std::string
                                      const registration::RegistrationOptions& opts, double feature_weight) {
   StoredRegistration out;
   registration::RegistrationOptions o = opts;
+  o.features = {};  // built here from the stored shapes, or none (and then not recorded)
   if (!(std::isfinite(feature_weight) && feature_weight >= 0))
     throw InvalidArgument("register_in_atlas: the feature weight must be finite and >= 0");
   shape_space::PreShape a = [&] {
@@ -232,8 +233,12 @@ StoredRegistration register_in_atlas(const std::string& atlas, const std::string
       }
       if (sa.landmark_vertices.size() != sb.landmark_vertices.size())
         throw IoError(r.path(), "shapes " + sa.id + " and " + sb.id + " have different numbers of landmarks");
-      o.features = feature_term(*grid, sa.mesh, *sa.embedding, landmark_distance_features(sa.mesh, sa.landmark_vertices), sb.mesh,
-                                *sb.embedding, landmark_distance_features(sb.mesh, sb.landmark_vertices), feature_weight);
+      try {
+        o.features = feature_term(*grid, sa.mesh, *sa.embedding, landmark_distance_features(sa.mesh, sa.landmark_vertices),
+                                  sb.mesh, *sb.embedding, landmark_distance_features(sb.mesh, sb.landmark_vertices), feature_weight);
+      } catch (const Error& e) {
+        throw IoError(r.path(), "shapes " + sa.id + " and " + sb.id + ": the feature term could not be built: " + e.what());
+      }
     }
     return pa;
   }();

@@ -15,16 +15,21 @@ Eigen::MatrixXd landmark_distance_features(const mesh::TriMesh& mesh, const std:
   ATLAS_REQUIRE(opts.heat_time > 0 && std::isfinite(opts.heat_time) && opts.saturation >= 0 && std::isfinite(opts.saturation),
                 "landmark_distance_features: heat_time must be > 0 and saturation >= 0");
   const Eigen::Index nv = mesh.V.rows();
+  ATLAS_REQUIRE(nv > 0 && mesh.F.rows() > 0 && mesh.F.minCoeff() >= 0 && mesh.F.maxCoeff() < nv,
+                "landmark_distance_features: empty mesh or a face index out of range");
   for (int v : lm)
     ATLAS_REQUIRE(v >= 0 && v < nv, "landmark_distance_features: landmark vertex " + std::to_string(v) +
                                         " out of range (the mesh has " + std::to_string(nv) + " vertices)");
   const double area = mesh::face_areas(mesh).sum();
   const double scale = 1.0 / std::sqrt(area);
-  // The heat method's default time (the squared mean edge length) is accurate near the source but
-  // its heat underflows a few dozen edges away (exp(-d^2 / 4t) < 1e-308), where the distance is
-  // then meaningless. A time of heat_time x area keeps the heat representable across the whole
-  // shape (d^2 / 4t < 700 for d up to ~2 sqrt(area) needs t > area / 700) at the price of
-  // smoothing the field over about sqrt(t) (0.045 sqrt(area) at the default 1/500).
+  // The heat method's default time (the squared mean edge length h^2) is accurate near the source,
+  // but its one implicit heat step decays like exp(-d / sqrt(t)): a few dozen edges away the heat
+  // is below the solver's round-off relative to its peak (~1e-16), the direction of its gradient
+  // is noise and so is the distance (between two TOSCA horse poses, 0.49 rms at the true
+  // correspondence against 0.09-0.14 with the time below). A time of heat_time x area keeps
+  // exp(-d / sqrt(t)) above 1e-15 for d up to 1.5 sqrt(area) at the default 1/500 (d / sqrt(t) = 34),
+  // at the price of smoothing the field over about sqrt(t) = 0.045 sqrt(area).
+  // HeatGeodesic's time is time_factor x h^2 with h its mean edge length over the faces: the same h
   double edges = 0;
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
     for (int k = 0; k < 3; ++k) edges += (mesh.V.row(mesh.F(f, k)) - mesh.V.row(mesh.F(f, (k + 1) % 3))).norm();
@@ -50,7 +55,8 @@ std::vector<std::shared_ptr<const sphere::SurfaceSource>> feature_sources(const 
     m.F = mesh.F;
     m.V = Points::Zero(mesh.V.rows(), 3);
     for (Eigen::Index d = 0; d < 3 && c + d < features.cols(); ++d) m.V.col(d) = features.col(c + d);
-    out.push_back(std::make_shared<const param::SphericalMesh>(std::move(m), embedding));
+    // stored embeddings are unit to the atlas's 1e-6; SphericalMesh wants 1e-9
+    out.push_back(std::make_shared<const param::SphericalMesh>(std::move(m), embedding.rowwise().normalized()));
   }
   return out;
 }

@@ -23,6 +23,8 @@ LogResult log_map(const PreShape& mu, const PreShape& f, const LogOptions& o, co
   ATLAS_REQUIRE(f.landmarks().rows() == mu.landmarks().rows() &&
                     (f.landmarks().rows() == 0 || (f.landmarks() - mu.landmarks()).cwiseAbs().maxCoeff() < 1e-12),
                 "log_map: the two pre-shapes have different landmark positions (use one standard layout)");
+  ATLAS_REQUIRE(!o.registration.features.active(),
+                "log_map: the registration's feature term is for one registration (atlas register), not for log maps");
   LogResult r;
   if (o.register_shapes) {
     r.registration = registration::register_surfaces(g, mu.surface(), f.source(), mu.landmarks(), initial_gamma, o.registration);

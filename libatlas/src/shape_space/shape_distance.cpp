@@ -3,12 +3,17 @@
 #include <algorithm>
 #include <chrono>
 
+#include "atlas/core/error.h"
 #include "atlas/sphere/surface_source.h"
 
 namespace atlas::shape_space {
 
 registration::RegistrationResult register_for_distance(const sphere::Grid& grid, const Points& fixed, const Points& moving,
                                                        const DistanceOptions& o) {
+  // a feature term belongs to one ordered pair (its targets are the fixed shape's, its sources the
+  // moving one's); a distance registers both ways and is the q-map one
+  ATLAS_REQUIRE(!o.registration.features.active(),
+                "shape distance: the registration's feature term is for one registration (atlas register), not for distances");
   const sphere::GridSurfaceSource source(grid, moving);
   return registration::register_surfaces(grid, fixed, source, o.landmarks, Points(), o.registration);
 }

@@ -22,9 +22,10 @@
 namespace atlas::pipeline {
 
 struct LandmarkFeatureOptions {
-  /// heat-method time t / area [1/500]: large enough that the heat stays representable across
-  /// the whole shape (the default t = h^2 underflows a few dozen edges from the source and leaves
-  /// the far distances meaningless), small enough to smooth over only ~0.045 sqrt(area)
+  /// heat-method time t / area [1/500]: large enough that the heat stays above round-off across
+  /// the whole shape (with the default t = h^2 it falls below 1e-16 of its peak a few dozen edges
+  /// from the source, and the far distances are noise), small enough to smooth over only
+  /// ~0.045 sqrt(area)
   double heat_time = 1.0 / 500;
   /// s of the saturation d -> s (1 - exp(-d / s)) in unit-area units [0.5]; 0 = raw distances.
   /// Chosen on the first four poses of the TOSCA cats, dogs and horses (docs/evaluation.md):
