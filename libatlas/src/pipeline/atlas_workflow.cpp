@@ -253,7 +253,15 @@ StoredRegistration register_in_atlas(const std::string& atlas, const std::string
   rec.gamma = out.result.gamma;
   rec.energy = out.result.energy;
   rec.status = registration::to_string(out.result.status);
-  rec.options_json = "{\"registration\": " + to_json(o) + ", \"landmarks\": " + std::to_string(a.landmarks().rows()) + "}";
+  rec.options_json = "{\"registration\": " + to_json(o) + ", \"landmarks\": " + std::to_string(a.landmarks().rows());
+  if (o.features.active()) {  // what the maps were built from (they are rebuilt from the stored shapes)
+    const LandmarkFeatureOptions fo;
+    std::ostringstream f;
+    f.precision(17);
+    f << ", \"features\": {\"kind\": \"landmark_distances\", \"saturation\": " << fo.saturation << ", \"heat_time\": " << fo.heat_time << "}";
+    rec.options_json += f.str();
+  }
+  rec.options_json += "}";
   io::AtlasWriter w(atlas);
   w.put_registration(rec);
   w.commit();

@@ -1,7 +1,9 @@
 #pragma once
 /// Option structs to and from JSON text, so that the exact options of every stored result can be
 /// recorded (the atlas's `options` attributes) and read back, and a config can set them. Every key
-/// of a struct is written; on reading, absent keys keep their defaults and an unknown key, a
+/// of a struct is written (except a registration's `feature_weight`, written only when non-zero so
+/// that plain registrations' strings, which the atlas compares to reuse results, are unchanged);
+/// on reading, absent keys keep their defaults and an unknown key, a
 /// wrong type or a bad value is an error naming the key. JSON stays inside the library
 /// (nlohmann/json in the .cpp).
 #include <string>
