@@ -54,12 +54,16 @@ struct SpherePlanted {
     f2 = qmap::normalise(g, synth::sample_grid(g, synth::ellipsoid(1.1, 0.7, 0.6)));
   }
   Points f1, f2;
-  // h1(s) = s on the grid, h2 = gamma* (bilinear on the grid)
+  // h1(s) = s on the grid, h2 = gamma* (bilinear on the grid): three channels
+  std::shared_ptr<const sphere::FieldSource> gamma_field() const {
+    return std::make_shared<const sphere::FunctionFieldSource>(
+        3, [grid = g, gs = gamma_star](const Points& s) { return Eigen::MatrixXd(sphere::interpolate(grid, gs, s)); });
+  }
   FeatureTerm features(double weight) const {
     FeatureTerm t;
     t.weight = weight;
-    t.target = {g.points()};
-    t.source = {std::make_shared<const sphere::GridSurfaceSource>(g, gamma_star)};
+    t.target = g.points();
+    t.source = gamma_field();
     return t;
   }
 };
@@ -157,20 +161,19 @@ TEST_CASE("feature term: bad input gives a clear error", "[registration][feature
   const SpherePlanted P;
   const sphere::Grid& g = P.g;
   const sphere::GridSurfaceSource f2(g, P.f);
-  RegistrationOptions o;
-  o.features.weight = 1;
-  o.features.target = {g.points()};
-  CHECK_THROWS_WITH(register_surfaces(g, P.f, f2, P.landmarks, Points(), o), Catch::Contains("1 targets and 0 sources"));
-  o.features.source = {nullptr};
-  CHECK_THROWS_WITH(register_surfaces(g, P.f, f2, P.landmarks, Points(), o), Catch::Contains("feature source 0 is empty"));
-  o.features.source = {std::make_shared<const sphere::GridSurfaceSource>(g, P.gamma_star)};
-  o.features.target = {g.points().topRows(10)};
-  CHECK_THROWS_WITH(register_surfaces(g, P.f, f2, P.landmarks, Points(), o), Catch::Contains("does not match the grid"));
-  Points bad = g.points();
+  RegistrationOptions o = {};
+  o.features = P.features(1);
+  o.features.target = Eigen::MatrixXd();  // a source without its target
+  CHECK_THROWS_WITH(register_surfaces(g, P.f, f2, P.landmarks, Points(), o), Catch::Contains("0 rows, the grid has"));
+  o.features.target = Eigen::MatrixXd(g.points()).topRows(10);
+  CHECK_THROWS_WITH(register_surfaces(g, P.f, f2, P.landmarks, Points(), o), Catch::Contains("10 rows, the grid has"));
+  o.features.target = Eigen::MatrixXd(g.points()).leftCols(2);
+  CHECK_THROWS_WITH(register_surfaces(g, P.f, f2, P.landmarks, Points(), o), Catch::Contains("2 channels, its source 3"));
+  Eigen::MatrixXd bad = g.points();
   bad(5, 1) = std::nan("");
-  o.features.target = {bad};
+  o.features.target = bad;
   CHECK_THROWS_AS(register_surfaces(g, P.f, f2, P.landmarks, Points(), o), NumericalError);
-  o.features.target = {g.points()};
+  o.features.target = g.points();
   o.features.weight = -1;
   CHECK_THROWS_WITH(register_surfaces(g, P.f, f2, P.landmarks, Points(), o), Catch::Contains("feature weight"));
   // a distance registers both ways: a term made for one ordered pair is refused there
@@ -212,10 +215,11 @@ TEST_CASE("landmark-distance features: great-circle distances on a sphere", "[pi
   CHECK(worst_sat < 1e-12);
   // sources read the features back through the embedding (here the unit sphere itself)
   const Points emb = m.V / 3.0;
-  const auto src = pipeline::feature_sources(m, emb, F);
-  REQUIRE(src.size() == 1);
-  const Points at = src[0]->evaluate(emb.topRows(50));
+  const auto src = pipeline::feature_source(m, emb, F);
+  REQUIRE(src->channels() == 3);
+  const Eigen::MatrixXd at = src->evaluate(emb.topRows(50));
   CHECK((at - F.topRows(50)).cwiseAbs().maxCoeff() < 1e-9);
+  CHECK_THROWS_AS(pipeline::feature_source(m, emb, F.topRows(10)), InvalidArgument);
   CHECK_THROWS_WITH(pipeline::landmark_distance_features(m, {static_cast<int>(m.V.rows())}), Catch::Contains("out of range"));
   CHECK_THROWS_AS(pipeline::landmark_distance_features(m, {}), InvalidArgument);
   CHECK_THROWS_AS(pipeline::feature_term(sphere::Grid(12, 24), m, emb, F, m, emb, F.leftCols(2), 1.0), InvalidArgument);

@@ -111,29 +111,48 @@ int SphericalMesh::locate(const Vec3& s, Vec3& bary) const {
   return -1;
 }
 
+// the face and clamped barycentric weights that evaluate() uses at a query point
+int SphericalMesh::weights(const Vec3& query, Vec3& bary) const {
+  const Vec3 s = query.normalized();
+  int f = locate(s, bary);
+  if (f < 0) {  // a gap: nearest face centroid by chord distance (rare; O(#F))
+    double best = std::numeric_limits<double>::infinity();
+    for (int g = 0; g < mesh_.F.rows(); ++g) {
+      const Vec3 c = (sphere_.row(mesh_.F(g, 0)) + sphere_.row(mesh_.F(g, 1)) + sphere_.row(mesh_.F(g, 2))).normalized();
+      const double d = (c - s).squaredNorm();
+      if (d < best) {
+        best = d;
+        f = g;
+      }
+    }
+    bary = Vec3::Constant(1.0 / 3.0);
+  }
+  bary = bary.cwiseMax(0.0);
+  bary /= bary.sum();
+  return f;
+}
+
 Points SphericalMesh::evaluate(const Points& q) const {
   Points out(q.rows(), 3);
 #pragma omp parallel for schedule(static)
   for (Eigen::Index p = 0; p < q.rows(); ++p) {
-    const Vec3 s = q.row(p).normalized();
     Vec3 bary;
-    int f = locate(s, bary);
-    if (f < 0) {  // a gap: nearest face centroid by chord distance (rare; O(#F))
-      double best = std::numeric_limits<double>::infinity();
-      for (int g = 0; g < mesh_.F.rows(); ++g) {
-        const Vec3 c = (sphere_.row(mesh_.F(g, 0)) + sphere_.row(mesh_.F(g, 1)) + sphere_.row(mesh_.F(g, 2))).normalized();
-        const double d = (c - s).squaredNorm();
-        if (d < best) {
-          best = d;
-          f = g;
-        }
-      }
-      bary = Vec3::Constant(1.0 / 3.0);
-    }
-    bary = bary.cwiseMax(0.0);
-    bary /= bary.sum();
+    const int f = weights(q.row(p).transpose(), bary);
     out.row(p) = bary[0] * mesh_.V.row(mesh_.F(f, 0)) + bary[1] * mesh_.V.row(mesh_.F(f, 1)) +
                  bary[2] * mesh_.V.row(mesh_.F(f, 2));
+  }
+  return out;
+}
+
+Eigen::MatrixXd SphericalMesh::interpolate(const Points& q, const Eigen::MatrixXd& values) const {
+  ATLAS_REQUIRE(values.rows() == mesh_.V.rows(), "SphericalMesh::interpolate: " + std::to_string(values.rows()) +
+                                                     " value rows for " + std::to_string(mesh_.V.rows()) + " vertices");
+  Eigen::MatrixXd out(q.rows(), values.cols());
+#pragma omp parallel for schedule(static)
+  for (Eigen::Index p = 0; p < q.rows(); ++p) {
+    Vec3 bary;
+    const int f = weights(q.row(p).transpose(), bary);
+    out.row(p) = bary[0] * values.row(mesh_.F(f, 0)) + bary[1] * values.row(mesh_.F(f, 1)) + bary[2] * values.row(mesh_.F(f, 2));
   }
   return out;
 }

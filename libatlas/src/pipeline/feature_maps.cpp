@@ -45,20 +45,28 @@ Eigen::MatrixXd landmark_distance_features(const mesh::TriMesh& mesh, const std:
   return out;
 }
 
-std::vector<std::shared_ptr<const sphere::SurfaceSource>> feature_sources(const mesh::TriMesh& mesh, const Points& embedding,
-                                                                          const Eigen::MatrixXd& features) {
+namespace {
+// per-vertex values read through a spherical mesh's point location
+class MeshFieldSource final : public sphere::FieldSource {
+ public:
+  MeshFieldSource(const mesh::TriMesh& mesh, const Points& embedding, Eigen::MatrixXd values)
+      // stored embeddings are unit to the atlas's 1e-6; SphericalMesh wants 1e-9
+      : locator_(mesh, embedding.rowwise().normalized()), values_(std::move(values)) {}
+  Eigen::MatrixXd evaluate(const Points& s) const override { return locator_.interpolate(s, values_); }
+  int channels() const override { return static_cast<int>(values_.cols()); }
+
+ private:
+  param::SphericalMesh locator_;
+  Eigen::MatrixXd values_;
+};
+}  // namespace
+
+std::shared_ptr<const sphere::FieldSource> feature_source(const mesh::TriMesh& mesh, const Points& embedding,
+                                                          const Eigen::MatrixXd& features) {
   ATLAS_REQUIRE(features.rows() == mesh.V.rows() && embedding.rows() == mesh.V.rows(),
-                "feature_sources: features, embedding and mesh differ in their number of vertices");
-  std::vector<std::shared_ptr<const sphere::SurfaceSource>> out;
-  for (Eigen::Index c = 0; c < features.cols(); c += 3) {
-    mesh::TriMesh m;
-    m.F = mesh.F;
-    m.V = Points::Zero(mesh.V.rows(), 3);
-    for (Eigen::Index d = 0; d < 3 && c + d < features.cols(); ++d) m.V.col(d) = features.col(c + d);
-    // stored embeddings are unit to the atlas's 1e-6; SphericalMesh wants 1e-9
-    out.push_back(std::make_shared<const param::SphericalMesh>(std::move(m), embedding.rowwise().normalized()));
-  }
-  return out;
+                "feature_source: features, embedding and mesh differ in their number of vertices");
+  ATLAS_REQUIRE(features.cols() > 0, "feature_source: no features");
+  return std::make_shared<const MeshFieldSource>(mesh, embedding, features);
 }
 
 registration::FeatureTerm feature_term(const sphere::Grid& grid, const mesh::TriMesh& mesh_a, const Points& embedding_a,
@@ -68,8 +76,8 @@ registration::FeatureTerm feature_term(const sphere::Grid& grid, const mesh::Tri
                                                             " and " + std::to_string(features_b.cols()) + " features");
   registration::FeatureTerm t;
   t.weight = weight;
-  for (const auto& s : feature_sources(mesh_a, embedding_a, features_a)) t.target.push_back(s->evaluate(grid.points()));
-  t.source = feature_sources(mesh_b, embedding_b, features_b);
+  t.target = feature_source(mesh_a, embedding_a, features_a)->evaluate(grid.points());
+  t.source = feature_source(mesh_b, embedding_b, features_b);
   return t;
 }
 

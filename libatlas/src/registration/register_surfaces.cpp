@@ -51,27 +51,31 @@ struct Level {
   int degree = 0;
   int fields = 0;  // constrained fields (with landmarks)
   const FeatureTerm* features = nullptr;  // active feature term, or null
-  std::vector<Points> h1;                 // its targets on this level's grid
+  Eigen::MatrixXd h1;                     // its target on this level's grid (#N x C)
 };
 
 struct Eval {
   Points f;   // f2 o G
   Points q;   // q(f2 o G), unrotated
-  std::vector<Points> h;  // the feature blocks h2_b o G (with a feature term)
+  Eigen::MatrixXd h;  // the features h2 o G (#N x C, with a feature term)
   double Eh = 0;  // the feature term's energy (independent of O)
   double E = 0;   // the whole objective: ||q1 - O q||^2 + Eh
 };
 
-// the feature term at G (E_h and the sampled blocks)
+// w sum_c || h1_c - h_c ||^2 on a grid (ring by ring, in a fixed order)
+double feature_energy(const sphere::Grid& g, double w, const Eigen::MatrixXd& h1, const Eigen::MatrixXd& h) {
+  double total = 0.0;
+  const int np = g.n_phi();
+  for (int i = 0; i < g.n_theta(); ++i) total += g.ring_weight(i) * (h1.middleRows(i * np, np) - h.middleRows(i * np, np)).squaredNorm();
+  return w * total;
+}
+
+// the feature term at G (E_h and the sampled features)
 void evaluate_features(const Level& lv, const Points& G, Eval& e) {
-  e.h.clear();
   e.Eh = 0;
   if (!lv.features) return;
-  for (size_t b = 0; b < lv.h1.size(); ++b) {
-    e.h.push_back(lv.features->source[b]->evaluate(G));
-    const Points d = lv.h1[b] - e.h.back();
-    e.Eh += lv.features->weight * sphere::inner(lv.grid, d, d);
-  }
+  e.h = lv.features->source->evaluate(G);
+  e.Eh = feature_energy(lv.grid, lv.features->weight, lv.h1, e.h);
 }
 
 // the q-map part of the energy for rotation O
@@ -89,23 +93,24 @@ Eval evaluate(const Level& lv, const sphere::SurfaceSource& src, const Points& G
   return e;
 }
 
-// adds the feature term's c_i = w sum_b <h1_b - h~_b, Dh~_b[b_i]> to the frame components (ut, up)
+// adds the feature term's c_i = w sum_c <h1_c - h~_c, Dh~_c[b_i]> to the frame components (ut, up)
 // of the field analysed into the gradient; Dh~ is the central-difference Jacobian of h~ = h2 o G on
 // the grid, as Df~ is for the q-map part
 void add_feature_gradient(const Level& lv, const Eval& e, Eigen::VectorXd& ut, Eigen::VectorXd& up) {
   if (!lv.features) return;
   const sphere::Grid& g = lv.grid;
   const double w = lv.features->weight;
-  for (size_t b = 0; b < lv.h1.size(); ++b) {
-    const Points r = lv.h1[b] - e.h[b];
-    const Points ht = sphere::diff_theta(g, e.h[b]), hp = sphere::diff_phi(g, e.h[b]);
+  for (Eigen::Index c = 0; c < e.h.cols(); ++c) {
+    const Eigen::VectorXd hc = e.h.col(c);
+    const Eigen::VectorXd r = lv.h1.col(c) - hc;
+    const Eigen::VectorXd ht = sphere::diff_theta(g, hc), hp = sphere::diff_phi(g, hc);
 #pragma omp parallel for schedule(static)
     for (int i = 0; i < g.n_theta(); ++i) {
       const double inv_s = 1.0 / g.sin_theta()[i];
       for (int j = 0; j < g.n_phi(); ++j) {
         const int k = g.index(i, j);
-        ut[k] += w * r.row(k).dot(ht.row(k));
-        up[k] += w * r.row(k).dot(hp.row(k)) * inv_s;
+        ut[k] += w * r[k] * ht[k];
+        up[k] += w * r[k] * hp[k] * inv_s;
       }
     }
   }
@@ -170,6 +175,18 @@ Points subsample(const sphere::Grid& fine, const sphere::Grid& coarse, const Poi
   return sphere::transfer(fine, coarse, f);
 }
 
+// the columns of a #N x C field onto a level's grid, three at a time through transfer()
+Eigen::MatrixXd transfer_columns(const sphere::Grid& fine, const sphere::Grid& coarse, const Eigen::MatrixXd& h) {
+  Eigen::MatrixXd out(coarse.size(), h.cols());
+  for (Eigen::Index c = 0; c < h.cols(); c += 3) {
+    Points block = Points::Zero(fine.size(), 3);
+    const Eigen::Index n = std::min<Eigen::Index>(3, h.cols() - c);
+    block.leftCols(n) = h.middleCols(c, n);
+    out.middleCols(c, n) = subsample(fine, coarse, block).leftCols(n);
+  }
+  return out;
+}
+
 bool on_nodes(const sphere::Grid& g, const Points& landmarks) {
   try {
     sphere::node_indices(g, landmarks);
@@ -184,15 +201,13 @@ bool on_nodes(const sphere::Grid& g, const Points& landmarks) {
 namespace {
 void check_features(const sphere::Grid& grid, const FeatureTerm& ft) {
   ATLAS_REQUIRE(std::isfinite(ft.weight) && ft.weight >= 0, "register_surfaces: the feature weight must be finite and >= 0");
-  ATLAS_REQUIRE(ft.target.size() == ft.source.size(), "register_surfaces: the feature term has " +
-                                                          std::to_string(ft.target.size()) + " targets and " +
-                                                          std::to_string(ft.source.size()) + " sources");
-  for (size_t b = 0; b < ft.target.size(); ++b) {
-    ATLAS_REQUIRE(ft.source[b] != nullptr, "register_surfaces: feature source " + std::to_string(b) + " is empty");
-    ATLAS_REQUIRE(ft.target[b].rows() == grid.size(), "register_surfaces: feature target " + std::to_string(b) +
-                                                           " does not match the grid");
-    if (!ft.target[b].allFinite()) throw NumericalError("register_surfaces: feature target " + std::to_string(b) + " has non-finite values");
-  }
+  if (!ft.source) return;
+  ATLAS_REQUIRE(ft.target.rows() == grid.size(), "register_surfaces: the feature target has " + std::to_string(ft.target.rows()) +
+                                                     " rows, the grid has " + std::to_string(grid.size()) + " nodes");
+  ATLAS_REQUIRE(ft.target.cols() == ft.source->channels() && ft.target.cols() > 0,
+                "register_surfaces: the feature target has " + std::to_string(ft.target.cols()) + " channels, its source " +
+                    std::to_string(ft.source->channels()));
+  if (!ft.target.allFinite()) throw NumericalError("register_surfaces: the feature target has non-finite values");
 }
 }  // namespace
 
@@ -255,13 +270,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
   const FeatureTerm* features = o.features.active() ? &o.features : nullptr;
   // the feature term on the full grid at map Gm (initial and final energies)
   auto full_feature_energy = [&](const Points& Gm) {
-    double Eh = 0;
-    if (features)
-      for (size_t b = 0; b < features->target.size(); ++b) {
-        const Points dh = features->target[b] - features->source[b]->evaluate(Gm);
-        Eh += features->weight * sphere::inner(grid, dh, dh);
-      }
-    return Eh;
+    return features ? feature_energy(grid, features->weight, features->target, features->source->evaluate(Gm)) : 0.0;
   };
 
   RegistrationResult res;
@@ -343,7 +352,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
     lv.q1 = qmap::q_map(lv.grid, subsample(grid, lv.grid, f1));
     if (features) {
       lv.features = features;
-      for (const Points& h : features->target) lv.h1.push_back(subsample(grid, lv.grid, h));
+      lv.h1 = lv.grid == grid ? features->target : transfer_columns(grid, lv.grid, features->target);
     }
     lv.T = std::make_unique<basis::TangentTransform>(lv.grid, lv.degree);
     if (constrained) {

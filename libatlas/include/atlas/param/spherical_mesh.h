@@ -23,6 +23,11 @@ class SphericalMesh final : public sphere::SurfaceSource {
   /// non-bijective embedding) uses the nearest triangle by chord distance.
   Points evaluate(const Points& queries) const override;
 
+  /// Per-vertex values (#V x C) at unit query points (#P x 3), with the same point location and
+  /// weights as evaluate(): one location for any number of channels. @throws InvalidArgument when
+  /// values does not have a row per vertex.
+  Eigen::MatrixXd interpolate(const Points& queries, const Eigen::MatrixXd& values) const;
+
   /// The face containing a unit point and its barycentric coordinates (face -1 if none).
   int locate(const Vec3& s, Vec3& bary) const;
 
@@ -40,6 +45,9 @@ class SphericalMesh final : public sphere::SurfaceSource {
   int nb_theta_ = 0, nb_phi_ = 0;
   std::vector<std::vector<int>> buckets_;
   int bucket_of(double theta, double phi) const;
+  // the face and clamped, renormalised barycentric weights used at a query (the nearest face's
+  // centroid in a gap)
+  int weights(const Vec3& query, Vec3& bary) const;
 };
 
 }  // namespace atlas::param

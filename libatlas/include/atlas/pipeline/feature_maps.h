@@ -1,8 +1,8 @@
 #pragma once
 /// Intrinsic feature maps for the registration's feature term (registration/register_surfaces.h,
 /// FeatureTerm): the geodesic distances from a shape's landmarks to every point, divided by
-/// sqrt(area), read through the shape's spherical embedding as maps S^2 -> R^3 (three landmarks per
-/// block; the last block is padded with zeros).
+/// sqrt(area), read through the shape's spherical embedding as fields on S^2 (one channel per
+/// landmark, one point location per query for all of them).
 ///
 /// Why these: between two poses of a nearly isometric class the distance from a point to a given
 /// landmark is nearly the same in every pose, so the true correspondence makes the two shapes'
@@ -41,9 +41,10 @@ Eigen::MatrixXd landmark_distance_features(const mesh::TriMesh& mesh, const std:
                                            const LandmarkFeatureOptions& opts = {});
 
 /// Per-vertex features (#V x n) through a spherical embedding (#V x 3 unit vectors, no flipped
-/// triangles): ceil(n / 3) sources S^2 -> R^3, barycentric in the embedding's triangles.
-std::vector<std::shared_ptr<const sphere::SurfaceSource>> feature_sources(const mesh::TriMesh& mesh, const Points& embedding,
-                                                                          const Eigen::MatrixXd& features);
+/// triangles): n fields on S^2, barycentric in the embedding's triangles
+/// (param::SphericalMesh::interpolate). @throws InvalidArgument on mismatched sizes.
+std::shared_ptr<const sphere::FieldSource> feature_source(const mesh::TriMesh& mesh, const Points& embedding,
+                                                          const Eigen::MatrixXd& features);
 
 /// The feature term for registering B onto A: A's features resampled on `grid` (the targets) and
 /// B's as sources, with the given weight. Both must have the same number of columns (the same

@@ -36,17 +36,18 @@ struct RegistrationStep {
 };
 
 /// An optional intrinsic feature term added to the registration energy:
-///   E_h(G) = weight x sum_b || h1_b - h2_b o G ||^2   (grid L2 on S^2, no Jacobian factor),
-/// where h1_b (#N x 3 on f1's grid) and h2_b (a map S^2 -> R^3 in f2's parameterisation) are blocks
-/// of three scalar features per point, e.g. the geodesic distances to the landmarks
-/// (pipeline/feature_maps.h). Features that do not change with pose (intrinsic ones) pull gamma
-/// towards the isometric correspondence, which the extrinsic q-map energy alone does not see
-/// (docs/evaluation.md). weight 0 (or no blocks) = the plain q-map energy.
+///   E_h(G) = weight x sum_c || h1_c - h2_c o G ||^2   (grid L2 on S^2, no Jacobian factor),
+/// where h1 (#N x C on f1's grid) and h2 (C fields on S^2 in f2's parameterisation) are C scalar
+/// features per point, e.g. the geodesic distances to the landmarks (pipeline/feature_maps.h).
+/// Features that do not change with pose (intrinsic ones) pull gamma towards the isometric
+/// correspondence, which the extrinsic q-map energy alone does not see (docs/evaluation.md).
+/// weight 0 (or no source) = the plain q-map energy. A term belongs to one ordered pair (h1 is the
+/// fixed shape's): distances and log maps refuse an active one.
 struct FeatureTerm {
   double weight = 0;
-  std::vector<Points> target;                                     ///< h1_b, #N x 3 each
-  std::vector<std::shared_ptr<const sphere::SurfaceSource>> source;  ///< h2_b, one per target
-  bool active() const { return weight > 0 && !target.empty(); }
+  Eigen::MatrixXd target;                              ///< h1, #N x C
+  std::shared_ptr<const sphere::FieldSource> source;   ///< h2, C channels
+  bool active() const { return weight > 0 && source != nullptr; }
 };
 
 struct RegistrationOptions {

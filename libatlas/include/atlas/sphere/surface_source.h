@@ -17,6 +17,30 @@ class SurfaceSource {
   virtual Points evaluate(const Points& s) const = 0;
 };
 
+/// C scalar fields on S^2 read together at unit points: what the registration's feature term
+/// (registration/register_surfaces.h) compares. Implementations: FunctionFieldSource (closed form)
+/// and pipeline::feature_source (per-vertex values of a mesh through its spherical embedding, one
+/// point location for all channels).
+class FieldSource {
+ public:
+  virtual ~FieldSource() = default;
+  /// #P x channels() values at unit points s (#P x 3). Must be thread-safe.
+  virtual Eigen::MatrixXd evaluate(const Points& s) const = 0;
+  virtual int channels() const = 0;
+};
+
+/// Fields in closed form (tests, synthetic features).
+class FunctionFieldSource final : public FieldSource {
+ public:
+  FunctionFieldSource(int channels, std::function<Eigen::MatrixXd(const Points&)> fn) : channels_(channels), fn_(std::move(fn)) {}
+  Eigen::MatrixXd evaluate(const Points& s) const override { return fn_(s); }
+  int channels() const override { return channels_; }
+
+ private:
+  int channels_;
+  std::function<Eigen::MatrixXd(const Points&)> fn_;
+};
+
 /// A surface given on a sphere::Grid, evaluated by bilinear interpolation (sphere/grid_ops.h).
 class GridSurfaceSource final : public SurfaceSource {
  public:
