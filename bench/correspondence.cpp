@@ -7,15 +7,15 @@
 // Usage: correspondence [--poses N] [--from K (skip the first K poses: a held-out set)] [--samples K]
 //        [--classes cat,dog,horse] [--degrees 3,6,10]
 //        [--grid N_THETA N_PHI] [--area-weight THETA] [--min-jacobian J] [--rel-tol R] [--feature-weight W]
-//        [--feature-saturation S] [--feature-heat-time T (/ area)]
+//        [--feature-saturation S] [--feature-heat-time T (/ area)] [--hks-scale H (0: no HKS channels)]
 //        [--both-ways (register in both directions, keep the lower energy)]
 //        [--landmarks-dir DIR (CLASS.txt files; default datasets/landmarks/tosca)] [--out DIR] [DATA_DIR]
 //        [--auto-landmarks (only the first pose takes CLASS.txt; the others get its landmarks by
 //         matching, pipeline/auto_landmarks.h, and the landmarks' own error is reported)]
 // Defaults are the correspondence preset of docs/evaluation.md: area weight 0.5 (a more conformal
-// embedding than the parameterisation's default 2), the landmark-distance feature term with weight 1
-// (pipeline/feature_maps.h; --feature-weight 0 = the q-map energy alone) and a Jacobian floor of
-// 0.1 (default 0.05).
+// embedding than the parameterisation's default 2), the feature term with weight 1 (landmark
+// distances and three HKS channels, pipeline/feature_maps.h; --feature-weight 0 = the q-map energy
+// alone) and a Jacobian floor of 0.1 (default 0.05).
 // Prints a Markdown table; writes DIR/curves.csv and DIR/curves.png. A shape that fails (reading,
 // repair, parameterisation) is reported as a failed row and left out; the rest of its class goes on
 // (exit status 0; 1 only for bad arguments or missing data).
@@ -53,6 +53,7 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 param::ParamOptions param_options;
 double feature_weight = 1;  // --feature-weight: the registration's landmark-distance feature term (0: none)
 pipeline::LandmarkFeatureOptions feature_options;  // --feature-saturation S, --feature-heat-time T
+pipeline::HksFeatureOptions hks_options;           // --hks-scale H (0: landmark distances only)
 
 struct Shape {
   std::string name;
@@ -95,7 +96,7 @@ Shape load(const std::string& path, const std::string& lm_file, const sphere::Gr
     throw std::runtime_error(path + ": " + e.what());
   }
   s.area = mesh::face_areas(s.mesh).sum();
-  if (feature_weight > 0) s.features = pipeline::landmark_distance_features(s.mesh, in.landmarks.vertices(), feature_options);
+  if (feature_weight > 0) s.features = pipeline::correspondence_features(s.mesh, in.landmarks.vertices(), feature_options, hks_options);
   s.seconds = since(t0);
   return s;
 }
@@ -163,6 +164,7 @@ int run(int argc, char** argv) {
     else if (a == "--feature-weight" && i + 1 < argc) feature_weight = std::atof(argv[++i]);
     else if (a == "--feature-saturation" && i + 1 < argc) feature_options.saturation = std::atof(argv[++i]);
     else if (a == "--feature-heat-time" && i + 1 < argc) feature_options.heat_time = std::atof(argv[++i]);
+    else if (a == "--hks-scale" && i + 1 < argc) hks_options.scale = std::atof(argv[++i]);
     else if (a == "--auto-landmarks") auto_landmarks = true;
     else if (a == "--rel-tol" && i + 1 < argc) ro.rel_tol = std::atof(argv[++i]);
     else if (a == "--degrees" && i + 1 < argc) bench::set_degrees(ro, argv[++i]);

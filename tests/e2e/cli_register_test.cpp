@@ -134,7 +134,7 @@ TEST_CASE("atlas register --feature-weight: the feature term from the stored mes
   REQUIRE(r.status == 0);
   CHECK_THAT(r.out, Catch::Contains("of which the feature term"));
   const auto rec = io::AtlasReader(atlas).registration("s000001", "s000002");
-  CHECK_THAT(rec.options_json, Catch::Contains("\"feature_weight\":1.0") && Catch::Contains("\"kind\": \"landmark_distances\""));
+  CHECK_THAT(rec.options_json, Catch::Contains("\"feature_weight\":1.0") && Catch::Contains("\"kind\": \"landmark_distances+hks\""));
   CHECK(rec.energy.allFinite());
   // the feature term needs meshes and landmarks: refused in file mode and on an atlas without landmarks
   const Run files = run("register " + dir + "/x.grid.txt " + dir + "/y.grid.txt --feature-weight 1");

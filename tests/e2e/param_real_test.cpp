@@ -103,8 +103,8 @@ CorrespondenceError tosca_correspondence(const std::string& data, const std::str
   const param::SphericalMesh sbn(bn, pb.embedding);
   registration::RegistrationOptions o = ro;
   if (feature_weight > 0)
-    o.features = pipeline::feature_term(g, a, pa.embedding, pipeline::landmark_distance_features(a, lm.vertices()), b, pb.embedding,
-                                        pipeline::landmark_distance_features(b, lm.vertices()), feature_weight);
+    o.features = pipeline::feature_term(g, a, pa.embedding, pipeline::correspondence_features(a, lm.vertices()), b, pb.embedding,
+                                        pipeline::correspondence_features(b, lm.vertices()), feature_weight);
   const auto reg = registration::register_surfaces(g, fa, sbn, pa.targets, Points(), o);
   CHECK(reg.final_energy < reg.initial_energy);
   Points ua(100, 3);

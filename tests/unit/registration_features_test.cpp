@@ -2,6 +2,8 @@
 // landmark-distance features (pipeline/feature_maps.h): the term's gradient against finite
 // differences, a planted map that only the features can see is recovered, weight 0 changes
 // nothing, the features match great-circle distances on a sphere, bad input is refused.
+#include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -223,4 +225,42 @@ TEST_CASE("landmark-distance features: great-circle distances on a sphere", "[pi
   CHECK_THROWS_WITH(pipeline::landmark_distance_features(m, {static_cast<int>(m.V.rows())}), Catch::Contains("out of range"));
   CHECK_THROWS_AS(pipeline::landmark_distance_features(m, {}), InvalidArgument);
   CHECK_THROWS_AS(pipeline::feature_term(sphere::Grid(12, 24), m, emb, F, m, emb, F.leftCols(2), 1.0), InvalidArgument);
+}
+
+TEST_CASE("HKS features: scale and rotation invariant, centred, larger on protrusions", "[pipeline][features]") {
+  const synth::SyntheticMesh cm = synth::sample_mesh(synth::creature(), 3);
+  const Eigen::MatrixXd H = pipeline::hks_features(cm.mesh);
+  REQUIRE(H.cols() == 3);
+  // the same shape three times larger and rotated: the signature is computed on the unit-area mesh
+  mesh::TriMesh big = cm.mesh;
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  big.V = (3.0 * cm.mesh.V * R.transpose()).eval();
+  const Eigen::MatrixXd Hb = pipeline::hks_features(big);
+  // the eigen-solver's tolerance (1e-10 relative) bounds the difference far below the channels' 0.1
+  CHECK((H - Hb).cwiseAbs().maxCoeff() < 1e-6);
+  // centred and scaled to rms 0.1 with vertex areas as weights
+  Eigen::VectorXd w = Eigen::VectorXd::Zero(cm.mesh.V.rows());
+  const Eigen::VectorXd fa = mesh::face_areas(cm.mesh);
+  for (Eigen::Index f = 0; f < cm.mesh.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) w[cm.mesh.F(f, k)] += fa[f] / 3.0;
+  w /= w.sum();
+  for (int c = 0; c < 3; ++c) {
+    CHECK(std::abs(w.dot(H.col(c))) < 1e-12);
+    CHECK(std::sqrt(w.dot(H.col(c).cwiseAbs2())) == Approx(0.1).epsilon(1e-12));
+  }
+  // the limb tips (the creature's landmarks) hold more heat at small t than most of the body:
+  // each is above the 80th percentile of the first channel
+  std::vector<double> sorted(H.col(0).data(), H.col(0).data() + H.rows());
+  std::sort(sorted.begin(), sorted.end());
+  const double p80 = sorted[sorted.size() * 8 / 10];
+  for (int v : cm.landmark_vertices) CHECK(H(v, 0) > p80);
+  pipeline::HksFeatureOptions bad;
+  bad.times = {};
+  CHECK_THROWS_AS(pipeline::hks_features(cm.mesh, bad), InvalidArgument);
+  bad.times = {-1.0};
+  CHECK_THROWS_AS(pipeline::hks_features(cm.mesh, bad), InvalidArgument);
+  // the correspondence preset's features: the distances, then the HKS channels
+  const Eigen::MatrixXd C = pipeline::correspondence_features(cm.mesh, cm.landmark_vertices);
+  CHECK(C.cols() == static_cast<Eigen::Index>(cm.landmark_vertices.size()) + 3);
+  CHECK((C.rightCols(3) - H).cwiseAbs().maxCoeff() == 0.0);
 }

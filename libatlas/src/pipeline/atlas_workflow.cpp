@@ -234,8 +234,8 @@ StoredRegistration register_in_atlas(const std::string& atlas, const std::string
       if (sa.landmark_vertices.size() != sb.landmark_vertices.size())
         throw IoError(r.path(), "shapes " + sa.id + " and " + sb.id + " have different numbers of landmarks");
       try {
-        o.features = feature_term(*grid, sa.mesh, *sa.embedding, landmark_distance_features(sa.mesh, sa.landmark_vertices),
-                                  sb.mesh, *sb.embedding, landmark_distance_features(sb.mesh, sb.landmark_vertices), feature_weight);
+        o.features = feature_term(*grid, sa.mesh, *sa.embedding, correspondence_features(sa.mesh, sa.landmark_vertices), sb.mesh,
+                                  *sb.embedding, correspondence_features(sb.mesh, sb.landmark_vertices), feature_weight);
       } catch (const Error& e) {
         throw IoError(r.path(), "shapes " + sa.id + " and " + sb.id + ": the feature term could not be built: " + e.what());
       }
@@ -256,9 +256,13 @@ StoredRegistration register_in_atlas(const std::string& atlas, const std::string
   rec.options_json = "{\"registration\": " + to_json(o) + ", \"landmarks\": " + std::to_string(a.landmarks().rows());
   if (o.features.active()) {  // what the maps were built from (they are rebuilt from the stored shapes)
     const LandmarkFeatureOptions fo;
+    const HksFeatureOptions ho;
     std::ostringstream f;
     f.precision(17);
-    f << ", \"features\": {\"kind\": \"landmark_distances\", \"saturation\": " << fo.saturation << ", \"heat_time\": " << fo.heat_time << "}";
+    f << ", \"features\": {\"kind\": \"landmark_distances+hks\", \"saturation\": " << fo.saturation << ", \"heat_time\": " << fo.heat_time
+      << ", \"hks_times\": [";
+    for (size_t k = 0; k < ho.times.size(); ++k) f << (k ? ", " : "") << ho.times[k];
+    f << "], \"hks_scale\": " << ho.scale << ", \"hks_eigenpairs\": " << ho.eigenpairs << "}";
     rec.options_json += f.str();
   }
   rec.options_json += "}";

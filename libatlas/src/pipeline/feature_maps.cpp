@@ -1,10 +1,13 @@
 #include "atlas/pipeline/feature_maps.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
 #include "atlas/core/error.h"
+#include "atlas/landmarks/hks.h"
 #include "atlas/mesh/heat_geodesic.h"
+#include "atlas/mesh/laplace_beltrami.h"
 #include "atlas/param/spherical_mesh.h"
 
 namespace atlas::pipeline {
@@ -42,6 +45,45 @@ Eigen::MatrixXd landmark_distance_features(const mesh::TriMesh& mesh, const std:
   // path: on TOSCA cats the distances from a foot differ by 0.1-0.3 sqrt(area) at the far end)
   if (opts.saturation > 0) out = opts.saturation * (1.0 - (-out.array() / opts.saturation).exp());
   if (!out.allFinite()) throw NumericalError("landmark_distance_features: the heat method gave non-finite distances");
+  return out;
+}
+
+Eigen::MatrixXd hks_features(const mesh::TriMesh& mesh, const HksFeatureOptions& opts) {
+  ATLAS_REQUIRE(!opts.times.empty() && opts.scale >= 0 && std::isfinite(opts.scale), "hks_features: needs times and a scale >= 0");
+  for (double t : opts.times) ATLAS_REQUIRE(t > 0 && std::isfinite(t), "hks_features: times must be > 0");
+  const Eigen::Index nv = mesh.V.rows();
+  ATLAS_REQUIRE(nv > 0 && mesh.F.rows() > 0 && mesh.F.minCoeff() >= 0 && mesh.F.maxCoeff() < nv,
+                "hks_features: empty mesh or a face index out of range");
+  const mesh::LaplaceSpectrum spectrum = mesh::laplace_spectrum(mesh, std::min<int>(opts.eigenpairs, static_cast<int>(nv) - 1));
+  if (!spectrum.converged) throw NumericalError("hks_features: the Laplace eigen-solver did not converge");
+  // vertex areas: a third of each adjacent face's
+  Eigen::VectorXd w = Eigen::VectorXd::Zero(nv);
+  const Eigen::VectorXd fa = mesh::face_areas(mesh);
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) w[mesh.F(f, k)] += fa[f] / 3.0;
+  w /= w.sum();
+  Eigen::MatrixXd out(nv, static_cast<Eigen::Index>(opts.times.size()));
+  for (size_t c = 0; c < opts.times.size(); ++c) {
+    Eigen::VectorXd h = landmarks::heat_kernel_signature(spectrum, opts.times[c]).array().max(1e-300).log();
+    const double mean = w.dot(h);
+    h.array() -= mean;
+    const double rms = std::sqrt(w.dot(h.cwiseAbs2()));
+    // a signature that is constant up to round-off carries nothing: scaling its noise up to
+    // `scale` would make features of it
+    const bool flat = !(rms > 1e-9 * (1.0 + std::abs(mean)));
+    out.col(static_cast<Eigen::Index>(c)) = flat ? Eigen::VectorXd::Zero(nv) : Eigen::VectorXd(h * (opts.scale / rms));
+  }
+  if (!out.allFinite()) throw NumericalError("hks_features: non-finite heat kernel signature");
+  return out;
+}
+
+Eigen::MatrixXd correspondence_features(const mesh::TriMesh& mesh, const std::vector<int>& landmark_vertices,
+                                        const LandmarkFeatureOptions& distances, const HksFeatureOptions& hks) {
+  const Eigen::MatrixXd d = landmark_distance_features(mesh, landmark_vertices, distances);
+  if (hks.scale == 0) return d;
+  const Eigen::MatrixXd h = hks_features(mesh, hks);
+  Eigen::MatrixXd out(d.rows(), d.cols() + h.cols());
+  out << d, h;
   return out;
 }
 

@@ -40,6 +40,29 @@ struct LandmarkFeatureOptions {
 Eigen::MatrixXd landmark_distance_features(const mesh::TriMesh& mesh, const std::vector<int>& landmark_vertices,
                                            const LandmarkFeatureOptions& opts = {});
 
+struct HksFeatureOptions {
+  /// heat kernel signature times (unit-area units, landmarks/hks.h) [0.005, 0.02, 0.1]: from the
+  /// scale of a foot or an ear to that of a limb
+  std::vector<double> times = {0.005, 0.02, 0.1};
+  /// each channel's rms after centring [0.1], against landmark-distance channels of 0.2-0.4.
+  /// Chosen on the TOSCA quadrupeds' first four poses (docs/evaluation.md): 0.1 and 0.3 gave the
+  /// held-out cats 0.037 and 0.037, against 0.040 without the channels
+  double scale = 0.1;
+  int eigenpairs = 50;  ///< K of the Laplace spectrum (truncation exp(-lambda_49 t) ~ 1e-3 at t = 0.005)
+};
+
+/// #V x times.size(): log HKS(x, t) at each time, centred and scaled to rms `scale` with vertex
+/// areas as weights (so the mesh's sampling density does not matter). Intrinsic and local: it
+/// changes little between poses and, unlike the distances, does not add up stretch along a path.
+/// Cost: one Laplace spectrum (0.4-1 s for 20-50k vertices). @throws InvalidArgument (no or
+/// non-positive times, scale < 0), NumericalError (the eigen-solver does not converge).
+Eigen::MatrixXd hks_features(const mesh::TriMesh& mesh, const HksFeatureOptions& opts = {});
+
+/// The features of the dense-correspondence preset: the landmark distances, then (scale > 0) the
+/// HKS channels. #V x (n + times.size()).
+Eigen::MatrixXd correspondence_features(const mesh::TriMesh& mesh, const std::vector<int>& landmark_vertices,
+                                        const LandmarkFeatureOptions& distances = {}, const HksFeatureOptions& hks = {});
+
 /// Per-vertex features (#V x n) through a spherical embedding (#V x 3 unit vectors, no flipped
 /// triangles): n fields on S^2, barycentric in the embedding's triangles
 /// (param::SphericalMesh::interpolate). @throws InvalidArgument on mismatched sizes.
