@@ -148,8 +148,9 @@ TEST_CASE("TOSCA cat0 -> cat1: dense correspondence within the paper's level", "
 
 // Issue 16: the registration must improve on the parameterisation. horse0 -> horse5 is the pair
 // where the q-map energy alone made it worst (docs/evaluation.md: 0.029 from the parameterisations,
-// 0.045 after registering): the energy slides points along the bent legs. With the landmark-distance
-// feature term (weight 1, floor 0.1: the correspondence preset) the benchmark measured 0.020.
+// 0.045 after registering): the energy slides points along the bent legs. With the
+// feature term (landmark distances and HKS channels, weight 1, floor 0.1: the correspondence
+// preset) the benchmark measured 0.020 on 300 samples; this test measures 0.018.
 // Bounds: at least 15% below the parameterisations alone (the issue asks 10% per class) and below
 // the q-map registration at the same floor; both differences are several standard errors of a
 // 100-sample mean (about 0.002).
