@@ -8,6 +8,7 @@
 //        [--classes cat,dog,horse] [--degrees 3,6,10]
 //        [--grid N_THETA N_PHI] [--area-weight THETA] [--min-jacobian J] [--rel-tol R] [--feature-weight W]
 //        [--feature-saturation S] [--feature-heat-time T (/ area)] [--hks-scale H (0: no HKS channels)]
+//        [--hks-times T1,T2,...]
 //        [--both-ways (register in both directions, keep the lower energy)]
 //        [--landmarks-dir DIR (CLASS.txt files; default datasets/landmarks/tosca)] [--out DIR] [DATA_DIR]
 //        [--auto-landmarks (only the first pose takes CLASS.txt; the others get its landmarks by
@@ -165,6 +166,12 @@ int run(int argc, char** argv) {
     else if (a == "--feature-saturation" && i + 1 < argc) feature_options.saturation = std::atof(argv[++i]);
     else if (a == "--feature-heat-time" && i + 1 < argc) feature_options.heat_time = std::atof(argv[++i]);
     else if (a == "--hks-scale" && i + 1 < argc) hks_options.scale = std::atof(argv[++i]);
+    else if (a == "--hks-times" && i + 1 < argc) {
+      hks_options.times.clear();
+      std::stringstream ss(argv[++i]);
+      std::string t;
+      while (std::getline(ss, t, ',')) hks_options.times.push_back(std::atof(t.c_str()));
+    }
     else if (a == "--auto-landmarks") auto_landmarks = true;
     else if (a == "--rel-tol" && i + 1 < argc) ro.rel_tol = std::atof(argv[++i]);
     else if (a == "--degrees" && i + 1 < argc) bench::set_degrees(ro, argv[++i]);
