@@ -67,7 +67,7 @@ struct Shape {
   // the same number, the truth on TOSCA, / sqrt(area)) and the matching's time
   std::vector<double> landmark_error;
   double seconds_landmarks = 0;
-  Eigen::MatrixXd features;  // with --feature-weight: geodesic distances from the landmarks
+  Eigen::MatrixXd features;  // with --feature-weight: landmark distances and HKS channels (correspondence_features)
 };
 
 // A shape: its landmarks from lm_file, or (tpl given) carried from the template by matching.

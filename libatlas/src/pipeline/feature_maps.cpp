@@ -12,14 +12,21 @@
 
 namespace atlas::pipeline {
 
+namespace {
+void require_mesh(const mesh::TriMesh& mesh, const char* what) {
+  const Eigen::Index nv = mesh.V.rows();
+  ATLAS_REQUIRE(nv > 0 && mesh.F.rows() > 0 && mesh.F.minCoeff() >= 0 && mesh.F.maxCoeff() < nv,
+                std::string(what) + ": empty mesh or a face index out of range");
+}
+}  // namespace
+
 Eigen::MatrixXd landmark_distance_features(const mesh::TriMesh& mesh, const std::vector<int>& lm,
                                            const LandmarkFeatureOptions& opts) {
   ATLAS_REQUIRE(!lm.empty(), "landmark_distance_features: no landmarks");
   ATLAS_REQUIRE(opts.heat_time > 0 && std::isfinite(opts.heat_time) && opts.saturation >= 0 && std::isfinite(opts.saturation),
                 "landmark_distance_features: heat_time must be > 0 and saturation >= 0");
+  require_mesh(mesh, "landmark_distance_features");
   const Eigen::Index nv = mesh.V.rows();
-  ATLAS_REQUIRE(nv > 0 && mesh.F.rows() > 0 && mesh.F.minCoeff() >= 0 && mesh.F.maxCoeff() < nv,
-                "landmark_distance_features: empty mesh or a face index out of range");
   for (int v : lm)
     ATLAS_REQUIRE(v >= 0 && v < nv, "landmark_distance_features: landmark vertex " + std::to_string(v) +
                                         " out of range (the mesh has " + std::to_string(nv) + " vertices)");
@@ -51,9 +58,8 @@ Eigen::MatrixXd landmark_distance_features(const mesh::TriMesh& mesh, const std:
 Eigen::MatrixXd hks_features(const mesh::TriMesh& mesh, const HksFeatureOptions& opts) {
   ATLAS_REQUIRE(!opts.times.empty() && opts.scale >= 0 && std::isfinite(opts.scale), "hks_features: needs times and a scale >= 0");
   for (double t : opts.times) ATLAS_REQUIRE(t > 0 && std::isfinite(t), "hks_features: times must be > 0");
+  require_mesh(mesh, "hks_features");
   const Eigen::Index nv = mesh.V.rows();
-  ATLAS_REQUIRE(nv > 0 && mesh.F.rows() > 0 && mesh.F.minCoeff() >= 0 && mesh.F.maxCoeff() < nv,
-                "hks_features: empty mesh or a face index out of range");
   const mesh::LaplaceSpectrum spectrum = mesh::laplace_spectrum(mesh, std::min<int>(opts.eigenpairs, static_cast<int>(nv) - 1));
   if (!spectrum.converged) throw NumericalError("hks_features: the Laplace eigen-solver did not converge");
   // vertex areas: a third of each adjacent face's
