@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
     else if (a == "--radius" && i + 1 < argc) o.radius = std::atof(argv[++i]);
     else if (a == "--eigenpairs" && i + 1 < argc) o.eigenpairs = std::atoi(argv[++i]);
     else if (a == "--mobius-weight" && i + 1 < argc) mo.mobius_weight = std::atof(argv[++i]);
+    else if (a == "--orientation-weight" && i + 1 < argc) mo.orientation_weight = std::atof(argv[++i]);
     else if (a == "--landmarks-dir" && i + 1 < argc) lm_dir = argv[++i];
     else if (a == "--pictures" && i + 1 < argc) pictures = argv[++i];
     else if (a == "--poses" && i + 1 < argc) max_poses = std::atoi(argv[++i]);
@@ -97,7 +98,6 @@ int main(int argc, char** argv) {
       // the safe repair (TOSCA's meshes have holes to close) can renumber vertices: the truth is
       // kept in the file's numbering, through in.vertex_map
       const std::vector<int> to_file = pipeline::file_vertex_numbers(in);
-      const auto t0 = std::chrono::steady_clock::now();
       const pipeline::MatchingShape ms = pipeline::prepare_matching_shape(in.mesh, o);
       const landmarks::DetectedLandmarks& d = ms.detected;
       const double s = ms.seconds_spectrum;

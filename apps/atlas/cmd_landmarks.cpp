@@ -111,11 +111,14 @@ int run_match(const MatchArgs& a) {
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!a.quiet) {
-    std::printf("%s (%d landmarks) -> %s: %zu configurations, most consistent first (cost: relative change of the landmarks' "
-                "geodesic distances + %g x Mobius misfit; votes)\n",
-                a.a.c_str(), ta.landmarks.size(), a.b.c_str(), r.configurations.size(), a.opts.mobius_weight);
+    std::printf("%s (%d landmarks) -> %s: %zu configurations, best first (cost: relative change of the landmarks' "
+                "geodesic distances + %g x Mobius misfit - %g x orientation vote; votes)\n",
+                a.a.c_str(), ta.landmarks.size(), a.b.c_str(), r.configurations.size(), a.opts.mobius_weight,
+                a.opts.orientation_weight);
     for (size_t c = 0; c < r.configurations.size(); ++c) {
-      std::printf("  %zu. cost %.4f, votes %.4g:", c + 1, r.configurations[c].error, r.configurations[c].score);
+      const auto& k = r.configurations[c];
+      std::printf("  %zu. cost %.4f (consistency %.4f, orientation %+.3f), votes %.4g:", c + 1, k.cost, k.error, k.orientation,
+                  k.score);
       for (int v : r.configurations[c].vertices) std::printf(" %d", to_b[static_cast<size_t>(v)]);
       std::printf("\n");
     }

@@ -1,6 +1,8 @@
 // Real meshes of ../shared/data: validation matches the facts recorded in PROVENANCE.md
 // (vertex/face counts, Euler characteristic, boundary edges/loops, closed genus 0), and the
-// TOSCA cats and dogs (and the gorilla) become closed genus 0 after the safe repair.
+// TOSCA cats and dogs (and the gorilla) become closed genus 0 after the safe repair; automatic
+// landmarks on the human keep left and right.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -9,6 +11,9 @@
 #include "atlas/mesh/mesh_check.h"
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/mesh/mesh_repair.h"
+#include "atlas/landmarks/hks.h"
+#include "atlas/pipeline/auto_landmarks.h"
+#include "atlas/pipeline/mesh_input.h"
 #include "test_support.h"
 
 using namespace atlas;
@@ -78,4 +83,34 @@ TEST_CASE("validation matches PROVENANCE.md on every shared mesh", "[e2e][data]"
   }
   WARN("checked " << checked << " shared meshes against PROVENANCE.md");
   CHECK(checked == static_cast<int>(facts.size()));
+}
+
+// Issue 18 on the human: TOSCA's david has 4 detected landmarks (hands and feet) in two mirror
+// pairs, whose left-right swap keeps every distance and cross-ratio; before the orientation vote
+// the best configuration swapped them on most pairs (25% of landmarks right). Vertex k of one pose
+// is vertex k of another, which gives the truth; the tolerance is the issue's 0.05 sqrt(area)
+// (along the edges, which overestimates the geodesic: conservative).
+TEST_CASE("automatic landmarks on the human: hands and feet are not swapped", "[e2e][data][landmarks]") {
+  ATLAS_REQUIRE_DATA(data);
+  const std::string dir = data + "/tosca_hires";
+  const pipeline::MeshInput a = pipeline::read_mesh_input(dir + "/david0.off", "");
+  const pipeline::MatchingShape ma = pipeline::prepare_matching_shape(a.mesh);
+  REQUIRE(ma.detected.vertices.size() == 4);
+  const std::vector<int> a_file = pipeline::file_vertex_numbers(a);
+  for (const char* pose : {"david12", "david13"}) {  // both swapped without the vote (weight 0)
+    const pipeline::MeshInput b = pipeline::read_mesh_input(dir + "/" + pose + ".off", "");
+    const pipeline::MatchingShape mb = pipeline::prepare_matching_shape(b.mesh);
+    const landmarks::MatchResult r = pipeline::match_shapes(a.mesh, ma, ma.detected.vertices, b.mesh, mb);
+    REQUIRE(r.configurations.size() >= 2);
+    const double tol = 0.05 * std::sqrt(mb.area);
+    int within = 0;
+    for (size_t i = 0; i < ma.detected.vertices.size(); ++i) {
+      const int truth = b.vertex_map[static_cast<size_t>(a_file[static_cast<size_t>(ma.detected.vertices[i])])];
+      within += std::isfinite(landmarks::edge_distances(b.mesh, truth, tol)[r.configurations[0].vertices[i]]);
+    }
+    INFO(pose << ": " << within << " of 4 within 0.05 sqrt(area); best configuration's orientation vote "
+              << r.configurations[0].orientation);
+    CHECK(within == 4);
+    CHECK(r.configurations[0].orientation > 0);  // it keeps the surfaces' orientation
+  }
 }

@@ -247,6 +247,7 @@ MatchResult match_landmarks(const MatchShape& a, const std::vector<int>& al, con
     for (int j : p.js) c.vertices.push_back(pool[static_cast<size_t>(j)]);
     c.score = p.votes;
     c.error = p.error;
+    c.cost = p.error;
     out.configurations.push_back(std::move(c));
   }
   for (int i = 0; i < n; ++i) {

@@ -8,9 +8,49 @@
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
 #include "atlas/core/sha256.h"
+#include "atlas/landmarks/orientation_vote.h"
 #include "atlas/param/spherical_embedding.h"
+#include "atlas/pipeline/feature_maps.h"
 
 namespace atlas::pipeline {
+namespace {
+
+// The dense orientation vote (landmarks/orientation_vote.h) of every configuration, with the
+// landmarks' distance fields as the fields and the HKS descriptors as the signature; the
+// configurations are ranked again by error - orientation_weight x vote. A left-right swap of a
+// symmetric shape's landmarks keeps the distances (so `error`) but reverses the vote's sign.
+void rank_by_orientation(const mesh::TriMesh& a_mesh, const MatchingShape& a, const std::vector<int>& a_landmarks,
+                         const mesh::TriMesh& b_mesh, const MatchingShape& b, const landmarks::MatchOptions& opts,
+                         landmarks::MatchResult& r) {
+  // B's fields: one per distinct vertex of the configurations
+  std::vector<int> b_vertices;
+  for (const auto& c : r.configurations)
+    for (int v : c.vertices)
+      if (std::find(b_vertices.begin(), b_vertices.end(), v) == b_vertices.end()) b_vertices.push_back(v);
+  std::vector<std::vector<int>> columns;
+  for (const auto& c : r.configurations) {
+    std::vector<int> col;
+    for (int v : c.vertices)
+      col.push_back(static_cast<int>(std::find(b_vertices.begin(), b_vertices.end(), v) - b_vertices.begin()));
+    columns.push_back(std::move(col));
+  }
+  // about 300 samples of A, every k-th vertex (deterministic, spread like the mesh's vertices)
+  const int na = static_cast<int>(a_mesh.V.rows()), step = std::max(1, na / 300);
+  std::vector<int> samples;
+  for (int v = step / 2; v < na; v += step) samples.push_back(v);
+  const std::vector<double> votes = landmarks::orientation_votes(
+      a_mesh, landmark_distance_features(a_mesh, a_landmarks), a.shape.signature, samples, b_mesh,
+      landmark_distance_features(b_mesh, b_vertices), b.shape.signature, columns);
+  for (size_t k = 0; k < r.configurations.size(); ++k) {
+    auto& c = r.configurations[k];
+    c.orientation = votes[k];
+    c.cost = c.error - opts.orientation_weight * votes[k];
+  }
+  std::stable_sort(r.configurations.begin(), r.configurations.end(),
+                   [](const landmarks::MatchConfiguration& x, const landmarks::MatchConfiguration& y) { return x.cost < y.cost; });
+}
+
+}  // namespace
 
 MatchingShape prepare_matching_shape(const mesh::TriMesh& mesh, const landmarks::DetectOptions& detect) {
   MatchingShape m;
@@ -29,6 +69,8 @@ MatchingShape prepare_matching_shape(const mesh::TriMesh& mesh, const landmarks:
 landmarks::MatchResult match_shapes(const mesh::TriMesh& a_mesh, const MatchingShape& a, const std::vector<int>& a_landmarks,
                                     const mesh::TriMesh& b_mesh, const MatchingShape& b, const landmarks::MatchOptions& opts,
                                     int pool_fps) {
+  if (!(opts.orientation_weight >= 0) || !std::isfinite(opts.orientation_weight))
+    throw InvalidArgument("match_shapes: orientation_weight must be finite and >= 0");
   std::vector<int> pool = landmarks::farthest_points(b_mesh, pool_fps, b.detected.vertices);
   std::sort(pool.begin(), pool.end());
   pool.erase(std::unique(pool.begin(), pool.end()), pool.end());
@@ -36,6 +78,7 @@ landmarks::MatchResult match_shapes(const mesh::TriMesh& a_mesh, const MatchingS
   landmarks::MatchDistances geo{landmarks::edge_distance_matrix(a_mesh, a_landmarks) / std::sqrt(a.area),
                                 landmarks::edge_distance_matrix(b_mesh, pool) / std::sqrt(b.area)};
   landmarks::MatchResult r = landmarks::match_landmarks(a.shape, a_landmarks, b.shape, pool, opts, {}, &geo);
+  if (opts.orientation_weight > 0 && r.configurations.size() > 1) rank_by_orientation(a_mesh, a, a_landmarks, b_mesh, b, opts, r);
   // The pool is coarse (farthest-point samples about 0.15 sqrt(area) apart, plus the HKS maxima),
   // while A's landmarks may lie anywhere: the best configuration is refined by moving every landmark,
   // in turn, to the vertex near its pool point whose geodesic distances to the other landmarks'
@@ -113,8 +156,8 @@ CarriedLandmarks carry_landmarks(const LandmarkTemplate& t, const mesh::TriMesh&
   if (c.match.configurations.empty())
     throw IoError(source, "no landmark configuration found (too few distinct candidates)");
   const landmarks::MatchConfiguration& best = c.match.configurations.front();
-  c.cost = best.error;
-  c.margin = c.match.configurations.size() > 1 ? c.match.configurations[1].error - best.error : INFINITY;
+  c.cost = best.cost;
+  c.margin = c.match.configurations.size() > 1 ? c.match.configurations[1].cost - best.cost : INFINITY;
   c.set.source = source;
   c.set.mirror_pairs = t.landmarks.mirror_pairs;
   for (int i = 0; i < t.landmarks.size(); ++i) {

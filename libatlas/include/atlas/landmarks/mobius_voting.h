@@ -49,6 +49,12 @@ struct MatchOptions {
   std::uint64_t seed = 1;
   int beam = 256;              ///< partial assignments kept by the search (when not enumerated)
   double mobius_weight = 0.1;  ///< with geodesic distances: weight of the Mobius misfit in the ranking
+  /// weight of the dense orientation vote in pipeline::match_shapes' final ranking (cost = error -
+  /// orientation_weight x vote; landmarks/orientation_vote.h); 0 = rank by `error` alone.
+  /// match_landmarks itself, which has no meshes, does not vote. Chosen on TOSCA's detected
+  /// landmarks (docs/landmarks.md): 0 / 0.2 / 0.5 put 74% / 95.5% / 98.7% of them within
+  /// 0.05 sqrt(area) over 31 pairs (the human 25% / 100% / 100%).
+  double orientation_weight = 0.5;
 };
 
 /// Geodesic distances for the ranking (optional): among A's landmarks (n x n) and among B's
@@ -61,6 +67,8 @@ struct MatchConfiguration {
   std::vector<int> vertices;   ///< B vertex per A landmark, in A's order
   double score = 0;            ///< sum of votes
   double error = 0;            ///< consistency: mean over landmark triplets of the others' chordal misfit
+  double orientation = 0;      ///< dense orientation vote in [-1, 1] (pipeline::match_shapes; 0 when not voted)
+  double cost = 0;             ///< the ranking cost: `error`, minus orientation_weight x `orientation` where voted
 };
 
 struct MatchResult {

@@ -30,7 +30,11 @@ MatchingShape prepare_matching_shape(const mesh::TriMesh& mesh, const landmarks:
 
 /// The source's landmarks (vertex ids of `a`) on `b`: configurations best first.
 /// B's pool is its HKS maxima plus `pool_fps` farthest-point samples; the ranking uses the
-/// landmarks' geodesic distances (along the edges, in sqrt(area)); then the best configuration is
+/// landmarks' geodesic distances (along the edges, in sqrt(area)) and, with
+/// opts.orientation_weight > 0, the dense orientation vote of each configuration
+/// (landmarks/orientation_vote.h: the landmarks' heat-method distance fields, the HKS descriptors
+/// as signature, about 300 samples of A; cost = error - orientation_weight x vote), which tells a
+/// symmetric shape's left-right swap apart; then the best configuration is
 /// refined: every landmark in turn moves to the vertex within 0.2 sqrt(area) of its point whose
 /// geodesic distances to the other landmarks' partners best match A's (two rounds; a landmark on
 /// one of B's HKS maxima stays), so that
