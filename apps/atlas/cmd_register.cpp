@@ -40,6 +40,10 @@ void report(const registration::RegistrationResult& r, double before, bool featu
               << r.final_energy << " (" << std::setprecision(3) << 100.0 * r.final_energy / before << "%)\n";
   std::cout << "steps " << r.iterations << ", status " << registration::to_string(r.status) << ", min Jacobian "
             << r.min_jacobian << ", " << r.seconds << " s\n";
+  if (r.coarse_fraction < 1)
+    std::cout << "note: only " << r.coarse_fraction << " of the coarse levels' map was kept (the rest would have gone below "
+              << "the Jacobian floor on the full grid)\n";
+  if (r.start_restored) std::cout << "note: the levels ended above the start's energy; the start is returned\n";
   for (const auto& l : r.levels)
     std::cout << "  degree " << l.degree << " on " << l.n_theta << " x " << l.n_phi << " (" << l.fields
               << " fields): " << l.iterations << " steps, E " << l.energy_start << " -> " << l.energy_end << "\n";

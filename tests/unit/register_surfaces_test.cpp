@@ -5,6 +5,7 @@
 
 #include "atlas/core/threads.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -331,6 +332,15 @@ TEST_CASE("warm starts keep the map a diffeomorphism and never raise E", "[regis
     const RegistrationResult next = register_surfaces(g, f1, src, landmarks, r.gamma, o);
     CHECK(next.final_energy <= r.final_energy * (1 + 1e-12));
     CHECK(next.final_energy <= next.initial_energy);
+    // what the result reports of it: the fraction of the coarse increment kept is one of the
+    // tried ones (or 0), and a restored start is the start itself, at its own energy
+    INFO("coarse fraction " << next.coarse_fraction << ", start restored " << next.start_restored);
+    const std::vector<double> fractions = {0.0, 0.125, 0.25, 0.5, 0.75, 0.9, 1.0};
+    CHECK(std::find(fractions.begin(), fractions.end(), next.coarse_fraction) != fractions.end());
+    if (next.start_restored) {
+      CHECK(next.final_energy == next.initial_energy);
+      CHECK((next.gamma - r.gamma).cwiseAbs().maxCoeff() == 0.0);
+    }
     r = next;
   }
 }

@@ -316,6 +316,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
     const Points psi_full = sphere::resample_map(psi_grid, psi, grid);
     const double floor = std::min(o.min_jacobian, sphere::min_jacobian(grid, Gf_base));
     Points next = Gf_base;
+    double kept = 0;  // the fraction of the increment taken (0: none kept the floor)
     for (double t : {1.0, 0.9, 0.75, 0.5, 0.25, 0.125}) {
       Points p = psi_full;
       if (t < 1)
@@ -327,9 +328,11 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
       for (size_t k = 0; k < fine_lm.size(); ++k) c.row(fine_lm[k]) = lm_targets.row(k);
       if (sphere::min_jacobian(grid, c) > floor) {
         next = std::move(c);
+        kept = t;
         break;
       }
     }
+    res.coarse_fraction = std::min(res.coarse_fraction, kept);
     Gf = std::move(next);
     psi.resize(0, 3);
     rigid.reset();
@@ -590,6 +593,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
     // optimum shows it): the registration never returns a map worse than its start.
     Gf = Gf_start;
     O = O_start;
+    res.start_restored = true;
     res.registered = qmap::rotate(O, f2.evaluate(Gf));
     res.final_energy = res.initial_energy;
     res.final_feature_energy = full_feature_energy(Gf);

@@ -97,6 +97,11 @@ struct RegistrationResult {
   int iterations = 0;           ///< accepted gamma steps, all levels
   int rotation_search_index = -1;  ///< icosahedral rotation chosen (-1: no search)
   double min_jacobian = 1;      ///< smallest cell area ratio of the final gamma
+  /// The coarse levels' increment is carried to the full grid only as far as it keeps the floor:
+  /// the smallest fraction of it kept (1: all of it, or no coarse level; 0: none, the coarse
+  /// levels' steps were lost)
+  double coarse_fraction = 1;
+  bool start_restored = false;  ///< the levels ended above the start's E on the full grid, so the start was returned
   RegistrationStatus status = RegistrationStatus::MaxIterations;
   std::vector<LevelReport> levels;
   double seconds = 0;
