@@ -4,7 +4,12 @@
 // vertices of A are mapped through the registration onto B. Error (Princeton protocol): heat-method
 // geodesic distance on B from the mapped point to the true partner, divided by sqrt(area of B);
 // also with the left/right symmetric flip allowed (the partner's mirror image counts as correct).
+// The standard layout comes from the most typical pose of each set (landmarks/typical_shape.h: the
+// medoid of the landmarks' geodesic distances), which is then registered onto first;
+// --layout first takes the first pose instead (the protocol until 2026-12-23). With
+// --auto-landmarks the first pose is the template and sets the layout.
 // Usage: correspondence [--poses N] [--from K (skip the first K poses: a held-out set)] [--samples K]
+//        [--layout typical|first]
 //        [--classes cat,dog,horse] [--degrees 3,6,10]
 //        [--grid N_THETA N_PHI] [--area-weight THETA] [--min-jacobian J] [--rel-tol R] [--feature-weight W]
 //        [--feature-saturation S] [--feature-heat-time T (/ area)] [--hks-scale H (0: no HKS channels)]
@@ -35,6 +40,8 @@
 #include "atlas/mesh/heat_geodesic.h"
 #include "atlas/param/spherical_mesh.h"
 #include "atlas/landmarks/hks.h"
+#include "atlas/landmarks/mobius_voting.h"
+#include "atlas/landmarks/typical_shape.h"
 #include "atlas/pipeline/auto_landmarks.h"
 #include "atlas/pipeline/feature_maps.h"
 #include "atlas/pipeline/mesh_input.h"
@@ -145,7 +152,7 @@ int run(int argc, char** argv) {
   ro.min_jacobian = 0.1;
   int n_theta = sphere::Grid::kDefaultNTheta, n_phi = sphere::Grid::kDefaultNPhi;
   double area_weight = 0.5;
-  bool both_ways = false, auto_landmarks = false;
+  bool both_ways = false, auto_landmarks = false, typical_layout = true;
   std::vector<std::string> classes = {"cat", "dog", "horse"};
   std::string out = "out/correspondence", data = ATLAS_SHARED_DATA;
   std::string lm_dir = std::string(ATLAS_SOURCE_DIR) + "/datasets/landmarks/tosca";
@@ -173,6 +180,14 @@ int run(int argc, char** argv) {
       while (std::getline(ss, t, ',')) hks_options.times.push_back(std::atof(t.c_str()));
     }
     else if (a == "--auto-landmarks") auto_landmarks = true;
+    else if (a == "--layout" && i + 1 < argc) {
+      const std::string v = argv[++i];
+      if (v != "typical" && v != "first") {
+        std::fprintf(stderr, "correspondence: --layout takes typical or first, not %s\n", v.c_str());
+        return 1;
+      }
+      typical_layout = v == "typical";
+    }
     else if (a == "--rel-tol" && i + 1 < argc) ro.rel_tol = std::atof(argv[++i]);
     else if (a == "--degrees" && i + 1 < argc) bench::set_degrees(ro, argv[++i]);
     else if (a == "--classes" && i + 1 < argc) {
@@ -211,6 +226,27 @@ int run(int argc, char** argv) {
       return 1;
     }
     const std::string lm_file = lm_dir + "/" + cls + ".txt";
+    if (typical_layout && !auto_landmarks) {
+      // the layout from the class's most typical pose (landmarks/typical_shape.h), moved to the
+      // front; the others keep their order after it (a pose that cannot be read stays where it is
+      // and fails as a row below)
+      std::vector<Eigen::MatrixXd> dist;
+      std::vector<size_t> which;
+      for (size_t i = 0; i < files.size(); ++i) try {
+          const pipeline::MeshInput in = pipeline::read_mesh_input(files[i], lm_file);
+          dist.push_back(landmarks::edge_distance_matrix(in.mesh, in.landmarks.vertices()) / std::sqrt(mesh::face_areas(in.mesh).sum()));
+          which.push_back(i);
+        } catch (const std::exception&) {
+        }
+      if (dist.size() >= 2) {
+        const std::vector<double> spread = landmarks::landmark_distance_spread(dist);
+        const size_t k = which[static_cast<size_t>(std::min_element(spread.begin(), spread.end()) - spread.begin())];
+        std::fprintf(stderr, "%s: layout from %s, the most typical pose (landmark-distance spread %.4f; %s: %.4f)\n", cls.c_str(),
+                     fs::path(files[k]).stem().c_str(), *std::min_element(spread.begin(), spread.end()),
+                     fs::path(files[which[0]]).stem().c_str(), spread[0]);
+        std::rotate(files.begin(), files.begin() + static_cast<std::ptrdiff_t>(k), files.end());
+      }
+    }
     // a shape that cannot be read or parameterised is a failed row; the class goes on without it
     // (without its first pose, which defines the layout, the class cannot)
     std::vector<Shape> shapes;

@@ -47,7 +47,7 @@ atlas_add_module(mesh
   DEPS atlas::core
   PRIVATE_DEPS OpenMeshCore $<BUILD_INTERFACE:Spectra::Spectra>)
 
-atlas_add_module(landmarks SOURCES src/landmarks/landmark_set.cpp src/landmarks/hks.cpp src/landmarks/mobius_voting.cpp src/landmarks/orientation_vote.cpp DEPS atlas::mesh)
+atlas_add_module(landmarks SOURCES src/landmarks/landmark_set.cpp src/landmarks/hks.cpp src/landmarks/mobius_voting.cpp src/landmarks/orientation_vote.cpp src/landmarks/typical_shape.cpp DEPS atlas::mesh)
 
 atlas_add_module(sphere
   SOURCES src/sphere/grid.cpp src/sphere/grid_ops.cpp src/sphere/s2.cpp src/sphere/grid_io.cpp

@@ -58,7 +58,7 @@ function(atlas_add_test name)
 endfunction()
 
 atlas_add_test(test_mesh unit/mesh_io_test.cpp unit/mesh_check_test.cpp unit/closest_point_test.cpp unit/heat_geodesic_test.cpp)
-atlas_add_test(test_landmarks unit/landmark_set_test.cpp unit/laplace_test.cpp unit/mobius_voting_test.cpp unit/orientation_vote_test.cpp)
+atlas_add_test(test_landmarks unit/landmark_set_test.cpp unit/laplace_test.cpp unit/mobius_voting_test.cpp unit/orientation_vote_test.cpp unit/typical_shape_test.cpp)
 atlas_add_test(test_sphere unit/grid_test.cpp unit/s2_test.cpp unit/landmark_flow_test.cpp)
 atlas_add_test(test_basis unit/real_sh_test.cpp unit/tangent_basis_test.cpp unit/tangent_transform_test.cpp)
 atlas_add_test(test_qmap unit/surface_test.cpp unit/procrustes_test.cpp unit/q_derivative_test.cpp)
