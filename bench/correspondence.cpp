@@ -40,7 +40,6 @@
 #include "atlas/mesh/heat_geodesic.h"
 #include "atlas/param/spherical_mesh.h"
 #include "atlas/landmarks/hks.h"
-#include "atlas/landmarks/mobius_voting.h"
 #include "atlas/landmarks/typical_shape.h"
 #include "atlas/pipeline/auto_landmarks.h"
 #include "atlas/pipeline/feature_maps.h"
@@ -234,7 +233,7 @@ int run(int argc, char** argv) {
       std::vector<size_t> which;
       for (size_t i = 0; i < files.size(); ++i) try {
           const pipeline::MeshInput in = pipeline::read_mesh_input(files[i], lm_file);
-          dist.push_back(landmarks::edge_distance_matrix(in.mesh, in.landmarks.vertices()) / std::sqrt(mesh::face_areas(in.mesh).sum()));
+          dist.push_back(landmarks::scaled_landmark_distances(in.mesh, in.landmarks.vertices()));
           which.push_back(i);
         } catch (const std::exception&) {
         }

@@ -33,6 +33,7 @@ struct AddArgs {
   std::vector<std::string> meshes, landmarks;
   std::string list, label, name;
   std::string auto_landmarks, template_mesh;
+  std::string layout_from = "first";
   int batch = 1;
   int max_hole = 100;
   double area_weight = 2.0;
@@ -60,6 +61,7 @@ int run_add(const AddArgs& a) {
   o.param.embed.area_weight = a.area_weight;
   o.parameterise = a.param;
   o.batch = a.batch;
+  o.typical_layout = a.layout_from == "typical";
   using Kind = pipeline::AddEvent::Kind;
   const pipeline::AddSummary sum = pipeline::add_shapes(a.atlas, items, o, [](const pipeline::AddEvent& e) {
     switch (e.kind) {
@@ -69,6 +71,7 @@ int run_add(const AddArgs& a) {
       case Kind::Repaired:
         std::cout << e.item->mesh << ": repaired (" << e.message << ")\n";
         break;
+      case Kind::LayoutChosen:
       case Kind::TemplatePrepared:
         std::cout << e.message << "\n";
         break;
@@ -261,6 +264,11 @@ Runner add_add(CLI::App& app) {
                   "by matching (docs/landmarks.md)");
   sub->add_option("--template", args->template_mesh, "The template's mesh (with --auto-landmarks)");
   sub->add_option("--name", args->name, "Name of the shape (one mesh only; default: file stem)");
+  sub->add_option("--layout-from", args->layout_from,
+                  "Into an atlas without a layout: which new shape sets it, the first with landmarks or the most typical "
+                  "(the medoid of the landmark distances; added first)")
+      ->default_val("first")
+      ->check(CLI::IsMember({"first", "typical"}));
   sub->add_option("--batch", args->batch, "Commit after this many shapes (each commit appends them to the journal)")
       ->default_val(1)
       ->check(CLI::Range(1, 100000));

@@ -112,8 +112,8 @@ study::StudyConfig read_config(const std::string& file) {
   }
   if (!root.IsMap()) throw IoError(file, "expected a mapping of keys (atlas, grid, shapes, stages, ...)");
   check_keys(file, root, "",
-             {"atlas", "grid", "shapes", "auto_landmarks", "stages", "mean", "pca", "distances", "classify", "queries", "query",
-              "report"});
+             {"atlas", "grid", "shapes", "layout", "auto_landmarks", "stages", "mean", "pca", "distances", "classify", "queries",
+              "query", "report"});
   const fs::path base = fs::absolute(fs::path(file)).parent_path();
   study::StudyConfig c;
   c.source = file;
@@ -151,6 +151,11 @@ study::StudyConfig read_config(const std::string& file) {
     item.label = e.label;
     item.name = e.name;
     c.shapes.push_back(item);
+  }
+  if (const YAML::Node l = root["layout"]) {  // which new shape sets the layout of an atlas without one
+    const std::string v = get<std::string>(file, root, "layout", "", "first or typical", "");
+    if (v != "first" && v != "typical") fail(file, l, "layout", "expected first or typical, not '" + v + "'");
+    c.add.typical_layout = v == "typical";
   }
   if (const YAML::Node al = root["auto_landmarks"]) {  // the template mode: shapes without landmarks get them by matching
     check_keys(file, al, "auto_landmarks", {"template", "landmarks"});

@@ -239,6 +239,8 @@ TEST_CASE("atlas run: config errors name the key and its line before any work", 
       {"", "auto_landmarks: {template: straight/c0.off}\n", {"line 15", "'auto_landmarks.landmarks': missing"}},
       {"", "auto_landmarks: {template: straight/c0.off, landmarks: straight/c0.txt, count: 4}\n",
        {"line 15", "'auto_landmarks.count': unknown key"}},
+      // which shape sets the layout
+      {"", "layout: medoid\n", {"line 15", "'layout': expected first or typical, not 'medoid'"}},
   };
   for (const Case& c : cases) {
     std::string t = good;

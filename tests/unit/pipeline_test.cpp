@@ -142,3 +142,53 @@ TEST_CASE("the atlas workflow: add with pairs, resume, register and geodesic sto
   CHECK(g.path.size() == 5);
   CHECK(g.length == geo.result.distance);
 }
+
+TEST_CASE("the atlas workflow: the most typical shape sets the layout when asked", "[pipeline]") {
+  // c0, listed first, has long legs and neck (its landmark distances differ most from the
+  // others'); c1-c3 are one creature with a few knee bends. With typical_layout, one of c1-c3 is
+  // added first (id s000001) and sets the layout, the others follow in their listed order; without
+  // it c0 does.
+  const std::string dir = test::output_dir("pipeline_typical_layout");
+  std::vector<pipeline::AddItem> items;
+  synth::CreatureOptions odd;
+  odd.leg_length = 1.8;
+  odd.neck_length = 0.9;
+  items.push_back(test::write_creature_files(dir, "c0", odd, 2, "creature"));
+  for (int i = 1; i <= 3; ++i) {
+    synth::CreatureOptions o;
+    o.leg_bend_deg = {10.0 + 8 * i, 10, -10, -10};
+    items.push_back(test::write_creature_files(dir, "c" + std::to_string(i), o, 2, "creature"));
+  }
+  using K = pipeline::AddEvent::Kind;
+  for (bool typical : {true, false}) {
+    const std::string atlas = dir + (typical ? "/typical.h5" : "/first.h5");
+    io::AtlasWriter::create(atlas, sphere::Grid(24, 48));
+    pipeline::AddOptions o;
+    o.typical_layout = typical;
+    std::vector<std::string> added, chosen;
+    const auto sum = pipeline::add_shapes(atlas, items, o, [&](const pipeline::AddEvent& e) {
+      if (e.kind == K::Added) added.push_back(e.item->mesh);
+      if (e.kind == K::LayoutChosen) chosen.push_back(e.item->mesh);
+    });
+    REQUIRE(sum.added == 4);
+    REQUIRE(added.size() == 4);
+    if (typical) {
+      REQUIRE(chosen.size() == 1);
+      CHECK(chosen[0] != items[0].mesh);
+      CHECK(added[0] == chosen[0]);
+      std::vector<std::string> rest;  // the others in their listed order
+      for (const auto& it : items)
+        if (it.mesh != chosen[0]) rest.push_back(it.mesh);
+      CHECK(std::vector<std::string>(added.begin() + 1, added.end()) == rest);
+    } else {
+      CHECK(chosen.empty());
+      CHECK(added[0] == items[0].mesh);
+    }
+    const io::AtlasReader r(atlas);
+    CHECK(r.shape(r.shape_ids().front()).source_path == added[0]);
+    // the layout is the first added shape's own: its landmarks sit on it without a warp
+    const auto first = pipeline::load_pre_shape(r, r.shape_ids().front());
+    REQUIRE(r.standard_landmarks());
+    CHECK((first.landmarks() - r.standard_landmarks()->positions).cwiseAbs().maxCoeff() == 0.0);
+  }
+}

@@ -8,6 +8,7 @@
 
 #include "atlas/core/error.h"
 #include "atlas/landmarks/typical_shape.h"
+#include "atlas/synth/shapes.h"
 
 using namespace atlas;
 
@@ -59,4 +60,20 @@ TEST_CASE("typical shape: bad input", "[landmarks][typical]") {
   CHECK_THROWS_AS(landmarks::typical_shape({d, bad}), InvalidArgument);
   bad(1, 2) = -1;
   CHECK_THROWS_AS(landmarks::typical_shape({d, bad}), InvalidArgument);
+}
+
+TEST_CASE("typical shape: landmark distances in units of sqrt(area)", "[landmarks][typical]") {
+  const mesh::TriMesh m = synth::icosphere(3);
+  mesh::TriMesh big = m;
+  big.V *= 3.7;
+  const std::vector<int> lm = {0, 5, 17, 200};
+  const Eigen::MatrixXd a = landmarks::scaled_landmark_distances(m, lm), b = landmarks::scaled_landmark_distances(big, lm);
+  // scale-free up to the round-off of the sums (1e-12 relative)
+  CHECK((a - b).cwiseAbs().maxCoeff() <= 1e-12 * a.maxCoeff());
+  CHECK(a.diagonal().cwiseAbs().maxCoeff() == 0.0);
+  CHECK((a - a.transpose()).cwiseAbs().maxCoeff() <= 1e-12);
+  // two antipodal-ish points of the unit sphere (area 4 pi) are at most pi / sqrt(4 pi) apart on
+  // the surface; edge paths are longer by at most a few percent at this level (10%)
+  CHECK(a.maxCoeff() <= 1.1 * M_PI / std::sqrt(4 * M_PI));
+  CHECK_THROWS_AS(landmarks::scaled_landmark_distances(m, {0, 1 << 20}), InvalidArgument);
 }

@@ -6,8 +6,19 @@
 #include <string>
 
 #include "atlas/core/error.h"
+#include "atlas/landmarks/mobius_voting.h"
 
 namespace atlas::landmarks {
+
+Eigen::MatrixXd scaled_landmark_distances(const mesh::TriMesh& mesh, const std::vector<int>& landmark_vertices) {
+  for (int v : landmark_vertices)
+    if (v < 0 || v >= mesh.V.rows())
+      throw InvalidArgument("scaled_landmark_distances: landmark vertex " + std::to_string(v) + " out of range (" +
+                            std::to_string(mesh.V.rows()) + " vertices)");
+  const double area = mesh::face_areas(mesh).sum();
+  if (!(area > 0)) throw InvalidArgument("scaled_landmark_distances: the mesh has no area");
+  return edge_distance_matrix(mesh, landmark_vertices) / std::sqrt(area);
+}
 
 std::vector<double> landmark_distance_spread(const std::vector<Eigen::MatrixXd>& d) {
   if (d.empty()) throw InvalidArgument("landmark_distance_spread: no shapes");

@@ -11,6 +11,7 @@
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
 #include "atlas/core/sha256.h"
+#include "atlas/landmarks/typical_shape.h"
 #include "atlas/pipeline/auto_landmarks.h"
 #include "atlas/pipeline/feature_maps.h"
 #include "atlas/pipeline/options_json.h"
@@ -66,9 +67,48 @@ AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& item
     if (!ids.empty()) ref_names = r.shape(ids.front()).landmark_names;
     standard = r.standard_landmarks();
   }
+  // the order of the work: as listed, or the most typical shape first when it is to set the layout
+  std::vector<const AddItem*> order;
+  for (const AddItem& it : items) order.push_back(&it);
+  if (o.typical_layout && o.parameterise && !(standard && standard->positions.rows() > 0)) {
+    std::vector<Eigen::MatrixXd> dist;
+    std::vector<size_t> which;
+    for (size_t k = 0; k < items.size(); ++k) {
+      if (items[k].landmarks.empty()) continue;
+      try {  // a shape that cannot be read takes no part here and fails in its turn below
+        const MeshInput in = read_mesh_input(items[k].mesh, items[k].landmarks, o.input);
+        if (in.landmarks.size() < 2) continue;
+        dist.push_back(landmarks::scaled_landmark_distances(in.mesh, in.landmarks.vertices()));
+        which.push_back(k);
+      } catch (const std::exception&) {
+      }
+    }
+    // shapes with other landmark counts fail below (names differ); the medoid is taken among those
+    // that agree with the first
+    std::vector<Eigen::MatrixXd> same;
+    std::vector<size_t> same_which;
+    for (size_t k = 0; k < dist.size(); ++k)
+      if (dist[k].rows() == dist.front().rows()) same.push_back(dist[k]), same_which.push_back(which[k]);
+    if (same.size() >= 3) {
+      const std::vector<double> spread = landmarks::landmark_distance_spread(same);
+      const size_t best = static_cast<size_t>(std::min_element(spread.begin(), spread.end()) - spread.begin());
+      const size_t k = same_which[best];
+      order.erase(order.begin() + static_cast<std::ptrdiff_t>(k));
+      order.insert(order.begin(), &items[k]);
+      AddEvent le;
+      le.kind = AddEvent::Kind::LayoutChosen;
+      le.item = &items[k];
+      char figures[160];
+      std::snprintf(figures, sizeof figures, ", the most typical of %zu shapes (landmark-distance spread %.4f; the first listed: %.4f), sets the layout",
+                    same.size(), spread[best], spread[0]);
+      le.message = items[k].mesh + figures;
+      emit(le);
+    }
+  }
   AddSummary sum;
   int pending = 0;
-  for (const AddItem& it : items) {
+  for (const AddItem* itp : order) {
+    const AddItem& it = *itp;
     const auto t0 = std::chrono::steady_clock::now();
     AddEvent ev;
     ev.item = &it;

@@ -13,15 +13,21 @@
 /// landmark-to-landmark distances, |D_a(i,j) - D_b(i,j)| / ((D_a(i,j) + D_b(i,j)) / 2) over the
 /// pairs i < j. The typical shape is the medoid, the shape of least spread (the first on ties).
 /// Intrinsic and scale-free when the distances are in units of sqrt(area); no ground truth used.
-/// Inputs: one n x n matrix per shape (e.g. landmarks::edge_distance_matrix / sqrt(area)), the
+/// Inputs: one n x n matrix per shape (scaled_landmark_distances), the
 /// same landmarks in the same order. Cost: O(shapes^2 n^2). Errors: InvalidArgument (no shape,
 /// matrices of different or non-square sizes, fewer than 2 landmarks, non-finite or negative
 /// entries).
 #include <vector>
 
 #include "atlas/core/types.h"
+#include "atlas/mesh/tri_mesh.h"
 
 namespace atlas::landmarks {
+
+/// The input of a shape: the geodesic distances along the edges (Dijkstra) between its landmark
+/// vertices, divided by sqrt(area of the mesh). n x n. Cost: n Dijkstras.
+/// @throws InvalidArgument (a landmark out of range, a mesh of zero area).
+Eigen::MatrixXd scaled_landmark_distances(const mesh::TriMesh& mesh, const std::vector<int>& landmark_vertices);
 
 /// Per shape, its spread (see above); 0 for a single shape.
 std::vector<double> landmark_distance_spread(const std::vector<Eigen::MatrixXd>& distances);

@@ -36,15 +36,21 @@ struct AddOptions {
   /// mesh keeps its file. The template is read and checked at the start (a bad one is an IoError
   /// before any work) and prepared (its spectrum) only when a new shape needs it. "" = off.
   std::string template_mesh, template_landmarks;
+  /// When the atlas has no landmark layout yet: the most typical of the new shapes that have
+  /// landmark files (landmarks/typical_shape.h, the medoid of their landmark-to-landmark geodesic
+  /// distances; at least 3 such shapes) is added first, so that it sets the layout; the others
+  /// keep their order (AddEvent::LayoutChosen says which). Reads those meshes once more.
+  /// false: the first shape with landmarks sets it.
+  bool typical_layout = false;
 };
 
 /// What add_shapes reports as it goes (called from the calling thread, in order).
 struct AddEvent {
-  enum class Kind { Skipped, TemplatePrepared, Repaired, LandmarksCarried, Parameterised, Added, Failed };
+  enum class Kind { Skipped, LayoutChosen, TemplatePrepared, Repaired, LandmarksCarried, Parameterised, Added, Failed };
   Kind kind = Kind::Added;
   const AddItem* item = nullptr;
   std::string id;       ///< Skipped: the shape already present; Added: the new id
-  std::string message;  ///< Repaired: what the repair did; TemplatePrepared, LandmarksCarried: what was done; Failed: the error (names the file)
+  std::string message;  ///< Repaired: what the repair did; LayoutChosen, TemplatePrepared, LandmarksCarried: what was done; Failed: the error (names the file)
   const param::ParamResult* param = nullptr;  ///< Parameterised
   int vertices = 0;     ///< Parameterised: the mesh's vertices
   double seconds = 0;   ///< Added: time for this shape, its commit included
