@@ -109,31 +109,40 @@ Atlas.create(path, grid) makes a new one. Each call opens and closes the file.)"
       .def(
           "add",
           [](const Atlas& a, const std::vector<std::tuple<std::string, std::string, std::string, std::string>>& items,
-             const std::string& list, int batch) {
+             const std::string& list, int batch, const std::string& layout) {
+            if (layout != "first" && layout != "typical")
+              throw py::value_error("layout must be 'first' or 'typical', not '" + layout + "'");
             std::vector<pipeline::AddItem> todo;
             if (!list.empty()) todo = pipeline::read_add_list(list);
             for (const auto& [mesh, lm, label, name] : items) todo.push_back({mesh, lm, label, name});
             pipeline::AddOptions o;
             o.batch = batch;
+            o.typical_layout = layout == "typical";
             std::vector<std::string> added, failed;
+            std::string layout_from;
             pipeline::AddSummary s;
             {
               py::gil_scoped_release release;
               s = pipeline::add_shapes(a.path, todo, o, [&](const pipeline::AddEvent& e) {
                 if (e.kind == pipeline::AddEvent::Kind::Added) added.push_back(e.id);
                 if (e.kind == pipeline::AddEvent::Kind::Failed) failed.push_back(e.message);
+                if (e.kind == pipeline::AddEvent::Kind::LayoutChosen) layout_from = e.item->mesh;
               });
             }
             py::dict d;
             d["added"] = added;
             d["skipped"] = s.skipped;
             d["failed"] = failed;
+            d["layout_from"] = layout_from;
             return d;
           },
           arg("items") = std::vector<std::tuple<std::string, std::string, std::string, std::string>>(), arg("list") = "",
-          arg("batch") = 1, R"(Add meshes (`atlas add`): items = [(mesh, landmarks, label, name), ...] ('' for none)
+          arg("batch") = 1, arg("layout") = "first", R"(Add meshes (`atlas add`): items = [(mesh, landmarks, label, name), ...] ('' for none)
 and/or a list file. Each is checked, parameterised and stored; a file already present is skipped;
-a failure is reported and the others go on. Returns {added: [ids], skipped: n, failed: [messages]}.)")
+a failure is reported and the others go on. layout = 'typical': into an atlas without a layout,
+the most typical new shape is added first and sets it (`atlas add --layout-from typical`).
+Returns {added: [ids], skipped: n, failed: [messages], layout_from: the mesh that set the layout
+by that rule, or ''}.)")
       .def(
           "register",
           [](const Atlas& a, const std::string& fixed, const std::string& moving) {

@@ -62,6 +62,20 @@ def atlas(stars):
     return a
 
 
+def test_add_with_the_typical_layout(stars):
+    """layout='typical': the most typical star is added first (s000001) and named; a bad value is refused."""
+    d, meshes = stars
+    path = os.path.join(d, "typical.h5")
+    a = sa.Atlas.create(path, sa.Grid(*GRID), overwrite=True)
+    with pytest.raises(ValueError):
+        a.add([(meshes[0], landmark_file(meshes[0]), "", "")], layout="medoid")
+    res = a.add([(m, landmark_file(m), "star", "") for m in meshes], layout="typical")
+    assert len(res["added"]) == 4 and not res["failed"], res
+    assert res["layout_from"] in meshes
+    plain = sa.Atlas.create(os.path.join(d, "first.h5"), sa.Grid(*GRID), overwrite=True)
+    assert plain.add([(m, landmark_file(m), "star", "") for m in meshes])["layout_from"] == ""
+
+
 def test_grid_and_views(atlas):
     g = sa.Grid(*GRID)
     assert g == sa.Grid(*GRID) and g != sa.Grid(8, 16) and len({g, sa.Grid(*GRID)}) == 1 and g != "grid"
