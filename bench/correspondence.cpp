@@ -40,7 +40,7 @@
 #include "atlas/mesh/heat_geodesic.h"
 #include "atlas/param/spherical_mesh.h"
 #include "atlas/landmarks/hks.h"
-#include "atlas/landmarks/typical_shape.h"
+#include "atlas/pipeline/atlas_workflow.h"
 #include "atlas/pipeline/auto_landmarks.h"
 #include "atlas/pipeline/feature_maps.h"
 #include "atlas/pipeline/mesh_input.h"
@@ -226,24 +226,16 @@ int run(int argc, char** argv) {
     }
     const std::string lm_file = lm_dir + "/" + cls + ".txt";
     if (typical_layout && !auto_landmarks) {
-      // the layout from the class's most typical pose (landmarks/typical_shape.h), moved to the
-      // front; the others keep their order after it (a pose that cannot be read stays where it is
+      // the layout from the class's most typical pose (pipeline::typical_item), rotated to the
+      // front: the poses after it, then those before it (a pose that cannot be read takes no part
       // and fails as a row below)
-      std::vector<Eigen::MatrixXd> dist;
-      std::vector<size_t> which;
-      for (size_t i = 0; i < files.size(); ++i) try {
-          const pipeline::MeshInput in = pipeline::read_mesh_input(files[i], lm_file);
-          dist.push_back(landmarks::scaled_landmark_distances(in.mesh, in.landmarks.vertices()));
-          which.push_back(i);
-        } catch (const std::exception&) {
-        }
-      if (dist.size() >= 2) {
-        const std::vector<double> spread = landmarks::landmark_distance_spread(dist);
-        const size_t k = which[static_cast<size_t>(std::min_element(spread.begin(), spread.end()) - spread.begin())];
-        std::fprintf(stderr, "%s: layout from %s, the most typical pose (landmark-distance spread %.4f; %s: %.4f)\n", cls.c_str(),
-                     fs::path(files[k]).stem().c_str(), *std::min_element(spread.begin(), spread.end()),
-                     fs::path(files[which[0]]).stem().c_str(), spread[0]);
-        std::rotate(files.begin(), files.begin() + static_cast<std::ptrdiff_t>(k), files.end());
+      std::vector<pipeline::AddItem> items;
+      for (const auto& f : files) items.push_back({f, lm_file, cls, ""});
+      const pipeline::TypicalItem t = pipeline::typical_item(items, {}, 2);
+      if (t.index >= 0) {
+        std::fprintf(stderr, "%s: layout from %s, the most typical pose (landmark-distance spread %.4f; first pose read: %.4f)\n",
+                     cls.c_str(), fs::path(files[static_cast<size_t>(t.index)]).stem().c_str(), t.spread, t.first_spread);
+        std::rotate(files.begin(), files.begin() + t.index, files.end());
       }
     }
     // a shape that cannot be read or parameterised is a failed row; the class goes on without it

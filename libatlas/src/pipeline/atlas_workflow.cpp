@@ -45,6 +45,30 @@ std::vector<AddItem> read_add_list(const std::string& path) {
   return items;
 }
 
+TypicalItem typical_item(const std::vector<AddItem>& items, const MeshInputOptions& input, int min_items) {
+  std::vector<Eigen::MatrixXd> dist;
+  std::vector<int> which;
+  for (size_t k = 0; k < items.size(); ++k) {
+    if (items[k].landmarks.empty()) continue;
+    try {  // an item that cannot be read takes no part (add_shapes reports it in its turn)
+      const MeshInput in = read_mesh_input(items[k].mesh, items[k].landmarks, input);
+      if (in.landmarks.size() < 2 || (!dist.empty() && in.landmarks.size() != dist.front().rows())) continue;
+      dist.push_back(landmarks::scaled_landmark_distances(in.mesh, in.landmarks.vertices()));
+      which.push_back(static_cast<int>(k));
+    } catch (const std::exception&) {
+    }
+  }
+  TypicalItem t;
+  t.considered = static_cast<int>(dist.size());
+  if (t.considered < std::max(min_items, 1)) return t;
+  const std::vector<double> spread = landmarks::landmark_distance_spread(dist);
+  const size_t best = static_cast<size_t>(std::min_element(spread.begin(), spread.end()) - spread.begin());
+  t.index = which[best];
+  t.spread = spread[best];
+  t.first_spread = spread.front();
+  return t;
+}
+
 AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& items, const AddOptions& o,
                       const std::function<void(const AddEvent&)>& on_event) {
   ATLAS_REQUIRE(o.batch >= 1, "add_shapes: batch must be >= 1");
@@ -71,36 +95,17 @@ AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& item
   std::vector<const AddItem*> order;
   for (const AddItem& it : items) order.push_back(&it);
   if (o.typical_layout && o.parameterise && !(standard && standard->positions.rows() > 0)) {
-    std::vector<Eigen::MatrixXd> dist;
-    std::vector<size_t> which;
-    for (size_t k = 0; k < items.size(); ++k) {
-      if (items[k].landmarks.empty()) continue;
-      try {  // a shape that cannot be read takes no part here and fails in its turn below
-        const MeshInput in = read_mesh_input(items[k].mesh, items[k].landmarks, o.input);
-        if (in.landmarks.size() < 2) continue;
-        dist.push_back(landmarks::scaled_landmark_distances(in.mesh, in.landmarks.vertices()));
-        which.push_back(k);
-      } catch (const std::exception&) {
-      }
-    }
-    // shapes with other landmark counts fail below (names differ); the medoid is taken among those
-    // that agree with the first
-    std::vector<Eigen::MatrixXd> same;
-    std::vector<size_t> same_which;
-    for (size_t k = 0; k < dist.size(); ++k)
-      if (dist[k].rows() == dist.front().rows()) same.push_back(dist[k]), same_which.push_back(which[k]);
-    if (same.size() >= 3) {
-      const std::vector<double> spread = landmarks::landmark_distance_spread(same);
-      const size_t best = static_cast<size_t>(std::min_element(spread.begin(), spread.end()) - spread.begin());
-      const size_t k = same_which[best];
+    const TypicalItem t = typical_item(items, o.input);
+    if (t.index >= 0) {
+      const auto k = static_cast<size_t>(t.index);
       order.erase(order.begin() + static_cast<std::ptrdiff_t>(k));
       order.insert(order.begin(), &items[k]);
       AddEvent le;
       le.kind = AddEvent::Kind::LayoutChosen;
       le.item = &items[k];
       char figures[160];
-      std::snprintf(figures, sizeof figures, ", the most typical of %zu shapes (landmark-distance spread %.4f; the first listed: %.4f), sets the layout",
-                    same.size(), spread[best], spread[0]);
+      std::snprintf(figures, sizeof figures, ", the most typical of %d shapes (landmark-distance spread %.4f; the first listed: %.4f), sets the layout",
+                    t.considered, t.spread, t.first_spread);
       le.message = items[k].mesh + figures;
       emit(le);
     }

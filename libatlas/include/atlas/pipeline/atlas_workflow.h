@@ -26,6 +26,19 @@ struct AddItem {
 /// relative paths are relative to the list's folder; LANDMARKS `-` = none (AddOptions::template_mesh). @throws IoError naming the file and line.
 std::vector<AddItem> read_add_list(const std::string& path);
 
+/// The most typical of the items (landmarks/typical_shape.h: the medoid of their landmarks'
+/// geodesic distances in sqrt(area)), the shape to set a collection's layout. Only items with a
+/// landmark file that read (checked and repaired as by add_shapes) with at least 2 landmarks, as
+/// many as the first such item, take part; the others are left out here (add_shapes reports them
+/// in their turn). Cost: each such mesh read once and n Dijkstras on it.
+struct TypicalItem {
+  int index = -1;           ///< into the items; -1 when fewer than `min_items` take part
+  int considered = 0;       ///< items that took part
+  double spread = 0;        ///< the chosen item's spread
+  double first_spread = 0;  ///< the spread of the first item that took part (for comparison)
+};
+TypicalItem typical_item(const std::vector<AddItem>& items, const MeshInputOptions& input = {}, int min_items = 3);
+
 struct AddOptions {
   MeshInputOptions input;
   param::ParamOptions param;
@@ -38,8 +51,8 @@ struct AddOptions {
   std::string template_mesh, template_landmarks;
   /// When the atlas has no landmark layout yet: the most typical of the new shapes that have
   /// landmark files (landmarks/typical_shape.h, the medoid of their landmark-to-landmark geodesic
-  /// distances; at least 3 such shapes) is added first, so that it sets the layout; the others
-  /// keep their order (AddEvent::LayoutChosen says which). Reads those meshes once more.
+  /// distances; at least 3 such shapes; typical_item) is added first, so that it sets the layout;
+  /// the others keep their order (AddEvent::LayoutChosen says which). Reads those meshes once more.
   /// false: the first shape with landmarks sets it.
   bool typical_layout = false;
 };
