@@ -7,11 +7,13 @@
 // the pushed mesh parameterised afresh (what atlas add would store; scripts/deform_mesh.py and
 // scripts/tosca_symmetry.sh); and a copy with its left half (x beyond the plane of the pairs'
 // midpoints) stretched 30% across, on the same parameterisation and re-embedded. Prints each score, its chord, the symmetrised midpoint's score for the
-// pushed copy, and the time per score, at the default grid (72 x 144).
-// Usage: symmetry_bench [DATA_DIR]
+// pushed copy, and the time per score, at the default grid (72 x 144). ROUNDS: the symmetrising
+// rounds of the parameterisation (shape_space::SymmetryOptions::symmetrise_rounds; default 2).
+// Usage: symmetry_bench [DATA_DIR] [ROUNDS]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 
 #include "atlas/core/process.h"
@@ -55,13 +57,16 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 int main(int argc, char** argv) {
   atlas::init_process(argv);
   const std::string data = argc > 1 ? argv[1] : ATLAS_SHARED_DATA;
+  shape_space::SymmetryOptions so;
+  if (argc > 2) so.symmetrise_rounds = std::atoi(argv[2]);
   const std::string tosca = data + "/tosca_hires";
   if (!fs::is_directory(tosca)) {
     std::printf("no TOSCA data in %s\n", tosca.c_str());
     return 0;
   }
   auto grid = std::make_shared<const sphere::Grid>();
-  std::printf("%-6s %-28s %10s %8s %8s\n", "class", "shape", "asymmetry", "chord", "seconds");
+  std::printf("symmetrising rounds: %d\n", so.symmetrise_rounds);
+  std::printf("%-6s %-28s %10s %8s %8s %6s\n", "class", "shape", "asymmetry", "chord", "seconds", "round");
   for (const char* cls : {"cat", "dog", "horse"}) {
     const std::string lm = std::string(ATLAS_SOURCE_DIR) + "/datasets/landmarks/tosca/" + cls + ".txt";
     const auto in0 = pipeline::read_mesh_input(tosca + "/" + cls + "0.off", lm);
@@ -72,13 +77,14 @@ int main(int argc, char** argv) {
     const Points& standard = ps0.param.targets;
     auto score = [&](const char* what, const shape_space::PreShape& f) {
       const auto t0 = std::chrono::steady_clock::now();
-      const auto r = shape_space::symmetry_score(f, pairs);
-      std::printf("%-6s %-28s %10.4f %8.4f %8.2f%s\n", cls, what, r.asymmetry, r.chord, seconds_since(t0),
-                  r.resampled ? " (resampled)" : "");
+      const auto r = shape_space::symmetry_score(f, pairs, so);
+      std::printf("%-6s %-28s %10.4f %8.4f %8.2f %3d/%-2d%s\n", cls, what, r.asymmetry, r.chord, seconds_since(t0),
+                  r.scored_round, r.rounds, r.resampled ? " (resampled)" : "");
       std::fflush(stdout);
       return r;
     };
-    score("pose 0", pipeline::to_pre_shape(ps0, grid, standard));
+    const auto r0 = score("pose 0", pipeline::to_pre_shape(ps0, grid, standard));
+    score("  its symmetrised midpoint", shape_space::PreShape(grid, r0.symmetrised, standard));
     int k1 = 1;  // the next pose there is (TOSCA's horses skip some numbers)
     while (k1 < 40 && !fs::exists(tosca + "/" + cls + std::to_string(k1) + ".off")) ++k1;
     const auto in1 = pipeline::read_mesh_input(tosca + "/" + cls + std::to_string(k1) + ".off", lm);

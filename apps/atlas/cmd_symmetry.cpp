@@ -23,6 +23,7 @@ namespace {
 struct SymmetryArgs {
   std::string atlas, shape, export_dir;
   bool all = false, store = false, json = false, force = false;
+  int rounds = shape_space::SymmetryOptions{}.symmetrise_rounds;
 };
 
 // The files --export writes for one shape: the shape, its registered mirror image, the midpoint.
@@ -52,7 +53,9 @@ int run_symmetry(const SymmetryArgs& a) {
   }
   std::optional<Progress> bar;
   const double t_call = clock.elapsed();
-  const auto runs = pipeline::symmetry_in_atlas(a.atlas, ids, {}, a.store, [&](const pipeline::SymmetryProgress& p) {
+  shape_space::SymmetryOptions so;
+  so.symmetrise_rounds = a.rounds;
+  const auto runs = pipeline::symmetry_in_atlas(a.atlas, ids, so, a.store, [&](const pipeline::SymmetryProgress& p) {
     if (!a.all) return;
     if (!bar) bar.emplace("symmetry", 5.0);
     bar->update(p.done, p.total, "shapes");
@@ -73,6 +76,8 @@ int run_symmetry(const SymmetryArgs& a) {
                           {"registration_energy", s.result.distance.registration.final_energy},
                           {"path_status", geodesic::to_string(s.result.distance.path.status)},
                           {"resampled", s.result.resampled},
+                          {"rounds", s.result.rounds},
+                          {"scored_round", s.result.scored_round},
                           {"seconds", s.seconds}};
   };
   if (a.json) {
@@ -111,6 +116,11 @@ Runner add_symmetry(CLI::App& app) {
   sub->add_flag("--all", args->all, "Every parameterised shape");
   sub->add_flag("--store", args->store, "Store the score and the symmetrised shape in the atlas (/symmetry/ID)");
   sub->add_option("--export", args->export_dir, "Write ID.ply, ID_mirror.ply and ID_symmetrised.ply here");
+  sub->add_option("--rounds", args->rounds,
+                  "Rounds that make the shape's parameterisation mirror-symmetric before the score (0 = none; each costs "
+                  "one registration)")
+      ->check(CLI::Range(0, 20))
+      ->capture_default_str();
   sub->add_flag("--json", args->json, "Machine-readable summary on stdout (progress on stderr)");
   add_force_option(sub, args->force);
   return [args] { return run_symmetry(*args); };

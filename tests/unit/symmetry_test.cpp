@@ -17,6 +17,7 @@
 #include "atlas/shape_space/symmetry.h"
 #include "atlas/sphere/grid_ops.h"
 #include "atlas/sphere/landmark_layout.h"
+#include "atlas/sphere/sphere_map.h"
 #include "atlas/synth/shapes.h"
 #include "creature_files.h"
 #include "planted.h"
@@ -69,6 +70,18 @@ double signed_volume(const sphere::Grid& g, const Points& f) {
 }
 
 const shape_space::MirrorPairs kPairs = synth::creature().mirror_pairs;
+
+// gamma on kGrid: the time-1 flow of a random field of the landmark-constrained basis of degree 4
+// (it fixes the landmarks), scaled to coefficient norm 0.3
+Points random_landmark_flow(const Points& landmarks, std::mt19937_64& rng) {
+  std::normal_distribution<double> nd;
+  const int L = 4;
+  Eigen::VectorXd c(basis::tangent_basis_size(L));
+  for (Eigen::Index i = 0; i < c.size(); ++i) c[i] = nd(rng);
+  Eigen::VectorXd field = registration::constrained_basis(L, landmarks).projector * c;
+  field *= 0.3 / field.norm();
+  return test::flow(kGrid.points(), field, L);
+}
 
 }  // namespace
 
@@ -129,21 +142,43 @@ TEST_CASE("a mirror-symmetric creature scores at most 1% of one with a bent leg;
   // the chord is a lower bound of the geodesic length
   CHECK(a.chord <= a.asymmetry * (1 + 1e-9));
   // the symmetrised shape (landmarks at the standard positions) is much more symmetric than its
-  // input. Issue 15 asks for at most 10%; measured 20% on this grid and 14% on 72 x 144 (18-28% and
-  // 11-18% for a smooth star-shaped surface with a bump), the same after a second symmetrisation of
-  // the midpoint, so the rest is the accuracy of registration and path on the grid, not the method
-  // (docs/statistics.md, "Symmetry"). Bound: 30%, the measured 20% with room for other compilers.
+  // input. Issue 15's bound: at most 10%. Measured 3.0% on this grid with the default two
+  // symmetrising rounds (17% without them: the midpoint's own parameterisation then is not
+  // mirror-symmetric, and registration recovers that only in part; docs/statistics.md)
   const PreShape mid(kGrid, a.symmetrised, asym.landmarks());
   const auto m = shape_space::symmetry_score(mid, kPairs);
-  WARN("symmetric creature " << s.asymmetry << ", bent leg " << a.asymmetry << ", its symmetrised midpoint " << m.asymmetry
-                               << " (" << m.asymmetry / a.asymmetry << " of its input)");
-  constexpr double kMidpointFraction = 0.30;
+  WARN("symmetric creature " << s.asymmetry << ", bent leg " << a.asymmetry << " (rounds " << a.rounds << ", scored round "
+                               << a.scored_round << "), its symmetrised midpoint " << m.asymmetry << " ("
+                               << m.asymmetry / a.asymmetry << " of its input)");
+  REQUIRE(a.rounds == 2);
+  constexpr double kMidpointFraction = 0.10;
   CHECK(m.asymmetry <= kMidpointFraction * a.asymmetry);
-  // and it lies half-way: d(f, mid) ~ asymmetry / 2 (the path is straightened, not exact: 10%)
+  // the rounds lower the score (the registration reaches further) and never raise it: the scored
+  // round has the lowest registration energy of all
+  shape_space::SymmetryOptions none;
+  none.symmetrise_rounds = 0;
+  const auto plain = shape_space::symmetry_score(asym, kPairs, none);
+  CHECK(plain.rounds == 0);
+  {  // without rounds the score is the distance to the mirror image itself, bit for bit
+    shape_space::DistanceOptions od = none.distance;
+    od.landmarks = asym.landmarks();
+    CHECK(plain.asymmetry ==
+          shape_space::shape_distance(kGrid, asym.surface(), shape_space::mirror_image(asym, kPairs).surface(), od).distance);
+  }
+  CHECK(test::max_abs_diff(plain.parameterisation, kGrid.points()) == 0);
+  CHECK(a.asymmetry < plain.asymmetry);  // measured 0.0188 against 0.0193
+  REQUIRE(a.round_energies.size() == 3);
+  for (double e : a.round_energies) CHECK(a.distance.registration.final_energy <= e);
+  // Psi fixes the landmarks and does not fold
+  for (int k : asym.landmark_nodes()) CHECK((a.parameterisation.row(k) - kGrid.points().row(k)).norm() == 0);
+  CHECK(sphere::min_jacobian(kGrid, a.parameterisation) > 0.05);
+  // and the midpoint lies half-way from the scored copy f o Psi: d(f o Psi, mid) ~ asymmetry / 2
+  // (the path is straightened, not exact: 10%)
   shape_space::DistanceOptions o;
   o.landmarks = asym.landmarks();
   o.symmetric = false;
-  const double half = shape_space::shape_distance(kGrid, asym.surface(), a.symmetrised, o).distance;
+  const PreShape scored = PreShape::normalised(kGrid, asym.source().evaluate(a.parameterisation), asym.landmarks());
+  const double half = shape_space::shape_distance(kGrid, scored.surface(), a.symmetrised, o).distance;
   CHECK(half == Approx(a.asymmetry / 2).epsilon(0.10));
 }
 
@@ -153,12 +188,7 @@ TEST_CASE("the asymmetry is invariant under rotation and landmark-fixing re-para
   // (it fixes the landmarks), O a random rotation
   std::mt19937_64 rng(7);
   std::normal_distribution<double> nd;
-  const int L = 4;
-  Eigen::VectorXd c(basis::tangent_basis_size(L));
-  for (Eigen::Index i = 0; i < c.size(); ++i) c[i] = nd(rng);
-  Eigen::VectorXd field = registration::constrained_basis(L, f.landmarks()).projector * c;
-  field *= 0.3 / field.norm();
-  const Points gamma = test::flow(kGrid.points(), field, L);
+  const Points gamma = random_landmark_flow(f.landmarks(), rng);
   const Rotation O = Eigen::Quaterniond(nd(rng), nd(rng), nd(rng), nd(rng)).normalized().toRotationMatrix();
   const Points fg = sphere::GridSurfaceSource(kGrid, f.surface()).evaluate(gamma);
   const PreShape h = PreShape::normalised(kGrid, fg * O.transpose(), f.landmarks());
@@ -167,9 +197,32 @@ TEST_CASE("the asymmetry is invariant under rotation and landmark-fixing re-para
   const double b = shape_space::symmetry_score(h, kPairs).asymmetry;
   INFO("f " << a << ", rotated and re-parameterised " << b);
   // not exact: h is f o gamma resampled bilinearly on this coarse grid, and the registration of its
-  // mirror image starts farther from the optimum (measured 12%): 20%
-  constexpr double kInvariance = 0.20;
+  // mirror image starts farther from the optimum. Measured 2.6% with the symmetrising rounds (12%
+  // without them): 8%
+  constexpr double kInvariance = 0.08;
   CHECK(b == Approx(a).epsilon(kInvariance));
+}
+
+TEST_CASE("a mirror-symmetric creature in a parameterisation that is not mirror-symmetric scores well below a bent one",
+          "[symmetry][slow]") {
+  // h = sym o gamma, gamma the time-1 flow of a random landmark-fixing field: the same symmetric
+  // shape, but its mirror image is now a re-parameterised copy that registration has to undo
+  const PreShape sym = creature(kGrid);
+  std::mt19937_64 rng(11);
+  const Points gamma = random_landmark_flow(sym.landmarks(), rng);
+  const PreShape h = PreShape::normalised(kGrid, sphere::GridSurfaceSource(kGrid, sym.surface()).evaluate(gamma), sym.landmarks());
+  const double bent = shape_space::symmetry_score(creature(kGrid, bent_leg()), kPairs).asymmetry;
+  shape_space::SymmetryOptions none;
+  none.symmetrise_rounds = 0;
+  const double plain = shape_space::symmetry_score(h, kPairs, none).asymmetry;
+  const auto r = shape_space::symmetry_score(h, kPairs);
+  WARN("re-parameterised symmetric creature: " << r.asymmetry << " (" << plain << " without the rounds), bent leg " << bent);
+  // the rounds take it down by a third (measured 0.0066 against 0.0101; more rounds: 0.0066, the
+  // registration's local minimum); it stays well below the bent-leg creature: measured 35%, bound
+  // 50%. Not ~0: the rounds move the parameterisation only as far as each registration reaches
+  CHECK(r.asymmetry < plain);
+  constexpr double kReparameterisedFraction = 0.5;
+  CHECK(r.asymmetry <= kReparameterisedFraction * bent);
 }
 
 TEST_CASE("without a mirror-symmetric layout the mirror image is resampled through the landmark warp", "[symmetry]") {
@@ -220,7 +273,8 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
   CHECK_FALSE(runs[0].result.resampled);
   // through a mesh the symmetric creature no longer scores ~0: its spherical embedding is not
   // mirror-symmetric, and registration recovers the re-parameterisation only in part (measured
-  // 0.062 against 0.110 for the bent one; docs/statistics.md, "Symmetry")
+  // 0.038 against 0.081 for the bent one, 0.062 and 0.110 without the symmetrising rounds;
+  // docs/statistics.md, "Symmetry")
   CHECK(runs[0].result.asymmetry < runs[1].result.asymmetry);
   {
     const io::AtlasReader r(atlas);
@@ -247,7 +301,24 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
   const auto ok = test::run_process(exe, {"symmetry", atlas, "c1", "--json", "--export", dir + "/out"});
   REQUIRE(ok.status == 0);
   CHECK_THAT(ok.output, Catch::Contains("\"asymmetry\""));
+  CHECK_THAT(ok.output, Catch::Contains("\"rounds\": 2"));
   CHECK(std::filesystem::exists(dir + "/out/s000002_symmetrised.ply"));
+  // --rounds: 0 scores the shape as parameterised (the library's score without rounds, bit for bit)
+  const auto r0 = test::run_process(exe, {"symmetry", atlas, "c1", "--json", "--rounds", "0"});
+  REQUIRE(r0.status == 0);
+  CHECK_THAT(r0.output, Catch::Contains("\"rounds\": 0"));
+  shape_space::SymmetryOptions none;
+  none.symmetrise_rounds = 0;
+  const auto lib0 = pipeline::symmetry_in_atlas(atlas, {"s000002"}, none, false);
+  char printed[64];
+  std::snprintf(printed, sizeof printed, "%.6f", lib0[0].result.asymmetry);
+  CHECK_THAT(r0.output, Catch::Contains(std::string("\"asymmetry\": ") + std::string(printed).substr(0, 6)));
+  CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--rounds", "-1"}).status == 2);
+  CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--rounds", "x"}).status == 2);
+  {
+    const io::AtlasReader r(atlas);
+    CHECK_THAT(r.symmetry("s000002").options_json, Catch::Contains("\"symmetrise_rounds\": 2"));
+  }
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--export", dir + "/out"}).status == 1);  // exists, no --force
 }
 

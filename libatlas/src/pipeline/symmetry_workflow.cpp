@@ -68,7 +68,8 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
   // interrupted --all keeps the finished chunks
   constexpr int kChunk = 8;
   const std::string options = "{\"distance\": " + to_json(opts.distance) + ", \"mirror_pairs\": " +
-                              std::to_string(pairs.size()) + "}";
+                              std::to_string(pairs.size()) +
+                              ", \"symmetrise_rounds\": " + std::to_string(opts.symmetrise_rounds) + "}";
   const int n = static_cast<int>(shapes.size());
   int done = 0;
   ThreadBudget budget;

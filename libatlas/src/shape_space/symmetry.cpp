@@ -4,7 +4,9 @@
 #include <string>
 
 #include "atlas/core/error.h"
+#include "atlas/sphere/grid_ops.h"
 #include "atlas/sphere/landmark_layout.h"
+#include "atlas/sphere/sphere_map.h"
 
 namespace atlas::shape_space {
 
@@ -86,15 +88,81 @@ PreShape path_midpoint(std::shared_ptr<const sphere::Grid> grid, const geodesic:
   return PreShape::normalised(std::move(grid), path.path[T / 2], landmarks);
 }
 
+namespace {
+
+// One symmetrising step of the parameterisation: with gamma (G on the grid) registering the mirror
+// image g = R f o sigma onto f, psi(s) is the midpoint on S^2 of s and sigma(G(sigma(s))) (about
+// gamma^-1/2), taken t of the way (t = 1/2: the midpoint), and the composite map becomes Psi o psi
+// (Psi interpolated bilinearly, renormalised, the landmark nodes held). sigma maps node (i, j) to
+// node (i, (n_phi - j) mod n_phi).
+Points symmetrising_step(const sphere::Grid& grid, const Points& Psi, const Points& G, const std::vector<int>& landmark_nodes,
+                         double t) {
+  const int np = grid.n_phi();
+  const Points& S = grid.points();
+  Points psi(S.rows(), 3);
+  for (int i = 0; i < grid.n_theta(); ++i)
+    for (int j = 0; j < np; ++j) {
+      const Vec3 s = S.row(grid.index(i, j)).transpose();
+      const Vec3 h = sphere::mirror(Vec3(G.row(grid.index(i, (np - j) % np)).transpose()));
+      psi.row(grid.index(i, j)) = (s + t * (h - s)).normalized().transpose();
+    }
+  Points P = sphere::interpolate(grid, Psi, psi);
+  P.rowwise().normalize();
+  for (int k : landmark_nodes) P.row(k) = Psi.row(k);
+  return P;
+}
+
+}  // namespace
+
 SymmetryResult symmetry_score(const PreShape& f, const MirrorPairs& pairs, const SymmetryOptions& opts) {
+  ATLAS_REQUIRE(opts.symmetrise_rounds >= 0,
+                "symmetry: symmetrise_rounds must be >= 0 (got " + std::to_string(opts.symmetrise_rounds) + ")");
   SymmetryResult r;
-  const PreShape g = mirror_image(f, pairs, &r.resampled);
+  const sphere::Grid& grid = f.grid();
   DistanceOptions o = opts.distance;
   o.landmarks = f.landmarks();
-  r.distance = shape_distance(f.grid(), f.surface(), g.surface(), o);
+  // round 0: f itself; round k: f o Psi_k. The round with the lowest registration energy is scored.
+  PreShape fk = f;
+  PreShape g = mirror_image(fk, pairs, &r.resampled);
+  registration::RegistrationResult reg = register_for_distance(grid, fk.surface(), g.surface(), o);
+  Points Psi = grid.points();
+  r.round_energies.push_back(reg.final_energy);
+  PreShape best_f = fk, best_g = g;
+  registration::RegistrationResult best = reg;
+  Points best_Psi = Psi;
+  const int rounds = r.resampled ? 0 : opts.symmetrise_rounds;
+  // a step that would fold Psi (or squeeze it below the registration's own floor) is halved once,
+  // then the rounds stop
+  const double floor = std::max(o.registration.min_jacobian, 1e-3);
+  for (int k = 1; k <= rounds; ++k) {
+    Points next;
+    for (double t : {0.5, 0.25}) {
+      next = symmetrising_step(grid, Psi, reg.gamma, fk.landmark_nodes(), t);
+      if (sphere::min_jacobian(grid, next) >= floor) break;
+      next.resize(0, 3);
+    }
+    if (next.rows() == 0) break;
+    Psi = std::move(next);
+    fk = PreShape::normalised(f.shared_grid(), f.source().evaluate(Psi), f.landmarks());
+    g = mirror_image(fk, pairs);
+    reg = register_for_distance(grid, fk.surface(), g.surface(), o);
+    r.rounds = k;
+    r.round_energies.push_back(reg.final_energy);
+    if (reg.final_energy < best.final_energy) {
+      best_f = fk;
+      best_g = g;
+      best = reg;
+      best_Psi = Psi;
+      r.scored_round = k;
+    }
+  }
+  registration::RegistrationResult backward;
+  if (o.symmetric) backward = register_for_distance(grid, best_g.surface(), best_f.surface(), o);
+  r.distance = finish_distance(grid, best_f.surface(), best_g.surface(), std::move(best), std::move(backward), o);
   r.asymmetry = r.distance.distance;
   r.chord = r.distance.path.chord;
-  r.mirror = g.surface();
+  r.mirror = best_g.surface();
+  r.parameterisation = std::move(best_Psi);
   r.symmetrised = path_midpoint(f.shared_grid(), r.distance.path, f.landmarks()).surface();
   return r;
 }

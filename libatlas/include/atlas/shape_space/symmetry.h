@@ -19,6 +19,15 @@
 /// landmark-fixing re-parameterisations); 0 exactly for a symmetric shape, and invariant under
 /// rotation and re-parameterisation of f. The symmetrised shape is the normalised midpoint of the
 /// geodesic from f to the registered g, which is (to the accuracy of the path) mirror-symmetric.
+///
+/// Before the score, f's parameterisation is made mirror-symmetric in a few rounds
+/// (SymmetryOptions::symmetrise_rounds; docs/statistics.md, "Symmetric parameterisation"): if
+/// O g o gamma ~ f, then sigma gamma sigma ~ gamma^-1, and f o psi with psi(s) the midpoint on S^2 of
+/// s and sigma(gamma(sigma(s))) (about gamma^-1/2) is a copy of f whose mirror image needs about no
+/// re-parameterisation at all. Every round registers the mirror image of the current copy f o Psi
+/// again; the score is the geodesic of the round whose registration energy is lowest. This is
+/// what lets registration, a local descent, reach re-parameterisations far from the identity, and
+/// it makes the symmetrised midpoint's own parameterisation (nearly) symmetric on the grid.
 /// Pure functions; deterministic like shape_distance.
 #include <utility>
 #include <vector>
@@ -58,6 +67,11 @@ struct SymmetryOptions {
     o.symmetric = false;
     return o;
   }();
+  /// Rounds that make the parameterisation mirror-symmetric first (see the file comment) [2];
+  /// each costs one more registration. 0 = score f as it is parameterised (one registration).
+  /// Only on a mirror-symmetric layout (without one, the mirror image is resampled through the
+  /// landmark warp and the rounds are skipped).
+  int symmetrise_rounds = 2;
 };
 
 struct SymmetryResult {
@@ -66,7 +80,13 @@ struct SymmetryResult {
   Points mirror;          ///< #N x 3 the mirror image g (before registration)
   Points symmetrised;     ///< #N x 3 the normalised midpoint of the geodesic (path_midpoint; landmarks at the standard positions)
   bool resampled = false; ///< the layout was not mirror-symmetric (g went through the landmark warp)
-  DistanceResult distance;  ///< registration of g onto f and the geodesic path
+  /// The copy f o Psi that was scored: Psi (#N x 3 unit vectors, Psi(s_k); the identity when no
+  /// round was kept). mirror, symmetrised and distance belong to that copy; landmarks are fixed.
+  Points parameterisation;
+  int rounds = 0;            ///< re-parameterisation rounds taken (<= symmetrise_rounds; fewer when one would fold Psi)
+  int scored_round = 0;      ///< the round whose registration was scored (0: f itself)
+  std::vector<double> round_energies;  ///< the registration energy of every round, 0 first
+  DistanceResult distance;  ///< registration of g onto f o Psi and the geodesic path
 };
 
 /// The normalised arc-length midpoint of a path (where half its length is run, linearly
@@ -76,8 +96,8 @@ struct SymmetryResult {
 PreShape path_midpoint(std::shared_ptr<const sphere::Grid> grid, const geodesic::PathResult& path,
                        const Points& landmarks);
 
-/// Asymmetry and symmetrised shape of f. Cost: one registration and one path straightening.
-/// @throws as mirror_image and shape_distance.
+/// Asymmetry and symmetrised shape of f. Cost: 1 + symmetrise_rounds registrations and one path
+/// straightening. @throws InvalidArgument (negative rounds), as mirror_image and shape_distance.
 SymmetryResult symmetry_score(const PreShape& f, const MirrorPairs& pairs, const SymmetryOptions& opts = {});
 
 }  // namespace atlas::shape_space
