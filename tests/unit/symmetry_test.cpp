@@ -217,9 +217,10 @@ TEST_CASE("a mirror-symmetric creature in a parameterisation that is not mirror-
   const double plain = shape_space::symmetry_score(h, kPairs, none).asymmetry;
   const auto r = shape_space::symmetry_score(h, kPairs);
   WARN("re-parameterised symmetric creature: " << r.asymmetry << " (" << plain << " without the rounds), bent leg " << bent);
-  // the rounds take it down by a third (measured 0.0066 against 0.0101; more rounds: 0.0066, the
-  // registration's local minimum); it stays well below the bent-leg creature: measured 35%, bound
-  // 50%. Not ~0: the rounds move the parameterisation only as far as each registration reaches
+  // the rounds take it down by a third (measured 0.0066 against 0.0101; more rounds or iterations:
+  // 0.0066); it stays well below the bent-leg creature: measured 35%, bound 50%. Not ~0: h is
+  // resampled bilinearly, and h o gamma^-1 (gamma undone exactly) itself scores 0.0088, so this is
+  // the floor of the input (docs/statistics.md)
   CHECK(r.asymmetry < plain);
   constexpr double kReparameterisedFraction = 0.5;
   CHECK(r.asymmetry <= kReparameterisedFraction * bent);
