@@ -3,6 +3,7 @@
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "atlas/atlas_io/atlas_file.h"
 #include "atlas/core/error.h"
@@ -12,6 +13,7 @@
 #include "atlas/sphere/grid.h"
 #include "commands.h"
 #include "param_report.h"
+#include "progress.h"
 
 namespace atlas::app {
 namespace {
@@ -63,8 +65,13 @@ int run_add(const AddArgs& a) {
   o.batch = a.batch;
   o.typical_layout = a.layout_from == "typical";
   using Kind = pipeline::AddEvent::Kind;
-  const pipeline::AddSummary sum = pipeline::add_shapes(a.atlas, items, o, [](const pipeline::AddEvent& e) {
+  std::optional<Progress> layout_bar;
+  const pipeline::AddSummary sum = pipeline::add_shapes(a.atlas, items, o, [&](const pipeline::AddEvent& e) {
     switch (e.kind) {
+      case Kind::ChoosingLayout:  // the pre-pass of --layout-from typical: every new mesh read once
+        if (!layout_bar) layout_bar.emplace("choosing the layout (reading the new shapes' landmarks)", 5.0);
+        layout_bar->update(e.done, e.total, "meshes");
+        break;
       case Kind::Skipped:
         std::cout << e.item->mesh << ": already present as " << e.id << " (same SHA-256), skipped\n";
         break;

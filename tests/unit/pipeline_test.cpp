@@ -166,10 +166,22 @@ TEST_CASE("the atlas workflow: the most typical shape sets the layout when asked
     pipeline::AddOptions o;
     o.typical_layout = typical;
     std::vector<std::string> added, chosen;
+    std::vector<std::pair<int, int>> reading;  // the pre-pass's progress, before anything is added
     const auto sum = pipeline::add_shapes(atlas, items, o, [&](const pipeline::AddEvent& e) {
       if (e.kind == K::Added) added.push_back(e.item->mesh);
       if (e.kind == K::LayoutChosen) chosen.push_back(e.item->mesh);
+      if (e.kind == K::ChoosingLayout) {
+        CHECK(added.empty());
+        CHECK(chosen.empty());
+        reading.emplace_back(e.done, e.total);
+      }
     });
+    if (typical) {  // one report per mesh read after the first, the last one complete
+      REQUIRE(reading.size() == 4);
+      for (int k = 0; k < 4; ++k) CHECK(reading[static_cast<size_t>(k)] == std::pair<int, int>(k + 1, 4));
+    } else {
+      CHECK(reading.empty());
+    }
     REQUIRE(sum.added == 4);
     REQUIRE(added.size() == 4);
     if (typical) {

@@ -45,10 +45,13 @@ std::vector<AddItem> read_add_list(const std::string& path) {
   return items;
 }
 
-TypicalItem typical_item(const std::vector<AddItem>& items, const MeshInputOptions& input, int min_items) {
+TypicalItem typical_item(const std::vector<AddItem>& items, const MeshInputOptions& input, int min_items,
+                         const std::function<void(int, int)>& progress) {
   std::vector<Eigen::MatrixXd> dist;
   std::vector<int> which;
+  const int total = static_cast<int>(items.size());
   for (size_t k = 0; k < items.size(); ++k) {
+    if (progress && k > 0) progress(static_cast<int>(k), total);
     if (items[k].landmarks.empty()) continue;
     try {  // an item that cannot be read takes no part (add_shapes reports it in its turn)
       const MeshInput in = read_mesh_input(items[k].mesh, items[k].landmarks, input);
@@ -58,6 +61,7 @@ TypicalItem typical_item(const std::vector<AddItem>& items, const MeshInputOptio
     } catch (const std::exception&) {
     }
   }
+  if (progress) progress(total, total);
   TypicalItem t;
   t.considered = static_cast<int>(dist.size());
   if (t.considered < std::max(min_items, 1)) return t;
@@ -95,7 +99,14 @@ AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& item
   std::vector<const AddItem*> order;
   for (const AddItem& it : items) order.push_back(&it);
   if (o.typical_layout && o.parameterise && !(standard && standard->positions.rows() > 0)) {
-    const TypicalItem t = typical_item(items, o.input);
+    // the pre-pass reads every new mesh once: report it as it goes
+    const TypicalItem t = typical_item(items, o.input, 3, [&](int done, int total) {
+      AddEvent pe;
+      pe.kind = AddEvent::Kind::ChoosingLayout;
+      pe.done = done;
+      pe.total = total;
+      emit(pe);
+    });
     if (t.index >= 0) {
       const auto k = static_cast<size_t>(t.index);
       order.erase(order.begin() + static_cast<std::ptrdiff_t>(k));

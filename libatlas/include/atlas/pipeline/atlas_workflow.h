@@ -37,7 +37,9 @@ struct TypicalItem {
   double spread = 0;        ///< the chosen item's spread
   double first_spread = 0;  ///< the spread of the first item that took part (for comparison)
 };
-TypicalItem typical_item(const std::vector<AddItem>& items, const MeshInputOptions& input = {}, int min_items = 3);
+/// @param progress  if set, called after each item is looked at with (items done, items in all)
+TypicalItem typical_item(const std::vector<AddItem>& items, const MeshInputOptions& input = {}, int min_items = 3,
+                         const std::function<void(int, int)>& progress = {});
 
 struct AddOptions {
   MeshInputOptions input;
@@ -59,13 +61,14 @@ struct AddOptions {
 
 /// What add_shapes reports as it goes (called from the calling thread, in order).
 struct AddEvent {
-  enum class Kind { Skipped, LayoutChosen, TemplatePrepared, Repaired, LandmarksCarried, Parameterised, Added, Failed };
+  enum class Kind { ChoosingLayout, Skipped, LayoutChosen, TemplatePrepared, Repaired, LandmarksCarried, Parameterised, Added, Failed };
   Kind kind = Kind::Added;
   const AddItem* item = nullptr;
   std::string id;       ///< Skipped: the shape already present; Added: the new id
   std::string message;  ///< Repaired: what the repair did; LayoutChosen, TemplatePrepared, LandmarksCarried: what was done; Failed: the error (names the file)
   const param::ParamResult* param = nullptr;  ///< Parameterised
   int vertices = 0;     ///< Parameterised: the mesh's vertices
+  int done = 0, total = 0;  ///< ChoosingLayout (typical_layout's pre-pass, before any shape is added): items read so far, of total
   double seconds = 0;   ///< Added: time for this shape, its commit included
 };
 
