@@ -2,12 +2,15 @@
 // horse) pose 0 is parameterised with its mirror-symmetric layout, the next pose onto the same layout,
 // and two deliberately asymmetric copies of pose 0 are made by pushing its front-left foot outward
 // (+x, the left side) with a smooth Gaussian bump (standard deviation 0.08 of the bounding-box
-// diagonal, push 0.06, 0.12 and 0.25 of it) applied to the parameterised surface, so that pose 0 and its
+// diagonal, push 0.06, 0.12 and 0.25 of it) applied to the mesh on pose 0's embedding, so that pose 0 and its
 // deformed copies share one parameterisation and differ only by the deformation; a third copy is
 // the pushed mesh parameterised afresh (what atlas add would store; scripts/deform_mesh.py and
 // scripts/tosca_symmetry.sh); and a copy with its left half (x beyond the plane of the pairs'
-// midpoints) stretched 30% across, on the same parameterisation and re-embedded. Prints each score, its chord, the symmetrised midpoint's score for the
-// pushed copy, and the time per score, at the default grid (72 x 144). ROUNDS: the symmetrising
+// midpoints) stretched 30% across, on the same parameterisation and re-embedded. Prints each score, its
+// chord, the time per score and the round scored, and the symmetrised midpoints' scores for pose 0, the
+// copy pushed 0.12 and the stretched copy, at the default grid (72 x 144). The shapes made from meshes
+// carry them as their sources (the rounds resample the mesh; the deformed copies on pose 0's
+// parameterisation are the deformed vertices on pose 0's embedding). ROUNDS: the symmetrising
 // rounds of the parameterisation (shape_space::SymmetryOptions::symmetrise_rounds; default 2).
 // Usage: symmetry_bench [DATA_DIR] [ROUNDS]
 #include <chrono>
@@ -19,6 +22,7 @@
 #include "atlas/core/process.h"
 #include "atlas/pipeline/mesh_input.h"
 #include "atlas/pipeline/prepared_shape.h"
+#include "atlas/param/spherical_mesh.h"
 #include "atlas/shape_space/symmetry.h"
 
 using namespace atlas;
@@ -83,13 +87,22 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
       return r;
     };
-    const auto r0 = score("pose 0", pipeline::to_pre_shape(ps0, grid, standard));
+    // every shape made from a mesh carries it as its source, so that the symmetrising rounds
+    // resample the mesh itself; "same parameterisation": the deformed vertices on pose 0's embedding
+    auto on_embedding = [&](const Points& V) {
+      mesh::TriMesh m = in0.mesh;
+      m.V = V;
+      qmap::Normalisation nz;
+      const Points f = qmap::normalise(*grid, param::SphericalMesh(m, ps0.param.embedding).resample(*grid), &nz);
+      return shape_space::PreShape(grid, f, standard, pipeline::normalised_mesh_source(m, ps0.param.embedding, nz));
+    };
+    const auto r0 = score("pose 0", pipeline::to_pre_shape(ps0, grid, standard, &in0.mesh));
     score("  its symmetrised midpoint", shape_space::PreShape(grid, r0.symmetrised, standard));
     int k1 = 1;  // the next pose there is (TOSCA's horses skip some numbers)
     while (k1 < 40 && !fs::exists(tosca + "/" + cls + std::to_string(k1) + ".off")) ++k1;
     const auto in1 = pipeline::read_mesh_input(tosca + "/" + cls + std::to_string(k1) + ".off", lm);
     const auto ps1 = pipeline::prepare_shape(in1.mesh, in1.landmarks.vertices(), standard, *grid);
-    score(("pose " + std::to_string(k1)).c_str(), pipeline::to_pre_shape(ps1, grid, standard));
+    score(("pose " + std::to_string(k1)).c_str(), pipeline::to_pre_shape(ps1, grid, standard, &in1.mesh));
     // the bump at the front-left foot, in mesh units
     int foot = -1;
     for (int k = 0; k < in0.landmarks.size(); ++k)
@@ -97,10 +110,9 @@ int main(int argc, char** argv) {
     const Vec3 c = in0.landmarks.items[static_cast<size_t>(foot)].position;
     const double diag = (in0.mesh.V.colwise().maxCoeff() - in0.mesh.V.colwise().minCoeff()).norm();
     for (double push : {0.06, 0.12, 0.25}) {
-      const Points g = pushed(ps0.param.samples, c, Vec3(push * diag, 0, 0), 0.08 * diag);
       char what[64];
       std::snprintf(what, sizeof what, "pose 0, foot pushed %.2f", push);
-      const auto r = score(what, shape_space::PreShape::normalised(grid, g, standard));
+      const auto r = score(what, on_embedding(pushed(in0.mesh.V, c, Vec3(push * diag, 0, 0), 0.08 * diag)));
       if (push > 0.1 && push < 0.2) {
         std::snprintf(what, sizeof what, "  its symmetrised midpoint");
         score(what, shape_space::PreShape(grid, r.symmetrised, standard));
@@ -109,14 +121,14 @@ int main(int argc, char** argv) {
     mesh::TriMesh m = in0.mesh;
     m.V = pushed(in0.mesh.V, c, Vec3(0.12 * diag, 0, 0), 0.08 * diag);
     const auto psm = pipeline::prepare_shape(m, in0.landmarks.vertices(), standard, *grid);
-    score("pushed 0.12, re-embedded", pipeline::to_pre_shape(psm, grid, standard));
+    score("pushed 0.12, re-embedded", pipeline::to_pre_shape(psm, grid, standard, &m));
     // the left half stretched 30% in x (the plane: the mean x of the pairs' midpoints)
     double xc = 0;
     for (auto [a, b] : pairs)
       xc += 0.5 * (in0.landmarks.items[static_cast<size_t>(a)].position.x() + in0.landmarks.items[static_cast<size_t>(b)].position.x());
     xc /= static_cast<double>(pairs.size());
     const auto r = score("left half stretched 30%",
-                         shape_space::PreShape::normalised(grid, stretched(ps0.param.samples, xc, 0.3, 0.02 * diag), standard));
+                         on_embedding(stretched(in0.mesh.V, xc, 0.3, 0.02 * diag)));
     score("  its symmetrised midpoint", shape_space::PreShape(grid, r.symmetrised, standard));
     {  // cross-check: the mesh reflected in x = xc (faces reversed, landmarks relabelled), parameterised
        // onto the layout like any shape, and its distance to pose 0 (both registration directions)
@@ -137,7 +149,7 @@ int main(int argc, char** argv) {
     }
     m.V = stretched(in0.mesh.V, xc, 0.3, 0.02 * diag);
     const auto pss = pipeline::prepare_shape(m, in0.landmarks.vertices(), standard, *grid);
-    score("stretched 30%, re-embedded", pipeline::to_pre_shape(pss, grid, standard));
+    score("stretched 30%, re-embedded", pipeline::to_pre_shape(pss, grid, standard, &m));
   }
   return 0;
 }

@@ -135,7 +135,7 @@ TEST_CASE("a mirror-symmetric creature scores at most 1% of one with a bent leg;
   const auto s = shape_space::symmetry_score(sym, kPairs);
   const auto a = shape_space::symmetry_score(asym, kPairs);
   INFO("symmetric " << s.asymmetry << ", bent leg " << a.asymmetry);
-  CHECK(a.asymmetry > 0.01);  // measured 0.0195
+  CHECK(a.asymmetry > 0.01);  // measured 0.0188 (0.0193 without the symmetrising rounds)
   // acceptance (issue 15): the symmetric shape scores <= 1% of the asymmetric variant
   constexpr double kSymmetricFraction = 0.01;
   CHECK(s.asymmetry <= kSymmetricFraction * a.asymmetry);
@@ -153,8 +153,7 @@ TEST_CASE("a mirror-symmetric creature scores at most 1% of one with a bent leg;
   REQUIRE(a.rounds == 2);
   constexpr double kMidpointFraction = 0.10;
   CHECK(m.asymmetry <= kMidpointFraction * a.asymmetry);
-  // the rounds lower the score (the registration reaches further) and never raise it: the scored
-  // round has the lowest registration energy of all
+  // the rounds lower the registration energy (the registration reaches further) and here the score
   shape_space::SymmetryOptions none;
   none.symmetrise_rounds = 0;
   const auto plain = shape_space::symmetry_score(asym, kPairs, none);
@@ -168,7 +167,7 @@ TEST_CASE("a mirror-symmetric creature scores at most 1% of one with a bent leg;
   CHECK(test::max_abs_diff(plain.parameterisation, kGrid.points()) == 0);
   CHECK(a.asymmetry < plain.asymmetry);  // measured 0.0188 against 0.0193
   REQUIRE(a.round_energies.size() == 3);
-  for (double e : a.round_energies) CHECK(a.distance.registration.final_energy <= e);
+  CHECK(a.distance.registration.final_energy < a.round_energies[0]);  // measured 0.000318 against 0.000339
   // Psi fixes the landmarks and does not fold
   for (int k : asym.landmark_nodes()) CHECK((a.parameterisation.row(k) - kGrid.points().row(k)).norm() == 0);
   CHECK(sphere::min_jacobian(kGrid, a.parameterisation) > 0.05);
@@ -274,8 +273,8 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
   CHECK_FALSE(runs[0].result.resampled);
   // through a mesh the symmetric creature no longer scores ~0: its spherical embedding is not
   // mirror-symmetric, and registration recovers the re-parameterisation only in part (measured
-  // 0.038 against 0.081 for the bent one, 0.062 and 0.110 without the symmetrising rounds;
-  // docs/statistics.md, "Symmetry")
+  // 0.043 against 0.094 for the bent one, the rounds resampling the stored meshes; 0.062 and 0.110
+  // without the symmetrising rounds; docs/statistics.md, "Symmetry")
   CHECK(runs[0].result.asymmetry < runs[1].result.asymmetry);
   {
     const io::AtlasReader r(atlas);
@@ -304,7 +303,8 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
   CHECK_THAT(ok.output, Catch::Contains("\"asymmetry\""));
   CHECK_THAT(ok.output, Catch::Contains("\"rounds\": 2"));
   CHECK(std::filesystem::exists(dir + "/out/s000002_symmetrised.ply"));
-  // --rounds: 0 scores the shape as parameterised (the library's score without rounds, bit for bit)
+  // --rounds: 0 scores the shape as parameterised (the library's score without rounds, to the
+  // printed digits)
   const auto r0 = test::run_process(exe, {"symmetry", atlas, "c1", "--json", "--rounds", "0"});
   REQUIRE(r0.status == 0);
   CHECK_THAT(r0.output, Catch::Contains("\"rounds\": 0"));

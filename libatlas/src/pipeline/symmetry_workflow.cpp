@@ -8,6 +8,7 @@
 #include "atlas/core/error.h"
 #include "atlas/pipeline/atlas_workflow.h"
 #include "atlas/pipeline/options_json.h"
+#include "atlas/pipeline/prepared_shape.h"
 #include "atlas/core/threads.h"
 
 #include <exception>
@@ -57,6 +58,15 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
     auto grid = std::make_shared<const sphere::Grid>(r.grid());
     for (const auto& id : resolved) {
       shapes.push_back(load_pre_shape(r, id, grid));
+      // the symmetrising rounds resample the shape: from its mesh when the embedding is stored
+      // (exact), else from the grid surface (bilinear)
+      const io::ShapeRecord rec = r.shape(id);
+      if (opts.symmetrise_rounds > 0 && rec.embedding && rec.embedding->rows() == rec.mesh.V.rows()) {
+        qmap::Normalisation norm;
+        norm.centroid = rec.centroid;
+        norm.scale = rec.scale;
+        shapes.back() = shapes.back().with_source(normalised_mesh_source(rec.mesh, *rec.embedding, norm));
+      }
       StoredSymmetry s;
       s.id = id;
       s.name = r.shape(id).name;

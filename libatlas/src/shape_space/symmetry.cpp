@@ -1,6 +1,7 @@
 #include "atlas/shape_space/symmetry.h"
 
 #include <algorithm>
+#include <chrono>
 #include <string>
 
 #include "atlas/core/error.h"
@@ -115,6 +116,7 @@ Points symmetrising_step(const sphere::Grid& grid, const Points& Psi, const Poin
 }  // namespace
 
 SymmetryResult symmetry_score(const PreShape& f, const MirrorPairs& pairs, const SymmetryOptions& opts) {
+  const auto t0 = std::chrono::steady_clock::now();
   ATLAS_REQUIRE(opts.symmetrise_rounds >= 0,
                 "symmetry: symmetrise_rounds must be >= 0 (got " + std::to_string(opts.symmetrise_rounds) + ")");
   SymmetryResult r;
@@ -142,10 +144,16 @@ SymmetryResult symmetry_score(const PreShape& f, const MirrorPairs& pairs, const
       next.resize(0, 3);
     }
     if (next.rows() == 0) break;
-    Psi = std::move(next);
-    fk = PreShape::normalised(f.shared_grid(), f.source().evaluate(Psi), f.landmarks());
-    g = mirror_image(fk, pairs);
-    reg = register_for_distance(grid, fk.surface(), g.surface(), o);
+    try {
+      PreShape nf = PreShape::normalised(f.shared_grid(), f.source().evaluate(next), f.landmarks());
+      PreShape ng = mirror_image(nf, pairs);
+      reg = register_for_distance(grid, nf.surface(), ng.surface(), o);
+      Psi = std::move(next);
+      fk = std::move(nf);
+      g = std::move(ng);
+    } catch (const NumericalError&) {
+      break;  // a round that fails numerically ends the rounds; the best round so far is scored
+    }
     r.rounds = k;
     r.round_energies.push_back(reg.final_energy);
     if (reg.final_energy < best.final_energy) {
@@ -164,6 +172,7 @@ SymmetryResult symmetry_score(const PreShape& f, const MirrorPairs& pairs, const
   r.mirror = best_g.surface();
   r.parameterisation = std::move(best_Psi);
   r.symmetrised = path_midpoint(f.shared_grid(), r.distance.path, f.landmarks()).surface();
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
 

@@ -23,11 +23,13 @@
 /// Before the score, f's parameterisation is made mirror-symmetric in a few rounds
 /// (SymmetryOptions::symmetrise_rounds; docs/statistics.md, "Symmetric parameterisation"): if
 /// O g o gamma ~ f, then sigma gamma sigma ~ gamma^-1, and f o psi with psi(s) the midpoint on S^2 of
-/// s and sigma(gamma(sigma(s))) (about gamma^-1/2) is a copy of f whose mirror image needs about no
-/// re-parameterisation at all. Every round registers the mirror image of the current copy f o Psi
-/// again; the score is the geodesic of the round whose registration energy is lowest. This is
-/// what lets registration, a local descent, reach re-parameterisations far from the identity, and
-/// it makes the symmetrised midpoint's own parameterisation (nearly) symmetric on the grid.
+/// s and sigma(gamma(sigma(s))) (a first-order gamma^-1/2) is a copy of f whose mirror image needs
+/// little re-parameterisation. Every round registers the mirror image of the current copy f o Psi
+/// again; the score is the geodesic of the round whose registration energy is lowest (a round that
+/// fails numerically ends the rounds). This lets registration, a local descent, reach further into
+/// the re-parameterisation between f and its mirror image, and it makes the symmetrised midpoint's
+/// own parameterisation nearly symmetric on the grid. f o Psi is evaluated from f's source (give
+/// f its mesh, e.g. pipeline::normalised_mesh_source, for exact resampling).
 /// Pure functions; deterministic like shape_distance.
 #include <utility>
 #include <vector>
@@ -86,7 +88,10 @@ struct SymmetryResult {
   int rounds = 0;            ///< re-parameterisation rounds taken (<= symmetrise_rounds; fewer when one would fold Psi)
   int scored_round = 0;      ///< the round whose registration was scored (0: f itself)
   std::vector<double> round_energies;  ///< the registration energy of every round, 0 first
-  DistanceResult distance;  ///< registration of g onto f o Psi and the geodesic path
+  /// registration of g onto f o Psi and the geodesic path (its times are the scored round's
+  /// registration and the path only)
+  DistanceResult distance;
+  double seconds = 0;       ///< the whole score, every round included
 };
 
 /// The normalised arc-length midpoint of a path (where half its length is run, linearly
