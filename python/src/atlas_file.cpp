@@ -13,6 +13,7 @@
 #include "atlas/pipeline/atlas_workflow.h"
 #include "atlas/pipeline/retrieval_workflow.h"
 #include "atlas/pipeline/statistics_workflow.h"
+#include "atlas/pipeline/symmetry_workflow.h"
 #include "bindings.h"
 
 namespace py = pybind11;
@@ -271,6 +272,39 @@ candidates). Returns {ids, labels, distances} nearest first, and the geodesics c
           arg("mesh"), arg("landmarks"), arg("k") = 1,
           R"(A new mesh (with its landmark file, not stored) classified by its k nearest labelled shapes
 (`atlas classify ATLAS MESH`). Returns {predicted, neighbours [(id, distance)] nearest first, labels}.)")
+      .def(
+          "symmetry",
+          [](const Atlas& a, const std::vector<std::string>& ids, int rounds, bool store) {
+            shape_space::SymmetryOptions o;
+            o.symmetrise_rounds = rounds;
+            std::vector<pipeline::StoredSymmetry> runs;
+            {
+              py::gil_scoped_release release;
+              runs = pipeline::symmetry_in_atlas(a.path, ids, o, store);
+            }
+            py::list out;
+            for (const auto& s : runs) {
+              py::dict d;
+              d["id"] = s.id;
+              d["name"] = s.name;
+              d["asymmetry"] = s.result.asymmetry;
+              d["chord"] = s.result.chord;
+              d["rounds"] = s.result.rounds;
+              d["scored_round"] = s.result.scored_round;
+              d["resampled"] = s.result.resampled;
+              d["symmetrised"] = s.result.symmetrised;
+              d["seconds"] = s.seconds;
+              out.append(d);
+            }
+            return out;
+          },
+          arg("ids") = std::vector<std::string>(), arg("rounds") = shape_space::SymmetryOptions().symmetrise_rounds,
+          arg("store") = false,
+          R"(Asymmetry of stored shapes (`atlas symmetry`): the elastic distance of each shape (`ids`, ids or
+names; default all parameterised) to its mirror image with the paired landmarks swapped, after
+`rounds` rounds that make its parameterisation mirror-symmetric, and its symmetrised shape (the
+geodesic's midpoint). store=True writes /symmetry/ID. Returns [{id, name, asymmetry, chord, rounds,
+scored_round, resampled, symmetrised (N, 3), seconds}].)")
       .def("__repr__", [](const Atlas& a) { return "Atlas('" + a.path + "')"; });
 }
 

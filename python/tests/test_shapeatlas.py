@@ -120,6 +120,35 @@ def test_distances_equal_the_command(atlas, stars):
     assert np.array_equal(atlas.stored_distances()["matrix"], M)
 
 
+def test_symmetry_equals_the_command():
+    """Two synthetic creatures (their landmark files pair the feet): Atlas.symmetry against
+    `atlas symmetry --json`, with and without the symmetrising rounds."""
+    d = os.path.join(WORK, "creatures")
+    shutil.rmtree(d, ignore_errors=True)
+    os.makedirs(d)
+    cli("synth", os.path.join(d, "c"), "--shape", "creature", "--count", "2", "--seed", "3", "--subdivisions", "3",
+        "--n-theta", "24", "--n-phi", "48")
+    meshes = [os.path.join(d, "c", "creature%d.off" % i) for i in range(2)]
+    a = sa.Atlas.create(os.path.join(d, "c.h5"), sa.Grid(24, 48), overwrite=True)
+    assert len(a.add([(m, landmark_file(m), "creature", "") for m in meshes])["added"]) == 2
+    copy = os.path.join(d, "cli.h5")
+    shutil.copy(a.path, copy)
+    ref = cli_json("symmetry", copy, "--all", "--json")["shapes"]
+    got = a.symmetry()
+    assert [g["id"] for g in got] == [r["id"] for r in ref] == ["s000001", "s000002"]
+    for g, r in zip(got, ref):
+        assert abs(g["asymmetry"] - r["asymmetry"]) <= 1e-12 and g["rounds"] == r["rounds"] == 2
+        assert g["scored_round"] == r["scored_round"] and not g["resampled"]
+        assert g["symmetrised"].shape == (24 * 48, 3)
+        assert 0 < g["chord"] <= g["asymmetry"] * (1 + 1e-9)  # the chord bounds the geodesic below
+    # rounds=0: the shape as parameterised, as `--rounds 0`
+    ref0 = cli_json("symmetry", copy, "s000001", "--json", "--rounds", "0")
+    got0 = a.symmetry(["s000001"], rounds=0)
+    assert len(got0) == 1 and got0[0]["rounds"] == 0 and abs(got0[0]["asymmetry"] - ref0["asymmetry"]) <= 1e-12
+    with pytest.raises(Exception, match="symmetrise_rounds"):
+        a.symmetry(["s000001"], rounds=-1)
+
+
 def test_query_and_classify(atlas, stars):
     _, meshes = stars
     M = atlas.distances()["matrix"]  # the stored matrix (computed here if it is not yet)
