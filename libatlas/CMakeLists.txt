@@ -69,7 +69,7 @@ atlas_add_module(synth SOURCES src/synth/shapes.cpp src/synth/icosphere.cpp
 
 atlas_add_module(param
   SOURCES src/param/spherical_mesh.cpp src/param/spherical_embedding.cpp src/param/param_quality.cpp src/param/sphere_untangle.cpp
-          src/param/parameterise_shape.cpp
+          src/param/parameterise_shape.cpp src/param/symmetric_embedding.cpp
   DEPS atlas::mesh atlas::sphere atlas::qmap)
 
 # HDF5 by its library files rather than FindHDF5's imported target, so that the installed

@@ -22,7 +22,7 @@ namespace {
 
 struct SymmetryArgs {
   std::string atlas, shape, export_dir;
-  bool all = false, store = false, json = false, force = false;
+  bool all = false, store = false, json = false, force = false, plain_embedding = false;
   int rounds = shape_space::SymmetryOptions{}.symmetrise_rounds;
 };
 
@@ -55,11 +55,16 @@ int run_symmetry(const SymmetryArgs& a) {
   const double t_call = clock.elapsed();
   shape_space::SymmetryOptions so;
   so.symmetrise_rounds = a.rounds;
-  const auto runs = pipeline::symmetry_in_atlas(a.atlas, ids, so, a.store, [&](const pipeline::SymmetryProgress& p) {
-    if (!a.all) return;
-    if (!bar) bar.emplace("symmetry", 5.0);
-    bar->update(p.done, p.total, "shapes");
-  });
+  pipeline::SymmetryRun run;
+  run.symmetric_embedding = !a.plain_embedding;
+  const auto runs = pipeline::symmetry_in_atlas(
+      a.atlas, ids, so, a.store,
+      [&](const pipeline::SymmetryProgress& p) {
+        if (!a.all) return;
+        if (!bar) bar.emplace("symmetry", 5.0);
+        bar->update(p.done, p.total, "shapes");
+      },
+      run);
   const double analysis = clock.elapsed() - t_call;  // wall time: the shapes run in parallel
   if (!a.export_dir.empty()) {
     std::filesystem::create_directories(a.export_dir);
@@ -78,6 +83,8 @@ int run_symmetry(const SymmetryArgs& a) {
                           {"resampled", s.result.resampled},
                           {"rounds", s.result.rounds},
                           {"scored_round", s.result.scored_round},
+                          {"symmetric_embedding", s.symmetric_embedding},
+                          {"embedding_asymmetry", s.embedding_asymmetry},
                           {"seconds", s.seconds}};
   };
   if (a.json) {
@@ -96,6 +103,7 @@ int run_symmetry(const SymmetryArgs& a) {
   for (const auto& s : runs)
     std::cout << s.id << " (" << s.name << "): asymmetry " << std::setprecision(4) << s.result.asymmetry << " (chord "
               << s.result.chord << ")" << (s.result.resampled ? ", layout not mirror-symmetric: mirror image resampled" : "")
+              << (s.symmetric_embedding ? ", on the symmetrised embedding" : "")
               << ", " << std::setprecision(3) << s.seconds << " s\n"
               << std::defaultfloat;
   if (a.store) std::cout << "stored /symmetry/ID (score and symmetrised shape) for " << runs.size() << " shapes in " << a.atlas << "\n";
@@ -121,6 +129,8 @@ Runner add_symmetry(CLI::App& app) {
                   "one registration)")
       ->check(CLI::Range(0, 20))
       ->capture_default_str();
+  sub->add_flag("--plain-embedding", args->plain_embedding,
+                "Score the stored parameterisation only (no mirror-symmetric embedding of the mesh)");
   sub->add_flag("--json", args->json, "Machine-readable summary on stdout (progress on stderr)");
   add_force_option(sub, args->force);
   return [args] { return run_symmetry(*args); };

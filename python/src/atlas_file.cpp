@@ -274,13 +274,15 @@ candidates). Returns {ids, labels, distances} nearest first, and the geodesics c
 (`atlas classify ATLAS MESH`). Returns {predicted, neighbours [(id, distance)] nearest first, labels}.)")
       .def(
           "symmetry",
-          [](const Atlas& a, const std::vector<std::string>& ids, int rounds, bool store) {
+          [](const Atlas& a, const std::vector<std::string>& ids, int rounds, bool store, bool symmetric_embedding) {
             shape_space::SymmetryOptions o;
             o.symmetrise_rounds = rounds;
+            pipeline::SymmetryRun run;
+            run.symmetric_embedding = symmetric_embedding;
             std::vector<pipeline::StoredSymmetry> runs;
             {
               py::gil_scoped_release release;
-              runs = pipeline::symmetry_in_atlas(a.path, ids, o, store);
+              runs = pipeline::symmetry_in_atlas(a.path, ids, o, store, {}, run);
             }
             py::list out;
             for (const auto& s : runs) {
@@ -292,6 +294,7 @@ candidates). Returns {ids, labels, distances} nearest first, and the geodesics c
               d["rounds"] = s.result.rounds;
               d["scored_round"] = s.result.scored_round;
               d["resampled"] = s.result.resampled;
+              d["symmetric_embedding"] = s.symmetric_embedding;
               d["symmetrised"] = s.result.symmetrised;
               d["seconds"] = s.seconds;
               out.append(d);
@@ -299,12 +302,13 @@ candidates). Returns {ids, labels, distances} nearest first, and the geodesics c
             return out;
           },
           arg("ids") = std::vector<std::string>(), arg("rounds") = shape_space::SymmetryOptions().symmetrise_rounds,
-          arg("store") = false,
+          arg("store") = false, arg("symmetric_embedding") = true,
           R"(Asymmetry of stored shapes (`atlas symmetry`): the elastic distance of each shape (`ids`, ids or
 names; default all parameterised) to its mirror image with the paired landmarks swapped, after
 `rounds` rounds that make its parameterisation mirror-symmetric, and its symmetrised shape (the
-geodesic's midpoint). store=True writes /symmetry/ID. Returns [{id, name, asymmetry, chord, rounds,
-scored_round, resampled, symmetrised (N, 3), seconds}].)")
+geodesic's midpoint). symmetric_embedding: also score the mesh on a mirror-symmetric embedding and
+keep the shorter geodesic (False = `--plain-embedding`). store=True writes /symmetry/ID. Returns
+[{id, name, asymmetry, chord, rounds, scored_round, resampled, symmetric_embedding, symmetrised (N, 3), seconds}].)")
       .def("__repr__", [](const Atlas& a) { return "Atlas('" + a.path + "')"; });
 }
 

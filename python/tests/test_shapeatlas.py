@@ -139,12 +139,18 @@ def test_symmetry_equals_the_command():
     for g, r in zip(got, ref):
         assert abs(g["asymmetry"] - r["asymmetry"]) <= 1e-12 and g["rounds"] == r["rounds"] == 2
         assert g["scored_round"] == r["scored_round"] and not g["resampled"]
+        assert g["symmetric_embedding"] == r["symmetric_embedding"]
         assert g["symmetrised"].shape == (24 * 48, 3)
         assert 0 < g["chord"] <= g["asymmetry"] * (1 + 1e-9)  # the chord bounds the geodesic below
     # rounds=0: the shape as parameterised, as `--rounds 0`
     ref0 = cli_json("symmetry", copy, "s000001", "--json", "--rounds", "0")
     got0 = a.symmetry(["s000001"], rounds=0)
     assert len(got0) == 1 and got0[0]["rounds"] == 0 and abs(got0[0]["asymmetry"] - ref0["asymmetry"]) <= 1e-12
+    # the stored parameterisation only, as `--plain-embedding`
+    refp = cli_json("symmetry", copy, "s000002", "--json", "--plain-embedding")
+    gotp = a.symmetry(["s000002"], symmetric_embedding=False)
+    assert not gotp[0]["symmetric_embedding"] and abs(gotp[0]["asymmetry"] - refp["asymmetry"]) <= 1e-12
+    assert got[1]["asymmetry"] <= gotp[0]["asymmetry"]  # the shorter of the two is kept
     with pytest.raises(Exception, match="symmetrise_rounds"):
         a.symmetry(["s000001"], rounds=-1)
 

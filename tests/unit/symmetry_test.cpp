@@ -11,6 +11,8 @@
 #include "atlas/atlas_io/atlas_file.h"
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/param/parameterise_shape.h"
+#include "atlas/param/spherical_mesh.h"
+#include "atlas/param/symmetric_embedding.h"
 #include "atlas/pipeline/atlas_workflow.h"
 #include "atlas/pipeline/symmetry_workflow.h"
 #include "atlas/registration/constrained_basis.h"
@@ -70,6 +72,20 @@ double signed_volume(const sphere::Grid& g, const Points& f) {
 }
 
 const shape_space::MirrorPairs kPairs = synth::creature().mirror_pairs;
+
+// The creature's mesh (icosphere level 3) parameterised on 24 x 48 as the first shape of a
+// collection, with its pairs (so its layout is mirror-symmetric)
+struct PairedCreature {
+  synth::SyntheticShape shape = synth::creature();
+  synth::SyntheticMesh sm = synth::sample_mesh(shape, 3);
+  param::ParamOptions options = [this] {
+    param::ParamOptions o;
+    o.fidelity = false;
+    o.mirror_pairs = shape.mirror_pairs;
+    return o;
+  }();
+  param::ParamResult param = param::parameterise_shape(sm.mesh, sm.landmark_vertices, std::nullopt, sphere::Grid(24, 48), options);
+};
 
 // gamma on kGrid: the time-1 flow of a random field of the landmark-constrained basis of degree 4
 // (it fixes the landmarks), scaled to coefficient norm 0.3
@@ -235,17 +251,44 @@ TEST_CASE("without a mirror-symmetric layout the mirror image is resampled throu
 }
 
 TEST_CASE("the parameterisation makes a mirror-symmetric layout when the landmarks have pairs", "[symmetry]") {
-  const auto shape = synth::creature();
-  const auto sm = synth::sample_mesh(shape, 3);
-  param::ParamOptions o;
-  o.fidelity = false;
-  o.mirror_pairs = shape.mirror_pairs;
-  const sphere::Grid g(24, 48);
-  const auto r = param::parameterise_shape(sm.mesh, sm.landmark_vertices, std::nullopt, g, o);
-  CHECK(shape_space::is_mirror_symmetric(r.targets, shape.mirror_pairs));
-  CHECK(r.landmark_error < 1e-9);
+  const PairedCreature c;
+  CHECK(shape_space::is_mirror_symmetric(c.param.targets, c.shape.mirror_pairs));
+  CHECK(c.param.landmark_error < 1e-9);
+  param::ParamOptions o = c.options;
   o.mirror_pairs = {{0, 9}};
-  CHECK_THROWS_AS(param::parameterise_shape(sm.mesh, sm.landmark_vertices, std::nullopt, g, o), InvalidArgument);
+  CHECK_THROWS_AS(param::parameterise_shape(c.sm.mesh, c.sm.landmark_vertices, std::nullopt, sphere::Grid(24, 48), o),
+                  InvalidArgument);
+}
+
+TEST_CASE("the symmetrised embedding of a mirror-symmetric mesh is symmetric, fold-free and keeps the landmarks",
+          "[symmetry]") {
+  const PairedCreature c;
+  const auto& shape = c.shape;
+  const auto& sm = c.sm;
+  const auto& p = c.param;
+  REQUIRE(shape_space::is_mirror_symmetric(p.targets, shape.mirror_pairs));
+  const auto r = param::symmetrise_embedding(sm.mesh, p.embedding, sm.landmark_vertices, shape.mirror_pairs, p.targets);
+  INFO("mirror gap " << r.mirror_gap << ", mean chord " << r.asymmetry_before << " -> " << r.asymmetry_after << " in "
+                     << r.steps << " steps (" << r.rejected << " rejected), " << r.seconds << " s");
+  // the creature's mesh is mirror-symmetric (its vertices reflected lie on it to round-off) and
+  // its embedding is not; the result is, to the tolerance, and has no tipped-over face
+  CHECK(r.mirror_gap < 1e-9);
+  CHECK(r.asymmetry_before > 0.01);
+  CHECK(r.converged);
+  CHECK(r.asymmetry_after <= param::SymmetrizeOptions{}.tolerance);
+  CHECK(param::SphericalMesh(sm.mesh, r.embedding).flipped_triangles() == 0);
+  for (size_t j = 0; j < sm.landmark_vertices.size(); ++j)
+    CHECK((r.embedding.row(sm.landmark_vertices[j]) - p.targets.row(static_cast<Eigen::Index>(j))).norm() == 0);
+  CHECK((r.embedding.rowwise().norm().array() - 1).abs().maxCoeff() < 1e-12);
+  // bad input
+  CHECK_THROWS_AS(param::symmetrise_embedding(sm.mesh, p.embedding, sm.landmark_vertices, {}, p.targets), InvalidArgument);
+  CHECK_THROWS_AS(param::symmetrise_embedding(sm.mesh, p.embedding, sm.landmark_vertices, {{0, 9}}, p.targets), InvalidArgument);
+  CHECK_THROWS_AS(param::symmetrise_embedding(sm.mesh, p.embedding.topRows(10), sm.landmark_vertices, shape.mirror_pairs, p.targets),
+                  InvalidArgument);
+  Points turned = p.targets;  // a layout that is not mirror-symmetric
+  turned.row(0) = Vec3(turned.row(0).transpose() + Vec3(0.01, 0.02, 0)).normalized().transpose();
+  CHECK_THROWS_WITH(param::symmetrise_embedding(sm.mesh, p.embedding, sm.landmark_vertices, shape.mirror_pairs, turned),
+                    Catch::Contains("not mirror-symmetric"));
 }
 
 TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised shape, the command's options and errors",
@@ -271,11 +314,30 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
   REQUIRE(runs.size() == 2);
   INFO("c0 " << runs[0].result.asymmetry << ", c1 " << runs[1].result.asymmetry);
   CHECK_FALSE(runs[0].result.resampled);
-  // through a mesh the symmetric creature no longer scores ~0: its spherical embedding is not
-  // mirror-symmetric, and registration recovers the re-parameterisation only in part (measured
-  // 0.043 against 0.094 for the bent one, the rounds resampling the stored meshes; 0.062 and 0.110
-  // without the symmetrising rounds; docs/statistics.md, "Symmetry")
-  CHECK(runs[0].result.asymmetry < runs[1].result.asymmetry);
+  // through its mesh: the stored embedding of the symmetric creature is not mirror-symmetric, so
+  // on it registration recovers the mirror's re-parameterisation only in part (measured 0.043
+  // against 0.094 for the bent one; docs/statistics.md, "Symmetry"). On the mesh's symmetrised
+  // embedding (param/symmetric_embedding.h) the symmetric creature scores ~0 and is kept, and the
+  // issue's 1% bound holds through meshes too
+  WARN("through meshes: symmetric creature " << runs[0].result.asymmetry << " (symmetrised embedding "
+                                             << runs[0].symmetric_embedding << ", its mean chord " << runs[0].embedding_asymmetry
+                                             << ", " << runs[0].embedding_seconds << " s), bent " << runs[1].result.asymmetry
+                                             << " (" << runs[1].symmetric_embedding << ")");
+  CHECK(runs[0].symmetric_embedding);
+  CHECK(runs[0].embedding_asymmetry <= param::SymmetrizeOptions{}.tolerance);
+  constexpr double kSymmetricFraction = 0.01;
+  CHECK(runs[0].result.asymmetry <= kSymmetricFraction * runs[1].result.asymmetry);
+  {  // the stored parameterisation alone (as before the symmetric embedding): symmetric < bent still
+    pipeline::SymmetryRun plain;
+    plain.symmetric_embedding = false;
+    const auto p = pipeline::symmetry_in_atlas(atlas, {}, {}, false, {}, plain);
+    REQUIRE(p.size() == 2);
+    CHECK_FALSE(p[0].symmetric_embedding);
+    CHECK(p[0].embedding_asymmetry == -1);
+    CHECK(p[0].result.asymmetry < p[1].result.asymmetry);
+    // the kept score is the shorter of the two
+    for (size_t i = 0; i < 2; ++i) CHECK(runs[i].result.asymmetry <= p[i].result.asymmetry);
+  }
   {
     const io::AtlasReader r(atlas);
     CHECK(r.symmetry_ids() == std::vector<std::string>{"s000001", "s000002"});
@@ -314,6 +376,11 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
   char printed[64];
   std::snprintf(printed, sizeof printed, "%.6f", lib0[0].result.asymmetry);
   CHECK_THAT(r0.output, Catch::Contains(std::string("\"asymmetry\": ") + std::string(printed).substr(0, 6)));
+  // --plain-embedding: the stored parameterisation only
+  const auto pe = test::run_process(exe, {"symmetry", atlas, "c0", "--json", "--plain-embedding"});
+  REQUIRE(pe.status == 0);
+  CHECK_THAT(pe.output, Catch::Contains("\"symmetric_embedding\": false"));
+  CHECK_THAT(ok.output, Catch::Contains("\"symmetric_embedding\": true"));
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--rounds", "-1"}).status == 2);
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--rounds", "x"}).status == 2);
   {

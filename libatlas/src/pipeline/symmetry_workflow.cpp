@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <chrono>
 #include <memory>
+#include <optional>
 
 #include "atlas/atlas_io/atlas_file.h"
 #include "atlas/core/error.h"
 #include "atlas/pipeline/atlas_workflow.h"
 #include "atlas/pipeline/options_json.h"
+#include "atlas/param/spherical_mesh.h"
 #include "atlas/pipeline/prepared_shape.h"
 #include "atlas/core/threads.h"
 
@@ -36,8 +38,15 @@ shape_space::MirrorPairs atlas_mirror_pairs(const std::string& atlas) {
 
 std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const std::vector<std::string>& ids,
                                               const shape_space::SymmetryOptions& opts, bool store,
-                                              const std::function<void(const SymmetryProgress&)>& progress) {
+                                              const std::function<void(const SymmetryProgress&)>& progress,
+                                              const SymmetryRun& run) {
   std::vector<shape_space::PreShape> shapes;
+  struct MeshData {  // what the symmetric embedding needs
+    mesh::TriMesh mesh;
+    Points embedding;
+    std::vector<int> landmarks;
+  };
+  std::vector<std::optional<MeshData>> meshes;
   std::vector<StoredSymmetry> out;
   shape_space::MirrorPairs pairs;
   {
@@ -60,13 +69,18 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
       shapes.push_back(load_pre_shape(r, id, grid));
       // the symmetrising rounds resample the shape: from its mesh when the embedding is stored
       // (exact), else from the grid surface (bilinear)
-      const io::ShapeRecord rec = r.shape(id);
-      if (opts.symmetrise_rounds > 0 && rec.embedding && rec.embedding->rows() == rec.mesh.V.rows()) {
+      io::ShapeRecord rec = r.shape(id);
+      const bool has_mesh = rec.embedding && rec.embedding->rows() == rec.mesh.V.rows();
+      if (opts.symmetrise_rounds > 0 && has_mesh) {
         qmap::Normalisation norm;
         norm.centroid = rec.centroid;
         norm.scale = rec.scale;
         shapes.back() = shapes.back().with_source(normalised_mesh_source(rec.mesh, *rec.embedding, norm));
       }
+      meshes.emplace_back();
+      if (run.symmetric_embedding && has_mesh && !pairs.empty() && !rec.landmark_vertices.empty() &&
+          shape_space::is_mirror_symmetric(shapes.back().landmarks(), pairs))
+        meshes.back() = MeshData{std::move(rec.mesh), std::move(*rec.embedding), rec.landmark_vertices};
       StoredSymmetry s;
       s.id = id;
       s.name = r.shape(id).name;
@@ -79,7 +93,8 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
   constexpr int kChunk = 8;
   const std::string options = "{\"distance\": " + to_json(opts.distance) + ", \"mirror_pairs\": " +
                               std::to_string(pairs.size()) +
-                              ", \"symmetrise_rounds\": " + std::to_string(opts.symmetrise_rounds) + "}";
+                              ", \"symmetrise_rounds\": " + std::to_string(opts.symmetrise_rounds) +
+                              ", \"symmetric_embedding\": " + (run.symmetric_embedding ? "true" : "false");
   const int n = static_cast<int>(shapes.size());
   int done = 0;
   ThreadBudget budget;
@@ -91,7 +106,25 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
       const auto t0 = std::chrono::steady_clock::now();
       try {
         try {
-          out[static_cast<size_t>(i)].result = shape_space::symmetry_score(shapes[static_cast<size_t>(i)], pairs, opts);
+          StoredSymmetry& st = out[static_cast<size_t>(i)];
+          const shape_space::PreShape& f = shapes[static_cast<size_t>(i)];
+          st.result = shape_space::symmetry_score(f, pairs, opts);
+          if (const auto& md = meshes[static_cast<size_t>(i)]) {
+            // the same mesh on a mirror-symmetric embedding: kept when its geodesic is shorter (both
+            // are computed lengths between the same two shapes; the distance is an infimum)
+            const param::SymmetrizeResult se =
+                param::symmetrise_embedding(md->mesh, md->embedding, md->landmarks, pairs, f.landmarks(), run.symmetrize);
+            st.embedding_asymmetry = se.asymmetry_after;
+            st.embedding_seconds = se.seconds;
+            qmap::Normalisation nz;
+            const Points fs = qmap::normalise(f.grid(), param::SphericalMesh(md->mesh, se.embedding).resample(f.grid()), &nz);
+            const shape_space::PreShape g(f.shared_grid(), fs, f.landmarks(), normalised_mesh_source(md->mesh, se.embedding, nz));
+            shape_space::SymmetryResult alt = shape_space::symmetry_score(g, pairs, opts);
+            if (alt.asymmetry < st.result.asymmetry) {
+              st.result = std::move(alt);
+              st.symmetric_embedding = true;
+            }
+          }
         } catch (const Error& e) {
           throw IoError(atlas, "shape " + out[static_cast<size_t>(i)].id + ": " + e.what());
         }
@@ -116,7 +149,8 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
         rec.asymmetry = st.result.asymmetry;
         rec.chord = st.result.chord;
         rec.symmetrised = st.result.symmetrised;
-        rec.options_json = options;
+        // per shape: whether its score came from the symmetrised embedding
+        rec.options_json = options + ", \"scored_on_symmetric_embedding\": " + (st.symmetric_embedding ? "true" : "false") + "}";
         w.put_symmetry(rec);
       }
       w.commit();

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "atlas/param/symmetric_embedding.h"
 #include "atlas/shape_space/symmetry.h"
 
 namespace atlas::pipeline {
@@ -17,6 +18,22 @@ struct StoredSymmetry {
   std::string id, name;                 ///< the shape
   shape_space::SymmetryResult result;
   double seconds = 0;                   ///< time of the analysis
+  /// The score came from the shape's mesh on its symmetrised embedding (SymmetryRun), whose
+  /// geodesic was shorter than the stored parameterisation's; result then belongs to that one
+  bool symmetric_embedding = false;
+  double embedding_asymmetry = -1;      ///< the symmetrised embedding's mean chord to its mirror (-1: none made)
+  double embedding_seconds = 0;         ///< time to make it
+};
+
+/// How symmetry_in_atlas uses the stored meshes.
+struct SymmetryRun {
+  /// Also score the shape's mesh on a mirror-symmetric embedding (param/symmetric_embedding.h)
+  /// where the atlas stores the mesh, its embedding and a mirror-symmetric layout with pairs, and
+  /// keep whichever of the two gives the shorter geodesic: both describe the same mesh, and the
+  /// distance is an infimum over parameterisations. Cost: the embedding (0.6-30 s on TOSCA's
+  /// 20-30k-vertex meshes, most of it untangling) and a second score
+  bool symmetric_embedding = true;
+  param::SymmetrizeOptions symmetrize;
 };
 
 /// What symmetry_in_atlas reports after each shape (from the calling thread).
@@ -37,6 +54,7 @@ shape_space::MirrorPairs atlas_mirror_pairs(const std::string& atlas);
 /// as shape_space::symmetry_score.
 std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const std::vector<std::string>& ids,
                                               const shape_space::SymmetryOptions& opts = {}, bool store = false,
-                                              const std::function<void(const SymmetryProgress&)>& progress = {});
+                                              const std::function<void(const SymmetryProgress&)>& progress = {},
+                                              const SymmetryRun& run = {});
 
 }  // namespace atlas::pipeline

@@ -1,0 +1,63 @@
+#pragma once
+/// A mirror-symmetric spherical embedding of a nearly mirror-symmetric mesh, for symmetry analysis
+/// (shape_space/symmetry.h, docs/statistics.md "Symmetric embedding").
+///
+/// The area-preserving embedding of a mirror-symmetric mesh is in general not symmetric: the
+/// mirror image of the grid surface is then a strongly re-parameterised copy, which registration
+/// recovers only in part, and that part is scored as asymmetry (TOSCA's cat0 and dog0, exactly
+/// symmetric meshes, score 0.12 and 0.16). This moves the embedding phi towards one with
+/// phi(T v) = sigma(phi(v)), where sigma(x, y, z) = (x, -y, z) is the mirror of S^2 and T v the
+/// mirror partner of vertex v on the mesh: the closest point of the mesh to v's reflection H x_v,
+/// H the reflection of R^3 that best maps the landmarks onto their partners (Procrustes against
+/// the reflected landmarks with the pairs swapped). Each step moves every free vertex a fraction t
+/// of the way to sigma(phi(T v)) (phi(T v) by barycentric interpolation, renormalised), the
+/// landmarks held on their (mirror-symmetric) targets; a step that tips faces over is untangled
+/// (param/sphere_untangle.h, uniform reference triangles, a few rings around the tipped faces),
+/// and halved when that fails; an accepted step lets t grow. The result has no tipped-over face.
+/// Deterministic (serial; the work is capped by counts, not by time). Cost: the closest points
+/// once (O(#V log #F)), then per step O(#V) and an untangling when faces tip over: 0.6 s on
+/// TOSCA's cat0 (27.9k vertices), tens of seconds on meshes far from symmetric (until the caps).
+#include <utility>
+#include <vector>
+
+#include "atlas/core/types.h"
+#include "atlas/mesh/tri_mesh.h"
+
+namespace atlas::param {
+
+struct SymmetrizeOptions {
+  double first_step = 0.02;   ///< t of the first step (grows by 1.2-1.5 after each accepted step, up to 1/2)
+  double min_step = 0.005;    ///< below this (after halvings) the steps stop
+  int max_steps = 60;         ///< steps at most
+  double tolerance = 1e-3;    ///< stop when the mean chord |phi(v) - sigma(phi(T v))| falls below this
+  int untangle_rings = 3;     ///< rings around the tipped-over faces that the untangling moves
+  int untangle_iterations = 20000;  ///< L-BFGS iterations per untangling
+  /// The steps stop once the untanglings have used this many L-BFGS iterations in all: a cap on
+  /// the work that, unlike a time limit, gives the same result on any machine
+  int total_untangle_iterations = 30000;
+};
+
+struct SymmetrizeResult {
+  Points embedding;              ///< #V x 3 unit vectors, every face positively oriented, landmarks on their targets
+  double mirror_gap = 0;         ///< mean distance of a reflected vertex to the mesh / bounding-box diagonal (0: exactly symmetric)
+  double asymmetry_before = 0;   ///< mean chord |phi(v) - sigma(phi(T v))| of the input embedding
+  double asymmetry_after = 0;    ///< the same for the result
+  int steps = 0, rejected = 0;   ///< accepted steps; steps whose untangling failed (then halved)
+  int untangle_iterations = 0;   ///< L-BFGS iterations of all the untanglings
+  bool converged = false;        ///< asymmetry_after <= tolerance
+  double seconds = 0;
+};
+
+/// @param mesh       the surface (closed, consistently oriented)
+/// @param embedding  #V x 3 its spherical embedding (no tipped-over face)
+/// @param landmarks  n vertex ids; with `pairs` (indices into them) they define the reflection H
+/// @param pairs      left/right pairs (at least one)
+/// @param targets    n x 3 the landmarks' positions on S^2 (the embedding carries them there), a
+///                   mirror-symmetric layout: sigma(targets[pi(j)]) = targets[j]
+/// @throws InvalidArgument (sizes, ids, no pairs, a layout that is not mirror-symmetric, an input
+///         embedding with a tipped-over face).
+SymmetrizeResult symmetrise_embedding(const mesh::TriMesh& mesh, const Points& embedding, const std::vector<int>& landmarks,
+                                      const std::vector<std::pair<int, int>>& pairs, const Points& targets,
+                                      const SymmetrizeOptions& opts = {});
+
+}  // namespace atlas::param

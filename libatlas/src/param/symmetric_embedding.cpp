@@ -1,0 +1,152 @@
+#include "atlas/param/symmetric_embedding.h"
+
+#include <Eigen/SVD>
+#include <algorithm>
+#include <chrono>
+#include <string>
+
+#include "atlas/core/error.h"
+#include "atlas/mesh/closest_point.h"
+#include "atlas/param/sphere_untangle.h"
+#include "atlas/sphere/landmark_layout.h"
+
+namespace atlas::param {
+namespace {
+
+int tipped_faces(const Faces& F, const Points& U) {
+  int c = 0;
+  for (Eigen::Index t = 0; t < F.rows(); ++t) {
+    const Vec3 a = U.row(F(t, 0)).transpose(), b = U.row(F(t, 1)).transpose(), d = U.row(F(t, 2)).transpose();
+    if (a.cross(b).dot(d) <= 0) ++c;
+  }
+  return c;
+}
+
+// Where each vertex's mirror partner lies: the face and barycentric coordinates of the closest
+// point of the mesh to the vertex reflected by H (the reflection that best swaps the landmark pairs).
+struct MirrorPartners {
+  std::vector<int> face;
+  std::vector<Vec3> bary;
+  double mean_gap = 0;  // mean distance of a reflected vertex to the mesh
+};
+
+MirrorPartners mirror_partners(const mesh::TriMesh& mesh, const std::vector<int>& landmarks, const std::vector<int>& pi) {
+  const Eigen::Index n = static_cast<Eigen::Index>(landmarks.size());
+  const Eigen::Matrix3d D = Eigen::Vector3d(-1, 1, 1).asDiagonal();
+  Eigen::MatrixXd X(n, 3), Y(n, 3);  // landmarks, and their partners reflected in x
+  for (Eigen::Index j = 0; j < n; ++j) {
+    X.row(j) = mesh.V.row(landmarks[static_cast<size_t>(j)]);
+    Y.row(j) = (D * mesh.V.row(landmarks[static_cast<size_t>(pi[static_cast<size_t>(j)])]).transpose()).transpose();
+  }
+  const Eigen::RowVector3d xm = X.colwise().mean(), ym = Y.colwise().mean();
+  // Q = argmin over rotations of || (X - xm) - (Y - ym) Q^T ||: H(p) = Q (D p - ym) + xm
+  const Eigen::Matrix3d M = (X.rowwise() - xm).transpose() * (Y.rowwise() - ym);
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d S = Eigen::Matrix3d::Identity();
+  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) S(2, 2) = -1;
+  const Eigen::Matrix3d Q = svd.matrixU() * S * svd.matrixV().transpose();
+  const mesh::ClosestPoint cp(mesh);
+  MirrorPartners p;
+  const Eigen::Index nv = mesh.V.rows();
+  p.face.resize(static_cast<size_t>(nv));
+  p.bary.resize(static_cast<size_t>(nv));
+  double gap = 0;
+  for (Eigen::Index v = 0; v < nv; ++v) {
+    const Vec3 h = Q * (D * mesh.V.row(v).transpose() - ym.transpose()) + xm.transpose();
+    const mesh::SurfacePoint sp = cp.query(h);
+    p.face[static_cast<size_t>(v)] = sp.face;
+    p.bary[static_cast<size_t>(v)] = sp.bary;
+    gap += sp.distance;
+  }
+  p.mean_gap = gap / static_cast<double>(nv);
+  return p;
+}
+
+}  // namespace
+
+SymmetrizeResult symmetrise_embedding(const mesh::TriMesh& mesh, const Points& embedding, const std::vector<int>& landmarks,
+                                      const std::vector<std::pair<int, int>>& pairs, const Points& targets,
+                                      const SymmetrizeOptions& opts) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Eigen::Index nv = mesh.V.rows();
+  const int n = static_cast<int>(landmarks.size());
+  ATLAS_REQUIRE(nv > 0 && mesh.F.rows() > 0, "symmetrise_embedding: empty mesh");
+  ATLAS_REQUIRE(embedding.rows() == nv, "symmetrise_embedding: the embedding has " + std::to_string(embedding.rows()) +
+                                            " rows for " + std::to_string(nv) + " vertices");
+  ATLAS_REQUIRE(targets.rows() == n, "symmetrise_embedding: " + std::to_string(targets.rows()) + " targets for " +
+                                         std::to_string(n) + " landmarks");
+  ATLAS_REQUIRE(!pairs.empty(), "symmetrise_embedding: needs at least one left/right pair");
+  ATLAS_REQUIRE(opts.first_step > 0 && opts.first_step <= 0.5 && opts.min_step > 0 && opts.max_steps >= 0 &&
+                    opts.tolerance >= 0 && opts.untangle_rings >= 1 && opts.untangle_iterations >= 1 &&
+                    opts.total_untangle_iterations >= 0,
+                "symmetrise_embedding: bad options");
+  for (int v : landmarks)
+    ATLAS_REQUIRE(v >= 0 && v < nv, "symmetrise_embedding: landmark vertex " + std::to_string(v) + " out of range");
+  std::vector<int> pi(static_cast<size_t>(n));
+  for (int j = 0; j < n; ++j) pi[static_cast<size_t>(j)] = j;
+  for (auto [a, b] : pairs) {
+    ATLAS_REQUIRE(a >= 0 && b >= 0 && a < n && b < n && a != b && pi[static_cast<size_t>(a)] == a && pi[static_cast<size_t>(b)] == b,
+                  "symmetrise_embedding: bad mirror pair (" + std::to_string(a) + ", " + std::to_string(b) + ")");
+    pi[static_cast<size_t>(a)] = b;
+    pi[static_cast<size_t>(b)] = a;
+  }
+  constexpr double kNode = 1e-9;  // as shape_space::is_mirror_symmetric
+  for (int j = 0; j < n; ++j)
+    ATLAS_REQUIRE((sphere::mirror(Vec3(targets.row(pi[static_cast<size_t>(j)]).transpose())) - targets.row(j).transpose()).norm() <= kNode,
+                  "symmetrise_embedding: the landmark layout is not mirror-symmetric");
+  ATLAS_REQUIRE(tipped_faces(mesh.F, embedding) == 0, "symmetrise_embedding: the input embedding has tipped-over faces");
+
+  const MirrorPartners mp = mirror_partners(mesh, landmarks, pi);
+  SymmetrizeResult r;
+  r.mirror_gap = mp.mean_gap / (mesh.V.colwise().maxCoeff() - mesh.V.colwise().minCoeff()).norm();
+  // the symmetric target of every vertex, and the mean chord to it
+  auto mirrored = [&](const Points& U, Points& target) {
+    double chord = 0;
+    for (Eigen::Index v = 0; v < nv; ++v) {
+      Vec3 m = Vec3::Zero();
+      const int f = mp.face[static_cast<size_t>(v)];
+      for (int c = 0; c < 3; ++c) m += mp.bary[static_cast<size_t>(v)][c] * U.row(mesh.F(f, c)).transpose();
+      const Vec3 s = sphere::mirror(Vec3(m.normalized()));
+      target.row(v) = s.transpose();
+      chord += (s - U.row(v).transpose()).norm();
+    }
+    return chord / static_cast<double>(nv);
+  };
+  Points U = embedding;
+  for (int j = 0; j < n; ++j) U.row(landmarks[static_cast<size_t>(j)]) = targets.row(j);
+  Points target(nv, 3);
+  r.asymmetry_before = r.asymmetry_after = mirrored(U, target);
+  UntangleOptions uo;
+  uo.shapes = UntangleOptions::Shapes::Uniform;
+  uo.rings = opts.untangle_rings;
+  uo.max_iterations = opts.untangle_iterations;
+  double t = opts.first_step;
+  for (int k = 0; k < opts.max_steps && r.asymmetry_after > opts.tolerance; ++k) {
+    if (r.untangle_iterations >= opts.total_untangle_iterations) break;
+    Points S = U + t * (target - U);
+    S.rowwise().normalize();
+    for (int j = 0; j < n; ++j) S.row(landmarks[static_cast<size_t>(j)]) = targets.row(j);
+    const int tipped = tipped_faces(mesh.F, S);
+    UntangleStats us;
+    if (tipped > 0) {
+      us = untangle_on_sphere(mesh.F, S, landmarks, U, uo);
+      r.untangle_iterations += us.iterations;
+    }
+    if (tipped > 0 && us.flipped_after > 0) {
+      ++r.rejected;
+      t /= 2;
+      if (t < opts.min_step) break;
+      continue;
+    }
+    U = std::move(S);
+    ++r.steps;
+    t = std::min(0.5, t * (tipped == 0 ? 1.5 : 1.2));
+    r.asymmetry_after = mirrored(U, target);
+  }
+  r.converged = r.asymmetry_after <= opts.tolerance;
+  r.embedding = std::move(U);
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+}  // namespace atlas::param
