@@ -47,6 +47,7 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
     std::vector<int> landmarks;
   };
   std::vector<std::optional<MeshData>> meshes;
+  std::vector<std::optional<shape_space::PreShape>> sourced;  // a chunk's shapes with their meshes as sources
   std::vector<StoredSymmetry> out;
   shape_space::MirrorPairs pairs;
   {
@@ -66,27 +67,41 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
     }
     auto grid = std::make_shared<const sphere::Grid>(r.grid());
     for (const auto& id : resolved) {
-      shapes.push_back(load_pre_shape(r, id, grid));
-      // the symmetrising rounds resample the shape: from its mesh when the embedding is stored
-      // (exact), else from the grid surface (bilinear)
-      io::ShapeRecord rec = r.shape(id);
-      const bool has_mesh = rec.embedding && rec.embedding->rows() == rec.mesh.V.rows();
-      if (opts.symmetrise_rounds > 0 && has_mesh) {
-        qmap::Normalisation norm;
-        norm.centroid = rec.centroid;
-        norm.scale = rec.scale;
-        shapes.back() = shapes.back().with_source(normalised_mesh_source(rec.mesh, *rec.embedding, norm));
-      }
+      shapes.push_back(load_pre_shape(r, id, grid));  // checks it before any work
       meshes.emplace_back();
-      if (run.symmetric_embedding && has_mesh && !pairs.empty() && !rec.landmark_vertices.empty() &&
-          shape_space::is_mirror_symmetric(shapes.back().landmarks(), pairs))
-        meshes.back() = MeshData{std::move(rec.mesh), std::move(*rec.embedding), rec.landmark_vertices};
+      sourced.emplace_back();
       StoredSymmetry s;
       s.id = id;
       s.name = r.shape(id).name;
       out.push_back(std::move(s));
     }
   }
+  // per chunk, from the stored mesh: the source the symmetrising rounds resample (exact; else the
+  // grid surface, bilinearly) and what the symmetric embedding needs; dropped after the chunk, so
+  // memory holds the meshes of one chunk only
+  auto load_meshes = [&](int begin, int end) {
+    const io::AtlasReader r(atlas);
+    for (int i = begin; i < end; ++i) {
+      io::ShapeRecord rec = r.shape(out[static_cast<size_t>(i)].id);
+      const shape_space::PreShape& f = shapes[static_cast<size_t>(i)];
+      const bool has_mesh = rec.embedding && rec.embedding->rows() == rec.mesh.V.rows();
+      if (opts.symmetrise_rounds > 0 && has_mesh) {
+        qmap::Normalisation norm;
+        norm.centroid = rec.centroid;
+        norm.scale = rec.scale;
+        sourced[static_cast<size_t>(i)] = f.with_source(normalised_mesh_source(rec.mesh, *rec.embedding, norm));
+      }
+      if (run.symmetric_embedding && has_mesh && !pairs.empty() && !rec.landmark_vertices.empty() &&
+          shape_space::is_mirror_symmetric(f.landmarks(), pairs))
+        meshes[static_cast<size_t>(i)] = MeshData{std::move(rec.mesh), std::move(*rec.embedding), rec.landmark_vertices};
+    }
+  };
+  auto drop_meshes = [&](int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      meshes[static_cast<size_t>(i)].reset();
+      sourced[static_cast<size_t>(i)].reset();
+    }
+  };
   // shapes side by side, one analysis per thread (each is deterministic, so the results do not
   // depend on the thread count); results committed after every chunk of kChunk shapes, so an
   // interrupted --all keeps the finished chunks
@@ -100,6 +115,7 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
   ThreadBudget budget;
   for (int start = 0; start < n; start += kChunk) {
     const int end = std::min(n, start + kChunk);
+    load_meshes(start, end);
     std::vector<std::exception_ptr> errors(static_cast<size_t>(end - start));
 #pragma omp parallel for schedule(dynamic, 1) num_threads(budget.threads()) if (budget.threads() > 1 && end - start > 1)
     for (int i = start; i < end; ++i) {
@@ -107,22 +123,27 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
       try {
         try {
           StoredSymmetry& st = out[static_cast<size_t>(i)];
-          const shape_space::PreShape& f = shapes[static_cast<size_t>(i)];
+          const auto& src = sourced[static_cast<size_t>(i)];
+          const shape_space::PreShape& f = src ? *src : shapes[static_cast<size_t>(i)];
           st.result = shape_space::symmetry_score(f, pairs, opts);
           if (const auto& md = meshes[static_cast<size_t>(i)]) {
             // the same mesh on a mirror-symmetric embedding: kept when its geodesic is shorter (both
             // are computed lengths between the same two shapes; the distance is an infimum)
-            const param::SymmetrizeResult se =
-                param::symmetrise_embedding(md->mesh, md->embedding, md->landmarks, pairs, f.landmarks(), run.symmetrize);
-            st.embedding_asymmetry = se.asymmetry_after;
-            st.embedding_seconds = se.seconds;
-            qmap::Normalisation nz;
-            const Points fs = qmap::normalise(f.grid(), param::SphericalMesh(md->mesh, se.embedding).resample(f.grid()), &nz);
-            const shape_space::PreShape g(f.shared_grid(), fs, f.landmarks(), normalised_mesh_source(md->mesh, se.embedding, nz));
-            shape_space::SymmetryResult alt = shape_space::symmetry_score(g, pairs, opts);
-            if (alt.asymmetry < st.result.asymmetry) {
-              st.result = std::move(alt);
-              st.symmetric_embedding = true;
+            // (an optional second candidate: should it fail, the stored embedding's score stands)
+            try {
+              const param::SymmetrizeResult se =
+                  param::symmetrise_embedding(md->mesh, md->embedding, md->landmarks, pairs, f.landmarks(), run.symmetrize);
+              st.embedding_asymmetry = se.asymmetry_after;
+              st.embedding_seconds = se.seconds;
+              qmap::Normalisation nz;
+              const Points fs = qmap::normalise(f.grid(), param::SphericalMesh(md->mesh, se.embedding).resample(f.grid()), &nz);
+              const shape_space::PreShape g(f.shared_grid(), fs, f.landmarks(), normalised_mesh_source(md->mesh, se.embedding, nz));
+              shape_space::SymmetryResult alt = shape_space::symmetry_score(g, pairs, opts);
+              if (alt.asymmetry < st.result.asymmetry) {
+                st.result = std::move(alt);
+                st.symmetric_embedding = true;
+              }
+            } catch (const Error&) {
             }
           }
         } catch (const Error& e) {
@@ -138,6 +159,7 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
         if (progress && symmetry_thread() == 0) progress({done, n, &out[static_cast<size_t>(i)]});
       }
     }
+    drop_meshes(start, end);
     for (const auto& e : errors)
       if (e) std::rethrow_exception(e);
     if (store) {

@@ -30,8 +30,9 @@ struct SymmetryRun {
   /// Also score the shape's mesh on a mirror-symmetric embedding (param/symmetric_embedding.h)
   /// where the atlas stores the mesh, its embedding and a mirror-symmetric layout with pairs, and
   /// keep whichever of the two gives the shorter geodesic: both describe the same mesh, and the
-  /// distance is an infimum over parameterisations. Cost: the embedding (0.6-30 s on TOSCA's
-  /// 20-30k-vertex meshes, most of it untangling) and a second score
+  /// distance is an infimum over parameterisations (if making or scoring it fails, the stored
+  /// embedding's score stands). Cost: the embedding (0.6-30 s on TOSCA's 20-30k-vertex meshes,
+  /// most of it untangling) and a second score. The meshes are read per chunk of 8 shapes
   bool symmetric_embedding = true;
   param::SymmetrizeOptions symmetrize;
 };
