@@ -39,7 +39,10 @@ MirrorPartners mirror_partners(const mesh::TriMesh& mesh, const std::vector<int>
     Y.row(j) = (D * mesh.V.row(landmarks[static_cast<size_t>(pi[static_cast<size_t>(j)])]).transpose()).transpose();
   }
   const Eigen::RowVector3d xm = X.colwise().mean(), ym = Y.colwise().mean();
-  // Q = argmin over rotations of || (X - xm) - (Y - ym) Q^T ||: H(p) = Q (D p - ym) + xm
+  // Q = argmin over rotations of || (X - xm) - (Y - ym) Q^T ||: H(p) = Q (D p - ym) + xm. The same
+  // rotation as qmap::optimal_rotation, whose sum of outer products rounds differently: the
+  // partner map, and through it the TOSCA scores in docs/statistics.md, move by percents with
+  // such round-off, so this keeps the product it was measured with
   const Eigen::Matrix3d M = (X.rowwise() - xm).transpose() * (Y.rowwise() - ym);
   Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix3d S = Eigen::Matrix3d::Identity();
@@ -82,18 +85,8 @@ SymmetrizeResult symmetrise_embedding(const mesh::TriMesh& mesh, const Points& e
                 "symmetrise_embedding: bad options");
   for (int v : landmarks)
     ATLAS_REQUIRE(v >= 0 && v < nv, "symmetrise_embedding: landmark vertex " + std::to_string(v) + " out of range");
-  std::vector<int> pi(static_cast<size_t>(n));
-  for (int j = 0; j < n; ++j) pi[static_cast<size_t>(j)] = j;
-  for (auto [a, b] : pairs) {
-    ATLAS_REQUIRE(a >= 0 && b >= 0 && a < n && b < n && a != b && pi[static_cast<size_t>(a)] == a && pi[static_cast<size_t>(b)] == b,
-                  "symmetrise_embedding: bad mirror pair (" + std::to_string(a) + ", " + std::to_string(b) + ")");
-    pi[static_cast<size_t>(a)] = b;
-    pi[static_cast<size_t>(b)] = a;
-  }
-  constexpr double kNode = 1e-9;  // as shape_space::is_mirror_symmetric
-  for (int j = 0; j < n; ++j)
-    ATLAS_REQUIRE((sphere::mirror(Vec3(targets.row(pi[static_cast<size_t>(j)]).transpose())) - targets.row(j).transpose()).norm() <= kNode,
-                  "symmetrise_embedding: the landmark layout is not mirror-symmetric");
+  const std::vector<int> pi = sphere::mirror_permutation(n, pairs);  // InvalidArgument for bad pairs
+  ATLAS_REQUIRE(sphere::is_mirror_symmetric(targets, pairs), "symmetrise_embedding: the landmark layout is not mirror-symmetric");
   ATLAS_REQUIRE(tipped_faces(mesh.F, embedding) == 0, "symmetrise_embedding: the input embedding has tipped-over faces");
 
   const MirrorPartners mp = mirror_partners(mesh, landmarks, pi);

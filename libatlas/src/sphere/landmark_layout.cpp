@@ -170,4 +170,33 @@ std::vector<Rotation> icosahedral_rotations() {
   return g;
 }
 
+std::vector<int> mirror_permutation(int n, const std::vector<std::pair<int, int>>& pairs) {
+  std::vector<int> pi(static_cast<size_t>(n));
+  for (int k = 0; k < n; ++k) pi[static_cast<size_t>(k)] = k;
+  std::vector<char> used(static_cast<size_t>(n), 0);
+  for (auto [a, b] : pairs) {
+    ATLAS_REQUIRE(a >= 0 && b >= 0 && a < n && b < n,
+                  "mirror pair (" + std::to_string(a) + ", " + std::to_string(b) + ") is out of range for " +
+                      std::to_string(n) + " landmarks");
+    ATLAS_REQUIRE(a != b, "mirror pair (" + std::to_string(a) + ", " + std::to_string(b) + ") names one landmark twice");
+    ATLAS_REQUIRE(!used[static_cast<size_t>(a)] && !used[static_cast<size_t>(b)],
+                  "mirror pair (" + std::to_string(a) + ", " + std::to_string(b) + "): a landmark is in two pairs");
+    used[static_cast<size_t>(a)] = used[static_cast<size_t>(b)] = 1;
+    pi[static_cast<size_t>(a)] = b;
+    pi[static_cast<size_t>(b)] = a;
+  }
+  return pi;
+}
+
+bool is_mirror_symmetric(const Points& standard, const std::vector<std::pair<int, int>>& pairs) {
+  const int n = static_cast<int>(standard.rows());
+  const std::vector<int> pi = mirror_permutation(n, pairs);
+  constexpr double kNodeTolerance = 1e-9;  // as node_indices
+  for (int j = 0; j < n; ++j) {
+    const Vec3 m = mirror(Vec3(standard.row(pi[static_cast<size_t>(j)]).transpose()));
+    if ((m - standard.row(j).transpose()).norm() > kNodeTolerance) return false;
+  }
+  return true;
+}
+
 }  // namespace atlas::sphere

@@ -36,6 +36,7 @@
 
 #include "atlas/shape_space/pre_shape.h"
 #include "atlas/shape_space/shape_distance.h"
+#include "atlas/sphere/landmark_layout.h"
 
 namespace atlas::shape_space {
 
@@ -44,14 +45,10 @@ using MirrorPairs = std::vector<std::pair<int, int>>;
 /// The reflection R = diag(1, -1, 1) of R^3 paired with sphere::mirror.
 Eigen::Matrix3d reflection();
 
-/// pi for n landmarks: pi[a] = b and pi[b] = a for every pair, pi[k] = k otherwise.
-/// @throws InvalidArgument when a pair names an index out of range, a landmark twice, or one
-///         landmark in two pairs.
-std::vector<int> mirror_permutation(int n, const MirrorPairs& pairs);
-
-/// Whether the layout is mirror-symmetric: sigma(s_pi(j)) = s_j for every j (to 1e-9, the
-/// node tolerance of sphere::node_indices).
-bool is_mirror_symmetric(const Points& standard, const MirrorPairs& pairs);
+/// pi (the landmarks' left/right permutation) and the mirror-symmetry test of a layout live with
+/// the layouts (sphere/landmark_layout.h); named here too, where symmetry analysis uses them.
+using sphere::is_mirror_symmetric;
+using sphere::mirror_permutation;
 
 /// The mirror image g = R f o sigma with its landmarks relabelled (see the file comment), a
 /// pre-shape with f's standard landmarks. An involution (to round-off) on a mirror-symmetric

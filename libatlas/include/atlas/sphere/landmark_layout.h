@@ -12,6 +12,15 @@ namespace atlas::sphere {
 /// (i, j) to (i, (n_phi - j) mod n_phi), so a mirror-symmetric layout stays on grid nodes.
 Vec3 mirror(const Vec3& s);
 
+/// pi for n landmarks: pi[a] = b and pi[b] = a for every left/right pair (a, b), pi[k] = k
+/// otherwise. @throws InvalidArgument when a pair names an index out of range, a landmark twice,
+/// or one landmark in two pairs.
+std::vector<int> mirror_permutation(int n, const std::vector<std::pair<int, int>>& pairs);
+
+/// Whether a layout (n x 3 unit vectors) is mirror-symmetric: mirror(s_pi(j)) = s_j for every j
+/// (to 1e-9, the node tolerance of node_indices). @throws as mirror_permutation.
+bool is_mirror_symmetric(const Points& standard, const std::vector<std::pair<int, int>>& pairs);
+
 struct LayoutOptions {
   /// Landmarks keep at least this colatitude from either pole, degrees [30].
   double min_pole_distance_deg = 30.0;
