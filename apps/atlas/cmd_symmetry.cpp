@@ -24,6 +24,7 @@ struct SymmetryArgs {
   std::string atlas, shape, export_dir;
   bool all = false, store = false, json = false, force = false, plain_embedding = false;
   int rounds = shape_space::SymmetryOptions{}.symmetrise_rounds;
+  double max_mirror_gap = param::SymmetrizeOptions{}.max_mirror_gap;
 };
 
 // The files --export writes for one shape: the shape, its registered mirror image, the midpoint.
@@ -57,10 +58,15 @@ int run_symmetry(const SymmetryArgs& a) {
   so.symmetrise_rounds = a.rounds;
   pipeline::SymmetryRun run;
   run.symmetric_embedding = !a.plain_embedding;
+  run.symmetrize.max_mirror_gap = a.max_mirror_gap;
   const auto runs = pipeline::symmetry_in_atlas(
       a.atlas, ids, so, a.store,
       [&](const pipeline::SymmetryProgress& p) {
-        if (!a.all) return;
+        if (!a.all) {  // one shape: say what its long stages are
+          if (!p.stage.empty()) std::cerr << "atlas: " << p.last->id << ": " << p.stage << "\n";
+          return;
+        }
+        if (!p.stage.empty()) return;
         if (!bar) bar.emplace("symmetry", 5.0);
         bar->update(p.done, p.total, "shapes");
       },
@@ -85,6 +91,8 @@ int run_symmetry(const SymmetryArgs& a) {
                           {"scored_round", s.result.scored_round},
                           {"symmetric_embedding", s.symmetric_embedding},
                           {"embedding_asymmetry", s.embedding_asymmetry},
+                          {"mirror_gap", s.mirror_gap},
+                          {"embedding_seconds", s.embedding_seconds},
                           {"seconds", s.seconds}};
   };
   if (a.json) {
@@ -131,6 +139,11 @@ Runner add_symmetry(CLI::App& app) {
       ->capture_default_str();
   sub->add_flag("--plain-embedding", args->plain_embedding,
                 "Score the stored parameterisation only (no mirror-symmetric embedding of the mesh)");
+  sub->add_option("--max-mirror-gap", args->max_mirror_gap,
+                  "Make the mirror-symmetric embedding only for meshes whose mirror gap (mean distance of a reflected "
+                  "vertex to the mesh, over the bounding-box diagonal) is at most this (0-1; default: every mesh); saves "
+                  "its cost (15-54 s on TOSCA's meshes) where the gap is larger")
+      ->check(finite_range(0.0, 1.0));
   sub->add_flag("--json", args->json, "Machine-readable summary on stdout (progress on stderr)");
   add_force_option(sub, args->force);
   return [args] { return run_symmetry(*args); };

@@ -295,6 +295,7 @@ candidates). Returns {ids, labels, distances} nearest first, and the geodesics c
               d["scored_round"] = s.result.scored_round;
               d["resampled"] = s.result.resampled;
               d["symmetric_embedding"] = s.symmetric_embedding;
+              d["mirror_gap"] = s.mirror_gap;
               d["symmetrised"] = s.result.symmetrised;
               d["seconds"] = s.seconds;
               out.append(d);
@@ -307,8 +308,10 @@ candidates). Returns {ids, labels, distances} nearest first, and the geodesics c
 names; default all parameterised) to its mirror image with the paired landmarks swapped, after
 `rounds` rounds that make its parameterisation mirror-symmetric, and its symmetrised shape (the
 geodesic's midpoint). symmetric_embedding: also score the mesh on a mirror-symmetric embedding and
-keep the shorter geodesic (False = `--plain-embedding`). store=True writes /symmetry/ID. Returns
-[{id, name, asymmetry, chord, rounds, scored_round, resampled, symmetric_embedding, symmetrised (N, 3), seconds}].)")
+keep the shorter geodesic (False = `--plain-embedding`; mirror_gap: the mean distance of a reflected
+vertex to the mesh over its bounding-box diagonal, -1 where no mesh was measured). store=True writes
+/symmetry/ID. Returns [{id, name, asymmetry, chord, rounds,
+scored_round, resampled, symmetric_embedding, mirror_gap, symmetrised (N, 3), seconds}].)")
       .def("__repr__", [](const Atlas& a) { return "Atlas('" + a.path + "')"; });
 }
 

@@ -140,6 +140,7 @@ def test_symmetry_equals_the_command():
         assert abs(g["asymmetry"] - r["asymmetry"]) <= 1e-12 and g["rounds"] == r["rounds"] == 2
         assert g["scored_round"] == r["scored_round"] and not g["resampled"]
         assert g["symmetric_embedding"] == r["symmetric_embedding"]
+        assert g["mirror_gap"] == r["mirror_gap"] and g["mirror_gap"] >= 0  # the meshes are stored
         assert g["symmetrised"].shape == (24 * 48, 3)
         assert 0 < g["chord"] <= g["asymmetry"] * (1 + 1e-9)  # the chord bounds the geodesic below
     # rounds=0: the shape as parameterised, as `--rounds 0`

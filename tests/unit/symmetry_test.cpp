@@ -280,6 +280,21 @@ TEST_CASE("the symmetrised embedding of a mirror-symmetric mesh is symmetric, fo
   for (size_t j = 0; j < sm.landmark_vertices.size(); ++j)
     CHECK((r.embedding.row(sm.landmark_vertices[j]) - p.targets.row(static_cast<Eigen::Index>(j))).norm() == 0);
   CHECK((r.embedding.rowwise().norm().array() - 1).abs().maxCoeff() < 1e-12);
+  CHECK_FALSE(r.skipped);
+  {  // a gap above max_mirror_gap: skipped after the closest points, the input returned as it was
+    param::SymmetrizeOptions o;
+    o.max_mirror_gap = r.mirror_gap / 2;
+    const auto s = param::symmetrise_embedding(sm.mesh, p.embedding, sm.landmark_vertices, shape.mirror_pairs, p.targets, o);
+    CHECK(s.skipped);
+    CHECK(s.mirror_gap == r.mirror_gap);
+    CHECK(s.steps == 0);
+    CHECK(s.untangle_iterations == 0);
+    CHECK(s.asymmetry_after == s.asymmetry_before);
+    CHECK(test::max_abs_diff(s.embedding, p.embedding) == 0);
+    o.max_mirror_gap = -1;
+    CHECK_THROWS_AS(param::symmetrise_embedding(sm.mesh, p.embedding, sm.landmark_vertices, shape.mirror_pairs, p.targets, o),
+                    InvalidArgument);
+  }
   // bad input
   CHECK_THROWS_AS(param::symmetrise_embedding(sm.mesh, p.embedding, sm.landmark_vertices, {}, p.targets), InvalidArgument);
   CHECK_THROWS_AS(param::symmetrise_embedding(sm.mesh, p.embedding, sm.landmark_vertices, {{0, 9}}, p.targets), InvalidArgument);
@@ -298,7 +313,7 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
   std::vector<pipeline::AddItem> items;
   for (int i = 0; i < 2; ++i) {
     synth::CreatureOptions o;
-    o.leg_bend_deg = {15.0 + 60 * i, 15, -15 + 60 * i, -15};  // c1: both left legs bent 60 degrees further
+    o.leg_bend_deg = {15.0 + 60 * i, 15, -15.0 + 60 * i, -15};  // c1: both left legs bent 60 degrees further
     const std::string name = "c" + std::to_string(i);
     items.push_back(test::write_creature_files(dir, name, o, 4, "creature", name));
   }
@@ -325,6 +340,11 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
                                              << " (" << runs[1].symmetric_embedding << ")");
   CHECK(runs[0].symmetric_embedding);
   CHECK(runs[0].embedding_asymmetry <= param::SymmetrizeOptions{}.tolerance);
+  // the mirror gaps: round-off for the symmetric creature; the bent one's left legs, bent 60
+  // degrees further, put its reflected vertices off its mesh (measured 0.0115 of the diagonal)
+  WARN("mirror gaps: symmetric " << runs[0].mirror_gap << ", bent " << runs[1].mirror_gap);
+  CHECK(runs[0].mirror_gap < 1e-9);
+  CHECK(runs[1].mirror_gap > 0.005);
   constexpr double kSymmetricFraction = 0.01;
   CHECK(runs[0].result.asymmetry <= kSymmetricFraction * runs[1].result.asymmetry);
   {  // the stored parameterisation alone (as before the symmetric embedding): symmetric < bent still
@@ -338,6 +358,21 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
     // the kept score is the shorter of the two
     for (size_t i = 0; i < 2; ++i) CHECK(runs[i].result.asymmetry <= p[i].result.asymmetry);
   }
+  {  // a mirror gap limit between the two: the bent creature keeps its stored embedding's score
+    pipeline::SymmetryRun gated;
+    gated.symmetrize.max_mirror_gap = runs[1].mirror_gap / 2;
+    const auto p = pipeline::symmetry_in_atlas(atlas, {"s000002"}, {}, false, {}, gated);
+    REQUIRE(p.size() == 1);
+    CHECK(p[0].mirror_gap == runs[1].mirror_gap);
+    CHECK_FALSE(p[0].symmetric_embedding);
+    CHECK(p[0].embedding_asymmetry == -1);
+    const auto plain = pipeline::symmetry_in_atlas(atlas, {"s000002"}, {}, false, {}, [] {
+      pipeline::SymmetryRun r;
+      r.symmetric_embedding = false;
+      return r;
+    }());
+    CHECK(p[0].result.asymmetry == plain[0].result.asymmetry);
+  }
   {
     const io::AtlasReader r(atlas);
     CHECK(r.symmetry_ids() == std::vector<std::string>{"s000001", "s000002"});
@@ -350,9 +385,19 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
   }
   CHECK(io::check_atlas(atlas).ok());
   // the shapes run side by side: the same scores on one thread
-  const auto serial = test::with_threads(1, [&] { return pipeline::symmetry_in_atlas(atlas, {}, {}, false); });
+  // and on one thread every shape's long stages are reported before it finishes
+  std::vector<std::string> events;
+  const auto serial = test::with_threads(1, [&] {
+    return pipeline::symmetry_in_atlas(atlas, {}, {}, false, [&](const pipeline::SymmetryProgress& p) {
+      events.push_back(p.last->id + " " + std::to_string(p.done) + "/" + std::to_string(p.total) +
+                       (p.stage.empty() ? "" : " " + p.stage));
+    });
+  });
   REQUIRE(serial.size() == 2);
   for (size_t i = 0; i < 2; ++i) CHECK(serial[i].result.asymmetry == runs[i].result.asymmetry);
+  CHECK(events == std::vector<std::string>{"s000001 0/2 symmetric embedding", "s000001 0/2 score on the symmetric embedding",
+                                           "s000001 1/2", "s000002 1/2 symmetric embedding",
+                                           "s000002 1/2 score on the symmetric embedding", "s000002 2/2", "s000002 2/2"});
   // the command: usage errors exit 2, a missing shape 1, a run 0 with its exports
   const std::string exe = test::atlas_program();
   CHECK(test::run_process(exe, {"symmetry", atlas}).status == 2);
@@ -381,6 +426,14 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
   REQUIRE(pe.status == 0);
   CHECK_THAT(pe.output, Catch::Contains("\"symmetric_embedding\": false"));
   CHECK_THAT(ok.output, Catch::Contains("\"symmetric_embedding\": true"));
+  // --max-mirror-gap: below c1's gap its mesh is not re-embedded
+  const auto gated = test::run_process(exe, {"symmetry", atlas, "c1", "--json", "--max-mirror-gap", "0.001"});
+  REQUIRE(gated.status == 0);
+  CHECK_THAT(gated.output, Catch::Contains("\"symmetric_embedding\": false"));
+  CHECK_THAT(gated.output, Catch::Contains("\"embedding_asymmetry\": -1"));
+  CHECK_THAT(gated.output, Catch::Contains("\"mirror_gap\": 0.01"));
+  CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--max-mirror-gap", "-1"}).status == 2);
+  CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--max-mirror-gap", "nan"}).status == 2);
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--rounds", "-1"}).status == 2);
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--rounds", "x"}).status == 2);
   {

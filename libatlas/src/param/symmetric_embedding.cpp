@@ -81,7 +81,7 @@ SymmetrizeResult symmetrise_embedding(const mesh::TriMesh& mesh, const Points& e
   ATLAS_REQUIRE(!pairs.empty(), "symmetrise_embedding: needs at least one left/right pair");
   ATLAS_REQUIRE(opts.first_step > 0 && opts.first_step <= 0.5 && opts.min_step > 0 && opts.max_steps >= 0 &&
                     opts.tolerance >= 0 && opts.untangle_rings >= 1 && opts.untangle_iterations >= 1 &&
-                    opts.total_untangle_iterations >= 0,
+                    opts.total_untangle_iterations >= 0 && opts.max_mirror_gap >= 0,
                 "symmetrise_embedding: bad options");
   for (int v : landmarks)
     ATLAS_REQUIRE(v >= 0 && v < nv, "symmetrise_embedding: landmark vertex " + std::to_string(v) + " out of range");
@@ -105,9 +105,16 @@ SymmetrizeResult symmetrise_embedding(const mesh::TriMesh& mesh, const Points& e
     }
     return chord / static_cast<double>(nv);
   };
+  Points target(nv, 3);
+  if (!(r.mirror_gap <= opts.max_mirror_gap)) {  // the reflection does not map the mesh onto itself
+    r.skipped = true;
+    r.asymmetry_before = r.asymmetry_after = mirrored(embedding, target);
+    r.embedding = embedding;
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+  }
   Points U = embedding;
   for (int j = 0; j < n; ++j) U.row(landmarks[static_cast<size_t>(j)]) = targets.row(j);
-  Points target(nv, 3);
   r.asymmetry_before = r.asymmetry_after = mirrored(U, target);
   UntangleOptions uo;
   uo.shapes = UntangleOptions::Shapes::Uniform;

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <memory>
 #include <optional>
 
@@ -21,6 +23,11 @@
 
 namespace atlas::pipeline {
 namespace {
+std::string json_number(double x) {  // round-trips (%.17g); the options are finite
+  char b[32];
+  std::snprintf(b, sizeof b, "%.17g", x);
+  return b;
+}
 int symmetry_thread() {
 #ifdef ATLAS_WITH_OPENMP
   return omp_get_thread_num();
@@ -109,9 +116,18 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
   const std::string options = "{\"distance\": " + to_json(opts.distance) + ", \"mirror_pairs\": " +
                               std::to_string(pairs.size()) +
                               ", \"symmetrise_rounds\": " + std::to_string(opts.symmetrise_rounds) +
-                              ", \"symmetric_embedding\": " + (run.symmetric_embedding ? "true" : "false");
+                              ", \"symmetric_embedding\": " + (run.symmetric_embedding ? "true" : "false") +
+                              (run.symmetric_embedding && std::isfinite(run.symmetrize.max_mirror_gap)
+                                   ? ", \"max_mirror_gap\": " + json_number(run.symmetrize.max_mirror_gap)
+                                   : "");
   const int n = static_cast<int>(shapes.size());
   int done = 0;
+  // a long stage of shape i starts (reported from the calling thread only, as the progress)
+  auto stage = [&](int i, const char* what) {
+    if (!progress || symmetry_thread() != 0) return;
+#pragma omp critical(symmetry_progress)
+    progress({done, n, &out[static_cast<size_t>(i)], what});
+  };
   ThreadBudget budget;
   for (int start = 0; start < n; start += kChunk) {
     const int end = std::min(n, start + kChunk);
@@ -131,17 +147,24 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
             // are computed lengths between the same two shapes; the distance is an infimum)
             // (an optional second candidate: should it fail, the stored embedding's score stands)
             try {
+              stage(i, "symmetric embedding");
               const param::SymmetrizeResult se =
                   param::symmetrise_embedding(md->mesh, md->embedding, md->landmarks, pairs, f.landmarks(), run.symmetrize);
-              st.embedding_asymmetry = se.asymmetry_after;
+              st.mirror_gap = se.mirror_gap;
               st.embedding_seconds = se.seconds;
-              qmap::Normalisation nz;
-              const Points fs = qmap::normalise(f.grid(), param::SphericalMesh(md->mesh, se.embedding).resample(f.grid()), &nz);
-              const shape_space::PreShape g(f.shared_grid(), fs, f.landmarks(), normalised_mesh_source(md->mesh, se.embedding, nz));
-              shape_space::SymmetryResult alt = shape_space::symmetry_score(g, pairs, opts);
-              if (alt.asymmetry < st.result.asymmetry) {
-                st.result = std::move(alt);
-                st.symmetric_embedding = true;
+              if (!se.skipped) {  // skipped: the reflection does not map the mesh onto itself
+                st.embedding_asymmetry = se.asymmetry_after;
+                stage(i, "score on the symmetric embedding");
+                qmap::Normalisation nz;
+                const Points fs =
+                    qmap::normalise(f.grid(), param::SphericalMesh(md->mesh, se.embedding).resample(f.grid()), &nz);
+                const shape_space::PreShape g(f.shared_grid(), fs, f.landmarks(),
+                                              normalised_mesh_source(md->mesh, se.embedding, nz));
+                shape_space::SymmetryResult alt = shape_space::symmetry_score(g, pairs, opts);
+                if (alt.asymmetry < st.result.asymmetry) {
+                  st.result = std::move(alt);
+                  st.symmetric_embedding = true;
+                }
               }
             } catch (const Error&) {
             }
@@ -156,7 +179,7 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
 #pragma omp critical(symmetry_progress)
       {
         ++done;
-        if (progress && symmetry_thread() == 0) progress({done, n, &out[static_cast<size_t>(i)]});
+        if (progress && symmetry_thread() == 0) progress({done, n, &out[static_cast<size_t>(i)], ""});
       }
     }
     drop_meshes(start, end);
@@ -178,7 +201,7 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
       w.commit();
     }
   }
-  if (progress && n > 0) progress({n, n, &out.back()});
+  if (progress && n > 0) progress({n, n, &out.back(), ""});
   return out;
 }
 

@@ -285,6 +285,7 @@ struct Runner {
     if (todo.empty()) return;
     try {
       pipeline::symmetry_in_atlas(c.atlas, todo, {}, true, [&](const pipeline::SymmetryProgress& p) {
+        if (!p.stage.empty()) return;  // a stage within a shape
         emit(StudyEvent::Kind::Progress, "symmetry", "shapes", p.done, p.total);
       });
     } catch (const Error& e) {

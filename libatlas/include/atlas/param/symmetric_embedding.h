@@ -14,9 +14,13 @@
 /// landmarks held on their (mirror-symmetric) targets; a step that tips faces over is untangled
 /// (param/sphere_untangle.h, uniform reference triangles, a few rings around the tipped faces),
 /// and halved when that fails; an accepted step lets t grow. The result has no tipped-over face.
+/// With `max_mirror_gap`, a mesh that its reflection maps far from itself (the mean distance of a
+/// reflected vertex to the mesh above it, over the bounding-box diagonal) is skipped after the
+/// closest points (`skipped`, the input returned).
 /// Deterministic (serial; the work is capped by counts, not by time). Cost: the closest points
 /// once (O(#V log #F)), then per step O(#V) and an untangling when faces tip over: 0.6 s on
 /// TOSCA's cat0 (27.9k vertices), tens of seconds on meshes far from symmetric (until the caps).
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -35,6 +39,12 @@ struct SymmetrizeOptions {
   /// The steps stop once the untanglings have used this many L-BFGS iterations in all: a cap on
   /// the work that, unlike a time limit, gives the same result on any machine
   int total_untangle_iterations = 30000;
+  /// Skip meshes whose mirror gap (SymmetrizeResult::mirror_gap) exceeds this (default: none). A
+  /// speed knob, not a safeguard: with TOSCA's class landmarks the gap is 0-6e-4 for the symmetric
+  /// poses 0 and 0.003-0.060 for the others, and on 12 of those (gaps 0.003-0.060) the symmetric
+  /// embedding still lowered 9 scores, by 1-27%, the largest gap among them 0.034; it took 15-54 s
+  /// each against 0.7 s for a score (docs/statistics.md, "Symmetric embedding")
+  double max_mirror_gap = std::numeric_limits<double>::infinity();
 };
 
 struct SymmetrizeResult {
@@ -45,6 +55,7 @@ struct SymmetrizeResult {
   int steps = 0, rejected = 0;   ///< accepted steps; steps whose untangling failed (then halved)
   int untangle_iterations = 0;   ///< L-BFGS iterations of all the untanglings
   bool converged = false;        ///< asymmetry_after <= tolerance
+  bool skipped = false;          ///< mirror_gap > max_mirror_gap: no steps, `embedding` is the input
   double seconds = 0;
 };
 

@@ -22,7 +22,10 @@ struct StoredSymmetry {
   /// geodesic was shorter than the stored parameterisation's; result then belongs to that one
   bool symmetric_embedding = false;
   double embedding_asymmetry = -1;      ///< the symmetrised embedding's mean chord to its mirror (-1: none made)
-  double embedding_seconds = 0;         ///< time to make it
+  double embedding_seconds = 0;         ///< time to make it (or to find that it is skipped)
+  /// The mesh's mirror gap (param::SymmetrizeResult::mirror_gap; -1: not measured, no mesh or no
+  /// pairs); above SymmetryRun::symmetrize.max_mirror_gap (default: none) no symmetric embedding is made
+  double mirror_gap = -1;
 };
 
 /// How symmetry_in_atlas uses the stored meshes.
@@ -32,15 +35,21 @@ struct SymmetryRun {
   /// keep whichever of the two gives the shorter geodesic: both describe the same mesh, and the
   /// distance is an infimum over parameterisations (if making or scoring it fails, the stored
   /// embedding's score stands). Cost: the embedding (0.6-30 s on TOSCA's 20-30k-vertex meshes,
-  /// most of it untangling) and a second score. The meshes are read per chunk of 8 shapes
+  /// most of it untangling; a score takes about 0.7 s) and a second score. With
+  /// `symmetrize.max_mirror_gap` set, a mesh whose mirror gap exceeds it costs only its closest
+  /// points (about 0.1 s) and keeps the stored embedding's score. The meshes are read per chunk of 8 shapes
   bool symmetric_embedding = true;
   param::SymmetrizeOptions symmetrize;
 };
 
-/// What symmetry_in_atlas reports after each shape (from the calling thread).
+/// What symmetry_in_atlas reports after each shape (from the calling thread), and, with `stage`
+/// set, when the calling thread starts a long stage of shape `last` (so that a single shape shows
+/// what it is doing): "symmetric embedding" (the mesh's, SymmetryRun) and "score on the symmetric
+/// embedding"; `done` then counts the shapes finished before.
 struct SymmetryProgress {
   int done = 0, total = 0;
   const StoredSymmetry* last = nullptr;
+  std::string stage;  ///< "" when `last` has finished
 };
 
 /// The atlas's mirror pairs (empty when it has none: every landmark is then taken to lie on the
