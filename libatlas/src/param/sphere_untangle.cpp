@@ -18,7 +18,14 @@ struct RefFace {
   double q11, q12, q22;  // |q1|^2, q1.q2, |q2|^2 with q1 = r_b - r_a, q2 = r_c - r_a
   double area;           // chord area |q1 x q2| / 2
   double det;            // det[r_a, r_b, r_c] > 0
+  double s = 0;          // 1 / (4 area^2), set by with_scale once the area is final
 };
+
+// r with its s set (the energy's per-face constant, computed once instead of per evaluation)
+RefFace with_scale(RefFace r) {
+  r.s = 1.0 / (4 * r.area * r.area);
+  return r;
+}
 
 // det[u_a, u_b, u_c] of face f of layout U (> 0: positively oriented)
 double face_det(const Faces& F, const Points& U, Eigen::Index f) {
@@ -49,6 +56,7 @@ std::vector<RefFace> reference_faces(const Faces& F, const Points& R, UntangleOp
                                                " is not positively oriented");
     // equal equilateral triangles covering the sphere (area 4 pi / #F each)
     if (shapes == UntangleOptions::Shapes::Uniform) r = equilateral(4 * std::numbers::pi / static_cast<double>(F.rows()));
+    r = with_scale(r);
   }
   return out;
 }
@@ -71,6 +79,7 @@ std::vector<RefFace> surface_faces(const Faces& F, const Points& X) {
     r.area *= k;
     r.det = 2 * r.area;
     if (!(r.area > 1e-6 * mean) || !(r.q11 * r.q22 - r.q12 * r.q12 > 0)) r = equilateral(mean);
+    r = with_scale(r);
   }
   return out;
 }
@@ -89,7 +98,7 @@ double energy(const Faces& F, const Points& U, const std::vector<RefFace>& ref, 
     const int ia = F(f, 0), ib = F(f, 1), ic = F(f, 2);
     const Vec3 a = U.row(ia), b = U.row(ib), c = U.row(ic);
     const Vec3 e1 = b - a, e2 = c - a;
-    const double s = 1.0 / (4 * r.area * r.area);
+    const double s = r.s;
     // ||J||_F^2 = tr(G_e G_q^-1) with the Gram matrices of the chord and reference edges
     const double T = (e1.squaredNorm() * r.q22 - 2 * e1.dot(e2) * r.q12 + e2.squaredNorm() * r.q11) * s;
     const Vec3 bc = b.cross(c);
@@ -210,6 +219,7 @@ struct Minimiser {
     std::deque<Eigen::VectorXd> S, Y;
     std::deque<double> rho;
     Points trial = U;
+    Points G_trial = G;  // the gradient at the first trial point of a line search
     int iters = 0;
     for (int it = 0; it < max_iter; ++it) {
       d = -gt;
@@ -234,12 +244,15 @@ struct Minimiser {
         if (!(slope < 0)) break;
       }
       double step = 1, E_new = E;
-      bool ok = false;
+      bool ok = false, first = true, have_gradient = false;
       for (int ls = 0; ls < 30; ++ls, step *= 0.5) {
         t_new = t + step * d;
         chart.place(t_new, trial);
         if (keep_positive && any_tipped(F, trial, faces)) continue;
-        E_new = eval(trial, nullptr, faces, eps);
+        // the first trial (usually accepted) with its gradient: the same energy, in the same order
+        E_new = eval(trial, first ? &G_trial : nullptr, faces, eps);
+        have_gradient = first;
+        first = false;
         if (E_new <= E + 1e-4 * step * slope) {
           ok = true;
           break;
@@ -250,7 +263,8 @@ struct Minimiser {
         chart.place(t, trial);  // back to the last accepted point
         break;
       }
-      eval(trial, &G, faces, eps);
+      if (have_gradient) G.swap(G_trial);
+      else eval(trial, &G, faces, eps);
       chart.pull_back(t_new, trial, G, gt_new);
       Eigen::VectorXd s = t_new - t, y = gt_new - gt;
       const double sy = s.dot(y);
