@@ -151,6 +151,7 @@ def test_symmetry_equals_the_command():
     refp = cli_json("symmetry", copy, "s000002", "--json", "--plain-embedding")
     gotp = a.symmetry(["s000002"], symmetric_embedding=False)
     assert not gotp[0]["symmetric_embedding"] and abs(gotp[0]["asymmetry"] - refp["asymmetry"]) <= 1e-12
+    assert gotp[0]["mirror_gap"] == refp["mirror_gap"] == -1  # not measured without the symmetric embedding
     assert got[1]["asymmetry"] <= gotp[0]["asymmetry"]  # the shorter of the two is kept
     with pytest.raises(Exception, match="symmetrise_rounds"):
         a.symmetry(["s000001"], rounds=-1)

@@ -281,17 +281,34 @@ TEST_CASE("the symmetrised embedding of a mirror-symmetric mesh is symmetric, fo
     CHECK((r.embedding.row(sm.landmark_vertices[j]) - p.targets.row(static_cast<Eigen::Index>(j))).norm() == 0);
   CHECK((r.embedding.rowwise().norm().array() - 1).abs().maxCoeff() < 1e-12);
   CHECK_FALSE(r.skipped);
-  {  // a gap above max_mirror_gap: skipped after the closest points, the input returned as it was
+  {  // max_mirror_gap, on the mesh stretched by 5% along each axis on that axis's positive side
+    // (so not symmetric in any coordinate plane)
+    mesh::TriMesh stretched = sm.mesh;
+    for (Eigen::Index v = 0; v < stretched.V.rows(); ++v)
+      for (int k = 0; k < 3; ++k)
+        if (stretched.V(v, k) > 0) stretched.V(v, k) *= 1.05;
     param::SymmetrizeOptions o;
-    o.max_mirror_gap = r.mirror_gap / 2;
-    const auto s = param::symmetrise_embedding(sm.mesh, p.embedding, sm.landmark_vertices, shape.mirror_pairs, p.targets, o);
+    o.max_steps = 0;  // the gap only
+    const auto g = param::symmetrise_embedding(stretched, p.embedding, sm.landmark_vertices, shape.mirror_pairs, p.targets, o);
+    INFO("stretched mesh: mirror gap " << g.mirror_gap);
+    REQUIRE(g.mirror_gap > 1e-3);
+    CHECK_FALSE(g.skipped);
+    // a limit above the gap: made (no steps asked for, but the landmarks are carried to the layout)
+    o.max_mirror_gap = 2 * g.mirror_gap;
+    CHECK_FALSE(param::symmetrise_embedding(stretched, p.embedding, sm.landmark_vertices, shape.mirror_pairs, p.targets, o).skipped);
+    // below it: skipped after the closest points, the input returned as it was
+    o.max_steps = param::SymmetrizeOptions{}.max_steps;
+    o.max_mirror_gap = g.mirror_gap / 2;
+    const auto s = param::symmetrise_embedding(stretched, p.embedding, sm.landmark_vertices, shape.mirror_pairs, p.targets, o);
     CHECK(s.skipped);
-    CHECK(s.mirror_gap == r.mirror_gap);
+    CHECK(s.mirror_gap == g.mirror_gap);
     CHECK(s.steps == 0);
     CHECK(s.untangle_iterations == 0);
-    CHECK(s.asymmetry_after == s.asymmetry_before);
     CHECK(test::max_abs_diff(s.embedding, p.embedding) == 0);
     o.max_mirror_gap = -1;
+    CHECK_THROWS_AS(param::symmetrise_embedding(sm.mesh, p.embedding, sm.landmark_vertices, shape.mirror_pairs, p.targets, o),
+                    InvalidArgument);
+    o.max_mirror_gap = std::nan("");
     CHECK_THROWS_AS(param::symmetrise_embedding(sm.mesh, p.embedding, sm.landmark_vertices, shape.mirror_pairs, p.targets, o),
                     InvalidArgument);
   }

@@ -109,6 +109,7 @@ SymmetrizeResult symmetrise_embedding(const mesh::TriMesh& mesh, const Points& e
   if (!(r.mirror_gap <= opts.max_mirror_gap)) {  // the reflection does not map the mesh onto itself
     r.skipped = true;
     r.asymmetry_before = r.asymmetry_after = mirrored(embedding, target);
+    r.converged = r.asymmetry_after <= opts.tolerance;
     r.embedding = embedding;
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return r;

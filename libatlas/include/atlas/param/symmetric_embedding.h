@@ -41,7 +41,7 @@ struct SymmetrizeOptions {
   int total_untangle_iterations = 30000;
   /// Skip meshes whose mirror gap (SymmetrizeResult::mirror_gap) exceeds this (default: none). A
   /// speed knob, not a safeguard: with TOSCA's class landmarks the gap is 0-6e-4 for the symmetric
-  /// poses 0 and 0.003-0.060 for the others, and on 12 of those (gaps 0.003-0.060) the symmetric
+  /// poses 0 and 0.003-0.067 for the others, and on 12 of those (gaps 0.003-0.060) the symmetric
   /// embedding still lowered 9 scores, by 1-27%, the largest gap among them 0.034; it took 15-54 s
   /// each against 0.7 s for a score (docs/statistics.md, "Symmetric embedding")
   double max_mirror_gap = std::numeric_limits<double>::infinity();
@@ -55,7 +55,7 @@ struct SymmetrizeResult {
   int steps = 0, rejected = 0;   ///< accepted steps; steps whose untangling failed (then halved)
   int untangle_iterations = 0;   ///< L-BFGS iterations of all the untanglings
   bool converged = false;        ///< asymmetry_after <= tolerance
-  bool skipped = false;          ///< mirror_gap > max_mirror_gap: no steps, `embedding` is the input
+  bool skipped = false;          ///< mirror_gap > max_mirror_gap (or not finite): no steps, `embedding` is the input
   double seconds = 0;
 };
 
@@ -66,7 +66,8 @@ struct SymmetrizeResult {
 /// @param targets    n x 3 the landmarks' positions on S^2 (the embedding carries them there), a
 ///                   mirror-symmetric layout: sigma(targets[pi(j)]) = targets[j]
 /// @throws InvalidArgument (sizes, ids, no pairs, a layout that is not mirror-symmetric, an input
-///         embedding with a tipped-over face).
+///         embedding with a tipped-over face, bad options: a step outside (0, 1/2], negative
+///         counts or tolerance, a negative or NaN max_mirror_gap).
 SymmetrizeResult symmetrise_embedding(const mesh::TriMesh& mesh, const Points& embedding, const std::vector<int>& landmarks,
                                       const std::vector<std::pair<int, int>>& pairs, const Points& targets,
                                       const SymmetrizeOptions& opts = {});

@@ -23,8 +23,10 @@ struct StoredSymmetry {
   bool symmetric_embedding = false;
   double embedding_asymmetry = -1;      ///< the symmetrised embedding's mean chord to its mirror (-1: none made)
   double embedding_seconds = 0;         ///< time to make it (or to find that it is skipped)
-  /// The mesh's mirror gap (param::SymmetrizeResult::mirror_gap; -1: not measured, no mesh or no
-  /// pairs); above SymmetryRun::symmetrize.max_mirror_gap (default: none) no symmetric embedding is made
+  /// The mesh's mirror gap (param::SymmetrizeResult::mirror_gap); above
+  /// SymmetryRun::symmetrize.max_mirror_gap (default: none) no symmetric embedding is made. -1: not
+  /// measured (no symmetric embedding asked for, no stored mesh or embedding, no pairs or landmark
+  /// vertices, a layout that is not mirror-symmetric, or the embedding failed)
   double mirror_gap = -1;
 };
 
@@ -34,7 +36,7 @@ struct SymmetryRun {
   /// where the atlas stores the mesh, its embedding and a mirror-symmetric layout with pairs, and
   /// keep whichever of the two gives the shorter geodesic: both describe the same mesh, and the
   /// distance is an infimum over parameterisations (if making or scoring it fails, the stored
-  /// embedding's score stands). Cost: the embedding (0.6-30 s on TOSCA's 20-30k-vertex meshes,
+  /// embedding's score stands). Cost: the embedding (0.6-54 s on TOSCA's 20-30k-vertex meshes,
   /// most of it untangling; a score takes about 0.7 s) and a second score. With
   /// `symmetrize.max_mirror_gap` set, a mesh whose mirror gap exceeds it costs only its closest
   /// points (about 0.1 s) and keeps the stored embedding's score. The meshes are read per chunk of 8 shapes
@@ -60,7 +62,8 @@ shape_space::MirrorPairs atlas_mirror_pairs(const std::string& atlas);
 /// shape), side by side (one analysis per thread; each is deterministic, so the results do not
 /// depend on the thread count). With `store`, the results go to /symmetry/ID (replacing earlier
 /// ones) with the options as JSON, one commit per 8 shapes. Progress is reported from the
-/// calling thread as shapes finish (`last`: one of them). @throws IoError (no such shape, not parameterised), AtlasBusy, and
+/// calling thread as shapes finish (`last`: one of them) and as its long stages start; it runs
+/// inside the parallel loop and must not throw. @throws IoError (no such shape, not parameterised), AtlasBusy, and
 /// as shape_space::symmetry_score.
 std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const std::vector<std::string>& ids,
                                               const shape_space::SymmetryOptions& opts = {}, bool store = false,
