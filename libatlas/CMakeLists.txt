@@ -69,8 +69,12 @@ atlas_add_module(synth SOURCES src/synth/shapes.cpp src/synth/icosphere.cpp
 
 atlas_add_module(param
   SOURCES src/param/spherical_mesh.cpp src/param/spherical_embedding.cpp src/param/param_quality.cpp src/param/sphere_untangle.cpp
-          src/param/parameterise_shape.cpp src/param/symmetric_embedding.cpp
+          src/param/parameterise_shape.cpp src/param/symmetric_embedding.cpp src/param/untangle_terms.cpp
   DEPS atlas::mesh atlas::sphere atlas::qmap)
+# the untangling energy's vectorised face terms: flags that change no result (untangle_terms.cpp),
+# so the file is compiled on its own
+set_source_files_properties(src/param/untangle_terms.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON
+                            COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 
 # HDF5 by its library files rather than FindHDF5's imported target, so that the installed
 # package needs no FindHDF5 (which requires the C language) in its consumers.

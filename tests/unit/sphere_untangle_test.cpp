@@ -57,6 +57,47 @@ TEST_CASE("untangle energy: gradient against central differences", "[param][unta
   }
 }
 
+TEST_CASE("untangle energy: the vectorised face terms give the scalar formula to the last bit", "[param][untangle]") {
+  // the energy is computed a block of 64 faces at a time in vectorised loops (untangle_terms.cpp)
+  // that promise the scalar formula's values operation for operation, so that a change of the
+  // kernel changes no result; the formula here is the scalar code it replaced (Eigen's 3-vector
+  // dot products sum (x + y) + z), on 80 faces (a partial block) and 320
+  for (int level : {1, 2}) {
+    const mesh::TriMesh m = synth::icosphere(level);
+    const Points ref = m.V.rowwise().normalized();
+    std::mt19937 rng(11);
+    const double push = level == 1 ? 0.7 : 0.3;  // enough to tip faces over (negative D)
+    std::uniform_real_distribution<double> u(-push, push);
+    Points U = ref;
+    for (Eigen::Index v = 0; v < U.rows(); ++v) U.row(v) = (U.row(v) + Eigen::RowVector3d(u(rng), u(rng), u(rng))).normalized();
+    REQUIRE(flipped(m.F, U) > 0);
+    const double theta = 0.5, eps = 0.05;
+    // Shapes::Uniform: every reference face an equilateral triangle of area 4 pi / #F
+    const double A = 4 * std::acos(-1.0) / static_cast<double>(m.F.rows()), l2 = 4 * A / std::sqrt(3.0);
+    const double q11 = l2, q12 = 0.5 * l2, q22 = l2, det = 2 * A, s = 1.0 / (4 * A * A);
+    double e = 0;
+    Points g = Points::Zero(U.rows(), 3);
+    for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+      const Vec3 a = U.row(m.F(f, 0)), b = U.row(m.F(f, 1)), c = U.row(m.F(f, 2));
+      const Vec3 e1 = b - a, e2 = c - a, bc = b.cross(c);
+      const double T = (e1.squaredNorm() * q22 - 2 * e1.dot(e2) * q12 + e2.squaredNorm() * q11) * s;
+      const double D = a.dot(bc) / det, root = std::sqrt(eps * eps + D * D), X = 0.5 * (D + root);
+      const double num = (1 - theta) * T + theta * (D * D + 1);
+      e += A * num / X;
+      const double dE_dT = A * (1 - theta) / X, dE_dD = A * (theta * 2 * D / X - num / (X * X) * (X / root));
+      const Vec3 t1 = 2 * s * (q22 * e1 - q12 * e2), t2 = 2 * s * (q11 * e2 - q12 * e1);
+      g.row(m.F(f, 0)) += (dE_dT * (-t1 - t2) + dE_dD / det * bc).transpose();
+      g.row(m.F(f, 1)) += (dE_dT * t1 + dE_dD / det * c.cross(a)).transpose();
+      g.row(m.F(f, 2)) += (dE_dT * t2 + dE_dD / det * a.cross(b)).transpose();
+    }
+    Points G;
+    const double E = param::untangle_energy(m.F, U, ref, eps, {}, &G);
+    INFO(m.F.rows() << " faces: energy " << E << " against " << e);
+    CHECK(E == e);
+    CHECK(test::max_abs_diff(G, g) == 0);
+  }
+}
+
 TEST_CASE("untangling a tangle planted by a large landmark flow", "[param][untangle]") {
   const mesh::TriMesh m = synth::icosphere(3);  // 642 vertices, faces about 9 degrees across
   const Points ref = m.V.rowwise().normalized();

@@ -9,6 +9,7 @@
 
 #include "atlas/core/error.h"
 #include "atlas/sphere/s2.h"
+#include "untangle_terms.h"
 
 namespace atlas::param {
 namespace {
@@ -87,37 +88,43 @@ std::vector<RefFace> surface_faces(const Faces& F, const Points& X) {
 double chi(double D, double eps) { return 0.5 * (D + std::sqrt(eps * eps + D * D)); }
 
 // E_eps over `faces` (all when null) and (optionally) its gradient with respect to the rows of U
-// (rows of vertices outside those faces are left as they are: zero when g was zeroed).
+// (rows of vertices outside those faces are left as they are: zero when g was zeroed). The face
+// terms are computed a block at a time in vectorised loops (untangle_terms.cpp; the same values as
+// the formula of the header, operation for operation), then summed and scattered in face order.
 double energy(const Faces& F, const Points& U, const std::vector<RefFace>& ref, double eps, double theta, Points* g,
               const std::vector<int>* faces = nullptr) {
+  using detail::kTermBlock;
   double e = 0;
   const Eigen::Index nf = faces ? static_cast<Eigen::Index>(faces->size()) : F.rows();
-  for (Eigen::Index i = 0; i < nf; ++i) {
-    const Eigen::Index f = faces ? (*faces)[static_cast<size_t>(i)] : i;
-    const RefFace& r = ref[static_cast<size_t>(f)];
-    const int ia = F(f, 0), ib = F(f, 1), ic = F(f, 2);
-    const Vec3 a = U.row(ia), b = U.row(ib), c = U.row(ic);
-    const Vec3 e1 = b - a, e2 = c - a;
-    const double s = r.s;
-    // ||J||_F^2 = tr(G_e G_q^-1) with the Gram matrices of the chord and reference edges
-    const double T = (e1.squaredNorm() * r.q22 - 2 * e1.dot(e2) * r.q12 + e2.squaredNorm() * r.q11) * s;
-    const Vec3 bc = b.cross(c);
-    const double D = a.dot(bc) / r.det;
-    const double root = std::sqrt(eps * eps + D * D);
-    const double X = 0.5 * (D + root);
-    const double num = (1 - theta) * T + theta * (D * D + 1);
-    e += r.area * num / X;
-    if (!g) continue;
-    const double dX = X / root;  // d chi / dD
-    const double dE_dT = r.area * (1 - theta) / X;
-    const double dE_dD = r.area * (theta * 2 * D / X - num / (X * X) * dX);
-    const Vec3 dT_de1 = 2 * s * (r.q22 * e1 - r.q12 * e2), dT_de2 = 2 * s * (r.q11 * e2 - r.q12 * e1);
-    const Vec3 ga = dE_dT * (-dT_de1 - dT_de2) + dE_dD / r.det * bc;
-    const Vec3 gb = dE_dT * dT_de1 + dE_dD / r.det * c.cross(a);
-    const Vec3 gc = dE_dT * dT_de2 + dE_dD / r.det * a.cross(b);
-    g->row(ia) += ga.transpose();
-    g->row(ib) += gb.transpose();
-    g->row(ic) += gc.transpose();
+  detail::TermBlock in;
+  double term[kTermBlock], ga[3][kTermBlock], gb[3][kTermBlock], gc[3][kTermBlock];
+  for (Eigen::Index i0 = 0; i0 < nf; i0 += kTermBlock) {
+    const int n = static_cast<int>(std::min<Eigen::Index>(kTermBlock, nf - i0));
+    for (int j = 0; j < n; ++j) {
+      const Eigen::Index f = faces ? (*faces)[static_cast<size_t>(i0 + j)] : i0 + j;
+      const RefFace& r = ref[static_cast<size_t>(f)];
+      for (int k = 0; k < 3; ++k) {
+        in.a[k][j] = U(F(f, 0), k);
+        in.b[k][j] = U(F(f, 1), k);
+        in.c[k][j] = U(F(f, 2), k);
+      }
+      in.q11[j] = r.q11;
+      in.q12[j] = r.q12;
+      in.q22[j] = r.q22;
+      in.area[j] = r.area;
+      in.det[j] = r.det;
+      in.s[j] = r.s;
+    }
+    detail::face_terms(in, n, eps, theta, g != nullptr, term, ga, gb, gc);
+    for (int j = 0; j < n; ++j) {
+      e += term[j];
+      if (!g) continue;
+      const Eigen::Index f = faces ? (*faces)[static_cast<size_t>(i0 + j)] : i0 + j;
+      const int ia = F(f, 0), ib = F(f, 1), ic = F(f, 2);
+      for (int k = 0; k < 3; ++k) (*g)(ia, k) += ga[k][j];
+      for (int k = 0; k < 3; ++k) (*g)(ib, k) += gb[k][j];
+      for (int k = 0; k < 3; ++k) (*g)(ic, k) += gc[k][j];
+    }
   }
   return e;
 }

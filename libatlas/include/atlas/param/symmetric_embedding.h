@@ -19,7 +19,7 @@
 /// closest points (`skipped`, the input returned).
 /// Deterministic (serial; the work is capped by counts, not by time). Cost: the closest points
 /// once (O(#V log #F)), then per step O(#V) and an untangling when faces tip over: 0.6 s on
-/// TOSCA's cat0 (27.9k vertices), tens of seconds on meshes far from symmetric (until the caps).
+/// TOSCA's cat0 (27.9k vertices), 10-50 s on meshes far from symmetric (until the caps).
 #include <limits>
 #include <utility>
 #include <vector>
