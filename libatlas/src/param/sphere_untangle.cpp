@@ -204,10 +204,10 @@ struct Minimiser {
   double theta;
   int memory;
 
-  double eval(const Points& X, Points* g, const std::vector<int>& faces, double eps) const {
+  // `touched`: the vertices of `faces`, each once (the gradient rows the energy adds to)
+  double eval(const Points& X, Points* g, const std::vector<int>& faces, const std::vector<int>& touched, double eps) const {
     if (g)
-      for (int f : faces)
-        for (int k = 0; k < 3; ++k) g->row(F(f, k)).setZero();
+      for (int v : touched) g->row(v).setZero();
     return energy(F, X, ref, eps, theta, g, &faces);
   }
 
@@ -220,7 +220,17 @@ struct Minimiser {
     chart.centre(U);
     Eigen::VectorXd t = Eigen::VectorXd::Zero(n), gt, t_new, gt_new, d;
     Points G = Points::Zero(U.rows(), 3);
-    double E = eval(U, &G, faces, eps);
+    std::vector<int> touched;
+    {
+      std::vector<char> seen(static_cast<size_t>(U.rows()), 0);
+      for (int f : faces)
+        for (int k = 0; k < 3; ++k)
+          if (!seen[static_cast<size_t>(F(f, k))]) {
+            seen[static_cast<size_t>(F(f, k))] = 1;
+            touched.push_back(F(f, k));
+          }
+    }
+    double E = eval(U, &G, faces, touched, eps);
     E_start = E_end = E;
     chart.pull_back(t, U, G, gt);
     std::deque<Eigen::VectorXd> S, Y;
@@ -257,7 +267,7 @@ struct Minimiser {
         chart.place(t_new, trial);
         if (keep_positive && any_tipped(F, trial, faces)) continue;
         // the first trial (usually accepted) with its gradient: the same energy, in the same order
-        E_new = eval(trial, first ? &G_trial : nullptr, faces, eps);
+        E_new = eval(trial, first ? &G_trial : nullptr, faces, touched, eps);
         have_gradient = first;
         first = false;
         if (E_new <= E + 1e-4 * step * slope) {
@@ -271,7 +281,7 @@ struct Minimiser {
         break;
       }
       if (have_gradient) G.swap(G_trial);
-      else eval(trial, &G, faces, eps);
+      else eval(trial, &G, faces, touched, eps);
       chart.pull_back(t_new, trial, G, gt_new);
       Eigen::VectorXd s = t_new - t, y = gt_new - gt;
       const double sy = s.dot(y);
