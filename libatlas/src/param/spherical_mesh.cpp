@@ -157,11 +157,13 @@ Eigen::MatrixXd SphericalMesh::interpolate(const Points& q, const Eigen::MatrixX
   return out;
 }
 
-int SphericalMesh::flipped_triangles() const {
+int SphericalMesh::flipped_triangles() const { return tipped_faces(mesh_.F, sphere_); }
+
+int tipped_faces(const Faces& F, const Points& U) {
   int n = 0;
-  for (int f = 0; f < mesh_.F.rows(); ++f) {
-    const Vec3 a = sphere_.row(mesh_.F(f, 0)), b = sphere_.row(mesh_.F(f, 1)), c = sphere_.row(mesh_.F(f, 2));
-    if (a.dot(b.cross(c)) <= 0) ++n;
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const Vec3 a = U.row(F(f, 0)), b = U.row(F(f, 1)), c = U.row(F(f, 2));
+    if (!(a.dot(b.cross(c)) > 0)) ++n;
   }
   return n;
 }

@@ -8,19 +8,11 @@
 #include "atlas/core/error.h"
 #include "atlas/mesh/closest_point.h"
 #include "atlas/param/sphere_untangle.h"
+#include "atlas/param/spherical_mesh.h"
 #include "atlas/sphere/landmark_layout.h"
 
 namespace atlas::param {
 namespace {
-
-int tipped_faces(const Faces& F, const Points& U) {
-  int c = 0;
-  for (Eigen::Index t = 0; t < F.rows(); ++t) {
-    const Vec3 a = U.row(F(t, 0)).transpose(), b = U.row(F(t, 1)).transpose(), d = U.row(F(t, 2)).transpose();
-    if (a.cross(b).dot(d) <= 0) ++c;
-  }
-  return c;
-}
 
 // Where each vertex's mirror partner lies: the face and barycentric coordinates of the closest
 // point of the mesh to the vertex reflected by H (the reflection that best swaps the landmark pairs).

@@ -36,7 +36,7 @@ class SphericalMesh final : public sphere::SurfaceSource {
 
   const mesh::TriMesh& mesh() const { return mesh_; }
   const Points& embedding() const { return sphere_; }
-  /// Number of spherical triangles with negative orientation (det[u_a, u_b, u_c] < 0).
+  /// Number of spherical triangles that are not positively oriented (tipped_faces below).
   int flipped_triangles() const;
 
  private:
@@ -49,5 +49,9 @@ class SphericalMesh final : public sphere::SurfaceSource {
   // centroid in a gap)
   int weights(const Vec3& query, Vec3& bary) const;
 };
+
+/// The faces of F whose corners in U (#V x 3 unit vectors) are not positively oriented:
+/// det[u_a, u_b, u_c] <= 0, or not a number. O(#F).
+int tipped_faces(const Faces& F, const Points& U);
 
 }  // namespace atlas::param
