@@ -142,7 +142,7 @@ Runner add_symmetry(CLI::App& app) {
   sub->add_option("--max-mirror-gap", args->max_mirror_gap,
                   "Make the mirror-symmetric embedding only for meshes whose mirror gap (mean distance of a reflected "
                   "vertex to the mesh, over the bounding-box diagonal) is at most this (0-1; default: every mesh); saves "
-                  "its cost (15-54 s on TOSCA's meshes) where the gap is larger")
+                  "its cost (10-34 s on articulated TOSCA meshes) where the gap is larger")
       ->check(finite_range(0.0, 1.0));
   sub->add_flag("--json", args->json, "Machine-readable summary on stdout (progress on stderr)");
   add_force_option(sub, args->force);

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace atlas::test {
@@ -34,6 +35,10 @@ struct ProcessLimits {
   double seconds = kDefaultLimitSeconds;  ///< wall-clock limit
   unsigned long long address_bytes = 0;  ///< RLIMIT_AS (0: none)
   std::vector<std::string> env;          ///< NAME=VALUE entries added to the environment
+  ProcessLimits() = default;
+  // implicit, so that {300} reads as a 300 s limit
+  ProcessLimits(double s, unsigned long long bytes = 0, std::vector<std::string> e = {})
+      : seconds(s), address_bytes(bytes), env(std::move(e)) {}
 };
 
 inline ProcessResult run_process(const std::string& program, const std::vector<std::string>& args,

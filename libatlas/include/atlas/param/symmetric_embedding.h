@@ -19,7 +19,7 @@
 /// closest points (`skipped`, the input returned).
 /// Deterministic (serial; the work is capped by counts, not by time). Cost: the closest points
 /// once (O(#V log #F)), then per step O(#V) and an untangling when faces tip over: 0.6 s on
-/// TOSCA's cat0 (27.9k vertices), 10-50 s on meshes far from symmetric (until the caps).
+/// TOSCA's cat0 (27.9k vertices), 10-34 s on articulated poses (mostly until the caps).
 #include <limits>
 #include <utility>
 #include <vector>
@@ -42,7 +42,7 @@ struct SymmetrizeOptions {
   /// Skip meshes whose mirror gap (SymmetrizeResult::mirror_gap) exceeds this (default: none). A
   /// speed knob, not a safeguard: with TOSCA's class landmarks the gap is 0-6e-4 for the symmetric
   /// poses 0 and 0.003-0.067 for the others, and on 12 of those (gaps 0.003-0.060) the symmetric
-  /// embedding still lowered 9 scores, by 1-27%, the largest gap among them 0.034; it took 15-54 s
+  /// embedding still lowered 9 scores, by 1-27%, the largest gap among them 0.034; it took 10-34 s
   /// each against 0.7 s for a score (docs/statistics.md, "Symmetric embedding")
   double max_mirror_gap = std::numeric_limits<double>::infinity();
 };

@@ -36,7 +36,7 @@ struct SymmetryRun {
   /// where the atlas stores the mesh, its embedding and a mirror-symmetric layout with pairs, and
   /// keep whichever of the two gives the shorter geodesic: both describe the same mesh, and the
   /// distance is an infimum over parameterisations (if making or scoring it fails, the stored
-  /// embedding's score stands). Cost: the embedding (0.6-54 s on TOSCA's 20-30k-vertex meshes,
+  /// embedding's score stands). Cost: the embedding (0.6-34 s on TOSCA's 20-30k-vertex meshes,
   /// most of it untangling; a score takes about 0.7 s) and a second score. With
   /// `symmetrize.max_mirror_gap` set, a mesh whose mirror gap exceeds it costs only its closest
   /// points (about 0.1 s) and keeps the stored embedding's score. The meshes are read per chunk of 8 shapes
