@@ -344,6 +344,8 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
   }
   const auto runs = pipeline::symmetry_in_atlas(atlas, {}, {}, true);
   REQUIRE(runs.size() == 2);
+  CHECK(runs[0].name == "c0");
+  CHECK(runs[1].name == "c1");
   INFO("c0 " << runs[0].result.asymmetry << ", c1 " << runs[1].result.asymmetry);
   CHECK_FALSE(runs[0].result.resampled);
   // through its mesh: the stored embedding of the symmetric creature is not mirror-symmetric, so

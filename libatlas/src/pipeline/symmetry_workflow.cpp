@@ -78,8 +78,7 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
       meshes.emplace_back();
       sourced.emplace_back();
       StoredSymmetry s;
-      s.id = id;
-      s.name = r.shape(id).name;
+      s.id = id;  // its name is read with its mesh, per chunk
       out.push_back(std::move(s));
     }
   }
@@ -90,6 +89,7 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
     const io::AtlasReader r(atlas);
     for (int i = begin; i < end; ++i) {
       io::ShapeRecord rec = r.shape(out[static_cast<size_t>(i)].id);
+      out[static_cast<size_t>(i)].name = rec.name;
       const shape_space::PreShape& f = shapes[static_cast<size_t>(i)];
       const bool has_mesh = rec.embedding && rec.embedding->rows() == rec.mesh.V.rows();
       if (opts.symmetrise_rounds > 0 && has_mesh) {
