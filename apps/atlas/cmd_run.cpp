@@ -56,8 +56,9 @@ struct MeshEntry {
   YAML::Node node;
 };
 
-// A list of {mesh, landmarks, label, name} or {glob, landmarks, label} entries; {stem} in
-// `landmarks` is each mesh's file stem. Missing files and globs that match nothing are errors.
+// A list of {mesh, landmarks, label, name} or {glob, landmarks, label, name} entries; {stem} in
+// `landmarks` and `name` is each mesh's file stem (a glob's name must have it when the glob
+// matches more than one mesh). Missing files and globs that match nothing are errors.
 std::vector<MeshEntry> read_mesh_list(const std::string& file, const YAML::Node& root, const std::string& key, const fs::path& base,
                                       bool need_landmarks) {
   std::vector<MeshEntry> out;
@@ -86,13 +87,18 @@ std::vector<MeshEntry> read_mesh_list(const std::string& file, const YAML::Node&
     } else {
       fail(file, e, where, "needs 'mesh' or 'glob'");
     }
+    const std::string name = e["name"] ? get<std::string>(file, e, "name", where, "a string", "") : "";
+    if (meshes.size() > 1 && !name.empty() && name.find("{stem}") == std::string::npos)
+      fail(file, e["name"], where + ".name",
+           "the glob matches " + std::to_string(meshes.size()) + " meshes, so the name needs {stem} (e.g. '" + name + "_{stem}')");
+    auto with_stem = [](std::string text, const std::string& mesh) {
+      for (size_t p; (p = text.find("{stem}")) != std::string::npos;) text.replace(p, 6, fs::path(mesh).stem().string());
+      return text;
+    };
     for (const auto& m : meshes) {
-      MeshEntry item{m, "", label, "", where, e};
-      if (e["name"] && meshes.size() == 1) item.name = get<std::string>(file, e, "name", where, "a string", "");
+      MeshEntry item{m, "", label, with_stem(name, m), where, e};
       if (!lm.empty()) {
-        std::string l = lm;
-        for (size_t p; (p = l.find("{stem}")) != std::string::npos;) l.replace(p, 6, fs::path(m).stem().string());
-        item.landmarks = resolve(base, l);
+        item.landmarks = resolve(base, with_stem(lm, m));
         if (!fs::is_regular_file(item.landmarks))
           fail(file, e["landmarks"], where + ".landmarks", "no such file " + item.landmarks + " (for " + m + ")");
       }
@@ -201,6 +207,9 @@ study::StudyConfig read_config(const std::string& file) {
   if (const YAML::Node k = root["classify"]) {
     check_keys(file, k, "classify", {"k"});
     c.classify_k = get<std::vector<int>>(file, k, "k", "classify", "a list of integers", c.classify_k);
+    if (c.classify_k.empty()) fail(file, k["k"], "classify.k", "must list at least one k");
+    for (int v : c.classify_k)
+      if (v < 1) fail(file, k["k"], "classify.k", "every k must be >= 1 (got " + std::to_string(v) + ")");
   }
   if (const YAML::Node q = root["query"]) {
     check_keys(file, q, "query", {"k", "class_means"});

@@ -18,7 +18,9 @@
 #include <sstream>
 
 #include "atlas/atlas_io/atlas_file.h"
+#include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
+#include "atlas/study/study.h"
 #include "creature_files.h"
 #include "subprocess.h"
 #include "test_support.h"
@@ -128,6 +130,7 @@ Study make_study(const std::string& name) {
 TEST_CASE("atlas run: a study from one config, its report, and a resumed run that recomputes nothing",
           "[e2e][study][slow]") {
   const Study s = make_study("study_run");
+  std::ofstream(s.config, std::ios::app) << "classify: {k: [1, 2]}\n";  // the report's k-NN table shows these
   // interrupted part way: Ctrl-C (SIGINT) after 2 s, then SIGKILL (at the time limit) after 3 s
   // more, then re-run to the end
   CHECK(interrupt_after({"run", s.config}, 2.0, SIGINT) == SIGINT);
@@ -194,6 +197,14 @@ TEST_CASE("atlas run: a study from one config, its report, and a resumed run tha
     ++rows;
   }
   CHECK(rows == 6);
+  // the k-NN table has the config's k (1 and 2), not the default 1 and 3
+  const auto knn_at = html.find("<h3>Leave-one-out k-NN classification</h3>");
+  REQUIRE(knn_at != std::string::npos);
+  const std::string knn = html.substr(knn_at, html.find("</table>", knn_at) - knn_at);
+  CHECK(contains(knn, "<tr><td>1</td>"));
+  CHECK(contains(knn, "<tr><td>2</td>"));
+  CHECK_FALSE(contains(knn, "<tr><td>3</td>"));
+  CHECK(contains(full.output, "leave-one-out 2-NN accuracy"));
   // a further run recomputes nothing
   const auto again = test::run_atlas_cli({"run", s.config}, {300});
   INFO(again.output);
@@ -224,6 +235,8 @@ TEST_CASE("atlas run: config errors name the key and its line before any work", 
       {"straight/c*.off", "curved/c*.off", {"line 5", "'shapes[0].glob': matches no file"}},
       {"bent/{stem}.txt", "bent/{stem}.lm", {"'shapes[1].landmarks': no such file"}},
       {"report]", "reprot]", {"unknown stage 'reprot'"}},
+      {"label: straight}", "label: straight, name: cat}",
+       {"line 5", "'shapes[0].name': the glob matches 3 meshes, so the name needs {stem}"}},
       // the query keys
       {", landmarks: \"query/q0.txt\"", "", {"line 11", "'queries[0].landmarks': missing"}},
       {"query/q1.off", "query/q9.off", {"line 12", "'queries[1].mesh': no such file"}},
@@ -232,6 +245,8 @@ TEST_CASE("atlas run: config errors name the key and its line before any work", 
       {"query: {k: 2}", "query: {k: 0}", {"line 13", "'query.k': must be >= 1"}},
       {"query: {k: 2}", "query: {kk: 2}", {"line 13", "'query.kk': unknown key"}},
       {"query: {k: 2}", "query: {class_means: maybe}", {"line 13", "'query.class_means': expected true or false"}},
+      {"", "classify: {k: [1, 0]}\n", {"line 15", "'classify.k': every k must be >= 1 (got 0)"}},
+      {"", "classify: {k: []}\n", {"line 15", "'classify.k': must list at least one k"}},
       {kQueries, "", {"line 7", "'stages': the query stage needs 'queries'"}},
       // the template mode's keys
       {"", "auto_landmarks: {template: straight/c9.off, landmarks: straight/c0.txt}\n",
@@ -253,4 +268,14 @@ TEST_CASE("atlas run: config errors name the key and its line before any work", 
   }
   // none of these started any work
   CHECK_FALSE(fs::exists(s.dir + "/study.h5"));
+}
+
+TEST_CASE("run_study: a k below 1 is refused before any work", "[e2e][study]") {
+  const Study s = make_study("study_bad_k");
+  study::StudyConfig c;
+  c.atlas = s.dir + "/lib.h5";
+  c.stages = {"validate", "classify"};
+  c.classify_k = {1, 0};
+  CHECK_THROWS_AS(study::run_study(c, {}), InvalidArgument);
+  CHECK_FALSE(fs::exists(c.atlas));
 }

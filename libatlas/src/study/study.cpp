@@ -338,7 +338,9 @@ struct Runner {
       note("report", "geodesic " + a + " - " + b);
       pipeline::geodesic_in_atlas(c.atlas, a, b, {}, true);
     }
-    const report::ReportSummary s = report::write_study_report(c.atlas, c.report_dir, c.report);
+    report::ReportOptions ro = c.report;
+    ro.knn = c.classify_k;  // the report's k-NN table shows the k the classify stage printed
+    const report::ReportSummary s = report::write_study_report(c.atlas, c.report_dir, ro);
     out.report_index = s.index;
     out.computed["report"] = static_cast<int>(pairs.size());
     out.figures = static_cast<int>(s.figures.size());
@@ -352,6 +354,8 @@ StudyResult run_study(const StudyConfig& config, const std::function<void(const 
   for (const auto& s : config.stages)
     if (std::find(stage_names().begin(), stage_names().end(), s) == stage_names().end())
       throw InvalidArgument("run_study: unknown stage '" + s + "'");
+  for (int k : config.classify_k)  // checked before any work, not when the classify stage comes
+    if (k < 1) throw InvalidArgument("run_study: classify_k must be >= 1 (got " + std::to_string(k) + ")");
   Runner run{config, on_event, {}, {}};
   for (const auto& stage : stage_names()) {
     if (std::find(config.stages.begin(), config.stages.end(), stage) == config.stages.end()) continue;
