@@ -83,6 +83,42 @@ TEST_CASE("options to JSON and back, and clear errors for bad JSON", "[pipeline]
   const auto po2 = pipeline::param_options_from_json(pipeline::to_json(po));
   CHECK(po2.embed.area_weight == 0.5);
   CHECK(po2.fidelity == false);
+  // the keys added later are written only when set (the default strings, which stored results are
+  // compared by, do not change), and when set they reach the string and come back
+  for (const char* key : {"pre_shape", "stop_on_failed_step", "landmark_flow", "flow_sweeps", "flow_level", "force_flow",
+                          "force_untangle", "untangle_level", "untangle_relax_iterations"}) {
+    INFO(key);
+    CHECK_THAT(pipeline::to_json(shape_space::DistanceOptions{}) + pipeline::to_json(shape_space::ExpOptions{}) +
+                   pipeline::to_json(param::ParamOptions{}) + pipeline::to_json(stats::KarcherOptions{}),
+               !Catch::Contains(key));
+  }
+  shape_space::DistanceOptions dp;
+  dp.path.pre_shape = false;
+  CHECK(pipeline::to_json(dp) != pipeline::to_json(shape_space::DistanceOptions{}));
+  CHECK_FALSE(pipeline::distance_options_from_json(pipeline::to_json(dp)).path.pre_shape);
+  shape_space::ExpOptions ep;
+  ep.pre_shape = false;
+  ep.stop_on_failed_step = true;
+  const auto ep2 = pipeline::exp_options_from_json(pipeline::to_json(ep));
+  CHECK_FALSE(ep2.pre_shape);
+  CHECK(ep2.stop_on_failed_step);
+  param::ParamOptions pf;
+  pf.landmark_flow = false;
+  pf.embed.flow_sweeps = 7;
+  pf.embed.flow_level = 300;
+  pf.embed.force_flow = true;
+  pf.embed.force_untangle = true;
+  pf.embed.untangle_level = 500;
+  pf.embed.untangle_relax_iterations = 99;
+  const auto pf2 = pipeline::param_options_from_json(pipeline::to_json(pf));
+  CHECK_FALSE(pf2.landmark_flow);
+  CHECK(pf2.embed.flow_sweeps == 7);
+  CHECK(pf2.embed.flow_level == 300);
+  CHECK(pf2.embed.force_flow);
+  CHECK(pf2.embed.force_untangle);
+  CHECK(pf2.embed.untangle_level == 500);
+  CHECK(pf2.embed.untangle_relax_iterations == 99);
+  CHECK(pipeline::to_json(pf2) == pipeline::to_json(pf));
   // absent keys keep their defaults
   CHECK(pipeline::registration_options_from_json("{\"kappa\": 0.25}").kappa == 0.25);
   CHECK(pipeline::registration_options_from_json("{}").degrees == registration::RegistrationOptions().degrees);

@@ -26,6 +26,12 @@ class Writer {
     for (const auto& [value, name] : names)
       if (value == x) j[key] = name;
   }
+  // a key written only when its value is not the default: options added after atlases stored
+  // their strings leave those strings as they were, so the stored results are still reused
+  template <class T>
+  void opt(const char* key, T& x, const T& fallback) {
+    if (x != fallback) j[key] = x;
+  }
   template <class S>
   void sub(const char* key, S& s);
   template <class S>
@@ -48,6 +54,10 @@ class Reader {
     } catch (const json::exception&) {
       throw InvalidArgument("option '" + where_ + key + "': wrong type (" + std::string(j_.at(key).type_name()) + ")");
     }
+  }
+  template <class T>
+  void opt(const char* key, T& x, const T&) {
+    (*this)(key, x);
   }
   template <class E>
   void choice(const char* key, E& x, const std::vector<std::pair<E, const char*>>& names) {
@@ -123,6 +133,7 @@ template <class V>
 void fields(V& v, geodesic::PathOptions& o) {
   v.list("levels", o.levels);
   v("rel_tol", o.rel_tol);
+  v.opt("pre_shape", o.pre_shape, geodesic::PathOptions{}.pre_shape);
 }
 template <class V>
 void fields(V& v, shape_space::DistanceOptions& o) {
@@ -147,6 +158,9 @@ void fields(V& v, shape_space::ExpOptions& o) {
   v("max_cg", o.max_cg);
   v("length_tolerance", o.length_tolerance);
   v("max_shots", o.max_shots);
+  const shape_space::ExpOptions d;
+  v.opt("pre_shape", o.pre_shape, d.pre_shape);
+  v.opt("stop_on_failed_step", o.stop_on_failed_step, d.stop_on_failed_step);
 }
 template <class V>
 void fields(V& v, stats::KarcherOptions& o) {
@@ -167,11 +181,19 @@ void fields(V& v, param::EmbedOptions& e) {
   v("final_sweeps", e.final_sweeps);
   v("landmark_level", e.landmark_level);
   v("landmark_stages", e.landmark_stages);
+  const param::EmbedOptions d;
+  v.opt("flow_sweeps", e.flow_sweeps, d.flow_sweeps);
+  v.opt("flow_level", e.flow_level, d.flow_level);
+  v.opt("force_flow", e.force_flow, d.force_flow);
+  v.opt("force_untangle", e.force_untangle, d.force_untangle);
+  v.opt("untangle_level", e.untangle_level, d.untangle_level);
+  v.opt("untangle_relax_iterations", e.untangle_relax_iterations, d.untangle_relax_iterations);
 }
 template <class V>
 void fields(V& v, param::ParamOptions& o) {
   v.sub("embed", o.embed);
   v("fidelity", o.fidelity);
+  v.opt("landmark_flow", o.landmark_flow, param::ParamOptions{}.landmark_flow);
 }
 
 template <class S>

@@ -1,8 +1,13 @@
 #pragma once
 /// Option structs to and from JSON text, so that the exact options of every stored result can be
 /// recorded (the atlas's `options` attributes) and read back, and a config can set them. Every key
-/// of a struct is written (except a registration's `feature_weight`, written only when non-zero so
-/// that plain registrations' strings, which the atlas compares to reuse results, are unchanged);
+/// of a struct is written, except those added after atlases had stored their strings, which are
+/// written only when they differ from their defaults, so that the strings the atlas compares to
+/// reuse results are unchanged for default options: a registration's `feature_weight`, a path's
+/// and an exp map's `pre_shape`, the exp map's `stop_on_failed_step`, the parameterisation's
+/// `landmark_flow` and the embedding's flow and untangling settings (`flow_sweeps`, `flow_level`,
+/// `force_flow`, `force_untangle`, `untangle_level`, `untangle_relax_iterations`). Callbacks and
+/// landmark data (mirror pairs) are not options and are not written;
 /// on reading, absent keys keep their defaults and an unknown key, a
 /// wrong type or a bad value is an error naming the key. JSON stays inside the library
 /// (nlohmann/json in the .cpp).
