@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "atlas/landmarks/hks.h"
+#include "atlas/mesh/cotan_laplacian.h"
 #include "atlas/mesh/laplace_beltrami.h"
 #include "atlas/synth/shapes.h"
 

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "atlas/core/error.h"
+#include "atlas/mesh/cotan_laplacian.h"
 #include "atlas/mesh/laplace_beltrami.h"
 
 namespace atlas::mesh {

@@ -1,6 +1,8 @@
 // The Laplace-Beltrami operator and its smallest eigenpairs (see laplace_beltrami.h).
 #include "atlas/mesh/laplace_beltrami.h"
 
+#include "atlas/mesh/cotan_laplacian.h"
+
 #include <Eigen/SparseCholesky>
 #include <Spectra/MatOp/SparseSymMatProd.h>
 #include <Spectra/SymGEigsShiftSolver.h>

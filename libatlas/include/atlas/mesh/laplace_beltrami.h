@@ -1,12 +1,8 @@
 #pragma once
-/// The Laplace-Beltrami operator of a triangle mesh and its smallest eigenpairs.
+/// The smallest eigenpairs of the Laplace-Beltrami operator of a triangle mesh.
 ///
-/// cotan_laplacian: the cotangent stiffness S (#V x #V, symmetric positive semi-definite,
-/// S_ij = -(cot a_ij + cot b_ij)/2 on edges, rows summing to 0; dimensionless, so unchanged by
-/// scaling the mesh) and the lumped mass M (#V, a third of the area of the faces around each
-/// vertex; area units). Cost O(#F). Obtuse faces give negative off-diagonal weights; S stays PSD.
-///
-/// laplace_spectrum: the K smallest eigenpairs of S phi = lambda M phi on the mesh scaled to unit
+/// laplace_spectrum: the K smallest eigenpairs of S phi = lambda M phi (S the cotangent stiffness,
+/// M the lumped mass: mesh/cotan_laplacian.h) on the mesh scaled to unit
 /// area (so eigenvalues are scale invariant; a unit-area sphere has lambda = 4 pi l (l + 1) with
 /// multiplicity 2l + 1). Spectra's generalised shift-invert Lanczos (SymGEigsShiftSolver,
 /// ShiftInvert mode) on (S - sigma M)^-1 M with sigma = `shift` < 0 (S - sigma M is then positive
@@ -16,22 +12,15 @@
 /// takes about a second. Errors: InvalidArgument (K out of range, empty mesh, shift >= 0),
 /// NumericalError (a degenerate mesh whose factorisation fails); a solver that does not converge
 /// is reported in the result (converged = false, with Spectra's status), not thrown.
+/// (Dense Eigen types only: the sparse operator is in its own header, so the many users of the
+/// spectrum do not compile Eigen/Sparse.)
 #include <string>
 
-#include <Eigen/Sparse>
+#include <Eigen/Core>
 
 #include "atlas/mesh/tri_mesh.h"
 
 namespace atlas::mesh {
-
-struct CotanLaplacian {
-  Eigen::SparseMatrix<double> stiffness;  ///< S, #V x #V
-  Eigen::VectorXd mass;                   ///< diagonal of the lumped M, #V
-  double area = 0;                        ///< total area (sum of mass)
-};
-
-/// @throws InvalidArgument for an empty mesh or a face index out of range.
-CotanLaplacian cotan_laplacian(const TriMesh& mesh);
 
 struct LaplaceSpectrum {
   Eigen::VectorXd values;   ///< K eigenvalues, ascending (the first ~0: constants)
