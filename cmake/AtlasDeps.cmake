@@ -31,6 +31,7 @@ endif()
 atlas_require_package(nlohmann_json nlohmann-json3-dev)
 if(ATLAS_BUILD_APPS)
   atlas_require_package(CLI11 libcli11-dev)
+  atlas_require_package(yaml-cpp libyaml-cpp-dev)  # the study configs of `atlas run`
 endif()
 if(ATLAS_BUILD_TESTS)
   atlas_require_package(Catch2 catch2)

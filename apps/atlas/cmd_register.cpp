@@ -122,7 +122,7 @@ Runner add_register(CLI::App& app) {
   sub->add_option("--degrees", args->degrees, "Harmonic degree per level")->delimiter(',')->check(CLI::Range(1, 64));
   sub->add_option("--iterations", args->iterations, "Maximum steps per level")->delimiter(',')->check(CLI::Range(0, 100000));
   sub->add_option("--min-jacobian", args->min_jacobian, "Smallest accepted cell area ratio of gamma, initial landmark warp included, on each level's "
-                  "grid [0.05]; 0.3 suits articulated poses")
+                  "grid [0.05]; 0.1 with --feature-weight 1 is the correspondence preset for poses of one class (docs/evaluation.md)")
       ->check(finite_range(1e-6, 0.99));
   sub->add_option("--feature-weight", args->feature_weight,
                   "Atlas mode: weight of the landmark-distance feature term [0 = off]; 1 with --min-jacobian 0.1 is the "

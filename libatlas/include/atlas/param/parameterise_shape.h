@@ -79,7 +79,8 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
 /// The report as named figures (the keys stored in an atlas shape's `quality`, see
 /// docs/atlas-format.md): param_flipped_faces, param_log_area_{mean_abs,p5,p50,p95},
 /// param_fidelity_{grid_to_mesh,mesh_to_grid}_{mean,p95} (fractions of the diagonal),
-/// param_landmark_error, param_warp_steps, param_seconds.
+/// param_landmark_error, param_warp_steps, param_seconds, param_area_weight (the embedding's
+/// theta actually used).
 std::map<std::string, double> quality_figures(const ParamResult& r);
 
 }  // namespace atlas::param

@@ -23,7 +23,7 @@
 
 namespace atlas::registration {
 
-/// How the descent direction is computed (see register_pair.cpp): the exact discrete
+/// How the descent direction is computed (see src/registration/register_surfaces.cpp): the exact discrete
 /// derivative of E (default), or the continuum formula g - grad h (docs/registration.md).
 enum class GradientForm { Discrete, Continuum };
 
