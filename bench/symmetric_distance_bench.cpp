@@ -3,10 +3,15 @@
 // datasets/landmarks/elasticMetrics, read as `atlas geodesic A B --landmarks LA LB` reads them,
 // on the default grid, one thread. Prints the distance and the median (and minimum) of R runs of
 // the whole distance and of its parts: both registrations, the direction choice (the two quick
-// paths), the final path. Usage: symmetric_distance_bench [--runs R] [DATA_DIR]
+// paths), the final path. With --jitter J, also the distance's spread under J perturbations of
+// the input at round-off level (every coordinate of B times 1 + 1e-13 n, n standard normal, seeds
+// 1..J): how far a single distance moves when only its last bits do (docs/geodesics.md).
+// Usage: symmetric_distance_bench [--runs R] [--jitter J] [DATA_DIR]
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -28,10 +33,11 @@ int main(int argc, char** argv) {
   omp_set_num_threads(1);
 #endif
   std::string data = ATLAS_SHARED_DATA;
-  int runs = 5;
+  int runs = 5, jitter = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--runs" && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--jitter" && i + 1 < argc) jitter = std::max(0, std::atoi(argv[++i]));
     else data = a;
   }
   const std::string em = data + "/elasticMetrics_50x99/", lm = std::string(ATLAS_SOURCE_DIR) + "/datasets/landmarks/elasticMetrics/";
@@ -42,6 +48,7 @@ int main(int argc, char** argv) {
   std::printf("symmetric distance, default grid 72 x 144, one thread, median (min) of %d runs\n", runs);
   std::printf("| pair | distance | total s | registrations s | direction choice s | path s | L-BFGS its |\n");
   std::printf("|---|---:|---:|---:|---:|---:|---:|\n");
+  std::vector<std::string> spread;
   for (auto [a, b] : {std::pair{"cat1", "cat2"}, {"horse0", "horse2"}, {"hand4", "hand5"}}) {
     const auto p = pipeline::read_surface_pair(em + a + "_50_99.txt", em + b + "_50_99.txt", {},
                                                {lm + a + ".txt", lm + b + ".txt"});
@@ -64,6 +71,28 @@ int main(int argc, char** argv) {
     std::printf("| %s-%s | %.10f | %.3f (%.3f) | %.3f | %.3f | %.3f | %d |\n", a, b, r.distance, med(total), mn(total), med(reg),
                 med(choice), med(path), r.path.iterations);
     std::fflush(stdout);
+    if (jitter > 0) {
+      std::vector<double> d;
+      for (int seed = 1; seed <= jitter; ++seed) {
+        Points f2 = p.b.surface();
+        std::mt19937_64 gen(seed);
+        std::normal_distribution<double> n(0.0, 1.0);
+        for (Eigen::Index i = 0; i < f2.rows(); ++i)
+          for (int c = 0; c < 3; ++c) f2(i, c) *= 1.0 + 1e-13 * n(gen);
+        d.push_back(shape_space::shape_distance(*p.grid, p.a.surface(), f2, o).distance / r.distance - 1.0);
+      }
+      std::sort(d.begin(), d.end());
+      char line[256];
+      std::snprintf(line, sizeof line, "| %s-%s | %d | %+.2f%% | %+.2f%% | %+.2f%% | %d of %d |", a, b, jitter, 100 * d.front(),
+                    100 * d[d.size() / 2], 100 * d.back(),
+                    int(std::count_if(d.begin(), d.end(), [](double x) { return std::abs(x) > 0.005; })), jitter);
+      spread.push_back(line);
+    }
+  }
+  if (!spread.empty()) {
+    std::printf("\ndistance under round-off perturbations of B (1e-13 relative), relative to the unperturbed one\n");
+    std::printf("| pair | runs | min | median | max | beyond 0.5%% |\n|---|---:|---:|---:|---:|---:|\n");
+    for (const auto& l : spread) std::printf("%s\n", l.c_str());
   }
   return 0;
 }
