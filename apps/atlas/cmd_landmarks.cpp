@@ -163,7 +163,7 @@ Runner add_landmarks(CLI::App& app) {
   mat->add_option("--configurations", m->opts.configurations, "Configurations listed")->default_val(5)->check(CLI::Range(1, 100));
   mat->add_option("--votes", m->opts.votes, "Sampled triplets")->default_val(20000)->check(CLI::Range(1, 10000000));
   mat->add_option("--candidates", m->opts.candidates, "Candidates per landmark")->default_val(6)->check(CLI::Range(1, 100));
-  mat->add_option("--seed", m->opts.seed, "Random seed of the voting")->default_val(1);
+  mat->add_option("--seed", m->opts.seed, "Random seed of the voting")->default_val(1)->check(seed_value());
   mat->add_option("--orientation-weight", m->opts.orientation_weight,
                   "Weight of the dense orientation vote in the ranking (0: landmarks alone)")
       ->default_val(landmarks::MatchOptions().orientation_weight)

@@ -48,6 +48,11 @@ Points read_targets(const std::string& path, int n) {
 }
 
 int run_param(const ParamArgs& a) {
+  // every usage error before any work or output
+  if (a.landmarks.empty() && !a.targets.empty()) throw UsageError("--targets needs --landmarks");
+  if (a.landmarks.empty() && !a.landmarks_out.empty()) throw UsageError("--landmarks-out needs --landmarks");
+  if (!a.sphere_mesh.empty() && file_extension(a.sphere_mesh) != ".off" && file_extension(a.sphere_mesh) != ".ply")
+    throw IoError(a.sphere_mesh, "cannot write format '" + file_extension(a.sphere_mesh) + "' (supported: .off .ply)");
   check_outputs({a.out, a.save_targets, a.landmarks_out, a.sphere_mesh, a.report}, a.force);
   pipeline::MeshInputOptions mo;
   mo.max_hole_edges = a.max_hole;

@@ -95,7 +95,7 @@ int run_mean(const MeanArgs& a) {
 
 void write_surfaces(const std::string& dir, const sphere::Grid& g, const std::vector<Points>& surfaces,
                     const std::vector<std::string>& names) {
-  std::filesystem::create_directories(dir);
+  make_output_dir(dir);
   std::vector<std::string> files;
   for (const auto& n : names) files.push_back(dir + "/" + n);
   pipeline::write_surfaces(g, surfaces, files);
@@ -225,7 +225,7 @@ int run_distances(const DistancesArgs& a) {
       files.push_back(a.out + b);
     }
     check_outputs(files, a.force);
-    std::filesystem::create_directories(a.out);
+    make_output_dir(a.out);
     size_t pairs = 0;
     for (size_t k = 0; k < tasks.size(); ++k) {
       pipeline::write_distance_task(files[k], tasks[k]);
@@ -461,7 +461,7 @@ Runner add_distances(CLI::App& app) {
   sub->add_option("atlas", args->atlas, "Atlas file (not with --task)");
   sub->add_option("--shapes", args->shapes, "The shapes, by id or name (comma separated; default: every parameterised shape)")
       ->delimiter(',');
-  sub->add_option("--plan", args->plan, "Split the missing pairs into this many task files (-o DIR)")->check(CLI::Range(1, 1000000));
+  sub->add_option("--plan", args->plan, "Split the missing pairs into this many task files (-o DIR; at most 100000)")->check(CLI::Range(1, 100000));
   sub->add_option("--task", args->task, "Compute one task file of a plan (-o RESULT.json); the atlas is only read");
   sub->add_option("--merge", args->merge, "Store the results of tasks in the atlas");
   sub->add_option("-o,--output", args->out, "The plan's folder, or the task's result file");
@@ -509,7 +509,7 @@ Runner add_sample(CLI::App& app) {
   auto* sub = app.add_subcommand("sample", "Random shapes from the atlas's PCA model, by the exp map at its mean");
   sub->add_option("atlas", args->atlas, "Atlas file")->required();
   sub->add_option("-n", args->n, "How many")->default_val(5)->check(CLI::Range(1, 100000));
-  sub->add_option("--seed", args->seed, "Random seed")->default_val(1);
+  sub->add_option("--seed", args->seed, "Random seed")->default_val(1)->check(seed_value());
   sub->add_option("-o,--output", args->out, "Output folder (sampleNNN.ply)")->required();
   sub->add_flag("--json", args->json, "Machine-readable summary");
   add_force_option(sub, args->force);

@@ -73,7 +73,7 @@ int run_symmetry(const SymmetryArgs& a) {
       run);
   const double analysis = clock.elapsed() - t_call;  // wall time: the shapes run in parallel
   if (!a.export_dir.empty()) {
-    std::filesystem::create_directories(a.export_dir);
+    make_output_dir(a.export_dir);
     for (const auto& s : runs)
       pipeline::write_surfaces(grid, {s.result.distance.path.path.front(),
                                       s.result.distance.registration.registered, s.result.symmetrised},

@@ -100,7 +100,7 @@ Runner add_synth(CLI::App& app) {
   sub->add_option("out_dir", args->out_dir, "Output folder")->required();
   sub->add_option("--shape", args->shape, "creature, sphere, ellipsoid or star")->default_val("creature");
   sub->add_option("--count", args->count, "How many shapes")->default_val(1)->check(CLI::Range(1, 10000));
-  sub->add_option("--seed", args->seed, "Random seed of the family")->default_val(1);
+  sub->add_option("--seed", args->seed, "Random seed of the family")->default_val(1)->check(seed_value());
   sub->add_option("--subdivisions", args->subdivisions, "Icosphere level of the meshes")
       ->default_val(5)
       ->check(CLI::Range(0, 7));

@@ -1,6 +1,7 @@
 #pragma once
 // Subcommand registration for the atlas program. Each subcommand parses its options, calls the
 // library and maps exceptions to an exit status; no algorithms live here.
+#include <cerrno>
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdlib>
@@ -29,6 +30,21 @@ inline CLI::Validator finite_range(double lo, double hi) {
         return "";
       },
       "FINITE in [" + CLI::detail::to_string(lo) + " - " + CLI::detail::to_string(hi) + "]");
+}
+
+// A seed: decimal digits only, within 64 bits (CLI11 would wrap "-1" to 2^64 - 1 and saturate a
+// number that does not fit).
+inline CLI::Validator seed_value() {
+  return CLI::Validator(
+      [](std::string& s) -> std::string {
+        if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos)
+          return "'" + s + "' is not a seed (a whole number from 0 to 18446744073709551615)";
+        errno = 0;
+        std::strtoull(s.c_str(), nullptr, 10);
+        if (errno == ERANGE) return "seed " + s + " does not fit in 64 bits (at most 18446744073709551615)";
+        return "";
+      },
+      "UINT64");
 }
 
 // The grid options shared by the commands that create grid surfaces (--n-theta, --n-phi).

@@ -214,6 +214,34 @@ TEST_CASE("outputs: an existing file needs --force, and an atlas is never overwr
   r = run_atlas_cli({"register", out, out, "--export", dir + "/exp"});
   CHECK(r.status == 1);
   CHECK(contains(r.output, "fixed.ply: exists"));
+  // two outputs of one command on one file: refused before the work, --force or not
+  for (bool force : {false, true}) {
+    std::vector<std::string> a = {"param", dir + "/s.off", "-o", dir + "/same.txt", "--report", dir + "/./same.txt", "--n-theta", "16", "--n-phi", "32"};
+    if (force) a.push_back("--force");
+    r = run_atlas_cli(a);
+    CHECK(r.status == 1);
+    CHECK(contains(r.output, "is given for two outputs of this command"));
+    CHECK_FALSE(fs::exists(dir + "/same.txt"));
+  }
+  r = run_atlas_cli({"register", out, out, "--export", dir + "/exp2", "--save-gamma", dir + "/exp2/fixed.ply"});
+  CHECK(r.status == 1);
+  CHECK(contains(r.output, "is given for two outputs of this command"));
+  // an output folder that is a file, or inside one: one error before the work, not an internal error
+  r = run_atlas_cli({"register", out, out, "--export", out});
+  CHECK(r.status == 1);
+  CHECK(contains(r.output, "is not a folder"));
+  r = run_atlas_cli({"param", dir + "/s.off", "-o", out + "/x.txt", "--n-theta", "16", "--n-phi", "32"});
+  CHECK(r.status == 1);
+  CHECK(contains(r.output, "is not a folder"));
+  CHECK_FALSE(contains(r.output, "internal error"));
+  // a usage error of param is found before anything is written
+  r = run_atlas_cli({"param", dir + "/s.off", "-o", dir + "/early.txt", "--landmarks-out", dir + "/early.lm", "--n-theta", "16", "--n-phi", "32"});
+  CHECK(r.status == 2);
+  CHECK_FALSE(fs::exists(dir + "/early.txt"));
+  r = run_atlas_cli({"param", dir + "/s.off", "-o", dir + "/early.txt", "--sphere-mesh", dir + "/early.stl", "--n-theta", "16", "--n-phi", "32"});
+  CHECK(r.status == 1);
+  CHECK(contains(r.output, "cannot write format '.stl'"));
+  CHECK_FALSE(fs::exists(dir + "/early.txt"));
 }
 
 TEST_CASE("exit codes: 2 for every usage error, with CLI11's own codes mapped, and no source locations", "[e2e][hostile]") {
@@ -236,6 +264,8 @@ TEST_CASE("exit codes: 2 for every usage error, with CLI11's own codes mapped, a
       {{"register", g, g, "--degrees", "3,6", "--iterations", "5"}, "same number of levels"},
       {{"add", dir + "/none.h5", dir + "/s.off"}, "--landmarks FILE is required"},
       {{"geodesic", g, g, "--steps", "1"}, "--steps must be in"},
+      {{"synth", dir + "/syn", "--seed", "-1"}, "is not a seed"},
+      {{"synth", dir + "/syn", "--seed", "99999999999999999999999"}, "does not fit in 64 bits"},
   };
   for (const auto& c : usage) {
     INFO(c.says);

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <map>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -130,16 +131,42 @@ bool is_hdf5_file(const std::string& path) {
 }
 
 void check_outputs(const std::vector<std::string>& paths, bool overwrite) {
+  // two outputs of one command on one file: the second would replace the first, --force or not
+  std::map<std::string, std::string> seen;  // normalised absolute path -> the path as given
+  for (const auto& path : paths) {
+    if (path.empty()) continue;
+    std::error_code ec;
+    std::filesystem::path key = std::filesystem::weakly_canonical(std::filesystem::absolute(path, ec), ec);
+    if (ec) key = std::filesystem::absolute(path).lexically_normal();
+    const auto [it, fresh] = seen.emplace(key.string(), path);
+    if (!fresh)
+      throw IoError(path, "is given for two outputs of this command" +
+                              (it->second == path ? std::string() : " (also as " + it->second + ")") +
+                              "; the second would replace the first: give each output its own file");
+  }
   for (const auto& path : paths) {
     if (path.empty()) continue;
     struct stat st {};
-    if (::stat(path.c_str(), &st) != 0) continue;  // a new file
+    if (::stat(path.c_str(), &st) != 0) {  // a new file: its folder, or the part of it that exists, must take it
+      std::filesystem::path up = std::filesystem::absolute(path).lexically_normal().parent_path();
+      while (!up.empty() && ::stat(up.c_str(), &st) != 0 && up != up.parent_path()) up = up.parent_path();
+      if (!S_ISDIR(st.st_mode)) throw IoError(up.string(), "is not a folder, so " + path + " cannot be written");
+      if (::access(up.c_str(), W_OK) != 0)
+        throw IoError(up.string(), std::string("cannot be written to (") + std::strerror(errno) + "), so " + path + " cannot be written");
+      continue;
+    }
     if (S_ISDIR(st.st_mode)) throw IoError(path, "is a directory; give a file name for this output");
     if (!S_ISREG(st.st_mode)) throw IoError(path, "exists and is not a regular file; refusing to write over it");
     if (is_hdf5_file(path))
       throw IoError(path, "is an atlas (HDF5 file); refusing to overwrite it with another kind of output (delete it first)");
     if (!overwrite) throw IoError(path, "exists (use --force to replace it)");
   }
+}
+
+void make_output_dir(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw IoError(dir, "cannot create the folder: " + ec.message());
 }
 
 std::string file_extension(const std::string& path) {

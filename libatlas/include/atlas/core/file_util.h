@@ -26,8 +26,14 @@ bool is_hdf5_file(const std::string& path);
 /// Checks output files before any work is done: each may be written when it does not exist, or
 /// when `overwrite` is set and it is a regular file that is not an HDF5 file (an atlas is never
 /// replaced by another kind of output). @throws IoError naming the first file that may not be
-/// written ("exists (use --force to replace it)", "is an atlas (HDF5 file) ...", "is a directory").
+/// written ("exists (use --force to replace it)", "is an atlas (HDF5 file) ...", "is a directory"),
+/// or the second of two paths that name the same file ("is given for two outputs of this command").
+/// A new file's folder need not exist yet (the command may create it), but the part of it that
+/// exists must be a folder that can be written to ("is not a folder", "cannot be written to").
 void check_outputs(const std::vector<std::string>& paths, bool overwrite);
+
+/// Creates the folder `dir` and its parents when missing. @throws IoError naming it.
+void make_output_dir(const std::string& dir);
 
 /// Lower-case extension including the dot (".off"), or "" when there is none.
 std::string file_extension(const std::string& path);
