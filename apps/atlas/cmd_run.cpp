@@ -1,6 +1,7 @@
 // atlas run CONFIG.yaml: a study described in one file (docs/config.md), run stage by stage.
 #include <glob.h>
 
+#include <cmath>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -134,6 +135,7 @@ study::StudyConfig read_config(const std::string& file) {
       fail(file, g, "grid", "expected two integers [n_theta, n_phi]");
     }
     if (c.n_theta < 6 || c.n_phi < 12 || c.n_phi % 2) fail(file, g, "grid", "n_theta >= 6 and an even n_phi >= 12 are needed");
+    if (c.n_theta > 4096 || c.n_phi > 8192) fail(file, g, "grid", "at most [4096, 8192] (as atlas init takes)");
   }
   if (const YAML::Node st = root["stages"]) {
     if (!st.IsSequence()) fail(file, st, "stages", "expected a list of stages");
@@ -192,6 +194,8 @@ study::StudyConfig read_config(const std::string& file) {
     c.mean.max_iterations = get<int>(file, m, "max_iterations", "mean", "an integer", c.mean.max_iterations);
     c.mean.tolerance = get<double>(file, m, "tolerance", "mean", "a number", c.mean.tolerance);
     if (c.mean.max_iterations < 0) fail(file, m["max_iterations"], "mean.max_iterations", "must be >= 0");
+    if (!(c.mean.tolerance >= 0) || !std::isfinite(c.mean.tolerance))
+      fail(file, m["tolerance"], "mean.tolerance", "must be a finite number >= 0");
   }
   if (const YAML::Node p = root["pca"]) {
     check_keys(file, p, "pca", {"mean", "modes"});
@@ -303,6 +307,13 @@ int run_run(const RunArgs& a) {
     std::cout << "\n";
   }
   if (!r.report_index.empty()) std::cout << "report: " << r.report_index << " (" << r.figures << " figures)\n";
+  if (!r.failed.empty()) {  // the study went on without them, but it is not what the config asked for
+    std::string what;
+    for (const auto& [stage, n] : r.failed) what += (what.empty() ? "" : ", ") + stage + " " + std::to_string(n);
+    std::cerr << "atlas: error: " << a.config << ": some entries failed and were left out (" << what
+              << "; the reasons are above); the rest is stored\n";
+    return 1;
+  }
   return 0;
 }
 

@@ -246,6 +246,9 @@ TEST_CASE("atlas run: config errors name the key and its line before any work", 
       {"query: {k: 2}", "query: {kk: 2}", {"line 13", "'query.kk': unknown key"}},
       {"query: {k: 2}", "query: {class_means: maybe}", {"line 13", "'query.class_means': expected true or false"}},
       {"", "classify: {k: [1, 0]}\n", {"line 15", "'classify.k': every k must be >= 1 (got 0)"}},
+      {"max_iterations: 1}", "tolerance: .nan}", {"line 8", "'mean.tolerance': must be a finite number >= 0"}},
+      {"max_iterations: 1}", "tolerance: -1}", {"line 8", "'mean.tolerance': must be a finite number >= 0"}},
+      {"grid: [18, 36]", "grid: [100000, 100000]", {"line 3", "'grid': at most [4096, 8192]"}},
       {"", "classify: {k: []}\n", {"line 15", "'classify.k': must list at least one k"}},
       {kQueries, "", {"line 7", "'stages': the query stage needs 'queries'"}},
       // the template mode's keys
@@ -278,4 +281,27 @@ TEST_CASE("run_study: a k below 1 is refused before any work", "[e2e][study]") {
   c.classify_k = {1, 0};
   CHECK_THROWS_AS(study::run_study(c, {}), InvalidArgument);
   CHECK_FALSE(fs::exists(c.atlas));
+}
+
+TEST_CASE("atlas run: a mesh that fails is left out, the rest stored, and the exit status says so", "[e2e][study]") {
+  const Study s = make_study("study_failed_mesh");
+  // one more creature, with landmarks whose names differ from the layout's: it cannot be added
+  synth::CreatureOptions odd;
+  odd.leg_length = 1.3;
+  fs::create_directories(s.dir + "/odd");
+  test::write_creature_files(s.dir + "/odd", "c0", odd, 2, "");
+  std::ofstream(s.dir + "/renamed.txt") << "162 # head\n163 # tail\n164 # left_hand\n165 # front_right_foot\n"
+                                           "166 # hind_left_foot\n167 # hind_right_foot\n";
+  std::string t = read_file(s.config);  // the entry after the others (the first shape sets the layout)
+  const size_t at = t.find("stages: [");
+  t.replace(at, t.find('\n', at) - at,
+            "  - {mesh: odd/c0.off, landmarks: renamed.txt, label: odd, name: odd}\nstages: [validate, parameterise]");
+  const std::string config = s.dir + "/failed.yaml";
+  std::ofstream(config) << t;
+  const auto r = test::run_atlas_cli({"run", config}, {300});
+  INFO(r.output);
+  CHECK(r.status == 1);
+  CHECK(contains(r.output, "some entries failed and were left out (parameterise 1"));
+  const io::AtlasReader atlas(s.dir + "/study.h5");
+  CHECK(atlas.shape_ids().size() == 6);  // the six good creatures are stored
 }

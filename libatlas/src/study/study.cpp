@@ -95,6 +95,7 @@ struct Runner {
     out.computed["parameterise"] = s.added;
     out.reused["parameterise"] = s.skipped;
     if (s.failed) note("parameterise", std::to_string(s.failed) + " shapes failed and were left out");
+    if (s.failed) out.failed["parameterise"] = s.failed;
   }
 
   void mean() {
@@ -271,6 +272,7 @@ struct Runner {
       if (c.query.class_means) summary += ", " + std::to_string(right_mean) + " by the nearest class mean";
     }
     if (failed) summary += "; " + std::to_string(failed) + " failed";
+    if (failed) out.failed["query"] = failed;
     note("query", summary);
   }
 
@@ -303,6 +305,7 @@ struct Runner {
         }
       }
       out.computed["symmetry"] -= failed;
+      if (failed) out.failed["symmetry"] = failed;
     }
   }
 

@@ -69,6 +69,9 @@ struct StudyEvent {
 struct StudyResult {
   std::map<std::string, int> computed;  ///< per stage: entries computed by this run (0: all reused)
   std::map<std::string, int> reused;    ///< per stage: entries found in the atlas
+  /// per stage: entries that failed and were left out (meshes that could not be parameterised,
+  /// queries, shapes whose symmetry failed); the run goes on without them
+  std::map<std::string, int> failed;
   std::map<std::string, double> seconds;
   std::string report_index;             ///< index.html when the report stage ran
   int figures = 0;                      ///< PNGs it wrote
