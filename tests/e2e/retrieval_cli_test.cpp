@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "atlas/atlas_io/atlas_file.h"
+#include "atlas/core/file_util.h"
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/pipeline/prepared_shape.h"
 #include "atlas/pipeline/retrieval_workflow.h"
@@ -94,6 +95,21 @@ TEST_CASE("atlas query: pruned = brute force = the stored matrix, far shapes ski
   CHECK(run_atlas_cli({"query", atlas, "--shape", "s000001", "--k", "0"}).status == 2);                // K < 1
   CHECK(run_atlas_cli({"query", atlas, "--shape", "s999999"}).status == 1);                            // no such shape
   CHECK(run_atlas_cli({"query", atlas, dir + "/nothing.off", "--landmarks", dir + "/star0.txt"}).status == 1);
+  // the query's landmarks must be the atlas's: same names in the same order (a swap would hold
+  // each landmark onto another's position), and no pairs the atlas does not have
+  const std::string lm = read_file(dir + "/star0.txt");
+  std::string swapped = lm;
+  swapped.replace(swapped.find("# px"), 4, "# qq");
+  std::ofstream(dir + "/renamed.txt") << swapped;
+  std::ofstream(dir + "/paired.txt") << lm << "pair px nx\n";
+  for (const char* cmd : {"query", "classify"})
+    for (const auto& [file, says] : {std::pair{"renamed.txt", "landmarks named differently from the atlas's (px, nx"},
+                                     std::pair{"paired.txt", "its left/right pairs differ from the atlas's"}}) {
+      INFO(cmd << " " << file);
+      const auto bad = run_atlas_cli({cmd, atlas, dir + "/star0.off", "--landmarks", dir + "/" + file}, {300});
+      CHECK(bad.status == 1);
+      CHECK(bad.output.find(says) != std::string::npos);
+    }
 }
 
 TEST_CASE("query_in_atlas: query_mesh ranking, the vote, class means, resumed", "[pipeline][retrieval]") {
@@ -141,7 +157,7 @@ TEST_CASE("query_in_atlas: query_mesh ranking, the vote, class means, resumed", 
   {
     const io::AtlasReader r(atlas);
     const auto grid = std::make_shared<const sphere::Grid>(r.grid());
-    const shape_space::PreShape q = pipeline::mesh_pre_shape(item.mesh, item.landmarks, grid, r.standard_landmarks()->positions);
+    const shape_space::PreShape q = pipeline::mesh_pre_shape(item.mesh, item.landmarks, grid, *r.standard_landmarks());
     for (size_t c = 0; c < 2; ++c) {
       const shape_space::PreShape mu = pipeline::load_mean(r, b.record.mean_classes[c]);
       shape_space::DistanceOptions d;

@@ -32,11 +32,21 @@ shape_space::PreShape to_pre_shape(const PreparedShape& s, std::shared_ptr<const
 }
 
 shape_space::PreShape mesh_pre_shape(const std::string& mesh_path, const std::string& landmark_path,
-                                     std::shared_ptr<const sphere::Grid> grid, const Points& standard) {
+                                     std::shared_ptr<const sphere::Grid> grid, const io::StandardLandmarks& layout) {
   const MeshInput in = read_mesh_input(mesh_path, landmark_path);
+  const Points& standard = layout.positions;
   if (in.landmarks.size() != standard.rows())
     throw IoError(landmark_path, std::to_string(in.landmarks.size()) + " landmarks, the atlas's shapes have " +
                                      std::to_string(standard.rows()));
+  // the same landmarks in the same order: a registration holds landmark k onto the layout's k
+  if (!layout.names.empty() && in.landmarks.names() != layout.names) {
+    std::string want;
+    for (const auto& n : layout.names) want += (want.empty() ? "" : ", ") + n;
+    throw IoError(landmark_path, "landmarks named differently from the atlas's (" + want +
+                                     "; every shape needs the same landmarks, same names, same order)");
+  }
+  if (in.landmarks.mirror_pairs != layout.mirror_pairs)
+    throw IoError(landmark_path, "its left/right pairs differ from the atlas's (every shape needs the same pairs)");
   const PreparedShape ps = prepare_shape(in.mesh, in.landmarks.vertices(), standard, *grid);
   return to_pre_shape(ps, std::move(grid), standard);
 }

@@ -504,10 +504,12 @@ MeshClassification classify_mesh(const std::string& atlas, const std::string& me
   std::vector<shape_space::PreShape> shapes;
   std::shared_ptr<const sphere::Grid> grid;
   Points standard;
+  io::StandardLandmarks layout;
   {
     const io::AtlasReader r(atlas);
     grid = std::make_shared<const sphere::Grid>(r.grid());
     standard = standard_landmarks(r);
+    if (auto st = r.standard_landmarks()) layout = *st;
     for (const auto& id : shapes_of_class(r, "")) {
       const std::string label = r.shape(id).label;
       if (label.empty()) continue;
@@ -517,7 +519,7 @@ MeshClassification classify_mesh(const std::string& atlas, const std::string& me
     }
     if (ids.empty()) throw IoError(atlas, "no labelled, parameterised shapes to classify against");
   }
-  const shape_space::PreShape query = mesh_pre_shape(mesh_path, landmark_path, grid, standard);
+  const shape_space::PreShape query = mesh_pre_shape(mesh_path, landmark_path, grid, layout);
   shape_space::DistanceOptions o = opts;
   o.landmarks = standard;
   const int n = static_cast<int>(ids.size());

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "atlas/atlas_io/atlas_file.h"
 #include "atlas/param/parameterise_shape.h"
 #include "atlas/param/spherical_mesh.h"
 #include "atlas/qmap/surface.h"
@@ -38,12 +39,14 @@ shape_space::PreShape to_pre_shape(const PreparedShape& s, std::shared_ptr<const
                                    const Points& standard, const mesh::TriMesh* mesh = nullptr);
 
 /// A mesh file with its landmark file as a pre-shape of a collection, without storing it: read and
-/// checked (pipeline/mesh_input.h, safe repair), parameterised onto `grid` with its landmarks sent
-/// to `standard` (default parameterisation options), normalised; registration then evaluates its
-/// grid surface. What `atlas classify MESH` and `atlas query MESH` do with a new mesh.
-/// @throws IoError (mesh, landmarks, a landmark count other than standard's), NumericalError
+/// checked (pipeline/mesh_input.h, safe repair), its landmarks checked against the collection's
+/// layout (the same count, names in the same order, the same left/right pairs, as `atlas add`
+/// requires), parameterised onto `grid` with its landmarks sent to layout.positions (default
+/// parameterisation options), normalised; registration then evaluates its grid surface. What
+/// `atlas classify MESH` and `atlas query MESH` do with a new mesh.
+/// @throws IoError (mesh, landmarks, landmarks that differ from the layout's), NumericalError
 ///         (parameterisation).
 shape_space::PreShape mesh_pre_shape(const std::string& mesh, const std::string& landmarks,
-                                     std::shared_ptr<const sphere::Grid> grid, const Points& standard);
+                                     std::shared_ptr<const sphere::Grid> grid, const io::StandardLandmarks& layout);
 
 }  // namespace atlas::pipeline
