@@ -70,12 +70,21 @@ int run_register(const RegisterArgs& a) {
 
   if (file_extension(a.a) == ".h5") {  // atlas mode
     if (a.fixed.empty() || a.moving.empty()) throw UsageError("atlas mode needs --fixed ID and --moving ID");
+    // what file mode alone reads: refused rather than ignored
+    if (!a.b.empty()) throw UsageError("atlas mode takes the shapes by --fixed and --moving, not a second file (" + a.b + ")");
+    if (!a.landmarks.empty()) throw UsageError("--landmarks is for two grid-surface files; an atlas's shapes carry their landmarks");
+    if (!a.grid.empty()) throw UsageError("--grid is for two grid-surface files; an atlas has its grid");
     const pipeline::StoredRegistration s = pipeline::register_in_atlas(a.a, a.fixed, a.moving, o, a.feature_weight);
     // the atlas part (reading the two shapes, storing the result and its commit): the call less the registration
     const double atlas_io = clock.elapsed() - s.result.seconds;
     report(s.result, s.energy_before, a.feature_weight > 0);
     std::cout << "stored registration " << s.fixed << " <- " << s.moving << " in " << a.a << "\n";
     const double t_out = clock.elapsed();
+    if (!a.save_gamma.empty()) {  // the stored map: the moving shape's grid parameterisation at each node
+      sphere::write_grid_surface(a.save_gamma, s.grid, s.result.gamma,
+                                 "registration gamma: unit vectors gamma(node) on " + s.moving + "'s grid parameterisation");
+      std::cout << "wrote gamma to " << a.save_gamma << "\n";
+    }
     if (!a.export_dir.empty()) {
       pipeline::write_registered_pair(a.export_dir, s.grid, s.fixed_surface, s.result.registered);
       exported(a.export_dir);
@@ -86,6 +95,7 @@ int run_register(const RegisterArgs& a) {
   }
 
   if (a.b.empty()) throw UsageError("register needs two grid-surface files (or an atlas with --fixed/--moving)");
+  if (!a.fixed.empty() || !a.moving.empty()) throw UsageError("--fixed and --moving are for an atlas (.h5); with two files, A is fixed and B moves");
   if (a.feature_weight > 0) throw UsageError("--feature-weight needs the shapes' meshes: use the atlas mode (ATLAS --fixed ID --moving ID)");
   const pipeline::SurfacePair p = pipeline::read_surface_pair(a.a, a.b, a.grid, a.landmarks);
   const sphere::Grid& g = *p.grid;

@@ -497,8 +497,9 @@ Runner add_pca(CLI::App& app) {
   sub->add_option("atlas", args->atlas, "Atlas file")->required();
   sub->add_option("--mean", args->mean, "Name of the mean (default: mean)");
   sub->add_option("--modes", args->modes, "Modes to keep (default: all)")->check(CLI::Range(0, 100000));
-  sub->add_option("--export-modes", args->export_dir, "Write the first modes at -2..2 standard deviations as PLY meshes here");
-  sub->add_option("--export-count", args->export_modes, "How many modes --export-modes writes (default 3)")->check(CLI::Range(1, 100));
+  auto* modes_dir = sub->add_option("--export-modes", args->export_dir, "Write the first modes at -2..2 standard deviations as PLY meshes here");
+  auto* count = sub->add_option("--export-count", args->export_modes, "How many modes --export-modes writes (default 3)")->check(CLI::Range(1, 100));
+  count->needs(modes_dir);
   sub->add_flag("--json", args->json, "Machine-readable summary (eigenvalues, explained variance, scores by shape)");
   add_force_option(sub, args->force);
   return [args] { return run_pca(*args); };

@@ -265,6 +265,13 @@ TEST_CASE("exit codes: 2 for every usage error, with CLI11's own codes mapped, a
       {{"add", dir + "/none.h5", dir + "/s.off"}, "--landmarks FILE is required"},
       {{"geodesic", g, g, "--steps", "1"}, "--steps must be in"},
       {{"synth", dir + "/syn", "--seed", "-1"}, "is not a seed"},
+      // one mode's options in the other mode: refused, not ignored
+      {{"register", g, g, "--fixed", "s000001", "--moving", "s000002"}, "--fixed and --moving are for an atlas"},
+      {{"register", dir + "/a.h5", g, "--fixed", "s000001", "--moving", "s000002"}, "not a second file"},
+      {{"register", dir + "/a.h5", "--fixed", "s000001", "--moving", "s000002", "--grid", "16", "32"}, "--grid is for two"},
+      {{"geodesic", dir + "/a.h5", "--fixed", "s000001", "--moving", "s000002", "--landmarks", g, g}, "--landmarks is for two"},
+      {{"geodesic", g, g, "--store-path"}, "--store-path is for an atlas"},
+      {{"pca", dir + "/a.h5", "--export-count", "2"}, "--export-count requires --export-modes"},
       {{"synth", dir + "/syn", "--seed", "99999999999999999999999"}, "does not fit in 64 bits"},
   };
   for (const auto& c : usage) {
