@@ -11,6 +11,7 @@
 #include "atlas/core/sha256.h"
 #include "atlas/core/version.h"
 #include "atlas/mesh/mesh_check.h"
+#include "atlas/pipeline/atlas_workflow.h"
 #include "atlas/synth/shapes.h"
 #include "test_support.h"
 
@@ -72,6 +73,28 @@ TEST_CASE("SHA-256 matches the FIPS 180-4 test vectors", "[atlas_io]") {
   CHECK(sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq") ==
         "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
   CHECK(sha256_hex(std::string(1000000, 'a')) == "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+TEST_CASE("names need not be unique: find_names lists them all, resolve_shape refuses an ambiguous one", "[atlas_io]") {
+  const std::string path = test::output_dir("atlas_names") + "/a.h5";
+  const sphere::Grid g(8, 16);
+  io::AtlasWriter::create(path, g, true);
+  {
+    io::AtlasWriter w(path);
+    io::ShapeRecord a = make_shape(g, 1), b = make_shape(g, 2), c = make_shape(g, 3);
+    a.name = b.name = "twin";
+    c.name = "s000001";  // a name that is another shape's id
+    w.add_shape(a);
+    w.add_shape(b);
+    w.add_shape(c);
+    w.commit();
+  }
+  const io::AtlasReader r(path);
+  CHECK(r.find_names("twin") == std::vector<std::string>{"s000001", "s000002"});
+  CHECK(r.find_names("nobody").empty());
+  CHECK_THROWS_WITH(pipeline::resolve_shape(r, "twin"), Catch::Contains("the name 'twin' is ambiguous: shapes s000001, s000002"));
+  CHECK(pipeline::resolve_shape(r, "s000001") == "s000001");  // the id wins over shape 3's name
+  CHECK(pipeline::resolve_shape(r, "s000003") == "s000003");
 }
 
 TEST_CASE("every stored kind round-trips bit-exactly", "[atlas_io]") {

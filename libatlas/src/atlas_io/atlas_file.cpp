@@ -659,6 +659,12 @@ std::optional<std::string> find_attr(const View& v, const std::string& attr, con
     if (v.attr("shapes/" + id, attr) == value) return id;
   return std::nullopt;
 }
+std::vector<std::string> find_attrs(const View& v, const std::string& attr, const std::string& value) {
+  std::vector<std::string> out;
+  for (const auto& id : v.children("shapes"))
+    if (v.attr("shapes/" + id, attr) == value) out.push_back(id);
+  return out;
+}
 
 AtlasSummary summarise(const View& v) {
   const Ctx& c = v.ctx();
@@ -801,6 +807,9 @@ std::optional<std::string> AtlasReader::find_sha256(const std::string& sha) cons
 }
 std::optional<std::string> AtlasReader::find_name(const std::string& name) const {
   return find_attr(impl_->view, "name", name);
+}
+std::vector<std::string> AtlasReader::find_names(const std::string& name) const {
+  return find_attrs(impl_->view, "name", name);
 }
 std::optional<StandardLandmarks> AtlasReader::standard_landmarks() const {
   return read_standard(impl_->ctx(), impl_->view.layer("standard_landmarks"));

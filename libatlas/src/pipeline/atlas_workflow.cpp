@@ -248,8 +248,14 @@ AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& item
 
 std::string resolve_shape(const io::AtlasReader& r, const std::string& id_or_name) {
   const auto ids = r.shape_ids();
-  if (std::find(ids.begin(), ids.end(), id_or_name) != ids.end()) return id_or_name;
-  if (auto by_name = r.find_name(id_or_name)) return *by_name;
+  if (std::find(ids.begin(), ids.end(), id_or_name) != ids.end()) return id_or_name;  // an id wins over a name
+  const auto by_name = r.find_names(id_or_name);
+  if (by_name.size() == 1) return by_name.front();
+  if (by_name.size() > 1) {
+    std::string list;
+    for (const auto& id : by_name) list += (list.empty() ? "" : ", ") + id;
+    throw IoError(r.path(), "the name '" + id_or_name + "' is ambiguous: shapes " + list + " all have it (give the id)");
+  }
   throw IoError(r.path(), "no shape with id or name '" + id_or_name + "'");
 }
 

@@ -209,6 +209,8 @@ class AtlasReader {
   std::optional<std::string> find_sha256(const std::string& sha) const;
   /// The id of the shape with this name, if any.
   std::optional<std::string> find_name(const std::string& name) const;
+  /// The ids of every shape with this name, in the order they were added (names need not be unique).
+  std::vector<std::string> find_names(const std::string& name) const;
   std::optional<StandardLandmarks> standard_landmarks() const;
   std::vector<std::pair<std::string, std::string>> registration_keys() const;  ///< (fixed, moving)
   RegistrationRecord registration(const std::string& fixed, const std::string& moving) const;

@@ -86,7 +86,8 @@ struct AddSummary {
 AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& items, const AddOptions& opts = {},
                       const std::function<void(const AddEvent&)>& on_event = {});
 
-/// The id of a shape given by id or by name. @throws IoError naming the atlas when there is none.
+/// The id of a shape given by id or by name (an id first). @throws IoError naming the atlas when
+/// there is none, or when several shapes have that name (names need not be unique).
 std::string resolve_shape(const io::AtlasReader& atlas, const std::string& id_or_name);
 
 /// A parameterised shape of an atlas as a pre-shape: its grid surface with the atlas's standard
