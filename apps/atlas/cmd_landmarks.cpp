@@ -79,11 +79,16 @@ int run_detect(const DetectArgs& a) {
     if (in.repaired()) std::printf("note: %s (vertex numbers are those of the file)\n", in.repair_note.c_str());
     std::printf("time: %.2f s\n", seconds);
   }
+  // a landmark file needs at least 3 landmarks (every reader refuses fewer): none is written then
+  if (set.items.size() < 3)
+    throw IoError(a.mesh, std::to_string(set.items.size()) + " signature maxima found, and a landmark file needs at least 3" +
+                              (a.out.empty() ? std::string() : " (nothing written to " + a.out + ")") +
+                              ": try a smaller --radius or --min-relative");
   if (!a.out.empty()) {
     landmarks::write_landmarks(a.out, set);
     if (!a.quiet) std::printf("wrote %s\n", a.out.c_str());
   }
-  return set.items.empty() ? 1 : 0;
+  return 0;
 }
 
 struct MatchArgs {
@@ -144,7 +149,7 @@ Runner add_landmarks(CLI::App& app) {
   auto a = std::make_shared<DetectArgs>();
   det->add_option("mesh", a->mesh, "Mesh file (closed genus-0 surface)")->required();
   det->add_option("-o,--output", a->out, "Landmark file to write (vertex indices of MESH, strongest first)");
-  det->add_option("--count", a->opts.count, "At most this many landmarks (0: every maximum)")->default_val(10)->check(CLI::Range(0, 1000));
+  det->add_option("--count", a->opts.count, "At most this many landmarks (0: every maximum; a file needs at least 3)")->default_val(10)->check(CLI::Range(0, 1000));
   det->add_option("--time", a->opts.time, "HKS time t on the unit-area mesh")->default_val(0.1)->check(finite_range(1e-6, 100.0));
   det->add_option("--radius", a->opts.radius, "Radius of the maximum filter, in sqrt(area)")->default_val(0.1)->check(finite_range(1e-4, 2.0));
   det->add_option("--eigenpairs", a->opts.eigenpairs, "Laplace eigenpairs of the HKS")->default_val(50)->check(CLI::Range(2, 2000));

@@ -7,6 +7,7 @@
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
 #include "atlas/landmarks/landmark_set.h"
+#include "atlas/pipeline/mesh_input.h"
 #include "atlas/mesh/mesh_check.h"
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/mesh/mesh_repair.h"
@@ -110,7 +111,11 @@ int run_validate(const ValidateArgs& a) {
     }
     if (!a.landmark_files.empty()) {
       try {
-        auto set = landmarks::read_landmarks(a.landmark_files[i], m);
+        // on a mesh the safe repair makes usable, the landmarks are checked as every command
+        // reads them: through the repair (a landmark on a dropped or merged vertex is an error)
+        auto set = r.verdict == mesh::Verdict::NotUsable
+                       ? landmarks::read_landmarks(a.landmark_files[i], m)
+                       : pipeline::read_mesh_input(path, a.landmark_files[i], {a.max_hole, 3}).landmarks;
         for (const auto& l : set.items)
           if (l.snapped)
             std::cout << "  landmark " << (l.name.empty() ? "#" : l.name) << " snapped to vertex " << l.vertex

@@ -309,6 +309,22 @@ TEST_CASE("landmark files: repeated names and points far off the mesh are errors
   // a point on a face (not at a vertex) is fine
   const std::string near = write_text(dir + "/near.txt", point(v0) + "\n" + point(v1) + "\n" + point(v2 + 0.1 * (v0 - v2)) + "\n");
   CHECK(run_atlas_cli({"validate", dir + "/s.off", "--landmarks", near}).status == 0);
+  // validate checks landmarks through the safe repair, as every other command reads them: a
+  // landmark on the vertex no face uses, or two on duplicates that the repair merges, are errors
+  const std::string tet = "OFF\n5 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n";
+  const std::string unref = write_text(dir + "/unref.off", tet + "5 5 5\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
+  const std::string dupv = write_text(dir + "/dupv.off", tet + "1 0 0\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 4 2 3\n");
+  r = run_atlas_cli({"validate", unref, "--landmarks", write_text(dir + "/unref.txt", "0 # a\n1 # b\n2 # c\n4 # d\n")});
+  CHECK(r.status == 1);
+  CHECK(contains(r.output, "landmark 'd' is vertex 4, which no face uses"));
+  for (const char* cmd : {"validate", "param"}) {
+    std::vector<std::string> args = {cmd, dupv, "--landmarks", write_text(dir + "/dupv.txt", "0 # a\n1 # b\n4 # c\n3 # d\n")};
+    if (std::string(cmd) == "param") args.insert(args.end(), {"-o", dir + "/dupv.grid.txt", "--n-theta", "16", "--n-phi", "32"});
+    r = run_atlas_cli(args);
+    INFO(cmd << ": " << r.output);
+    CHECK(r.status == 1);
+    CHECK(contains(r.output, "dupv.txt: landmarks 'b' and 'c' are duplicate vertices of the mesh"));
+  }
 }
 
 TEST_CASE("a damaged atlas: info, check and export all fail with the damage named", "[e2e][hostile]") {

@@ -49,6 +49,11 @@ TEST_CASE("atlas landmarks detect writes the tips", "[e2e][landmarks]") {
   const auto missing = test::run_atlas_cli({"landmarks", "detect", dir + "/nope.off"});
   CHECK(missing.status == 1);
   CHECK(missing.output.find("nope.off") != std::string::npos);
+  // fewer than 3 maxima (two asked for): an error, and no file no reader would take
+  const auto two = test::run_atlas_cli({"landmarks", "detect", mesh_file, "--count", "2", "-o", dir + "/two.txt"});
+  CHECK(two.status == 1);
+  CHECK(two.output.find("2 signature maxima found, and a landmark file needs at least 3") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir + "/two.txt"));
 }
 
 TEST_CASE("atlas landmarks match carries named landmarks", "[e2e][landmarks][slow]") {

@@ -31,6 +31,13 @@ MeshInput read_mesh_input(const std::string& mesh_path, const std::string& landm
       l.vertex = to;
       l.position = r.mesh.V.row(to).transpose();
     }
+    // two landmarks on duplicate vertices that the repair merged are one vertex now
+    for (size_t i = 0; i < out.landmarks.items.size(); ++i)
+      for (size_t j = 0; j < i; ++j)
+        if (out.landmarks.items[i].vertex == out.landmarks.items[j].vertex)
+          throw IoError(landmark_path, "landmarks '" + out.landmarks.items[j].name + "' and '" + out.landmarks.items[i].name +
+                                           "' are duplicate vertices of the mesh, which the repair merges into one (vertex " +
+                                           std::to_string(out.landmarks.items[i].vertex) + " of the repaired mesh)");
     out.vertex_map = std::move(r.vertex_map);
     m = std::move(r.mesh);
     out.repair["repair_holes_closed"] = r.holes_closed;
