@@ -113,6 +113,8 @@ int run_geodesic(const GeodesicArgs& a) {
     return 0;
   }
   if (a.b.empty()) throw UsageError("geodesic needs two grid-surface files (or an atlas with --fixed/--moving)");
+  if (a.grid.size() == 2 && (a.grid[1] % 2 != 0 || a.grid[1] < 4))
+    throw UsageError("--grid N_THETA N_PHI: N_PHI must be even and at least 4 (got " + std::to_string(a.grid[1]) + ")");
   if (!a.fixed.empty() || !a.moving.empty()) throw UsageError("--fixed and --moving are for an atlas (.h5); with two files, the path runs from A to B");
   if (a.store_path) throw UsageError("--store-path is for an atlas (.h5); with two files, --export DIR writes the path");
   const pipeline::SurfacePair p = pipeline::read_surface_pair(a.a, a.b, a.grid, a.landmarks);

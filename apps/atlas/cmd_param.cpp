@@ -67,7 +67,15 @@ int run_param(const ParamArgs& a) {
   param::ParamOptions o;
   o.embed.area_weight = a.area_weight;
   o.mirror_pairs = lm.landmarks.mirror_pairs;  // a layout chosen here is mirror-symmetric
-  const auto r = param::parameterise_shape(lm.mesh, lm.landmarks.vertices(), targets, grid, o);
+  const auto r = [&] {
+    try {
+      return param::parameterise_shape(lm.mesh, lm.landmarks.vertices(), targets, grid, o);
+    } catch (const IoError&) {
+      throw;
+    } catch (const Error& e) {  // the library names the step; the user needs the file
+      throw IoError(a.mesh, std::string("cannot be parameterised: ") + e.what());
+    }
+  }();
   print_param_report(a.mesh, static_cast<int>(lm.mesh.V.rows()), r);
   sphere::write_grid_surface(a.out, grid, r.samples, "atlas param " + a.mesh + " (mesh units, not normalised)");
   std::cout << "wrote " << a.out << "\n";

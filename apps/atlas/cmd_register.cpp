@@ -95,6 +95,8 @@ int run_register(const RegisterArgs& a) {
   }
 
   if (a.b.empty()) throw UsageError("register needs two grid-surface files (or an atlas with --fixed/--moving)");
+  if (a.grid.size() == 2 && (a.grid[1] % 2 != 0 || a.grid[1] < 4))
+    throw UsageError("--grid N_THETA N_PHI: N_PHI must be even and at least 4 (got " + std::to_string(a.grid[1]) + ")");
   if (!a.fixed.empty() || !a.moving.empty()) throw UsageError("--fixed and --moving are for an atlas (.h5); with two files, A is fixed and B moves");
   if (a.feature_weight > 0) throw UsageError("--feature-weight needs the shapes' meshes: use the atlas mode (ATLAS --fixed ID --moving ID)");
   const pipeline::SurfacePair p = pipeline::read_surface_pair(a.a, a.b, a.grid, a.landmarks);

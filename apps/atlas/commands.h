@@ -47,10 +47,23 @@ inline CLI::Validator seed_value() {
       "UINT64");
 }
 
+// An even whole number (the grid's columns: every node has its antipode on the grid).
+inline CLI::Validator even_number() {
+  return CLI::Validator(
+      [](std::string& s) -> std::string {
+        const long long v = std::strtoll(s.c_str(), nullptr, 10);
+        return v % 2 == 0 ? "" : "value " + s + " is odd (the grid needs an even number of columns)";
+      },
+      "EVEN");
+}
+
 // The grid options shared by the commands that create grid surfaces (--n-theta, --n-phi).
 inline void add_grid_options(CLI::App* sub, int& n_theta, int& n_phi) {
   sub->add_option("--n-theta", n_theta, "Grid rings")->default_val(sphere::Grid::kDefaultNTheta)->check(CLI::Range(2, 4096));
-  sub->add_option("--n-phi", n_phi, "Grid columns (even)")->default_val(sphere::Grid::kDefaultNPhi)->check(CLI::Range(4, 8192));
+  sub->add_option("--n-phi", n_phi, "Grid columns (even)")
+      ->default_val(sphere::Grid::kDefaultNPhi)
+      ->check(CLI::Range(4, 8192))
+      ->check(even_number());
 }
 // --max-hole for the commands that run the safe repair before using a mesh.
 inline void add_max_hole_option(CLI::App* sub, int& max_hole) {

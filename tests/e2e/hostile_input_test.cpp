@@ -12,6 +12,7 @@
 #include "atlas/atlas_io/atlas_file.h"
 #include "atlas/core/file_util.h"
 #include "atlas/mesh/mesh_io.h"
+#include "atlas/sphere/grid_io.h"
 #include "atlas/synth/shapes.h"
 #include "subprocess.h"
 #include "test_support.h"
@@ -265,6 +266,8 @@ TEST_CASE("exit codes: 2 for every usage error, with CLI11's own codes mapped, a
       {{"add", dir + "/none.h5", dir + "/s.off"}, "--landmarks FILE is required"},
       {{"geodesic", g, g, "--steps", "1"}, "--steps must be in"},
       {{"synth", dir + "/syn", "--seed", "-1"}, "is not a seed"},
+      {{"init", dir + "/odd.h5", "--n-theta", "16", "--n-phi", "33"}, "--n-phi: value 33 is odd"},
+      {{"register", g, g, "--grid", "16", "33"}, "N_PHI must be even"},
       // one mode's options in the other mode: refused, not ignored
       {{"register", g, g, "--fixed", "s000001", "--moving", "s000002"}, "--fixed and --moving are for an atlas"},
       {{"register", dir + "/a.h5", g, "--fixed", "s000001", "--moving", "s000002"}, "not a second file"},
@@ -281,6 +284,14 @@ TEST_CASE("exit codes: 2 for every usage error, with CLI11's own codes mapped, a
     CHECK(contains(r.output, c.says));
     CHECK_FALSE(contains(r.output, ".cpp"));
     CHECK_FALSE(contains(r.output, ".h:"));
+  }
+  // a surface that cannot be normalised is a problem of its file, named
+  sphere::write_grid_surface(dir + "/zero.grid.txt", sphere::Grid(16, 32), Points::Zero(16 * 32, 3), "all at the origin");
+  for (const char* cmd : {"register", "geodesic"}) {
+    const auto r = run_atlas_cli({cmd, g, dir + "/zero.grid.txt"});
+    INFO(r.output);
+    CHECK(r.status == 1);
+    CHECK(contains(r.output, "zero.grid.txt: not a usable surface"));
   }
   CHECK(run_atlas_cli({"--help"}).status == 0);
   CHECK(run_atlas_cli({"register", "--help"}).status == 0);

@@ -69,6 +69,17 @@ SurfacePair read_surface_pair(const std::string& a, const std::string& b, const 
                           " grid, " + b + " on " + std::to_string(B.grid.n_theta()) + " x " +
                           std::to_string(B.grid.n_phi()) + ": give --grid N_THETA N_PHI to resample both");
   auto grid = std::make_shared<const sphere::Grid>(A.grid);
+  // a surface that cannot be normalised (zero area, NaN) is a problem of its file
+  auto usable = [&](const GridInput& in) {
+    try {
+      return qmap::normalise(*grid, in.f);
+    } catch (const NumericalError& e) {
+      throw IoError(in.path, std::string("not a usable surface: ") + e.what());
+    } catch (const InvalidArgument& e) {
+      throw IoError(in.path, std::string("not a usable surface: ") + e.what());
+    }
+  };
+  const Points fa = usable(A), fb = usable(B);
   if (landmark_files.empty()) {
     return SurfacePair{grid, shape_space::PreShape::normalised(grid, A.f), shape_space::PreShape::normalised(grid, B.f),
                        0, Points(), {}, {}};
@@ -80,14 +91,14 @@ SurfacePair read_surface_pair(const std::string& a, const std::string& b, const 
   const Points da = landmark_dirs(A, la), db = landmark_dirs(B, lb);
   const Points standard = sphere::layout_from_positions(*grid, da);
   sphere::WarpResult wa, wb;
-  auto warped = [&](const GridInput& in, const Points& dirs, sphere::WarpResult& w) {
+  auto warped = [&](const GridInput& in, const Points& f, const Points& dirs, sphere::WarpResult& w) {
     try {
-      return shape_space::warp_to_layout(grid, qmap::normalise(*grid, in.f), dirs, standard, &w);
+      return shape_space::warp_to_layout(grid, f, dirs, standard, &w);
     } catch (const NumericalError& e) {
       throw NumericalError(in.path + ": " + e.what() + " (are the landmark configurations of A and B compatible?)");
     }
   };
-  shape_space::PreShape pa = warped(A, da, wa), pb = warped(B, db, wb);
+  shape_space::PreShape pa = warped(A, fa, da, wa), pb = warped(B, fb, db, wb);
   return SurfacePair{grid, std::move(pa), std::move(pb), la.size(), standard, wa, wb};
 }
 
