@@ -28,8 +28,10 @@ namespace fs = std::filesystem;
 
 void check_keys(const std::string& file, const YAML::Node& map, const std::string& where, const std::set<std::string>& known) {
   if (!map.IsMap()) fail(file, map, where, "expected a mapping (key: value lines)");
+  std::set<std::string> seen;  // yaml-cpp keeps one of two equal keys silently
   for (const auto& kv : map) {
     const std::string k = kv.first.as<std::string>();
+    if (!seen.insert(k).second) fail(file, kv.first, where.empty() ? k : where + "." + k, "given twice");
     if (!known.count(k)) {
       std::string list;
       for (const auto& s : known) list += (list.empty() ? "" : ", ") + s;

@@ -306,6 +306,14 @@ TEST_CASE("landmark files: repeated names and points far off the mesh are errors
   auto r = run_atlas_cli({"validate", dir + "/s.off", "--landmarks", twice});
   CHECK(r.status == 1);
   CHECK(contains(r.output, "landmark name 'tip' is already used on line 1"));
+  // a huge or binary token is shown short and printable, not echoed whole
+  r = run_atlas_cli({"validate", dir + "/s.off", "--landmarks", write_text(dir + "/long.txt", std::string(100000, '7') + "\n")});
+  CHECK(r.status == 1);
+  CHECK(contains(r.output, "'77777777777777777777...' is not a vertex index"));
+  CHECK(r.output.size() < 1000);
+  r = run_atlas_cli({"validate", dir + "/s.off", "--landmarks", write_text(dir + "/bin.txt", std::string("0\n1\n\x01\x02\xff\n", 8))});
+  CHECK(r.status == 1);
+  CHECK(contains(r.output, "line 3: '???' is not a vertex index"));
   const Vec3 v0 = m.V.row(m.F(0, 0)), v1 = m.V.row(m.F(0, 1)), v2 = m.V.row(m.F(0, 2));
   auto point = [](const Vec3& p) {
     char b[96];

@@ -389,7 +389,9 @@ TEST_CASE("OBJ with v/t/n corners, negative indices, a quad and ignored statemen
   CHECK_THROWS_WITH(read_mesh(put(dir, "badv.obj", "v 0 0 0\nv 1 zero 0\n")),
                     Catch::Contains("line 2") && Catch::Contains("invalid coordinate"));
   CHECK_THROWS_WITH(read_mesh(put(dir, "oor.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n")),
-                    Catch::Contains("line 4") && Catch::Contains("refers to vertex 3, out of range"));
+                    Catch::Contains("line 4") && Catch::Contains("refers to vertex 4, out of range (the file has 3 vertices, numbered from 1)"));
+  CHECK_THROWS_WITH(read_mesh(put(dir, "oor_rel.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -9\n")),
+                    Catch::Contains("line 4") && Catch::Contains("refers to vertex -9, more than the 3 vertices read before it"));
   CHECK_THROWS_WITH(read_mesh(put(dir, "bin.obj", std::string("v 0 0 0\n\0\0", 10))), Catch::Contains("binary data"));
 }
 

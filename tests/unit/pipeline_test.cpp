@@ -240,3 +240,16 @@ TEST_CASE("the atlas workflow: the most typical shape sets the layout when asked
     CHECK((first.landmarks() - r.standard_landmarks()->positions).cwiseAbs().maxCoeff() == 0.0);
   }
 }
+
+TEST_CASE("add lists: a column too many is an error naming the line, comments and '-' are read", "[pipeline]") {
+  const std::string dir = test::output_dir("add_list");
+  std::ofstream(dir + "/ok.txt") << "# shapes\na.off a.txt cat cat_a  # the first\nb.off - dog\n\n";
+  const auto items = pipeline::read_add_list(dir + "/ok.txt");
+  REQUIRE(items.size() == 2);
+  CHECK(items[0].name == "cat_a");
+  CHECK(items[0].label == "cat");
+  CHECK(items[1].landmarks.empty());  // '-': none
+  CHECK(items[1].name.empty());
+  std::ofstream(dir + "/bad.txt") << "a.off a.txt cat cat_a\nb.off b.txt cat name extra\n";
+  CHECK_THROWS_WITH(pipeline::read_add_list(dir + "/bad.txt"), Catch::Contains("line 2: 'extra' after NAME"));
+}

@@ -37,4 +37,10 @@ bool parse_int(std::string_view tok, long long& out) {
   return r.ec == std::errc() && r.ptr == tok.data() + tok.size();
 }
 
+std::string quoted(std::string_view tok) {
+  std::string q;
+  for (char c : tok.substr(0, 20)) q += std::isprint(static_cast<unsigned char>(c)) ? c : '?';
+  return "'" + q + (tok.size() > 20 ? "...'" : "'");
+}
+
 }  // namespace atlas::text

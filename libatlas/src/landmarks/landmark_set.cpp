@@ -69,12 +69,12 @@ LandmarkText parse_landmarks(const std::string& text, const std::string& source)
     e.name = name;
     if (tok.size() == 1) {
       long long idx;
-      if (!to_index(tok[0], idx)) throw IoError(source, where + "'" + tok[0] + "' is not a vertex index");
+      if (!to_index(tok[0], idx)) throw IoError(source, where + text::quoted(tok[0]) + " is not a vertex index");
       e.index = idx;
     } else if (tok.size() == 3) {
       Vec3 p;
       for (int k = 0; k < 3; ++k)
-        if (!to_double(tok[k], p[k])) throw IoError(source, where + "'" + tok[k] + "' is not a number");
+        if (!to_double(tok[k], p[k])) throw IoError(source, where + text::quoted(tok[k]) + " is not a number");
       if (!p.allFinite()) throw IoError(source, where + "non-finite landmark coordinate");
       e.point = p;
     } else {

@@ -76,6 +76,8 @@ class SoupBuilder {
   /// Starts face face_count(); its corners follow with add_corner.
   void begin_face(int line);
   void add_corner(long long v) { corners_.push_back(v); }
+  /// A format that numbers vertices from 1 (OBJ): an out-of-range index is reported as the file wrote it.
+  void set_one_based(bool on) { one_based_ = on; }
   long long face_count() const { return static_cast<long long>(face_start_.size()); }
   /// @throws IoError for a face with fewer than 3 corners or an out-of-range index.
   TriMesh finish() const;
@@ -86,6 +88,7 @@ class SoupBuilder {
   std::vector<long long> corners_;
   std::vector<size_t> face_start_;
   std::vector<int> face_line_;
+  bool one_based_ = false;
 };
 
 /// The readers: `bytes` is the whole file (not empty), `path` names it in errors. @throws IoError.

@@ -16,6 +16,7 @@
 
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
+#include "atlas/core/text_parse.h"
 #include "mesh_formats.h"
 
 namespace atlas::mesh {
@@ -39,11 +40,7 @@ bool LineCursor::next(TextLine& line) {
 
 std::string at_line(int line) { return line > 0 ? "line " + std::to_string(line) + ": " : std::string(); }
 
-std::string quoted(std::string_view s) {
-  std::string q;
-  for (char c : s.substr(0, 20)) q += (std::isprint(static_cast<unsigned char>(c)) ? c : '?');
-  return "'" + q + (s.size() > 20 ? "...'" : "'");
-}
+std::string quoted(std::string_view s) { return text::quoted(s); }
 
 bool keyword_is(std::string_view token, std::string_view lower) {
   if (token.size() != lower.size()) return false;
@@ -95,8 +92,9 @@ TriMesh SoupBuilder::finish() const {
     if (e - b < 3) throw IoError(path_, where() + " has fewer than 3 vertices");
     for (size_t k = b; k < e; ++k)
       if (corners_[k] < 0 || corners_[k] >= nv)
-        throw IoError(path_, where() + " refers to vertex " + std::to_string(corners_[k]) +
-                                 ", out of range (the file has " + std::to_string(nv) + " vertices)");
+        throw IoError(path_, where() + " refers to vertex " + std::to_string(corners_[k] + (one_based_ ? 1 : 0)) +
+                                 ", out of range (the file has " + std::to_string(nv) + " vertices" +
+                                 (one_based_ ? ", numbered from 1" : "") + ")");
     ntri += e - b - 2;
   }
   TriMesh m;

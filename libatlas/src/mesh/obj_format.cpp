@@ -31,6 +31,7 @@ bool corner_vertex(std::string_view tok, long long& v) {
 TriMesh read_obj(std::string_view bytes, const std::string& path) {
   if (bytes.find('\0') != std::string_view::npos) throw IoError(path, "not an OBJ text file (binary data)");
   SoupBuilder soup(path);
+  soup.set_one_based(true);
   LineCursor lines(skip_bom(bytes));
   TextLine line;
   bool any = false;
@@ -60,7 +61,10 @@ TriMesh read_obj(std::string_view bytes, const std::string& path) {
         if (!obj_impl::corner_vertex(t[k], v))
           throw IoError(path, at_line(line.number) + "face " + std::to_string(f) + " has an invalid vertex reference " +
                                   quoted(t[k]));
-        soup.add_corner(v > 0 ? v - 1 : nv + v);  // negative: relative to the vertices read so far
+        if (v < 0 && nv + v < 0)  // negative: relative to the vertices read so far
+          throw IoError(path, at_line(line.number) + "face " + std::to_string(f) + " refers to vertex " + std::to_string(v) +
+                                  ", more than the " + std::to_string(nv) + " vertices read before it");
+        soup.add_corner(v > 0 ? v - 1 : nv + v);
       }
     }
     // vn, vt, g, o, s, usemtl, mtllib, l, p and other statements carry nothing we read

@@ -46,11 +46,7 @@ using text::parse_double;
 bool parse_long(std::string_view tok, long long& out) { return text::parse_int(tok, out); }
 std::vector<std::string_view> tokens(std::string_view s) { return text::split_ws(s); }
 
-std::string quote(std::string_view s) {
-  std::string q;
-  for (char c : s.substr(0, 20)) q += (std::isprint(static_cast<unsigned char>(c)) ? c : '?');
-  return "'" + q + (s.size() > 20 ? "...'" : "'");
-}
+std::string quote(std::string_view s) { return text::quoted(s); }
 
 }  // namespace
 

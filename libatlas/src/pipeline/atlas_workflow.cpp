@@ -38,6 +38,9 @@ std::vector<AddItem> read_add_list(const std::string& path) {
     if (!(ls >> it.landmarks))
       throw IoError(path, "line " + std::to_string(number) + ": expected 'MESH LANDMARKS [LABEL [NAME]]'");
     ls >> it.label >> it.name;
+    if (std::string extra; ls >> extra)  // a path with a space, or a column too many: not guessed
+      throw IoError(path, "line " + std::to_string(number) + ": '" + extra +
+                              "' after NAME (expected 'MESH LANDMARKS [LABEL [NAME]]'; paths and names cannot contain spaces)");
     it.mesh = resolve(it.mesh);
     it.landmarks = it.landmarks == "-" ? std::string() : resolve(it.landmarks);  // '-': none (the template mode)
     items.push_back(it);
