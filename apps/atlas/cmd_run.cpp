@@ -12,6 +12,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "atlas/core/error.h"
+#include "atlas/core/file_util.h"
 #include "atlas/study/study.h"
 #include "commands.h"
 #include "progress.h"
@@ -244,6 +245,14 @@ study::StudyConfig read_config(const std::string& file) {
     c.report.camera = report::camera_from(az * deg, el * deg, c.report.camera.frame);
   }
   c.report_dir = resolve(base, c.report_dir);
+  if (std::find(c.stages.begin(), c.stages.end(), "report") != c.stages.end()) {
+    // the report's folder is made when the report stage comes, after the work: its path is checked now
+    try {
+      check_outputs({c.report_dir + "/index.html"}, true);
+    } catch (const IoError& e) {
+      fail(file, root["report"] && root["report"]["dir"] ? root["report"]["dir"] : root, "report.dir", e.what());
+    }
+  }
   const bool adds = std::find(c.stages.begin(), c.stages.end(), "parameterise") != c.stages.end();
   if (adds && c.shapes.empty()) throw IoError(file, "'shapes': the parameterise stage needs shapes");
   if (c.queries.empty() && root["stages"] && std::find(c.stages.begin(), c.stages.end(), "query") != c.stages.end())

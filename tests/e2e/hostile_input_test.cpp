@@ -209,6 +209,9 @@ TEST_CASE("outputs: an existing file needs --force, and an atlas is never overwr
   CHECK(atlas::read_file(out) == "keep me\n");  // checked before the work, nothing written
   CHECK(param(out, true).status == 0);
   CHECK(atlas::read_file(out) != "keep me\n");
+  // an output's missing folders are made
+  CHECK(param(dir + "/new/sub/out.grid.txt", false).status == 0);
+  CHECK(fs::is_regular_file(dir + "/new/sub/out.grid.txt"));
   // export directories: the files they would write are checked the same way
   fs::create_directories(dir + "/exp");
   write_text(dir + "/exp/fixed.ply", "x");

@@ -251,6 +251,7 @@ TEST_CASE("atlas run: config errors name the key and its line before any work", 
       {"grid: [18, 36]", "grid: [100000, 100000]", {"line 3", "'grid': at most [4096, 8192]"}},
       {"", "classify: {k: []}\n", {"line 15", "'classify.k': must list at least one k"}},
       {"", "atlas: other.h5\n", {"line 15", "'atlas': given twice"}},
+      {"report: {dir: report,", "report: {dir: study.yaml/report,", {"line 14", "'report.dir':", "is not a folder"}},
       {"modes: 2}", "modes: 2, modes: 3}", {"line 9", "'pca.modes': given twice"}},
       {kQueries, "", {"line 7", "'stages': the query stage needs 'queries'"}},
       // the template mode's keys

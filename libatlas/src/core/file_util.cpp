@@ -86,6 +86,10 @@ void write_file_atomic(const std::string& path, const std::string& content) {
   namespace fs = std::filesystem;
   const fs::path target(path);
   const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  if (std::error_code ec; !fs::is_directory(dir, ec)) {  // an output's missing folders are made (check_outputs checked the rest)
+    fs::create_directories(dir, ec);
+    if (ec) throw IoError(path, "cannot create its folder " + dir.string() + ": " + ec.message());
+  }
   std::string tmp = (dir / ("." + target.filename().string() + ".tmp." + std::to_string(::getpid()))).string();
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0) throw IoError(path, std::string("cannot create file: ") + std::strerror(errno));

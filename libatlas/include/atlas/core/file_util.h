@@ -17,7 +17,8 @@ std::string read_file(const std::string& path);
 void check_regular_file(const std::string& path);
 
 /// Write `content` atomically: into a temporary file in the same folder, flushed to disk, then
-/// renamed over `path`. Readers see either the old file or the complete new one. @throws IoError.
+/// renamed over `path`. Readers see either the old file or the complete new one. Missing folders
+/// of `path` are created first. @throws IoError.
 void write_file_atomic(const std::string& path, const std::string& content);
 
 /// True when the file starts with the HDF5 signature (at offset 0, 512, 1024 or 2048).
