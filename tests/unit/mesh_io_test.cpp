@@ -82,7 +82,12 @@ TEST_CASE("coloured PLY carries per-vertex colours", "[mesh]") {
 TEST_CASE("I/O errors name the file and the problem", "[mesh]") {
   const TriMesh m = read_mesh(valid("octahedron.obj"));
   CHECK_THROWS_WITH(read_mesh("/nonexistent/x.off"), Catch::Contains("/nonexistent/x.off") && Catch::Contains("no such file"));
-  CHECK_THROWS_AS(write_mesh("/nonexistent/dir/x.off", m), IoError);
+  // a missing folder is made; one that is a file cannot be
+  const std::string dir = test::output_dir("io_errors");
+  std::filesystem::remove_all(dir + "/made");
+  write_mesh(dir + "/made/here/x.off", m);
+  CHECK(read_mesh(dir + "/made/here/x.off").F.rows() == m.F.rows());
+  CHECK_THROWS_WITH(write_mesh(dir + "/made/here/x.off/y.off", m), Catch::Contains("y.off") && Catch::Contains("cannot create its folder"));
   CHECK_THROWS_WITH(write_mesh(test::output_dir("e") + "/x.stl", m), Catch::Contains("cannot write format"));
   CHECK_THROWS_WITH(parse_off("OFF\n3 1\n0 0 0\n1 0 0\n0 1 0\n3 0 1 5\n", "mem"), Catch::Contains("line 6") &&
                                                                                       Catch::Contains("out of range"));

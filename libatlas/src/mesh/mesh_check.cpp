@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <queue>
 #include <unordered_map>
@@ -312,6 +313,14 @@ MeshReport check_mesh(const TriMesh& m, const CheckOptions& opts) {
   r.verdict = Verdict::NotUsable;
   std::string why = topology_reason(after);
   if (why.empty()) why = hard_reason(after, opts);
+  if (why.empty() && after.degenerate_faces > 0)
+    why = std::to_string(after.degenerate_faces) + " degenerate (zero-area) faces remain after the safe repair";
+  if (why.empty() && !(after.signed_volume > 0)) {
+    char v[64];
+    std::snprintf(v, sizeof v, "%.3g", after.signed_volume);
+    why = std::string("it encloses no volume after the safe repair (signed volume ") + v +
+          "): a flat or collapsed surface, or one whose faces all point inwards";
+  }
   if (why.empty()) why = "not a clean closed genus-0 surface after repair";
   r.reason = why;
   return r;
