@@ -680,6 +680,9 @@ TEST_CASE("journal: a torn final record is ignored and truncated by the next wri
     const io::AtlasCheck c = io::check_atlas(p);
     REQUIRE_FALSE(c.ok());
     CHECK_THAT(c.problems.front(), Catch::Contains("/shapes/s000001/") && Catch::Contains("fails its checksum"));
+    // a writer refuses the file at once (no commit lands after the damage), and leaves it as it is
+    CHECK_THROWS_WITH(io::AtlasWriter(p), Catch::Contains("journal record 1") && Catch::Contains("fails its checksum"));
+    CHECK(read_file(p) == b);
   }
   SECTION("a damaged record header with more bytes after it: readers and writers refuse") {
     std::string b = bytes;

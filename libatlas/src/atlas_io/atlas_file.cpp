@@ -514,6 +514,17 @@ class View {
     return images_.emplace(i, std::move(f)).first->second;
   }
 
+  // every record's data checked against its hash, so that a writer refuses a file with a record
+  // damaged after it was written instead of committing after it (the damage would stay hidden
+  // behind commits that succeed). It reads the whole journal, as a writer's distance commit does
+  // anyway (the matrix applies every record's cells); the journal is at most about the image's
+  // size, since a commit compacts it beyond that.
+  void verify_records() const {
+    std::vector<char> image;
+    std::string dist;
+    for (size_t i = 0; i < scan_.records.size(); ++i) read_record(i, image, dist);  // throws IoError naming it
+  }
+
   void read_record(size_t i, std::vector<char>& image, std::string& dist) const {
     const journal::Record& r = scan_.records[i];
     bool ok = false;
@@ -1132,6 +1143,7 @@ AtlasWriter::AtlasWriter(const std::string& path) : impl_(std::make_unique<Impl>
   impl_->real = resolve_target(path);
   impl_->lock_fd = take_lock(path, impl_->real);
   impl_->reopen();  // the state under the lock
+  impl_->committed->verify_records();  // a damaged record refuses the writer before any work
   // working files of writers that died are garbage now
   const fs::path p(impl_->real);
   const std::string prefix = "." + p.filename().string() + ".work-";
