@@ -63,7 +63,13 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     // every usage error exits with 2 (docs/cli.md), whatever CLI11's own code for it
     std::string cmd = "atlas";
-    for (const CLI::App* sub : app.get_subcommands()) cmd += " " + sub->get_name();
+    // the deepest parsed command (atlas landmarks detect ...), not just the first level
+    for (const CLI::App* at = &app;;) {
+      const auto subs = at->get_subcommands();
+      if (subs.empty()) break;
+      at = subs.front();
+      cmd += " " + at->get_name();
+    }
     std::cerr << "atlas: error: " << e.what() << "\n" << "Run '" << cmd << " --help' for the options.\n";
     return 2;
   }

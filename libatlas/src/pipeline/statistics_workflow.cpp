@@ -95,7 +95,7 @@ StoredMean mean_in_atlas(const std::string& atlas, const std::vector<std::string
                          const stats::KarcherOptions& o, const std::function<void(const stats::KarcherProgress&)>& progress) {
   ATLAS_REQUIRE(!name.empty() && name.find('/') == std::string::npos && name.find("__") == std::string::npos &&
                     name.find(':') == std::string::npos,
-                "mean_in_atlas: the name must be non-empty, without '/', ':' or '__'");
+                "the mean's name '" + name + "' cannot be used: it must be non-empty, without '/', ':' or '__'");
   std::vector<std::string> resolved;
   std::vector<shape_space::PreShape> shapes;
   {
@@ -104,7 +104,7 @@ StoredMean mean_in_atlas(const std::string& atlas, const std::vector<std::string
     for (const auto& s : ids) {
       resolved.push_back(resolve_shape(r, s));
       if (std::count(resolved.begin(), resolved.end(), resolved.back()) > 1)
-        throw InvalidArgument("mean_in_atlas: shape " + resolved.back() + " is given twice");
+        throw InvalidArgument("the mean's shapes: " + resolved.back() + " is given twice");
       shapes.push_back(load_pre_shape(r, resolved.back(), grid));
     }
   }
@@ -247,7 +247,7 @@ DistanceJob prepare_distance_job(const std::string& atlas, const std::vector<std
       for (const auto& w : wanted) {
         job.ids.push_back(resolve_shape(r, w));
         if (std::count(job.ids.begin(), job.ids.end(), job.ids.back()) > 1)
-          throw InvalidArgument("the distances: shape " + job.ids.back() + " is given twice");
+          throw InvalidArgument("the distances' shapes: " + job.ids.back() + " is given twice");
       }
     }
     auto grid = std::make_shared<const sphere::Grid>(r.grid());

@@ -69,7 +69,7 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
       for (const auto& s : ids) {
         resolved.push_back(resolve_shape(r, s));
         if (std::count(resolved.begin(), resolved.end(), resolved.back()) > 1)
-          throw InvalidArgument("symmetry: shape " + resolved.back() + " is given twice");
+          throw InvalidArgument("the symmetry's shapes: " + resolved.back() + " is given twice");
       }
     }
     auto grid = std::make_shared<const sphere::Grid>(r.grid());
