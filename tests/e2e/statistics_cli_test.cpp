@@ -7,6 +7,7 @@
 #include "atlas/atlas_io/atlas_file.h"
 #include "atlas/core/file_util.h"
 #include "atlas/mesh/mesh_io.h"
+#include "atlas/pipeline/statistics_workflow.h"
 #include "atlas/synth/shapes.h"
 #include "subprocess.h"
 #include "test_support.h"
@@ -265,4 +266,34 @@ TEST_CASE("atlas distances --plan, --task and --merge give the matrix of one run
   std::ofstream(dir + "/bad.json") << "{\"kind\": \"distance result\", \"pairs\": [[\"s000001\", \"s000009\"]], \"distances\": [0.1], \"options\": {}}";
   const auto bad = run_atlas_cli({"distances", atlas, "--merge", dir + "/bad.json"});
   CHECK(bad.status == 1);
+}
+
+TEST_CASE("distances_in_atlas holds the atlas's lock for the whole run: a second writer is refused, no pair is lost",
+          "[e2e][stats]") {
+  const std::string dir = test::output_dir("stats_distances_lock");
+  const std::string atlas = small_atlas(dir, 3);
+  int batches = 0;
+  {
+    io::AtlasWriter other(atlas);  // another writer holds the atlas: refused before any pair is computed
+    CHECK_THROWS_AS(pipeline::distances_in_atlas(atlas, {}, {}, 1, [&](const pipeline::DistancesProgress&) { ++batches; }),
+                    io::AtlasBusy);
+    CHECK(batches == 0);
+  }
+  // while it runs, nobody else can commit: from inside its progress (after a batch is committed)
+  // a writer is refused, so the whole matrix it commits next cannot overwrite someone else's cells
+  int refused = 0;
+  const auto run = pipeline::distances_in_atlas(atlas, {}, {}, 1, [&](const pipeline::DistancesProgress&) {
+    ++batches;
+    try {
+      io::AtlasWriter intruder(atlas);
+    } catch (const io::AtlasBusy&) {
+      ++refused;
+    }
+  });
+  CHECK(run.computed == 3);
+  CHECK(batches >= 1);
+  CHECK(refused == batches);
+  const auto stored = io::AtlasReader(atlas).distances();
+  REQUIRE(stored);
+  CHECK(stored->computed.cast<int>().sum() == 9);  // 3 x 3: the pairs both ways and the diagonal
 }

@@ -206,11 +206,13 @@ MpiDistances distances_over_mpi(const MpiSession& session, const std::string& at
 #endif
   // set-up: rank 0 prepares, everybody receives
   std::optional<pipeline::DistanceJob> job;
+  std::optional<io::AtlasWriter> writer;  // rank 0 holds the atlas's lock for the whole run (see distances_in_atlas)
   std::exception_ptr setup_error;
   long long status = 0;
   std::string message;
   if (rank == 0) {
     try {
+      writer.emplace(atlas);
       job = pipeline::prepare_distance_job(atlas, wanted, opts);
     } catch (const std::exception& e) {
       setup_error = std::current_exception();
@@ -276,7 +278,7 @@ MpiDistances distances_over_mpi(const MpiSession& session, const std::string& at
     auto commit = [&] {
       if (store_failed) return;
       try {
-        pipeline::store_distance_job(atlas, *job);
+        pipeline::store_distance_job(*writer, *job);
         ++out.commits;
         since_commit = 0;
       } catch (const std::exception& e) {  // the atlas cannot be written: stop, tell the others, report this

@@ -273,10 +273,14 @@ DistanceJob prepare_distance_job(const std::string& atlas, const std::vector<std
   return job;
 }
 
-void store_distance_job(const std::string& atlas, const DistanceJob& job) {
-  io::AtlasWriter w(atlas);
+void store_distance_job(io::AtlasWriter& w, const DistanceJob& job) {
   w.put_distances(job.stored);
   w.commit();
+}
+
+void store_distance_job(const std::string& atlas, const DistanceJob& job) {
+  io::AtlasWriter w(atlas);
+  store_distance_job(w, job);
 }
 
 StoredDistances distances_in_atlas(const std::string& atlas, const std::vector<std::string>& wanted,
@@ -285,6 +289,10 @@ StoredDistances distances_in_atlas(const std::string& atlas, const std::vector<s
   ATLAS_REQUIRE(batch >= 1, "distances_in_atlas: batch must be >= 1");
   const auto t0 = std::chrono::steady_clock::now();
   StoredDistances out;
+  // the atlas's lock for the whole run, taken before the stored matrix is read: every batch
+  // commits the whole matrix, so a writer committing in between would lose its pairs (and a
+  // second writer is refused at once, not after its work)
+  io::AtlasWriter writer(atlas);
   DistanceJob job = prepare_distance_job(atlas, wanted, opts);
   out.reused = job.reused;
   const int total = static_cast<int>(job.missing.size());
@@ -315,10 +323,10 @@ StoredDistances distances_in_atlas(const std::string& atlas, const std::vector<s
       if (e) std::rethrow_exception(e);
     for (int t = start; t < end; ++t) job.record(static_cast<size_t>(t), d[static_cast<size_t>(t - start)]);
     out.computed = end;
-    store_distance_job(atlas, job);  // what is finished is kept, whatever happens next
+    store_distance_job(writer, job);  // what is finished is kept, whatever happens next
     if (progress) progress({end, total});
   }
-  if (total == 0 && job.layout_changed) store_distance_job(atlas, job);  // new shapes or options, nothing to compute: store the layout
+  if (total == 0 && job.layout_changed) store_distance_job(writer, job);  // new shapes or options, nothing to compute: store the layout
   out.matrix = job.requested();
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;

@@ -115,6 +115,10 @@ DistanceJob prepare_distance_job(const std::string& atlas, const std::vector<std
                                  const shape_space::DistanceOptions& opts = {}, bool load_shapes = true);
 /// Commit job.stored as /distances (one atomic commit). @throws AtlasBusy, AtlasWriteError.
 void store_distance_job(const std::string& atlas, const DistanceJob& job);
+/// The same through a writer the caller holds: a run that opens it before prepare_distance_job
+/// and keeps it to the end holds the atlas's lock throughout, so no other writer can commit in
+/// between (job.stored, the whole matrix, would otherwise overwrite the pairs it committed).
+void store_distance_job(io::AtlasWriter& writer, const DistanceJob& job);
 
 /// Distance tasks for any runner (threads here, a job array or MPI ranks elsewhere): a plan
 /// splits the pairs that are missing from the atlas into `parts` independent tasks (round-robin,
