@@ -469,6 +469,7 @@ StoredDistances merge_distances(const std::string& atlas, const std::vector<Dist
   const std::string options = results.front().options_json;
   for (const auto& r : results)
     if (r.options_json != options) throw IoError(atlas, "the results were computed with different options");
+  io::AtlasWriter w(atlas);  // the lock before the stored matrix is read (the merged matrix replaces it whole)
   std::optional<io::DistanceMatrix> old;
   std::vector<std::string> known;
   {
@@ -497,7 +498,6 @@ StoredDistances merge_distances(const std::string& atlas, const std::vector<Dist
       M.d(a, b) = M.d(b, a) = r.distances[k];
       M.computed(a, b) = M.computed(b, a) = 1;
     }
-  io::AtlasWriter w(atlas);
   w.put_distances(M);
   w.commit();
   out.matrix = M;
