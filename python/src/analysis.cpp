@@ -26,8 +26,15 @@ namespace {
 
 constexpr auto kView = py::return_value_policy::reference_internal;
 
+// one grid and one landmark layout (as log_map requires): the distance holds each shape's
+// landmarks at `a`'s positions, so shapes prepared with other layouts would be compared wrongly
 void same_grid(const shape_space::PreShape& a, const shape_space::PreShape& b) {
   if (a.grid() != b.grid()) throw InvalidArgument("the two shapes are on different grids");
+  if (a.landmarks().rows() != b.landmarks().rows() ||
+      (a.landmarks().rows() > 0 && (a.landmarks() - b.landmarks()).cwiseAbs().maxCoeff() >= 1e-12))
+    throw InvalidArgument("the two shapes have different landmark layouts (" + std::to_string(a.landmarks().rows()) + " and " +
+                          std::to_string(b.landmarks().rows()) +
+                          " landmarks, or other positions): prepare both with one standard layout (parameterise(..., standard=...))");
 }
 
 shape_space::DistanceOptions distance_options(const shape_space::PreShape& a, bool symmetric) {

@@ -189,6 +189,19 @@ def test_pair_functions_match_the_atlas(atlas):
     assert np.allclose(r.rotation @ r.rotation.T, np.eye(3), atol=1e-12)
 
 
+def test_pair_functions_refuse_two_layouts(atlas, stars):
+    # a shape with its own landmark layout against one on the atlas's: its landmarks would be held
+    # at the other's positions, so d(a, b) would not even be symmetric; refused, as log_map does
+    _, meshes = stars
+    a = atlas.pre_shape("s000001")
+    own = sa.parameterise(meshes[1], landmark_file(meshes[1]), a.grid)
+    for f in (sa.shape_distance, sa.geodesic, sa.register):
+        with pytest.raises(sa.InvalidArgument, match="different landmark layouts"):
+            f(a, own)
+    same = sa.parameterise(meshes[1], landmark_file(meshes[1]), a.grid, standard=a.landmarks)
+    assert sa.shape_distance(a, same) >= 0
+
+
 def test_log_and_exp(stars):
     # parameterised here on a 36 x 72 grid (16 x 32 is too coarse for the exp map's degree-8
     # corrections: 2% misses there, 2.5e-6 of d on 36 x 72)
