@@ -6,6 +6,7 @@
 
 #include "atlas/basis/tangent_basis.h"
 #include "atlas/qmap/surface.h"
+#include "atlas/shape_space/pre_shape.h"
 #include "atlas/sphere/grid_ops.h"
 #include "atlas/sphere/s2.h"
 #include "atlas/synth/shapes.h"
@@ -117,6 +118,28 @@ TEST_CASE("centroid and normalisation", "[qmap]") {
   Points bad = f;
   bad(7, 1) = std::nan("");
   CHECK_THROWS_AS(qmap::normalise(g, bad), NumericalError);
+  // near the origin: exactly (f - c) / sqrt(A), one pass (the bits every distance was computed with)
+  const Points one = (f.rowwise() - qmap::centroid(g, f).transpose()) / std::sqrt(qmap::surface_area(g, f));
+  CHECK((n.array() == one.array()).all());
+}
+
+TEST_CASE("normalisation far from the origin: centroid 0 to round-off relative to the size, a pre-shape", "[qmap]") {
+  const Grid g(24, 48);
+  const auto e = synth::ellipsoid(1.0, 0.6, 0.5);
+  const Points base = synth::sample_grid(g, e);
+  for (double far : {1e6, 3e8, 1e9, 1e12}) {
+    INFO("translated by " << far);
+    const Vec3 shift(far, -0.7 * far, 0.3 * far);
+    const Points f = base.rowwise() + shift.transpose();
+    qmap::Normalisation info;
+    const Points n = qmap::normalise(g, f, &info);
+    // the coordinates keep about 16 - log10(far) digits, so the shape is known to u far / size;
+    // the centroid is removed to round-off of the normalised size (1e-14), not to u far
+    CHECK(qmap::centroid(g, n).norm() < 1e-14);
+    CHECK(qmap::surface_area(g, n) == Approx(1.0).epsilon(1e-12));
+    CHECK((info.centroid - shift).norm() < 1e-15 * far * 10);
+    CHECK_NOTHROW(shape_space::PreShape(std::make_shared<const Grid>(g), n));
+  }
 }
 
 TEST_CASE("q-map norms and distances are invariant under a random diffeomorphism", "[qmap]") {

@@ -66,8 +66,18 @@ Points normalise(const sphere::Grid& g, const Points& f, Normalisation* info) {
   const double A = surface_area(g, f);
   if (!(A > 0.0) || !std::isfinite(A)) throw NumericalError("normalise: the surface has zero or invalid area");
   Points out = (f.rowwise() - c.transpose()) / std::sqrt(A);
+  Vec3 centre = c;
+  if (c.norm() > 1e4 * std::sqrt(A)) {
+    // far from the origin for its size (a mesh in scanner or world coordinates): the centroid's
+    // sum of large terms leaves a residue of order u |c| / sqrt(A) (3e-8 at 3e8 for unit size, above
+    // a pre-shape's tolerance); one more pass on the centred surface removes it. Nearer surfaces
+    // (every path and registration surface) never come here, so their bits are unchanged.
+    const Vec3 c2 = centroid(g, out);
+    out.rowwise() -= c2.transpose();
+    centre += std::sqrt(A) * c2;
+  }
   if (info) {
-    info->centroid = c;
+    info->centroid = centre;
     info->scale = std::sqrt(A);
   }
   return out;

@@ -33,8 +33,10 @@ struct Normalisation {
   Points apply(const Points& p) const;
 };
 
-/// Centre at the area-weighted centroid and scale to unit area. Both are recomputed on the
-/// centred surface, so the result has centroid 0 and area 1 to round-off.
+/// Centre at the area-weighted centroid and scale to unit area: (f - c) / sqrt(A). A surface far
+/// from the origin for its size (|c| > 1e4 sqrt(A)) is centred once more, since the centroid of
+/// large coordinates leaves a residue of order u |c| / sqrt(A); so the result has centroid 0 to
+/// round-off relative to its size, and area 1 to round-off, wherever the surface was.
 /// @param[out] info  if non-null, the centroid and scale that were removed.
 /// @throws NumericalError when f is non-finite or has zero area.
 Points normalise(const sphere::Grid& g, const Points& f, Normalisation* info = nullptr);
