@@ -96,10 +96,27 @@ normalise=True centres it and scales it to unit area first; False requires that 
   m.def(
       "parameterise",
       [](const std::string& mesh_path, const std::string& landmark_path, const sphere::Grid& grid,
-         const std::optional<Points>& standard) {
+         std::optional<Points> standard) {
         py::gil_scoped_release release;
+        if (standard) {  // positions given in single precision (a float32 array): the grid nodes they round
+          const Points nodes = grid.points();
+          for (Eigen::Index k = 0; k < standard->rows(); ++k) {
+            if (std::abs(standard->row(k).norm() - 1.0) < 1e-14) continue;  // double precision: as given
+            Eigen::Index best = 0;
+            const double gap = (nodes.rowwise() - standard->row(k)).rowwise().squaredNorm().minCoeff(&best);
+            if (gap < 1e-12) standard->row(k) = nodes.row(best);  // within 1e-6: float32's resolution
+          }
+        }
         const pipeline::MeshInput in = pipeline::read_mesh_input(mesh_path, landmark_path, {});
-        const pipeline::PreparedShape s = pipeline::prepare_shape(in.mesh, in.landmarks.vertices(), standard, grid);
+        const pipeline::PreparedShape s = [&] {
+          try {
+            return pipeline::prepare_shape(in.mesh, in.landmarks.vertices(), standard, grid);
+          } catch (const InvalidArgument& e) {  // the library names the step; the caller needs the file too
+            throw InvalidArgument(mesh_path + ": cannot be parameterised: " + e.what());
+          } catch (const NumericalError& e) {
+            throw NumericalError(mesh_path + ": cannot be parameterised: " + e.what());
+          }
+        }();
         auto g = std::make_shared<const sphere::Grid>(grid);
         return pipeline::to_pre_shape(s, g, standard ? *standard : s.param.targets);
       },

@@ -155,6 +155,8 @@ def test_symmetry_equals_the_command():
     assert got[1]["asymmetry"] <= gotp[0]["asymmetry"]  # the shorter of the two is kept
     with pytest.raises(Exception, match="symmetrise_rounds"):
         a.symmetry(["s000001"], rounds=-1)
+    with pytest.raises(sa.InvalidArgument, match="symmetrise_rounds must be 0 to 20"):
+        a.symmetry(["s000001"], rounds=10**6)  # refused at once, not after a million registrations
 
 
 def test_query_and_classify(atlas, stars):
@@ -174,6 +176,8 @@ def test_query_and_classify(atlas, stars):
     assert atlas.query(mesh=meshes[0], landmarks=landmark_file(meshes[0]), k=1)["ids"] == ["s000001"]
     with pytest.raises(sa.InvalidArgument):
         atlas.query(k=1)
+    with pytest.raises(sa.IoError, match="no landmark file given, and the atlas's shapes have 6 landmarks"):
+        atlas.query(mesh=meshes[0], k=1)
 
 
 def test_pair_functions_match_the_atlas(atlas):
@@ -200,6 +204,13 @@ def test_pair_functions_refuse_two_layouts(atlas, stars):
             f(a, own)
     same = sa.parameterise(meshes[1], landmark_file(meshes[1]), a.grid, standard=a.landmarks)
     assert sa.shape_distance(a, same) >= 0
+    # the layout in single precision is the same layout (its rows round to the same grid nodes)
+    same32 = sa.parameterise(meshes[1], landmark_file(meshes[1]), a.grid, standard=a.landmarks.astype(np.float32))
+    assert np.array_equal(same32.landmarks, a.landmarks)
+    assert np.array_equal(same32.surface, same.surface)
+    # a parameterisation error names the mesh
+    with pytest.raises(sa.InvalidArgument, match="cannot be parameterised"):
+        sa.parameterise(meshes[1], landmark_file(meshes[1]), a.grid, standard=a.landmarks[:3])
 
 
 def test_log_and_exp(stars):

@@ -40,6 +40,7 @@ TEST_CASE("pre-shapes: the invariants are checked once, copies share their data"
   const sphere::Grid g(24, 48);
   const Points raw = synth::sample_grid(g, synth::ellipsoid(1, 2, 3));
   CHECK_THROWS_AS(PreShape(g, raw), NumericalError);  // not normalised
+  CHECK_THROWS_WITH(PreShape(g, raw), Catch::Contains("not normalised (centroid") && Catch::Contains("the tolerance is 1e-08"));
   qmap::Normalisation nz;
   const PreShape p = PreShape::normalised(g, raw, Points(), &nz);
   CHECK(qmap::surface_area(g, p.surface()) == Approx(1.0).epsilon(1e-12));

@@ -33,8 +33,11 @@ shape_space::PreShape to_pre_shape(const PreparedShape& s, std::shared_ptr<const
 
 shape_space::PreShape mesh_pre_shape(const std::string& mesh_path, const std::string& landmark_path,
                                      std::shared_ptr<const sphere::Grid> grid, const io::StandardLandmarks& layout) {
-  const MeshInput in = read_mesh_input(mesh_path, landmark_path);
   const Points& standard = layout.positions;
+  if (landmark_path.empty() && standard.rows() > 0)
+    throw IoError(mesh_path, "no landmark file given, and the atlas's shapes have " + std::to_string(standard.rows()) +
+                                 " landmarks: give the mesh's landmark file (the same landmarks, names and order)");
+  const MeshInput in = read_mesh_input(mesh_path, landmark_path);
   if (in.landmarks.size() != standard.rows())
     throw IoError(landmark_path, std::to_string(in.landmarks.size()) + " landmarks, the atlas's shapes have " +
                                      std::to_string(standard.rows()));

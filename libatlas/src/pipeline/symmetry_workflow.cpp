@@ -47,6 +47,10 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
                                               const shape_space::SymmetryOptions& opts, bool store,
                                               const std::function<void(const SymmetryProgress&)>& progress,
                                               const SymmetryRun& run) {
+  // checked before any embedding (minutes on articulated shapes), not only by the score itself
+  ATLAS_REQUIRE(opts.symmetrise_rounds >= 0 && opts.symmetrise_rounds <= shape_space::SymmetryOptions::kMaxRounds,
+                "symmetry: symmetrise_rounds must be 0 to " + std::to_string(shape_space::SymmetryOptions::kMaxRounds) +
+                    " (got " + std::to_string(opts.symmetrise_rounds) + ")");
   std::vector<shape_space::PreShape> shapes;
   struct MeshData {  // what the symmetric embedding needs
     mesh::TriMesh mesh;

@@ -1,6 +1,7 @@
 #include "atlas/shape_space/pre_shape.h"
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "atlas/core/error.h"
@@ -17,8 +18,11 @@ PreShape::PreShape(std::shared_ptr<const sphere::Grid> grid, Points f, Points la
   const Vec3 c = qmap::centroid(*grid, f);
   const double area = qmap::surface_area(*grid, f);
   if (!(c.norm() <= kTolerance) || !(std::abs(area - 1.0) <= kTolerance))
-    throw NumericalError("PreShape: the surface is not normalised (centroid " + std::to_string(c.norm()) +
-                         " from 0, area " + std::to_string(area) + "); use PreShape::normalised");
+  {
+    char what[160];
+    std::snprintf(what, sizeof what, "(centroid %.3g from 0, area 1 %+.3g; the tolerance is %.0e)", c.norm(), area - 1.0, kTolerance);
+    throw NumericalError(std::string("PreShape: the surface is not normalised ") + what + "; use PreShape::normalised");
+  }
   auto s = std::make_shared<State>();
   s->nodes = sphere::node_indices(*grid, landmarks);  // throws unless unit vectors at nodes
   for (Eigen::Index k = 0; k < landmarks.rows(); ++k)

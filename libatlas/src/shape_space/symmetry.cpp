@@ -88,8 +88,9 @@ Points symmetrising_step(const sphere::Grid& grid, const Points& Psi, const Poin
 
 SymmetryResult symmetry_score(const PreShape& f, const MirrorPairs& pairs, const SymmetryOptions& opts) {
   const auto t0 = std::chrono::steady_clock::now();
-  ATLAS_REQUIRE(opts.symmetrise_rounds >= 0,
-                "symmetry: symmetrise_rounds must be >= 0 (got " + std::to_string(opts.symmetrise_rounds) + ")");
+  ATLAS_REQUIRE(opts.symmetrise_rounds >= 0 && opts.symmetrise_rounds <= SymmetryOptions::kMaxRounds,
+                "symmetry: symmetrise_rounds must be 0 to " + std::to_string(SymmetryOptions::kMaxRounds) + " (got " +
+                    std::to_string(opts.symmetrise_rounds) + "; each round is one registration, and 2 suffice on the shapes measured)");
   SymmetryResult r;
   const sphere::Grid& grid = f.grid();
   DistanceOptions o = opts.distance;

@@ -71,6 +71,7 @@ struct SymmetryOptions {
   /// Only on a mirror-symmetric layout (without one, the mirror image is resampled through the
   /// landmark warp and the rounds are skipped).
   int symmetrise_rounds = 2;
+  static constexpr int kMaxRounds = 20;  ///< the most rounds accepted (InvalidArgument beyond)
 };
 
 struct SymmetryResult {
