@@ -98,6 +98,9 @@ int run_add(const AddArgs& a) {
     }
   });
   std::cout << "add: " << sum.added << " added, " << sum.skipped << " already present, " << sum.failed << " failed\n";
+  if (sum.failed)  // the per-mesh reasons are in the report above; the error stream says it too
+    std::cerr << "atlas: error: " << sum.failed << " of " << (sum.added + sum.skipped + sum.failed)
+              << " meshes could not be added (the reasons are above); the others are stored\n";
   return sum.failed ? 1 : 0;
 }
 

@@ -38,6 +38,10 @@ TEST_CASE("grid weights are exact band areas summing to 4 pi", "[sphere]") {
   CHECK(d.n_phi() == 144);
   CHECK_THROWS_AS(Grid(10, 11), InvalidArgument);
   CHECK_THROWS_AS(Grid(1, 10), InvalidArgument);
+  // the largest grid is atlas init's (4096 x 8192); beyond it, an error before any allocation
+  CHECK_THROWS_WITH(Grid(4097, 8192), Catch::Contains("n_theta must be 2 to 4096"));
+  CHECK_THROWS_WITH(Grid(100000, 200000), Catch::Contains("n_theta must be 2 to 4096"));
+  CHECK_THROWS_WITH(Grid(16, 8194), Catch::Contains("n_phi must be even and 4 to 8192"));
 }
 
 TEST_CASE("quadrature of polynomials converges at second order", "[sphere]") {

@@ -9,8 +9,10 @@
 namespace atlas::sphere {
 
 Grid::Grid(int n_theta, int n_phi) : n_theta_(n_theta), n_phi_(n_phi) {
-  ATLAS_REQUIRE(n_theta >= 2, "Grid: n_theta must be >= 2, got " + std::to_string(n_theta));
-  ATLAS_REQUIRE(n_phi >= 4 && n_phi % 2 == 0, "Grid: n_phi must be even and >= 4, got " + std::to_string(n_phi));
+  ATLAS_REQUIRE(n_theta >= 2 && n_theta <= kMaxNTheta,
+                "Grid: n_theta must be 2 to " + std::to_string(kMaxNTheta) + ", got " + std::to_string(n_theta));
+  ATLAS_REQUIRE(n_phi >= 4 && n_phi <= kMaxNPhi && n_phi % 2 == 0,
+                "Grid: n_phi must be even and 4 to " + std::to_string(kMaxNPhi) + ", got " + std::to_string(n_phi));
   constexpr double pi = std::numbers::pi;
   dtheta_ = pi / n_theta;
   dphi_ = 2.0 * pi / n_phi;

@@ -15,8 +15,10 @@ class Grid {
  public:
   static constexpr int kDefaultNTheta = 72;   ///< default: 72 x 144 = 10368 nodes
   static constexpr int kDefaultNPhi = 144;
+  /// The largest grid (33.5 M nodes, about 0.8 GB per surface): the limits of `atlas init`.
+  static constexpr int kMaxNTheta = 4096, kMaxNPhi = 8192;
 
-  /// @throws InvalidArgument unless n_theta >= 2 and n_phi >= 4 is even.
+  /// @throws InvalidArgument unless 2 <= n_theta <= kMaxNTheta and n_phi is even, 4 to kMaxNPhi.
   explicit Grid(int n_theta = kDefaultNTheta, int n_phi = kDefaultNPhi);
 
   int n_theta() const { return n_theta_; }
