@@ -253,3 +253,14 @@ TEST_CASE("add lists: a column too many is an error naming the line, comments an
   std::ofstream(dir + "/bad.txt") << "a.off a.txt cat cat_a\nb.off b.txt cat name extra\n";
   CHECK_THROWS_WITH(pipeline::read_add_list(dir + "/bad.txt"), Catch::Contains("line 2: 'extra' after NAME"));
 }
+
+TEST_CASE("add: a name of the form of a shape id is refused before any work", "[pipeline]") {
+  const std::string dir = test::output_dir("add_id_name");
+  const std::string atlas = dir + "/a.h5";
+  io::AtlasWriter::create(atlas, sphere::Grid(8, 16), true);
+  pipeline::AddItem it;
+  it.mesh = dir + "/none.off";  // never read: the names are checked first
+  it.name = "s000002";
+  CHECK_THROWS_WITH(pipeline::add_shapes(atlas, {it}), Catch::Contains("has the form of a shape id"));
+  CHECK(io::AtlasReader(atlas).shape_ids().empty());
+}
