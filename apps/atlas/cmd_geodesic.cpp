@@ -93,10 +93,7 @@ int run_geodesic(const GeodesicArgs& a) {
   shape_space::DistanceOptions o = distance_options(a);
   if (!a.export_dir.empty()) check_outputs(pipeline::path_files(a.export_dir, a.steps + 1), a.force);
   if (file_extension(a.a) == ".h5") {
-    if (a.fixed.empty() || a.moving.empty()) throw UsageError("atlas mode needs --fixed ID and --moving ID");
-    if (!a.b.empty()) throw UsageError("atlas mode takes the shapes by --fixed and --moving, not a second file (" + a.b + ")");
-    if (!a.landmarks.empty()) throw UsageError("--landmarks is for two grid-surface files; an atlas's shapes carry their landmarks");
-    if (!a.grid.empty()) throw UsageError("--grid is for two grid-surface files; an atlas has its grid");
+    check_pair_mode(true, a.b, a.landmarks, a.grid, a.fixed, a.moving);
     const pipeline::StoredGeodesic s = pipeline::geodesic_in_atlas(a.a, a.fixed, a.moving, o, a.store_path);
     // the atlas part (reading the two shapes, storing the result, its commit): the call less the distance
     const double atlas_io = clock.elapsed() - s.result.seconds;
@@ -113,9 +110,7 @@ int run_geodesic(const GeodesicArgs& a) {
     return 0;
   }
   if (a.b.empty()) throw UsageError("geodesic needs two grid-surface files (or an atlas with --fixed/--moving)");
-  if (a.grid.size() == 2 && (a.grid[1] % 2 != 0 || a.grid[1] < 4))
-    throw UsageError("--grid N_THETA N_PHI: N_PHI must be even and at least 4 (got " + std::to_string(a.grid[1]) + ")");
-  if (!a.fixed.empty() || !a.moving.empty()) throw UsageError("--fixed and --moving are for an atlas (.h5); with two files, the path runs from A to B");
+  check_pair_mode(false, a.b, a.landmarks, a.grid, a.fixed, a.moving);
   if (a.store_path) throw UsageError("--store-path is for an atlas (.h5); with two files, --export DIR writes the path");
   const pipeline::SurfacePair p = pipeline::read_surface_pair(a.a, a.b, a.grid, a.landmarks);
   o.landmarks = p.standard;

@@ -69,11 +69,7 @@ int run_register(const RegisterArgs& a) {
   check_outputs(outputs, a.force);
 
   if (file_extension(a.a) == ".h5") {  // atlas mode
-    if (a.fixed.empty() || a.moving.empty()) throw UsageError("atlas mode needs --fixed ID and --moving ID");
-    // what file mode alone reads: refused rather than ignored
-    if (!a.b.empty()) throw UsageError("atlas mode takes the shapes by --fixed and --moving, not a second file (" + a.b + ")");
-    if (!a.landmarks.empty()) throw UsageError("--landmarks is for two grid-surface files; an atlas's shapes carry their landmarks");
-    if (!a.grid.empty()) throw UsageError("--grid is for two grid-surface files; an atlas has its grid");
+    check_pair_mode(true, a.b, a.landmarks, a.grid, a.fixed, a.moving);
     const pipeline::StoredRegistration s = pipeline::register_in_atlas(a.a, a.fixed, a.moving, o, a.feature_weight);
     // the atlas part (reading the two shapes, storing the result and its commit): the call less the registration
     const double atlas_io = clock.elapsed() - s.result.seconds;
@@ -95,9 +91,7 @@ int run_register(const RegisterArgs& a) {
   }
 
   if (a.b.empty()) throw UsageError("register needs two grid-surface files (or an atlas with --fixed/--moving)");
-  if (a.grid.size() == 2 && (a.grid[1] % 2 != 0 || a.grid[1] < 4))
-    throw UsageError("--grid N_THETA N_PHI: N_PHI must be even and at least 4 (got " + std::to_string(a.grid[1]) + ")");
-  if (!a.fixed.empty() || !a.moving.empty()) throw UsageError("--fixed and --moving are for an atlas (.h5); with two files, A is fixed and B moves");
+  check_pair_mode(false, a.b, a.landmarks, a.grid, a.fixed, a.moving);
   if (a.feature_weight > 0) throw UsageError("--feature-weight needs the shapes' meshes: use the atlas mode (ATLAS --fixed ID --moving ID)");
   const pipeline::SurfacePair p = pipeline::read_surface_pair(a.a, a.b, a.grid, a.landmarks);
   const sphere::Grid& g = *p.grid;

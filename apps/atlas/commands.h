@@ -7,6 +7,8 @@
 #include <cstdlib>
 #include <functional>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "atlas/sphere/grid.h"
 
@@ -55,6 +57,22 @@ inline CLI::Validator even_number() {
         return v % 2 == 0 ? "" : "value " + s + " is odd (the grid needs an even number of columns)";
       },
       "EVEN");
+}
+
+// register and geodesic take two grid-surface files or an atlas: the options of one mode are
+// usage errors in the other, never silently ignored
+inline void check_pair_mode(bool atlas_mode, const std::string& b, const std::vector<std::string>& landmarks,
+                            const std::vector<int>& grid, const std::string& fixed, const std::string& moving) {
+  if (atlas_mode) {
+    if (fixed.empty() || moving.empty()) throw UsageError("atlas mode needs --fixed ID and --moving ID");
+    if (!b.empty()) throw UsageError("atlas mode takes the shapes by --fixed and --moving, not a second file (" + b + ")");
+    if (!landmarks.empty()) throw UsageError("--landmarks is for two grid-surface files; an atlas's shapes carry their landmarks");
+    if (!grid.empty()) throw UsageError("--grid is for two grid-surface files; an atlas has its grid");
+    return;
+  }
+  if (!fixed.empty() || !moving.empty()) throw UsageError("--fixed and --moving are for an atlas (.h5); with two files, A and B are the shapes");
+  if (grid.size() == 2 && (grid[1] % 2 != 0 || grid[1] < 4))
+    throw UsageError("--grid N_THETA N_PHI: N_PHI must be even and at least 4 (got " + std::to_string(grid[1]) + ")");
 }
 
 // The grid options shared by the commands that create grid surfaces (--n-theta, --n-phi).

@@ -19,14 +19,6 @@ mesh::VertexColors node_colours(const sphere::Grid& g) {
   return c;
 }
 
-namespace {
-void make_dir(const std::string& dir) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw IoError(dir, "cannot create the folder: " + ec.message());
-}
-}  // namespace
-
 std::vector<std::string> registered_pair_files(const std::string& dir) {
   return {dir + "/fixed.ply", dir + "/moving_registered.ply"};
 }
@@ -42,7 +34,7 @@ std::vector<std::string> path_files(const std::string& dir, int surfaces) {
 }
 
 void write_registered_pair(const std::string& dir, const sphere::Grid& g, const Points& fixed, const Points& registered) {
-  make_dir(dir);
+  make_output_dir(dir);
   const auto files = registered_pair_files(dir);
   const mesh::VertexColors c = node_colours(g);
   mesh::TriMesh m{sphere::grid_mesh_vertices(g, fixed), sphere::grid_triangulation(g)};
@@ -60,7 +52,7 @@ void write_surfaces(const sphere::Grid& g, const std::vector<Points>& surfaces, 
 }
 
 void write_path(const std::string& dir, const sphere::Grid& g, const std::vector<Points>& path) {
-  make_dir(dir);
+  make_output_dir(dir);
   write_surfaces(g, path, path_files(dir, static_cast<int>(path.size())));
 }
 
