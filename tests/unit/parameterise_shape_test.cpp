@@ -123,3 +123,38 @@ TEST_CASE("coincident landmarks or targets are refused with a clear error", "[pa
   CHECK_THROWS_WITH(param::parameterise_shape(sm.mesh, lm, t, g), Catch::Contains("coincide"));
   CHECK_THROWS_WITH(param::parameterise_shape(sm.mesh, {0, 5, 0}, std::nullopt, g), Catch::Contains("same vertex"));
 }
+
+// A copy of a mesh that differs only by a similarity (scale by a factor that is not a power of 2,
+// a turn, a move), and a copy of the collection's first shape added after it, must get the same
+// parameterisation: the elastic distance between copies of one shape is then 0 instead of the
+// 0.06-0.14 measured on TOSCA cat0 when every copy rounded its own way into another embedding
+// (docs/parameterisation.md, "Invariance"). The creature's icosphere mesh has many exactly tied
+// collapse costs, which a similarity turns into near-ties that round either way: the case that
+// went wrong. Equality is exact because, in the embedding's canonical pose, both meshes round to
+// the same coordinates and the same arithmetic follows.
+TEST_CASE("similar copies, and the first shape's later copy, get the same parameterisation", "[param][prepare][invariance]") {
+  const sphere::Grid g(36, 72);
+  synth::CreatureOptions co;
+  co.leg_bend_deg = {30.0, 10.0, -20.0, -35.0};
+  const auto sm = synth::sample_mesh(synth::creature(co), 4);  // 2.6k vertices
+  const auto first = param::parameterise_shape(sm.mesh, sm.landmark_vertices, std::nullopt, g);
+  REQUIRE(first.distortion.flipped == 0);
+  // the first shape's own copy, parameterised onto the layout it defined
+  const auto later = param::parameterise_shape(sm.mesh, sm.landmark_vertices, first.targets, g);
+  CHECK((later.embedding - first.embedding).cwiseAbs().maxCoeff() == 0.0);
+  CHECK((later.samples - first.samples).cwiseAbs().maxCoeff() == 0.0);
+  // similar copies: x -> s R x + t
+  const Rotation R = Eigen::AngleAxisd(0.9, Vec3(1, 2, -0.5).normalized()).toRotationMatrix();
+  for (const double s : {7.3, 0.013}) {
+    const Eigen::RowVector3d t(4.0, -1.5, 250.0);
+    mesh::TriMesh copy = sm.mesh;
+    copy.V = (s * (sm.mesh.V * R.transpose())).rowwise() + t;
+    const auto r = param::parameterise_shape(copy, sm.landmark_vertices, first.targets, g);
+    INFO("scale " << s);
+    CHECK((r.embedding - first.embedding).cwiseAbs().maxCoeff() == 0.0);
+    // the samples are the copy's points at the same parameters (in the copy's units): round-off
+    // of the map (1e-12 of the copy's size)
+    const Points expect = (s * (first.samples * R.transpose())).rowwise() + t;
+    CHECK((r.samples - expect).cwiseAbs().maxCoeff() < 1e-12 * (s + t.norm()));
+  }
+}

@@ -7,6 +7,7 @@
 #include "atlas/pipeline/atlas_workflow.h"
 #include "atlas/pipeline/mesh_input.h"
 #include "atlas/pipeline/options_json.h"
+#include "atlas/pipeline/statistics_workflow.h"
 #include "atlas/synth/shapes.h"
 #include "creature_files.h"
 #include "test_support.h"
@@ -263,4 +264,44 @@ TEST_CASE("add: a name of the form of a shape id is refused before any work", "[
   it.name = "s000002";
   CHECK_THROWS_WITH(pipeline::add_shapes(atlas, {it}), Catch::Contains("has the form of a shape id"));
   CHECK(io::AtlasReader(atlas).shape_ids().empty());
+}
+
+// Through the atlas, as a user meets it: a mesh, a copy of it scaled by 3.7, turned and moved, and
+// an identical copy under another name (different bytes: a comment line) are three shapes at
+// distance 0 from each other, while a second creature is not. Before the embedding took a
+// canonical pose and the first shape the same rotation path as the others, such copies were
+// 0.06-0.14 apart on TOSCA cat0 (docs/parameterisation.md, "Invariance"). Tolerance 1e-9: the
+// copies' q-maps agree to round-off (1e-15 measured on the default grid), and the registration and
+// path-straightening of two equal shapes stop at once; a different creature is 0.01 or more away.
+TEST_CASE("the atlas workflow: similar copies of a mesh are at distance 0", "[pipeline][invariance]") {
+  const std::string dir = test::output_dir("pipeline_copies");
+  const std::string atlas = dir + "/a.h5";
+  synth::CreatureOptions o;
+  o.leg_bend_deg = {25.0, 10, -15, -30};
+  std::vector<pipeline::AddItem> items = {test::write_creature_files(dir, "c0", o, 3, "creature")};
+  const mesh::TriMesh m = mesh::read_mesh(dir + "/c0.off");
+  const Rotation R = Eigen::AngleAxisd(2.1, Vec3(0.3, -1, 0.6).normalized()).toRotationMatrix();
+  mesh::TriMesh moved = m;
+  moved.V = (3.7 * (m.V * R.transpose())).rowwise() + Eigen::RowVector3d(-12.0, 0.25, 7.5);
+  mesh::write_mesh(dir + "/moved.off", moved);
+  items.push_back({dir + "/moved.off", dir + "/c0.txt", "creature", "moved"});
+  {
+    std::ifstream in(dir + "/c0.off");
+    std::ofstream out(dir + "/same.off");
+    std::string line;
+    std::getline(in, line);
+    out << line << "\n# the same mesh\n" << in.rdbuf();
+  }
+  items.push_back({dir + "/same.off", dir + "/c0.txt", "creature", "same"});
+  synth::CreatureOptions o2;
+  o2.leg_bend_deg = {-20.0, 30, 10, -5};
+  items.push_back(test::write_creature_files(dir, "c2", o2, 3, "creature"));
+  io::AtlasWriter::create(atlas, sphere::Grid(24, 48));
+  const auto sum = pipeline::add_shapes(atlas, items);
+  REQUIRE(sum.added == 4);
+  const auto d = pipeline::distances_in_atlas(atlas, {}).matrix.d;
+  INFO("distances\n" << d);
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) CHECK(d(a, b) < 1e-9);
+  for (int a = 0; a < 3; ++a) CHECK(d(a, 3) > 0.01);
 }

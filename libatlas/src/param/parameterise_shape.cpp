@@ -136,9 +136,15 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
             }
           }
         }
+        if (!targets) {
+          // the layout from the turned landmarks; then the same rotation as every later shape of
+          // the collection takes (onto the layout), so that a copy of this shape added later is
+          // parameterised exactly as this one is
+          r.targets = sphere::layout_from_positions(grid, qmap::rotate(R, dirs), opts.mirror_pairs);
+          R = qmap::optimal_rotation(r.targets, dirs);
+        }
         u = qmap::rotate(R, u);
         dirs = qmap::rotate(R, dirs);
-        if (!targets) r.targets = sphere::layout_from_positions(grid, dirs, opts.mirror_pairs);
         start = dirs;
       }
       return dirs;

@@ -8,6 +8,8 @@
 #include <queue>
 #include <string>
 
+#include <Eigen/Eigenvalues>
+
 #include "atlas/core/error.h"
 #include "atlas/param/sphere_untangle.h"
 #include "atlas/sphere/landmark_flow.h"
@@ -827,6 +829,42 @@ class Embedder {
   }
 };
 
+/// The mesh in a canonical pose, for the embedding's arithmetic only: centred on its vertex mean,
+/// turned onto its principal axes (each axis signed so that the third moment along it is >= 0;
+/// the frame may be a reflection), scaled to unit area and rounded to multiples of 2^-24.
+/// The embedding depends only on the mesh's connectivity, its triangles' shapes and the
+/// simplification's quadric costs, all invariant under similarity in exact arithmetic; in floating
+/// point a scaled, moved or turned copy rounds every cost differently, which reorders near-equal
+/// collapses and relaxation steps and ends in another (equally valid) embedding. In this pose
+/// such copies give the same coordinates, bit for bit, unless a coordinate lies within rounding of
+/// a multiple of 2^-24 or two principal moments nearly coincide (a frame then cannot be chosen
+/// stably), so that a copy of a shape gets the same parameterisation. The rounding moves a
+/// vertex by at most 2^-25 (3e-8) in a mesh of unit area (2e-5 of the edges of a million-face mesh).
+mesh::TriMesh canonical_pose(const mesh::TriMesh& m) {
+  mesh::TriMesh out = m;
+  const Eigen::Index nv = m.V.rows();
+  if (nv == 0) return out;
+  const Eigen::RowVector3d c = m.V.colwise().mean();
+  Points X = m.V.rowwise() - c;
+  Eigen::Matrix3d C = X.transpose() * X;
+  if (!C.allFinite()) return out;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  Eigen::Matrix3d E = es.eigenvectors();
+  X = X * E;
+  for (int k = 0; k < 3; ++k)
+    if (X.col(k).array().cube().sum() < 0) X.col(k) = -X.col(k);
+  double area = 0;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    const Vec3 a = X.row(m.F(f, 0)), b = X.row(m.F(f, 1)), d = X.row(m.F(f, 2));
+    area += 0.5 * (b - a).cross(d - a).norm();
+  }
+  if (!(area > 0) || !std::isfinite(area)) return out;
+  constexpr double kQuantum = 0x1p-24;
+  const double s = 1.0 / std::sqrt(area);
+  out.V = (X * s / kQuantum).array().round() * kQuantum;
+  return out;
+}
+
 void check_sphere_topology(const mesh::TriMesh& m) {
   ATLAS_REQUIRE(m.F.rows() >= 4 && m.V.rows() >= 4, "spherical embedding: the mesh needs at least 4 vertices and 4 faces");
   ATLAS_REQUIRE(m.V.rows() - m.F.rows() / 2 == 2 && m.F.rows() % 2 == 0,
@@ -840,7 +878,7 @@ Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts, Embe
   check_sphere_topology(mesh);
   EmbedStats st;
   st.vertices = static_cast<int>(mesh.V.rows());
-  Embedder e(mesh, opts.area_weight);
+  Embedder e(canonical_pose(mesh), opts.area_weight);
   for (int v : opts.landmarks)
     ATLAS_REQUIRE(v >= 0 && v < mesh.V.rows(), "spherical embedding: landmark vertex " + std::to_string(v) + " out of range");
   if (!opts.landmarks.empty()) e.protect(opts.landmarks, std::max(opts.landmark_level, static_cast<int>(opts.landmarks.size()) + 4));

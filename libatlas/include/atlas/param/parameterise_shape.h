@@ -57,7 +57,9 @@ struct ParamResult {
 ///                  defines the layout. With opts.mirror_pairs the rotation first turns the
 ///                  landmarks' plane of symmetry (the plane that best swaps each pair and holds
 ///                  the unpaired landmarks) onto y = 0, then turns about the y axis to keep them
-///                  away from the poles, and the layout is symmetrised.
+///                  away from the poles, and the layout is symmetrised. Either way the shape then
+///                  takes the Procrustes rotation onto the targets so chosen, as a later shape
+///                  does: an identical copy given these targets gets the same result, bit for bit.
 /// Landmarks: first the staged kernel warp on the coarse mesh (the fast path); if it tips over
 /// faces it cannot untangle even at full resolution, the landmark flow of sphere/landmark_flow.h
 /// applied to the 1000-vertex level of an embedding made without the landmark constraint, the

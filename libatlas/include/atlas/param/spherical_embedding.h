@@ -100,7 +100,10 @@ struct EmbedStats {
   int untangle_path = 0, untangled_faces = 0, untangle_iterations = 0;
 };
 
-/// Embed a closed, consistently oriented genus-0 mesh on S^2.
+/// Embed a closed, consistently oriented genus-0 mesh on S^2. The embedder works on the mesh in a
+/// canonical pose (centred, on its principal axes, unit area, rounded to multiples of 2^-24), so
+/// that a scaled, turned, reflected or moved copy gets the same embedding, bit for bit, unless its
+/// principal moments nearly coincide (docs/parameterisation.md, "Invariance").
 /// @return #V x 3 unit vectors with every face positively oriented (det[u_a, u_b, u_c] > 0).
 /// @throws InvalidArgument if the mesh is not closed genus 0 (Euler characteristic, boundary),
 ///         NumericalError if a vertex cannot be placed (does not happen on valid input), or if
