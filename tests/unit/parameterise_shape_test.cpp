@@ -71,7 +71,8 @@ TEST_CASE("two poses parameterised onto one layout register to the planted corre
   // a grid cell at 36 x 72 is ~2% of the diagonal on this shape; correspondence within 3% on
   // average means the limbs were matched to the right limbs
   CHECK(err < 0.03);
-  // measured 0.025 against 0.071 from the parameterisations alone: registration must do the work
+  // measured 0.029 against 0.071 from the parameterisations alone (0.025 before the embedding took
+  // its canonical pose, docs/parameterisation.md): registration must do the work
   CHECK(err < 0.5 * err_id);
 }
 
