@@ -88,6 +88,12 @@ TEST_CASE("atlas mean, pca, sample and export mean:NAME store and report what th
   CHECK(mesh::read_mesh(dir + "/mean.off").V.rows() == 16 * 32 + 2);
   CHECK(run_atlas_cli({"export", atlas, "mean:nothing", "-o", dir + "/none.off"}).status == 1);
   CHECK(run_atlas_cli({"mean", atlas, "--class", "star", "--shapes", "s000001"}).status == 2);
+  // the mean of one shape has no variation: its PCA is one clear error, and the model stays
+  REQUIRE(run_atlas_cli({"mean", atlas, "--class", "other", "--name", "lone"}).status == 0);
+  r = run_atlas_cli({"pca", atlas, "--mean", "lone"});
+  CHECK(r.status == 1);
+  CHECK_THAT(r.output, Catch::Contains("mean 'lone' is of 1 shape: a PCA needs the mean of at least 2 shapes"));
+  CHECK(io::AtlasReader(atlas).pca_model()->mean_name == "stars");
   CHECK(io::check_atlas(atlas).ok());
 }
 

@@ -308,3 +308,23 @@ TEST_CASE("atlas run: a mesh that fails is left out, the rest stored, and the ex
   const io::AtlasReader atlas(s.dir + "/study.h5");
   CHECK(atlas.shape_ids().size() == 6);  // the six good creatures are stored
 }
+
+// One shape: the mean stage skips its means (fewer than 2 shapes), and the PCA stage says why it
+// has no mean instead of failing the run with "run the mean stage first".
+TEST_CASE("atlas run: the PCA of a one-shape mean is noted and skipped, the study goes on", "[e2e][study]") {
+  const Study s = make_study("study_one_shape");
+  const std::string config = s.dir + "/one.yaml";
+  std::ofstream(config) << "atlas: one.h5\n"
+                           "grid: [18, 36]\n"
+                           "shapes:\n"
+                           "  - {mesh: straight/c0.off, landmarks: straight/c0.txt, label: straight}\n"
+                           "stages: [validate, parameterise, mean, pca]\n"
+                           "mean: {max_iterations: 1}\n";
+  const auto r = test::run_atlas_cli({"run", config}, {300});
+  INFO(r.output);
+  CHECK(r.status == 0);
+  CHECK(contains(r.output, "no PCA: the mean stage skipped mean 'all' (it needs at least 2 shapes)"));
+  const io::AtlasReader atlas(s.dir + "/one.h5");
+  CHECK(atlas.mean_names().empty());
+  CHECK_FALSE(atlas.pca_model());
+}

@@ -170,8 +170,13 @@ StoredPca pca_in_atlas(const std::string& atlas, const std::string& mean, int mo
     mu = load_mean(r, mean);
   }
   out.ids = m.shape_ids;
+  if (m.shape_ids.size() < 2)
+    throw IoError(atlas, "mean '" + mean + "' is of " + std::to_string(m.shape_ids.size()) +
+                             " shape: a PCA needs the mean of at least 2 shapes");
   out.pca = stats::tangent_pca(*mu, m.shooting, modes);
   const Eigen::Index k = out.pca.variance.size();
+  if (k == 0)
+    throw IoError(atlas, "the shapes of mean '" + mean + "' do not vary about it (every shooting vector is 0): no PCA mode to store");
   const Eigen::Index n = mu->surface().rows();
   io::PcaModel model;
   model.mean = mu->surface();

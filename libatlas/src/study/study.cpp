@@ -40,6 +40,7 @@ struct Runner {
   const std::function<void(const StudyEvent&)>& on_event;
   StudyResult out;
   std::set<std::string> recomputed_means;
+  std::set<std::string> skipped_means;  // by the mean stage of this run: fewer than 2 shapes
 
   void emit(StudyEvent::Kind kind, const std::string& stage, const std::string& message, int done = 0, int total = 0,
             bool detail = false) {
@@ -115,6 +116,7 @@ struct Runner {
     for (const auto& [name, ids] : wanted) {
       if (ids.size() < 2) {
         note("mean", "mean '" + name + "' skipped: it needs at least 2 shapes");
+        skipped_means.insert(name);
         continue;
       }
       if (std::find(stored.begin(), stored.end(), name) != stored.end()) {
@@ -161,8 +163,18 @@ struct Runner {
     {
       const io::AtlasReader r(c.atlas);
       const auto names = r.mean_names();
-      if (std::find(names.begin(), names.end(), c.pca_mean) == names.end())
-        throw IoError(c.atlas, "no mean named '" + c.pca_mean + "' for the PCA (run the mean stage first)");
+      const bool stored = std::find(names.begin(), names.end(), c.pca_mean) != names.end();
+      if (!stored && skipped_means.count(c.pca_mean)) {
+        note("pca", "no PCA: the mean stage skipped mean '" + c.pca_mean + "' (it needs at least 2 shapes)");
+        out.computed["pca"] = 0;
+        return;
+      }
+      if (!stored) throw IoError(c.atlas, "no mean named '" + c.pca_mean + "' for the PCA (run the mean stage first)");
+      if (r.mean(c.pca_mean).shape_ids.size() < 2) {  // stored by `atlas mean`
+        note("pca", "no PCA: mean '" + c.pca_mean + "' is of one shape");
+        out.computed["pca"] = 0;
+        return;
+      }
       if (const auto m = r.pca_model()) {
         const std::string modes = "\"modes\": " + std::to_string(c.pca_modes) + ",";
         if (m->mean_name == c.pca_mean && !recomputed_means.count(c.pca_mean) && m->options_json.find(modes) != std::string::npos) {
