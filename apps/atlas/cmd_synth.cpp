@@ -40,10 +40,10 @@ int run_synth(const SynthArgs& a) {
     for (const char* ext : {".off", ".landmarks.txt", ".grid.txt"})
       outputs.push_back((std::filesystem::path(a.out_dir) / (a.shape + std::to_string(i) + ext)).string());
   check_outputs(outputs, a.force);
+  const sphere::Grid grid(a.n_theta, a.n_phi);  // before the folder: a bad grid leaves nothing behind
   std::error_code ec;
   std::filesystem::create_directories(a.out_dir, ec);
   if (ec) throw IoError(a.out_dir, "cannot create folder: " + ec.message());
-  const sphere::Grid grid(a.n_theta, a.n_phi);
   std::mt19937_64 rng(a.seed);
   for (int i = 0; i < a.count; ++i) {
     synth::SyntheticShape s;
