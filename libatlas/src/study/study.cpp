@@ -371,7 +371,7 @@ StudyResult run_study(const StudyConfig& config, const std::function<void(const 
       throw InvalidArgument("run_study: unknown stage '" + s + "'");
   for (int k : config.classify_k)  // checked before any work, not when the classify stage comes
     if (k < 1) throw InvalidArgument("run_study: classify_k must be >= 1 (got " + std::to_string(k) + ")");
-  Runner run{config, on_event, {}, {}};
+  Runner run{config, on_event, {}, {}, {}};
   for (const auto& stage : stage_names()) {
     if (std::find(config.stages.begin(), config.stages.end(), stage) == config.stages.end()) continue;
     run.emit(StudyEvent::Kind::StageStart, stage, "");
