@@ -39,6 +39,7 @@ struct AddArgs {
   int batch = 1;
   int max_hole = 100;
   double area_weight = 2.0;
+  int embedding_starts = 1;
   bool param = true;
 };
 
@@ -61,6 +62,7 @@ int run_add(const AddArgs& a) {
   o.template_landmarks = a.auto_landmarks;
   o.input.max_hole_edges = a.max_hole;
   o.param.embed.area_weight = a.area_weight;
+  o.param.embedding_starts = a.embedding_starts;
   o.parameterise = a.param;
   o.batch = a.batch;
   o.typical_layout = a.layout_from == "typical";
@@ -284,6 +286,7 @@ Runner add_add(CLI::App& app) {
       ->check(CLI::Range(1, 100000));
   add_max_hole_option(sub, args->max_hole);
   add_area_weight_option(sub, args->area_weight);
+  add_embedding_starts_option(sub, args->embedding_starts);
   sub->add_flag("!--no-param", args->param, "Store the meshes only, without the spherical parameterisation");
   return [args] { return run_add(*args); };
 }

@@ -22,6 +22,7 @@ struct ParamArgs {
   std::string mesh, landmarks, out, targets, save_targets, landmarks_out, sphere_mesh, report;
   int n_theta = sphere::Grid::kDefaultNTheta, n_phi = sphere::Grid::kDefaultNPhi, max_hole = 100;
   double area_weight = 2.0;
+  int embedding_starts = 1;
   bool force = false;
 };
 
@@ -66,6 +67,7 @@ int run_param(const ParamArgs& a) {
   }
   param::ParamOptions o;
   o.embed.area_weight = a.area_weight;
+  o.embedding_starts = a.embedding_starts;
   o.mirror_pairs = lm.landmarks.mirror_pairs;  // a layout chosen here is mirror-symmetric
   const auto r = [&] {
     try {
@@ -140,6 +142,7 @@ Runner add_param(CLI::App& app) {
   add_grid_options(sub, args->n_theta, args->n_phi);
   add_max_hole_option(sub, args->max_hole);
   add_area_weight_option(sub, args->area_weight);
+  add_embedding_starts_option(sub, args->embedding_starts);
   add_force_option(sub, args->force);
   return [args] { return run_param(*args); };
 }

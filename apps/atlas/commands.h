@@ -95,6 +95,15 @@ inline void add_area_weight_option(CLI::App* sub, double& area_weight) {
       ->check(finite_range(0.0, 10.0));
 }
 
+// --embedding-starts N: starts of the spherical embedding, the lowest-energy one kept
+// (param::ParamOptions::embedding_starts)
+inline void add_embedding_starts_option(CLI::App* sub, int& starts) {
+  sub->add_option("--embedding-starts", starts,
+                  "Starts of the spherical embedding (turns of its canonical pose); the one of lowest energy is kept")
+      ->default_val(1)
+      ->check(CLI::Range(1, 8));
+}
+
 // --force for the commands that write files: without it an existing output file is an error
 // (checked before any work); an atlas is never overwritten by another kind of output.
 inline void add_force_option(CLI::App* sub, bool& force) {

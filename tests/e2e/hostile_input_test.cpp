@@ -253,6 +253,13 @@ TEST_CASE("exit codes: 2 for every usage error, with CLI11's own codes mapped, a
   small_shape(dir, "s", 5);
   const std::string g = dir + "/s.grid.txt";
   REQUIRE(run_atlas_cli({"param", dir + "/s.off", "-o", g, "--n-theta", "16", "--n-phi", "32"}).status == 0);
+  {  // several embedding starts: the report says which was kept
+    const auto r = run_atlas_cli({"param", dir + "/s.off", "-o", dir + "/starts.txt", "--n-theta", "16", "--n-phi", "32",
+                                  "--embedding-starts", "3", "--report", dir + "/starts.json"});
+    INFO(r.output);
+    CHECK(r.status == 0);
+    CHECK(contains(atlas::read_file(dir + "/starts.json"), "param_embedding_starts"));
+  }
   struct Case {
     std::vector<std::string> args;
     const char* says;
@@ -264,6 +271,8 @@ TEST_CASE("exit codes: 2 for every usage error, with CLI11's own codes mapped, a
       {{"register", g, g, "--iterations", "-5"}, "not in range"},
       {{"register", g, g, "--min-jacobian", "nan"}, "not a finite number"},
       {{"param", dir + "/s.off", "-o", dir + "/p.txt", "--area-weight", "nan"}, "not a finite number"},
+      {{"param", dir + "/s.off", "-o", dir + "/p.txt", "--embedding-starts", "9"}, "not in range"},
+      {{"add", dir + "/none.h5", dir + "/s.off", "--landmarks", g, "--embedding-starts", "0"}, "not in range"},
       {{"register", g, g, "--bogus"}, "bogus"},
       {{"register", g, g, "--degrees", "3,6", "--iterations", "5"}, "same number of levels"},
       {{"add", dir + "/none.h5", dir + "/s.off"}, "--landmarks FILE is required"},

@@ -159,3 +159,49 @@ TEST_CASE("similar copies, and the first shape's later copy, get the same parame
     CHECK((r.samples - expect).cwiseAbs().maxCoeff() < 1e-12 * (s + t.norm()));
   }
 }
+
+// Several starts of the embedding (turns of its canonical pose): the result is the start with the
+// lowest final energy, bit for bit that start's own parameterisation, still the same for a
+// similar copy; the figures say which start it was. Out-of-range counts are refused.
+TEST_CASE("embedding starts: the lowest-energy start is kept, and copies still agree", "[param][prepare][invariance]") {
+  const sphere::Grid g(36, 72);
+  const auto sm = synth::sample_mesh(synth::creature(), 4);
+  const auto first = param::parameterise_shape(sm.mesh, sm.landmark_vertices, std::nullopt, g);
+  std::vector<param::ParamResult> single;
+  for (int turn = 0; turn < 3; ++turn) {
+    param::ParamOptions o;
+    o.embed.pose_turn = turn;
+    single.push_back(param::parameterise_shape(sm.mesh, sm.landmark_vertices, first.targets, g, o));
+    CHECK(single.back().pose_turn == turn);
+    CHECK(single.back().landmark_error < 1e-10);
+  }
+  int best = 0;
+  for (int t = 1; t < 3; ++t)
+    if (single[t].embed_stats.energy < single[best].embed_stats.energy) best = t;
+  INFO("energies " << single[0].embed_stats.energy << ", " << single[1].embed_stats.energy << ", " << single[2].embed_stats.energy);
+  // the starts are different embeddings (else the option would do nothing)
+  CHECK((single[1].embedding - single[0].embedding).cwiseAbs().maxCoeff() > 1e-3);
+  param::ParamOptions o3;
+  o3.embedding_starts = 3;
+  const auto r = param::parameterise_shape(sm.mesh, sm.landmark_vertices, first.targets, g, o3);
+  CHECK(r.pose_turn == best);
+  CHECK(r.embedding_starts == 3);
+  CHECK(r.embed_stats.energy == single[best].embed_stats.energy);
+  CHECK((r.embedding - single[best].embedding).cwiseAbs().maxCoeff() == 0.0);
+  const auto q = param::quality_figures(r);
+  CHECK(q.at("param_embedding_starts") == 3);
+  CHECK(q.at("param_pose_turn") == best);
+  CHECK(param::quality_figures(single[0]).count("param_embedding_starts") == 0);  // one start: as before
+  // a similar copy with three starts: the same result
+  mesh::TriMesh copy = sm.mesh;
+  const Rotation R = Eigen::AngleAxisd(-1.3, Vec3(0.2, 1, 0.4).normalized()).toRotationMatrix();
+  copy.V = (2.9 * (sm.mesh.V * R.transpose())).rowwise() + Eigen::RowVector3d(-3, 8, 1);
+  const auto rc = param::parameterise_shape(copy, sm.landmark_vertices, first.targets, g, o3);
+  CHECK(rc.pose_turn == r.pose_turn);
+  CHECK((rc.embedding - r.embedding).cwiseAbs().maxCoeff() == 0.0);
+  for (int bad : {0, 9}) {
+    param::ParamOptions ob;
+    ob.embedding_starts = bad;
+    CHECK_THROWS_AS(param::parameterise_shape(sm.mesh, sm.landmark_vertices, first.targets, g, ob), InvalidArgument);
+  }
+}

@@ -72,9 +72,12 @@ Rotation symmetric_frame(const Points& dirs, const std::vector<std::pair<int, in
 
 }  // namespace
 
-ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>& landmarks,
-                               const std::optional<Points>& targets, const sphere::Grid& grid,
-                               const ParamOptions& opts) {
+namespace {
+
+// One start of parameterise_shape: the embedding from the canonical pose turned by `turn`.
+ParamResult parameterise_once(const mesh::TriMesh& mesh, const std::vector<int>& landmarks,
+                              const std::optional<Points>& targets, const sphere::Grid& grid,
+                              const ParamOptions& opts, int turn) {
   const int n = static_cast<int>(landmarks.size());
   for (int k = 0; k < n; ++k)
     ATLAS_REQUIRE(landmarks[k] >= 0 && landmarks[k] < mesh.V.rows(),
@@ -106,6 +109,7 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
   auto t0 = Clock::now();
   EmbedOptions eo = opts.embed;
   eo.landmarks = landmarks;
+  eo.pose_turn = turn;
   double seconds_landmarks = 0;
   // landmark positions after the rotation, where the stages start; it must outlive the callback
   // below, which embed_on_sphere calls
@@ -200,6 +204,33 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
   return r;
 }
 
+}  // namespace
+
+ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>& landmarks,
+                               const std::optional<Points>& targets, const sphere::Grid& grid,
+                               const ParamOptions& opts) {
+  const int starts = opts.embedding_starts;
+  ATLAS_REQUIRE(starts >= 1 && starts <= EmbedOptions::kMaxPoseTurn + 1,
+                "parameterise_shape: embedding_starts must be 1.." + std::to_string(EmbedOptions::kMaxPoseTurn + 1) +
+                    " (got " + std::to_string(starts) + ")");
+  // one start: the pose turn asked for; several: turns 0 .. starts-1
+  const int first = starts == 1 ? opts.embed.pose_turn : 0;
+  ParamResult best = parameterise_once(mesh, landmarks, targets, grid, opts, first);
+  best.pose_turn = first;
+  double seconds = best.seconds_embed + best.seconds_landmarks + best.seconds_resample + best.seconds_quality;
+  for (int turn = 1; turn < starts; ++turn) {
+    ParamResult r = parameterise_once(mesh, landmarks, targets, grid, opts, turn);
+    r.pose_turn = turn;
+    seconds += r.seconds_embed + r.seconds_landmarks + r.seconds_resample + r.seconds_quality;
+    if (r.embed_stats.energy < best.embed_stats.energy) best = std::move(r);
+  }
+  best.embedding_starts = starts;
+  if (starts > 1) {  // every start's time is the step's cost; report it as embedding time
+    best.seconds_embed = seconds - best.seconds_landmarks - best.seconds_resample - best.seconds_quality;
+  }
+  return best;
+}
+
 std::map<std::string, double> quality_figures(const ParamResult& r) {
   std::map<std::string, double> q;
   q["param_flipped_faces"] = r.distortion.flipped;
@@ -215,6 +246,10 @@ std::map<std::string, double> quality_figures(const ParamResult& r) {
   q["param_warp_steps"] = r.warp_steps;
   q["param_seconds"] = r.seconds_embed + r.seconds_landmarks + r.seconds_resample;
   q["param_area_weight"] = r.area_weight;
+  if (r.embedding_starts > 1) {  // only then: the figures of one start stay as they were
+    q["param_embedding_starts"] = r.embedding_starts;
+    q["param_pose_turn"] = r.pose_turn;
+  }
   return q;
 }
 

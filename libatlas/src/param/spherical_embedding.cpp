@@ -9,6 +9,7 @@
 #include <string>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 
 #include "atlas/core/error.h"
 #include "atlas/param/sphere_untangle.h"
@@ -840,7 +841,7 @@ class Embedder {
 /// a multiple of 2^-24 or two principal moments nearly coincide (a frame then cannot be chosen
 /// stably), so that a copy of a shape gets the same parameterisation. The rounding moves a
 /// vertex by at most 2^-25 (3e-8) in a mesh of unit area (2e-5 of the edges of a million-face mesh).
-mesh::TriMesh canonical_pose(const mesh::TriMesh& m) {
+mesh::TriMesh canonical_pose(const mesh::TriMesh& m, int turn) {
   mesh::TriMesh out = m;
   const Eigen::Index nv = m.V.rows();
   if (nv == 0) return out;
@@ -851,6 +852,12 @@ mesh::TriMesh canonical_pose(const mesh::TriMesh& m) {
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
   Eigen::Matrix3d E = es.eigenvectors();
   X = X * E;
+  if (turn > 0) {  // a fixed rotation per start (EmbedOptions::pose_turn)
+    const double k = turn;
+    const Eigen::Matrix3d T =
+        Eigen::Quaterniond(std::cos(1.1 * k), std::sin(0.7 * k), std::cos(2.3 * k), std::sin(1.9 * k)).normalized().toRotationMatrix();
+    X = X * T;
+  }
   for (int k = 0; k < 3; ++k)
     if (X.col(k).array().cube().sum() < 0) X.col(k) = -X.col(k);
   double area = 0;
@@ -878,7 +885,9 @@ Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts, Embe
   check_sphere_topology(mesh);
   EmbedStats st;
   st.vertices = static_cast<int>(mesh.V.rows());
-  Embedder e(canonical_pose(mesh), opts.area_weight);
+  ATLAS_REQUIRE(opts.pose_turn >= 0 && opts.pose_turn <= EmbedOptions::kMaxPoseTurn,
+                "spherical embedding: pose_turn must be 0.." + std::to_string(EmbedOptions::kMaxPoseTurn));
+  Embedder e(canonical_pose(mesh, opts.pose_turn), opts.area_weight);
   for (int v : opts.landmarks)
     ATLAS_REQUIRE(v >= 0 && v < mesh.V.rows(), "spherical embedding: landmark vertex " + std::to_string(v) + " out of range");
   if (!opts.landmarks.empty()) e.protect(opts.landmarks, std::max(opts.landmark_level, static_cast<int>(opts.landmarks.size()) + 4));

@@ -188,12 +188,14 @@ void fields(V& v, param::EmbedOptions& e) {
   v.opt("force_untangle", e.force_untangle, d.force_untangle);
   v.opt("untangle_level", e.untangle_level, d.untangle_level);
   v.opt("untangle_relax_iterations", e.untangle_relax_iterations, d.untangle_relax_iterations);
+  v.opt("pose_turn", e.pose_turn, d.pose_turn);
 }
 template <class V>
 void fields(V& v, param::ParamOptions& o) {
   v.sub("embed", o.embed);
   v("fidelity", o.fidelity);
   v.opt("landmark_flow", o.landmark_flow, param::ParamOptions{}.landmark_flow);
+  v.opt("embedding_starts", o.embedding_starts, param::ParamOptions{}.embedding_starts);
 }
 
 template <class S>
