@@ -74,8 +74,9 @@ Rotation symmetric_frame(const Points& dirs, const std::vector<std::pair<int, in
 
 namespace {
 
-// One start of parameterise_shape: the embedding from the canonical pose turned by `turn`.
-ParamResult parameterise_once(const mesh::TriMesh& mesh, const std::vector<int>& landmarks,
+// One start of parameterise_shape: the embedding from the canonical pose turned by `turn`, with
+// the landmarks on their targets (no resampling yet: that is done once, for the start kept).
+ParamResult embed_once(const mesh::TriMesh& mesh, const std::vector<int>& landmarks,
                               const std::optional<Points>& targets, const sphere::Grid& grid,
                               const ParamOptions& opts, int turn) {
   const int n = static_cast<int>(landmarks.size());
@@ -191,16 +192,6 @@ ParamResult parameterise_once(const mesh::TriMesh& mesh, const std::vector<int>&
   r.seconds_landmarks = seconds_landmarks;
   for (int k = 0; k < n; ++k)
     r.landmark_error = std::max(r.landmark_error, (r.embedding.row(landmarks[k]) - r.targets.row(k)).norm());
-
-  t0 = Clock::now();
-  const SphericalMesh sm(mesh, r.embedding);
-  r.samples = sm.resample(grid);
-  r.seconds_resample = since(t0);
-
-  t0 = Clock::now();
-  r.distortion = area_distortion(mesh, r.embedding);
-  if (opts.fidelity) r.fidelity = resampling_fidelity(sm, grid, r.samples);
-  r.seconds_quality = since(t0);
   return r;
 }
 
@@ -215,19 +206,26 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
                     " (got " + std::to_string(starts) + ")");
   // one start: the pose turn asked for; several: turns 0 .. starts-1
   const int first = starts == 1 ? opts.embed.pose_turn : 0;
-  ParamResult best = parameterise_once(mesh, landmarks, targets, grid, opts, first);
+  ParamResult best = embed_once(mesh, landmarks, targets, grid, opts, first);
   best.pose_turn = first;
-  double seconds = best.seconds_embed + best.seconds_landmarks + best.seconds_resample + best.seconds_quality;
+  double others = 0;  // the other starts' time, counted as embedding time: the step's cost
   for (int turn = 1; turn < starts; ++turn) {
-    ParamResult r = parameterise_once(mesh, landmarks, targets, grid, opts, turn);
+    ParamResult r = embed_once(mesh, landmarks, targets, grid, opts, turn);
     r.pose_turn = turn;
-    seconds += r.seconds_embed + r.seconds_landmarks + r.seconds_resample + r.seconds_quality;
-    if (r.embed_stats.energy < best.embed_stats.energy) best = std::move(r);
+    if (r.embed_stats.energy < best.embed_stats.energy) std::swap(best, r);
+    others += r.seconds_embed + r.seconds_landmarks;
   }
   best.embedding_starts = starts;
-  if (starts > 1) {  // every start's time is the step's cost; report it as embedding time
-    best.seconds_embed = seconds - best.seconds_landmarks - best.seconds_resample - best.seconds_quality;
-  }
+  best.seconds_embed += others;
+
+  auto t0 = Clock::now();
+  const SphericalMesh sm(mesh, best.embedding);
+  best.samples = sm.resample(grid);
+  best.seconds_resample = since(t0);
+  t0 = Clock::now();
+  best.distortion = area_distortion(mesh, best.embedding);
+  if (opts.fidelity) best.fidelity = resampling_fidelity(sm, grid, best.samples);
+  best.seconds_quality = since(t0);
   return best;
 }
 
