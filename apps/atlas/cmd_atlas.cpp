@@ -39,7 +39,7 @@ struct AddArgs {
   int batch = 1;
   int max_hole = 100;
   double area_weight = 2.0;
-  int embedding_starts = 1;
+  int embedding_starts = param::ParamOptions{}.embedding_starts;
   bool param = true;
 };
 

@@ -22,7 +22,7 @@ struct ParamArgs {
   std::string mesh, landmarks, out, targets, save_targets, landmarks_out, sphere_mesh, report;
   int n_theta = sphere::Grid::kDefaultNTheta, n_phi = sphere::Grid::kDefaultNPhi, max_hole = 100;
   double area_weight = 2.0;
-  int embedding_starts = 1;
+  int embedding_starts = param::ParamOptions{}.embedding_starts;
   bool force = false;
 };
 

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "atlas/param/parameterise_shape.h"
 #include "atlas/sphere/grid.h"
 
 namespace atlas::app {
@@ -99,8 +100,8 @@ inline void add_area_weight_option(CLI::App* sub, double& area_weight) {
 // (param::ParamOptions::embedding_starts)
 inline void add_embedding_starts_option(CLI::App* sub, int& starts) {
   sub->add_option("--embedding-starts", starts,
-                  "Starts of the spherical embedding (turns of its canonical pose); the one of lowest energy is kept")
-      ->default_val(1)
+                  "Starts of the spherical embedding (roundings of its canonical pose); the one of lowest energy is kept")
+      ->default_val(param::ParamOptions{}.embedding_starts)
       ->check(CLI::Range(1, 8));
 }
 

@@ -68,12 +68,14 @@ TEST_CASE("two poses parameterised onto one layout register to the planted corre
   err_id /= count;
   INFO("mean correspondence error " << err << " of the diagonal (" << err_id << " from the parameterisations alone); E " << reg.initial_energy << " -> " << reg.final_energy);
   CHECK(reg.final_energy < reg.initial_energy);
-  // a grid cell at 36 x 72 is ~2% of the diagonal on this shape; correspondence within 3% on
-  // average means the limbs were matched to the right limbs
-  CHECK(err < 0.03);
-  // measured 0.029 against 0.071 from the parameterisations alone (0.025 before the embedding took
-  // its canonical pose, docs/parameterisation.md): registration must do the work
-  CHECK(err < 0.5 * err_id);
+  // a grid cell at 36 x 72 is ~2% of the diagonal on this shape; correspondence within 2.5% on
+  // average means the limbs were matched to the right limbs and most nodes to the right cell
+  CHECK(err < 0.025);
+  // registration must do a large part of the work. Measured with three embedding starts (the
+  // default): 0.0207 against 0.0356 from the parameterisations alone (ratio 0.58); with one start
+  // 0.029 against 0.071 (0.41), when this bound was 0.5 and the absolute one 0.03. The better
+  // embeddings leave registration less to recover, hence 0.7 here and 0.025 above
+  CHECK(err < 0.7 * err_id);
 }
 
 TEST_CASE("parameterise_shape refuses bad landmark input", "[param][prepare]") {
@@ -170,9 +172,10 @@ TEST_CASE("embedding starts: the lowest-energy start is kept, and copies still a
   std::vector<param::ParamResult> single;
   for (int turn = 0; turn < 3; ++turn) {
     param::ParamOptions o;
-    o.embed.pose_turn = turn;
+    o.embedding_starts = 1;
+    o.embed.start = turn;
     single.push_back(param::parameterise_shape(sm.mesh, sm.landmark_vertices, first.targets, g, o));
-    CHECK(single.back().pose_turn == turn);
+    CHECK(single.back().start == turn);
     CHECK(single.back().landmark_error < 1e-10);
   }
   int best = 0;
@@ -184,20 +187,20 @@ TEST_CASE("embedding starts: the lowest-energy start is kept, and copies still a
   param::ParamOptions o3;
   o3.embedding_starts = 3;
   const auto r = param::parameterise_shape(sm.mesh, sm.landmark_vertices, first.targets, g, o3);
-  CHECK(r.pose_turn == best);
+  CHECK(r.start == best);
   CHECK(r.embedding_starts == 3);
   CHECK(r.embed_stats.energy == single[best].embed_stats.energy);
   CHECK((r.embedding - single[best].embedding).cwiseAbs().maxCoeff() == 0.0);
   const auto q = param::quality_figures(r);
   CHECK(q.at("param_embedding_starts") == 3);
-  CHECK(q.at("param_pose_turn") == best);
+  CHECK(q.at("param_embedding_start") == best);
   CHECK(param::quality_figures(single[0]).count("param_embedding_starts") == 0);  // one start: as before
   // a similar copy with three starts: the same result
   mesh::TriMesh copy = sm.mesh;
   const Rotation R = Eigen::AngleAxisd(-1.3, Vec3(0.2, 1, 0.4).normalized()).toRotationMatrix();
   copy.V = (2.9 * (sm.mesh.V * R.transpose())).rowwise() + Eigen::RowVector3d(-3, 8, 1);
   const auto rc = param::parameterise_shape(copy, sm.landmark_vertices, first.targets, g, o3);
-  CHECK(rc.pose_turn == r.pose_turn);
+  CHECK(rc.start == r.start);
   CHECK((rc.embedding - r.embedding).cwiseAbs().maxCoeff() == 0.0);
   for (int bad : {0, 9}) {
     param::ParamOptions ob;

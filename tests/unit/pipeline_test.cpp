@@ -111,11 +111,11 @@ TEST_CASE("options to JSON and back, and clear errors for bad JSON", "[pipeline]
   pf.embed.force_untangle = true;
   pf.embed.untangle_level = 500;
   pf.embed.untangle_relax_iterations = 99;
-  pf.embed.pose_turn = 2;
+  pf.embed.start = 2;
   pf.embedding_starts = 3;
-  CHECK_THAT(pipeline::to_json(param::ParamOptions{}), !Catch::Contains("embedding_starts") && !Catch::Contains("pose_turn"));
+  CHECK_THAT(pipeline::to_json(param::ParamOptions{}), !Catch::Contains("embedding_starts") && !Catch::Contains("start"));
   const auto pf2 = pipeline::param_options_from_json(pipeline::to_json(pf));
-  CHECK(pf2.embed.pose_turn == 2);
+  CHECK(pf2.embed.start == 2);
   CHECK(pf2.embedding_starts == 3);
   CHECK_FALSE(pf2.landmark_flow);
   CHECK(pf2.embed.flow_sweeps == 7);

@@ -369,9 +369,9 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
   {  // the stored parameterisation alone (as before the symmetric embedding). No order between
      // the two is checked here: on an embedding that is not mirror-symmetric the score has a floor,
      // the part of the mirror's re-parameterisation the registration cannot recover, and on these
-     // meshes that floor (0.043-0.050 for the symmetric creature, depending on how the embedding
-     // happens to come out) is as large as the bent creature's asymmetry (0.044 on the symmetrised
-     // embedding; 0.049-0.094 on the stored one). That is why the symmetrised embedding exists; the
+     // meshes that floor (0.028-0.050 for the symmetric creature, depending on how the embedding
+     // happens to come out) is as large as the bent creature's asymmetry (0.043-0.094 on the
+     // stored embedding, 0.044 on a symmetrised one). That is why the symmetrised embedding exists; the
      // order on a controlled non-symmetric parameterisation is the test "a mirror-symmetric
      // creature in a parameterisation that is not mirror-symmetric scores well below a bent one".
     pipeline::SymmetryRun plain;
@@ -451,7 +451,10 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
   const auto pe = test::run_process(exe, {"symmetry", atlas, "c0", "--json", "--plain-embedding"});
   REQUIRE(pe.status == 0);
   CHECK_THAT(pe.output, Catch::Contains("\"symmetric_embedding\": false"));
-  CHECK_THAT(ok.output, Catch::Contains("\"symmetric_embedding\": true"));
+  // without it the symmetric creature is scored on its symmetrised embedding (kept: 1e-15 above)
+  const auto se = test::run_process(exe, {"symmetry", atlas, "c0", "--json"});
+  REQUIRE(se.status == 0);
+  CHECK_THAT(se.output, Catch::Contains("\"symmetric_embedding\": true"));
   // --max-mirror-gap: below c1's gap its mesh is not re-embedded
   const auto gated = test::run_process(exe, {"symmetry", atlas, "c1", "--json", "--max-mirror-gap", "0.001"});
   REQUIRE(gated.status == 0);

@@ -4,6 +4,9 @@
 #include <chrono>
 #include <limits>
 #include <cmath>
+#include <exception>
+#include <optional>
+#include <vector>
 #include <numbers>
 #include <string>
 
@@ -74,7 +77,7 @@ Rotation symmetric_frame(const Points& dirs, const std::vector<std::pair<int, in
 
 namespace {
 
-// One start of parameterise_shape: the embedding from the canonical pose turned by `turn`, with
+// One start of parameterise_shape: the embedding from start `turn` (EmbedOptions::start), with
 // the landmarks on their targets (no resampling yet: that is done once, for the start kept).
 ParamResult embed_once(const mesh::TriMesh& mesh, const std::vector<int>& landmarks,
                               const std::optional<Points>& targets, const sphere::Grid& grid,
@@ -110,7 +113,7 @@ ParamResult embed_once(const mesh::TriMesh& mesh, const std::vector<int>& landma
   auto t0 = Clock::now();
   EmbedOptions eo = opts.embed;
   eo.landmarks = landmarks;
-  eo.pose_turn = turn;
+  eo.start = turn;
   double seconds_landmarks = 0;
   // landmark positions after the rotation, where the stages start; it must outlive the callback
   // below, which embed_on_sphere calls
@@ -201,22 +204,58 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
                                const std::optional<Points>& targets, const sphere::Grid& grid,
                                const ParamOptions& opts) {
   const int starts = opts.embedding_starts;
-  ATLAS_REQUIRE(starts >= 1 && starts <= EmbedOptions::kMaxPoseTurn + 1,
-                "parameterise_shape: embedding_starts must be 1.." + std::to_string(EmbedOptions::kMaxPoseTurn + 1) +
+  ATLAS_REQUIRE(starts >= 1 && starts <= EmbedOptions::kMaxStart + 1,
+                "parameterise_shape: embedding_starts must be 1.." + std::to_string(EmbedOptions::kMaxStart + 1) +
                     " (got " + std::to_string(starts) + ")");
-  // one start: the pose turn asked for; several: turns 0 .. starts-1
-  const int first = starts == 1 ? opts.embed.pose_turn : 0;
-  ParamResult best = embed_once(mesh, landmarks, targets, grid, opts, first);
-  best.pose_turn = first;
-  double others = 0;  // the other starts' time, counted as embedding time: the step's cost
-  for (int turn = 1; turn < starts; ++turn) {
-    ParamResult r = embed_once(mesh, landmarks, targets, grid, opts, turn);
-    r.pose_turn = turn;
-    if (r.embed_stats.energy < best.embed_stats.energy) std::swap(best, r);
-    others += r.seconds_embed + r.seconds_landmarks;
+  // one start: the start asked for; several: starts 0 .. starts-1, side by side (each start is
+  // a deterministic computation of its own and the choice goes by start order, so the result does
+  // not depend on the thread count). A start that fails (its landmark warp, say) is left out; only
+  // when every start fails is that an error (the first start's)
+  const int first = starts == 1 ? opts.embed.start : 0;
+  double seconds = 0;  // every start's time, counted as embedding time: the step's cost
+  // the starts onto `tg` (none: each chooses its own layout); `have`: a start already made so
+  auto best_start = [&](const std::optional<Points>& tg, std::optional<ParamResult> have) -> ParamResult {
+    std::vector<std::optional<ParamResult>> runs(static_cast<size_t>(starts));
+    std::vector<std::exception_ptr> errors(static_cast<size_t>(starts));
+    const int done = have ? have->start - first : -1;
+    if (have) runs[static_cast<size_t>(done)] = std::move(have);
+    {
+      const ThreadBudget budget;
+      const int threads = std::min(budget.threads(), starts - (done >= 0));
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1)
+      for (int k = 0; k < starts; ++k) {
+        if (k == done) continue;
+        try {
+          auto& r = runs[static_cast<size_t>(k)];
+          r = embed_once(mesh, landmarks, tg, grid, opts, first + k);
+          r->start = first + k;
+        } catch (...) {
+          errors[static_cast<size_t>(k)] = std::current_exception();
+        }
+      }
+    }
+    int kept = -1;
+    for (int k = 0; k < starts; ++k) {
+      const auto& r = runs[static_cast<size_t>(k)];
+      if (!r) continue;
+      if (kept < 0 || r->embed_stats.energy < runs[static_cast<size_t>(kept)]->embed_stats.energy) kept = k;
+      if (k != done) seconds += r->seconds_embed + r->seconds_landmarks;
+    }
+    if (kept < 0) std::rethrow_exception(errors[0]);
+    return std::move(*runs[static_cast<size_t>(kept)]);
+  };
+  ParamResult best = best_start(targets, std::nullopt);
+  if (!targets && !landmarks.empty() && starts > 1) {
+    // The first shape of a collection: its best start's layout becomes the collection's, and the
+    // starts are then run onto that layout, as a later shape (a copy of this one) would be: the
+    // start that chose the layout gives the same result onto it (the frame takes the same
+    // rotation either way), but another start may then have the lower energy. So a copy added
+    // later is parameterised exactly as this shape is. Cost: starts - 1 more embeddings, once.
+    const Points layout = best.targets;
+    best = best_start(layout, std::move(best));
   }
+  best.seconds_embed = seconds - best.seconds_landmarks;
   best.embedding_starts = starts;
-  best.seconds_embed += others;
 
   auto t0 = Clock::now();
   const SphericalMesh sm(mesh, best.embedding);
@@ -246,7 +285,7 @@ std::map<std::string, double> quality_figures(const ParamResult& r) {
   q["param_area_weight"] = r.area_weight;
   if (r.embedding_starts > 1) {  // only then: the figures of one start stay as they were
     q["param_embedding_starts"] = r.embedding_starts;
-    q["param_pose_turn"] = r.pose_turn;
+    q["param_embedding_start"] = r.start;
   }
   return q;
 }

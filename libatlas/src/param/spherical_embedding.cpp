@@ -840,8 +840,9 @@ class Embedder {
 /// such copies give the same coordinates, bit for bit, unless a coordinate lies within rounding of
 /// a multiple of 2^-24 or two principal moments nearly coincide (a frame then cannot be chosen
 /// stably), so that a copy of a shape gets the same parameterisation. The rounding moves a
-/// vertex by at most 2^-25 (3e-8) in a mesh of unit area (2e-5 of the edges of a million-face mesh).
-mesh::TriMesh canonical_pose(const mesh::TriMesh& m, int turn) {
+/// vertex by at most 2^-25 (3e-8) in a mesh of unit area (2e-5 of the edges of a million-face
+/// mesh); start k rounds to multiples of (1 + 0.37 k) 2^-24 instead (at most 1.1e-7 for k = 7).
+mesh::TriMesh canonical_pose(const mesh::TriMesh& m, int start) {
   mesh::TriMesh out = m;
   const Eigen::Index nv = m.V.rows();
   if (nv == 0) return out;
@@ -852,12 +853,6 @@ mesh::TriMesh canonical_pose(const mesh::TriMesh& m, int turn) {
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
   Eigen::Matrix3d E = es.eigenvectors();
   X = X * E;
-  if (turn > 0) {  // a fixed rotation per start (EmbedOptions::pose_turn)
-    const double k = turn;
-    const Eigen::Matrix3d T =
-        Eigen::Quaterniond(std::cos(1.1 * k), std::sin(0.7 * k), std::cos(2.3 * k), std::sin(1.9 * k)).normalized().toRotationMatrix();
-    X = X * T;
-  }
   for (int k = 0; k < 3; ++k)
     if (X.col(k).array().cube().sum() < 0) X.col(k) = -X.col(k);
   double area = 0;
@@ -866,9 +861,13 @@ mesh::TriMesh canonical_pose(const mesh::TriMesh& m, int turn) {
     area += 0.5 * (b - a).cross(d - a).norm();
   }
   if (!(area > 0) || !std::isfinite(area)) return out;
-  constexpr double kQuantum = 0x1p-24;
+  // start k (EmbedOptions::start) rounds to another quantum: another roll of the same arithmetic.
+  // Rounding is symmetric under a sign change of an axis, so a start is as well defined as the
+  // pose itself even where an axis's sign is round-off (the third moment along the normal of a
+  // mirror-symmetric mesh's plane of symmetry is 0); a turn of the pose would not be
+  const double quantum = 0x1p-24 * (1.0 + 0.37 * start);
   const double s = 1.0 / std::sqrt(area);
-  out.V = (X * s / kQuantum).array().round() * kQuantum;
+  out.V = (X * s / quantum).array().round() * quantum;
   return out;
 }
 
@@ -885,9 +884,9 @@ Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts, Embe
   check_sphere_topology(mesh);
   EmbedStats st;
   st.vertices = static_cast<int>(mesh.V.rows());
-  ATLAS_REQUIRE(opts.pose_turn >= 0 && opts.pose_turn <= EmbedOptions::kMaxPoseTurn,
-                "spherical embedding: pose_turn must be 0.." + std::to_string(EmbedOptions::kMaxPoseTurn));
-  Embedder e(canonical_pose(mesh, opts.pose_turn), opts.area_weight);
+  ATLAS_REQUIRE(opts.start >= 0 && opts.start <= EmbedOptions::kMaxStart,
+                "spherical embedding: start must be 0.." + std::to_string(EmbedOptions::kMaxStart));
+  Embedder e(canonical_pose(mesh, opts.start), opts.area_weight);
   for (int v : opts.landmarks)
     ATLAS_REQUIRE(v >= 0 && v < mesh.V.rows(), "spherical embedding: landmark vertex " + std::to_string(v) + " out of range");
   if (!opts.landmarks.empty()) e.protect(opts.landmarks, std::max(opts.landmark_level, static_cast<int>(opts.landmarks.size()) + 4));

@@ -188,7 +188,7 @@ void fields(V& v, param::EmbedOptions& e) {
   v.opt("force_untangle", e.force_untangle, d.force_untangle);
   v.opt("untangle_level", e.untangle_level, d.untangle_level);
   v.opt("untangle_relax_iterations", e.untangle_relax_iterations, d.untangle_relax_iterations);
-  v.opt("pose_turn", e.pose_turn, d.pose_turn);
+  v.opt("start", e.start, d.start);
 }
 template <class V>
 void fields(V& v, param::ParamOptions& o) {

@@ -26,11 +26,14 @@ struct ParamOptions {
   /// EmbedOptions::on_landmark_flow: the untangling path and the checked flow).
   /// false: that failure is an error (the behaviour before the flow).
   bool landmark_flow = true;
-  /// Starts of the embedding (EmbedOptions::pose_turn 0 .. n-1), each a whole parameterisation;
-  /// the one with the lowest final embedding energy is kept (ties: the lower turn). 1..8; cost n
-  /// times one. Measured with 3 on TOSCA: leave-one-out accuracy 83.3% / 75.0% against 70.8% /
-  /// 66.7% with 1, mean correspondence error 0.0219 against 0.0245 (docs/parameterisation.md).
-  int embedding_starts = 1;
+  /// Starts of the embedding (EmbedOptions::start 0 .. n-1), each a whole parameterisation;
+  /// the one with the lowest final embedding energy is kept (ties: the lower start); a start that
+  /// fails is left out (an error only when all fail). 1..8; cost n times one, the starts side by
+  /// side on the threads there are (the result does not depend on their number). Default 3:
+  /// measured on TOSCA, leave-one-out accuracy 83.3% / 75.0% against 70.8% / 66.7% with 1, mean
+  /// correspondence error 0.0219 against 0.0245 (docs/parameterisation.md). 1 is the behaviour
+  /// before the option.
+  int embedding_starts = 3;
   /// Left/right landmark pairs (indices into the landmarks; landmarks/landmark_set.h), used only
   /// when no targets are given: the layout chosen is then mirror-symmetric (sphere::mirror maps
   /// each landmark's position onto its partner's, unpaired ones lie on the mirror plane y = 0),
@@ -52,7 +55,7 @@ struct ParamResult {
   double seconds_embed = 0, seconds_landmarks = 0, seconds_resample = 0, seconds_quality = 0;
   double area_weight = 0;  ///< the theta the embedding was made with (ParamOptions::embed)
   int embedding_starts = 1;  ///< starts tried (ParamOptions::embedding_starts)
-  int pose_turn = 0;         ///< the start kept (EmbedOptions::pose_turn)
+  int start = 0;             ///< the start kept (EmbedOptions::start)
 };
 
 /// @param mesh      closed, consistently oriented genus-0 mesh (repair it first)

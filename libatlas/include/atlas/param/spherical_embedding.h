@@ -71,12 +71,14 @@ struct EmbedOptions {
   bool force_flow = false;  ///< the checked flow alone (tests, benchmarks)
   /// The untangling path alone, without the staged warp and the checked flow (tests, benchmarks).
   bool force_untangle = false;
-  /// Which start the embedder takes: 0 the canonical pose itself, 1..kMaxPoseTurn that pose turned
-  /// by a fixed rotation before the embedding (ParamOptions::embedding_starts tries several). The
-  /// embedding is the same map in exact arithmetic; in floating point each start is another,
-  /// equally valid embedding (docs/parameterisation.md, "The embedding's own variation").
-  int pose_turn = 0;
-  static constexpr int kMaxPoseTurn = 7;
+  /// Which start the embedder takes: 0 the canonical pose rounded to multiples of 2^-24, k in
+  /// 1..kMaxStart the same pose rounded to multiples of (1 + 0.37 k) 2^-24 instead
+  /// (ParamOptions::embedding_starts tries several). The embedding is the same map in exact
+  /// arithmetic; in floating point each start is another, equally valid embedding
+  /// (docs/parameterisation.md, "The embedding's own variation"), and each is as invariant under
+  /// similarity as start 0.
+  int start = 0;
+  static constexpr int kMaxStart = 7;
   /// The level (vertex count, at least the landmark level) at which the flow is applied and the
   /// faces untangled; the refinement then goes on to full resolution with the landmarks held,
   /// each returning vertex placed in its ring's kernel as always (so no face tips over after).
