@@ -122,8 +122,8 @@ study::StudyConfig read_config(const std::string& file) {
   }
   if (!root.IsMap()) throw IoError(file, "expected a mapping of keys (atlas, grid, shapes, stages, ...)");
   check_keys(file, root, "",
-             {"atlas", "grid", "shapes", "layout", "auto_landmarks", "stages", "mean", "pca", "distances", "classify", "queries",
-              "query", "report"});
+             {"atlas", "grid", "shapes", "layout", "embedding_starts", "auto_landmarks", "stages", "mean", "pca", "distances",
+              "classify", "queries", "query", "report"});
   const fs::path base = fs::absolute(fs::path(file)).parent_path();
   study::StudyConfig c;
   c.source = file;
@@ -167,6 +167,12 @@ study::StudyConfig read_config(const std::string& file) {
     const std::string v = get<std::string>(file, root, "layout", "", "first or typical", "");
     if (v != "first" && v != "typical") fail(file, l, "layout", "expected first or typical, not '" + v + "'");
     c.add.typical_layout = v == "typical";
+  }
+  if (const YAML::Node es = root["embedding_starts"]) {  // param::ParamOptions::embedding_starts
+    const int n = get<int>(file, root, "embedding_starts", "", "an integer", c.add.param.embedding_starts);
+    if (n < 1 || n > param::EmbedOptions::kMaxStart + 1)
+      fail(file, es, "embedding_starts", "must be 1 to " + std::to_string(param::EmbedOptions::kMaxStart + 1));
+    c.add.param.embedding_starts = n;
   }
   if (const YAML::Node al = root["auto_landmarks"]) {  // the template mode: shapes without landmarks get them by matching
     check_keys(file, al, "auto_landmarks", {"template", "landmarks"});

@@ -262,6 +262,9 @@ TEST_CASE("atlas run: config errors name the key and its line before any work", 
        {"line 15", "'auto_landmarks.count': unknown key"}},
       // which shape sets the layout
       {"", "layout: medoid\n", {"line 15", "'layout': expected first or typical, not 'medoid'"}},
+      // the embedding's starts
+      {"", "embedding_starts: 9\n", {"line 15", "'embedding_starts': must be 1 to 8"}},
+      {"", "embedding_starts: three\n", {"line 15", "'embedding_starts': expected an integer"}},
   };
   for (const Case& c : cases) {
     std::string t = good;

@@ -28,11 +28,12 @@ struct ParamOptions {
   bool landmark_flow = true;
   /// Starts of the embedding (EmbedOptions::start 0 .. n-1), each a whole parameterisation;
   /// the one with the lowest final embedding energy is kept (ties: the lower start); a start that
-  /// fails is left out (an error only when all fail). 1..8; cost n times one, the starts side by
-  /// side on the threads there are (the result does not depend on their number). Default 3:
-  /// measured on TOSCA, leave-one-out accuracy 83.3% / 75.0% against 70.8% / 66.7% with 1, mean
-  /// correspondence error 0.0219 against 0.0245 (docs/parameterisation.md). 1 is the behaviour
-  /// before the option.
+  /// fails is left out (an error only when all fail). 1..8; cost n times one (the first shape of a
+  /// collection, without targets, 2n - 1: its starts run again onto the layout chosen), the starts
+  /// side by side on the threads there are (the result does not depend on their number; memory
+  /// up to one embedding's per thread). Default 3: measured on TOSCA, leave-one-out accuracy
+  /// 79.2% / 75.0% against 70.8% / 66.7% with 1, mean correspondence error 0.0206 against 0.0245
+  /// (docs/parameterisation.md, "Embedding starts"). 1 is the behaviour before the option.
   int embedding_starts = 3;
   /// Left/right landmark pairs (indices into the landmarks; landmarks/landmark_set.h), used only
   /// when no targets are given: the layout chosen is then mirror-symmetric (sphere::mirror maps
