@@ -110,15 +110,19 @@ Atlas.create(path, grid) makes a new one. Each call opens and closes the file.)"
       .def(
           "add",
           [](const Atlas& a, const std::vector<std::tuple<std::string, std::string, std::string, std::string>>& items,
-             const std::string& list, int batch, const std::string& layout) {
+             const std::string& list, int batch, const std::string& layout, int embedding_starts) {
             if (layout != "first" && layout != "typical")
               throw py::value_error("layout must be 'first' or 'typical', not '" + layout + "'");
+            if (embedding_starts < 1 || embedding_starts > param::EmbedOptions::kMaxStart + 1)
+              throw py::value_error("embedding_starts must be 1 to " + std::to_string(param::EmbedOptions::kMaxStart + 1) +
+                                    ", not " + std::to_string(embedding_starts));
             std::vector<pipeline::AddItem> todo;
             if (!list.empty()) todo = pipeline::read_add_list(list);
             for (const auto& [mesh, lm, label, name] : items) todo.push_back({mesh, lm, label, name});
             pipeline::AddOptions o;
             o.batch = batch;
             o.typical_layout = layout == "typical";
+            o.param.embedding_starts = embedding_starts;
             std::vector<std::string> added, failed;
             std::string layout_from;
             pipeline::AddSummary s;
@@ -138,10 +142,12 @@ Atlas.create(path, grid) makes a new one. Each call opens and closes the file.)"
             return d;
           },
           arg("items") = std::vector<std::tuple<std::string, std::string, std::string, std::string>>(), arg("list") = "",
-          arg("batch") = 1, arg("layout") = "first", R"(Add meshes (`atlas add`): items = [(mesh, landmarks, label, name), ...] ('' for none)
+          arg("batch") = 1, arg("layout") = "first", arg("embedding_starts") = param::ParamOptions{}.embedding_starts,
+          R"(Add meshes (`atlas add`): items = [(mesh, landmarks, label, name), ...] ('' for none)
 and/or a list file. Each is checked, parameterised and stored; a file already present is skipped;
 a failure is reported and the others go on. layout = 'typical': into an atlas without a layout,
 the most typical new shape is added first and sets it (`atlas add --layout-from typical`).
+embedding_starts: starts of each spherical embedding, 1-8 (`atlas add --embedding-starts`).
 Returns {added: [ids], skipped: n, failed: [messages], layout_from: the mesh that set the layout
 by that rule, or ''}.)")
       .def(

@@ -76,6 +76,23 @@ def test_add_with_the_typical_layout(stars):
     assert plain.add([(m, landmark_file(m), "star", "") for m in meshes])["layout_from"] == ""
 
 
+def test_add_with_embedding_starts(stars):
+    """embedding_starts: 3 by default (the report names the start kept), 1 the single start; 0 refused."""
+    d, meshes = stars
+    for n in (1, 3):
+        a = sa.Atlas.create(os.path.join(d, "starts%d.h5" % n), sa.Grid(*GRID), overwrite=True)
+        kw = {} if n == 3 else {"embedding_starts": 1}
+        res = a.add([(meshes[0], landmark_file(meshes[0]), "", "")], **kw)
+        assert len(res["added"]) == 1 and not res["failed"], res
+        q = a.shape(res["added"][0])["quality"]
+        if n == 3:
+            assert q["param_embedding_starts"] == 3 and 0 <= q["param_embedding_start"] < 3
+        else:
+            assert "param_embedding_starts" not in q
+    with pytest.raises(ValueError):
+        a.add([(meshes[1], landmark_file(meshes[1]), "", "")], embedding_starts=0)
+
+
 def test_grid_and_views(atlas):
     g = sa.Grid(*GRID)
     assert g == sa.Grid(*GRID) and g != sa.Grid(8, 16) and len({g, sa.Grid(*GRID)}) == 1 and g != "grid"
