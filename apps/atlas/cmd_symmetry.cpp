@@ -25,6 +25,7 @@ struct SymmetryArgs {
   bool all = false, store = false, json = false, force = false, plain_embedding = false;
   int rounds = shape_space::SymmetryOptions{}.symmetrise_rounds;
   double max_mirror_gap = param::SymmetrizeOptions{}.max_mirror_gap;
+  int symmetrise_iterations = param::SymmetrizeOptions{}.total_untangle_iterations;
 };
 
 // The files --export writes for one shape: the shape, its registered mirror image, the midpoint.
@@ -59,6 +60,7 @@ int run_symmetry(const SymmetryArgs& a) {
   pipeline::SymmetryRun run;
   run.symmetric_embedding = !a.plain_embedding;
   run.symmetrize.max_mirror_gap = a.max_mirror_gap;
+  run.symmetrize.total_untangle_iterations = a.symmetrise_iterations;
   const auto runs = pipeline::symmetry_in_atlas(
       a.atlas, ids, so, a.store,
       [&](const pipeline::SymmetryProgress& p) {
@@ -144,6 +146,11 @@ Runner add_symmetry(CLI::App& app) {
                   "vertex to the mesh, over the bounding-box diagonal) is at most this (0-1; default: every mesh); saves "
                   "its cost (10-34 s on articulated TOSCA meshes) where the gap is larger")
       ->check(finite_range(0.0, 1.0));
+  sub->add_option("--symmetrise-iterations", args->symmetrise_iterations,
+                  "Budget of the mirror-symmetric embedding: untangling iterations in all, after which its steps stop "
+                  "(more: closer to symmetric on nearly symmetric meshes, and slower)")
+      ->check(CLI::Range(0, 100000000))
+      ->capture_default_str();
   sub->add_flag("--json", args->json, "Machine-readable summary on stdout (progress on stderr)");
   add_force_option(sub, args->force);
   return [args] { return run_symmetry(*args); };

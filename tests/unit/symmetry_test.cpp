@@ -463,6 +463,21 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
   CHECK_THAT(gated.output, Catch::Contains("\"mirror_gap\": 0.01"));
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--max-mirror-gap", "-1"}).status == 2);
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--max-mirror-gap", "nan"}).status == 2);
+  // --symmetrise-iterations: the symmetric embedding's budget. With none left after its first
+  // untangled step the bent creature's embedding stops further from symmetric than with the
+  // default budget; the budget is stored with the options when it is not the default
+  auto embedding_asymmetry = [](const std::string& out) {
+    const std::string key = "\"embedding_asymmetry\": ";
+    const size_t at = out.find(key);
+    return at == std::string::npos ? -2.0 : std::stod(out.substr(at + key.size()));
+  };
+  const auto small = test::run_process(exe, {"symmetry", atlas, "c1", "--json", "--store", "--symmetrise-iterations", "0"});
+  REQUIRE(small.status == 0);
+  INFO("embedding asymmetry: default budget " << embedding_asymmetry(ok.output) << ", none " << embedding_asymmetry(small.output));
+  CHECK(embedding_asymmetry(small.output) > embedding_asymmetry(ok.output));
+  CHECK(embedding_asymmetry(ok.output) >= 0);
+  CHECK_THAT(io::AtlasReader(atlas).symmetry("s000002").options_json, Catch::Contains("\"symmetrise_iterations\": 0"));
+  CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--symmetrise-iterations", "-1"}).status == 2);
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--rounds", "-1"}).status == 2);
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--rounds", "x"}).status == 2);
   {

@@ -123,6 +123,11 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
                               ", \"symmetric_embedding\": " + (run.symmetric_embedding ? "true" : "false") +
                               (run.symmetric_embedding && std::isfinite(run.symmetrize.max_mirror_gap)
                                    ? ", \"max_mirror_gap\": " + json_number(run.symmetrize.max_mirror_gap)
+                                   : "") +
+                              // written only when not the default, so earlier records read as before
+                              (run.symmetric_embedding && run.symmetrize.total_untangle_iterations !=
+                                                              param::SymmetrizeOptions{}.total_untangle_iterations
+                                   ? ", \"symmetrise_iterations\": " + std::to_string(run.symmetrize.total_untangle_iterations)
                                    : "");
   const int n = static_cast<int>(shapes.size());
   int done = 0;
