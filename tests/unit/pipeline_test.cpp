@@ -7,6 +7,8 @@
 #include "atlas/pipeline/atlas_workflow.h"
 #include "atlas/pipeline/mesh_input.h"
 #include "atlas/pipeline/options_json.h"
+#include "atlas/pipeline/prepared_shape.h"
+#include "atlas/pipeline/retrieval_workflow.h"
 #include "atlas/pipeline/statistics_workflow.h"
 #include "atlas/synth/shapes.h"
 #include "creature_files.h"
@@ -309,4 +311,49 @@ TEST_CASE("the atlas workflow: similar copies of a mesh are at distance 0", "[pi
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b) CHECK(d(a, b) < 1e-9);
   for (int a = 0; a < 3; ++a) CHECK(d(a, 3) > 0.01);
+}
+
+// A query mesh is parameterised as the atlas's shapes were (pipeline::atlas_param_options, from
+// their quality figures): an atlas built with one embedding start and area weight 1 gives the same
+// mesh, as a query, distance 0 to its stored copy (to round-off, 1e-9 as above); parameterised with
+// the defaults instead (three starts, area weight 2) it is another embedding, measurably away.
+TEST_CASE("a query mesh is parameterised with the atlas's own options", "[pipeline][query]") {
+  const std::string dir = test::output_dir("pipeline_query_options");
+  synth::CreatureOptions o;
+  o.leg_bend_deg = {20.0, -10, 15, -25};
+  const pipeline::AddItem item = test::write_creature_files(dir, "c0", o, 3, "creature");
+  const std::string plain = dir + "/one.h5", usual = dir + "/usual.h5";
+  io::AtlasWriter::create(plain, sphere::Grid(24, 48));
+  io::AtlasWriter::create(usual, sphere::Grid(24, 48));
+  pipeline::AddOptions one;
+  one.param.embedding_starts = 1;
+  one.param.embed.area_weight = 1.0;
+  REQUIRE(pipeline::add_shapes(plain, {item}, one).added == 1);
+  REQUIRE(pipeline::add_shapes(usual, {item}).added == 1);
+  {
+    const auto p = pipeline::atlas_param_options(io::AtlasReader(plain));
+    CHECK(p.embedding_starts == 1);
+    CHECK(p.embed.area_weight == 1.0);
+    const auto u = pipeline::atlas_param_options(io::AtlasReader(usual));
+    CHECK(u.embedding_starts == param::ParamOptions{}.embedding_starts);
+    CHECK(u.embed.area_weight == param::ParamOptions{}.embed.area_weight);
+  }
+  stats::RetrievalOptions ro;
+  ro.k = 1;
+  for (const std::string& atlas : {plain, usual}) {
+    const auto q = pipeline::query_mesh(atlas, item.mesh, item.landmarks, ro);
+    REQUIRE(q.result.distances.size() == 1);
+    INFO(atlas << ": distance to the stored copy " << q.result.distances[0]);
+    CHECK(q.result.distances[0] < 1e-9);
+  }
+  // the same mesh with the default options against the one-start atlas's shape: not the same
+  // parameterisation (what the query got before it read the atlas's options)
+  const io::AtlasReader r(plain);
+  const auto grid = std::make_shared<const sphere::Grid>(r.grid());
+  const shape_space::PreShape dflt = pipeline::mesh_pre_shape(item.mesh, item.landmarks, grid, *r.standard_landmarks());
+  const shape_space::PreShape own = pipeline::mesh_pre_shape(item.mesh, item.landmarks, grid, *r.standard_landmarks(),
+                                                             pipeline::atlas_param_options(r));
+  const shape_space::PreShape stored = pipeline::load_pre_shape(r, "s000001", grid);
+  CHECK(test::max_abs_diff(own.surface(), stored.surface()) < 1e-12);
+  CHECK(test::max_abs_diff(dflt.surface(), stored.surface()) > 1e-3);
 }

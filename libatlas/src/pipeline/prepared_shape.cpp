@@ -32,7 +32,8 @@ shape_space::PreShape to_pre_shape(const PreparedShape& s, std::shared_ptr<const
 }
 
 shape_space::PreShape mesh_pre_shape(const std::string& mesh_path, const std::string& landmark_path,
-                                     std::shared_ptr<const sphere::Grid> grid, const io::StandardLandmarks& layout) {
+                                     std::shared_ptr<const sphere::Grid> grid, const io::StandardLandmarks& layout,
+                                     const param::ParamOptions& opts) {
   const Points& standard = layout.positions;
   if (landmark_path.empty() && standard.rows() > 0)
     throw IoError(mesh_path, "no landmark file given, and the atlas's shapes have " + std::to_string(standard.rows()) +
@@ -50,8 +51,26 @@ shape_space::PreShape mesh_pre_shape(const std::string& mesh_path, const std::st
   }
   if (in.landmarks.mirror_pairs != layout.mirror_pairs)
     throw IoError(landmark_path, "its left/right pairs differ from the atlas's (every shape needs the same pairs)");
-  const PreparedShape ps = prepare_shape(in.mesh, in.landmarks.vertices(), standard, *grid);
+  const PreparedShape ps = prepare_shape(in.mesh, in.landmarks.vertices(), standard, *grid, opts);
   return to_pre_shape(ps, std::move(grid), standard);
+}
+
+param::ParamOptions atlas_param_options(const io::AtlasReader& r) {
+  param::ParamOptions o;
+  for (const auto& id : r.shape_ids()) {
+    const io::ShapeRecord s = r.shape(id);
+    if (!s.grid_surface) continue;
+    auto figure = [&](const char* key, double absent) {
+      const auto it = s.quality.find(key);
+      return it == s.quality.end() ? absent : it->second;
+    };
+    o.embed.area_weight = figure("param_area_weight", 2.0);
+    const double starts = figure("param_embedding_starts", 1.0);
+    // a figure outside the range (a file edited by hand) leaves the default
+    if (starts >= 1 && starts <= param::EmbedOptions::kMaxStart + 1) o.embedding_starts = static_cast<int>(starts);
+    break;
+  }
+  return o;
 }
 
 }  // namespace atlas::pipeline

@@ -24,6 +24,7 @@ struct Candidates {
   std::shared_ptr<const sphere::Grid> grid;
   Points standard;
   io::StandardLandmarks layout;
+  param::ParamOptions param;  ///< how a query mesh is parameterised (atlas_param_options)
   std::vector<std::string> ids, labels;
   std::vector<shape_space::PreShape> shapes;
 };
@@ -36,6 +37,7 @@ Candidates load_candidates(const std::string& atlas) {
   if (!st) throw IoError(atlas, "no standard landmark positions (add a shape with landmarks first)");
   c.standard = st->positions;
   c.layout = *st;
+  c.param = atlas_param_options(r);
   c.ids = shapes_of_class(r, "");
   c.labels = labels_of(r, c.ids);
   for (const auto& id : c.ids) c.shapes.push_back(load_pre_shape(r, id, c.grid));
@@ -59,7 +61,7 @@ AtlasQuery query_mesh(const std::string& atlas, const std::string& mesh, const s
   const Candidates c = load_candidates(atlas);
   out.ids = c.ids;
   out.labels = c.labels;
-  const shape_space::PreShape q = mesh_pre_shape(mesh, landmarks, c.grid, c.layout);
+  const shape_space::PreShape q = mesh_pre_shape(mesh, landmarks, c.grid, c.layout, c.param);
   out.result = nearest_to_mesh(c, q, opts, progress);
   return out;
 }
@@ -145,7 +147,7 @@ StoredQuery query_in_atlas(const std::string& atlas, const QueryItem& item, cons
     }
   }
   const Candidates c = load_candidates(atlas);
-  const shape_space::PreShape q = mesh_pre_shape(item.mesh, item.landmarks, c.grid, c.layout);
+  const shape_space::PreShape q = mesh_pre_shape(item.mesh, item.landmarks, c.grid, c.layout, c.param);
   const int n = static_cast<int>(c.ids.size());
   const int k = std::min(opts.k, n);
   int means = opts.class_means ? static_cast<int>(class_means(atlas).size()) : 0, registered = 0, geodesics = 0, means_done = 0;

@@ -518,11 +518,13 @@ MeshClassification classify_mesh(const std::string& atlas, const std::string& me
   std::shared_ptr<const sphere::Grid> grid;
   Points standard;
   io::StandardLandmarks layout;
+  param::ParamOptions param;  // the atlas's own, so the new mesh is parameterised like its shapes
   {
     const io::AtlasReader r(atlas);
     grid = std::make_shared<const sphere::Grid>(r.grid());
     standard = standard_landmarks(r);
     if (auto st = r.standard_landmarks()) layout = *st;
+    param = atlas_param_options(r);
     for (const auto& id : shapes_of_class(r, "")) {
       const std::string label = r.shape(id).label;
       if (label.empty()) continue;
@@ -532,7 +534,7 @@ MeshClassification classify_mesh(const std::string& atlas, const std::string& me
     }
     if (ids.empty()) throw IoError(atlas, "no labelled, parameterised shapes to classify against");
   }
-  const shape_space::PreShape query = mesh_pre_shape(mesh_path, landmark_path, grid, layout);
+  const shape_space::PreShape query = mesh_pre_shape(mesh_path, landmark_path, grid, layout, param);
   shape_space::DistanceOptions o = opts;
   o.landmarks = standard;
   const int n = static_cast<int>(ids.size());

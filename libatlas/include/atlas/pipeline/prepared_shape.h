@@ -41,12 +41,21 @@ shape_space::PreShape to_pre_shape(const PreparedShape& s, std::shared_ptr<const
 /// A mesh file with its landmark file as a pre-shape of a collection, without storing it: read and
 /// checked (pipeline/mesh_input.h, safe repair), its landmarks checked against the collection's
 /// layout (the same count, names in the same order, the same left/right pairs, as `atlas add`
-/// requires), parameterised onto `grid` with its landmarks sent to layout.positions (default
-/// parameterisation options), normalised; registration then evaluates its grid surface. What
-/// `atlas classify MESH` and `atlas query MESH` do with a new mesh.
+/// requires), parameterised onto `grid` with its landmarks sent to layout.positions (with `opts`:
+/// atlas_param_options for an atlas's query), normalised; registration then evaluates its grid
+/// surface. What `atlas classify MESH` and `atlas query MESH` do with a new mesh.
 /// @throws IoError (mesh, landmarks, landmarks that differ from the layout's), NumericalError
 ///         (parameterisation).
 shape_space::PreShape mesh_pre_shape(const std::string& mesh, const std::string& landmarks,
-                                     std::shared_ptr<const sphere::Grid> grid, const io::StandardLandmarks& layout);
+                                     std::shared_ptr<const sphere::Grid> grid, const io::StandardLandmarks& layout,
+                                     const param::ParamOptions& opts = {});
+
+/// The parameterisation options an atlas's shapes were made with, as far as it records them, so
+/// that a new mesh compared with them (a query) is parameterised the same way: the embedding's area
+/// weight and its number of starts from the quality figures of the first parameterised shape
+/// (quality/param_area_weight, param_embedding_starts; a figure that is absent means what was done
+/// before it was recorded: area weight 2, one start). The defaults when no shape is parameterised.
+/// Cost: reading one shape record.
+param::ParamOptions atlas_param_options(const io::AtlasReader& r);
 
 }  // namespace atlas::pipeline
