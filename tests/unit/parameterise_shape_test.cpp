@@ -162,7 +162,7 @@ TEST_CASE("similar copies, and the first shape's later copy, get the same parame
   }
 }
 
-// Several starts of the embedding (turns of its canonical pose): the result is the start with the
+// Several starts of the embedding (roundings of its canonical pose): the result is the start with the
 // lowest final energy, bit for bit that start's own parameterisation, still the same for a
 // similar copy; the figures say which start it was. Out-of-range counts are refused.
 TEST_CASE("embedding starts: the lowest-energy start is kept, and copies still agree", "[param][prepare][invariance]") {
@@ -206,5 +206,23 @@ TEST_CASE("embedding starts: the lowest-energy start is kept, and copies still a
     param::ParamOptions ob;
     ob.embedding_starts = bad;
     CHECK_THROWS_AS(param::parameterise_shape(sm.mesh, sm.landmark_vertices, first.targets, g, ob), InvalidArgument);
+  }
+  {  // a start asked for with several starts would be ignored: refused
+    param::ParamOptions ob;
+    ob.embed.start = 2;
+    CHECK_THROWS_WITH(param::parameterise_shape(sm.mesh, sm.landmark_vertices, first.targets, g, ob),
+                      Catch::Contains("only with embedding_starts = 1"));
+  }
+  // the starts run side by side: the same result, bit for bit, on one thread and on two (fixed
+  // counts, not the load-adaptive budget), for a later shape and for the first shape's two rounds
+  for (const bool with_targets : {true, false}) {
+    auto run = [&] {
+      return param::parameterise_shape(sm.mesh, sm.landmark_vertices,
+                                       with_targets ? std::optional<Points>(first.targets) : std::nullopt, g, o3);
+    };
+    const auto one = test::with_threads(1, run), two = test::with_threads(2, run);
+    CHECK(one.start == two.start);
+    CHECK((one.embedding - two.embedding).cwiseAbs().maxCoeff() == 0.0);
+    CHECK((one.targets - two.targets).cwiseAbs().maxCoeff() == 0.0);
   }
 }

@@ -207,16 +207,19 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
   ATLAS_REQUIRE(starts >= 1 && starts <= EmbedOptions::kMaxStart + 1,
                 "parameterise_shape: embedding_starts must be 1.." + std::to_string(EmbedOptions::kMaxStart + 1) +
                     " (got " + std::to_string(starts) + ")");
+  ATLAS_REQUIRE(starts == 1 || opts.embed.start == 0,
+                "parameterise_shape: embed.start is used only with embedding_starts = 1 (several starts are 0 .. n-1)");
   // one start: the start asked for; several: starts 0 .. starts-1, side by side (each start is
   // a deterministic computation of its own and the choice goes by start order, so the result does
   // not depend on the thread count). A start that fails (its landmark warp, say) is left out; only
   // when every start fails is that an error (the first start's)
   const int first = starts == 1 ? opts.embed.start : 0;
-  double seconds = 0;  // every start's time, counted as embedding time: the step's cost
+  const auto t_starts = Clock::now();  // the starts' wall time is the embedding's (they run side by side)
   // the starts onto `tg` (none: each chooses its own layout); `have`: a start already made so
   auto best_start = [&](const std::optional<Points>& tg, std::optional<ParamResult> have) -> ParamResult {
     std::vector<std::optional<ParamResult>> runs(static_cast<size_t>(starts));
     std::vector<std::exception_ptr> errors(static_cast<size_t>(starts));
+    std::vector<char> fatal(static_cast<size_t>(starts), 0);
     const int done = have ? have->start - first : -1;
     if (have) runs[static_cast<size_t>(done)] = std::move(have);
     {
@@ -229,17 +232,21 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
           auto& r = runs[static_cast<size_t>(k)];
           r = embed_once(mesh, landmarks, tg, grid, opts, first + k);
           r->start = first + k;
-        } catch (...) {
+        } catch (const Error&) {  // this start failed: left out
           errors[static_cast<size_t>(k)] = std::current_exception();
+        } catch (...) {  // anything else (out of memory): not a start's failure, rethrown below
+          errors[static_cast<size_t>(k)] = std::current_exception();
+          fatal[static_cast<size_t>(k)] = 1;
         }
       }
     }
+    for (int k = 0; k < starts; ++k)
+      if (fatal[static_cast<size_t>(k)]) std::rethrow_exception(errors[static_cast<size_t>(k)]);
     int kept = -1;
     for (int k = 0; k < starts; ++k) {
       const auto& r = runs[static_cast<size_t>(k)];
       if (!r) continue;
       if (kept < 0 || r->embed_stats.energy < runs[static_cast<size_t>(kept)]->embed_stats.energy) kept = k;
-      if (k != done) seconds += r->seconds_embed + r->seconds_landmarks;
     }
     if (kept < 0) std::rethrow_exception(errors[0]);
     return std::move(*runs[static_cast<size_t>(kept)]);
@@ -254,7 +261,7 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
     const Points layout = best.targets;
     best = best_start(layout, std::move(best));
   }
-  best.seconds_embed = seconds - best.seconds_landmarks;
+  best.seconds_embed = since(t_starts) - best.seconds_landmarks;
   best.embedding_starts = starts;
 
   auto t0 = Clock::now();

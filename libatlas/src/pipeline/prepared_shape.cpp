@@ -1,5 +1,7 @@
 #include "atlas/pipeline/prepared_shape.h"
 
+#include <cmath>
+
 #include <string>
 
 #include "atlas/core/error.h"
@@ -64,9 +66,10 @@ param::ParamOptions atlas_param_options(const io::AtlasReader& r) {
       const auto it = s.quality.find(key);
       return it == s.quality.end() ? absent : it->second;
     };
-    o.embed.area_weight = figure("param_area_weight", 2.0);
+    // a figure outside the range the commands take (a file edited by hand) leaves the default
+    const double weight = figure("param_area_weight", 2.0);
+    if (std::isfinite(weight) && weight > 0 && weight <= 10) o.embed.area_weight = weight;
     const double starts = figure("param_embedding_starts", 1.0);
-    // a figure outside the range (a file edited by hand) leaves the default
     if (starts >= 1 && starts <= param::EmbedOptions::kMaxStart + 1) o.embedding_starts = static_cast<int>(starts);
     break;
   }

@@ -101,6 +101,12 @@ std::string query_inputs(const io::AtlasReader& r, const QueryItem& item, const 
   j["k"] = opts.k;
   j["class_means"] = opts.class_means;
   j["distance"] = nlohmann::ordered_json::parse(to_json(shape_space::DistanceOptions()));
+  // how the query mesh is parameterised (atlas_param_options); written only when it is not what
+  // every query used before the options were read from the atlas (one start, area weight 2), so
+  // the records made then still match exactly when they were made the same way
+  const param::ParamOptions po = atlas_param_options(r);
+  if (po.embedding_starts != 1 || po.embed.area_weight != 2.0)
+    j["param"] = {{"embedding_starts", po.embedding_starts}, {"area_weight", po.embed.area_weight}};
   std::string ids;
   size_t n = 0;
   for (const auto& id : r.shape_ids())

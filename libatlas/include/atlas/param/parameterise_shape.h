@@ -33,7 +33,9 @@ struct ParamOptions {
   /// side by side on the threads there are (the result does not depend on their number; memory
   /// up to one embedding's per thread). Default 3: measured on TOSCA, leave-one-out accuracy
   /// 79.2% / 75.0% against 70.8% / 66.7% with 1, mean correspondence error 0.0206 against 0.0245
-  /// (docs/parameterisation.md, "Embedding starts"). 1 is the behaviour before the option.
+  /// (docs/parameterisation.md, "Embedding starts"). 1 is the behaviour before the option, and
+  /// the only value with which embed.start is used (with more, the starts are 0 .. n-1).
+  /// ParamResult::seconds_embed is the starts' wall time.
   int embedding_starts = 3;
   /// Left/right landmark pairs (indices into the landmarks; landmarks/landmark_set.h), used only
   /// when no targets are given: the layout chosen is then mirror-symmetric (sphere::mirror maps
@@ -92,8 +94,9 @@ ParamResult parameterise_shape(const mesh::TriMesh& mesh, const std::vector<int>
 /// The report as named figures (the keys stored in an atlas shape's `quality`, see
 /// docs/atlas-format.md): param_flipped_faces, param_log_area_{mean_abs,p5,p50,p95},
 /// param_fidelity_{grid_to_mesh,mesh_to_grid}_{mean,p95} (fractions of the diagonal),
-/// param_landmark_error, param_warp_steps, param_seconds, param_area_weight (the embedding's
-/// theta actually used).
+/// param_landmark_error, param_warp_steps, param_seconds (wall time: with several starts, all of
+/// them side by side), param_area_weight (the embedding's theta actually used), and with more than
+/// one embedding start param_embedding_starts and param_embedding_start (the start kept).
 std::map<std::string, double> quality_figures(const ParamResult& r);
 
 }  // namespace atlas::param

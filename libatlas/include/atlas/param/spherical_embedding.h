@@ -109,7 +109,8 @@ struct EmbedStats {
 };
 
 /// Embed a closed, consistently oriented genus-0 mesh on S^2. The embedder works on the mesh in a
-/// canonical pose (centred, on its principal axes, unit area, rounded to multiples of 2^-24), so
+/// canonical pose (centred, on its principal axes, unit area, rounded to multiples of 2^-24, or of
+/// (1 + 0.37 k) 2^-24 for EmbedOptions::start k), so
 /// that a scaled, turned, reflected or moved copy gets the same embedding, bit for bit, unless its
 /// principal moments nearly coincide (docs/parameterisation.md, "Invariance").
 /// @return #V x 3 unit vectors with every face positively oriented (det[u_a, u_b, u_c] > 0).
