@@ -102,7 +102,7 @@ inline void add_embedding_starts_option(CLI::App* sub, int& starts) {
   sub->add_option("--embedding-starts", starts,
                   "Starts of the spherical embedding (roundings of its canonical pose); the one of lowest energy is kept")
       ->default_val(param::ParamOptions{}.embedding_starts)
-      ->check(CLI::Range(1, 8));
+      ->check(CLI::Range(1, param::EmbedOptions::kMaxStart + 1));
 }
 
 // --force for the commands that write files: without it an existing output file is an error
