@@ -26,6 +26,7 @@ struct SymmetryArgs {
   int rounds = shape_space::SymmetryOptions{}.symmetrise_rounds;
   double max_mirror_gap = param::SymmetrizeOptions{}.max_mirror_gap;
   int symmetrise_iterations = param::SymmetrizeOptions{}.total_untangle_iterations;
+  int pull_sweeps = param::SymmetrizeOptions{}.pull_sweeps;
 };
 
 // The files --export writes for one shape: the shape, its registered mirror image, the midpoint.
@@ -61,6 +62,7 @@ int run_symmetry(const SymmetryArgs& a) {
   run.symmetric_embedding = !a.plain_embedding;
   run.symmetrize.max_mirror_gap = a.max_mirror_gap;
   run.symmetrize.total_untangle_iterations = a.symmetrise_iterations;
+  run.symmetrize.pull_sweeps = a.pull_sweeps;
   const auto runs = pipeline::symmetry_in_atlas(
       a.atlas, ids, so, a.store,
       [&](const pipeline::SymmetryProgress& p) {
@@ -144,12 +146,17 @@ Runner add_symmetry(CLI::App& app) {
   sub->add_option("--max-mirror-gap", args->max_mirror_gap,
                   "Make the mirror-symmetric embedding only for meshes whose mirror gap (mean distance of a reflected "
                   "vertex to the mesh, over the bounding-box diagonal) is at most this (0-1; default: every mesh); saves "
-                  "its cost (10-34 s on articulated TOSCA meshes) where the gap is larger")
+                  "its cost (30-60 s on articulated TOSCA meshes) where the gap is larger")
       ->check(finite_range(0.0, 1.0));
   sub->add_option("--symmetrise-iterations", args->symmetrise_iterations,
                   "Budget of the mirror-symmetric embedding: untangling iterations in all, after which its steps stop "
                   "(more: closer to symmetric on nearly symmetric meshes, and slower)")
       ->check(CLI::Range(0, 100000000))
+      ->capture_default_str();
+  sub->add_option("--pull-sweeps", args->pull_sweeps,
+                  "Where the mirror-symmetric embedding's steps stop short, relaxation sweeps of its pull towards the "
+                  "mirror before it tries them again (0: the steps alone)")
+      ->check(CLI::Range(0, 1000000))
       ->capture_default_str();
   sub->add_flag("--json", args->json, "Machine-readable summary on stdout (progress on stderr)");
   add_force_option(sub, args->force);

@@ -3,6 +3,8 @@
 // fidelity on a shape with thin limbs, and clear refusals.
 #include <cmath>
 
+#include <Eigen/Geometry>
+
 #include "atlas/core/error.h"
 #include "atlas/param/param_quality.h"
 #include "atlas/param/spherical_embedding.h"
@@ -88,6 +90,61 @@ TEST_CASE("relaxation keeps fixed vertices and orientation", "[param]") {
   for (int v : fixed) CHECK((u.row(v) - before.row(v)).norm() == 0.0);
   CHECK(param::area_distortion(sm.mesh, u).flipped == 0);
   CHECK(param::embedding_energy(sm.mesh, u) < e0);
+}
+
+TEST_CASE("the pull of relax_towards carries an embedding onto a turned copy of itself, tipping no face", "[param]") {
+  // the icosphere's own vertices are the energy's minimiser (above), and the energy is invariant
+  // under rotations, so a turned copy R u of them minimises the energy plus the pull towards it:
+  // the sweeps must carry u there. Measured: the mean chord to R u falls from 0.31 to 1.1e-5 in 150
+  // sweeps; the bound 1e-3 is a fortieth of the 0.04 rad edge, a hundred times the measured figure
+  mesh::TriMesh m = synth::icosphere(3);
+  m.V *= 2.5;
+  const Points u0 = m.V.rowwise().normalized();
+  const Rotation R(Eigen::AngleAxisd(0.4, Vec3(1, 2, 3).normalized()).toRotationMatrix());
+  const Points turned = (u0 * R.transpose()).eval();
+  auto mean_chord = [](const Points& a, const Points& b) { return (a - b).rowwise().norm().mean(); };
+  Points u = u0;
+  int calls = 0;
+  const auto to_turned = [&](const Points&, Points& t) {
+    t = turned;
+    return ++calls <= 150;
+  };
+  const int fixed_vertex = 5;
+  const double before = mean_chord(u, turned);
+  {
+    Points v = u0;  // a held vertex stays where it is, whatever its target
+    param::relax_towards(m, v, {fixed_vertex}, 20, 4.0, to_turned);
+    CHECK((v.row(fixed_vertex) - u0.row(fixed_vertex)).norm() == 0.0);
+    CHECK(param::area_distortion(m, v).flipped == 0);
+  }
+  calls = 0;
+  const int sweeps = param::relax_towards(m, u, {}, 400, 4.0, to_turned);
+  const double after = mean_chord(u, turned);
+  INFO("mean chord to the turned copy " << before << " -> " << after << " in " << sweeps << " sweeps");
+  CHECK(sweeps == 150);  // the update's false stops them
+  CHECK(param::area_distortion(m, u).flipped == 0);
+  CHECK(before > 0.25);
+  CHECK(after < 1e-3);
+  // targets that are no embedding at all (the mirror image reverses orientation): approached only
+  // as far as the barrier allows; no face tips over
+  Points w = u0;
+  param::relax_towards(m, w, {}, 30, 4.0, [&](const Points& cur, Points& t) {
+    t = cur;
+    t.col(1) *= -1;
+    return true;
+  });
+  CHECK(param::area_distortion(m, w).flipped == 0);
+  CHECK(std::isfinite(param::embedding_energy(m, w)));
+  CHECK_THROWS_AS(param::relax_towards(m, w, {}, -1, 4.0, to_turned), InvalidArgument);
+  CHECK_THROWS_AS(param::relax_towards(m, w, {}, 1, std::nan(""), to_turned), InvalidArgument);
+  CHECK_THROWS_AS(param::relax_towards(m, w, {}, 1, 4.0,
+                                       [](const Points&, Points& t) {
+                                         t = Points::Zero(10, 3);
+                                         return true;
+                                       }),
+                  InvalidArgument);
+  Points few = w.topRows(10);
+  CHECK_THROWS_AS(param::relax_towards(m, few, {}, 1, 4.0, to_turned), InvalidArgument);
 }
 
 TEST_CASE("meshes that are not spheres are refused", "[param]") {

@@ -281,6 +281,39 @@ TEST_CASE("the symmetrised embedding of a mirror-symmetric mesh is symmetric, fo
     CHECK((r.embedding.row(sm.landmark_vertices[j]) - p.targets.row(static_cast<Eigen::Index>(j))).norm() == 0);
   CHECK((r.embedding.rowwise().norm().array() - 1).abs().maxCoeff() < 1e-12);
   CHECK_FALSE(r.skipped);
+  CHECK_FALSE(r.pulled);  // the steps converged: no pull
+  CHECK(r.pull_sweeps == 0);
+  {  // the pull: with no untangling budget the steps cannot start, and the pull alone must bring
+    // the embedding most of the way (measured: mean chord 0.456 -> 0.0061 in 390 sweeps; the bound,
+    // a twentieth, leaves a factor 4 for round-off and platform), still fold-free with the
+    // landmarks on the layout; without it, the embedding stays as it was
+    param::SymmetrizeOptions o;
+    o.total_untangle_iterations = 0;
+    const auto q = param::symmetrise_embedding(sm.mesh, p.embedding, sm.landmark_vertices, shape.mirror_pairs, p.targets, o);
+    INFO("pull only: mean chord " << q.asymmetry_before << " -> " << q.asymmetry_pulled << " in " << q.pull_sweeps << " sweeps");
+    CHECK(q.pulled);
+    CHECK(q.pull_sweeps > 0);
+    CHECK(q.steps == 0);
+    CHECK(q.asymmetry_after == q.asymmetry_pulled);
+    CHECK(q.asymmetry_after < 0.05 * q.asymmetry_before);
+    CHECK(param::SphericalMesh(sm.mesh, q.embedding).flipped_triangles() == 0);
+    for (size_t j = 0; j < sm.landmark_vertices.size(); ++j)
+      CHECK((q.embedding.row(sm.landmark_vertices[j]) - p.targets.row(static_cast<Eigen::Index>(j))).norm() == 0);
+    o.pull_sweeps = 0;
+    const auto z = param::symmetrise_embedding(sm.mesh, p.embedding, sm.landmark_vertices, shape.mirror_pairs, p.targets, o);
+    CHECK_FALSE(z.pulled);
+    CHECK(z.asymmetry_after == z.asymmetry_before);
+    // bad pull options
+    for (auto bad : {+[](param::SymmetrizeOptions& b) { b.pull_weight = std::nan(""); },
+                     +[](param::SymmetrizeOptions& b) { b.pull_sweeps = -1; },
+                     +[](param::SymmetrizeOptions& b) { b.pull_window = 0; },
+                     +[](param::SymmetrizeOptions& b) { b.pull_gain = 1; }}) {
+      param::SymmetrizeOptions b;
+      bad(b);
+      CHECK_THROWS_AS(param::symmetrise_embedding(sm.mesh, p.embedding, sm.landmark_vertices, shape.mirror_pairs, p.targets, b),
+                      InvalidArgument);
+    }
+  }
   {  // max_mirror_gap, on the mesh stretched by 5% along each axis on that axis's positive side
     // (so not symmetric in any coordinate plane)
     mesh::TriMesh stretched = sm.mesh;
@@ -464,19 +497,29 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--max-mirror-gap", "-1"}).status == 2);
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--max-mirror-gap", "nan"}).status == 2);
   // --symmetrise-iterations: the symmetric embedding's budget. With none left after its first
-  // untangled step the bent creature's embedding stops further from symmetric than with the
-  // default budget; the budget is stored with the options when it is not the default
+  // untangled step (and no pull) the bent creature's embedding stops further from symmetric than
+  // with the default budget; the budget (and the pull's sweeps) is stored with the options when
+  // it is not the default
   auto embedding_asymmetry = [](const std::string& out) {
     const std::string key = "\"embedding_asymmetry\": ";
     const size_t at = out.find(key);
     return at == std::string::npos ? -2.0 : std::stod(out.substr(at + key.size()));
   };
-  const auto small = test::run_process(exe, {"symmetry", atlas, "c1", "--json", "--store", "--symmetrise-iterations", "0"});
+  const auto small =
+      test::run_process(exe, {"symmetry", atlas, "c1", "--json", "--store", "--symmetrise-iterations", "0", "--pull-sweeps", "0"});
   REQUIRE(small.status == 0);
   INFO("embedding asymmetry: default budget " << embedding_asymmetry(ok.output) << ", none " << embedding_asymmetry(small.output));
   CHECK(embedding_asymmetry(small.output) > embedding_asymmetry(ok.output));
   CHECK(embedding_asymmetry(ok.output) >= 0);
   CHECK_THAT(io::AtlasReader(atlas).symmetry("s000002").options_json, Catch::Contains("\"symmetrise_iterations\": 0"));
+  CHECK_THAT(io::AtlasReader(atlas).symmetry("s000002").options_json, Catch::Contains("\"pull_sweeps\": 0"));
+  // with the budget spent but the pull on (the default), the pull alone gets closer than no pull
+  const auto pull_only = test::run_process(exe, {"symmetry", atlas, "c1", "--json", "--symmetrise-iterations", "0"});
+  REQUIRE(pull_only.status == 0);
+  INFO("embedding asymmetry with the pull alone " << embedding_asymmetry(pull_only.output));
+  CHECK(embedding_asymmetry(pull_only.output) >= 0);
+  CHECK(embedding_asymmetry(pull_only.output) < embedding_asymmetry(small.output));
+  CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--pull-sweeps", "-1"}).status == 2);
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--symmetrise-iterations", "-1"}).status == 2);
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--rounds", "-1"}).status == 2);
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--rounds", "x"}).status == 2);

@@ -433,6 +433,35 @@ class Embedder {
     return moved;
   }
 
+  /// Sweeps whose vertex moves also lower weight * S_v * |p - t_v|^2 / L_v^2 (S_v the surface area
+  /// of v's star, L_v its ring's mean chord at the sweep's start, t_v the row of the targets that
+  /// `update` writes before each sweep). @return the sweeps run.
+  int pull_sweeps(int n, double weight, const std::function<bool(const Points&, Points&)>& update, EmbedStats& st) {
+    const int nv = static_cast<int>(V_.rows());
+    std::vector<double> star_area(static_cast<size_t>(nv), 0.0);
+    for (int f = 0; f < F_.rows(); ++f)
+      if (face_alive_[f])
+        for (int k = 0; k < 3; ++k) star_area[static_cast<size_t>(F_(f, k))] += surface_area(f);
+    Points target(nv, 3);
+    pull_w_.assign(static_cast<size_t>(nv), 0.0);
+    int run = 0;
+    for (; run < n; ++run) {
+      if (!update(U_, target)) break;
+      ATLAS_REQUIRE(target.rows() == nv && target.cols() == 3 && target.allFinite(),
+                    "relax_towards: the targets must be #V x 3 finite values");
+      for (int v = 0; v < nv; ++v) {
+        const double L = ring_length(v);
+        pull_w_[static_cast<size_t>(v)] = L > 0 ? weight * star_area[static_cast<size_t>(v)] / (L * L) : 0.0;
+      }
+      pull_target_ = &target;
+      for (int v = 0; v < nv; ++v)
+        if (vert_alive_[v] && !fixed_[v]) relax_vertex(v, 1);
+      pull_target_ = nullptr;
+      st.sweeps++;
+    }
+    return run;
+  }
+
   /// Move the free vertices of negatively oriented faces to the centroid of their star's kernel,
   /// repeatedly. @return the number of faces still not positively oriented.
   int untangle(int max_rounds) {
@@ -494,6 +523,8 @@ class Embedder {
   int alive_ = 0;
   Points U_;
   std::vector<double> step_;
+  const Points* pull_target_ = nullptr;  // pull_sweeps: the targets, and each vertex's weight
+  std::vector<double> pull_w_;
   double scale_ = 1.0;
   // simplification state
   std::vector<Quadric> quad_;
@@ -561,6 +592,7 @@ class Embedder {
       e += face_energy(f, v, p);
       if (e == kInf) return kInf;
     }
+    if (pull_target_) e += pull_w_[static_cast<size_t>(v)] * (p - Vec3(pull_target_->row(v))).squaredNorm();
     return e;
   }
 
@@ -957,6 +989,21 @@ int relax_embedding(const mesh::TriMesh& mesh, Points& sphere, const std::vector
   const int moved = e.sweeps(sweeps, st);
   sphere = e.embedding();
   return moved;
+}
+
+int relax_towards(const mesh::TriMesh& mesh, Points& sphere, const std::vector<int>& fixed, int sweeps, double weight,
+                  const std::function<bool(const Points&, Points&)>& update, double area_weight) {
+  check_sphere_topology(mesh);
+  ATLAS_REQUIRE(sphere.rows() == mesh.V.rows(), "relax_towards: embedding size does not match the mesh");
+  ATLAS_REQUIRE(sweeps >= 0 && weight >= 0 && std::isfinite(weight), "relax_towards: bad sweeps or weight");
+  Embedder e(mesh, area_weight);
+  e.set_embedding(sphere);
+  e.set_fixed(fixed);
+  e.update_scale();
+  EmbedStats st;
+  const int run = e.pull_sweeps(sweeps, weight, update, st);
+  sphere = e.embedding();
+  return run;
 }
 
 int untangle_embedding(const mesh::TriMesh& mesh, Points& sphere, const std::vector<int>& fixed, int max_rounds) {

@@ -3,11 +3,13 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <string>
 
 #include "atlas/core/error.h"
 #include "atlas/mesh/closest_point.h"
 #include "atlas/param/sphere_untangle.h"
+#include "atlas/param/spherical_embedding.h"
 #include "atlas/param/spherical_mesh.h"
 #include "atlas/sphere/landmark_layout.h"
 
@@ -73,7 +75,9 @@ SymmetrizeResult symmetrise_embedding(const mesh::TriMesh& mesh, const Points& e
   ATLAS_REQUIRE(!pairs.empty(), "symmetrise_embedding: needs at least one left/right pair");
   ATLAS_REQUIRE(opts.first_step > 0 && opts.first_step <= 0.5 && opts.min_step > 0 && opts.max_steps >= 0 &&
                     opts.tolerance >= 0 && opts.untangle_rings >= 1 && opts.untangle_iterations >= 1 &&
-                    opts.total_untangle_iterations >= 0 && opts.max_mirror_gap >= 0,
+                    opts.total_untangle_iterations >= 0 && opts.max_mirror_gap >= 0 && opts.pull_sweeps >= 0 &&
+                    opts.pull_weight >= 0 && std::isfinite(opts.pull_weight) && opts.pull_window >= 1 &&
+                    opts.pull_gain >= 0 && opts.pull_gain < 1 && opts.area_weight >= 0,
                 "symmetrise_embedding: bad options");
   for (int v : landmarks)
     ATLAS_REQUIRE(v >= 0 && v < nv, "symmetrise_embedding: landmark vertex " + std::to_string(v) + " out of range");
@@ -100,42 +104,82 @@ SymmetrizeResult symmetrise_embedding(const mesh::TriMesh& mesh, const Points& e
   Points target(nv, 3);
   if (!(r.mirror_gap <= opts.max_mirror_gap)) {  // the reflection does not map the mesh onto itself
     r.skipped = true;
-    r.asymmetry_before = r.asymmetry_after = mirrored(embedding, target);
+    r.asymmetry_before = r.asymmetry_after = r.asymmetry_pulled = mirrored(embedding, target);
     r.converged = r.asymmetry_after <= opts.tolerance;
     r.embedding = embedding;
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return r;
   }
-  Points U = embedding;
-  for (int j = 0; j < n; ++j) U.row(landmarks[static_cast<size_t>(j)]) = targets.row(j);
-  r.asymmetry_before = r.asymmetry_after = mirrored(U, target);
+  Points U0 = embedding;
+  for (int j = 0; j < n; ++j) U0.row(landmarks[static_cast<size_t>(j)]) = targets.row(j);
+  r.asymmetry_before = r.asymmetry_pulled = mirrored(U0, target);
   UntangleOptions uo;
   uo.shapes = UntangleOptions::Shapes::Uniform;
   uo.rings = opts.untangle_rings;
   uo.max_iterations = opts.untangle_iterations;
-  double t = opts.first_step;
-  for (int k = 0; k < opts.max_steps && r.asymmetry_after > opts.tolerance; ++k) {
-    if (r.untangle_iterations >= opts.total_untangle_iterations) break;
-    Points S = U + t * (target - U);
-    S.rowwise().normalize();
-    for (int j = 0; j < n; ++j) S.row(landmarks[static_cast<size_t>(j)]) = targets.row(j);
-    const int tipped = tipped_faces(mesh.F, S);
-    UntangleStats us;
-    if (tipped > 0) {
-      us = untangle_on_sphere(mesh.F, S, landmarks, U, uo);
-      r.untangle_iterations += us.iterations;
+  // the steps from an embedding, with their own untangling budget
+  struct Path {
+    Points U;
+    double chord = 0;
+    int steps = 0, rejected = 0, untangle = 0;
+  };
+  auto run_steps = [&](Points U) {
+    Path p;
+    p.chord = mirrored(U, target);
+    double t = opts.first_step;
+    for (int k = 0; k < opts.max_steps && p.chord > opts.tolerance; ++k) {
+      if (p.untangle >= opts.total_untangle_iterations) break;
+      Points S = U + t * (target - U);
+      S.rowwise().normalize();
+      for (int j = 0; j < n; ++j) S.row(landmarks[static_cast<size_t>(j)]) = targets.row(j);
+      const int tipped = tipped_faces(mesh.F, S);
+      UntangleStats us;
+      if (tipped > 0) {
+        us = untangle_on_sphere(mesh.F, S, landmarks, U, uo);
+        p.untangle += us.iterations;
+      }
+      if (tipped > 0 && us.flipped_after > 0) {
+        ++p.rejected;
+        t /= 2;
+        if (t < opts.min_step) break;
+        continue;
+      }
+      U = std::move(S);
+      ++p.steps;
+      t = std::min(0.5, t * (tipped == 0 ? 1.5 : 1.2));
+      p.chord = mirrored(U, target);
     }
-    if (tipped > 0 && us.flipped_after > 0) {
-      ++r.rejected;
-      t /= 2;
-      if (t < opts.min_step) break;
-      continue;
+    p.U = std::move(U);
+    return p;
+  };
+  Path best = run_steps(U0);
+  int untangled = best.untangle;
+  if (best.chord > opts.tolerance && opts.pull_sweeps > 0) {
+    // the steps stopped short: again from the pull, relaxation sweeps that also draw every vertex
+    // towards its mirror target (no face ever tips over on the way), and the shorter chord is kept
+    Points U = std::move(U0);
+    std::vector<double> chord;
+    auto update = [&](const Points& cur, Points& tgt) {
+      chord.push_back(mirrored(cur, tgt));
+      const size_t k = chord.size();
+      if (chord.back() <= opts.tolerance) return false;
+      return !(k > static_cast<size_t>(opts.pull_window) &&
+               chord.back() > (1.0 - opts.pull_gain) * chord[k - 1 - static_cast<size_t>(opts.pull_window)]);
+    };
+    r.pull_sweeps = relax_towards(mesh, U, landmarks, opts.pull_sweeps, opts.pull_weight, update, opts.area_weight);
+    r.asymmetry_pulled = mirrored(U, target);
+    Path p = run_steps(std::move(U));
+    untangled += p.untangle;
+    if (p.chord < best.chord) {
+      best = std::move(p);
+      r.pulled = true;
     }
-    U = std::move(S);
-    ++r.steps;
-    t = std::min(0.5, t * (tipped == 0 ? 1.5 : 1.2));
-    r.asymmetry_after = mirrored(U, target);
   }
+  r.asymmetry_after = best.chord;
+  r.steps = best.steps;
+  r.rejected = best.rejected;
+  r.untangle_iterations = untangled;
+  Points U = std::move(best.U);
   r.converged = r.asymmetry_after <= opts.tolerance;
   r.embedding = std::move(U);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -61,9 +61,12 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
   std::vector<std::optional<shape_space::PreShape>> sourced;  // a chunk's shapes with their meshes as sources
   std::vector<StoredSymmetry> out;
   shape_space::MirrorPairs pairs;
+  param::SymmetrizeOptions symmetrize = run.symmetrize;
   {
     const io::AtlasReader r(atlas);
     if (auto st = r.standard_landmarks()) pairs = st->mirror_pairs;
+    // the symmetric embedding's pull relaxes with the energy the atlas's embeddings were made with
+    if (run.symmetric_embedding) symmetrize.area_weight = atlas_param_options(r).embed.area_weight;
     std::vector<std::string> resolved;
     if (ids.empty()) {
       for (const auto& id : r.shape_ids())
@@ -128,6 +131,9 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
                               (run.symmetric_embedding && run.symmetrize.total_untangle_iterations !=
                                                               param::SymmetrizeOptions{}.total_untangle_iterations
                                    ? ", \"symmetrise_iterations\": " + std::to_string(run.symmetrize.total_untangle_iterations)
+                                   : "") +
+                              (run.symmetric_embedding && run.symmetrize.pull_sweeps != param::SymmetrizeOptions{}.pull_sweeps
+                                   ? ", \"pull_sweeps\": " + std::to_string(run.symmetrize.pull_sweeps)
                                    : "");
   const int n = static_cast<int>(shapes.size());
   int done = 0;
@@ -158,7 +164,7 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
             try {
               stage(i, "symmetric embedding");
               const param::SymmetrizeResult se =
-                  param::symmetrise_embedding(md->mesh, md->embedding, md->landmarks, pairs, f.landmarks(), run.symmetrize);
+                  param::symmetrise_embedding(md->mesh, md->embedding, md->landmarks, pairs, f.landmarks(), symmetrize);
               st.mirror_gap = se.mirror_gap;
               st.embedding_seconds = se.seconds;
               if (!se.skipped) {  // skipped: the reflection does not map the mesh onto itself

@@ -127,6 +127,19 @@ Points embed_on_sphere(const mesh::TriMesh& mesh, const EmbedOptions& opts = {},
 int relax_embedding(const mesh::TriMesh& mesh, Points& sphere, const std::vector<int>& fixed, int sweeps,
                     double area_weight = 2.0);
 
+/// Relaxation sweeps with a pull towards targets: before each sweep `update(sphere, targets)`
+/// writes #V x 3 targets t_v (unit vectors; it returns false to stop), and each free vertex then
+/// moves to lower its star's energy above plus weight * S_v * |p - t_v|^2 / L_v^2, S_v the surface
+/// area of its star and L_v the mean chord of its ring (so `weight` 1 makes a displacement of one
+/// ring length cost an eighth of the star's energy at rest, 8 S_v with
+/// the default theta). Moves keep every face positively
+/// oriented (the barrier), so targets that are not a valid embedding are only approached.
+/// Serial and deterministic; cost O(#V) per sweep (about 30 ms for 30k vertices).
+/// @return the sweeps run. @throws InvalidArgument (topology, sizes, negative sweeps or weight,
+///         targets of the wrong size or not finite).
+int relax_towards(const mesh::TriMesh& mesh, Points& sphere, const std::vector<int>& fixed, int sweeps, double weight,
+                  const std::function<bool(const Points&, Points&)>& update, double area_weight = 2.0);
+
 /// Repair a few negatively oriented faces (for instance after a smooth warp of a valid embedding
 /// has tipped over thin slivers): each free vertex of such a face moves to the centroid of its
 /// star's kernel, for up to `max_rounds` rounds. @return the number of faces still not positive.

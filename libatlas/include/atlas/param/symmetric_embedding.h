@@ -13,13 +13,16 @@
 /// of the way to sigma(phi(T v)) (phi(T v) by barycentric interpolation, renormalised), the
 /// landmarks held on their (mirror-symmetric) targets; a step that tips faces over is untangled
 /// (param/sphere_untangle.h, uniform reference triangles, a few rings around the tipped faces),
-/// and halved when that fails; an accepted step lets t grow. The result has no tipped-over face.
+/// and halved when that fails; an accepted step lets t grow. Where these steps stop short (the
+/// untangling's budget spent), they run again after a pull (SymmetrizeOptions::pull_sweeps) and
+/// the more symmetric result is kept. The result has no tipped-over face.
 /// With `max_mirror_gap`, a mesh that its reflection maps far from itself (the mean distance of a
 /// reflected vertex to the mesh above it, over the bounding-box diagonal) is skipped after the
 /// closest points (`skipped`, the input returned).
 /// Deterministic (serial; the work is capped by counts, not by time). Cost: the closest points
 /// once (O(#V log #F)), then per step O(#V) and an untangling when faces tip over: 0.6 s on
-/// TOSCA's cat0 (27.9k vertices), 10-34 s on articulated poses (mostly until the caps).
+/// TOSCA's cat0 (27.9k vertices), 10-34 s on articulated poses (mostly until the caps); where the
+/// pull runs, up to 600 sweeps of O(#V) and the steps again (about twice as long).
 #include <limits>
 #include <utility>
 #include <vector>
@@ -45,6 +48,17 @@ struct SymmetrizeOptions {
   /// embedding still lowered 9 scores, by 1-27%, the largest gap among them 0.034; it took 10-34 s
   /// each against 0.7 s for a score (docs/statistics.md, "Symmetric embedding")
   double max_mirror_gap = std::numeric_limits<double>::infinity();
+  /// When the steps stop short of `tolerance`, a second path: first the pull, relaxation sweeps
+  /// (param::relax_towards) that draw every free vertex towards sigma(phi(T v)) with this weight
+  /// while lowering the embedding energy (no face tips over), at most `pull_sweeps`, stopped when
+  /// the mean chord falls below `tolerance` or has fallen by less than `pull_gain` of itself over
+  /// the last `pull_window` sweeps; then the steps again (their own untangling budget). The path
+  /// with the shorter final chord is kept. 0 sweeps: the steps alone (the behaviour before)
+  int pull_sweeps = 600;
+  double pull_weight = 4.0;
+  int pull_window = 20;
+  double pull_gain = 0.01;
+  double area_weight = 2.0;   ///< the embedding energy's area weight theta (param/spherical_embedding.h)
 };
 
 struct SymmetrizeResult {
@@ -52,8 +66,11 @@ struct SymmetrizeResult {
   double mirror_gap = 0;         ///< mean distance of a reflected vertex to the mesh / bounding-box diagonal (0: exactly symmetric)
   double asymmetry_before = 0;   ///< mean chord |phi(v) - sigma(phi(T v))| of the input embedding
   double asymmetry_after = 0;    ///< the same for the result
-  int steps = 0, rejected = 0;   ///< accepted steps; steps whose untangling failed (then halved)
-  int untangle_iterations = 0;   ///< L-BFGS iterations of all the untanglings
+  int pull_sweeps = 0;           ///< sweeps of the pull (0: the steps alone converged, or no pull)
+  double asymmetry_pulled = 0;   ///< the mean chord after the pull (asymmetry_before without one)
+  bool pulled = false;           ///< the result is the pull's path (its chord was the shorter)
+  int steps = 0, rejected = 0;   ///< the kept path's accepted steps, and steps whose untangling failed (then halved)
+  int untangle_iterations = 0;   ///< L-BFGS iterations of all the untanglings (both paths)
   bool converged = false;        ///< asymmetry_after <= tolerance
   bool skipped = false;          ///< mirror_gap > max_mirror_gap (or not finite): no steps, `embedding` is the input
   double seconds = 0;
