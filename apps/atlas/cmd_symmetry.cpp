@@ -154,8 +154,8 @@ Runner add_symmetry(CLI::App& app) {
       ->check(CLI::Range(0, 100000000))
       ->capture_default_str();
   sub->add_option("--pull-sweeps", args->pull_sweeps,
-                  "Where the mirror-symmetric embedding's steps stop short, relaxation sweeps of its pull towards the "
-                  "mirror before it tries them again (0: the steps alone)")
+                  "Where the mirror-symmetric embedding's steps stop short on a nearly symmetric mesh (mirror gap at most "
+                  "0.01), relaxation sweeps of its pull towards the mirror before it tries them again (0: the steps alone)")
       ->check(CLI::Range(0, 1000000))
       ->capture_default_str();
   sub->add_flag("--json", args->json, "Machine-readable summary on stdout (progress on stderr)");

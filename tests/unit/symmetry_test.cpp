@@ -329,6 +329,20 @@ TEST_CASE("the symmetrised embedding of a mirror-symmetric mesh is symmetric, fo
     // a limit above the gap: made (no steps asked for, but the landmarks are carried to the layout)
     o.max_mirror_gap = 2 * g.mirror_gap;
     CHECK_FALSE(param::symmetrise_embedding(stretched, p.embedding, sm.landmark_vertices, shape.mirror_pairs, p.targets, o).skipped);
+    {  // the pull only below its own gap limit (the steps given no budget, so they stop short)
+      param::SymmetrizeOptions po;
+      po.total_untangle_iterations = 0;
+      po.pull_max_mirror_gap = g.mirror_gap / 2;
+      const auto below = param::symmetrise_embedding(stretched, p.embedding, sm.landmark_vertices, shape.mirror_pairs, p.targets, po);
+      CHECK(below.pull_sweeps == 0);
+      CHECK_FALSE(below.pulled);
+      po.pull_max_mirror_gap = 2 * g.mirror_gap;
+      const auto above = param::symmetrise_embedding(stretched, p.embedding, sm.landmark_vertices, shape.mirror_pairs, p.targets, po);
+      CHECK(above.pull_sweeps > 0);
+      po.pull_max_mirror_gap = -1;
+      CHECK_THROWS_AS(param::symmetrise_embedding(stretched, p.embedding, sm.landmark_vertices, shape.mirror_pairs, p.targets, po),
+                      InvalidArgument);
+    }
     // below it: skipped after the closest points, the input returned as it was
     o.max_steps = param::SymmetrizeOptions{}.max_steps;
     o.max_mirror_gap = g.mirror_gap / 2;
@@ -513,12 +527,17 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
   CHECK(embedding_asymmetry(ok.output) >= 0);
   CHECK_THAT(io::AtlasReader(atlas).symmetry("s000002").options_json, Catch::Contains("\"symmetrise_iterations\": 0"));
   CHECK_THAT(io::AtlasReader(atlas).symmetry("s000002").options_json, Catch::Contains("\"pull_sweeps\": 0"));
-  // with the budget spent but the pull on (the default), the pull alone gets closer than no pull
-  const auto pull_only = test::run_process(exe, {"symmetry", atlas, "c1", "--json", "--symmetrise-iterations", "0"});
+  // the symmetric creature (mirror gap 0, below the pull's limit; the bent one's is above it) with
+  // the budget spent: no steps, and the pull alone gets far closer to symmetric than nothing
+  const auto none0 =
+      test::run_process(exe, {"symmetry", atlas, "c0", "--json", "--symmetrise-iterations", "0", "--pull-sweeps", "0"});
+  const auto pull_only = test::run_process(exe, {"symmetry", atlas, "c0", "--json", "--symmetrise-iterations", "0"});
+  REQUIRE(none0.status == 0);
   REQUIRE(pull_only.status == 0);
-  INFO("embedding asymmetry with the pull alone " << embedding_asymmetry(pull_only.output));
+  INFO("c0 embedding asymmetry: nothing " << embedding_asymmetry(none0.output) << ", the pull alone "
+                                          << embedding_asymmetry(pull_only.output));
   CHECK(embedding_asymmetry(pull_only.output) >= 0);
-  CHECK(embedding_asymmetry(pull_only.output) < embedding_asymmetry(small.output));
+  CHECK(embedding_asymmetry(pull_only.output) < 0.1 * embedding_asymmetry(none0.output));
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--pull-sweeps", "-1"}).status == 2);
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--symmetrise-iterations", "-1"}).status == 2);
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--rounds", "-1"}).status == 2);

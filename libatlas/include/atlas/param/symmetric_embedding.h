@@ -14,8 +14,9 @@
 /// landmarks held on their (mirror-symmetric) targets; a step that tips faces over is untangled
 /// (param/sphere_untangle.h, uniform reference triangles, a few rings around the tipped faces),
 /// and halved when that fails; an accepted step lets t grow. Where these steps stop short (the
-/// untangling's budget spent), they run again after a pull (SymmetrizeOptions::pull_sweeps) and
-/// the more symmetric result is kept. The result has no tipped-over face.
+/// untangling's budget spent) on a nearly symmetric mesh (mirror gap up to pull_max_mirror_gap),
+/// they run again after a pull (SymmetrizeOptions::pull_sweeps) and the more symmetric result is
+/// kept. The result has no tipped-over face.
 /// With `max_mirror_gap`, a mesh that its reflection maps far from itself (the mean distance of a
 /// reflected vertex to the mesh above it, over the bounding-box diagonal) is skipped after the
 /// closest points (`skipped`, the input returned).
@@ -48,7 +49,8 @@ struct SymmetrizeOptions {
   /// embedding still lowered 9 scores, by 1-27%, the largest gap among them 0.034; it took 10-34 s
   /// each against 0.7 s for a score (docs/statistics.md, "Symmetric embedding")
   double max_mirror_gap = std::numeric_limits<double>::infinity();
-  /// When the steps stop short of `tolerance`, a second path: first the pull, relaxation sweeps
+  /// When the steps stop short of `tolerance` (and the mirror gap is at most
+  /// pull_max_mirror_gap), a second path: first the pull, relaxation sweeps
   /// (param::relax_towards) that draw every free vertex towards sigma(phi(T v)) with this weight
   /// while lowering the embedding energy (no face tips over), at most `pull_sweeps`, stopped when
   /// the mean chord falls below `tolerance` or has fallen by less than `pull_gain` of itself over
@@ -58,6 +60,12 @@ struct SymmetrizeOptions {
   double pull_weight = 4.0;
   int pull_window = 20;
   double pull_gain = 0.01;
+  /// The pull runs only on meshes whose mirror gap is at most this. Measured on TOSCA
+  /// (docs/statistics.md, "Symmetric embedding"): at gaps 0-0.0054 it lowered the scores by 5-44%,
+  /// at 0.015-0.060 (articulated and deformed poses, whose mirror partners T are poor) it left
+  /// them between 1% lower and 19% higher (the path is chosen by chord, not by score), at two to
+  /// three times the time
+  double pull_max_mirror_gap = 0.01;
   double area_weight = 2.0;   ///< the embedding energy's area weight theta (param/spherical_embedding.h)
 };
 
