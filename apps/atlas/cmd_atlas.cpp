@@ -41,6 +41,8 @@ struct AddArgs {
   double area_weight = 2.0;
   int embedding_starts = param::ParamOptions{}.embedding_starts;
   bool param = true;
+  // not given: into an atlas with parameterised shapes, what they were made with
+  bool area_weight_given = false, embedding_starts_given = false;
 };
 
 int run_add(const AddArgs& a) {
@@ -63,6 +65,8 @@ int run_add(const AddArgs& a) {
   o.input.max_hole_edges = a.max_hole;
   o.param.embed.area_weight = a.area_weight;
   o.param.embedding_starts = a.embedding_starts;
+  o.area_weight_from_atlas = !a.area_weight_given;
+  o.embedding_starts_from_atlas = !a.embedding_starts_given;
   o.parameterise = a.param;
   o.batch = a.batch;
   o.typical_layout = a.layout_from == "typical";
@@ -288,7 +292,11 @@ Runner add_add(CLI::App& app) {
   add_area_weight_option(sub, args->area_weight);
   add_embedding_starts_option(sub, args->embedding_starts);
   sub->add_flag("!--no-param", args->param, "Store the meshes only, without the spherical parameterisation");
-  return [args] { return run_add(*args); };
+  return [args, sub] {
+    args->area_weight_given = sub->get_option("--area-weight")->count() > 0;
+    args->embedding_starts_given = sub->get_option("--embedding-starts")->count() > 0;
+    return run_add(*args);
+  };
 }
 
 Runner add_info(CLI::App& app) {

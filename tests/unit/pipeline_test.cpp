@@ -12,6 +12,7 @@
 #include "atlas/pipeline/statistics_workflow.h"
 #include "atlas/synth/shapes.h"
 #include "creature_files.h"
+#include "subprocess.h"
 #include "test_support.h"
 
 using namespace atlas;
@@ -356,4 +357,54 @@ TEST_CASE("a query mesh is parameterised with the atlas's own options", "[pipeli
   const shape_space::PreShape stored = pipeline::load_pre_shape(r, "s000001", grid);
   CHECK(test::max_abs_diff(own.surface(), stored.surface()) < 1e-12);
   CHECK(test::max_abs_diff(dflt.surface(), stored.surface()) > 1e-3);
+}
+
+// An atlas's later shapes follow its earlier ones: with AddOptions::*_from_atlas (what `atlas add`
+// sets for a flag not given) the area weight and the number of embedding starts come from the
+// first parameterised shape's quality figures; into an atlas without one, and for an option not
+// asked to follow, `param` holds as given.
+TEST_CASE("shapes added later are parameterised as the atlas's earlier ones unless told otherwise", "[pipeline]") {
+  const std::string dir = test::output_dir("pipeline_add_options");
+  synth::CreatureOptions o;
+  std::vector<pipeline::AddItem> items;
+  for (int k = 0; k < 5; ++k) {
+    o.leg_bend_deg = {5.0 * k, -4.0 * k, 3.0 * k, -2.0 * k};
+    items.push_back(test::write_creature_files(dir, "c" + std::to_string(k), o, 3, "creature"));
+  }
+  const std::string atlas = dir + "/a.h5";
+  io::AtlasWriter::create(atlas, sphere::Grid(16, 32));
+  CHECK_FALSE(pipeline::recorded_param_options(io::AtlasReader(atlas)).has_value());
+  pipeline::AddOptions one;  // nothing to follow yet: the options as given
+  one.param.embedding_starts = 1;
+  one.param.embed.area_weight = 1.0;
+  one.area_weight_from_atlas = one.embedding_starts_from_atlas = true;
+  REQUIRE(pipeline::add_shapes(atlas, {items[0]}, one).added == 1);
+  pipeline::AddOptions follow;  // the defaults (3 starts, area weight 2), both to follow the atlas
+  follow.area_weight_from_atlas = follow.embedding_starts_from_atlas = true;
+  REQUIRE(pipeline::add_shapes(atlas, {items[1]}, follow).added == 1);
+  pipeline::AddOptions own;  // neither follows
+  own.param.embedding_starts = 2;
+  REQUIRE(pipeline::add_shapes(atlas, {items[2]}, own).added == 1);
+  // the command: a flag not given follows the atlas, a flag given wins
+  const auto plain = test::run_atlas_cli({"add", atlas, items[3].mesh, "--landmarks", items[3].landmarks});
+  REQUIRE(plain.status == 0);
+  const auto starts = test::run_atlas_cli({"add", atlas, items[4].mesh, "--landmarks", items[4].landmarks, "--embedding-starts", "3"});
+  REQUIRE(starts.status == 0);
+  const io::AtlasReader r(atlas);
+  auto figure = [&](const std::string& id, const std::string& key) {
+    const auto q = r.shape(id).quality;
+    const auto it = q.find(key);
+    return it == q.end() ? -1.0 : it->second;  // absent: one start
+  };
+  const std::vector<std::pair<double, double>> want = {{1.0, -1}, {1.0, -1}, {2.0, 2}, {1.0, -1}, {1.0, 3}};
+  for (size_t k = 0; k < want.size(); ++k) {
+    const std::string id = "s00000" + std::to_string(k + 1);
+    INFO(id);
+    CHECK(figure(id, "param_area_weight") == want[k].first);
+    CHECK(figure(id, "param_embedding_starts") == want[k].second);
+  }
+  const auto rec = pipeline::recorded_param_options(r);
+  REQUIRE(rec.has_value());
+  CHECK(rec->embedding_starts == 1);
+  CHECK(rec->embed.area_weight == 1.0);
 }

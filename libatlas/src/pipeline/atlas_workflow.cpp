@@ -97,11 +97,17 @@ AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& item
   // the collection's landmark names (from the first shape) and its standard layout with pairs
   std::vector<std::string> ref_names;
   std::optional<io::StandardLandmarks> standard;
+  param::ParamOptions param_opts = o.param;  // with the atlas's own where asked
   {
     const io::AtlasReader r(atlas);
     const auto ids = r.shape_ids();
     if (!ids.empty()) ref_names = r.shape(ids.front()).landmark_names;
     standard = r.standard_landmarks();
+    if (o.parameterise && (o.area_weight_from_atlas || o.embedding_starts_from_atlas))
+      if (const auto made = recorded_param_options(r)) {
+        if (o.area_weight_from_atlas) param_opts.embed.area_weight = made->embed.area_weight;
+        if (o.embedding_starts_from_atlas) param_opts.embedding_starts = made->embedding_starts;
+      }
   }
   // the order of the work: as listed, or the most typical shape first when it is to set the layout
   std::vector<const AddItem*> order;
@@ -208,7 +214,7 @@ AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& item
       if (o.parameterise) {
         std::optional<Points> targets;
         if (standard) targets = standard->positions;
-        param::ParamOptions po = o.param;
+        param::ParamOptions po = param_opts;
         po.mirror_pairs = lm.mirror_pairs;  // the first shape's layout is then mirror-symmetric
         const PreparedShape ps = prepare_shape(in.mesh, s.landmark_vertices, targets, grid, po);
         AddEvent pe = ev;

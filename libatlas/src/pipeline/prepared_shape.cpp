@@ -58,6 +58,10 @@ shape_space::PreShape mesh_pre_shape(const std::string& mesh_path, const std::st
 }
 
 param::ParamOptions atlas_param_options(const io::AtlasReader& r) {
+  return recorded_param_options(r).value_or(param::ParamOptions{});
+}
+
+std::optional<param::ParamOptions> recorded_param_options(const io::AtlasReader& r) {
   param::ParamOptions o;
   for (const auto& id : r.shape_ids()) {
     const io::ShapeRecord s = r.shape(id);
@@ -71,9 +75,9 @@ param::ParamOptions atlas_param_options(const io::AtlasReader& r) {
     if (std::isfinite(weight) && weight > 0 && weight <= 10) o.embed.area_weight = weight;
     const double starts = figure("param_embedding_starts", 1.0);
     if (starts >= 1 && starts <= param::EmbedOptions::kMaxStart + 1) o.embedding_starts = static_cast<int>(starts);
-    break;
+    return o;
   }
-  return o;
+  return std::nullopt;
 }
 
 }  // namespace atlas::pipeline

@@ -57,6 +57,14 @@ struct AddOptions {
   /// the others keep their order (AddEvent::LayoutChosen says which). Reads those meshes once more.
   /// false: the first shape with landmarks sets it.
   bool typical_layout = false;
+  /// Where the atlas already holds parameterised shapes, take the embedding's area weight and/or
+  /// its number of starts from them instead of from `param` (atlas_param_options: the first such
+  /// shape's quality figures; absent figures mean area weight 2 and one start, what was done
+  /// before they were recorded), so later shapes are parameterised like the earlier ones.
+  /// `atlas add` sets each unless its flag (--area-weight, --embedding-starts) is given. An atlas
+  /// without parameterised shapes takes `param` as it is.
+  bool area_weight_from_atlas = false;
+  bool embedding_starts_from_atlas = false;
 };
 
 /// What add_shapes reports as it goes (called from the calling thread, in order).

@@ -57,5 +57,7 @@ shape_space::PreShape mesh_pre_shape(const std::string& mesh, const std::string&
 /// before it was recorded: area weight 2, one start). The defaults when no shape is parameterised.
 /// Cost: reading one shape record.
 param::ParamOptions atlas_param_options(const io::AtlasReader& r);
+/// The same, or nothing when no shape of the atlas is parameterised.
+std::optional<param::ParamOptions> recorded_param_options(const io::AtlasReader& r);
 
 }  // namespace atlas::pipeline
