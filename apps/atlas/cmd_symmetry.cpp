@@ -146,7 +146,7 @@ Runner add_symmetry(CLI::App& app) {
   sub->add_option("--max-mirror-gap", args->max_mirror_gap,
                   "Make the mirror-symmetric embedding only for meshes whose mirror gap (mean distance of a reflected "
                   "vertex to the mesh, over the bounding-box diagonal) is at most this (0-1; default: every mesh); saves "
-                  "its cost (30-60 s on articulated TOSCA meshes) where the gap is larger")
+                  "its cost (10-34 s on articulated TOSCA meshes) where the gap is larger")
       ->check(finite_range(0.0, 1.0));
   sub->add_option("--symmetrise-iterations", args->symmetrise_iterations,
                   "Budget of the mirror-symmetric embedding: untangling iterations in all, after which its steps stop "

@@ -23,9 +23,10 @@ for i in 0 1 2 3 4 5 6 7; do echo "c/creature$i.off c/creature$i.landmarks.txt c
 "$ATLAS" add a.h5 --list list.txt > /dev/null
 for f in single mpi mpi22 mpi1; do cp a.h5 $f.h5; done
 TOTAL=28
-# the interrupted runs use the same creatures on a 48 x 96 grid (about twice the work per pair), so
-# that a stop lands mid-run: on 24 x 48 two ranks finished the pairs left before SIGTERM reached them
-"$ATLAS" init k.h5 --n-theta 48 --n-phi 96 > /dev/null
+# the interrupted runs use the same creatures on the 72 x 144 grid (about four times the work per
+# pair), so that a stop lands mid-run: on 24 x 48 two ranks finished the pairs left before SIGTERM
+# reached them, and on 48 x 96, with faster distances, the stopped job left only 4 of 28 (2026-12-24)
+"$ATLAS" init k.h5 --n-theta 72 --n-phi 144 > /dev/null
 "$ATLAS" add k.h5 --list list.txt > /dev/null
 for f in ksingle kill; do cp k.h5 $f.h5; done
 
@@ -68,19 +69,32 @@ wait_for() {
     sleep 0.05
   done
 }
+# rank_of JOB R: the pid of rank R among mpirun's children (from /proc: procps may not be installed)
+rank_of() {
+  local d p ppid key value
+  for d in /proc/[0-9]*; do
+    p=${d#/proc/}
+    ppid=""
+    while read -r key value; do [ "$key" = "PPid:" ] && { ppid=$value; break; }; done < "$d/status" 2> /dev/null || true
+    [ "$ppid" = "$1" ] || continue
+    if tr '\0' '\n' < "$d/environ" 2> /dev/null | grep -qx "OMPI_COMM_WORLD_RANK=$2"; then echo "$p"; return 0; fi
+  done
+  return 0
+}
 "$MPIRUN" -n 3 "$ATLAS" distances kill.h5 --mpi --batch 1 > kill1.log 2>&1 &
 JOB=$!
-wait_for kill.h5 2 $JOB
+# rank 1 is looked for as soon as it starts (looked for after the commits, a fast job's rank had
+# sometimes finished its pairs and gone), then killed once two pairs are committed
 victim=""
-for d in /proc/[0-9]*; do  # mpirun's children (from /proc: procps may not be installed)
-  p=${d#/proc/}
-  ppid=""
-  while read -r key value; do [ "$key" = "PPid:" ] && { ppid=$value; break; }; done < "$d/status" 2> /dev/null || true
-  [ "$ppid" = "$JOB" ] || continue
-  if tr '\0' '\n' < "$d/environ" 2> /dev/null | grep -qx 'OMPI_COMM_WORLD_RANK=1'; then victim=$p; fi
+for _ in $(seq 1 400); do
+  victim=$(rank_of $JOB 1)
+  [ -n "$victim" ] && break
+  kill -0 $JOB 2> /dev/null || break
+  sleep 0.025
 done
 [ -n "$victim" ] || fail "no rank 1 found among mpirun's children"
-kill -KILL "$victim"
+wait_for kill.h5 2 $JOB
+kill -KILL "$victim" 2> /dev/null || fail "rank 1 (pid $victim) had ended before two pairs were committed"
 if wait $JOB; then status=0; else status=$?; fi
 c1=$(committed kill.h5)
 echo "worker rank killed (pid $victim, mpirun exit $status): $c1 of $TOTAL pairs committed"

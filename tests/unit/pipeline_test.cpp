@@ -367,7 +367,7 @@ TEST_CASE("shapes added later are parameterised as the atlas's earlier ones unle
   const std::string dir = test::output_dir("pipeline_add_options");
   synth::CreatureOptions o;
   std::vector<pipeline::AddItem> items;
-  for (int k = 0; k < 5; ++k) {
+  for (int k = 0; k < 6; ++k) {
     o.leg_bend_deg = {5.0 * k, -4.0 * k, 3.0 * k, -2.0 * k};
     items.push_back(test::write_creature_files(dir, "c" + std::to_string(k), o, 3, "creature"));
   }
@@ -390,13 +390,15 @@ TEST_CASE("shapes added later are parameterised as the atlas's earlier ones unle
   REQUIRE(plain.status == 0);
   const auto starts = test::run_atlas_cli({"add", atlas, items[4].mesh, "--landmarks", items[4].landmarks, "--embedding-starts", "3"});
   REQUIRE(starts.status == 0);
+  const auto weight = test::run_atlas_cli({"add", atlas, items[5].mesh, "--landmarks", items[5].landmarks, "--area-weight", "2"});
+  REQUIRE(weight.status == 0);
   const io::AtlasReader r(atlas);
   auto figure = [&](const std::string& id, const std::string& key) {
     const auto q = r.shape(id).quality;
     const auto it = q.find(key);
     return it == q.end() ? -1.0 : it->second;  // absent: one start
   };
-  const std::vector<std::pair<double, double>> want = {{1.0, -1}, {1.0, -1}, {2.0, 2}, {1.0, -1}, {1.0, 3}};
+  const std::vector<std::pair<double, double>> want = {{1.0, -1}, {1.0, -1}, {2.0, 2}, {1.0, -1}, {1.0, 3}, {2.0, -1}};
   for (size_t k = 0; k < want.size(); ++k) {
     const std::string id = "s00000" + std::to_string(k + 1);
     INFO(id);

@@ -37,7 +37,7 @@ TEST_CASE("a sphere mesh embeds onto itself up to a rotation", "[param]") {
   CHECK(d.flipped == 0);
   // the mesh itself is the energy's minimiser (every triangle an isometric copy, up to the global
   // scale): E / area = 2^(1 + theta) = 8. The relaxation stops after a fixed number of sweeps, so
-  // allow 1e-3 relative; the angle (2e-3 rad, a twentieth of the 0.04 rad edge; measured 3.5e-4)
+  // allow 1e-3 relative; the angle (2e-3 rad, a seventieth of the 0.14 rad edge; measured 3.5e-4)
   // and the distortion (measured 5.9e-4) bounds follow from the same stopping point.
   CHECK(st.energy == Approx(8.0).epsilon(1e-3));
   CHECK(worst < 2e-3);
@@ -96,7 +96,7 @@ TEST_CASE("the pull of relax_towards carries an embedding onto a turned copy of 
   // the icosphere's own vertices are the energy's minimiser (above), and the energy is invariant
   // under rotations, so a turned copy R u of them minimises the energy plus the pull towards it:
   // the sweeps must carry u there. Measured: the mean chord to R u falls from 0.31 to 1.1e-5 in 150
-  // sweeps; the bound 1e-3 is a fortieth of the 0.04 rad edge, a hundred times the measured figure
+  // sweeps; the bound 1e-3 is a hundred-and-fortieth of the 0.14 rad edge, ninety times the measured figure
   mesh::TriMesh m = synth::icosphere(3);
   m.V *= 2.5;
   const Points u0 = m.V.rowwise().normalized();
@@ -143,6 +143,8 @@ TEST_CASE("the pull of relax_towards carries an embedding onto a turned copy of 
                                          return true;
                                        }),
                   InvalidArgument);
+  CHECK_THROWS_AS(param::relax_towards(m, w, {static_cast<int>(m.V.rows())}, 1, 4.0, to_turned), InvalidArgument);
+  CHECK_THROWS_AS(param::relax_towards(m, w, {}, 1, 4.0, to_turned, std::nan("")), InvalidArgument);
   Points few = w.topRows(10);
   CHECK_THROWS_AS(param::relax_towards(m, few, {}, 1, 4.0, to_turned), InvalidArgument);
 }

@@ -529,6 +529,7 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
   CHECK_THAT(io::AtlasReader(atlas).symmetry("s000002").options_json, Catch::Contains("\"pull_sweeps\": 0"));
   // the symmetric creature (mirror gap 0, below the pull's limit; the bent one's is above it) with
   // the budget spent: no steps, and the pull alone gets far closer to symmetric than nothing
+  // (measured: mean chord 0.49 -> 0.013; the bound, a tenth, leaves a factor 3.7)
   const auto none0 =
       test::run_process(exe, {"symmetry", atlas, "c0", "--json", "--symmetrise-iterations", "0", "--pull-sweeps", "0"});
   const auto pull_only = test::run_process(exe, {"symmetry", atlas, "c0", "--json", "--symmetrise-iterations", "0"});

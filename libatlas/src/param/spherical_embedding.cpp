@@ -446,6 +446,7 @@ class Embedder {
     pull_w_.assign(static_cast<size_t>(nv), 0.0);
     int run = 0;
     for (; run < n; ++run) {
+      target = U_;  // rows the update leaves alone: no pull
       if (!update(U_, target)) break;
       ATLAS_REQUIRE(target.rows() == nv && target.cols() == 3 && target.allFinite(),
                     "relax_towards: the targets must be #V x 3 finite values");
@@ -996,6 +997,9 @@ int relax_towards(const mesh::TriMesh& mesh, Points& sphere, const std::vector<i
   check_sphere_topology(mesh);
   ATLAS_REQUIRE(sphere.rows() == mesh.V.rows(), "relax_towards: embedding size does not match the mesh");
   ATLAS_REQUIRE(sweeps >= 0 && weight >= 0 && std::isfinite(weight), "relax_towards: bad sweeps or weight");
+  ATLAS_REQUIRE(std::isfinite(area_weight) && area_weight >= 0, "relax_towards: bad area weight");
+  for (int v : fixed)
+    ATLAS_REQUIRE(v >= 0 && v < mesh.V.rows(), "relax_towards: fixed vertex " + std::to_string(v) + " out of range");
   Embedder e(mesh, area_weight);
   e.set_embedding(sphere);
   e.set_fixed(fixed);

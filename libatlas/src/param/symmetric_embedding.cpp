@@ -77,7 +77,8 @@ SymmetrizeResult symmetrise_embedding(const mesh::TriMesh& mesh, const Points& e
                     opts.tolerance >= 0 && opts.untangle_rings >= 1 && opts.untangle_iterations >= 1 &&
                     opts.total_untangle_iterations >= 0 && opts.max_mirror_gap >= 0 && opts.pull_sweeps >= 0 &&
                     opts.pull_weight >= 0 && std::isfinite(opts.pull_weight) && opts.pull_window >= 1 &&
-                    opts.pull_gain >= 0 && opts.pull_gain < 1 && opts.pull_max_mirror_gap >= 0 && opts.area_weight >= 0,
+                    opts.pull_gain >= 0 && opts.pull_gain < 1 && opts.pull_max_mirror_gap >= 0 && opts.area_weight >= 0 &&
+                    std::isfinite(opts.area_weight),
                 "symmetrise_embedding: bad options");
   for (int v : landmarks)
     ATLAS_REQUIRE(v >= 0 && v < nv, "symmetrise_embedding: landmark vertex " + std::to_string(v) + " out of range");

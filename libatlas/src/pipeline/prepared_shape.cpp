@@ -72,7 +72,7 @@ std::optional<param::ParamOptions> recorded_param_options(const io::AtlasReader&
     };
     // a figure outside the range the commands take (a file edited by hand) leaves the default
     const double weight = figure("param_area_weight", 2.0);
-    if (std::isfinite(weight) && weight > 0 && weight <= 10) o.embed.area_weight = weight;
+    if (std::isfinite(weight) && weight >= 0 && weight <= 10) o.embed.area_weight = weight;
     const double starts = figure("param_embedding_starts", 1.0);
     if (starts >= 1 && starts <= param::EmbedOptions::kMaxStart + 1) o.embedding_starts = static_cast<int>(starts);
     return o;

@@ -56,17 +56,15 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
     mesh::TriMesh mesh;
     Points embedding;
     std::vector<int> landmarks;
+    double area_weight = 2.0;  // the energy the embedding was made with (its quality figure)
   };
   std::vector<std::optional<MeshData>> meshes;
   std::vector<std::optional<shape_space::PreShape>> sourced;  // a chunk's shapes with their meshes as sources
   std::vector<StoredSymmetry> out;
   shape_space::MirrorPairs pairs;
-  param::SymmetrizeOptions symmetrize = run.symmetrize;
   {
     const io::AtlasReader r(atlas);
     if (auto st = r.standard_landmarks()) pairs = st->mirror_pairs;
-    // the symmetric embedding's pull relaxes with the energy the atlas's embeddings were made with
-    if (run.symmetric_embedding) symmetrize.area_weight = atlas_param_options(r).embed.area_weight;
     std::vector<std::string> resolved;
     if (ids.empty()) {
       for (const auto& id : r.shape_ids())
@@ -107,7 +105,12 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
       }
       if (run.symmetric_embedding && has_mesh && !pairs.empty() && !rec.landmark_vertices.empty() &&
           shape_space::is_mirror_symmetric(f.landmarks(), pairs))
-        meshes[static_cast<size_t>(i)] = MeshData{std::move(rec.mesh), std::move(*rec.embedding), rec.landmark_vertices};
+      {
+        // the pull relaxes with the energy this embedding was made with (absent: 2, as before it was recorded)
+        const auto w = rec.quality.find("param_area_weight");
+        const double theta = w != rec.quality.end() && std::isfinite(w->second) && w->second >= 0 && w->second <= 10 ? w->second : 2.0;
+        meshes[static_cast<size_t>(i)] = MeshData{std::move(rec.mesh), std::move(*rec.embedding), rec.landmark_vertices, theta};
+      }
     }
   };
   auto drop_meshes = [&](int begin, int end) {
@@ -164,7 +167,11 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
             try {
               stage(i, "symmetric embedding");
               const param::SymmetrizeResult se =
-                  param::symmetrise_embedding(md->mesh, md->embedding, md->landmarks, pairs, f.landmarks(), symmetrize);
+                  param::symmetrise_embedding(md->mesh, md->embedding, md->landmarks, pairs, f.landmarks(), [&] {
+                    param::SymmetrizeOptions so = run.symmetrize;
+                    so.area_weight = md->area_weight;
+                    return so;
+                  }());
               st.mirror_gap = se.mirror_gap;
               st.embedding_seconds = se.seconds;
               if (!se.skipped) {  // skipped: the reflection does not map the mesh onto itself

@@ -134,9 +134,12 @@ int relax_embedding(const mesh::TriMesh& mesh, Points& sphere, const std::vector
 /// ring length cost an eighth of the star's energy at rest, 8 S_v with
 /// the default theta). Moves keep every face positively
 /// oriented (the barrier), so targets that are not a valid embedding are only approached.
-/// Serial and deterministic; cost O(#V) per sweep (about 30 ms for 30k vertices).
-/// @return the sweeps run. @throws InvalidArgument (topology, sizes, negative sweeps or weight,
-///         targets of the wrong size or not finite).
+/// `update` gets the current embedding (`sphere` itself is written on return); a row it leaves
+/// unwritten holds the vertex where it is at the sweep's start.
+/// Serial and deterministic; cost O(#V) per sweep (30-50 ms for 19-28k vertices).
+/// @return the sweeps run. @throws InvalidArgument (topology, sizes, a fixed id out of range,
+///         negative sweeps or weight, area_weight negative or not finite, targets of the wrong
+///         size or not finite).
 int relax_towards(const mesh::TriMesh& mesh, Points& sphere, const std::vector<int>& fixed, int sweeps, double weight,
                   const std::function<bool(const Points&, Points&)>& update, double area_weight = 2.0);
 

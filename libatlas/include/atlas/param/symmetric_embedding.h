@@ -13,8 +13,8 @@
 /// of the way to sigma(phi(T v)) (phi(T v) by barycentric interpolation, renormalised), the
 /// landmarks held on their (mirror-symmetric) targets; a step that tips faces over is untangled
 /// (param/sphere_untangle.h, uniform reference triangles, a few rings around the tipped faces),
-/// and halved when that fails; an accepted step lets t grow. Where these steps stop short (the
-/// untangling's budget spent) on a nearly symmetric mesh (mirror gap up to pull_max_mirror_gap),
+/// and halved when that fails; an accepted step lets t grow. Where these steps stop short of the
+/// tolerance (their budget, step count or step size spent) on a nearly symmetric mesh (mirror gap up to pull_max_mirror_gap),
 /// they run again after a pull (SymmetrizeOptions::pull_sweeps) and the more symmetric result is
 /// kept. The result has no tipped-over face.
 /// With `max_mirror_gap`, a mesh that its reflection maps far from itself (the mean distance of a
@@ -23,7 +23,7 @@
 /// Deterministic (serial; the work is capped by counts, not by time). Cost: the closest points
 /// once (O(#V log #F)), then per step O(#V) and an untangling when faces tip over: 0.6 s on
 /// TOSCA's cat0 (27.9k vertices), 10-34 s on articulated poses (mostly until the caps); where the
-/// pull runs, up to 600 sweeps of O(#V) and the steps again (about twice as long).
+/// pull runs, up to 600 sweeps of O(#V) and the steps again (two to three times as long).
 #include <limits>
 #include <utility>
 #include <vector>
@@ -53,7 +53,7 @@ struct SymmetrizeOptions {
   /// pull_max_mirror_gap), a second path: first the pull, relaxation sweeps
   /// (param::relax_towards) that draw every free vertex towards sigma(phi(T v)) with this weight
   /// while lowering the embedding energy (no face tips over), at most `pull_sweeps`, stopped when
-  /// the mean chord falls below `tolerance` or has fallen by less than `pull_gain` of itself over
+  /// the mean chord is at or below `tolerance` or has fallen by less than `pull_gain` of itself over
   /// the last `pull_window` sweeps; then the steps again (their own untangling budget). The path
   /// with the shorter final chord is kept. 0 sweeps: the steps alone (the behaviour before)
   int pull_sweeps = 600;
