@@ -110,19 +110,28 @@ Atlas.create(path, grid) makes a new one. Each call opens and closes the file.)"
       .def(
           "add",
           [](const Atlas& a, const std::vector<std::tuple<std::string, std::string, std::string, std::string>>& items,
-             const std::string& list, int batch, const std::string& layout, int embedding_starts) {
+             const std::string& list, int batch, const std::string& layout, std::optional<int> embedding_starts,
+             std::optional<double> area_weight) {
             if (layout != "first" && layout != "typical")
               throw py::value_error("layout must be 'first' or 'typical', not '" + layout + "'");
-            if (embedding_starts < 1 || embedding_starts > param::EmbedOptions::kMaxStart + 1)
+            if (embedding_starts && (*embedding_starts < 1 || *embedding_starts > param::EmbedOptions::kMaxStart + 1))
               throw py::value_error("embedding_starts must be 1 to " + std::to_string(param::EmbedOptions::kMaxStart + 1) +
-                                    ", not " + std::to_string(embedding_starts));
+                                    ", not " + std::to_string(*embedding_starts));
+            // the range of `atlas add --area-weight`
+            if (area_weight && !(*area_weight >= 0 && *area_weight <= 10))
+              throw py::value_error("area_weight must be 0 to 10, not " + std::to_string(*area_weight));
             std::vector<pipeline::AddItem> todo;
             if (!list.empty()) todo = pipeline::read_add_list(list);
             for (const auto& [mesh, lm, label, name] : items) todo.push_back({mesh, lm, label, name});
             pipeline::AddOptions o;
             o.batch = batch;
             o.typical_layout = layout == "typical";
-            o.param.embedding_starts = embedding_starts;
+            // as `atlas add`: an option not given takes the value the atlas's shapes were made with
+            // (none yet: 3 starts, area weight 2); one given wins
+            o.param.embed.area_weight = area_weight.value_or(2.0);
+            o.param.embedding_starts = embedding_starts.value_or(param::ParamOptions{}.embedding_starts);
+            o.area_weight_from_atlas = !area_weight;
+            o.embedding_starts_from_atlas = !embedding_starts;
             std::vector<std::string> added, failed;
             std::string layout_from;
             pipeline::AddSummary s;
@@ -142,12 +151,15 @@ Atlas.create(path, grid) makes a new one. Each call opens and closes the file.)"
             return d;
           },
           arg("items") = std::vector<std::tuple<std::string, std::string, std::string, std::string>>(), arg("list") = "",
-          arg("batch") = 1, arg("layout") = "first", arg("embedding_starts") = param::ParamOptions{}.embedding_starts,
+          arg("batch") = 1, arg("layout") = "first", arg("embedding_starts") = py::none(), arg("area_weight") = py::none(),
           R"(Add meshes (`atlas add`): items = [(mesh, landmarks, label, name), ...] ('' for none)
 and/or a list file. Each is checked, parameterised and stored; a file already present is skipped;
 a failure is reported and the others go on. layout = 'typical': into an atlas without a layout,
 the most typical new shape is added first and sets it (`atlas add --layout-from typical`).
-embedding_starts: starts of each spherical embedding, 1-8 (`atlas add --embedding-starts`).
+embedding_starts: starts of each spherical embedding, 1-8 (`atlas add --embedding-starts`);
+area_weight: the embedding energy's area weight, 0-10 (`--area-weight`). Either one left None takes
+the value the atlas's parameterised shapes were made with (none yet: 3 starts, weight 2), as the
+command does without its flag.
 Returns {added: [ids], skipped: n, failed: [messages], layout_from: the mesh that set the layout
 by that rule, or ''}.)")
       .def(
@@ -280,11 +292,15 @@ candidates). Returns {ids, labels, distances} nearest first, and the geodesics c
 (`atlas classify ATLAS MESH`). Returns {predicted, neighbours [(id, distance)] nearest first, labels}.)")
       .def(
           "symmetry",
-          [](const Atlas& a, const std::vector<std::string>& ids, int rounds, bool store, bool symmetric_embedding) {
+          [](const Atlas& a, const std::vector<std::string>& ids, int rounds, bool store, bool symmetric_embedding,
+             std::optional<double> max_mirror_gap, int symmetrise_iterations, int pull_sweeps) {
             shape_space::SymmetryOptions o;
             o.symmetrise_rounds = rounds;
             pipeline::SymmetryRun run;
             run.symmetric_embedding = symmetric_embedding;
+            if (max_mirror_gap) run.symmetrize.max_mirror_gap = *max_mirror_gap;
+            run.symmetrize.total_untangle_iterations = symmetrise_iterations;
+            run.symmetrize.pull_sweeps = pull_sweeps;  // all three checked by symmetry_in_atlas before any work
             std::vector<pipeline::StoredSymmetry> runs;
             {
               py::gil_scoped_release release;
@@ -302,6 +318,7 @@ candidates). Returns {ids, labels, distances} nearest first, and the geodesics c
               d["resampled"] = s.result.resampled;
               d["symmetric_embedding"] = s.symmetric_embedding;
               d["mirror_gap"] = s.mirror_gap;
+              d["embedding_asymmetry"] = s.embedding_asymmetry;
               d["symmetrised"] = s.result.symmetrised;
               d["seconds"] = s.seconds;
               out.append(d);
@@ -309,15 +326,21 @@ candidates). Returns {ids, labels, distances} nearest first, and the geodesics c
             return out;
           },
           arg("ids") = std::vector<std::string>(), arg("rounds") = shape_space::SymmetryOptions().symmetrise_rounds,
-          arg("store") = false, arg("symmetric_embedding") = true,
+          arg("store") = false, arg("symmetric_embedding") = true, arg("max_mirror_gap") = py::none(),
+          arg("symmetrise_iterations") = param::SymmetrizeOptions{}.total_untangle_iterations,
+          arg("pull_sweeps") = param::SymmetrizeOptions{}.pull_sweeps,
           R"(Asymmetry of stored shapes (`atlas symmetry`): the elastic distance of each shape (`ids`, ids or
 names; default all parameterised) to its mirror image with the paired landmarks swapped, after
 `rounds` rounds that make its parameterisation mirror-symmetric, and its symmetrised shape (the
 geodesic's midpoint). symmetric_embedding: also score the mesh on a mirror-symmetric embedding and
 keep the shorter geodesic (False = `--plain-embedding`; mirror_gap: the mean distance of a reflected
-vertex to the mesh over its bounding-box diagonal, -1 where no mesh was measured). store=True writes
-/symmetry/ID. Returns [{id, name, asymmetry, chord, rounds,
-scored_round, resampled, symmetric_embedding, mirror_gap, symmetrised (N, 3), seconds}].)")
+vertex to the mesh over its bounding-box diagonal, -1 where no mesh was measured). As the command's
+options: max_mirror_gap (`--max-mirror-gap`; None: every mesh), symmetrise_iterations
+(`--symmetrise-iterations`, the embedding's untangling budget), pull_sweeps (`--pull-sweeps`; 0: the
+steps alone); bad values raise InvalidArgument before any work. store=True writes /symmetry/ID.
+Returns [{id, name, asymmetry, chord, rounds, scored_round, resampled, symmetric_embedding,
+mirror_gap, embedding_asymmetry (the symmetric embedding's mean chord to its mirror, -1: none made),
+symmetrised (N, 3), seconds}].)")
       .def("__repr__", [](const Atlas& a) { return "Atlas('" + a.path + "')"; });
 }
 

@@ -91,6 +91,29 @@ def test_add_with_embedding_starts(stars):
             assert "param_embedding_starts" not in q
     with pytest.raises(ValueError):
         a.add([(meshes[1], landmark_file(meshes[1]), "", "")], embedding_starts=0)
+    with pytest.raises(ValueError, match="area_weight must be 0 to 10"):
+        a.add([(meshes[1], landmark_file(meshes[1]), "", "")], area_weight=float("nan"))
+
+
+def test_add_follows_the_atlas(stars):
+    """As `atlas add` without its flags: an option left None takes the value the atlas's shapes were
+    made with; one given wins (pipeline::AddOptions::*_from_atlas)."""
+    d, meshes = stars
+    a = sa.Atlas.create(os.path.join(d, "follow.h5"), sa.Grid(*GRID), overwrite=True)
+
+    def add(m, **kw):
+        res = a.add([(m, landmark_file(m), "", "")], **kw)
+        assert len(res["added"]) == 1 and not res["failed"], res
+        return a.shape(res["added"][0])["quality"]
+
+    q = add(meshes[0], embedding_starts=1, area_weight=1.0)  # an empty atlas takes them as given
+    assert q["param_area_weight"] == 1.0 and "param_embedding_starts" not in q
+    q = add(meshes[1])  # follows both
+    assert q["param_area_weight"] == 1.0 and "param_embedding_starts" not in q
+    q = add(meshes[2], embedding_starts=3)  # the starts given, the weight followed
+    assert q["param_area_weight"] == 1.0 and q["param_embedding_starts"] == 3
+    q = add(meshes[3], area_weight=2.0)  # the weight given, the starts followed (the first shape's: 1)
+    assert q["param_area_weight"] == 2.0 and "param_embedding_starts" not in q
 
 
 def test_grid_and_views(atlas):
@@ -170,6 +193,23 @@ def test_symmetry_equals_the_command():
     assert not gotp[0]["symmetric_embedding"] and abs(gotp[0]["asymmetry"] - refp["asymmetry"]) <= 1e-12
     assert gotp[0]["mirror_gap"] == refp["mirror_gap"] == -1  # not measured without the symmetric embedding
     assert got[1]["asymmetry"] <= gotp[0]["asymmetry"]  # the shorter of the two is kept
+    # the symmetric embedding's options, as the command's: no untangling budget and no pull
+    refb = cli_json("symmetry", copy, "s000001", "--json", "--symmetrise-iterations", "0", "--pull-sweeps", "0")
+    gotb = a.symmetry(["s000001"], symmetrise_iterations=0, pull_sweeps=0)
+    assert abs(gotb[0]["asymmetry"] - refb["asymmetry"]) <= 1e-12
+    assert gotb[0]["embedding_asymmetry"] == refb["embedding_asymmetry"] >= 0
+    # the budget and the pull make the embedding more symmetric (the creature's mesh is symmetric)
+    assert got[0]["embedding_asymmetry"] < gotb[0]["embedding_asymmetry"]
+    # a gap limit below the mesh's gap (0.0037): no symmetric embedding made, the stored score stands
+    refg = cli_json("symmetry", copy, "s000001", "--json", "--max-mirror-gap", "0")
+    gotg = a.symmetry(["s000001"], max_mirror_gap=0.0)
+    assert abs(gotg[0]["asymmetry"] - refg["asymmetry"]) <= 1e-12
+    assert gotg[0]["embedding_asymmetry"] == refg["embedding_asymmetry"] == -1 and not gotg[0]["symmetric_embedding"]
+    for kw, what in (({"pull_sweeps": -1}, "pull_sweeps must not be negative"),
+                     ({"symmetrise_iterations": -5}, "untangling budget"),
+                     ({"max_mirror_gap": float("nan")}, "max_mirror_gap must not be negative")):
+        with pytest.raises(sa.InvalidArgument, match=what):
+            a.symmetry(["s000001"], **kw)
     with pytest.raises(Exception, match="symmetrise_rounds"):
         a.symmetry(["s000001"], rounds=-1)
     with pytest.raises(sa.InvalidArgument, match="symmetrise_rounds must be 0 to 20"):

@@ -539,6 +539,30 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
                                           << embedding_asymmetry(pull_only.output));
   CHECK(embedding_asymmetry(pull_only.output) >= 0);
   CHECK(embedding_asymmetry(pull_only.output) < 0.1 * embedding_asymmetry(none0.output));
+  {  // the library refuses bad symmetric-embedding options before any work (a failing embedding
+     // would only leave the stored score standing, so they would pass unnoticed), storing nothing
+    const std::string before = io::AtlasReader(atlas).symmetry("s000002").options_json;
+    for (auto bad : {+[](param::SymmetrizeOptions& b) { b.pull_sweeps = -1; },
+                     +[](param::SymmetrizeOptions& b) { b.total_untangle_iterations = -1; },
+                     +[](param::SymmetrizeOptions& b) { b.max_mirror_gap = std::nan(""); },
+                     +[](param::SymmetrizeOptions& b) { b.first_step = 0.7; }}) {
+      pipeline::SymmetryRun bad_run;
+      bad(bad_run.symmetrize);
+      CHECK_THROWS_AS(pipeline::symmetry_in_atlas(atlas, {"s000002"}, {}, true, {}, bad_run), InvalidArgument);
+    }
+    CHECK(io::AtlasReader(atlas).symmetry("s000002").options_json == before);
+    CHECK_NOTHROW(param::check_symmetrize_options(param::SymmetrizeOptions{}));
+    pipeline::SymmetryRun unused;  // without the symmetric embedding its options are not used, nor checked
+    unused.symmetric_embedding = false;
+    unused.symmetrize.pull_sweeps = -1;
+    CHECK(pipeline::symmetry_in_atlas(atlas, {"s000002"}, {}, false, {}, unused).size() == 1);
+    CHECK_THROWS_WITH(param::check_symmetrize_options([] {
+                        param::SymmetrizeOptions b;
+                        b.pull_sweeps = -3;
+                        return b;
+                      }()),
+                      Catch::Contains("pull_sweeps must not be negative, not -3"));
+  }
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--pull-sweeps", "-1"}).status == 2);
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--symmetrise-iterations", "-1"}).status == 2);
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--rounds", "-1"}).status == 2);

@@ -3,6 +3,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <chrono>
+#include <sstream>
 #include <cmath>
 #include <string>
 
@@ -61,6 +62,28 @@ MirrorPartners mirror_partners(const mesh::TriMesh& mesh, const std::vector<int>
 
 }  // namespace
 
+void check_symmetrize_options(const SymmetrizeOptions& o) {
+  auto bad = [](const std::string& what, double v) {
+    std::ostringstream m;
+    m << "symmetric embedding: " << what << ", not " << v;
+    throw InvalidArgument(m.str());
+  };
+  if (!(o.first_step > 0 && o.first_step <= 0.5)) bad("first_step must be in (0, 1/2]", o.first_step);
+  if (!(o.min_step > 0)) bad("min_step must be positive", o.min_step);
+  if (o.max_steps < 0) bad("max_steps must not be negative", o.max_steps);
+  if (!(o.tolerance >= 0)) bad("tolerance must not be negative", o.tolerance);
+  if (o.untangle_rings < 1) bad("untangle_rings must be at least 1", o.untangle_rings);
+  if (o.untangle_iterations < 1) bad("untangle_iterations must be at least 1", o.untangle_iterations);
+  if (o.total_untangle_iterations < 0) bad("the untangling budget (total_untangle_iterations) must not be negative", o.total_untangle_iterations);
+  if (!(o.max_mirror_gap >= 0)) bad("max_mirror_gap must not be negative", o.max_mirror_gap);
+  if (o.pull_sweeps < 0) bad("pull_sweeps must not be negative", o.pull_sweeps);
+  if (!(o.pull_weight >= 0 && std::isfinite(o.pull_weight))) bad("pull_weight must be finite and not negative", o.pull_weight);
+  if (o.pull_window < 1) bad("pull_window must be at least 1", o.pull_window);
+  if (!(o.pull_gain >= 0 && o.pull_gain < 1)) bad("pull_gain must be in [0, 1)", o.pull_gain);
+  if (!(o.pull_max_mirror_gap >= 0)) bad("pull_max_mirror_gap must not be negative", o.pull_max_mirror_gap);
+  if (!(o.area_weight >= 0 && std::isfinite(o.area_weight))) bad("area_weight must be finite and not negative", o.area_weight);
+}
+
 SymmetrizeResult symmetrise_embedding(const mesh::TriMesh& mesh, const Points& embedding, const std::vector<int>& landmarks,
                                       const std::vector<std::pair<int, int>>& pairs, const Points& targets,
                                       const SymmetrizeOptions& opts) {
@@ -73,13 +96,7 @@ SymmetrizeResult symmetrise_embedding(const mesh::TriMesh& mesh, const Points& e
   ATLAS_REQUIRE(targets.rows() == n, "symmetrise_embedding: " + std::to_string(targets.rows()) + " targets for " +
                                          std::to_string(n) + " landmarks");
   ATLAS_REQUIRE(!pairs.empty(), "symmetrise_embedding: needs at least one left/right pair");
-  ATLAS_REQUIRE(opts.first_step > 0 && opts.first_step <= 0.5 && opts.min_step > 0 && opts.max_steps >= 0 &&
-                    opts.tolerance >= 0 && opts.untangle_rings >= 1 && opts.untangle_iterations >= 1 &&
-                    opts.total_untangle_iterations >= 0 && opts.max_mirror_gap >= 0 && opts.pull_sweeps >= 0 &&
-                    opts.pull_weight >= 0 && std::isfinite(opts.pull_weight) && opts.pull_window >= 1 &&
-                    opts.pull_gain >= 0 && opts.pull_gain < 1 && opts.pull_max_mirror_gap >= 0 && opts.area_weight >= 0 &&
-                    std::isfinite(opts.area_weight),
-                "symmetrise_embedding: bad options");
+  check_symmetrize_options(opts);
   for (int v : landmarks)
     ATLAS_REQUIRE(v >= 0 && v < nv, "symmetrise_embedding: landmark vertex " + std::to_string(v) + " out of range");
   const std::vector<int> pi = sphere::mirror_permutation(n, pairs);  // InvalidArgument for bad pairs

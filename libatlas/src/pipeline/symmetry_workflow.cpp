@@ -51,6 +51,9 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
   ATLAS_REQUIRE(opts.symmetrise_rounds >= 0 && opts.symmetrise_rounds <= shape_space::SymmetryOptions::kMaxRounds,
                 "symmetry: symmetrise_rounds must be 0 to " + std::to_string(shape_space::SymmetryOptions::kMaxRounds) +
                     " (got " + std::to_string(opts.symmetrise_rounds) + ")");
+  // and the symmetric embedding's options: a failing embedding only leaves the stored score
+  // standing, so bad options would otherwise pass unnoticed
+  if (run.symmetric_embedding) param::check_symmetrize_options(run.symmetrize);
   std::vector<shape_space::PreShape> shapes;
   struct MeshData {  // what the symmetric embedding needs
     mesh::TriMesh mesh;

@@ -84,6 +84,13 @@ struct SymmetrizeResult {
   double seconds = 0;
 };
 
+/// Checks `opts` as symmetrise_embedding does, so that a caller can refuse bad options before
+/// any work (symmetry_in_atlas does: there a failing symmetric embedding only leaves the stored
+/// embedding's score standing). @throws InvalidArgument naming the first bad option: a step
+/// outside (0, 1/2], a non-positive min_step, negative counts, tolerance or gaps (NaN included),
+/// pull_window below 1, pull_gain outside [0, 1), a negative or non-finite weight.
+void check_symmetrize_options(const SymmetrizeOptions& opts);
+
 /// @param mesh       the surface (closed, consistently oriented)
 /// @param embedding  #V x 3 its spherical embedding (no tipped-over face)
 /// @param landmarks  n vertex ids; with `pairs` (indices into them) they define the reflection H

@@ -63,7 +63,9 @@ shape_space::MirrorPairs atlas_mirror_pairs(const std::string& atlas);
 /// depend on the thread count). With `store`, the results go to /symmetry/ID (replacing earlier
 /// ones) with the options as JSON, one commit per 8 shapes. Progress is reported from the
 /// calling thread as shapes finish (`last`: one of them) and as its long stages start; it runs
-/// inside the parallel loop and must not throw. @throws IoError (no such shape, not parameterised), AtlasBusy, and
+/// inside the parallel loop and must not throw. @throws IoError (no such shape, not parameterised), AtlasBusy,
+/// InvalidArgument (bad rounds, and bad `run.symmetrize` options when the symmetric embedding is on;
+/// both checked before any work), and
 /// as shape_space::symmetry_score.
 std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const std::vector<std::string>& ids,
                                               const shape_space::SymmetryOptions& opts = {}, bool store = false,
