@@ -84,6 +84,9 @@ int run_add(const AddArgs& a) {
       case Kind::Repaired:
         std::cout << e.item->mesh << ": repaired (" << e.message << ")\n";
         break;
+      case Kind::LayoutKept:
+        std::cerr << "atlas: note: --layout-from typical: " << e.message << "\n";
+        break;
       case Kind::LayoutChosen:
       case Kind::TemplatePrepared:
         std::cout << e.message << "\n";
@@ -98,16 +101,25 @@ int run_add(const AddArgs& a) {
         std::cout << e.item->mesh << ": added as " << e.id << " (" << std::fixed << std::setprecision(1) << 1000 * e.seconds
                   << " ms)\n" << std::defaultfloat;
         break;
-      case Kind::Failed:
-        std::cout << "error: " << e.message << "\n";
+      case Kind::Failed:  // one line on the error stream, naming the file and the problem
+        std::cout.flush();
+        std::cerr << "atlas: error: " << e.message << "\n";
         break;
     }
   });
   std::cout << "add: " << sum.added << " added, " << sum.skipped << " already present, " << sum.failed << " failed\n";
-  if (sum.failed)  // the per-mesh reasons are in the report above; the error stream says it too
-    std::cerr << "atlas: error: " << sum.failed << " of " << (sum.added + sum.skipped + sum.failed)
-              << " meshes could not be added (the reasons are above); the others are stored\n";
+  const int total = sum.added + sum.skipped + sum.failed;
+  if (sum.failed && total > 1)  // each reason has its own line above; with several meshes, how many
+    std::cerr << "atlas: error: " << sum.failed << " of " << total << " meshes could not be added (each named above)"
+              << (sum.added + sum.skipped > 0 ? "; the others are stored" : "") << "\n";
   return sum.failed ? 1 : 0;
+}
+
+// atlas info and check: bytes after the last complete commit
+std::string torn_note(std::uint64_t bytes) {
+  return std::to_string(bytes) +
+         " bytes after the last complete commit are ignored: an interrupted commit left them, or the file was cut short "
+         "(then the commits there are lost); the next write removes them";
 }
 
 struct InfoArgs {
@@ -142,7 +154,7 @@ int run_info(const InfoArgs& a) {
     j["symmetry"] = r.symmetry_ids();
     j["queries"] = r.query_names();
     j["file_bytes"] = s.file_bytes;
-    j["journal"] = {{"records", s.journal_records}, {"bytes", s.journal_bytes}};
+    j["journal"] = {{"records", s.journal_records}, {"bytes", s.journal_bytes}, {"torn_bytes", s.torn_bytes}};
     nlohmann::json shapes = nlohmann::json::array();
     for (const io::ShapeRecord& sh : records) {
       shapes.push_back({{"id", sh.id},
@@ -181,6 +193,7 @@ int run_info(const InfoArgs& a) {
   if (s.journal_records)
     std::cout << "  journal " << s.journal_records << " commits, " << std::setprecision(2) << s.journal_bytes / 1048576.0
               << " MiB not yet in the HDF5 image (atlas compact folds them in)\n";
+  if (s.torn_bytes) std::cout << "  note: " << torn_note(s.torn_bytes) << "\n";
   return 0;
 }
 
@@ -217,6 +230,7 @@ int run_check(const CheckArgs& a) {
   if (c.datasets > c.checksummed && !a.quiet)
     std::cout << "note: " << c.datasets - c.checksummed
               << " datasets carry no checksum (scalars, and every dataset of files written before format 1.1); their values cannot be verified\n";
+  if (c.torn_bytes) std::cout << "note: " << torn_note(c.torn_bytes) << "\n";
   std::cout << a.atlas << ": " << (c.ok() ? "ok" : std::to_string(c.problems.size()) + " problems") << "\n";
   return c.ok() ? 0 : 1;
 }
@@ -287,7 +301,7 @@ Runner add_add(CLI::App& app) {
       ->check(CLI::IsMember({"first", "typical"}));
   sub->add_option("--batch", args->batch, "Commit after this many shapes (each commit appends them to the journal)")
       ->default_val(1)
-      ->check(CLI::Range(1, 100000));
+      ->check(int_range(1, 100000));
   add_max_hole_option(sub, args->max_hole);
   add_area_weight_option(sub, args->area_weight);
   add_embedding_starts_option(sub, args->embedding_starts);

@@ -137,7 +137,7 @@ Runner add_geodesic(CLI::App& app) {
   sub->add_option("b", args->b, "Second grid-surface file");
   sub->add_option("--steps", args->steps, "Path steps T (T+1 surfaces)")->default_val(8);
   sub->add_option("--landmarks", args->landmarks, "Landmark files for A and B")->expected(2);
-  sub->add_option("--grid", args->grid, "Resample both onto an N_THETA x N_PHI grid")->expected(2)->check(CLI::Range(2, 8192));
+  sub->add_option("--grid", args->grid, "Resample both onto an N_THETA x N_PHI grid")->expected(2)->check(int_range(2, 8192));
   sub->add_flag("--one-way", args->one_way, "Register B onto A only (faster; the distance is then not symmetric)");
   sub->add_option("--fixed", args->fixed, "Atlas mode: id or name of the first shape");
   sub->add_option("--moving", args->moving, "Atlas mode: id or name of the second shape");

@@ -149,10 +149,10 @@ Runner add_landmarks(CLI::App& app) {
   auto a = std::make_shared<DetectArgs>();
   det->add_option("mesh", a->mesh, "Mesh file (closed genus-0 surface)")->required();
   det->add_option("-o,--output", a->out, "Landmark file to write (vertex indices of MESH, strongest first)");
-  det->add_option("--count", a->opts.count, "At most this many landmarks (0: every maximum; a file needs at least 3)")->default_val(10)->check(CLI::Range(0, 1000));
+  det->add_option("--count", a->opts.count, "At most this many landmarks (0: every maximum; a file needs at least 3)")->default_val(10)->check(int_range(0, 1000));
   det->add_option("--time", a->opts.time, "HKS time t on the unit-area mesh")->default_val(0.1)->check(finite_range(1e-6, 100.0));
   det->add_option("--radius", a->opts.radius, "Radius of the maximum filter, in sqrt(area)")->default_val(0.1)->check(finite_range(1e-4, 2.0));
-  det->add_option("--eigenpairs", a->opts.eigenpairs, "Laplace eigenpairs of the HKS")->default_val(50)->check(CLI::Range(2, 2000));
+  det->add_option("--eigenpairs", a->opts.eigenpairs, "Laplace eigenpairs of the HKS")->default_val(50)->check(int_range(2, 2000));
   det->add_option("--min-relative", a->opts.min_relative, "Drop maxima below mean + this x (strongest - mean)")
       ->default_val(0.02)
       ->check(finite_range(0.0, 1.0));
@@ -165,9 +165,9 @@ Runner add_landmarks(CLI::App& app) {
   mat->add_option("--landmarks", m->a_landmarks, "A's landmark file (at least 4)")->required();
   mat->add_option("b", m->b, "Mesh B")->required();
   mat->add_option("-o,--output", m->out, "B's landmark file to write (A's order and names)");
-  mat->add_option("--configurations", m->opts.configurations, "Configurations listed")->default_val(5)->check(CLI::Range(1, 100));
-  mat->add_option("--votes", m->opts.votes, "Sampled triplets")->default_val(20000)->check(CLI::Range(1, 10000000));
-  mat->add_option("--candidates", m->opts.candidates, "Candidates per landmark")->default_val(6)->check(CLI::Range(1, 100));
+  mat->add_option("--configurations", m->opts.configurations, "Configurations listed")->default_val(5)->check(int_range(1, 100));
+  mat->add_option("--votes", m->opts.votes, "Sampled triplets")->default_val(20000)->check(int_range(1, 10000000));
+  mat->add_option("--candidates", m->opts.candidates, "Candidates per landmark")->default_val(6)->check(int_range(1, 100));
   mat->add_option("--seed", m->opts.seed, "Random seed of the voting")->default_val(1)->check(seed_value());
   mat->add_option("--orientation-weight", m->opts.orientation_weight,
                   "Weight of the dense orientation vote in the ranking (0: landmarks alone)")

@@ -106,11 +106,11 @@ Runner add_query(CLI::App& app) {
   sub->add_option("mesh", args->mesh, "A new mesh (not stored; needs --landmarks)");
   sub->add_option("--landmarks", args->landmarks, "The mesh's landmark file");
   sub->add_option("--shape", args->shape, "Query with a stored shape (id or name), left out of the candidates");
-  sub->add_option("--k", args->k, "Neighbours wanted (default 3)")->default_val(3)->check(CLI::Range(1, 1000000));
+  sub->add_option("--k", args->k, "Neighbours wanted (default 3)")->default_val(3)->check(int_range(1, 1000000));
   sub->add_flag("--brute-force", args->brute_force, "Compute every geodesic (the reference ranking)");
   sub->add_option("--batch", args->batch, "Geodesics side by side per round after the first K (default 2)")
       ->default_val(2)
-      ->check(CLI::Range(1, 100000));
+      ->check(int_range(1, 100000));
   sub->add_flag("--one-way", args->one_way, "The one-way distance (the shape registered onto one side only)");
   sub->add_flag("--json", args->json, "Neighbours, every candidate's bound and distance, and the counts as JSON");
   return [args] { return run_query(*args); };

@@ -449,7 +449,7 @@ Runner add_classify(CLI::App& app) {
   sub->add_option("mesh", args->mesh, "A new mesh to classify (not stored; needs --landmarks)");
   sub->add_option("--landmarks", args->landmarks, "The new mesh's landmark file");
   sub->add_flag("--loo", args->loo, "Leave-one-out over the labelled shapes (computes the missing distances)");
-  sub->add_option("--k", args->k, "Neighbours (comma separated; default 1,3; a mesh uses the first)")->delimiter(',')->check(CLI::Range(1, 1000));
+  sub->add_option("--k", args->k, "Neighbours (comma separated; default 1,3; a mesh uses the first)")->delimiter(',')->check(int_range(1, 1000));
   sub->add_flag("--baseline", args->baseline, "Also the q-map L2 distance without registration");
   sub->add_flag("--json", args->json, "Accuracy, per-class accuracy and confusion matrices as JSON");
   return [args] { return run_classify(*args); };
@@ -461,14 +461,14 @@ Runner add_distances(CLI::App& app) {
   sub->add_option("atlas", args->atlas, "Atlas file (not with --task)");
   sub->add_option("--shapes", args->shapes, "The shapes, by id or name (comma separated; default: every parameterised shape)")
       ->delimiter(',');
-  sub->add_option("--plan", args->plan, "Split the missing pairs into this many task files (-o DIR; at most 100000)")->check(CLI::Range(1, 100000));
+  sub->add_option("--plan", args->plan, "Split the missing pairs into this many task files (-o DIR; at most 100000)")->check(int_range(1, 100000));
   sub->add_option("--task", args->task, "Compute one task file of a plan (-o RESULT.json); the atlas is only read");
   sub->add_option("--merge", args->merge, "Store the results of tasks in the atlas");
   sub->add_option("-o,--output", args->out, "The plan's folder, or the task's result file");
   add_force_option(sub, args->force);
-  sub->add_option("--batch", args->batch, "Commit after this many pairs per thread")->default_val(8)->check(CLI::Range(1, 100000));
+  sub->add_option("--batch", args->batch, "Commit after this many pairs per thread")->default_val(8)->check(int_range(1, 100000));
   sub->add_flag("--one-way", args->one_way, "Register B onto A only (half the cost; not symmetric)");
-  sub->add_option("--mds", args->mds, "Also a classical MDS embedding in this many dimensions")->check(CLI::Range(1, 100));
+  sub->add_option("--mds", args->mds, "Also a classical MDS embedding in this many dimensions")->check(int_range(1, 100));
   sub->add_flag("--json", args->json, "The matrix with the shape ids as JSON");
   sub->add_flag("--mpi", args->mpi,
                 "Compute over the ranks of an MPI job (mpirun -n P atlas distances ATLAS --mpi); rank 0 reads and writes the atlas (docs/cluster.md)");
@@ -482,7 +482,7 @@ Runner add_mean(CLI::App& app) {
   sub->add_option("--class", args->label, "The shapes of this class (default: every parameterised shape)");
   sub->add_option("--shapes", args->shapes, "The shapes, by id or name (comma separated)")->delimiter(',');
   sub->add_option("--name", args->name, "Name of the mean (default: mean)");
-  sub->add_option("--max-iterations", args->max_iterations, "Descent steps at most")->default_val(12)->check(CLI::Range(0, 1000));
+  sub->add_option("--max-iterations", args->max_iterations, "Descent steps at most")->default_val(12)->check(int_range(0, 1000));
   sub->add_option("--tolerance", args->tolerance, "Stop when |gradient| <= this x the spread")
       ->default_val(0.1)
       ->check(finite_range(0.0, 1.0));
@@ -496,9 +496,9 @@ Runner add_pca(CLI::App& app) {
   auto* sub = app.add_subcommand("pca", "Tangent PCA at a stored mean (stored as the atlas's model)");
   sub->add_option("atlas", args->atlas, "Atlas file")->required();
   sub->add_option("--mean", args->mean, "Name of the mean (default: mean)");
-  sub->add_option("--modes", args->modes, "Modes to keep (default: all)")->check(CLI::Range(0, 100000));
+  sub->add_option("--modes", args->modes, "Modes to keep (default: all)")->check(int_range(0, 100000));
   auto* modes_dir = sub->add_option("--export-modes", args->export_dir, "Write the first modes at -2..2 standard deviations as PLY meshes here");
-  auto* count = sub->add_option("--export-count", args->export_modes, "How many modes --export-modes writes (default 3)")->check(CLI::Range(1, 100));
+  auto* count = sub->add_option("--export-count", args->export_modes, "How many modes --export-modes writes (default 3)")->check(int_range(1, 100));
   count->needs(modes_dir);
   sub->add_flag("--json", args->json, "Machine-readable summary (eigenvalues, explained variance, scores by shape)");
   add_force_option(sub, args->force);
@@ -509,7 +509,7 @@ Runner add_sample(CLI::App& app) {
   auto args = std::make_shared<SampleArgs>();
   auto* sub = app.add_subcommand("sample", "Random shapes from the atlas's PCA model, by the exp map at its mean");
   sub->add_option("atlas", args->atlas, "Atlas file")->required();
-  sub->add_option("-n", args->n, "How many")->default_val(5)->check(CLI::Range(1, 100000));
+  sub->add_option("-n", args->n, "How many")->default_val(5)->check(int_range(1, 100000));
   sub->add_option("--seed", args->seed, "Random seed")->default_val(1)->check(seed_value());
   sub->add_option("-o,--output", args->out, "Output folder (sampleNNN.ply)")->required();
   sub->add_flag("--json", args->json, "Machine-readable summary");

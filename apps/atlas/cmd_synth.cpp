@@ -99,11 +99,11 @@ Runner add_synth(CLI::App& app) {
   auto* sub = app.add_subcommand("synth", "Generate synthetic shapes (mesh, landmarks and grid surface)");
   sub->add_option("out_dir", args->out_dir, "Output folder")->required();
   sub->add_option("--shape", args->shape, "creature, sphere, ellipsoid or star")->default_val("creature");
-  sub->add_option("--count", args->count, "How many shapes")->default_val(1)->check(CLI::Range(1, 10000));
+  sub->add_option("--count", args->count, "How many shapes")->default_val(1)->check(int_range(1, 10000));
   sub->add_option("--seed", args->seed, "Random seed of the family")->default_val(1)->check(seed_value());
   sub->add_option("--subdivisions", args->subdivisions, "Icosphere level of the meshes")
       ->default_val(5)
-      ->check(CLI::Range(0, 7));
+      ->check(int_range(0, 7));
   add_grid_options(sub, args->n_theta, args->n_phi);
   sub->add_option("--knee-bend", args->bend, "Creatures: knee bend of every leg in degrees")->check(finite_range(-180, 180));
   sub->add_option("--tail-bend", args->tail, "Creatures: tail bend in degrees (positive: tip upward)")->check(finite_range(-180, 180));

@@ -158,7 +158,7 @@ Runner add_validate(CLI::App& app) {
                   "Write the safely repaired mesh here (.off or .ply); a folder when several meshes are given");
   sub->add_option("--max-hole", args->max_hole, "Largest boundary loop (edges) that --repair closes")
       ->default_val(100)
-      ->check(CLI::Range(3, 100000));
+      ->check(int_range(3, 100000));
   sub->add_option("--landmarks", args->landmark_files, "Landmark file per mesh (same order) to validate too");
   sub->add_flag("-q,--quiet", args->quiet, "One line per mesh");
   add_force_option(sub, args->force);

@@ -35,6 +35,22 @@ inline CLI::Validator finite_range(double lo, double hi) {
       "FINITE in [" + CLI::detail::to_string(lo) + " - " + CLI::detail::to_string(hi) + "]");
 }
 
+// A whole number in [lo, hi]: CLI11's Range says "Value abc not in range" for text as well
+inline CLI::Validator int_range(long long lo, long long hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& s) -> std::string {
+        const size_t digits = !s.empty() && (s[0] == '+' || s[0] == '-') ? 1 : 0;  // one sign at most
+        if (s.size() <= digits || s.find_first_not_of("0123456789", digits) != std::string::npos)
+          return "'" + s + "' is not a whole number";
+        errno = 0;
+        const long long v = std::strtoll(s.c_str(), nullptr, 10);
+        if (errno == ERANGE || v < lo || v > hi)
+          return "value " + s + " not in range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+        return "";
+      },
+      "INT in [" + std::to_string(lo) + " - " + std::to_string(hi) + "]");
+}
+
 // A seed: decimal digits only, within 64 bits (CLI11 would wrap "-1" to 2^64 - 1 and saturate a
 // number that does not fit).
 inline CLI::Validator seed_value() {
@@ -78,15 +94,15 @@ inline void check_pair_mode(bool atlas_mode, const std::string& b, const std::ve
 
 // The grid options shared by the commands that create grid surfaces (--n-theta, --n-phi).
 inline void add_grid_options(CLI::App* sub, int& n_theta, int& n_phi) {
-  sub->add_option("--n-theta", n_theta, "Grid rings")->default_val(sphere::Grid::kDefaultNTheta)->check(CLI::Range(2, 4096));
+  sub->add_option("--n-theta", n_theta, "Grid rings")->default_val(sphere::Grid::kDefaultNTheta)->check(int_range(2, 4096));
   sub->add_option("--n-phi", n_phi, "Grid columns (even)")
       ->default_val(sphere::Grid::kDefaultNPhi)
-      ->check(CLI::Range(4, 8192))
+      ->check(int_range(4, 8192))
       ->check(even_number());
 }
 // --max-hole for the commands that run the safe repair before using a mesh.
 inline void add_max_hole_option(CLI::App* sub, int& max_hole) {
-  sub->add_option("--max-hole", max_hole, "Largest hole (edges) closed by the safe repair")->default_val(100)->check(CLI::Range(0, 1000000));
+  sub->add_option("--max-hole", max_hole, "Largest hole (edges) closed by the safe repair")->default_val(100)->check(int_range(0, 1000000));
 }
 // --area-weight for the commands that parameterise meshes: theta of the embedding energy (2 keeps
 // areas best; about 0.5 gives better correspondence between articulated poses, docs/evaluation.md).
@@ -102,7 +118,7 @@ inline void add_embedding_starts_option(CLI::App* sub, int& starts) {
   sub->add_option("--embedding-starts", starts,
                   "Starts of the spherical embedding (roundings of its canonical pose); the one of lowest energy is kept")
       ->default_val(param::ParamOptions{}.embedding_starts)
-      ->check(CLI::Range(1, param::EmbedOptions::kMaxStart + 1));
+      ->check(int_range(1, param::EmbedOptions::kMaxStart + 1));
 }
 
 // --force for the commands that write files: without it an existing output file is an error

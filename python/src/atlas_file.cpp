@@ -143,6 +143,11 @@ Atlas.create(path, grid) makes a new one. Each call opens and closes the file.)"
                 if (e.kind == pipeline::AddEvent::Kind::LayoutChosen) layout_from = e.item->mesh;
               });
             }
+            // the failures are in the result, and also warned (RuntimeWarning, one per mesh, each naming its
+            // file), so that a script that does not look at `failed` does not go on unaware
+            for (const auto& m : failed)
+              if (PyErr_WarnEx(PyExc_RuntimeWarning, ("shapeatlas: not added: " + m).c_str(), 1) != 0)
+                throw py::error_already_set();  // warnings turned into errors (-W error)
             py::dict d;
             d["added"] = added;
             d["skipped"] = s.skipped;
@@ -154,7 +159,7 @@ Atlas.create(path, grid) makes a new one. Each call opens and closes the file.)"
           arg("batch") = 1, arg("layout") = "first", arg("embedding_starts") = py::none(), arg("area_weight") = py::none(),
           R"(Add meshes (`atlas add`): items = [(mesh, landmarks, label, name), ...] ('' for none)
 and/or a list file. Each is checked, parameterised and stored; a file already present is skipped;
-a failure is reported and the others go on. layout = 'typical': into an atlas without a layout,
+a failure is reported (in `failed`, and as a RuntimeWarning naming the file) and the others go on. layout = 'typical': into an atlas without a layout,
 the most typical new shape is added first and sets it (`atlas add --layout-from typical`).
 embedding_starts: starts of each spherical embedding, 1-8 (`atlas add --embedding-starts`);
 area_weight: the embedding energy's area weight, 0-10 (`--area-weight`). Either one left None takes
@@ -298,9 +303,18 @@ candidates). Returns {ids, labels, distances} nearest first, and the geodesics c
             o.symmetrise_rounds = rounds;
             pipeline::SymmetryRun run;
             run.symmetric_embedding = symmetric_embedding;
+            // the command's ranges (symmetry_in_atlas checks them again, more loosely, before any work)
+            if (max_mirror_gap && !(*max_mirror_gap >= 0 && *max_mirror_gap <= 1))
+              throw InvalidArgument("symmetry: max_mirror_gap must be 0 to 1 (None: every mesh), not " +
+                                    std::to_string(*max_mirror_gap));
+            if (symmetrise_iterations < 0 || symmetrise_iterations > 100000000)
+              throw InvalidArgument("symmetry: symmetrise_iterations must be 0 to 100000000, not " +
+                                    std::to_string(symmetrise_iterations));
+            if (pull_sweeps < 0 || pull_sweeps > 1000000)
+              throw InvalidArgument("symmetry: pull_sweeps must be 0 to 1000000, not " + std::to_string(pull_sweeps));
             if (max_mirror_gap) run.symmetrize.max_mirror_gap = *max_mirror_gap;
             run.symmetrize.total_untangle_iterations = symmetrise_iterations;
-            run.symmetrize.pull_sweeps = pull_sweeps;  // all three checked by symmetry_in_atlas before any work
+            run.symmetrize.pull_sweeps = pull_sweeps;
             std::vector<pipeline::StoredSymmetry> runs;
             {
               py::gil_scoped_release release;

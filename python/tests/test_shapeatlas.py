@@ -95,6 +95,22 @@ def test_add_with_embedding_starts(stars):
         a.add([(meshes[1], landmark_file(meshes[1]), "", "")], area_weight=float("nan"))
 
 
+def test_add_failures_are_returned_and_warned(stars):
+    """A mesh that cannot be added is in `failed` and warned about (naming its file); the others go in."""
+    d, meshes = stars
+    a = sa.Atlas.create(os.path.join(d, "failing.h5"), sa.Grid(*GRID), overwrite=True)
+    missing = os.path.join(d, "no_such_mesh.off")
+    with pytest.warns(RuntimeWarning, match="shapeatlas: not added: .*no_such_mesh.off"):
+        res = a.add([(missing, landmark_file(meshes[0]), "", ""), (meshes[0], landmark_file(meshes[0]), "", "")])
+    assert len(res["added"]) == 1 and len(res["failed"]) == 1 and "no_such_mesh.off" in res["failed"][0]
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # warnings as errors: the add raises, what it stored stays
+        with pytest.raises(RuntimeWarning):
+            a.add([(missing, landmark_file(meshes[1]), "", "")])
+    assert len(a.shape_ids()) == 1
+
+
 def test_add_follows_the_atlas(stars):
     """As `atlas add` without its flags: an option left None takes the value the atlas's shapes were
     made with; one given wins (pipeline::AddOptions::*_from_atlas)."""
@@ -205,9 +221,14 @@ def test_symmetry_equals_the_command():
     gotg = a.symmetry(["s000001"], max_mirror_gap=0.0)
     assert abs(gotg[0]["asymmetry"] - refg["asymmetry"]) <= 1e-12
     assert gotg[0]["embedding_asymmetry"] == refg["embedding_asymmetry"] == -1 and not gotg[0]["symmetric_embedding"]
-    for kw, what in (({"pull_sweeps": -1}, "pull_sweeps must not be negative"),
-                     ({"symmetrise_iterations": -5}, "untangling budget"),
-                     ({"max_mirror_gap": float("nan")}, "max_mirror_gap must not be negative")):
+    # the command's ranges
+    for kw, what in (({"pull_sweeps": -1}, "pull_sweeps must be 0 to 1000000"),
+                     ({"pull_sweeps": 10**7}, "pull_sweeps must be 0 to 1000000"),
+                     ({"symmetrise_iterations": -5}, "symmetrise_iterations must be 0 to 100000000"),
+                     ({"symmetrise_iterations": 10**9}, "symmetrise_iterations must be 0 to 100000000"),
+                     ({"max_mirror_gap": float("nan")}, "max_mirror_gap must be 0 to 1"),
+                     ({"max_mirror_gap": float("inf")}, "max_mirror_gap must be 0 to 1"),
+                     ({"max_mirror_gap": 5.0}, "max_mirror_gap must be 0 to 1")):
         with pytest.raises(sa.InvalidArgument, match=what):
             a.symmetry(["s000001"], **kw)
     with pytest.raises(Exception, match="symmetrise_rounds"):

@@ -185,6 +185,65 @@ TEST_CASE("a full disk: a clean error naming it, no crash, the atlas unchanged",
   for (const auto& e : fs::directory_iterator(mnt)) CHECK_FALSE(contains(e.path().filename().string(), ".work-"));
 }
 
+TEST_CASE("past the file-size limit (ulimit -f): one clear error, not a kill mid-write; the atlas unchanged", "[e2e][hostile]") {
+  const std::string dir = test::output_dir("hostile_file_size");
+  small_shape(dir, "s", 5);
+  const std::string atlas = init_atlas(dir + "/a.h5");
+  const auto size = fs::file_size(atlas);
+  // the limit below the atlas's size: its first append fails (SIGXFSZ, which killed the program
+  // with status 153 and left a torn tail before it was ignored)
+  const auto r = test::run_process("/bin/sh", {"-c", "ulimit -f 1 && exec \"$0\" add \"$1\" \"$2\" --landmarks \"$3\"",
+                                               test::atlas_program(), atlas, dir + "/s.off", dir + "/s.txt"},
+                                   {kHang, 0, {}});
+  INFO(r.output);
+  CHECK(r.signal == 0);
+  CHECK(r.status == 1);
+  CHECK(contains(r.output, "cannot commit: file size limit exceeded"));
+  CHECK(fs::file_size(atlas) == size);
+  CHECK(io::AtlasReader(atlas).shape_ids().empty());
+  CHECK(io::check_atlas(atlas).ok());
+}
+
+TEST_CASE("add: each failed mesh is one error line naming it; a count only for several; --layout-from kept layout said",
+          "[e2e][hostile]") {
+  const std::string dir = test::output_dir("hostile_add_errors");
+  small_shape(dir, "s", 6);
+  small_shape(dir, "t", 8);
+  write_text(dir + "/bad.txt", "999999\n0\n1\n2\n3\n4\n");  // an index out of range
+  const std::string atlas = init_atlas(dir + "/a.h5");
+  {  // one mesh: its own line is the one error
+    const auto r = run_atlas_cli({"add", atlas, dir + "/s.off", "--landmarks", dir + "/bad.txt"});
+    INFO(r.output);
+    CHECK(r.status == 1);
+    CHECK(contains(r.output, "atlas: error: " + dir + "/bad.txt"));
+    CHECK(contains(r.output, "out of range"));
+    CHECK_FALSE(contains(r.output, "could not be added"));
+  }
+  {  // two of three failing: each named, then the count, and the third stored
+    const auto r = run_atlas_cli({"add", atlas, dir + "/s.off", dir + "/t.off", dir + "/s.off", "--landmarks", dir + "/bad.txt",
+                                  dir + "/t.txt", dir + "/bad.txt"});
+    INFO(r.output);
+    CHECK(r.status == 1);
+    CHECK(contains(r.output, "atlas: error: 2 of 3 meshes could not be added (each named above); the others are stored"));
+    CHECK(io::AtlasReader(atlas).shape_ids().size() == 1);
+  }
+  {  // the atlas has its layout now: --layout-from typical has nothing to choose, and says so
+    const auto r = run_atlas_cli({"add", atlas, dir + "/s.off", "--landmarks", dir + "/s.txt", "--layout-from", "typical"});
+    INFO(r.output);
+    CHECK(r.status == 0);
+    CHECK(contains(r.output, "atlas: note: --layout-from typical: the atlas has a landmark layout already (6 landmarks)"));
+  }
+  {  // a task file that is binary: the position, not the parser's echo of the bytes
+    write_text(dir + "/task.json", std::string("\xff\x00\x01garbage", 10));
+    const auto r = run_atlas_cli({"distances", "--task", dir + "/task.json", "-o", dir + "/r.json"});
+    INFO(r.output);
+    CHECK(r.status == 1);
+    CHECK(contains(r.output, dir + "/task.json: not a ShapeAtlas distance task file: not valid JSON (binary data; syntax error at byte 1)"));
+    CHECK_FALSE(contains(r.output, "\xff"));
+    CHECK_FALSE(fs::exists(dir + "/r.json"));
+  }
+}
+
 TEST_CASE("outputs: an existing file needs --force, and an atlas is never overwritten", "[e2e][hostile]") {
   const std::string dir = test::output_dir("hostile_outputs");
   small_shape(dir, "s", 3);
@@ -273,6 +332,10 @@ TEST_CASE("exit codes: 2 for every usage error, with CLI11's own codes mapped, a
       {{"param", dir + "/s.off", "-o", dir + "/p.txt", "--area-weight", "nan"}, "not a finite number"},
       {{"param", dir + "/s.off", "-o", dir + "/p.txt", "--embedding-starts", "9"}, "not in range"},
       {{"add", dir + "/none.h5", dir + "/s.off", "--landmarks", g, "--embedding-starts", "0"}, "not in range"},
+      // text given for a whole number: said so, not "not in range"
+      {{"register", g, g, "--iterations", "abc"}, "'abc' is not a whole number"},
+      {{"param", dir + "/s.off", "-o", dir + "/p.txt", "--embedding-starts", "2.5"}, "'2.5' is not a whole number"},
+      {{"register", g, g, "--iterations", "99999999999999999999"}, "not in range"},
       {{"register", g, g, "--bogus"}, "bogus"},
       {{"register", g, g, "--degrees", "3,6", "--iterations", "5"}, "same number of levels"},
       {{"add", dir + "/none.h5", dir + "/s.off"}, "--landmarks FILE is required"},

@@ -658,6 +658,9 @@ TEST_CASE("journal: a torn final record is ignored and truncated by the next wri
     write_file_atomic(p, bytes.substr(0, cut));
     CHECK(io::AtlasReader(p).shape_ids() == std::vector<std::string>{"s000001"});
     CHECK(io::check_atlas(p).ok());
+    // not a problem, but counted: the bytes after the first record's end
+    CHECK(io::check_atlas(p).torn_bytes == cut - one);
+    CHECK(io::AtlasReader(p).summary().torn_bytes == cut - one);
     {
       io::AtlasWriter w(p);
       CHECK(w.add_shape(make_shape(g, 3)) == "s000002");
@@ -667,6 +670,8 @@ TEST_CASE("journal: a torn final record is ignored and truncated by the next wri
     REQUIRE(r.shape_ids() == std::vector<std::string>{"s000001", "s000002"});
     CHECK(r.shape("s000002").name == "star3");
     CHECK(io::check_atlas(p).ok());
+    CHECK(io::check_atlas(p).torn_bytes == 0);  // the writer removed them
+    CHECK(r.summary().torn_bytes == 0);
   }
   SECTION("a flipped bit inside a complete record is damage, named, never dropped") {
     std::string b = bytes;

@@ -723,6 +723,7 @@ AtlasSummary summarise(const View& v) {
   s.file_bytes = fs::file_size(c.file, ec);
   s.journal_records = static_cast<int>(v.scan().records.size());
   s.journal_bytes = v.scan().valid_end - v.scan().base_end;
+  if (v.scan().damage.empty() && v.scan().file_size > v.scan().valid_end) s.torn_bytes = v.scan().file_size - v.scan().valid_end;
   return s;
 }
 
@@ -1751,6 +1752,7 @@ AtlasCheck check_atlas(const std::string& path) {
     }
   }
   if (!v.scan().damage.empty()) out.problems.push_back(v.scan().damage + "; the commits after it are lost");
+  else if (v.scan().file_size > v.scan().valid_end) out.torn_bytes = v.scan().file_size - v.scan().valid_end;
   const hid_t f = v.base();
   auto guard = [&](const std::string& what, auto&& fn) {
     if (unreadable.count(what.substr(1))) return;  // reported with its record

@@ -71,17 +71,17 @@ void check_symmetrize_options(const SymmetrizeOptions& o) {
   if (!(o.first_step > 0 && o.first_step <= 0.5)) bad("first_step must be in (0, 1/2]", o.first_step);
   if (!(o.min_step > 0)) bad("min_step must be positive", o.min_step);
   if (o.max_steps < 0) bad("max_steps must not be negative", o.max_steps);
-  if (!(o.tolerance >= 0)) bad("tolerance must not be negative", o.tolerance);
+  if (!(o.tolerance >= 0)) bad("tolerance must be a number, 0 or more", o.tolerance);
   if (o.untangle_rings < 1) bad("untangle_rings must be at least 1", o.untangle_rings);
   if (o.untangle_iterations < 1) bad("untangle_iterations must be at least 1", o.untangle_iterations);
   if (o.total_untangle_iterations < 0) bad("the untangling budget (total_untangle_iterations) must not be negative", o.total_untangle_iterations);
-  if (!(o.max_mirror_gap >= 0)) bad("max_mirror_gap must not be negative", o.max_mirror_gap);
+  if (!(o.max_mirror_gap >= 0)) bad("max_mirror_gap must be a number, 0 or more", o.max_mirror_gap);
   if (o.pull_sweeps < 0) bad("pull_sweeps must not be negative", o.pull_sweeps);
-  if (!(o.pull_weight >= 0 && std::isfinite(o.pull_weight))) bad("pull_weight must be finite and not negative", o.pull_weight);
+  if (!(o.pull_weight >= 0 && std::isfinite(o.pull_weight))) bad("pull_weight must be finite, 0 or more", o.pull_weight);
   if (o.pull_window < 1) bad("pull_window must be at least 1", o.pull_window);
   if (!(o.pull_gain >= 0 && o.pull_gain < 1)) bad("pull_gain must be in [0, 1)", o.pull_gain);
-  if (!(o.pull_max_mirror_gap >= 0)) bad("pull_max_mirror_gap must not be negative", o.pull_max_mirror_gap);
-  if (!(o.area_weight >= 0 && std::isfinite(o.area_weight))) bad("area_weight must be finite and not negative", o.area_weight);
+  if (!(o.pull_max_mirror_gap >= 0)) bad("pull_max_mirror_gap must be a number, 0 or more", o.pull_max_mirror_gap);
+  if (!(o.area_weight >= 0 && std::isfinite(o.area_weight))) bad("area_weight must be finite, 0 or more", o.area_weight);
 }
 
 SymmetrizeResult symmetrise_embedding(const mesh::TriMesh& mesh, const Points& embedding, const std::vector<int>& landmarks,

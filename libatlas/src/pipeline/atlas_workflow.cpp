@@ -112,6 +112,13 @@ AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& item
   // the order of the work: as listed, or the most typical shape first when it is to set the layout
   std::vector<const AddItem*> order;
   for (const AddItem& it : items) order.push_back(&it);
+  if (o.typical_layout && o.parameterise && standard && standard->positions.rows() > 0) {
+    AddEvent ke;  // asked for, but there is nothing to choose: say so rather than ignore it silently
+    ke.kind = AddEvent::Kind::LayoutKept;
+    ke.message = "the atlas has a landmark layout already (" + std::to_string(standard->positions.rows()) +
+                 " landmarks): the new shapes keep it; the most typical shape chooses a layout only for an atlas without one";
+    emit(ke);
+  }
   if (o.typical_layout && o.parameterise && !(standard && standard->positions.rows() > 0)) {
     // the pre-pass reads every new mesh once: report it as it goes
     const TypicalItem t = typical_item(items, o.input, 3, [&](int done, int total) {

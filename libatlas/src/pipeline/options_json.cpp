@@ -252,6 +252,8 @@ T read(const std::string& text) {
   json j;
   try {
     j = json::parse(text);
+  } catch (const json::parse_error& e) {  // the position, not the parser's text (which echoes the bytes read)
+    throw InvalidArgument("options: not valid JSON (syntax error at byte " + std::to_string(e.byte) + ")");
   } catch (const json::exception& e) {
     throw InvalidArgument(std::string("options: not valid JSON (") + e.what() + ")");
   }

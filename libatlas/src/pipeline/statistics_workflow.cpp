@@ -357,12 +357,18 @@ std::vector<std::pair<std::string, std::string>> pairs_from(const nlohmann::json
 }
 
 nlohmann::json parse_json_file(const std::string& path, const char* kind) {
+  const std::string text = read_file(path);
   try {
-    const nlohmann::json j = nlohmann::json::parse(read_file(path));
+    const nlohmann::json j = nlohmann::json::parse(text);
     if (!j.is_object() || j.value("kind", "") != kind) throw IoError(path, std::string("not a ShapeAtlas ") + kind + " file");
     return j;
+  } catch (const nlohmann::json::parse_error& e) {
+    // the position, not the parser's own text (which echoes the bytes read, binary ones too)
+    throw IoError(path, std::string("not a ShapeAtlas ") + kind + " file: not valid JSON (" +
+                            (text.find('\0') != std::string::npos ? "binary data; " : "") + "syntax error at byte " +
+                            std::to_string(e.byte) + ")");
   } catch (const nlohmann::json::exception& e) {
-    throw IoError(path, std::string("not valid JSON: ") + e.what());
+    throw IoError(path, std::string("not a ShapeAtlas ") + kind + " file (" + e.what() + ")");
   }
 }
 

@@ -185,6 +185,9 @@ struct AtlasSummary {
   std::uintmax_t file_bytes = 0;
   int journal_records = 0;              ///< commits not yet folded into the HDF5 image
   std::uint64_t journal_bytes = 0;      ///< their size
+  /// bytes after the last complete commit, ignored (an interrupted commit, or a file cut short
+  /// inside its journal: the commits there are lost); the next writer removes them
+  std::uint64_t torn_bytes = 0;
   int parameterised = 0;                ///< shapes with a grid surface
 };
 
@@ -295,6 +298,9 @@ struct AtlasCheck {
   int shapes = 0, incomplete_shapes = 0, registrations = 0, geodesics = 0;
   int datasets = 0;        ///< datasets read in full
   int checksummed = 0;     ///< of those, with a Fletcher-32 checksum (verified by the read)
+  /// bytes after the last complete commit, ignored (not a problem: an interrupted commit leaves
+  /// them; but a file cut short inside its journal shows the same, its later commits lost)
+  std::uint64_t torn_bytes = 0;
   bool ok() const { return problems.empty(); }
 };
 

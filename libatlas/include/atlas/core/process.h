@@ -14,7 +14,10 @@
 /// user's own setting always wins), OpenMP runs one thread only, or ATLAS_KEEP_OPENMP_WAIT is set.
 /// Without /proc/self/exe (or if the exec fails) the program goes on with the default policy.
 ///
-/// Also calls tune_allocator() (core/allocator.h). Safe to call more than once.
+/// Also calls tune_allocator() (core/allocator.h), and ignores SIGXFSZ unless a handler is set
+/// already: a write past the file-size limit (ulimit -f) then fails with EFBIG, which the atlas
+/// writer reports as one error with nothing changed, instead of the signal killing the program
+/// mid-commit. Safe to call more than once.
 namespace atlas {
 
 /// @param argv  main()'s argv (null-terminated), used unchanged for the re-execution

@@ -69,11 +69,13 @@ struct AddOptions {
 
 /// What add_shapes reports as it goes (called from the calling thread, in order).
 struct AddEvent {
-  enum class Kind { ChoosingLayout, Skipped, LayoutChosen, TemplatePrepared, Repaired, LandmarksCarried, Parameterised, Added, Failed };
+  /// LayoutKept: typical_layout was asked for, but the atlas has a landmark layout already, which
+  /// the new shapes keep (no item; `message` says so, before any shape is added)
+  enum class Kind { ChoosingLayout, Skipped, LayoutChosen, TemplatePrepared, Repaired, LandmarksCarried, Parameterised, Added, Failed, LayoutKept };
   Kind kind = Kind::Added;
   const AddItem* item = nullptr;
   std::string id;       ///< Skipped: the shape already present; Added: the new id
-  std::string message;  ///< Repaired: what the repair did; LayoutChosen, TemplatePrepared, LandmarksCarried: what was done; Failed: the error (names the file)
+  std::string message;  ///< Repaired: what the repair did; LayoutChosen, LayoutKept, TemplatePrepared, LandmarksCarried: what was done; Failed: the error (names the file)
   const param::ParamResult* param = nullptr;  ///< Parameterised
   int vertices = 0;     ///< Parameterised: the mesh's vertices
   int done = 0, total = 0;  ///< ChoosingLayout (typical_layout's pre-pass, before any shape is added): items read so far, of total
