@@ -50,11 +50,14 @@ function(atlas_add_test name)
   list(APPEND ATLAS_TEST_TARGETS ${name})
   set(ATLAS_TEST_TARGETS ${ATLAS_TEST_TARGETS} PARENT_SCOPE)
   set(env "OMP_NUM_THREADS=2")
-  catch_discover_tests(${name} TEST_SPEC "~[slow]~[data]" PROPERTIES LABELS fast ENVIRONMENT "${env}")
+  # a name CTest cannot pass back to Catch (a ';' splits it) would select no test and pass: that
+  # is a failure
+  catch_discover_tests(${name} TEST_SPEC "~[slow]~[data]" PROPERTIES LABELS fast ENVIRONMENT "${env}"
+                       FAIL_REGULAR_EXPRESSION "No tests ran")
   catch_discover_tests(${name} TEST_SPEC "[slow]~[data]" PROPERTIES LABELS slow ENVIRONMENT "${env}"
-                       SKIP_REGULAR_EXPRESSION "SKIPPED: no Chromium found")  # the browser test
+                       SKIP_REGULAR_EXPRESSION "SKIPPED: no Chromium found" FAIL_REGULAR_EXPRESSION "No tests ran")  # the browser test
   catch_discover_tests(${name} TEST_SPEC "[data]" PROPERTIES LABELS data ENVIRONMENT "${env}"
-                       SKIP_REGULAR_EXPRESSION "SKIPPED: real data not found")
+                       SKIP_REGULAR_EXPRESSION "SKIPPED: real data not found" FAIL_REGULAR_EXPRESSION "No tests ran")
 endfunction()
 
 atlas_add_test(test_mesh unit/mesh_io_test.cpp unit/mesh_check_test.cpp unit/closest_point_test.cpp unit/heat_geodesic_test.cpp)

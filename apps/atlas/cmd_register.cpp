@@ -92,6 +92,9 @@ int run_register(const RegisterArgs& a) {
 
   if (a.b.empty()) throw UsageError("register needs two grid-surface files (or an atlas with --fixed/--moving)");
   check_pair_mode(false, a.b, a.landmarks, a.grid, a.fixed, a.moving);
+  if (a.no_search && !a.landmarks.empty())
+    throw UsageError("--no-rotation-search is for registrations without landmarks (with them the landmarks give the start, and "
+                     "no search is made)");
   if (a.feature_weight > 0) throw UsageError("--feature-weight needs the shapes' meshes: use the atlas mode (ATLAS --fixed ID --moving ID)");
   const pipeline::SurfacePair p = pipeline::read_surface_pair(a.a, a.b, a.grid, a.landmarks);
   const sphere::Grid& g = *p.grid;
@@ -125,7 +128,7 @@ Runner add_register(CLI::App& app) {
   sub->add_option("b", args->b, "Moving grid-surface file");
   sub->add_option("--landmarks", args->landmarks, "Landmark files for A and B (sample indices or x y z)")->expected(2);
   sub->add_option("--grid", args->grid, "Resample both onto an N_THETA x N_PHI grid")->expected(2)->check(int_range(2, 8192));
-  sub->add_option("--degrees", args->degrees, "Harmonic degree per level")->delimiter(',')->check(int_range(1, 64));
+  sub->add_option("--degrees", args->degrees, "Harmonic degree per level")->delimiter(',')->check(int_range(1, 40));
   sub->add_option("--iterations", args->iterations, "Maximum steps per level")->delimiter(',')->check(int_range(0, 100000));
   sub->add_option("--min-jacobian", args->min_jacobian, "Smallest accepted cell area ratio of gamma, initial landmark warp included, on each level's "
                   "grid [0.05]; 0.1 with --feature-weight 1 is the correspondence preset for poses of one class (docs/evaluation.md)")

@@ -45,6 +45,8 @@ template <class T>
 T get(const std::string& file, const YAML::Node& map, const std::string& key, const std::string& where, const char* type, T fallback) {
   const YAML::Node n = map[key];
   if (!n) return fallback;
+  // an empty value (`key:`, `~`, `null`) is not the string "null": say so rather than use it
+  if (n.IsNull()) fail(file, n, where.empty() ? key : where + "." + key, std::string("empty: expected ") + type + " (or leave the key out)");
   try {
     return n.as<T>();
   } catch (const YAML::Exception&) {
@@ -80,6 +82,7 @@ std::vector<MeshEntry> read_mesh_list(const std::string& file, const YAML::Node&
     if (e["mesh"] && e["glob"]) fail(file, e, where, "give either 'mesh' or 'glob', not both");
     if (e["mesh"]) {
       meshes.push_back(resolve(base, get<std::string>(file, e, "mesh", where, "a file name", "")));
+      if (fs::is_directory(meshes.back())) fail(file, e["mesh"], where + ".mesh", meshes.back() + " is a directory, not a mesh file");
       if (!fs::is_regular_file(meshes.back())) fail(file, e["mesh"], where + ".mesh", "no such file " + meshes.back());
     } else if (e["glob"]) {
       const std::string pattern = resolve(base, get<std::string>(file, e, "glob", where, "a pattern", ""));
@@ -92,6 +95,10 @@ std::vector<MeshEntry> read_mesh_list(const std::string& file, const YAML::Node&
       fail(file, e, where, "needs 'mesh' or 'glob'");
     }
     const std::string name = e["name"] ? get<std::string>(file, e, "name", where, "a string", "") : "";
+    if (e["name"] && name.empty()) fail(file, e["name"], where + ".name", "empty (leave it out for the file's stem)");
+    if (name.size() == 7 && name[0] == 's' && name.find_first_not_of("0123456789", 1) == std::string::npos)
+      fail(file, e["name"], where + ".name", "'" + name + "' has the form of a shape id (s and 6 digits), so it could never be "
+                                             "found by name: choose another");
     if (meshes.size() > 1 && !name.empty() && name.find("{stem}") == std::string::npos)
       fail(file, e["name"], where + ".name",
            "the glob matches " + std::to_string(meshes.size()) + " meshes, so the name needs {stem} (e.g. '" + name + "_{stem}')");
@@ -113,10 +120,13 @@ std::vector<MeshEntry> read_mesh_list(const std::string& file, const YAML::Node&
 }
 
 study::StudyConfig read_config(const std::string& file) {
+  if (fs::is_directory(file)) throw IoError(file, "is a directory, not a config file");
   if (!fs::is_regular_file(file)) throw IoError(file, "no such config file");
   YAML::Node root;
   try {
-    root = YAML::LoadFile(file);
+    const std::vector<YAML::Node> docs = YAML::LoadAllFromFile(file);
+    if (docs.size() > 1) throw IoError(file, "holds " + std::to_string(docs.size()) + " YAML documents (--- lines); a config is one");
+    if (!docs.empty()) root = docs.front();
   } catch (const YAML::ParserException& e) {
     throw IoError(file, "line " + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
   }
@@ -150,8 +160,11 @@ study::StudyConfig read_config(const std::string& file) {
         for (const auto& x : all) list += (list.empty() ? "" : ", ") + x;
         fail(file, s, "stages", "unknown stage '" + name + "' (stages: " + list + ")");
       }
+      if (std::find(c.stages.begin(), c.stages.end(), name) != c.stages.end())
+        fail(file, s, "stages", "'" + name + "' given twice");
       c.stages.push_back(name);
     }
+    if (c.stages.empty()) fail(file, st, "stages", "empty (leave 'stages' out to run every stage)");
   } else {
     c.stages = study::stage_names();
   }
@@ -242,6 +255,7 @@ study::StudyConfig read_config(const std::string& file) {
     c.report_dir = get<std::string>(file, r, "dir", "report", "a folder name", c.report_dir);
     c.report.title = get<std::string>(file, r, "title", "report", "a string", c.report.title);
     c.report.modes = get<int>(file, r, "modes", "report", "an integer", c.report.modes);
+    if (c.report.modes < 0 || c.report.modes > 50) fail(file, r["modes"], "report.modes", "must be 0 to 50");
     c.report.interactive = get<bool>(file, r, "interactive", "report", "true or false", c.report.interactive);
     c.report.camera.frame = get<int>(file, r, "frame", "report", "an integer (pixels)", c.report.camera.frame);
     if (c.report.camera.frame < 32 || c.report.camera.frame > 1024) fail(file, r["frame"], "report.frame", "must be 32 to 1024");
@@ -340,8 +354,9 @@ Runner add_run(CLI::App& app) {
   auto args = std::make_shared<RunArgs>();
   auto* sub = app.add_subcommand("run", "Run a study described in a YAML config (docs/config.md); re-running resumes");
   sub->add_option("config", args->config, "Study config (.yaml)")->required();
-  sub->add_flag("-q,--quiet", args->quiet, "Print only the final table");
-  sub->add_flag("-v,--verbose", args->verbose, "Print every entry computed or reused");
+  auto* quiet = sub->add_flag("-q,--quiet", args->quiet, "Print only the final table");
+  auto* verbose = sub->add_flag("-v,--verbose", args->verbose, "Print every entry computed or reused");
+  quiet->excludes(verbose);
   return [args] { return run_run(*args); };
 }
 

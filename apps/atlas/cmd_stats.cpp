@@ -195,7 +195,28 @@ struct DistancesArgs {
   std::vector<std::string> shapes, merge;
   int batch = 8, mds = 0, plan = 0;
   bool one_way = false, json = false, force = false, mpi = false;
+  bool batch_given = false;
 };
+
+// The options each mode of atlas distances does not use: refused, never ignored
+void check_distances_mode(const DistancesArgs& a) {
+  auto refuse = [](const std::string& mode, std::vector<std::pair<bool, const char*>> opts) {
+    for (const auto& [given, name] : opts)
+      if (given) throw UsageError(std::string(name) + " is not used with " + mode);
+  };
+  const int modes = (a.plan > 0) + !a.task.empty() + !a.merge.empty();
+  if (modes > 1) throw UsageError("give one of --plan, --task and --merge");
+  if (!a.task.empty())
+    refuse("--task (the task file names the atlas, its shapes and options)",
+           {{!a.atlas.empty(), "an ATLAS"}, {!a.shapes.empty(), "--shapes"}, {a.one_way, "--one-way"},
+            {a.batch_given, "--batch"}, {a.mds > 0, "--mds"}, {a.json, "--json"}});
+  if (a.plan > 0) refuse("--plan (it writes task files)", {{a.batch_given, "--batch"}, {a.mds > 0, "--mds"}, {a.json, "--json"}});
+  if (!a.merge.empty())
+    refuse("--merge (the results hold their pairs and options)",
+           {{!a.shapes.empty(), "--shapes"}, {a.one_way, "--one-way"}, {a.batch_given, "--batch"}, {a.mds > 0, "--mds"},
+            {a.json, "--json"}, {!a.out.empty(), "-o"}});
+  if (modes == 0 && !a.out.empty()) throw UsageError("-o is for --plan (a folder) and --task (a result file)");
+}
 
 int run_distances(const DistancesArgs& a) {
   const CommandClock clock;
@@ -203,10 +224,15 @@ int run_distances(const DistancesArgs& a) {
   o.symmetric = !a.one_way;
   if (a.mpi && (a.plan > 0 || !a.merge.empty() || !a.task.empty()))
     throw UsageError("--mpi computes the missing pairs itself: not with --plan, --task or --merge");
+  check_distances_mode(a);
   if (!a.task.empty()) {  // run one task of a plan: reads the atlas, writes only the result file
     if (a.out.empty()) throw UsageError("--task needs -o RESULT.json");
     check_outputs({a.out}, a.force);
     const auto task = pipeline::read_distance_task(a.task);
+    if (!std::filesystem::exists(task.atlas))
+      throw IoError(a.task, "its atlas " + task.atlas +
+                                " is not found here (a plan records the atlas's absolute path: run the task where that path "
+                                "reaches the atlas)");
     const auto t0 = std::chrono::steady_clock::now();
     pipeline::write_distance_result(a.out, pipeline::run_distance_task(task));
     std::cout << "computed " << task.pairs.size() << " pairs of " << task.atlas << " in " << std::setprecision(3)
@@ -333,6 +359,7 @@ struct ClassifyArgs {
   std::string atlas, mesh, landmarks;
   std::vector<int> k = {1, 3};
   bool loo = false, baseline = false, json = false;
+  bool k_given = false;
 };
 
 nlohmann::json loo_json(const stats::LooResult& r) {
@@ -363,9 +390,14 @@ void print_loo(const std::string& what, int k, const stats::LooResult& r) {
 }
 
 int run_classify(const ClassifyArgs& a) {
+  for (size_t i = 0; i < a.k.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      if (a.k[i] == a.k[j]) throw UsageError("--k " + std::to_string(a.k[i]) + " is given twice");
   if (!a.mesh.empty()) {  // a new mesh, not stored
     if (a.loo) throw UsageError("give a mesh or --loo, not both");
     if (a.landmarks.empty()) throw UsageError("classifying a mesh needs --landmarks FILE");
+    if (a.k_given && a.k.size() > 1) throw UsageError("classifying a mesh takes one --k (several are for --loo)");
+    if (a.baseline) throw UsageError("--baseline is for --loo (the q-map distance without registration, as a comparison)");
     const int k = a.k.empty() ? 1 : a.k.front();
     const auto c = pipeline::classify_mesh(a.atlas, a.mesh, a.landmarks, k);
     if (a.json) {
@@ -386,6 +418,7 @@ int run_classify(const ClassifyArgs& a) {
     return 0;
   }
   if (!a.loo) throw UsageError("classify needs --loo, or a mesh with --landmarks");
+  if (!a.landmarks.empty()) throw UsageError("--landmarks is for a mesh to classify, not for --loo (the atlas's shapes carry theirs)");
   std::vector<std::string> ids, labels;
   {
     const io::AtlasReader r(a.atlas);
@@ -404,6 +437,9 @@ int run_classify(const ClassifyArgs& a) {
   j["ids"] = ids;
   j["labels"] = labels;
   for (int k : a.k) {
+    if (k >= static_cast<int>(ids.size()))
+      std::cerr << "atlas: note: --k " << k << " is not below the " << ids.size()
+                << " labelled shapes: each vote is of all " << ids.size() - 1 << " others\n";
     const auto r = stats::knn_leave_one_out(run.matrix.d, labels, k);
     if (a.json) j["elastic"][std::to_string(k)] = loo_json(r);
     else print_loo("leave-one-out k-NN, elastic distance", k, r);
@@ -449,10 +485,13 @@ Runner add_classify(CLI::App& app) {
   sub->add_option("mesh", args->mesh, "A new mesh to classify (not stored; needs --landmarks)");
   sub->add_option("--landmarks", args->landmarks, "The new mesh's landmark file");
   sub->add_flag("--loo", args->loo, "Leave-one-out over the labelled shapes (computes the missing distances)");
-  sub->add_option("--k", args->k, "Neighbours (comma separated; default 1,3; a mesh uses the first)")->delimiter(',')->check(int_range(1, 1000));
+  sub->add_option("--k", args->k, "Neighbours (comma separated; default 1,3 for --loo, 1 for a mesh)")->delimiter(',')->check(int_range(1, 1000));
   sub->add_flag("--baseline", args->baseline, "Also the q-map L2 distance without registration");
   sub->add_flag("--json", args->json, "Accuracy, per-class accuracy and confusion matrices as JSON");
-  return [args] { return run_classify(*args); };
+  return [args, sub] {
+    args->k_given = sub->get_option("--k")->count() > 0;
+    return run_classify(*args);
+  };
 }
 
 Runner add_distances(CLI::App& app) {
@@ -472,7 +511,10 @@ Runner add_distances(CLI::App& app) {
   sub->add_flag("--json", args->json, "The matrix with the shape ids as JSON");
   sub->add_flag("--mpi", args->mpi,
                 "Compute over the ranks of an MPI job (mpirun -n P atlas distances ATLAS --mpi); rank 0 reads and writes the atlas (docs/cluster.md)");
-  return [args] { return run_distances(*args); };
+  return [args, sub] {
+    args->batch_given = sub->get_option("--batch")->count() > 0;
+    return run_distances(*args);
+  };
 }
 
 Runner add_mean(CLI::App& app) {

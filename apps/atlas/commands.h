@@ -90,6 +90,9 @@ inline void check_pair_mode(bool atlas_mode, const std::string& b, const std::ve
   if (!fixed.empty() || !moving.empty()) throw UsageError("--fixed and --moving are for an atlas (.h5); with two files, A and B are the shapes");
   if (grid.size() == 2 && (grid[1] % 2 != 0 || grid[1] < 4))
     throw UsageError("--grid N_THETA N_PHI: N_PHI must be even and at least 4 (got " + std::to_string(grid[1]) + ")");
+  if (grid.size() == 2 && grid[0] > sphere::Grid::kMaxNTheta)
+    throw UsageError("--grid N_THETA N_PHI: N_THETA must be at most " + std::to_string(sphere::Grid::kMaxNTheta) + " (got " +
+                     std::to_string(grid[0]) + ")");
 }
 
 // The grid options shared by the commands that create grid surfaces (--n-theta, --n-phi).

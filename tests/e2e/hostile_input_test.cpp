@@ -91,6 +91,13 @@ TEST_CASE("a grid-surface header declaring more points than the file holds is an
   for (int k = 0; k < 31; ++k) text += "0 0 1\n";
   const std::string g = write_text(dir + "/huge.grid.txt", text + "1e150 0 0\n");
   CHECK(contains(run_atlas_cli({"register", g, g}).output, "too large"));
+  // a header with more than the two sizes is not a grid-surface header
+  std::string extra = "4 8 3\n";
+  for (int k = 0; k < 32; ++k) extra += "0 0 1\n";
+  const std::string e = write_text(dir + "/extra.grid.txt", extra);
+  const auto re = run_atlas_cli({"register", e, e});
+  CHECK(re.status == 1);
+  CHECK(contains(re.output, "extra.grid.txt: line 1: expected a grid size 'n_theta n_phi', found '3' after it"));
 }
 
 TEST_CASE("init --force waits for no one: it fails while another writer holds the atlas", "[e2e][hostile]") {
@@ -185,7 +192,7 @@ TEST_CASE("a full disk: a clean error naming it, no crash, the atlas unchanged",
   for (const auto& e : fs::directory_iterator(mnt)) CHECK_FALSE(contains(e.path().filename().string(), ".work-"));
 }
 
-TEST_CASE("past the file-size limit (ulimit -f): one clear error, not a kill mid-write; the atlas unchanged", "[e2e][hostile]") {
+TEST_CASE("past the file-size limit (ulimit -f): one clear error, not a kill mid-write, and the atlas unchanged", "[e2e][hostile]") {
   const std::string dir = test::output_dir("hostile_file_size");
   small_shape(dir, "s", 5);
   const std::string atlas = init_atlas(dir + "/a.h5");
@@ -204,7 +211,7 @@ TEST_CASE("past the file-size limit (ulimit -f): one clear error, not a kill mid
   CHECK(io::check_atlas(atlas).ok());
 }
 
-TEST_CASE("add: each failed mesh is one error line naming it; a count only for several; --layout-from kept layout said",
+TEST_CASE("add: each failed mesh is one error line naming it, a count only for several, and a kept layout is said",
           "[e2e][hostile]") {
   const std::string dir = test::output_dir("hostile_add_errors");
   small_shape(dir, "s", 6);
@@ -242,6 +249,19 @@ TEST_CASE("add: each failed mesh is one error line naming it; a count only for s
     CHECK_FALSE(contains(r.output, "\xff"));
     CHECK_FALSE(fs::exists(dir + "/r.json"));
   }
+}
+
+TEST_CASE("init makes the missing folders of a new atlas, and a file in the way is named", "[e2e][hostile]") {
+  const std::string dir = test::output_dir("hostile_init_folders");
+  fs::remove_all(dir + "/new");
+  const auto r = run_atlas_cli({"init", dir + "/new/sub/a.h5", "--n-theta", "16", "--n-phi", "32"});
+  INFO(r.output);
+  CHECK(r.status == 0);
+  CHECK(io::AtlasReader(dir + "/new/sub/a.h5").grid().n_theta() == 16);
+  write_text(dir + "/afile", "not a folder");
+  const auto f = run_atlas_cli({"init", dir + "/afile/a.h5", "--n-theta", "16", "--n-phi", "32"});
+  CHECK(f.status == 1);
+  CHECK(contains(f.output, dir + "/afile is not a folder"));
 }
 
 TEST_CASE("outputs: an existing file needs --force, and an atlas is never overwritten", "[e2e][hostile]") {
@@ -336,6 +356,10 @@ TEST_CASE("exit codes: 2 for every usage error, with CLI11's own codes mapped, a
       {{"register", g, g, "--iterations", "abc"}, "'abc' is not a whole number"},
       {{"param", dir + "/s.off", "-o", dir + "/p.txt", "--embedding-starts", "2.5"}, "'2.5' is not a whole number"},
       {{"register", g, g, "--iterations", "99999999999999999999"}, "not in range"},
+      {{"register", g, g, "--degrees", "64", "--iterations", "5"}, "--degrees: value 64 not in range [1, 40]"},
+      {{"register", g, g, "--grid", "5000", "5000"}, "N_THETA must be at most 4096"},
+      {{"register", g, g, "--landmarks", g, g, "--no-rotation-search"}, "--no-rotation-search is for registrations without landmarks"},
+      {{"run", dir + "/none.yaml", "--quiet", "--verbose"}, "excludes"},
       {{"register", g, g, "--bogus"}, "bogus"},
       {{"register", g, g, "--degrees", "3,6", "--iterations", "5"}, "same number of levels"},
       {{"add", dir + "/none.h5", dir + "/s.off"}, "--landmarks FILE is required"},

@@ -234,6 +234,16 @@ TEST_CASE("atlas classify --loo: confusion matrices for the elastic distance and
   CHECK(cj["neighbours"][0]["id"] == "s000002");
   CHECK(cj["neighbours"].size() == 4);
   CHECK(run_atlas_cli({"classify", atlas, dir + "/star1.off"}).status == 2);  // needs --landmarks
+  // options the mode does not use are refused, not ignored
+  CHECK(run_atlas_cli({"classify", atlas, dir + "/star1.off", "--landmarks", dir + "/star1.txt", "--baseline"}).status == 2);
+  CHECK(run_atlas_cli({"classify", atlas, dir + "/star1.off", "--landmarks", dir + "/star1.txt", "--k", "1,3"}).status == 2);
+  CHECK(run_atlas_cli({"classify", atlas, "--loo", "--landmarks", dir + "/star1.txt"}).status == 2);
+  CHECK(run_atlas_cli({"classify", atlas, "--loo", "--k", "1,1"}).status == 2);
+  {  // k not below the shapes: said
+    const auto big = run_atlas_cli({"classify", atlas, "--loo", "--k", "4"});
+    CHECK(big.status == 0);
+    CHECK_THAT(big.output, Catch::Contains("note: --k 4 is not below the 4 labelled shapes"));
+  }
   // MDS of the stored matrix: 4 points in 2-D
   const auto m = run_atlas_cli({"distances", atlas, "--mds", "2", "--json"});
   const auto mj = nlohmann::json::parse(m.output.substr(m.output.find('{')));
@@ -272,6 +282,80 @@ TEST_CASE("atlas distances --plan, --task and --merge give the matrix of one run
   std::ofstream(dir + "/bad.json") << "{\"kind\": \"distance result\", \"pairs\": [[\"s000001\", \"s000009\"]], \"distances\": [0.1], \"options\": {}}";
   const auto bad = run_atlas_cli({"distances", atlas, "--merge", dir + "/bad.json"});
   CHECK(bad.status == 1);
+  CHECK_THAT(bad.output, Catch::Contains("atlas: error: " + dir + "/bad.json: "));  // the result named, not the atlas
+}
+
+TEST_CASE("distance tasks run from any folder, a result of another atlas is refused, and options a mode does not use are refused",
+          "[e2e][stats]") {
+  const std::string dir = test::output_dir("stats_plan_identity");
+  const std::string atlas = small_atlas(dir, 3);
+  // the same meshes added in the other order: an atlas with the same ids for other shapes
+  {
+    std::ifstream in(dir + "/list.txt");
+    std::vector<std::string> lines;
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+    std::ofstream out(dir + "/reversed.txt");
+    for (auto it = lines.rbegin(); it != lines.rend(); ++it) out << *it << "\n";
+  }
+  const std::string other = dir + "/other.h5";
+  io::AtlasWriter::create(other, sphere::Grid(16, 32), true);
+  REQUIRE(run_atlas_cli({"add", other, "--list", dir + "/reversed.txt"}).status == 0);
+  // a plan made with a relative path, its task run from the plan's own folder: the plan records
+  // the atlas's absolute path
+  const std::string sh = "/bin/sh";
+  auto in_dir = [&](const std::string& where, const std::string& cmd) {
+    return test::run_process(sh, {"-c", "cd \"$0\" && exec \"$1\" " + cmd, where, test::atlas_program()});
+  };
+  REQUIRE(in_dir(dir, "distances other.h5 --plan 1 -o plan_other").status == 0);
+  CHECK_THAT(read_file(dir + "/plan_other/task_000.json"), Catch::Contains("\"atlas\": \"" + other + "\""));
+  CHECK_THAT(read_file(dir + "/plan_other/task_000.json"), Catch::Contains("\"shapes\""));
+  const auto ran = in_dir(dir + "/plan_other", "distances --task task_000.json -o r.json");
+  INFO(ran.output);
+  REQUIRE(ran.status == 0);
+  // its result merged into the first atlas: the ids exist there but are other shapes
+  const auto foreign = run_atlas_cli({"distances", atlas, "--merge", dir + "/plan_other/r.json"});
+  INFO(foreign.output);
+  CHECK(foreign.status == 1);
+  CHECK_THAT(foreign.output, Catch::Contains(dir + "/plan_other/r.json: its shape s000001 is not " + atlas + "'s s000001"));
+  CHECK(io::AtlasReader(atlas).distances() == std::nullopt);  // nothing merged
+  // and the task itself run against the first atlas (its atlas path edited): refused
+  {
+    std::string t = read_file(dir + "/plan_other/task_000.json");
+    t.replace(t.find(other), other.size(), atlas);
+    std::ofstream(dir + "/edited.json") << t;
+    const auto r = run_atlas_cli({"distances", "--task", dir + "/edited.json", "-o", dir + "/edited_r.json"});
+    CHECK(r.status == 1);
+    CHECK_THAT(r.output, Catch::Contains("is not the one the task was planned for"));
+    CHECK_FALSE(fs::exists(dir + "/edited_r.json"));
+  }
+  // into its own atlas it merges
+  CHECK(run_atlas_cli({"distances", other, "--merge", dir + "/plan_other/r.json"}).status == 0);
+  // a task whose atlas is not there: the task file named
+  {
+    std::string t = read_file(dir + "/plan_other/task_000.json");
+    t.replace(t.find(other), other.size(), dir + "/gone.h5");
+    std::ofstream(dir + "/gone.json") << t;
+    const auto r = run_atlas_cli({"distances", "--task", dir + "/gone.json", "-o", dir + "/gone_r.json"});
+    CHECK(r.status == 1);
+    CHECK_THAT(r.output, Catch::Contains(dir + "/gone.json: its atlas " + dir + "/gone.h5 is not found here"));
+  }
+  // options a mode does not use: usage errors, not ignored
+  const std::string task = dir + "/plan_other/task_000.json", res = dir + "/plan_other/r.json";
+  for (const auto& args : std::vector<std::vector<std::string>>{
+           {"distances", atlas, "--task", task, "-o", dir + "/x.json"},
+           {"distances", "--task", task, "-o", dir + "/x.json", "--one-way"},
+           {"distances", "--task", task, "-o", dir + "/x.json", "--batch", "3"},
+           {"distances", "--task", task, "-o", dir + "/x.json", "--json"},
+           {"distances", other, "--merge", res, "--json"},
+           {"distances", other, "--merge", res, "--mds", "2"},
+           {"distances", other, "--merge", res, "--shapes", "s000001"},
+           {"distances", other, "--plan", "2", "-o", dir + "/p", "--json"},
+           {"distances", other, "--plan", "2", "-o", dir + "/p", "--merge", res},
+           {"distances", other, "-o", dir + "/x.json"}}) {
+    const auto r = run_atlas_cli(args);
+    INFO(args.back() << ": " << r.output);
+    CHECK(r.status == 2);
+  }
 }
 
 TEST_CASE("distances_in_atlas holds the atlas's lock for the whole run: a second writer is refused, no pair is lost",

@@ -265,6 +265,16 @@ TEST_CASE("atlas run: config errors name the key and its line before any work", 
       // the embedding's starts
       {"", "embedding_starts: 9\n", {"line 15", "'embedding_starts': must be 1 to 8"}},
       {"", "embedding_starts: three\n", {"line 15", "'embedding_starts': expected an integer"}},
+      // empty values are errors, not the string "null"; stages once each; one YAML document
+      {"label: straight}", "label: }", {"line 5", "'shapes[0].label': empty: expected a string"}},
+      {"atlas: study.h5", "atlas: ~", {"line 2", "'atlas': empty: expected a file name"}},
+      {"label: straight}", "label: straight, name: \"\"}", {"line 5", "'shapes[0].name': empty"}},
+      {"label: straight}", "label: straight, name: s000002}", {"line 5", "'shapes[0].name': 's000002' has the form of a shape id"}},
+      {"report]", "report, mean]", {"line 7", "'stages': 'mean' given twice"}},
+      {"stages: [validate, parameterise, mean, pca, distances, classify, query, symmetry, report]", "stages: []",
+       {"line 7", "'stages': empty"}},
+      {"frame: 64, modes: 2}", "frame: 64, modes: -1}", {"line 14", "'report.modes': must be 0 to 50"}},
+      {"", "---\natlas: other.h5\n", {"bad.yaml", "holds 2 YAML documents"}},
   };
   for (const Case& c : cases) {
     std::string t = good;

@@ -152,7 +152,7 @@ TEST_CASE("retrieval: the same on 1 and 2 threads", "[stats][retrieval][slow]") 
   for (size_t i = 0; i < p.candidates.size(); ++i) CHECK(one.candidates[i].lower_bound == two.candidates[i].lower_bound);
 }
 
-TEST_CASE("retrieval: K beyond the candidates returns them all in order; bad input is refused", "[stats][retrieval]") {
+TEST_CASE("retrieval: K beyond the candidates returns them all in order, and bad input is refused", "[stats][retrieval]") {
   auto g = std::make_shared<const sphere::Grid>(16, 32);
   const auto base = synth::creature();
   const Points S = sphere::layout_from_positions(*g, base.landmark_params, base.mirror_pairs);

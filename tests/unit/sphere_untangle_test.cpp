@@ -129,7 +129,7 @@ TEST_CASE("untangling a tangle planted by a large landmark flow", "[param][untan
   }
 }
 
-TEST_CASE("untangling: a valid layout is returned as it is; bad input is refused", "[param][untangle]") {
+TEST_CASE("untangling: a valid layout is returned as it is, and bad input is refused", "[param][untangle]") {
   const mesh::TriMesh m = synth::icosphere(2);
   const Points ref = m.V.rowwise().normalized();
   Points U = ref;

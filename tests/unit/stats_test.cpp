@@ -265,7 +265,7 @@ TEST_CASE("the Karcher mean is bitwise the same on 1 and 2 threads", "[stats]") 
   }
 }
 
-TEST_CASE("classical MDS reproduces a Euclidean configuration; k-NN leave-one-out on planted clusters", "[stats]") {
+TEST_CASE("classical MDS reproduces a Euclidean configuration, and k-NN leave-one-out finds planted clusters", "[stats]") {
   // 9 points in the plane: their distance matrix is Euclidean of dimension 2, so MDS in 2-D
   // returns the configuration up to a rigid motion: every distance to round-off (1e-10)
   std::mt19937_64 rng(4);

@@ -144,7 +144,7 @@ TEST_CASE("the mirror image is an involution, keeps the landmarks at the standar
   CHECK(vg == Approx(vf).epsilon(kDiagonalChoice));
 }
 
-TEST_CASE("a mirror-symmetric creature scores at most 1% of one with a bent leg; its midpoint at most 10%",
+TEST_CASE("a mirror-symmetric creature scores at most 1% of one with a bent leg, its midpoint at most 10%",
           "[symmetry][slow]") {
   const PreShape sym = creature(kGrid);
   const PreShape asym = creature(kGrid, bent_leg());

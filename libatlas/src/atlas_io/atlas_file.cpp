@@ -1078,6 +1078,15 @@ struct AtlasWriter::Impl {
 
 void AtlasWriter::create(const std::string& path, const sphere::Grid& grid, bool overwrite) {
   h5::quiet();
+  {  // the missing folders of a new atlas are made, as for every other output
+    const fs::path parent = fs::path(path).parent_path();
+    std::error_code pe;
+    if (!parent.empty()) {
+      if (fs::exists(parent, pe) && !fs::is_directory(parent, pe))
+        throw IoError(path, parent.string() + " is not a folder, so the atlas cannot be created in it");
+      if (!fs::exists(parent, pe)) make_output_dir(parent.string());
+    }
+  }
   const std::string real = resolve_target(path);
   // the lock first: an init --force during another writer's run would hand it a different grid
   const int lock_fd = take_lock(path, real);

@@ -89,7 +89,16 @@ SurfacePair read_surface_pair(const std::string& a, const std::string& b, const 
   const auto la = landmarks::read_landmarks(landmark_files[0], ma), lb = landmarks::read_landmarks(landmark_files[1], mb);
   landmarks::check_collection({la, lb});
   const Points da = landmark_dirs(A, la), db = landmark_dirs(B, lb);
-  const Points standard = sphere::layout_from_positions(*grid, da);
+  // A's landmarks set the layout: two of them on one grid node is a problem of A's landmark file
+  const Points standard = [&] {
+    try {
+      return sphere::layout_from_positions(*grid, da);
+    } catch (const InvalidArgument& e) {
+      std::string why = e.what();
+      if (why.rfind("layout_from_positions: ", 0) == 0) why = why.substr(23);
+      throw IoError(landmark_files[0], why + " of " + A.path + " (landmarks closer than the grid spacing; a finer grid, or other landmarks)");
+    }
+  }();
   sphere::WarpResult wa, wb;
   auto warped = [&](const GridInput& in, const Points& f, const Points& dirs, sphere::WarpResult& w) {
     try {

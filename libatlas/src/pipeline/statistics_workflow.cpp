@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <chrono>
 #include <exception>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <numeric>
@@ -12,6 +13,7 @@
 
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
+#include "atlas/core/sha256.h"
 #include "atlas/core/threads.h"
 #include "atlas/pipeline/atlas_workflow.h"
 #include "atlas/pipeline/options_json.h"
@@ -382,16 +384,66 @@ shape_space::DistanceOptions task_options(const std::string& json, const std::st
 
 }  // namespace
 
+std::string shape_fingerprint(const io::AtlasReader& r, const std::string& id) {
+  const io::ShapeRecord rec = r.shape(id);
+  if (!rec.grid_surface) throw IoError(r.path(), "shape " + id + " is not parameterised");
+  const Points& f = *rec.grid_surface;
+  return sha256_hex(std::string_view(reinterpret_cast<const char*>(f.data()), static_cast<size_t>(f.size()) * sizeof(double)));
+}
+
 std::vector<DistanceTask> plan_distances(const std::string& atlas, const std::vector<std::string>& wanted,
                                          const shape_space::DistanceOptions& opts, int parts) {
   ATLAS_REQUIRE(parts >= 1, "plan_distances: parts must be >= 1");
   const DistanceJob job = prepare_distance_job(atlas, wanted, opts, false);
-  std::vector<DistanceTask> tasks(static_cast<size_t>(parts), DistanceTask{atlas, job.options_json, {}});
+  // the absolute path, so that a task runs from any folder that reaches the same file system
+  std::error_code ec;
+  const std::filesystem::path abs = std::filesystem::absolute(atlas, ec);
+  std::vector<DistanceTask> tasks(static_cast<size_t>(parts),
+                                  DistanceTask{ec ? atlas : abs.lexically_normal().string(), job.options_json, {}, {}});
   size_t next = 0;
   for (const auto& [i, j] : job.missing)
     tasks[next++ % tasks.size()].pairs.emplace_back(job.ids[static_cast<size_t>(i)], job.ids[static_cast<size_t>(j)]);
+  const io::AtlasReader r(atlas);
+  std::map<std::string, std::string> fp;
+  for (auto& t : tasks)
+    for (const auto& [a, b] : t.pairs)
+      for (const auto& id : {a, b}) {
+        if (!fp.count(id)) fp[id] = shape_fingerprint(r, id);
+        t.fingerprints[id] = fp[id];
+      }
   return tasks;
 }
+
+namespace {
+
+nlohmann::json fingerprints_json(const std::map<std::string, std::string>& fp) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [id, h] : fp) j[id] = h;
+  return j;
+}
+
+// "shapes": {id: fingerprint}; absent in files written before the fingerprints existed
+std::map<std::string, std::string> fingerprints_from(const nlohmann::json& j, const std::string& path) {
+  std::map<std::string, std::string> fp;
+  if (!j.contains("shapes")) return fp;
+  if (!j["shapes"].is_object()) throw IoError(path, "'shapes' must map shape ids to fingerprints");
+  for (const auto& [id, h] : j["shapes"].items()) {
+    if (!h.is_string()) throw IoError(path, "'shapes' must map shape ids to fingerprints");
+    fp[id] = h.get<std::string>();
+  }
+  return fp;
+}
+
+// every id of the pairs must have a fingerprint when any has (a file edited by hand otherwise)
+void require_fingerprints(const std::vector<std::pair<std::string, std::string>>& pairs,
+                          const std::map<std::string, std::string>& fp, const std::string& path) {
+  if (fp.empty()) return;
+  for (const auto& [a, b] : pairs)
+    for (const auto& id : {a, b})
+      if (!fp.count(id)) throw IoError(path, "shape " + id + " of its pairs has no fingerprint in 'shapes'");
+}
+
+}  // namespace
 
 void write_distance_task(const std::string& path, const DistanceTask& t) {
   nlohmann::json j;
@@ -399,6 +451,7 @@ void write_distance_task(const std::string& path, const DistanceTask& t) {
   j["atlas"] = t.atlas;
   j["options"] = nlohmann::json::parse(t.options_json);
   j["pairs"] = pairs_json(t.pairs);
+  if (!t.fingerprints.empty()) j["shapes"] = fingerprints_json(t.fingerprints);
   write_file_atomic(path, j.dump(1) + "\n");
 }
 
@@ -411,6 +464,8 @@ DistanceTask read_distance_task(const std::string& path) {
   t.options_json = j["options"].dump();
   task_options(t.options_json, path);  // checked here, once
   t.pairs = pairs_from(j["pairs"], path);
+  t.fingerprints = fingerprints_from(j, path);
+  require_fingerprints(t.pairs, t.fingerprints, path);
   return t;
 }
 
@@ -418,6 +473,7 @@ DistanceTaskResult run_distance_task(const DistanceTask& t) {
   DistanceTaskResult out;
   out.options_json = t.options_json;
   out.pairs = t.pairs;
+  out.fingerprints = t.fingerprints;
   out.distances.assign(t.pairs.size(), 0.0);
   if (t.pairs.empty()) return out;
   shape_space::DistanceOptions o = task_options(t.options_json, t.atlas);
@@ -427,7 +483,12 @@ DistanceTaskResult run_distance_task(const DistanceTask& t) {
     auto grid = std::make_shared<const sphere::Grid>(r.grid());
     for (const auto& [a, b] : t.pairs)
       for (const auto& id : {a, b})
-        if (!shapes.count(id)) shapes.emplace(id, load_pre_shape(r, resolve_shape(r, id), grid));
+        if (!shapes.count(id)) {
+          const auto f = t.fingerprints.find(id);
+          if (f != t.fingerprints.end() && shape_fingerprint(r, id) != f->second)
+            throw IoError(t.atlas, "shape " + id + " is not the one the task was planned for (another atlas, or the shape was replaced)");
+          shapes.emplace(id, load_pre_shape(r, resolve_shape(r, id), grid));
+        }
     o.landmarks = shapes.begin()->second.landmarks();
   }
   const int n = static_cast<int>(t.pairs.size());
@@ -454,6 +515,7 @@ void write_distance_result(const std::string& path, const DistanceTaskResult& r)
   j["options"] = nlohmann::json::parse(r.options_json);
   j["pairs"] = pairs_json(r.pairs);
   j["distances"] = r.distances;
+  if (!r.fingerprints.empty()) j["shapes"] = fingerprints_json(r.fingerprints);
   write_file_atomic(path, j.dump(1) + "\n");
 }
 
@@ -470,6 +532,9 @@ DistanceTaskResult read_distance_result(const std::string& path) {
     r.distances.push_back(d.get<double>());
   }
   if (r.distances.size() != r.pairs.size()) throw IoError(path, "as many distances as pairs are needed");
+  r.fingerprints = fingerprints_from(j, path);
+  require_fingerprints(r.pairs, r.fingerprints, path);
+  r.source = path;
   return r;
 }
 
@@ -478,8 +543,11 @@ StoredDistances merge_distances(const std::string& atlas, const std::vector<Dist
   StoredDistances out;
   if (results.empty()) return out;
   const std::string options = results.front().options_json;
+  auto where = [&](const DistanceTaskResult& r) { return r.source.empty() ? atlas : r.source; };
   for (const auto& r : results)
-    if (r.options_json != options) throw IoError(atlas, "the results were computed with different options");
+    if (r.options_json != options)
+      throw IoError(where(r), "computed with other options than " + (results.front().source.empty() ? std::string("the first result")
+                                                                                                     : results.front().source));
   io::AtlasWriter w(atlas);  // the lock before the stored matrix is read (the merged matrix replaces it whole)
   std::optional<io::DistanceMatrix> old;
   std::vector<std::string> known;
@@ -488,16 +556,29 @@ StoredDistances merge_distances(const std::string& atlas, const std::vector<Dist
     old = r.distances();
     known = r.shape_ids();
   }
-  task_options(options, atlas);  // valid options
+  task_options(options, where(results.front()));  // valid options
   if (old && !old->ids.empty() && old->options_json != options)
-    throw IoError(atlas, "the results were computed with other options than the stored distances (recompute, or store them elsewhere)");
+    throw IoError(where(results.front()), "computed with other options than the distances stored in " + atlas +
+                                              " (recompute, or store them elsewhere)");
   std::vector<std::string> ids;
-  for (const auto& r : results)
-    for (const auto& [a, b] : r.pairs)
-      for (const auto& id : {a, b}) {
-        if (std::find(known.begin(), known.end(), id) == known.end()) throw IoError(atlas, "no shape " + id + " (from a result)");
-        ids.push_back(id);
-      }
+  {
+    const io::AtlasReader r(atlas);
+    std::map<std::string, std::string> fp;  // the atlas's shapes' fingerprints, as needed
+    for (const auto& res : results)
+      for (const auto& [a, b] : res.pairs)
+        for (const auto& id : {a, b}) {
+          if (std::find(known.begin(), known.end(), id) == known.end())
+            throw IoError(where(res), "its shape " + id + " is not in " + atlas);
+          const auto f = res.fingerprints.find(id);
+          if (f != res.fingerprints.end()) {
+            if (!fp.count(id)) fp[id] = shape_fingerprint(r, id);
+            if (fp[id] != f->second)
+              throw IoError(where(res), "its shape " + id + " is not " + atlas + "'s " + id +
+                                            " (computed on another atlas, or the shape was replaced): nothing merged");
+          }
+          ids.push_back(id);
+        }
+  }
   io::DistanceMatrix M = grown_matrix(old, options, ids);
   const std::vector<std::string>& all = M.ids;
   auto index = [&](const std::string& id) { return static_cast<Eigen::Index>(std::find(all.begin(), all.end(), id) - all.begin()); };

@@ -40,6 +40,9 @@ RawGrid read_raw(const std::string& path) {
       std::istringstream hs(line);
       if (!(hs >> nt >> np) || nt < 2 || np < 3 || nt > 100000 || np > 100000)
         throw IoError(path, "line " + std::to_string(number) + ": expected a grid size 'n_theta n_phi'");
+      if (std::string extra; hs >> extra)
+        throw IoError(path, "line " + std::to_string(number) + ": expected a grid size 'n_theta n_phi', found '" + extra +
+                                "' after it");
       // the size is untrusted: every value takes at least 2 bytes ("0 "), so a declared size the
       // text cannot hold is an error before anything is allocated
       const unsigned long long declared = static_cast<unsigned long long>(nt) * np;

@@ -241,7 +241,8 @@ class AtlasReader {
 /// Exclusive writer with atomic commits (see the file comment).
 class AtlasWriter {
  public:
-  /// Create a new empty atlas (committed at once). @throws IoError if it exists and !overwrite.
+  /// Create a new empty atlas (committed at once), and the missing folders of its path.
+  /// @throws IoError if it exists and !overwrite, or a folder of its path is a file.
   static void create(const std::string& path, const sphere::Grid& grid, bool overwrite = false);
 
   /// Open an existing atlas for writing. @throws AtlasBusy, IoError.

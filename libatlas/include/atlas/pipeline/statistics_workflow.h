@@ -10,6 +10,7 @@
 ///  - mode_shapes, sample_shapes: shapes along a mode, or drawn from the model, by the exp map.
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -125,16 +126,26 @@ void store_distance_job(io::AtlasWriter& writer, const DistanceJob& job);
 /// so each has a similar share); run_distance_task computes one task without touching the atlas
 /// (it only reads it); merge_distances stores the results of any number of tasks, checking that
 /// they were computed with the atlas's options and shapes. Task and result files are JSON.
+/// Shapes are named by id and carry a fingerprint (shape_fingerprint: the SHA-256 of the stored
+/// grid surface), so that a task run against another atlas (ids are only sequence numbers), or a
+/// result merged into one, is refused instead of storing another atlas's distances; task and
+/// result files written before the fingerprints existed have none, and are taken by id alone.
 struct DistanceTask {
-  std::string atlas;                                   ///< the atlas it reads (as given to the plan)
+  std::string atlas;                                   ///< the atlas it reads (the plan's absolute path)
   std::string options_json;                            ///< shape_space::DistanceOptions, as stored with /distances
   std::vector<std::pair<std::string, std::string>> pairs;  ///< shape ids
+  std::map<std::string, std::string> fingerprints;     ///< id -> shape_fingerprint, for the ids of `pairs`
 };
 struct DistanceTaskResult {
   std::string options_json;
   std::vector<std::pair<std::string, std::string>> pairs;
   std::vector<double> distances;
+  std::map<std::string, std::string> fingerprints;     ///< the task's
+  std::string source;  ///< the file it was read from ("" when made here): merge_distances names it in errors
 };
+/// SHA-256 (hex) of a shape's stored grid surface, the identity of the shape a distance is of.
+/// @throws IoError (no such shape, not parameterised).
+std::string shape_fingerprint(const io::AtlasReader& r, const std::string& id);
 std::vector<DistanceTask> plan_distances(const std::string& atlas, const std::vector<std::string>& ids,
                                          const shape_space::DistanceOptions& opts, int parts);
 /// @throws IoError naming the file (unreadable, not a task, bad options).
@@ -144,7 +155,9 @@ DistanceTaskResult run_distance_task(const DistanceTask& task);
 void write_distance_result(const std::string& path, const DistanceTaskResult& result);
 DistanceTaskResult read_distance_result(const std::string& path);
 /// Store the results' pairs in /distances (over the union of the shapes), one commit.
-/// @throws IoError (options differ from each other, unknown shape), AtlasBusy.
+/// @throws IoError naming the result's file where it has one (options differ from each other or
+///         from the stored matrix's, unknown shape, a fingerprint that is not the atlas's shape's:
+///         the result is of another atlas, or the shape was replaced), AtlasBusy.
 StoredDistances merge_distances(const std::string& atlas, const std::vector<DistanceTaskResult>& results);
 
 /// A new mesh classified against the labelled shapes of an atlas without storing it: read and
