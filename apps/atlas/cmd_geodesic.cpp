@@ -2,6 +2,7 @@
 // atlas geodesic ATLAS --fixed ID --moving ID          two parameterised shapes of an atlas (stored)
 #include <chrono>
 #include <iomanip>
+#include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -86,6 +87,16 @@ std::vector<std::pair<std::string, double>> time_parts(const std::string& input_
 void export_path(const std::string& dir, const sphere::Grid& g, const geodesic::PathResult& p, std::ostream& out = std::cout) {
   pipeline::write_path(dir, g, p.path);
   out << "wrote " << p.path.size() << " surfaces to " << dir << "/path_*.ply (same colour = corresponding points)\n";
+  // surfaces of an earlier, longer export stay beside this one: said, not deleted (not ours to remove)
+  int stale = 0;
+  for (int k = static_cast<int>(p.path.size());; ++k) {
+    const std::string f = pipeline::path_files(dir, k + 1).back();
+    if (!std::filesystem::exists(f)) break;
+    ++stale;
+  }
+  if (stale)
+    std::cerr << "atlas: note: " << dir << " also holds " << stale << " path_NN.ply files from an earlier, longer export (from path_"
+              << (p.path.size() < 10 ? "0" : "") << p.path.size() << ".ply on), which are not of this path\n";
 }
 
 int run_geodesic(const GeodesicArgs& a) {

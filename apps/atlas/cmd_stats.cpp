@@ -26,6 +26,14 @@
 namespace atlas::app {
 namespace {
 
+// A list option naming the same shape twice (as written; a name and the id of one shape are
+// found by the library)
+void check_distinct(const std::vector<std::string>& v, const char* option) {
+  for (size_t i = 0; i < v.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      if (v[i] == v[j]) throw UsageError(std::string(option) + ": " + v[i] + " is given twice");
+}
+
 struct MeanArgs {
   std::string atlas, label, name = "mean";
   std::vector<std::string> shapes;
@@ -37,6 +45,7 @@ struct MeanArgs {
 int run_mean(const MeanArgs& a) {
   const CommandClock clock;
   if (!a.label.empty() && !a.shapes.empty()) throw UsageError("give --class or --shapes, not both");
+  check_distinct(a.shapes, "--shapes");
   std::vector<std::string> ids = a.shapes;
   if (ids.empty()) ids = pipeline::shapes_of_class(io::AtlasReader(a.atlas), a.label);
   stats::KarcherOptions o;
@@ -225,6 +234,7 @@ int run_distances(const DistancesArgs& a) {
   if (a.mpi && (a.plan > 0 || !a.merge.empty() || !a.task.empty()))
     throw UsageError("--mpi computes the missing pairs itself: not with --plan, --task or --merge");
   check_distances_mode(a);
+  check_distinct(a.shapes, "--shapes");
   if (!a.task.empty()) {  // run one task of a plan: reads the atlas, writes only the result file
     if (a.out.empty()) throw UsageError("--task needs -o RESULT.json");
     check_outputs({a.out}, a.force);

@@ -360,6 +360,8 @@ TEST_CASE("exit codes: 2 for every usage error, with CLI11's own codes mapped, a
       {{"register", g, g, "--grid", "5000", "5000"}, "N_THETA must be at most 4096"},
       {{"register", g, g, "--landmarks", g, g, "--no-rotation-search"}, "--no-rotation-search is for registrations without landmarks"},
       {{"run", dir + "/none.yaml", "--quiet", "--verbose"}, "excludes"},
+      {{"mean", dir + "/none.h5", "--shapes", "s000001,s000001"}, "--shapes: s000001 is given twice"},
+      {{"distances", dir + "/none.h5", "--shapes", "s000001,s000002,s000001"}, "--shapes: s000001 is given twice"},
       {{"register", g, g, "--bogus"}, "bogus"},
       {{"register", g, g, "--degrees", "3,6", "--iterations", "5"}, "same number of levels"},
       {{"add", dir + "/none.h5", dir + "/s.off"}, "--landmarks FILE is required"},
@@ -392,6 +394,12 @@ TEST_CASE("exit codes: 2 for every usage error, with CLI11's own codes mapped, a
     CHECK(r.status == 1);
     CHECK(contains(r.output, "zero.grid.txt: not a usable surface"));
   }
+  // a longer earlier export in the folder: its extra surfaces are named, not left unsaid
+  REQUIRE(run_atlas_cli({"geodesic", g, g, "--steps", "4", "--export", dir + "/gx"}).status == 0);
+  const auto shorter = run_atlas_cli({"geodesic", g, g, "--steps", "2", "--export", dir + "/gx", "--force"});
+  INFO(shorter.output);
+  CHECK(shorter.status == 0);
+  CHECK(contains(shorter.output, "also holds 2 path_NN.ply files from an earlier, longer export (from path_03.ply on)"));
   CHECK(run_atlas_cli({"--help"}).status == 0);
   CHECK(run_atlas_cli({"register", "--help"}).status == 0);
   CHECK(run_atlas_cli({"--version"}).status == 0);

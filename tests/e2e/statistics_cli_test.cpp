@@ -304,7 +304,12 @@ TEST_CASE("distance tasks run from any folder, a result of another atlas is refu
   // the atlas's absolute path
   const std::string sh = "/bin/sh";
   auto in_dir = [&](const std::string& where, const std::string& cmd) {
-    return test::run_process(sh, {"-c", "cd \"$0\" && exec \"$1\" " + cmd, where, test::atlas_program()});
+    std::vector<std::string> args;  // built one by one (an initializer list of temporaries trips -Warray-bounds)
+    args.push_back("-c");
+    args.push_back("cd \"$0\" && exec \"$1\" " + cmd);
+    args.push_back(where);
+    args.push_back(test::atlas_program());
+    return test::run_process(sh, args);
   };
   REQUIRE(in_dir(dir, "distances other.h5 --plan 1 -o plan_other").status == 0);
   CHECK_THAT(read_file(dir + "/plan_other/task_000.json"), Catch::Contains("\"atlas\": \"" + other + "\""));
