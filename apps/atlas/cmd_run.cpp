@@ -13,6 +13,7 @@
 
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
+#include "atlas/pipeline/atlas_workflow.h"
 #include "atlas/study/study.h"
 #include "commands.h"
 #include "progress.h"
@@ -96,7 +97,7 @@ std::vector<MeshEntry> read_mesh_list(const std::string& file, const YAML::Node&
     }
     const std::string name = e["name"] ? get<std::string>(file, e, "name", where, "a string", "") : "";
     if (e["name"] && name.empty()) fail(file, e["name"], where + ".name", "empty (leave it out for the file's stem)");
-    if (name.size() == 7 && name[0] == 's' && name.find_first_not_of("0123456789", 1) == std::string::npos)
+    if (pipeline::has_shape_id_form(name))
       fail(file, e["name"], where + ".name", "'" + name + "' has the form of a shape id (s and 6 digits), so it could never be "
                                              "found by name: choose another");
     if (meshes.size() > 1 && !name.empty() && name.find("{stem}") == std::string::npos)

@@ -2,6 +2,7 @@
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <type_traits>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -28,10 +29,15 @@ namespace {
 
 // A list option naming the same shape twice (as written; a name and the id of one shape are
 // found by the library)
-void check_distinct(const std::vector<std::string>& v, const char* option) {
+template <class T>
+void check_distinct(const std::vector<T>& v, const char* option) {
+  auto text = [](const T& x) {
+    if constexpr (std::is_same_v<T, std::string>) return x;
+    else return std::to_string(x);
+  };
   for (size_t i = 0; i < v.size(); ++i)
     for (size_t j = 0; j < i; ++j)
-      if (v[i] == v[j]) throw UsageError(std::string(option) + ": " + v[i] + " is given twice");
+      if (v[i] == v[j]) throw UsageError(std::string(option) + ": " + text(v[i]) + " is given twice");
 }
 
 struct MeanArgs {
@@ -400,9 +406,7 @@ void print_loo(const std::string& what, int k, const stats::LooResult& r) {
 }
 
 int run_classify(const ClassifyArgs& a) {
-  for (size_t i = 0; i < a.k.size(); ++i)
-    for (size_t j = 0; j < i; ++j)
-      if (a.k[i] == a.k[j]) throw UsageError("--k " + std::to_string(a.k[i]) + " is given twice");
+  check_distinct(a.k, "--k");
   if (!a.mesh.empty()) {  // a new mesh, not stored
     if (a.loo) throw UsageError("give a mesh or --loo, not both");
     if (a.landmarks.empty()) throw UsageError("classifying a mesh needs --landmarks FILE");

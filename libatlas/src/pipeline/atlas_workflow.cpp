@@ -76,12 +76,16 @@ TypicalItem typical_item(const std::vector<AddItem>& items, const MeshInputOptio
   return t;
 }
 
+bool has_shape_id_form(const std::string& name) {
+  return name.size() == 7 && name[0] == 's' && name.find_first_not_of("0123456789", 1) == std::string::npos;
+}
+
 AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& items, const AddOptions& o,
                       const std::function<void(const AddEvent&)>& on_event) {
   ATLAS_REQUIRE(o.batch >= 1, "add_shapes: batch must be >= 1");
   // a name given that has the form of a shape id could never be found by name (an id wins)
   for (const AddItem& it : items)
-    if (it.name.size() == 7 && it.name[0] == 's' && it.name.find_first_not_of("0123456789", 1) == std::string::npos)
+    if (has_shape_id_form(it.name))
       throw InvalidArgument("the name '" + it.name + "' (for " + it.mesh +
                             ") has the form of a shape id (s and 6 digits), so it could never be found by name: choose another");
   auto emit = [&](AddEvent e) {

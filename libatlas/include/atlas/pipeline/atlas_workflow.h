@@ -100,6 +100,10 @@ AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& item
 /// there is none, or when several shapes have that name (names need not be unique).
 std::string resolve_shape(const io::AtlasReader& atlas, const std::string& id_or_name);
 
+/// True for a name of the form of a shape id ('s' and 6 digits): such a name could never be found
+/// by name (resolve_shape takes an id first), so add_shapes refuses it.
+bool has_shape_id_form(const std::string& name);
+
 /// A parameterised shape of an atlas as a pre-shape: its grid surface with the atlas's standard
 /// landmark positions. @param grid  shared by the pre-shapes of one atlas (made when null)
 /// @throws IoError (no such shape, not parameterised).
