@@ -60,9 +60,17 @@ set_source_files_properties(src/sphere/angles.cpp PROPERTIES SKIP_UNITY_BUILD_IN
                             COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 
 atlas_add_module(basis SOURCES src/basis/real_sh.cpp src/basis/tangent_basis.cpp src/basis/tangent_transform.cpp
+          src/basis/ring_sums.cpp
   DEPS atlas::sphere)
+# the transforms' azimuthal sums, cloned for AVX2: compiled on their own (ring_sums.h)
+set_source_files_properties(src/basis/ring_sums.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 
-atlas_add_module(qmap SOURCES src/qmap/surface.cpp src/qmap/procrustes.cpp src/qmap/q_derivative.cpp DEPS atlas::sphere)
+atlas_add_module(qmap SOURCES src/qmap/surface.cpp src/qmap/procrustes.cpp src/qmap/q_derivative.cpp
+          src/qmap/area_kernels.cpp
+  DEPS atlas::sphere)
+# the area factor's vectorised ring kernel: flags that change no result (area_kernels.h)
+set_source_files_properties(src/qmap/area_kernels.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON
+                            COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 
 atlas_add_module(synth SOURCES src/synth/shapes.cpp src/synth/icosphere.cpp
   DEPS atlas::mesh atlas::sphere atlas::basis)

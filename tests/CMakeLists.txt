@@ -64,7 +64,7 @@ atlas_add_test(test_mesh unit/mesh_io_test.cpp unit/mesh_check_test.cpp unit/clo
 atlas_add_test(test_landmarks unit/landmark_set_test.cpp unit/laplace_test.cpp unit/mobius_voting_test.cpp unit/orientation_vote_test.cpp unit/typical_shape_test.cpp)
 atlas_add_test(test_sphere unit/grid_test.cpp unit/s2_test.cpp unit/landmark_flow_test.cpp)
 atlas_add_test(test_basis unit/real_sh_test.cpp unit/tangent_basis_test.cpp unit/tangent_transform_test.cpp)
-atlas_add_test(test_qmap unit/surface_test.cpp unit/procrustes_test.cpp unit/q_derivative_test.cpp)
+atlas_add_test(test_qmap unit/surface_test.cpp unit/procrustes_test.cpp unit/q_derivative_test.cpp unit/kernels_test.cpp)
 atlas_add_test(test_synth unit/shapes_test.cpp)
 atlas_add_test(test_cli e2e/cli_validate_test.cpp e2e/landmarks_cli_test.cpp)
 add_dependencies(test_cli atlas)

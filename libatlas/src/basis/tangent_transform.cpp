@@ -6,14 +6,16 @@
 #include "atlas/basis/real_sh.h"
 #include "atlas/basis/tangent_basis.h"
 #include "atlas/core/error.h"
+#include "ring_sums.h"
 
 namespace atlas::basis {
 namespace {
 
-// The analyses sum over the nodes of a ring in order, for kCsBlock (cos, sin) entries at a time
-// held in registers; the table's rows are padded with zeros to a whole number of blocks.
-constexpr int kCsBlock = 6;
+// The analyses' azimuthal sums (ring_sums.h) read the interleaved (cos, sin) table in blocks of
+// rows; the table's rows are padded with zeros to a whole number of blocks.
+constexpr int kCsBlock = detail::kFourierBlock;
 static_assert(kCsBlock % 2 == 0, "a block holds whole (cos, sin) pairs");
+constexpr int kMaxRows = (2 * 101 + kCsBlock - 1) / kCsBlock * kCsBlock;  // degree 100
 int cs_rows(int L) { return (2 * (L + 1) + kCsBlock - 1) / kCsBlock * kCsBlock; }
 
 }  // namespace
@@ -48,42 +50,24 @@ Eigen::VectorXd TangentTransform::analyse(const Eigen::VectorXd& ut, const Eigen
   ATLAS_REQUIRE(ut.size() == grid_.size() && up.size() == grid_.size() && (!h || h->size() == grid_.size()),
                 "TangentTransform::analyse: field sizes do not match the grid");
   // Fourier sums per ring: F(i, m, k) for k in {ut cos, ut sin, up cos, up sin, h cos, h sin}.
-  // Each sum runs over j in order, kCsBlock of the (m, cos/sin) sums at a time held in registers
-  // (those sums are independent, so the numbers are those of a plain loop over j per m).
-  const int nm = L + 1, stride = static_cast<int>(cs_.rows());
+  // Each sum runs over j in order (ring_fourier_sums), so the numbers are those of a plain loop
+  // over j per m.
+  const int nm = L + 1, stride = static_cast<int>(cs_.rows()), rows = cs_rows(L);
   Eigen::MatrixXd F(nt, 6 * nm);
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < nt; ++i) {
-    const double* a = ut.data() + i * np;
-    const double* b = up.data() + i * np;
-    const double* c = h ? h->data() + i * np : nullptr;
-    double sa[kCsBlock], sb[kCsBlock], sc[kCsBlock];  // (cos m, sin m) pairs of ut, up, h
+    double sa[kMaxRows], sb[kMaxRows], sc[kMaxRows] = {};  // (cos m, sin m) pairs of ut, up, h
+    detail::ring_fourier_sums(np, rows, stride, cs_.data(), ut.data() + i * np, sa);
+    detail::ring_fourier_sums(np, rows, stride, cs_.data(), up.data() + i * np, sb);
+    if (h) detail::ring_fourier_sums(np, rows, stride, cs_.data(), h->data() + i * np, sc);
     const double w = grid_.ring_weight(i);
-    for (int k0 = 0; k0 < 2 * nm; k0 += kCsBlock) {  // a block of pairs held in registers over the ring
-      for (int k = 0; k < kCsBlock; ++k) sa[k] = sb[k] = sc[k] = 0;
-      for (int j = 0; j < np; ++j) {
-        const double* cs = cs_.data() + j * stride + k0;  // (cos m phi_j, sin m phi_j), m = k0 / 2 ..
-        const double aj = a[j], bj = b[j];
-#pragma GCC unroll 6
-        for (int k = 0; k < kCsBlock; ++k) {
-          sa[k] += aj * cs[k];
-          sb[k] += bj * cs[k];
-        }
-        if (c) {
-          const double cj = c[j];
-#pragma GCC unroll 6
-          for (int k = 0; k < kCsBlock; ++k) sc[k] += cj * cs[k];
-        }
-      }
-      for (int k = 0; k < kCsBlock && k0 + k < 2 * nm; k += 2) {
-        const int m = (k0 + k) / 2;
-        F(i, 6 * m + 0) = w * sa[k];
-        F(i, 6 * m + 1) = w * sa[k + 1];
-        F(i, 6 * m + 2) = w * sb[k];
-        F(i, 6 * m + 3) = w * sb[k + 1];
-        F(i, 6 * m + 4) = w * sc[k];
-        F(i, 6 * m + 5) = w * sc[k + 1];
-      }
+    for (int m = 0; m < nm; ++m) {
+      F(i, 6 * m + 0) = w * sa[2 * m];
+      F(i, 6 * m + 1) = w * sa[2 * m + 1];
+      F(i, 6 * m + 2) = w * sb[2 * m];
+      F(i, 6 * m + 3) = w * sb[2 * m + 1];
+      F(i, 6 * m + 4) = w * sc[2 * m];
+      F(i, 6 * m + 5) = w * sc[2 * m + 1];
     }
   }
   const double r2 = std::sqrt(2.0);
@@ -151,21 +135,10 @@ void TangentTransform::synthesise(const Eigen::VectorXd& a, int L, Eigen::Vector
         sp[m] += -gp * mq + cm * dp;
       }
     }
-    // v(j) = sum over m in order of (c cos + s sin), vectorised over j with the transposed
-    // tables (n_phi x (L_+1), contiguous in j): the same sums in the same order per node
-    double* x = vt.data() + i * np;
-    double* y = vp.data() + i * np;
-    for (int j = 0; j < np; ++j) x[j] = y[j] = 0;
-    for (int m = 0; m < nm; ++m) {
-      const double* co = cos_t_.data() + m * np;
-      const double* si = sin_t_.data() + m * np;
-      const double a0 = ct[m], a1 = st[m], b0 = cp[m], b1 = sp[m];
-#pragma omp simd
-      for (int j = 0; j < np; ++j) {
-        x[j] += a0 * co[j] + a1 * si[j];
-        y[j] += b0 * co[j] + b1 * si[j];
-      }
-    }
+    // v(j) = sum over m in order of (c cos + s sin) (ring_synthesis): the same sums in the same
+    // order per node
+    detail::ring_synthesis(np, nm, cos_t_.data(), sin_t_.data(), ct, st, vt.data() + i * np);
+    detail::ring_synthesis(np, nm, cos_t_.data(), sin_t_.data(), cp, sp, vp.data() + i * np);
   }
 }
 
@@ -176,25 +149,16 @@ Eigen::MatrixXd TangentTransform::analyse_scalar(const Eigen::MatrixXd& U, int L
   const Eigen::Index nc = U.cols();
   // per ring and column: weighted cos/sin sums, F(i, (c * nm + m) * 2 + {0, 1})
   Eigen::MatrixXd F(nt, nc * nm * 2);
-  // the sums over j in order, a block of (m, cos/sin) pairs at a time (as in analyse)
-  const int stride = static_cast<int>(cs_.rows());
+  // the sums over j in order (ring_fourier_sums, as in analyse)
+  const int stride = static_cast<int>(cs_.rows()), rows = cs_rows(L);
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < nt; ++i)
     for (Eigen::Index c = 0; c < nc; ++c) {
-      const double* u = U.col(c).data() + i * np;
-      for (int k0 = 0; k0 < 2 * nm; k0 += kCsBlock) {
-        double acc[kCsBlock] = {};
-        for (int j = 0; j < np; ++j) {
-          const double* cs = cs_.data() + j * stride + k0;
-          const double uj = u[j];
-#pragma GCC unroll 6
-          for (int k = 0; k < kCsBlock; ++k) acc[k] += uj * cs[k];
-        }
-        for (int k = 0; k < kCsBlock && k0 + k < 2 * nm; k += 2) {
-          const int m = (k0 + k) / 2;
-          F(i, (c * nm + m) * 2) = grid_.ring_weight(i) * acc[k];
-          F(i, (c * nm + m) * 2 + 1) = grid_.ring_weight(i) * acc[k + 1];
-        }
+      double acc[kMaxRows];
+      detail::ring_fourier_sums(np, rows, stride, cs_.data(), U.col(c).data() + i * np, acc);
+      for (int m = 0; m < nm; ++m) {
+        F(i, (c * nm + m) * 2) = grid_.ring_weight(i) * acc[2 * m];
+        F(i, (c * nm + m) * 2 + 1) = grid_.ring_weight(i) * acc[2 * m + 1];
       }
     }
   const double r2 = std::sqrt(2.0);
@@ -237,16 +201,8 @@ Eigen::MatrixXd TangentTransform::synthesise_scalar(const Eigen::MatrixXd& C, in
           as[m] += C(sh_index(l, -m), c) * p;
         }
       }
-      // the sums over m in order per node, vectorised over j (as in synthesise)
-      double* v = out.col(c).data() + i * np;
-      for (int j = 0; j < np; ++j) v[j] = 0;
-      for (int m = 0; m < nm; ++m) {
-        const double* co = cos_t_.data() + m * np;
-        const double* si = sin_t_.data() + m * np;
-        const double a = ac[m], b = as[m];
-#pragma omp simd
-        for (int j = 0; j < np; ++j) v[j] += a * co[j] + b * si[j];
-      }
+      // the sums over m in order per node (ring_synthesis, as in synthesise)
+      detail::ring_synthesis(np, nm, cos_t_.data(), sin_t_.data(), ac, as, out.col(c).data() + i * np);
     }
   return out;
 }

@@ -5,6 +5,7 @@
 
 #include "atlas/core/error.h"
 #include "atlas/sphere/grid_ops.h"
+#include "area_kernels.h"
 
 namespace atlas::qmap {
 namespace {
@@ -53,12 +54,18 @@ Points diff_phi_t(const sphere::Grid& g, const Points& B) {
   const double s = 1.0 / (2.0 * g.dphi());
   Points out(g.size(), 3);
   // (D^T B)_j = (B_{j-1} - B_{j+1}) s, periodic
+  // within a ring (contiguous) a flat loop over its numbers, the two seam columns on their own
 #pragma omp parallel for schedule(static)
-  for (int i = 0; i < nt; ++i)
-    for (int j = 0; j < np; ++j) {
-      const int k = g.index(i, j), km = g.index(i, g.prev_column(j)), kp = g.index(i, g.next_column(j));
-      for (int c = 0; c < 3; ++c) out(k, c) = (B(km, c) - B(kp, c)) * s;
+  for (int i = 0; i < nt; ++i) {
+    const Eigen::Index r = 3 * static_cast<Eigen::Index>(g.index(i, 0));
+    const double* b = B.data() + r;
+    double* o = out.data() + r;
+    for (int c = 0; c < 3; ++c) {  // j = 0 and j = np - 1
+      o[c] = (b[3 * (np - 1) + c] - b[3 + c]) * s;
+      o[3 * (np - 1) + c] = (b[3 * (np - 2) + c] - b[c]) * s;
     }
+    for (int e = 3; e < 3 * (np - 1); ++e) o[e] = (b[e - 3] - b[e + 3]) * s;
+  }
   return out;
 }
 }  // namespace
@@ -71,16 +78,13 @@ QDerivative::QDerivative(const sphere::Grid& g, const Points& f) : grid_(&g), f_
   area_.resize(g.size());
   clamped_.resize(g.size());
   sqrt_area_.resize(g.size());
+  // a = (ft x fp) / sin, |a|, max(|a|, kMinArea) and its root, ring by ring (area_kernels.h)
 #pragma omp parallel for schedule(static)
-  for (int i = 0; i < g.n_theta(); ++i)  // ring by ring: no integer division per node
-    for (int k = i * g.n_phi(), end = k + g.n_phi(); k < end; ++k) {
-      const double inv_s = 1.0 / g.sin_theta()[i];
-      const Vec3 a = Vec3(ft_.row(k)).cross(Vec3(fp_.row(k))) * inv_s;
-      a_.row(k) = a.transpose();
-      area_[k] = a.norm();
-      clamped_[k] = std::max(area_[k], kMinArea);
-      sqrt_area_[k] = std::sqrt(clamped_[k]);
-    }
+  for (int i = 0; i < g.n_theta(); ++i) {
+    const Eigen::Index k = g.index(i, 0);
+    detail::ring_area_normals(g.n_phi(), ft_.data() + 3 * k, fp_.data() + 3 * k, 1.0 / g.sin_theta()[i], kMinArea,
+                              a_.data() + 3 * k, area_.data() + k, clamped_.data() + k, sqrt_area_.data() + k);
+  }
 }
 
 Eigen::VectorXd QDerivative::area_factor_derivative(const Points& df) const {
@@ -112,12 +116,12 @@ Points QDerivative::apply(const Points& df) const {
 void QDerivative::through_da(const Points& beta, Points& dt, Points& dp) const {
   const sphere::Grid& g = *grid_;
   Points A(g.size(), 3), B(g.size(), 3);
+  // A = w (fp x beta), B = w (beta x ft), ring by ring (area_kernels.h)
 #pragma omp parallel for schedule(static)
-  for (int k = 0; k < g.size(); ++k) {
-    const double w = g.weights()[k];
-    const Vec3 b = beta.row(k);
-    A.row(k) = w * Vec3(fp_.row(k)).cross(b);
-    B.row(k) = w * b.cross(Vec3(ft_.row(k)));
+  for (int i = 0; i < g.n_theta(); ++i) {
+    const Eigen::Index k = g.index(i, 0);
+    detail::cross_weighted(g.n_phi(), g.weights().data() + k, fp_.data() + 3 * k, ft_.data() + 3 * k,
+                           beta.data() + 3 * k, A.data() + 3 * k, B.data() + 3 * k);
   }
   dt = diff_theta_t(g, A);
   dp = diff_phi_t(g, B);

@@ -5,6 +5,7 @@
 
 #include "atlas/core/error.h"
 #include "atlas/sphere/grid_ops.h"
+#include "area_kernels.h"
 
 namespace atlas::qmap {
 
@@ -33,14 +34,27 @@ Eigen::VectorXd area_factor(const sphere::Grid& g, const Points& f) {
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < nt; ++i) {
     const double inv_s = 1.0 / g.sin_theta()[i];
-    for (int j = 0; j < np; ++j) {
-      // the neighbours of sphere::diff_theta and diff_phi
-      const int up = i > 0 ? g.index(i - 1, j) : g.index(0, g.across_pole(j));
-      const int dn = i < nt - 1 ? g.index(i + 1, j) : g.index(nt - 1, g.across_pole(j));
-      const int r = g.index(i, 0);
-      const Vec3 ft = ((f.row(dn) - f.row(up)) * st).transpose();
-      const Vec3 fp = ((f.row(r + g.next_column(j)) - f.row(r + g.prev_column(j))) * sp).transpose();
+    const int r = g.index(i, 0);
+    // node r + j from its neighbours (those of sphere::diff_theta and diff_phi): rows up, dn of
+    // the theta difference, jp, jm of the phi difference; the same arithmetic for every node
+    auto node = [&](int j, int up, int dn, int jp, int jm) {
+      using Row = Eigen::Map<const Vec3>;
+      const double* fd = f.data();
+      const Vec3 ft = (Row(fd + 3 * dn) - Row(fd + 3 * up)) * st;
+      const Vec3 fp = (Row(fd + 3 * jp) - Row(fd + 3 * jm)) * sp;
       af[r + j] = (ft.cross(fp) * inv_s).norm();
+    };
+    if (i > 0 && i < nt - 1) {  // an inner ring: the neighbours without branches, but at the seam
+      node(0, r - np, r + np, r + 1, r + np - 1);
+      const double* fd = f.data() + 3 * static_cast<Eigen::Index>(r + 1);  // node (i, 1)
+      detail::ring_area_factor(np - 2, fd - 3 * np, fd, fd + 3 * np, st, sp, inv_s, af.data() + r + 1);
+      node(np - 1, r - 1, r + 2 * np - 1, r, r + np - 2);
+    } else {
+      for (int j = 0; j < np; ++j) {
+        const int up = i > 0 ? g.index(i - 1, j) : g.index(0, g.across_pole(j));
+        const int dn = i < nt - 1 ? g.index(i + 1, j) : g.index(nt - 1, g.across_pole(j));
+        node(j, up, dn, r + g.next_column(j), r + g.prev_column(j));
+      }
     }
   }
   return af;

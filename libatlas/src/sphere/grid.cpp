@@ -40,6 +40,23 @@ Grid::Grid(int n_theta, int n_phi) : n_theta_(n_theta), n_phi_(n_phi) {
       e_phi_.row(k) << -sp, cp, 0.0;
     }
   }
+  // min_jacobian's reference volumes, the expression it used to evaluate on every call
+  triangle_volumes_.resize(2 * n);
+  auto volume = [](const Vec3& a, const Vec3& b, const Vec3& c) { return a.dot(b.cross(c)); };
+  for (int i = 0; i + 1 < n_theta; ++i)
+    for (int j = 0; j < n_phi; ++j) {
+      const int jn = next_column(j);
+      const int a = index(i, j), b = index(i, jn), c = index(i + 1, j), d = index(i + 1, jn);
+      triangle_volumes_[2 * a] = volume(points_.row(a), points_.row(c), points_.row(d));
+      triangle_volumes_[2 * a + 1] = volume(points_.row(a), points_.row(d), points_.row(b));
+    }
+  const int north = 2 * n_phi * (n_theta - 1), south = north + n_phi;
+  for (int j = 0; j < n_phi; ++j) {
+    const int jn = next_column(j);
+    triangle_volumes_[north + j] = volume(Vec3(0, 0, 1), points_.row(index(0, j)), points_.row(index(0, jn)));
+    triangle_volumes_[south + j] =
+        volume(Vec3(0, 0, -1), points_.row(index(n_theta - 1, jn)), points_.row(index(n_theta - 1, j)));
+  }
 }
 
 }  // namespace atlas::sphere

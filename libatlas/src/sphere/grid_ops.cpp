@@ -18,33 +18,59 @@ void require_rows(const Grid& g, const M& f, const char* what) {
                                           " rows, the grid has " + std::to_string(g.size()) + " nodes");
 }
 
-// Generic central difference in theta for a row-major N x C array.
+// Generic central difference in theta for a row-major N x C array (C = 3 or 1). A ring's nodes
+// are contiguous, so an inner ring is one flat loop over its C n_phi numbers; the two rings next
+// to the poles take their ghost neighbours across the pole. Every number is (f(dn) - f(up)) s.
 template <class M>
 M diff_theta_impl(const Grid& g, const M& f) {
   require_rows(g, f, "diff_theta");
+  constexpr int C = M::ColsAtCompileTime;
+  static_assert(C == 1 || C == 3, "diff_theta: N x 3 or N x 1 fields");
   const int nt = g.n_theta(), np = g.n_phi();
   const double s = 1.0 / (2.0 * g.dtheta());
   M out(f.rows(), f.cols());
+  const double* fd = f.data();
+  double* od = out.data();
 #pragma omp parallel for schedule(static)
-  for (int i = 0; i < nt; ++i)
+  for (int i = 0; i < nt; ++i) {
+    if (i > 0 && i < nt - 1) {
+      const double* up = fd + static_cast<Eigen::Index>(C) * g.index(i - 1, 0);
+      const double* dn = fd + static_cast<Eigen::Index>(C) * g.index(i + 1, 0);
+      double* o = od + static_cast<Eigen::Index>(C) * g.index(i, 0);
+      for (int e = 0; e < C * np; ++e) o[e] = (dn[e] - up[e]) * s;
+      continue;
+    }
     for (int j = 0; j < np; ++j) {
       const int up = i > 0 ? g.index(i - 1, j) : g.index(0, g.across_pole(j));
       const int dn = i < nt - 1 ? g.index(i + 1, j) : g.index(nt - 1, g.across_pole(j));
-      out.row(g.index(i, j)) = (f.row(dn) - f.row(up)) * s;
+      const int k = g.index(i, j);
+      for (int c = 0; c < C; ++c) od[C * k + c] = (fd[C * dn + c] - fd[C * up + c]) * s;
     }
+  }
   return out;
 }
 
+// The same in phi: within a ring (contiguous) a flat loop, the two seam columns on their own.
 template <class M>
 M diff_phi_impl(const Grid& g, const M& f) {
   require_rows(g, f, "diff_phi");
+  constexpr int C = M::ColsAtCompileTime;
+  static_assert(C == 1 || C == 3, "diff_phi: N x 3 or N x 1 fields");
   const int nt = g.n_theta(), np = g.n_phi();
   const double s = 1.0 / (2.0 * g.dphi());
   M out(f.rows(), f.cols());
+  const double* fd = f.data();
+  double* od = out.data();
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < nt; ++i) {
-    const int r = g.index(i, 0);
-    for (int j = 0; j < np; ++j) out.row(r + j) = (f.row(r + g.next_column(j)) - f.row(r + g.prev_column(j))) * s;
+    const Eigen::Index r = static_cast<Eigen::Index>(C) * g.index(i, 0);  // the ring's first number
+    const double* fr = fd + r;
+    double* o = od + r;
+    for (int c = 0; c < C; ++c) {  // j = 0 and j = np - 1
+      o[c] = (fr[C + c] - fr[C * (np - 1) + c]) * s;
+      o[C * (np - 1) + c] = (fr[c] - fr[C * (np - 2) + c]) * s;
+    }
+    for (int e = C; e < C * (np - 1); ++e) o[e] = (fr[e + C] - fr[e - C]) * s;
   }
   return out;
 }
@@ -55,28 +81,44 @@ struct Stencil {
   double w[4];
 };
 
-// t = theta / dtheta - 0.5, u = phi / dphi (detail::grid_coordinates)
-Stencil stencil(const Grid& g, double t, double u) {
+// floor(x) for |x| < 2^31 without a call or a rounding-mode instruction (baseline x86-64 has
+// no roundsd): the same integer as static_cast<int>(std::floor(x))
+[[gnu::always_inline]] inline int floor_int(double x) {
+  const int i = static_cast<int>(x);  // truncates toward zero
+  return static_cast<double>(i) > x ? i - 1 : i;
+}
+
+// t = theta / dtheta - 0.5, u = phi / dphi (detail::grid_coordinates). Inlined into the block
+// loop of for_each_stencil; the arithmetic of the weights is that of the plain formula, so the
+// numbers do not depend on the path taken (a ring pair inside the grid, or one across a pole).
+[[gnu::always_inline]] inline Stencil stencil(const Grid& g, double t, double u) {
   const int nt = g.n_theta(), np = g.n_phi();
-  int i0 = static_cast<int>(std::floor(t));
-  i0 = std::clamp(i0, -1, nt - 1);
+  const int i0 = std::clamp(floor_int(t), -1, nt - 1);
   const double a = std::clamp(t - i0, 0.0, 1.0);
-  int j0 = static_cast<int>(std::floor(u));
+  int j0 = floor_int(u);
   const double b = std::clamp(u - j0, 0.0, 1.0);
   // phi is in [0, 2 pi): j0 is in [0, np] (np only by round-off); no integer division on this hot path
   if (j0 >= np) j0 -= np;
   if (j0 < 0) j0 += np;
   const int j1 = g.next_column(j0);
-  auto node = [&](int i, int j) {
-    if (i < 0) return g.index(0, g.across_pole(j));
-    if (i >= nt) return g.index(nt - 1, g.across_pole(j));
-    return g.index(i, j);
-  };
   Stencil s;
-  s.k[0] = node(i0, j0);
-  s.k[1] = node(i0, j1);
-  s.k[2] = node(i0 + 1, j0);
-  s.k[3] = node(i0 + 1, j1);
+  if (i0 >= 0 && i0 + 1 < nt) {  // both rings inside the grid (all but the polar caps)
+    const int r = i0 * np;
+    s.k[0] = r + j0;
+    s.k[1] = r + j1;
+    s.k[2] = r + np + j0;
+    s.k[3] = r + np + j1;
+  } else {
+    auto node = [&](int i, int j) {
+      if (i < 0) return g.index(0, g.across_pole(j));
+      if (i >= nt) return g.index(nt - 1, g.across_pole(j));
+      return g.index(i, j);
+    };
+    s.k[0] = node(i0, j0);
+    s.k[1] = node(i0, j1);
+    s.k[2] = node(i0 + 1, j0);
+    s.k[3] = node(i0 + 1, j1);
+  }
   s.w[0] = (1 - a) * (1 - b);
   s.w[1] = (1 - a) * b;
   s.w[2] = a * (1 - b);
@@ -144,8 +186,11 @@ double norm(const Grid& g, const Points& u) { return std::sqrt(inner(g, u, u)); 
 Points interpolate(const Grid& g, const Points& f, const Points& queries) {
   require_rows(g, f, "interpolate");
   Points out(queries.rows(), 3);
+  const double* fd = f.data();  // row-major: node k's coordinates at 3 k
+  double* od = out.data();
   for_each_stencil(g, queries, [&](Eigen::Index p, const Stencil& s) {
-    out.row(p) = s.w[0] * f.row(s.k[0]) + s.w[1] * f.row(s.k[1]) + s.w[2] * f.row(s.k[2]) + s.w[3] * f.row(s.k[3]);
+    const double *f0 = fd + 3 * s.k[0], *f1 = fd + 3 * s.k[1], *f2 = fd + 3 * s.k[2], *f3 = fd + 3 * s.k[3];
+    for (int c = 0; c < 3; ++c) od[3 * p + c] = s.w[0] * f0[c] + s.w[1] * f1[c] + s.w[2] * f2[c] + s.w[3] * f3[c];
   });
   return out;
 }

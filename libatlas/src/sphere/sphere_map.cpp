@@ -96,10 +96,11 @@ double min_jacobian(const Grid& g, const Points& G) {
   const int nt = g.n_theta(), np = g.n_phi(), N = g.size();
   const Vec3 north_img = G.topRows(np).colwise().sum().normalized();
   const Vec3 south_img = G.bottomRows(np).colwise().sum().normalized();
-  auto ratio = [&](const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& A, const Vec3& B, const Vec3& C) {
-    return A.dot(B.cross(C)) / a.dot(b.cross(c));
-  };
-  const Points& S = g.points();
+  // mapped volume over the reference one (Grid::triangle_volumes, in this loop's order)
+  auto ratio = [](const Vec3& A, const Vec3& B, const Vec3& C, double reference) { return A.dot(B.cross(C)) / reference; };
+  const double* vol = g.triangle_volumes().data();
+  const double* north_vol = vol + 2 * np * (nt - 1);
+  const double* south_vol = north_vol + np;
   // the triangles of sphere::grid_triangulation, ring by ring; min is order-independent, so the
   // parallel reduction is deterministic
   double worst = std::numeric_limits<double>::infinity();
@@ -109,15 +110,13 @@ double min_jacobian(const Grid& g, const Points& G) {
       const int jn = g.next_column(j);
       if (i + 1 < nt) {
         const int a = g.index(i, j), b = g.index(i, jn), c = g.index(i + 1, j), d = g.index(i + 1, jn);
-        worst = std::min(worst, ratio(S.row(a), S.row(c), S.row(d), G.row(a), G.row(c), G.row(d)));
-        worst = std::min(worst, ratio(S.row(a), S.row(d), S.row(b), G.row(a), G.row(d), G.row(b)));
+        worst = std::min(worst, ratio(G.row(a), G.row(c), G.row(d), vol[2 * a]));
+        worst = std::min(worst, ratio(G.row(a), G.row(d), G.row(b), vol[2 * a + 1]));
       }
       if (i == 0)
-        worst = std::min(worst, ratio(Vec3(0, 0, 1), S.row(g.index(0, j)), S.row(g.index(0, jn)), north_img,
-                                      G.row(g.index(0, j)), G.row(g.index(0, jn))));
+        worst = std::min(worst, ratio(north_img, G.row(g.index(0, j)), G.row(g.index(0, jn)), north_vol[j]));
       if (i == nt - 1)
-        worst = std::min(worst, ratio(Vec3(0, 0, -1), S.row(g.index(nt - 1, jn)), S.row(g.index(nt - 1, j)), south_img,
-                                      G.row(g.index(nt - 1, jn)), G.row(g.index(nt - 1, j))));
+        worst = std::min(worst, ratio(south_img, G.row(g.index(nt - 1, jn)), G.row(g.index(nt - 1, j)), south_vol[j]));
     }
   (void)N;
   return worst;

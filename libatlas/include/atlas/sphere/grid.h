@@ -47,13 +47,20 @@ class Grid {
   const Points& e_theta() const { return e_theta_; }
   const Points& e_phi() const { return e_phi_; }
 
+  /// Signed volumes a . (b x c) of the unit-sphere triangles (a, b, c) of grid_triangulation,
+  /// the reference areas of min_jacobian (sphere_map.h): for rings i < n_theta - 1 the two
+  /// triangles of node (i, j) at 2 index(i, j) and 2 index(i, j) + 1, then the north fan's
+  /// n_phi triangles (pole, (0, j), (0, j + 1)), then the south fan's ((n_theta - 1, j + 1),
+  /// (n_theta - 1, j)). #(2 n_phi n_theta), computed once with the grid.
+  const Eigen::VectorXd& triangle_volumes() const { return triangle_volumes_; }
+
   bool operator==(const Grid& o) const { return n_theta_ == o.n_theta_ && n_phi_ == o.n_phi_; }
   bool operator!=(const Grid& o) const { return !(*this == o); }
 
  private:
   int n_theta_, n_phi_;
   double dtheta_, dphi_;
-  Eigen::VectorXd ring_weights_, weights_, sin_theta_;
+  Eigen::VectorXd ring_weights_, weights_, sin_theta_, triangle_volumes_;
   Points points_, e_theta_, e_phi_;
 };
 
