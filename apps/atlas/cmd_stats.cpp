@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <type_traits>
+#include <algorithm>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -309,6 +310,10 @@ int run_distances(const DistancesArgs& a) {
     run = pipeline::distances_in_atlas(a.atlas, a.shapes, o, a.batch, show);
   }
   const auto& m = run.matrix;
+  if (a.mds > 0 && a.mds >= m.d.rows())
+    std::cerr << "note: " << m.d.rows() << " shapes span at most " << std::max<Eigen::Index>(m.d.rows() - 1, 0)
+              << " dimensions: MDS coordinates " << std::max<Eigen::Index>(m.d.rows(), 1) << " to " << a.mds
+              << " are 0\n";
   if (a.json) {
     nlohmann::json j;
     j["ids"] = m.ids;

@@ -151,12 +151,12 @@ Runner add_symmetry(CLI::App& app) {
   sub->add_option("--symmetrise-iterations", args->symmetrise_iterations,
                   "Budget of the mirror-symmetric embedding: untangling iterations in all, after which its steps stop "
                   "(more: closer to symmetric on nearly symmetric meshes, and slower)")
-      ->check(int_range(0, 100000000))
+      ->check(int_range(0, param::kMaxUntangleBudget))
       ->capture_default_str();
   sub->add_option("--pull-sweeps", args->pull_sweeps,
                   "Where the mirror-symmetric embedding's steps stop short on a nearly symmetric mesh (mirror gap at most "
                   "0.01), relaxation sweeps of its pull towards the mirror before it tries them again (0: the steps alone)")
-      ->check(int_range(0, 1000000))
+      ->check(int_range(0, param::kMaxPullSweeps))
       ->capture_default_str();
   sub->add_flag("--json", args->json, "Machine-readable summary on stdout (progress on stderr)");
   add_force_option(sub, args->force);

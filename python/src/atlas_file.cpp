@@ -303,15 +303,17 @@ candidates). Returns {ids, labels, distances} nearest first, and the geodesics c
             o.symmetrise_rounds = rounds;
             pipeline::SymmetryRun run;
             run.symmetric_embedding = symmetric_embedding;
-            // the command's ranges (symmetry_in_atlas checks them again, more loosely, before any work)
+            // the command's ranges (symmetry_in_atlas checks the options again, before any work)
             if (max_mirror_gap && !(*max_mirror_gap >= 0 && *max_mirror_gap <= 1))
               throw InvalidArgument("symmetry: max_mirror_gap must be 0 to 1 (None: every mesh), not " +
                                     std::to_string(*max_mirror_gap));
-            if (symmetrise_iterations < 0 || symmetrise_iterations > 100000000)
-              throw InvalidArgument("symmetry: symmetrise_iterations must be 0 to 100000000, not " +
+            if (symmetrise_iterations < 0 || symmetrise_iterations > param::kMaxUntangleBudget)
+              throw InvalidArgument("symmetry: symmetrise_iterations must be 0 to " +
+                                    std::to_string(param::kMaxUntangleBudget) + ", not " +
                                     std::to_string(symmetrise_iterations));
-            if (pull_sweeps < 0 || pull_sweeps > 1000000)
-              throw InvalidArgument("symmetry: pull_sweeps must be 0 to 1000000, not " + std::to_string(pull_sweeps));
+            if (pull_sweeps < 0 || pull_sweeps > param::kMaxPullSweeps)
+              throw InvalidArgument("symmetry: pull_sweeps must be 0 to " + std::to_string(param::kMaxPullSweeps) +
+                                    ", not " + std::to_string(pull_sweeps));
             if (max_mirror_gap) run.symmetrize.max_mirror_gap = *max_mirror_gap;
             run.symmetrize.total_untangle_iterations = symmetrise_iterations;
             run.symmetrize.pull_sweeps = pull_sweeps;

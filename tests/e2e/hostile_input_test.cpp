@@ -234,6 +234,13 @@ TEST_CASE("add: each failed mesh is one error line naming it, a count only for s
     CHECK(contains(r.output, "atlas: error: 2 of 3 meshes could not be added (each named above); the others are stored"));
     CHECK(io::AtlasReader(atlas).shape_ids().size() == 1);
   }
+  {  // a --name of the form of a shape id: a usage error before any work
+    const auto r = run_atlas_cli({"add", atlas, dir + "/t.off", "--landmarks", dir + "/t.txt", "--name", "s000001"});
+    INFO(r.output);
+    CHECK(r.status == 2);
+    CHECK(contains(r.output, "--name 's000001' has the form of a shape id"));
+    CHECK(io::AtlasReader(atlas).shape_ids().size() == 1);
+  }
   {  // the atlas has its layout now: --layout-from typical has nothing to choose, and says so
     const auto r = run_atlas_cli({"add", atlas, dir + "/s.off", "--landmarks", dir + "/s.txt", "--layout-from", "typical"});
     INFO(r.output);

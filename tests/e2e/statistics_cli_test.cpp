@@ -250,6 +250,18 @@ TEST_CASE("atlas classify --loo: confusion matrices for the elastic distance and
   CHECK(mj["mds"].size() == 4);
   CHECK(mj["mds"][0].size() == 2);
   CHECK(mj["computed"] == 0);  // classify computed them all
+  {  // more dimensions than 4 points span: the zero columns are said
+    const auto m5 = run_atlas_cli({"distances", atlas, "--mds", "5", "--json"});
+    CHECK(m5.status == 0);
+    CHECK_THAT(m5.output, Catch::Contains("note: 4 shapes span at most 3 dimensions: MDS coordinates 4 to 5 are 0"));
+    const auto j5 = nlohmann::json::parse(m5.output.substr(m5.output.find('{')));
+    REQUIRE(j5["mds"].size() == 4);
+    for (const auto& row : j5["mds"]) {
+      REQUIRE(row.size() == 5);
+      CHECK(row[3] == 0.0);
+      CHECK(row[4] == 0.0);
+    }
+  }
 }
 
 TEST_CASE("atlas distances --plan, --task and --merge give the matrix of one run", "[e2e][stats]") {

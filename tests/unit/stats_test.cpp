@@ -280,6 +280,12 @@ TEST_CASE("classical MDS reproduces a Euclidean configuration, and k-NN leave-on
   for (int i = 0; i < 9; ++i)
     for (int j = 0; j < 9; ++j) worst = std::max(worst, std::abs((X.row(i) - X.row(j)).norm() - D(i, j)));
   CHECK(worst < 1e-10);
+  // asked for more dimensions than the plane: the first two are the same, the others exactly 0
+  // (their eigenvalues are round-off, about 1e-15 of the largest, not coordinates)
+  const Eigen::MatrixXd X4 = stats::classical_mds(D, 4);
+  CHECK(X4.leftCols(2) == X);
+  CHECK(X4.rightCols(2).cwiseAbs().maxCoeff() == 0.0);
+  CHECK(stats::classical_mds(D, 12).rightCols(10).cwiseAbs().maxCoeff() == 0.0);  // 9 points: at most 8
   // three well separated clusters (i % 3): every shape's nearest neighbours are of its class
   std::vector<std::string> labels;
   for (int i = 0; i < 9; ++i) labels.push_back(std::string("c") + char('a' + i % 3));

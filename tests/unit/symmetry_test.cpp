@@ -561,7 +561,26 @@ TEST_CASE("atlas symmetry: scores stored as /symmetry/ID with the symmetrised sh
                         b.pull_sweeps = -3;
                         return b;
                       }()),
-                      Catch::Contains("pull_sweeps must not be negative, not -3"));
+                      Catch::Contains("pull_sweeps must be 0 to 1000000, not -3"));
+    // the upper limits the command and the Python binding take are the library's own
+    CHECK_THROWS_WITH(param::check_symmetrize_options([] {
+                        param::SymmetrizeOptions b;
+                        b.total_untangle_iterations = param::kMaxUntangleBudget + 1;
+                        return b;
+                      }()),
+                      Catch::Contains("total_untangle_iterations) must be 0 to 100000000, not 100000001"));
+    CHECK_THROWS_WITH(param::check_symmetrize_options([] {
+                        param::SymmetrizeOptions b;
+                        b.pull_sweeps = param::kMaxPullSweeps + 1;
+                        return b;
+                      }()),
+                      Catch::Contains("pull_sweeps must be 0 to 1000000, not 1000001"));
+    CHECK_NOTHROW(param::check_symmetrize_options([] {
+      param::SymmetrizeOptions b;
+      b.total_untangle_iterations = param::kMaxUntangleBudget;
+      b.pull_sweeps = param::kMaxPullSweeps;
+      return b;
+    }()));
   }
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--pull-sweeps", "-1"}).status == 2);
   CHECK(test::run_process(exe, {"symmetry", atlas, "c1", "--symmetrise-iterations", "-1"}).status == 2);

@@ -814,6 +814,15 @@ std::vector<std::string> AtlasReader::shape_ids() const { return impl_->view.chi
 ShapeRecord AtlasReader::shape(const std::string& id) const {
   return read_shape(impl_->ctx(), impl_->view.layer("shapes/" + id), id, impl_->nodes());
 }
+std::optional<Points> AtlasReader::grid_surface(const std::string& id) const {
+  const Ctx c = impl_->ctx();
+  const hid_t f = impl_->view.layer("shapes/" + id);
+  const std::string where = "/shapes/" + id;
+  if (!h5::exists(f, "shapes/" + id)) throw IoError(c.file, "no shape '" + id + "' (missing group " + where + ")");
+  Id g = h5::open_group(c, f, "shapes/" + id);
+  if (!h5::exists(g, "grid_surface")) return std::nullopt;
+  return read_points(c, g, "grid_surface", where, impl_->nodes());
+}
 std::optional<std::string> AtlasReader::find_sha256(const std::string& sha) const {
   return find_attr(impl_->view, "sha256", sha);
 }

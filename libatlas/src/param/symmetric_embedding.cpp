@@ -5,6 +5,7 @@
 #include <chrono>
 #include <sstream>
 #include <cmath>
+#include <iomanip>
 #include <string>
 
 #include "atlas/core/error.h"
@@ -65,7 +66,7 @@ MirrorPartners mirror_partners(const mesh::TriMesh& mesh, const std::vector<int>
 void check_symmetrize_options(const SymmetrizeOptions& o) {
   auto bad = [](const std::string& what, double v) {
     std::ostringstream m;
-    m << "symmetric embedding: " << what << ", not " << v;
+    m << "symmetric embedding: " << what << ", not " << std::setprecision(12) << v;  // counts in full
     throw InvalidArgument(m.str());
   };
   if (!(o.first_step > 0 && o.first_step <= 0.5)) bad("first_step must be in (0, 1/2]", o.first_step);
@@ -74,9 +75,12 @@ void check_symmetrize_options(const SymmetrizeOptions& o) {
   if (!(o.tolerance >= 0)) bad("tolerance must be a number, 0 or more", o.tolerance);
   if (o.untangle_rings < 1) bad("untangle_rings must be at least 1", o.untangle_rings);
   if (o.untangle_iterations < 1) bad("untangle_iterations must be at least 1", o.untangle_iterations);
-  if (o.total_untangle_iterations < 0) bad("the untangling budget (total_untangle_iterations) must not be negative", o.total_untangle_iterations);
+  if (o.total_untangle_iterations < 0 || o.total_untangle_iterations > kMaxUntangleBudget)
+    bad("the untangling budget (total_untangle_iterations) must be 0 to " + std::to_string(kMaxUntangleBudget),
+        o.total_untangle_iterations);
   if (!(o.max_mirror_gap >= 0)) bad("max_mirror_gap must be a number, 0 or more", o.max_mirror_gap);
-  if (o.pull_sweeps < 0) bad("pull_sweeps must not be negative", o.pull_sweeps);
+  if (o.pull_sweeps < 0 || o.pull_sweeps > kMaxPullSweeps)
+    bad("pull_sweeps must be 0 to " + std::to_string(kMaxPullSweeps), o.pull_sweeps);
   if (!(o.pull_weight >= 0 && std::isfinite(o.pull_weight))) bad("pull_weight must be finite, 0 or more", o.pull_weight);
   if (o.pull_window < 1) bad("pull_window must be at least 1", o.pull_window);
   if (!(o.pull_gain >= 0 && o.pull_gain < 1)) bad("pull_gain must be in [0, 1)", o.pull_gain);

@@ -285,13 +285,13 @@ std::string resolve_shape(const io::AtlasReader& r, const std::string& id_or_nam
 }
 
 shape_space::PreShape load_pre_shape(const io::AtlasReader& r, const std::string& id, std::shared_ptr<const sphere::Grid> grid) {
-  const io::ShapeRecord s = r.shape(id);
-  if (!s.grid_surface) throw IoError(r.path(), "shape " + id + " has no grid surface (parameterise it first: atlas add)");
+  const std::optional<Points> surface = r.grid_surface(id);  // the mesh is not needed
+  if (!surface) throw IoError(r.path(), "shape " + id + " has no grid surface (parameterise it first: atlas add)");
   if (!grid) grid = std::make_shared<const sphere::Grid>(r.grid());
   Points standard;
   if (auto st = r.standard_landmarks()) standard = st->positions;
   try {
-    return shape_space::PreShape(std::move(grid), *s.grid_surface, standard);
+    return shape_space::PreShape(std::move(grid), *surface, standard);
   } catch (const Error& e) {
     throw IoError(r.path(), "shape " + id + ": " + e.what());
   }

@@ -385,9 +385,9 @@ shape_space::DistanceOptions task_options(const std::string& json, const std::st
 }  // namespace
 
 std::string shape_fingerprint(const io::AtlasReader& r, const std::string& id) {
-  const io::ShapeRecord rec = r.shape(id);
-  if (!rec.grid_surface) throw IoError(r.path(), "shape " + id + " is not parameterised");
-  const Points& f = *rec.grid_surface;
+  const std::optional<Points> surface = r.grid_surface(id);  // not the mesh: only the surface is hashed
+  if (!surface) throw IoError(r.path(), "shape " + id + " is not parameterised");
+  const Points& f = *surface;
   return sha256_hex(std::string_view(reinterpret_cast<const char*>(f.data()), static_cast<size_t>(f.size()) * sizeof(double)));
 }
 

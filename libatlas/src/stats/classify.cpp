@@ -2,6 +2,8 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <map>
 #include <numeric>
 
@@ -125,10 +127,15 @@ Eigen::MatrixXd classical_mds(const Eigen::MatrixXd& D, int dims) {
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (B + B.transpose()));
   if (eig.info() != Eigen::Success) throw NumericalError("classical_mds: the eigensolver failed");
   Eigen::MatrixXd X = Eigen::MatrixXd::Zero(n, dims);
+  // An eigenvalue within the solver's round-off of 0 (about u n of the largest; 64 times that
+  // here) is 0: the constant vector, which centring puts in the null space, and a flat
+  // configuration's missing dimensions would otherwise get coordinates of about 1e-10.
+  const double round_off = 64.0 * static_cast<double>(n) * std::numeric_limits<double>::epsilon() *
+                           eig.eigenvalues().cwiseAbs().maxCoeff();
   for (int c = 0; c < dims && c < n; ++c) {
     const Eigen::Index col = n - 1 - c;  // eigenvalues ascending
     const double lambda = eig.eigenvalues()[col];
-    if (lambda <= 0) continue;
+    if (!(lambda > round_off)) continue;
     Eigen::VectorXd v = eig.eigenvectors().col(col);
     Eigen::Index imax;
     v.cwiseAbs().maxCoeff(&imax);

@@ -208,6 +208,10 @@ class AtlasReader {
   sphere::Grid grid() const;
   std::vector<std::string> shape_ids() const;          ///< in the order they were added
   ShapeRecord shape(const std::string& id) const;
+  /// Only the shape's normalised grid surface (#N x 3; ShapeRecord::grid_surface), without its
+  /// mesh: what distances and their fingerprints read. nullopt when the shape is not
+  /// parameterised. @throws IoError when there is no such shape or the dataset is damaged.
+  std::optional<Points> grid_surface(const std::string& id) const;
   /// The id of the shape whose source had this SHA-256, if any.
   std::optional<std::string> find_sha256(const std::string& sha) const;
   /// The id of the shape with this name, if any.

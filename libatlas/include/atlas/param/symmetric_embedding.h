@@ -33,6 +33,12 @@
 
 namespace atlas::param {
 
+/// The largest untangling budget (SymmetrizeOptions::total_untangle_iterations) and number of
+/// pull sweeps that check_symmetrize_options accepts (the command and the Python binding take the
+/// same ranges): beyond them a run is hours long, most likely a typing error.
+inline constexpr int kMaxUntangleBudget = 100000000;
+inline constexpr int kMaxPullSweeps = 1000000;
+
 struct SymmetrizeOptions {
   double first_step = 0.02;   ///< t of the first step (grows by 1.2-1.5 after each accepted step, up to 1/2)
   double min_step = 0.005;    ///< below this (after halvings) the steps stop
@@ -99,7 +105,8 @@ void check_symmetrize_options(const SymmetrizeOptions& opts);
 ///                   mirror-symmetric layout: sigma(targets[pi(j)]) = targets[j]
 /// @throws InvalidArgument (sizes, ids, no pairs, a layout that is not mirror-symmetric, an input
 ///         embedding with a tipped-over face, bad options: a step outside (0, 1/2], negative
-///         counts or tolerance, a negative or NaN max_mirror_gap).
+///         counts or tolerance, a budget or pull sweeps above kMaxUntangleBudget / kMaxPullSweeps,
+///         a negative or NaN max_mirror_gap).
 SymmetrizeResult symmetrise_embedding(const mesh::TriMesh& mesh, const Points& embedding, const std::vector<int>& landmarks,
                                       const std::vector<std::pair<int, int>>& pairs, const Points& targets,
                                       const SymmetrizeOptions& opts = {});

@@ -41,7 +41,8 @@ LooResult nearest_mean(const Eigen::MatrixXd& D, const std::vector<std::string>&
 
 /// Classical multidimensional scaling: n points in `dims` dimensions whose Euclidean distances
 /// approximate D (exactly when D is Euclidean of that dimension): double-centred -D^2 / 2,
-/// its top eigenvectors scaled by sqrt(eigenvalue) (negative eigenvalues give 0). Each column's
+/// its top eigenvectors scaled by sqrt(eigenvalue) (negative eigenvalues, and those within
+/// round-off of 0, 64 n u of the largest, give 0: n points span at most n - 1). Each column's
 /// sign is fixed (its largest |entry| positive). Returns n x dims. @throws InvalidArgument.
 Eigen::MatrixXd classical_mds(const Eigen::MatrixXd& D, int dims);
 
