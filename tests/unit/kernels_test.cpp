@@ -27,8 +27,11 @@ using atlas::sphere::Grid;
 namespace {
 
 // the grids: the default, rings shorter than one 16-node block (10 columns), an odd number of
-// rings (7), and two rings only (both next to a pole)
-std::vector<Grid> kernel_grids() { return {Grid(), Grid(6, 10), Grid(7, 12), Grid(2, 4), Grid(9, 34)}; }
+// rings (7), two rings only (both next to a pole), one inner ring of 4 nodes (its kernel gets
+// 2), and rings of 2 blocks and 2 nodes (34)
+std::vector<Grid> kernel_grids() {
+  return {Grid(), Grid(6, 10), Grid(7, 12), Grid(2, 4), Grid(3, 4), Grid(9, 34)};
+}
 
 // a bumpy surface: the unit sphere scaled by a random radius per node (not smooth: every
 // neighbour difference matters)

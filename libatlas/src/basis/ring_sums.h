@@ -2,7 +2,8 @@
 // Internal to the basis module: the azimuthal sums of the harmonic transforms (tangent_transform.cpp)
 // over one ring of the grid, compiled on their own with a vectorised clone for AVX2 (no FMA).
 // Every output is a sum of the same products in the same order on any CPU, so the numbers do not
-// depend on which clone runs (nor on the thread count: each call is one ring).
+// depend on which clone runs (nor on the thread count: each call is one ring). The project is
+// compiled with -ffp-contract=off, so a -march with FMA (ATLAS_NATIVE) fuses no product either.
 
 namespace atlas::basis::detail {
 
@@ -15,7 +16,8 @@ constexpr int kFourierBlock = 8;
 void ring_fourier_sums(int np, int rows, int stride, const double* cs, const double* u, double* out);
 
 /// v[j] = sum over m = 0 .. nm - 1, in order, of (a[m] cos_t[m * np + j] + b[m] sin_t[m * np + j]),
-/// for j = 0 .. np - 1 (cos_t, sin_t: the tables (cos m phi_j, sin m phi_j), contiguous in j).
+/// for j = 0 .. np - 1 (cos_t, sin_t: the tables (cos m phi_j, sin m phi_j), contiguous in j);
+/// np even, as every Grid's n_phi is.
 void ring_synthesis(int np, int nm, const double* cos_t, const double* sin_t, const double* a, const double* b,
                     double* v);
 

@@ -82,7 +82,8 @@ std::vector<StoredSymmetry> symmetry_in_atlas(const std::string& atlas, const st
     }
     auto grid = std::make_shared<const sphere::Grid>(r.grid());
     for (const auto& id : resolved) {
-      shapes.push_back(load_pre_shape(r, id, grid));  // checks it before any work
+      (void)r.shape(id);  // the whole record (mesh, landmarks) is checked before any work
+      shapes.push_back(load_pre_shape(r, id, grid));
       meshes.emplace_back();
       sourced.emplace_back();
       StoredSymmetry s;

@@ -2,8 +2,9 @@
 // Internal to the qmap module: the area factor |f_theta x f_phi| / sin(theta) of the inner nodes
 // of one ring (qmap::area_factor), compiled on its own with a vectorised clone for AVX2 (no FMA)
 // and flags that change no result. Each node's number is the same sequence of roundings as the
-// per-node Eigen expression ((f_dn - f_up) s_t) x ((f_next - f_prev) s_p) / sin, then its norm,
-// on any CPU.
+// per-node Eigen expression ((f_dn - f_up) s_t) x ((f_next - f_prev) s_p) / sin, then its norm
+// (Eigen's vectorised order, (x^2 + y^2) + z^2), on any CPU (-ffp-contract=off: no product is
+// fused, whatever the -march; ring_sums.h).
 
 namespace atlas::qmap::detail {
 
