@@ -3,7 +3,8 @@
 // datasets/landmarks/elasticMetrics, read as `atlas geodesic A B --landmarks LA LB` reads them,
 // on the default grid, one thread. Prints the distance and the median (and minimum) of R runs of
 // the whole distance and of its parts: both registrations, the direction choice (the two quick
-// paths), the final path. With --jitter J, also the distance's spread under J perturbations of
+// paths), the final path; then the path's E / l^2 and d(B, A) - d(A, B) (one more, untimed run in
+// the other argument order: 0 when the symmetric mode is symmetric). With --jitter J, also the distance's spread under J perturbations of
 // the input at round-off level (every coordinate of B times 1 + 1e-13 n, n standard normal, seeds
 // 1..J): how far a single distance moves when only its last bits do (docs/geodesics.md).
 // Usage: symmetric_distance_bench [--runs R] [--jitter J] [DATA_DIR]
@@ -46,8 +47,8 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::printf("symmetric distance, default grid 72 x 144, one thread, median (min) of %d runs\n", runs);
-  std::printf("| pair | distance | total s | registrations s | direction choice s | path s | L-BFGS its |\n");
-  std::printf("|---|---:|---:|---:|---:|---:|---:|\n");
+  std::printf("| pair | distance | total s | registrations s | direction choice s | path s | L-BFGS its | E / l^2 | d(B, A) - d(A, B) |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   std::vector<std::string> spread;
   for (auto [a, b] : {std::pair{"cat1", "cat2"}, {"horse0", "horse2"}, {"hand4", "hand5"}}) {
     const auto p = pipeline::read_surface_pair(em + a + "_50_99.txt", em + b + "_50_99.txt", {},
@@ -68,8 +69,10 @@ int main(int argc, char** argv) {
       return v[v.size() / 2];
     };
     auto mn = [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); };
-    std::printf("| %s-%s | %.10f | %.3f (%.3f) | %.3f | %.3f | %.3f | %d |\n", a, b, r.distance, med(total), mn(total), med(reg),
-                med(choice), med(path), r.path.iterations);
+    // the other argument order, once (not timed): the symmetric distance must be the same number
+    const double back = shape_space::shape_distance(*p.grid, p.b.surface(), p.a.surface(), o).distance;
+    std::printf("| %s-%s | %.10f | %.3f (%.3f) | %.3f | %.3f | %.3f | %d | %.6f | %.3g |\n", a, b, r.distance, med(total), mn(total),
+                med(reg), med(choice), med(path), r.path.iterations, r.path.speed_ratio(), back - r.distance);
     std::fflush(stdout);
     if (jitter > 0) {
       std::vector<double> d;

@@ -93,7 +93,7 @@ target_include_directories(atlas_atlas_io PRIVATE ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(atlas_atlas_io PRIVATE ${HDF5_C_DEFINITIONS})
 
 atlas_add_module(registration
-  SOURCES src/registration/constrained_basis.cpp src/registration/register_surfaces.cpp
+  SOURCES src/registration/constrained_basis.cpp src/registration/floor_slide.cpp src/registration/register_surfaces.cpp
   DEPS atlas::qmap atlas::basis atlas::sphere)
 
 atlas_add_module(geodesic SOURCES src/geodesic/path_straightening.cpp

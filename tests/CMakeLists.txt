@@ -69,7 +69,7 @@ atlas_add_test(test_synth unit/shapes_test.cpp)
 atlas_add_test(test_cli e2e/cli_validate_test.cpp e2e/landmarks_cli_test.cpp)
 add_dependencies(test_cli atlas)
 atlas_add_test(test_real_data e2e/real_data_test.cpp)
-atlas_add_test(test_registration unit/register_surfaces_test.cpp unit/registration_features_test.cpp)
+atlas_add_test(test_registration unit/register_surfaces_test.cpp unit/registration_features_test.cpp unit/floor_slide_test.cpp)
 atlas_add_test(test_registration_real e2e/registration_real_test.cpp)
 atlas_add_test(test_geodesic unit/path_straightening_test.cpp unit/missing_part_test.cpp)
 atlas_add_test(test_param unit/spherical_mesh_test.cpp unit/spherical_embedding_test.cpp unit/parameterise_shape_test.cpp

@@ -161,6 +161,46 @@ TEST_CASE("planted registration problem (one shared setup)", "[registration][slo
       CHECK(worst < 0.15);
     }
   }
+  SECTION("a floor above the answer's smallest cell: the descent slides along it and ends lower than where it was blocked") {
+    // gamma*'s inverse compresses some cells to `answer`; a floor between it and 1 cannot be kept
+    // by the answer, so the descent meets it. Stopping there (slide_on_floor = false) leaves the
+    // rest of the map unregistered; sliding goes on along directions that keep the cells at the
+    // floor and must end with a lower E, the floor kept, landmarks exact, E never increasing.
+    const test::Planted& P = planted();
+    const sphere::Grid& g = P.grid;
+    const GridSurfaceSource src(g, P.f2);
+    const double answer = min_jacobian(g, P.gamma_star_inverse(g.points()));
+    RegistrationOptions o;
+    o.min_jacobian = 0.5 * (1 + answer);
+    RegistrationOptions stop = o;  // the default: stop at the first block
+    o.slide_on_floor = true;
+    CHECK(minimising_options().slide_on_floor);
+    CHECK_FALSE(stop.slide_on_floor);
+    int level = -1;
+    double last = 1e300, worst_increase = 0;
+    o.on_step = [&](const RegistrationStep& s) {
+      if (s.level != level) last = 1e300;
+      level = s.level;
+      worst_increase = std::max(worst_increase, s.energy - last);
+      last = s.energy;
+      return true;
+    };
+    const RegistrationResult a = register_surfaces(g, P.f1, src, P.landmarks, Points(), o);
+    const RegistrationResult b = register_surfaces(g, P.f1, src, P.landmarks, Points(), stop);
+    int slid = 0, slid_b = 0;
+    for (const auto& l : a.levels) slid += l.slid;
+    for (const auto& l : b.levels) slid_b += l.slid;
+    WARN("floor " << o.min_jacobian << " (answer's smallest cell ratio " << answer << "): sliding E " << a.final_energy << " ("
+                  << slid << " of " << a.iterations << " steps turned), stopping at the floor E " << b.final_energy << " ("
+                  << b.iterations << " steps)");
+    CHECK(slid > 0);
+    CHECK(slid_b == 0);
+    CHECK(a.final_energy < b.final_energy);
+    CHECK(a.min_jacobian > o.min_jacobian);
+    CHECK(worst_increase <= 0.0);
+    const auto nodes = node_indices(g, P.landmarks);
+    for (size_t k = 0; k < nodes.size(); ++k) CHECK((a.gamma.row(nodes[k]) - P.landmarks.row(k)).norm() <= 1e-10);
+  }
   SECTION("results are bitwise identical for 1 and 2 threads") {
     const test::Planted& P = planted();
     const GridSurfaceSource src(P.grid, P.f2);

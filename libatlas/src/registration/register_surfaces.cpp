@@ -21,6 +21,7 @@
 #include "atlas/sphere/landmark_layout.h"
 #include "atlas/sphere/s2.h"
 #include "atlas/sphere/sphere_map.h"
+#include "floor_slide.h"
 
 namespace atlas::registration {
 
@@ -32,6 +33,12 @@ const char* to_string(RegistrationStatus s) {
   }
 }
 
+RegistrationOptions minimising_options() {
+  RegistrationOptions o;
+  o.slide_on_floor = true;
+  return o;
+}
+
 double rigid_energy(const sphere::Grid& g, const Points& f1, const Points& f2) {
   ATLAS_REQUIRE(f1.rows() == g.size() && f2.rows() == g.size(), "rigid_energy: surfaces do not match the grid");
   const Points q1 = qmap::q_map(g, f1), q2 = qmap::q_map(g, f2);
@@ -40,6 +47,11 @@ double rigid_energy(const sphere::Grid& g, const Points& f1, const Points& f2) {
 }
 
 namespace {
+
+// The floor's slide (RegistrationOptions::slide_on_floor): the cells within this factor of the
+// floor are kept from shrinking, at most this many of them (the smallest)
+constexpr double kSlideBand = 1.5;
+constexpr int kSlideCells = 16;
 
 // One level: a grid, its q1, the transform and the constrained projector.
 struct Level {
@@ -439,7 +451,16 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
     int small_steps = 0;
     bool converged = false;
     double last_min_jacobian = sphere::min_jacobian(lv.grid, G);
+    bool sliding = false;  // the level's steepest descent was blocked by the floor (slide_on_floor)
+    // the trial map's values at arbitrary points of the level's grid, as a step computes them at
+    // the nodes (the floor's first-order model differentiates it)
+    auto image = [&](const Points& pts) {
+      Points m = sphere::interpolate(lv.grid, psi.rows() ? psi : G, pts);
+      for (Eigen::Index k = 0; k < m.rows(); ++k) m.row(k).normalize();
+      return psi.rows() ? through(m) : m;
+    };
     for (int it = 0; it < o.max_iterations[li]; ++it) {
+      bool turned = false, floor_failed = false;
       if (o.optimise_rotation && it > 0 && it % o.rotation_every == 0) {
         const Rotation On = qmap::optimal_rotation(lv.grid, lv.q1, e.q);
         const double En = q_energy(lv, e, On) + e.Eh;
@@ -473,6 +494,26 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
         converged = true;
         break;
       }
+      if (sliding) {  // on the floor: turn the direction off the cells near it (floor_slide.h)
+        const double floor = std::min(o.min_jacobian, last_min_jacobian);
+        const auto cells = detail::cells_below(lv.grid, G, kSlideBand * floor, kSlideCells);
+        if (!cells.empty()) {
+          std::vector<Eigen::VectorXd> cg = detail::ratio_gradients(lv.grid, lv.degree, cells, image, lv.lm_nodes);
+          for (Eigen::VectorXd& c : cg) c = project(c);
+          p = detail::nearest_in_cone(p, cg);
+          slope = grad.dot(p);
+          if (!(slope < 0) && !mem.empty()) {
+            p = detail::nearest_in_cone(-grad, cg);
+            slope = grad.dot(p);
+            mem.clear();
+          }
+          if (!(slope < 0)) {  // no first-order descent keeps those cells: stationary on the floor
+            converged = true;
+            break;
+          }
+          turned = true;
+        }
+      }
       const Points v = synthesise(lv, p);
       const double vmax = v.rowwise().norm().maxCoeff();
       if (vmax < 1e-14) {
@@ -505,6 +546,7 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
         const double mj = sphere::min_jacobian(lv.grid, Gn);
         const double floor = std::min(o.min_jacobian, last_min_jacobian);
         if (mj <= floor) {
+          floor_failed = true;
           const double drop = last_min_jacobian - mj;  // > 0: mj <= floor <= last_min_jacobian
           const double to_floor = drop > 0 ? 0.8 * eps * (last_min_jacobian - floor) / drop : 0.5 * eps;
           if (bt == 0 && !mem.empty() && to_floor < eps / 64) break;  // blocked
@@ -529,9 +571,14 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
           mem.clear();
           continue;
         }
+        if (o.slide_on_floor && floor_failed && !sliding) {  // blocked by the floor: slide along it
+          sliding = true;
+          continue;
+        }
         converged = true;  // no descent possible at this level's resolution
         break;
       }
+      if (turned) ++rep.slid;
       grad_new = project(-2.0 * gradient_coeffs(lv, e, O, o.gradient));
       Pair pr{eps * p, grad_new - grad, 0.0};
       const double sy = pr.s.dot(pr.y);

@@ -65,6 +65,15 @@ struct RegistrationOptions {
   /// this (or, from an initial gamma already below it, no lower than it was); the coarse levels'
   /// increment is carried to the full grid only as far as it keeps it so.
   double min_jacobian = 0.05;
+  /// A level whose steepest descent is blocked by the floor (every step it tries shrinks a cell
+  /// below it) goes on along the floor instead of stopping: from then on each direction is
+  /// replaced by the nearest one that does not shrink the cells within 1.5 times the floor, to
+  /// first order (at most 16 of them, the smallest), and the level stops when none of those is a
+  /// descent direction (docs/registration.md, "Line search"). Off here, so a registration stops
+  /// at the first block (the floor then also acts as a stop, which the correspondence presets of
+  /// docs/evaluation.md were tuned with); on in the shape-space quantities (shape_distance,
+  /// log_map and what builds on them: minimising_options()), whose values are minima over gamma.
+  bool slide_on_floor = false;
   int rotation_every = 5;     ///< Procrustes update every this many gamma steps
   bool optimise_rotation = true;
   bool rotation_search = true;  ///< without landmarks: start from the best of the 60 icosahedral rotations
@@ -76,11 +85,17 @@ struct RegistrationOptions {
   std::function<bool(const RegistrationStep&)> on_step;
 };
 
+/// The registration options of a shape-space quantity (a distance, a log map, a mean): the
+/// defaults with slide_on_floor on. A distance is a minimum over gamma, so a descent that can still
+/// lower E without breaking the floor should (measured on issue 20's pairs, docs/geodesics.md).
+RegistrationOptions minimising_options();
+
 enum class RegistrationStatus { Converged, MaxIterations, Cancelled };
 const char* to_string(RegistrationStatus s);
 
 struct LevelReport {
   int degree = 0, n_theta = 0, n_phi = 0, iterations = 0, fields = 0;
+  int slid = 0;  ///< accepted steps along a direction turned off the floor's cells (slide_on_floor)
   double energy_start = 0, energy_end = 0, seconds = 0;
 };
 

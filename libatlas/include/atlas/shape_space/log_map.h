@@ -13,7 +13,7 @@
 namespace atlas::shape_space {
 
 struct LogOptions {
-  registration::RegistrationOptions registration;
+  registration::RegistrationOptions registration = registration::minimising_options();  ///< slides on the floor
   /// The straightening: the default levels with up to 400 L-BFGS iterations on the coarse ones
   /// and 1500 on the last, a level stopping at a 1e-12 relative change of the length over 5
   /// iterations, the last level without the time preconditioner (PathLevel::precondition; its

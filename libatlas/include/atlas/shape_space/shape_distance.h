@@ -7,7 +7,7 @@
 namespace atlas::shape_space {
 
 struct DistanceOptions {
-  registration::RegistrationOptions registration;
+  registration::RegistrationOptions registration = registration::minimising_options();  ///< slides on the floor
   geodesic::PathOptions path;
   Points landmarks;  ///< standard landmark positions (grid nodes), empty = none; both surfaces carry
                      ///< their landmarks there
