@@ -2,6 +2,7 @@
 // atlas register ATLAS --fixed ID --moving ID        two parameterised shapes of an atlas (result stored)
 #include <iomanip>
 #include <iostream>
+#include <string>
 
 #include "atlas/core/error.h"
 #include "atlas/core/file_util.h"
@@ -26,7 +27,7 @@ struct RegisterArgs {
   double min_jacobian = registration::RegistrationOptions().min_jacobian;
   double feature_weight = 0;
   std::string fixed, moving, export_dir, save_gamma;
-  bool no_search = false, no_rotation = false, force = false;
+  bool no_search = false, no_rotation = false, slide = false, force = false;
 };
 
 void report(const registration::RegistrationResult& r, double before, bool features = false) {
@@ -46,7 +47,8 @@ void report(const registration::RegistrationResult& r, double before, bool featu
   if (r.start_restored) std::cout << "note: the levels ended above the start's energy; the start is returned\n";
   for (const auto& l : r.levels)
     std::cout << "  degree " << l.degree << " on " << l.n_theta << " x " << l.n_phi << " (" << l.fields
-              << " fields): " << l.iterations << " steps, E " << l.energy_start << " -> " << l.energy_end << "\n";
+              << " fields): " << l.iterations << " steps" << (l.slid ? " (" + std::to_string(l.slid) + " along the floor)" : "")
+              << ", E " << l.energy_start << " -> " << l.energy_end << "\n";
   std::cout << "rotation\n" << r.rotation << "\n";
 }
 
@@ -62,6 +64,7 @@ int run_register(const RegisterArgs& a) {
   o.rotation_search = !a.no_search;
   o.optimise_rotation = !a.no_rotation;
   o.min_jacobian = a.min_jacobian;
+  o.slide_on_floor = a.slide;
   if (o.degrees.size() != o.max_iterations.size())
     throw UsageError("--degrees and --iterations need the same number of levels");
   std::vector<std::string> outputs = {a.save_gamma};
@@ -137,6 +140,9 @@ Runner add_register(CLI::App& app) {
                   "Atlas mode: weight of the landmark-distance feature term [0 = off]; 1 with --min-jacobian 0.1 is the "
                   "dense-correspondence preset for poses of one class (docs/evaluation.md)")
       ->check(finite_range(0, 1e6));
+  sub->add_flag("--slide-on-floor", args->slide,
+               "Where every descent would shrink a cell below --min-jacobian, go on along directions that keep those cells "
+               "(as distances do) instead of stopping: a lower E, not a better correspondence (docs/registration.md)");
   sub->add_flag("--no-rotation-search", args->no_search, "Without landmarks: skip the 60 icosahedral starts");
   sub->add_flag("--no-rotation", args->no_rotation, "Do not optimise the rotation");
   sub->add_option("--fixed", args->fixed, "Atlas mode: id or name of the fixed shape");

@@ -84,6 +84,26 @@ TEST_CASE("atlas register on grid-surface files", "[e2e][cli][registration]") {
     CHECK(std::stod(r.out.substr(at + 13)) > 0.9);
     CHECK(run("register " + a + " " + b + " --min-jacobian 1.5").status != 0);  // outside [1e-6, 0.99]
   }
+  SECTION("--slide-on-floor goes on along a floor that stops the default descent") {
+    // the same 0.95 floor (the default run's smallest cell ratio is 0.854): stopping at the floor
+    // is the default; sliding must take steps along it and end with a lower E, the floor kept
+    const Run stop = run("register " + a + " " + b + " --min-jacobian 0.95");
+    const Run slide = run("register " + a + " " + b + " --min-jacobian 0.95 --slide-on-floor");
+    INFO(stop.out << "\n---\n" << slide.out);
+    REQUIRE(stop.status == 0);
+    REQUIRE(slide.status == 0);
+    CHECK_THAT(slide.out, Catch::Contains("along the floor"));
+    CHECK_THAT(stop.out, !Catch::Contains("along the floor"));
+    auto after = [](const std::string& out) {
+      const auto at = out.find("), after ");
+      REQUIRE(at != std::string::npos);
+      return std::stod(out.substr(at + 9));
+    };
+    CHECK(after(slide.out) < after(stop.out));
+    const auto at = slide.out.find("min Jacobian ");
+    REQUIRE(at != std::string::npos);
+    CHECK(std::stod(slide.out.substr(at + 13)) > 0.9);
+  }
   SECTION("errors") {
     const Run counts = run("register " + a + " " + b + " --landmarks " + dir + "/la.txt " + dir + "/lc.txt");
     CHECK(counts.status == 1);

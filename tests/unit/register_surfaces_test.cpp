@@ -200,6 +200,14 @@ TEST_CASE("planted registration problem (one shared setup)", "[registration][slo
     CHECK(worst_increase <= 0.0);
     const auto nodes = node_indices(g, P.landmarks);
     for (size_t k = 0; k < nodes.size(); ++k) CHECK((a.gamma.row(nodes[k]) - P.landmarks.row(k)).norm() <= 1e-10);
+    // the slide is serial code between parallel loops: the same map on 1 and 2 threads
+    RegistrationOptions plain = o;
+    plain.on_step = nullptr;
+    const RegistrationResult a1 = test::with_threads(1, [&] { return register_surfaces(g, P.f1, src, P.landmarks, Points(), plain); });
+    const RegistrationResult a2 = test::with_threads(2, [&] { return register_surfaces(g, P.f1, src, P.landmarks, Points(), plain); });
+    CHECK((a1.gamma.array() == a2.gamma.array()).all());
+    CHECK(a1.final_energy == a2.final_energy);
+    CHECK(a1.final_energy == a.final_energy);
   }
   SECTION("results are bitwise identical for 1 and 2 threads") {
     const test::Planted& P = planted();
