@@ -56,9 +56,8 @@ int run_add(const AddArgs& a) {
   if (a.landmarks.empty() && !a.meshes.empty() && a.auto_landmarks.empty())
     throw UsageError("--landmarks FILE is required for every mesh (or use --list, or --auto-landmarks with --template)");
   if (!a.name.empty() && a.meshes.size() > 1) throw UsageError("--name needs a single mesh");
-  if (pipeline::has_shape_id_form(a.name))
-    throw UsageError("--name '" + a.name + "' has the form of a shape id (s and 6 digits), so it could never be found by "
-                     "name: choose another");
+  if (const std::string problem = pipeline::shape_name_problem(a.name); !problem.empty())
+    throw UsageError("--name '" + a.name + "' " + problem);
   for (size_t i = 0; i < a.meshes.size(); ++i)
     items.push_back({a.meshes[i], a.landmarks.empty() ? std::string() : a.landmarks[i], a.label, a.name});
   if (items.empty()) throw UsageError("no meshes to add");

@@ -97,9 +97,8 @@ std::vector<MeshEntry> read_mesh_list(const std::string& file, const YAML::Node&
     }
     const std::string name = e["name"] ? get<std::string>(file, e, "name", where, "a string", "") : "";
     if (e["name"] && name.empty()) fail(file, e["name"], where + ".name", "empty (leave it out for the file's stem)");
-    if (pipeline::has_shape_id_form(name))
-      fail(file, e["name"], where + ".name", "'" + name + "' has the form of a shape id (s and 6 digits), so it could never be "
-                                             "found by name: choose another");
+    if (const std::string problem = pipeline::shape_name_problem(name); !problem.empty())
+      fail(file, e["name"], where + ".name", "'" + name + "' " + problem);
     if (meshes.size() > 1 && !name.empty() && name.find("{stem}") == std::string::npos)
       fail(file, e["name"], where + ".name",
            "the glob matches " + std::to_string(meshes.size()) + " meshes, so the name needs {stem} (e.g. '" + name + "_{stem}')");

@@ -272,6 +272,9 @@ TEST_CASE("add: a name of the form of a shape id is refused before any work", "[
   it.name = "s000002";
   CHECK_THROWS_WITH(pipeline::add_shapes(atlas, {it}), Catch::Contains("has the form of a shape id"));
   CHECK(io::AtlasReader(atlas).shape_ids().empty());
+  // the one wording (add, `atlas add --name`, the study config): only 's' and exactly 6 digits
+  CHECK_THAT(pipeline::shape_name_problem("s000002"), Catch::StartsWith("has the form of a shape id") && Catch::EndsWith("choose another"));
+  for (const char* fine : {"", "s00002", "s0000023", "S000002", "s00000x", "cat0"}) CHECK(pipeline::shape_name_problem(fine).empty());
 }
 
 // Through the atlas, as a user meets it: a mesh, a copy of it scaled by 3.7, turned and moved, and

@@ -80,14 +80,18 @@ bool has_shape_id_form(const std::string& name) {
   return name.size() == 7 && name[0] == 's' && name.find_first_not_of("0123456789", 1) == std::string::npos;
 }
 
+std::string shape_name_problem(const std::string& name) {
+  return has_shape_id_form(name) ? "has the form of a shape id (s and 6 digits), so it could never be found by name: choose another"
+                                 : "";
+}
+
 AddSummary add_shapes(const std::string& atlas, const std::vector<AddItem>& items, const AddOptions& o,
                       const std::function<void(const AddEvent&)>& on_event) {
   ATLAS_REQUIRE(o.batch >= 1, "add_shapes: batch must be >= 1");
   // a name given that has the form of a shape id could never be found by name (an id wins)
   for (const AddItem& it : items)
-    if (has_shape_id_form(it.name))
-      throw InvalidArgument("the name '" + it.name + "' (for " + it.mesh +
-                            ") has the form of a shape id (s and 6 digits), so it could never be found by name: choose another");
+    if (const std::string problem = shape_name_problem(it.name); !problem.empty())
+      throw InvalidArgument("the name '" + it.name + "' (for " + it.mesh + ") " + problem);
   auto emit = [&](AddEvent e) {
     if (on_event) on_event(e);
   };

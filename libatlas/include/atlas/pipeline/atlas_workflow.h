@@ -103,6 +103,10 @@ std::string resolve_shape(const io::AtlasReader& atlas, const std::string& id_or
 /// True for a name of the form of a shape id ('s' and 6 digits): such a name could never be found
 /// by name (resolve_shape takes an id first), so add_shapes refuses it.
 bool has_shape_id_form(const std::string& name);
+/// Why `name` cannot name a shape, as the end of a message ("has the form of a shape id ...:
+/// choose another"), or "" when it can. The one wording of add_shapes, `atlas add --name` and the
+/// study config's `name`.
+std::string shape_name_problem(const std::string& name);
 
 /// A parameterised shape of an atlas as a pre-shape: its grid surface with the atlas's standard
 /// landmark positions. @param grid  shared by the pre-shapes of one atlas (made when null)
