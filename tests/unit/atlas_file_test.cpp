@@ -186,7 +186,12 @@ TEST_CASE("every stored kind round-trips bit-exactly", "[atlas_io]") {
     CHECK((b.centroid.array() == s.centroid.array()).all());
     CHECK(b.scale == s.scale);
     CHECK(b.quality == s.quality);
+    // the grid surface alone (what distances read) is the same numbers
+    const std::optional<Points> alone = r.grid_surface(id);
+    REQUIRE(alone);
+    CHECK(same(*alone, *s.grid_surface));
   }
+  CHECK_THROWS_WITH(r.grid_surface("s000009"), Catch::Contains("no shape 's000009'"));
   CHECK(r.find_sha256(s2.sha256) == std::optional<std::string>("s000002"));
   CHECK(r.find_name("star1") == std::optional<std::string>("s000001"));
   const auto rb = r.registration("s000001", "s000002");
@@ -398,6 +403,19 @@ TEST_CASE("bad atlas files give one clear error naming the file and the problem"
     corrupt_with_hdf5(p, [](hid_t f) { H5Ldelete(f, "shapes/s000001/mesh/V", H5P_DEFAULT); });
     CHECK_THROWS_WITH(io::AtlasReader(p).shape("s000001"),
                       Catch::Contains("missing.h5") && Catch::Contains("missing dataset /shapes/s000001/mesh/V"));
+    CHECK(io::AtlasReader(p).grid_surface("s000001"));  // the grid surface alone does not read the mesh
+  }
+  SECTION("a grid surface without its normalisation is damaged for the shape and for the surface alone") {
+    const std::string p = copy("centroid.h5");
+    corrupt_with_hdf5(p, [](hid_t f) { H5Adelete_by_name(f, "shapes/s000001/grid_surface", "centroid", H5P_DEFAULT); });
+    CHECK_THROWS_WITH(io::AtlasReader(p).shape("s000001"), Catch::Contains("centroid.h5") && Catch::Contains("centroid"));
+    CHECK_THROWS_WITH(io::AtlasReader(p).grid_surface("s000001"), Catch::Contains("centroid.h5") && Catch::Contains("centroid"));
+  }
+  SECTION("an unparameterised shape has no grid surface") {
+    const std::string p = copy("plain.h5");
+    corrupt_with_hdf5(p, [](hid_t f) { H5Ldelete(f, "shapes/s000001/grid_surface", H5P_DEFAULT); });
+    CHECK_FALSE(io::AtlasReader(p).grid_surface("s000001"));
+    CHECK_FALSE(io::AtlasReader(p).shape("s000001").grid_surface);
   }
   SECTION("wrong shape and wrong type") {
     const std::string p = copy("shape.h5");

@@ -173,10 +173,30 @@ void write_shape(const Ctx& c, hid_t f, const ShapeRecord& s) {
   h5::set_attr(c, g, "complete", 1LL);
 }
 
+// The group of shape `id`; IoError when there is none.
+Id open_shape(const Ctx& c, hid_t f, const std::string& id) {
+  if (!h5::exists(f, "shapes/" + id)) throw IoError(c.file, "no shape '" + id + "' (missing group /shapes/" + id + ")");
+  return h5::open_group(c, f, "shapes/" + id);
+}
+
+// The shape group's grid surface (#grid_nodes x 3) and its normalisation attributes, checked;
+// nullopt when the shape is not parameterised.
+std::optional<Points> read_grid_surface(const Ctx& c, hid_t g, const std::string& where, int grid_nodes, Vec3* centroid,
+                                        double* scale) {
+  if (!h5::exists(g, "grid_surface")) return std::nullopt;
+  Points out = read_points(c, g, "grid_surface", where, grid_nodes);
+  Id ds(H5Dopen2(g, "grid_surface", H5P_DEFAULT));
+  const auto cv = h5::attr_doubles(c, ds, "centroid", where + "/grid_surface");
+  if (cv.size() != 3) throw IoError(c.file, "attribute 'centroid' on " + where + "/grid_surface needs 3 values");
+  const double sc = h5::attr_double(c, ds, "scale", where + "/grid_surface");
+  if (centroid) *centroid = Vec3(cv[0], cv[1], cv[2]);
+  if (scale) *scale = sc;
+  return out;
+}
+
 ShapeRecord read_shape(const Ctx& c, hid_t f, const std::string& id, int grid_nodes) {
   const std::string where = "/shapes/" + id;
-  if (!h5::exists(f, "shapes/" + id)) throw IoError(c.file, "no shape '" + id + "' (missing group " + where + ")");
-  Id g = h5::open_group(c, f, "shapes/" + id);
+  Id g = open_shape(c, f, id);
   ShapeRecord s;
   s.id = id;
   s.name = h5::attr_string(c, g, "name", where);
@@ -204,14 +224,7 @@ ShapeRecord read_shape(const Ctx& c, hid_t f, const std::string& id, int grid_no
     if (v < 0 || v >= s.mesh.V.rows())
       throw IoError(c.file, "dataset " + where + "/landmarks/vertices has an index out of range");
   if (h5::exists(g, "embedding")) s.embedding = read_points(c, g, "embedding", where, s.mesh.V.rows());
-  if (h5::exists(g, "grid_surface")) {
-    s.grid_surface = read_points(c, g, "grid_surface", where, grid_nodes);
-    Id ds(H5Dopen2(g, "grid_surface", H5P_DEFAULT));
-    const auto cv = h5::attr_doubles(c, ds, "centroid", where + "/grid_surface");
-    if (cv.size() != 3) throw IoError(c.file, "attribute 'centroid' on " + where + "/grid_surface needs 3 values");
-    s.centroid = Vec3(cv[0], cv[1], cv[2]);
-    s.scale = h5::attr_double(c, ds, "scale", where + "/grid_surface");
-  }
+  s.grid_surface = read_grid_surface(c, g, where, grid_nodes, &s.centroid, &s.scale);
   if (h5::exists(g, "quality")) {
     Id q = h5::open_group(c, g, "quality");
     for (const auto& k : h5::attr_names(q)) s.quality[k] = h5::attr_double(c, q, k, where + "/quality");
@@ -815,13 +828,9 @@ ShapeRecord AtlasReader::shape(const std::string& id) const {
   return read_shape(impl_->ctx(), impl_->view.layer("shapes/" + id), id, impl_->nodes());
 }
 std::optional<Points> AtlasReader::grid_surface(const std::string& id) const {
-  const Ctx c = impl_->ctx();
-  const hid_t f = impl_->view.layer("shapes/" + id);
-  const std::string where = "/shapes/" + id;
-  if (!h5::exists(f, "shapes/" + id)) throw IoError(c.file, "no shape '" + id + "' (missing group " + where + ")");
-  Id g = h5::open_group(c, f, "shapes/" + id);
-  if (!h5::exists(g, "grid_surface")) return std::nullopt;
-  return read_points(c, g, "grid_surface", where, impl_->nodes());
+  const Ctx& c = impl_->ctx();
+  Id g = open_shape(c, impl_->view.layer("shapes/" + id), id);
+  return read_grid_surface(c, g, "/shapes/" + id, impl_->nodes(), nullptr, nullptr);
 }
 std::optional<std::string> AtlasReader::find_sha256(const std::string& sha) const {
   return find_attr(impl_->view, "sha256", sha);
