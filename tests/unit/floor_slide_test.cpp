@@ -35,9 +35,16 @@ Points smooth_warp(const Grid& g, double amplitude, unsigned seed) {
 
 double triple(const Vec3& a, const Vec3& b, const Vec3& c) { return a.dot(b.cross(c)); }
 
-// the area ratio of a non-pole cell under G, with the cell's reference volume
-double ratio_of(const FloorCell& c, const Points& G, double reference) {
-  return triple(G.row(c.node[0]), G.row(c.node[1]), G.row(c.node[2])) / reference;
+// a cell's signed volume under G (min_jacobian's: a pole's image is its ring's normalised sum)
+double raw_ratio(const Grid& g, const FloorCell& c, const Points& G) {
+  Vec3 A;
+  if (c.node[0] >= 0) {
+    A = G.row(c.node[0]);
+  } else {
+    const int first = c.node[0] == -1 ? 0 : (g.n_theta() - 1) * g.n_phi();
+    A = G.middleRows(first, g.n_phi()).colwise().sum().transpose().normalized();
+  }
+  return triple(A, G.row(c.node[1]), G.row(c.node[2]));
 }
 
 }  // namespace
@@ -63,45 +70,70 @@ TEST_CASE("the cells below a band are min_jacobian's triangles and ratios", "[re
     // the derivative with respect to each node's image is that of the triple product
     const FloorCell& c = cells[all / 2];
     if (c.node[0] >= 0) {
-      const double ref = triple(G.row(c.node[0]), G.row(c.node[1]), G.row(c.node[2])) / c.ratio;
+      const double ref = raw_ratio(g, c, G) / c.ratio;
       for (int v = 0; v < 3; ++v)
         for (int d = 0; d < 3; ++d) {
           Points Gp = G, Gm = G;
           Gp(c.node[v], d) += 1e-6;
           Gm(c.node[v], d) -= 1e-6;
-          const double fd = (ratio_of(c, Gp, ref) - ratio_of(c, Gm, ref)) / 2e-6;
+          const double fd = (raw_ratio(g, c, Gp) - raw_ratio(g, c, Gm)) / ref / 2e-6;
           // the triple product is linear in each node: central differences are exact to round-off
           CHECK(std::abs(fd - c.d_ratio[v][d]) <= 1e-7 * (1 + std::abs(fd)));
         }
+    }
+    // a fan cell moves with every node of its ring through the pole's image (the ring's
+    // normalised sum): d_pole, against central differences (O(1e-12) of a smooth function)
+    for (int pole : {-1, -2}) {
+      const auto fan = std::find_if(cells.begin(), cells.end(), [&](const FloorCell& x) { return x.node[0] == pole; });
+      REQUIRE(fan != cells.end());
+      const double ref = raw_ratio(g, *fan, G) / fan->ratio;
+      const int first = pole == -1 ? 0 : (g.n_theta() - 1) * g.n_phi();
+      for (int j : {0, g.n_phi() / 2 + 1}) {
+        const int k = first + j;
+        if (k == fan->node[1] || k == fan->node[2]) continue;
+        for (int d = 0; d < 3; ++d) {
+          Points Gp = G, Gm = G;
+          Gp(k, d) += 1e-6;
+          Gm(k, d) -= 1e-6;
+          const double fd = (raw_ratio(g, *fan, Gp) - raw_ratio(g, *fan, Gm)) / ref / 2e-6;
+          CHECK(std::abs(fd - fan->d_pole[d]) <= 1e-6 * (1 + std::abs(fd)));
+        }
+      }
     }
   }
 }
 
 TEST_CASE("the floor cells' ratio gradients agree with finite differences of the step", "[registration]") {
   // The model differentiates the bilinear look-up of G by central differences a quarter of a cell
-  // along e_theta and e_phi; a step along v moves each node into one of its four cells, whose
-  // slopes differ by O(h |G''|) and the quarter-cell differences err by O(h^2). Measured, the
-  // worst relative error over the cells is 2.6e-3 on 24 x 48 and 3.7e-4 on 48 x 96 (second order
-  // on this smooth warp); the bounds, 1e-2 and a halving with the spacing, leave room for other
-  // seeds while an error in the chain rule (a frame component, a missing node, a sign) is O(1).
-  std::vector<double> worst;
+  // along e_theta and e_phi: the mean of the two one-sided slopes across the grid lines through a
+  // node. Against the symmetric difference of the step (+eps and -eps, which averages the same
+  // way) it is right to O(h^2): measured worst relative errors TWO_24 (24 x 48) and TWO_48
+  // (48 x 96). A step in one direction sees one side's slope, which differs by O(h |G''|): measured
+  // ONE_24 and ONE_48. The bounds (1e-2 and a halving for the symmetric difference, a fall by a
+  // quarter for the one-sided one) leave room for other seeds, while an error in the chain rule (a
+  // frame component, a missing node, a sign, a fan cell's ring) is O(1).
+  std::vector<double> two, one;
   for (const Grid& g : {Grid(24, 48), Grid(48, 96)}) {
     const Points G = smooth_warp(g, 0.8, 5);
     const int L = 6;
     std::mt19937_64 rng(9);
     std::normal_distribution<double> nd;
-    // the 12 smallest cells (compressed by the warp) and 12 of the others, none at a pole
+    // the 12 smallest inner cells (compressed by the warp), 12 of the others and 8 fan cells
     auto all = registration::detail::cells_below(g, G, std::numeric_limits<double>::infinity(), 1 << 30);
     std::vector<FloorCell> cells;
     for (const FloorCell& c : all)
       if (c.node[0] >= 0 && cells.size() < 12) cells.push_back(c);
-    for (size_t k = all.size() / 2; k < all.size() && cells.size() < 24; k += 97)
+    for (size_t k = all.size() / 2; k < all.size() && cells.size() < 24; k += 37)
       if (all[k].node[0] >= 0) cells.push_back(all[k]);
-    const std::vector<int> pinned = {cells[3].node[1]};  // a held node (a landmark) does not move
+    int north = 0, south = 0;
+    for (const FloorCell& c : all)
+      if ((c.node[0] == -1 && north++ < 4) || (c.node[0] == -2 && south++ < 4)) cells.push_back(c);
+    REQUIRE(cells.size() == 32);
+    const std::vector<int> pinned = {cells[3].node[1], 5};  // held nodes (landmarks) do not move; 5 is on the north ring
     auto image = [&](const Points& p) { return sphere::normalised_rows(sphere::interpolate(g, G, p)); };
     const auto grads = registration::detail::ratio_gradients(g, L, cells, image, pinned);
     REQUIRE(grads.size() == cells.size());
-    double w = 0;
+    double w2 = 0, w1 = 0;
     for (int trial = 0; trial < 3; ++trial) {
       Eigen::VectorXd x(basis::tangent_basis_size(L));
       for (Eigen::Index i = 0; i < x.size(); ++i) x[i] = nd(rng);
@@ -110,20 +142,31 @@ TEST_CASE("the floor cells' ratio gradients agree with finite differences of the
       const double eps = 1e-6;
       const Points Gp = sphere::compose_exp(g, G, v, eps), Gm = sphere::compose_exp(g, G, v, -eps);
       for (size_t c = 0; c < cells.size(); ++c) {
-        const double ref = triple(G.row(cells[c].node[0]), G.row(cells[c].node[1]), G.row(cells[c].node[2])) / cells[c].ratio;
-        const double fd = (ratio_of(cells[c], Gp, ref) - ratio_of(cells[c], Gm, ref)) / (2 * eps);
+        const double ref = raw_ratio(g, cells[c], G) / cells[c].ratio;
+        const double r0 = raw_ratio(g, cells[c], G) / ref, rp = raw_ratio(g, cells[c], Gp) / ref, rm = raw_ratio(g, cells[c], Gm) / ref;
         // relative to the size of the ratio's sensitivity to this step (|grad| |x| would hide
-        // errors: most of x's fields barely move three nodes)
+        // errors: most of x's fields barely move a cell's nodes)
         double scale = 0;
-        for (int k = 0; k < 3; ++k) scale += cells[c].d_ratio[k].norm() * v.row(cells[c].node[k]).norm();
-        w = std::max(w, std::abs(fd - grads[c].dot(x)) / scale);
+        for (int k = 0; k < 3; ++k)
+          if (cells[c].node[k] >= 0) scale += cells[c].d_ratio[k].norm() * v.row(cells[c].node[k]).norm();
+        if (cells[c].node[0] < 0) {
+          const int first = cells[c].node[0] == -1 ? 0 : (g.n_theta() - 1) * g.n_phi();
+          for (int j = 0; j < g.n_phi(); ++j) scale += cells[c].d_pole.norm() * v.row(first + j).norm();
+        }
+        const double model = grads[c].dot(x);
+        w2 = std::max(w2, std::abs((rp - rm) / (2 * eps) - model) / scale);
+        w1 = std::max(w1, std::abs((rp - r0) / eps - model) / scale);
       }
     }
-    worst.push_back(w);
+    two.push_back(w2);
+    one.push_back(w1);
   }
-  INFO("worst relative error: 24 x 48 " << worst[0] << ", 48 x 96 " << worst[1]);
-  CHECK(worst[0] < 1e-2);
-  CHECK(worst[1] < worst[0] / 2);
+  INFO("worst relative error, symmetric difference: 24 x 48 " << two[0] << ", 48 x 96 " << two[1] << "; one-sided: " << one[0]
+                                                               << ", " << one[1]);
+  WARN("floor model vs finite differences: symmetric " << two[0] << " / " << two[1] << ", one-sided " << one[0] << " / " << one[1]);
+  CHECK(two[0] < 1e-2);
+  CHECK(two[1] < two[0] / 2);
+  CHECK(one[1] < one[0] * 0.75);
 }
 
 TEST_CASE("the nearest direction in the cone of the floor cells satisfies the projection's optimality conditions", "[registration]") {

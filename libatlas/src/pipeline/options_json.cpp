@@ -114,8 +114,9 @@ void fields(V& v, registration::RegistrationOptions& o) {
   v("kappa", o.kappa);
   v("armijo", o.armijo);
   v("min_jacobian", o.min_jacobian);
-  // written only when off: the shape-space options (on) keep the strings their stored records have
-  v.opt("slide_on_floor", o.slide_on_floor, true);
+  // always written: a distance, log map or mean stored before the slide existed (its string has no
+  // such key) was computed without it, and is recomputed rather than mixed with new results
+  v("slide_on_floor", o.slide_on_floor);
   v("rotation_every", o.rotation_every);
   v("optimise_rotation", o.optimise_rotation);
   v("rotation_search", o.rotation_search);

@@ -497,6 +497,10 @@ RegistrationResult register_surfaces(const sphere::Grid& grid, const Points& f1,
       if (sliding) {  // on the floor: turn the direction off the cells near it (floor_slide.h)
         const double floor = std::min(o.min_jacobian, last_min_jacobian);
         const auto cells = detail::cells_below(lv.grid, G, kSlideBand * floor, kSlideCells);
+        if (cells.empty() && mem.empty()) {  // nothing near the floor to turn from: the blocked search again
+          converged = true;
+          break;
+        }
         if (!cells.empty()) {
           std::vector<Eigen::VectorXd> cg = detail::ratio_gradients(lv.grid, lv.degree, cells, image, lv.lm_nodes);
           for (Eigen::VectorXd& c : cg) c = project(c);
