@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 
 #include "atlas/basis/tangent_basis.h"
 #include "atlas/core/error.h"

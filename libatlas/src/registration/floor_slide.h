@@ -6,7 +6,7 @@
 // is already at the floor is blocked there although E can still decrease along directions that
 // leave that cell alone. These functions give the first-order model of the cells near the floor
 // and the nearest direction that does not shrink them (to first order), so the descent can slide
-// along the floor instead of stopping at it (docs/registration.md, "Line search").
+// along the floor instead of stopping at it (docs/registration.md, "Sliding along the floor").
 #include <functional>
 #include <vector>
 

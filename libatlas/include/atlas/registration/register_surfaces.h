@@ -69,7 +69,7 @@ struct RegistrationOptions {
   /// below it) goes on along the floor instead of stopping: from then on each direction is
   /// replaced by the nearest one that does not shrink the cells within 1.5 times the floor, to
   /// first order (at most 16 of them, the smallest), and the level stops when none of those is a
-  /// descent direction (docs/registration.md, "Line search"). Off here, so a registration stops
+  /// descent direction (docs/registration.md, "Sliding along the floor"). Off here, so a registration stops
   /// at the first block (the floor then also acts as a stop, which the correspondence presets of
   /// docs/evaluation.md were tuned with); on in the shape-space quantities (shape_distance,
   /// log_map and what builds on them: minimising_options()), whose values are minima over gamma.
