@@ -95,7 +95,8 @@ TEST_CASE("atlas add --auto-landmarks carries the template's landmarks", "[e2e][
   // of another: the truth); only the template (pose a) has a landmark file. Every shape of the
   // atlas must hold the template's names and order, each landmark within 0.05 sqrt(area) (along
   // the edges, which overestimates the geodesic: a strict check) of its true partner; the
-  // template itself keeps its own vertices exactly
+  // template itself keeps its own vertices exactly. The landmarks are carried on the meshes, before
+  // any parameterisation, so one embedding start (not the default three) checks the same things
   const std::string dir = test::output_dir("landmarks_template");
   synth::CreatureOptions bent, other;
   bent.leg_bend_deg = {50.0, 45.0, -40.0, -35.0};
@@ -110,7 +111,7 @@ TEST_CASE("atlas add --auto-landmarks carries the template's landmarks", "[e2e][
   std::filesystem::remove(atlas_file);
   REQUIRE(test::run_atlas_cli({"init", atlas_file, "--n-theta", "36", "--n-phi", "72"}).status == 0);
   const auto r = test::run_atlas_cli({"add", atlas_file, dir + "/a.off", dir + "/b.off", dir + "/c.off", "--auto-landmarks",
-                                      dir + "/a.txt", "--template", dir + "/a.off", "--label", "creature"});
+                                      dir + "/a.txt", "--template", dir + "/a.off", "--label", "creature", "--embedding-starts", "1"});
   INFO(r.output);
   REQUIRE(r.status == 0);
   CHECK(r.output.find("landmarks carried from") != std::string::npos);
@@ -149,7 +150,7 @@ TEST_CASE("atlas add --auto-landmarks carries the template's landmarks", "[e2e][
     std::ofstream(study) << "atlas: study.h5\ngrid: [36, 72]\n"
                             "shapes:\n  - {mesh: a.off, landmarks: a.txt, label: creature}\n"
                             "  - {mesh: b.off, label: creature}\n  - {mesh: c.off, label: creature}\n"
-                            "auto_landmarks: {template: a.off, landmarks: a.txt}\n"
+                            "auto_landmarks: {template: a.off, landmarks: a.txt}\nembedding_starts: 1\n"
                             "stages: [validate, parameterise]\n";
     const auto run = test::run_atlas_cli({"run", study, "--verbose"});
     INFO(run.output);

@@ -213,8 +213,18 @@ TEST_CASE("embedding starts: the lowest-energy start is kept, and copies still a
     CHECK_THROWS_WITH(param::parameterise_shape(sm.mesh, sm.landmark_vertices, first.targets, g, ob),
                       Catch::Contains("only with embedding_starts = 1"));
   }
-  // the starts run side by side: the same result, bit for bit, on one thread and on two (fixed
-  // counts, not the load-adaptive budget), for a later shape and for the first shape's two rounds
+}
+
+// The starts run side by side: the same result, bit for bit, on one thread and on two (fixed
+// counts, not the load-adaptive budget), for a later shape and for the first shape's two rounds.
+TEST_CASE("embedding starts run side by side: bitwise the same on 1 and 2 threads", "[param][prepare][invariance]") {
+  const sphere::Grid g(36, 72);
+  const auto sm = synth::sample_mesh(synth::creature(), 4);
+  param::ParamOptions o1;
+  o1.embedding_starts = 1;
+  const auto first = param::parameterise_shape(sm.mesh, sm.landmark_vertices, std::nullopt, g, o1);
+  param::ParamOptions o3;
+  o3.embedding_starts = 3;
   for (const bool with_targets : {true, false}) {
     auto run = [&] {
       return param::parameterise_shape(sm.mesh, sm.landmark_vertices,
