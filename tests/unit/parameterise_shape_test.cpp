@@ -68,14 +68,16 @@ TEST_CASE("two poses parameterised onto one layout register to the planted corre
   err_id /= count;
   INFO("mean correspondence error " << err << " of the diagonal (" << err_id << " from the parameterisations alone); E " << reg.initial_energy << " -> " << reg.final_energy);
   CHECK(reg.final_energy < reg.initial_energy);
-  // a grid cell at 36 x 72 is ~2% of the diagonal on this shape; correspondence within 2.5% on
+  // a grid cell at 36 x 72 is ~2% of the diagonal on this shape; correspondence within 2.2% on
   // average means the limbs were matched to the right limbs and most nodes to the right cell
-  CHECK(err < 0.025);
+  CHECK(err < 0.022);
   // registration must do a large part of the work. Measured with three embedding starts (the
-  // default): 0.0207 against 0.0356 from the parameterisations alone (ratio 0.58); with one start
-  // 0.029 against 0.071 (0.41), when this bound was 0.5 and the absolute one 0.03. The better
-  // embeddings leave registration less to recover, hence 0.7 here and 0.025 above
-  CHECK(err < 0.7 * err_id);
+  // default): 0.0181 against 0.0253 from the parameterisations alone (ratio 0.71); before the
+  // embedding's area term was a product instead of pow (its last bits, another embedding) 0.0207
+  // against 0.0356 (0.58), when these bounds were 0.7 and 0.025; with one start 0.029 against
+  // 0.071 (0.41), when they were 0.5 and 0.03. The better the embeddings, the less registration
+  // has left to recover, so the ratio's bound follows the absolute one, which only tightened
+  CHECK(err < 0.75 * err_id);
 }
 
 TEST_CASE("parameterise_shape refuses bad landmark input", "[param][prepare]") {

@@ -583,7 +583,10 @@ class Embedder {
     // equals the chord area for small triangles and goes to 0 when a large triangle approaches a
     // great circle, so the barrier also holds there
     const double sigma = A / (d / 6.0) * scale_;
-    const double area = theta_ == 1.0 ? sigma + 1.0 / sigma : std::pow(sigma + 1.0 / sigma, theta_);
+    // (sigma + 1/sigma)^theta; the default theta = 2 as a product: correctly rounded, where pow is
+    // not always, and pow was half the embedding's time (docs/parameterisation.md, "Measured")
+    const double base = sigma + 1.0 / sigma;
+    const double area = theta_ == 1.0 ? base : theta_ == 2.0 ? base * base : std::pow(base, theta_);
     return A * conformal * area;
   }
 
