@@ -6,8 +6,11 @@
 // paths), the final path; then the path's E / l^2 and d(B, A) - d(A, B) (one more, untimed run in
 // the other argument order: 0 when the symmetric mode is symmetric). With --jitter J, also the distance's spread under J perturbations of
 // the input at round-off level (every coordinate of B times 1 + 1e-13 n, n standard normal, seeds
-// 1..J): how far a single distance moves when only its last bits do (docs/geodesics.md).
-// Usage: symmetric_distance_bench [--runs R] [--jitter J] [DATA_DIR]
+// 1..J): how far a single distance moves when only its last bits do (docs/geodesics.md), beside
+// the spread of the kept registration's energy and chord (where the distance's spread comes from).
+// --path-tol T straightens every path to the relative tolerance T instead (iteration caps 2000):
+// with T far below the default 2e-4 the spread that remains is the registration's.
+// Usage: symmetric_distance_bench [--runs R] [--jitter J] [--path-tol T] [DATA_DIR]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -35,10 +38,12 @@ int main(int argc, char** argv) {
 #endif
   std::string data = ATLAS_SHARED_DATA;
   int runs = 5, jitter = 0;
+  double path_tol = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--runs" && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
     else if (a == "--jitter" && i + 1 < argc) jitter = std::max(0, std::atoi(argv[++i]));
+    else if (a == "--path-tol" && i + 1 < argc) path_tol = std::atof(argv[++i]);
     else data = a;
   }
   const std::string em = data + "/elasticMetrics_50x99/", lm = std::string(ATLAS_SOURCE_DIR) + "/datasets/landmarks/elasticMetrics/";
@@ -55,6 +60,10 @@ int main(int argc, char** argv) {
                                                {lm + a + ".txt", lm + b + ".txt"});
     shape_space::DistanceOptions o;
     o.landmarks = p.standard;
+    if (path_tol > 0) {
+      o.path.rel_tol = path_tol;
+      for (auto& level : o.path.levels) level.max_iterations = 2000;
+    }
     std::vector<double> total, reg, choice, path;
     shape_space::DistanceResult r;
     for (int k = 0; k < runs; ++k) {
@@ -75,26 +84,32 @@ int main(int argc, char** argv) {
                 med(reg), med(choice), med(path), r.path.iterations, r.path.speed_ratio(), back - r.distance);
     std::fflush(stdout);
     if (jitter > 0) {
-      std::vector<double> d;
+      std::vector<double> d, energy, chord;
       for (int seed = 1; seed <= jitter; ++seed) {
         Points f2 = p.b.surface();
         std::mt19937_64 gen(seed);
         std::normal_distribution<double> n(0.0, 1.0);
         for (Eigen::Index i = 0; i < f2.rows(); ++i)
           for (int c = 0; c < 3; ++c) f2(i, c) *= 1.0 + 1e-13 * n(gen);
-        d.push_back(shape_space::shape_distance(*p.grid, p.a.surface(), f2, o).distance / r.distance - 1.0);
+        const shape_space::DistanceResult rj = shape_space::shape_distance(*p.grid, p.a.surface(), f2, o);
+        d.push_back(rj.distance / r.distance - 1.0);
+        energy.push_back(rj.registration.final_energy / r.registration.final_energy - 1.0);
+        chord.push_back(rj.path.chord / r.path.chord - 1.0);
       }
+      const int beyond = int(std::count_if(d.begin(), d.end(), [](double x) { return std::abs(x) > 0.005; }));
       std::sort(d.begin(), d.end());
-      char line[256];
-      std::snprintf(line, sizeof line, "| %s-%s | %d | %+.2f%% | %+.2f%% | %+.2f%% | %d of %d |", a, b, jitter, 100 * d.front(),
-                    100 * d[d.size() / 2], 100 * d.back(),
-                    int(std::count_if(d.begin(), d.end(), [](double x) { return std::abs(x) > 0.005; })), jitter);
+      const auto [e_lo, e_hi] = std::minmax_element(energy.begin(), energy.end());
+      const auto [c_lo, c_hi] = std::minmax_element(chord.begin(), chord.end());
+      char line[320];
+      std::snprintf(line, sizeof line, "| %s-%s | %d | %+.2f%% | %+.2f%% | %+.2f%% | %d of %d | %+.2f..%+.2f%% | %+.2f..%+.2f%% |", a, b,
+                    jitter, 100 * d.front(), 100 * d[d.size() / 2], 100 * d.back(), beyond, jitter, 100 * *e_lo, 100 * *e_hi,
+                    100 * *c_lo, 100 * *c_hi);
       spread.push_back(line);
     }
   }
   if (!spread.empty()) {
     std::printf("\ndistance under round-off perturbations of B (1e-13 relative), relative to the unperturbed one\n");
-    std::printf("| pair | runs | min | median | max | beyond 0.5%% |\n|---|---:|---:|---:|---:|---:|\n");
+    std::printf("| pair | runs | min | median | max | beyond 0.5%% | registration E | chord |\n|---|---:|---:|---:|---:|---:|---:|---:|\n");
     for (const auto& l : spread) std::printf("%s\n", l.c_str());
   }
   return 0;
