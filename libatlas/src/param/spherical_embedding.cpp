@@ -61,6 +61,8 @@ class Embedder {
     vf_.assign(nv, {});
     for (int f = 0; f < nf; ++f)
       for (int k = 0; k < 3; ++k) vf_[F_(f, k)].push_back(f);
+    metric_.resize(static_cast<size_t>(nf));
+    for (int f = 0; f < nf; ++f) update_metric(f);
     face_alive_.assign(nf, 1);
     vert_alive_.assign(nv, 1);
     alive_ = nv;
@@ -515,6 +517,12 @@ class Embedder {
  private:
   Points V_;  // surface positions (never change)
   Faces F_;   // current connectivity (changes during simplification and back)
+  /// Per face of F_: the surface triangle's area and the Gram entries of its edges from vertex 0
+  /// (q1 = x1 - x0, q2 = x2 - x0), kept in step with F_ by update_metric
+  struct FaceMetric {
+    double area, q11, q22, q12;
+  };
+  std::vector<FaceMetric> metric_;
   double theta_;
   bool round_ = false;  // energy against equal equilateral triangles (during the landmark flow)
   double mean_area_ = 0;
@@ -556,6 +564,14 @@ class Embedder {
     return a.dot(b.cross(c));
   }
 
+  /// The surface side of face f's energy, which only its connectivity changes: computed again
+  /// wherever F_(f, .) is (collapse, split), so face_energy reads it instead of recomputing it at
+  /// every trial position (the same operations on the same values: the same bits).
+  void update_metric(int f) {
+    const Vec3 x0 = V_.row(F_(f, 0)), q1 = Vec3(V_.row(F_(f, 1))) - x0, q2 = Vec3(V_.row(F_(f, 2))) - x0;
+    metric_[static_cast<size_t>(f)] = {0.5 * q1.cross(q2).norm(), q1.squaredNorm(), q2.squaredNorm(), q1.dot(q2)};
+  }
+
   /// Energy of face f, with vertex `who` (or -1) moved to `p` on the sphere.
   double face_energy(int f, int who, const Vec3& p) const {
     const int i0 = F_(f, 0), i1 = F_(f, 1), i2 = F_(f, 2);
@@ -566,8 +582,8 @@ class Embedder {
     const double d = n.dot(u0 + u1 + u2);
     const double det2 = n.squaredNorm();
     if (!(d > 0) || !(det2 > 1e-300)) return kInf;
-    const Vec3 x0 = V_.row(i0), q1 = Vec3(V_.row(i1)) - x0, q2 = Vec3(V_.row(i2)) - x0;
-    const double A = round_ ? mean_area_ : 0.5 * q1.cross(q2).norm();
+    const FaceMetric& m = metric_[static_cast<size_t>(f)];
+    const double A = round_ ? mean_area_ : m.area;
     if (!(A > 0)) return 0.0;  // a degenerate surface triangle carries no energy
     const double a = 0.5 * std::sqrt(det2);
     double tr;
@@ -575,7 +591,7 @@ class Embedder {
       const double l2 = 4 * A / std::sqrt(3.0);
       tr = l2 * (p2.squaredNorm() - p1.dot(p2) + p1.squaredNorm()) / det2;
     } else {
-      tr = (q1.squaredNorm() * p2.squaredNorm() - 2 * q1.dot(q2) * p1.dot(p2) + q2.squaredNorm() * p1.squaredNorm()) / det2;
+      tr = (m.q11 * p2.squaredNorm() - 2 * m.q12 * p1.dot(p2) + m.q22 * p1.squaredNorm()) / det2;
     }
     const double sigma_raw = A / a;      // G g before normalisation
     const double conformal = tr / sigma_raw;  // G/g + g/G
@@ -784,6 +800,7 @@ class Embedder {
         ++nr;
       } else {
         F_(f, slot_v) = u;
+        update_metric(f);
         vf_[u].push_back(f);
         c.modified.emplace_back(f, slot_v);
       }
@@ -802,6 +819,7 @@ class Embedder {
     const int v = c.v, u = c.u;
     for (const auto& [f, slot] : c.modified) {
       F_(f, slot) = v;
+      update_metric(f);
       remove_from(vf_[u], f);
       vf_[v].push_back(f);
     }
