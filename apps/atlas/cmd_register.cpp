@@ -131,8 +131,8 @@ Runner add_register(CLI::App& app) {
   sub->add_option("b", args->b, "Moving grid-surface file");
   sub->add_option("--landmarks", args->landmarks, "Landmark files for A and B (sample indices or x y z)")->expected(2);
   sub->add_option("--grid", args->grid, "Resample both onto an N_THETA x N_PHI grid")->expected(2)->check(int_range(2, 8192));
-  sub->add_option("--degrees", args->degrees, "Harmonic degree per level")->delimiter(',')->check(int_range(1, 40));
-  sub->add_option("--iterations", args->iterations, "Maximum steps per level")->delimiter(',')->check(int_range(0, 100000));
+  add_list_option(sub, "--degrees", args->degrees, "Harmonic degree per level (comma separated)", int_range(1, 40));
+  add_list_option(sub, "--iterations", args->iterations, "Maximum steps per level (comma separated)", int_range(0, 100000));
   sub->add_option("--min-jacobian", args->min_jacobian, "Smallest accepted cell area ratio of gamma, initial landmark warp included, on each level's "
                   "grid [0.05]; 0.1 with --feature-weight 1 is the correspondence preset for poses of one class (docs/evaluation.md)")
       ->check(finite_range(1e-6, 0.99));

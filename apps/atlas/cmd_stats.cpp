@@ -504,7 +504,7 @@ Runner add_classify(CLI::App& app) {
   sub->add_option("mesh", args->mesh, "A new mesh to classify (not stored; needs --landmarks)");
   sub->add_option("--landmarks", args->landmarks, "The new mesh's landmark file");
   sub->add_flag("--loo", args->loo, "Leave-one-out over the labelled shapes (computes the missing distances)");
-  sub->add_option("--k", args->k, "Neighbours (comma separated; default 1,3 for --loo, 1 for a mesh)")->delimiter(',')->check(int_range(1, 1000));
+  add_list_option(sub, "--k", args->k, "Neighbours (comma separated; default 1,3 for --loo, 1 for a mesh)", int_range(1, 1000));
   sub->add_flag("--baseline", args->baseline, "Also the q-map L2 distance without registration");
   sub->add_flag("--json", args->json, "Accuracy, per-class accuracy and confusion matrices as JSON");
   return [args, sub] {
@@ -517,8 +517,7 @@ Runner add_distances(CLI::App& app) {
   auto args = std::make_shared<DistancesArgs>();
   auto* sub = app.add_subcommand("distances", "Pairwise shape distances of an atlas (only the missing pairs are computed)");
   sub->add_option("atlas", args->atlas, "Atlas file (not with --task)");
-  sub->add_option("--shapes", args->shapes, "The shapes, by id or name (comma separated; default: every parameterised shape)")
-      ->delimiter(',');
+  add_list_option(sub, "--shapes", args->shapes, "The shapes, by id or name (comma separated; default: every parameterised shape)");
   sub->add_option("--plan", args->plan, "Split the missing pairs into this many task files (-o DIR; at most 100000)")->check(int_range(1, 100000));
   sub->add_option("--task", args->task, "Compute one task file of a plan (-o RESULT.json); the atlas is only read");
   sub->add_option("--merge", args->merge, "Store the results of tasks in the atlas");
@@ -541,7 +540,7 @@ Runner add_mean(CLI::App& app) {
   auto* sub = app.add_subcommand("mean", "Karcher mean of shapes of an atlas (stored under a name)");
   sub->add_option("atlas", args->atlas, "Atlas file")->required();
   sub->add_option("--class", args->label, "The shapes of this class (default: every parameterised shape)");
-  sub->add_option("--shapes", args->shapes, "The shapes, by id or name (comma separated)")->delimiter(',');
+  add_list_option(sub, "--shapes", args->shapes, "The shapes, by id or name (comma separated)");
   sub->add_option("--name", args->name, "Name of the mean (default: mean)");
   sub->add_option("--max-iterations", args->max_iterations, "Descent steps at most")->default_val(12)->check(int_range(0, 1000));
   sub->add_option("--tolerance", args->tolerance, "Stop when |gradient| <= this x the spread")

@@ -51,6 +51,33 @@ inline CLI::Validator int_range(long long lo, long long hi) {
       "INT in [" + std::to_string(lo) + " - " + std::to_string(hi) + "]");
 }
 
+// A comma-separated list option ("--k 1,3", also repeatable: "--k 1 --k 3"), every element
+// checked by `element`; given, the list replaces out's default. CLI11's own delimiter drops empty
+// elements without a word ("3,,6" would read as 3,6 and "3," as 3), so the splitting is done here
+// and an empty element is a usage error (exit 2, docs/cli.md).
+template <class T>
+CLI::Option* add_list_option(CLI::App* sub, const std::string& name, std::vector<T>& out, const std::string& help,
+                             const CLI::Validator& element = CLI::Validator()) {
+  auto parse = [&out, name, element](const std::vector<std::string>& raw) {
+    std::vector<T> values;
+    for (const std::string& text : raw)
+      for (size_t start = 0;;) {
+        const size_t comma = text.find(',', start);
+        std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+        if (item.empty()) throw CLI::ValidationError(name, "an empty element in '" + text + "' (a comma-separated list)");
+        if (const std::string why = element(item); !why.empty()) throw CLI::ValidationError(name, why);
+        T v{};
+        if (!CLI::detail::lexical_cast(item, v)) throw CLI::ConversionError(item, name);
+        values.push_back(std::move(v));
+        if (comma == std::string::npos) break;
+        start = comma + 1;
+      }
+    out = std::move(values);
+  };
+  const std::string what = element.get_description().empty() ? std::string("TEXT") : element.get_description();
+  return sub->add_option_function<std::vector<std::string>>(name, parse, help)->type_name(what + ",...");
+}
+
 // A seed: decimal digits only, within 64 bits (CLI11 would wrap "-1" to 2^64 - 1 and saturate a
 // number that does not fit).
 inline CLI::Validator seed_value() {

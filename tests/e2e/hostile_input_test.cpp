@@ -371,6 +371,12 @@ TEST_CASE("exit codes: 2 for every usage error, with CLI11's own codes mapped, a
       {{"distances", dir + "/none.h5", "--shapes", "s000001,s000002,s000001"}, "--shapes: s000001 is given twice"},
       {{"register", g, g, "--bogus"}, "bogus"},
       {{"register", g, g, "--degrees", "3,6", "--iterations", "5"}, "same number of levels"},
+      // an empty element of a comma-separated list is refused, not dropped (CLI11 would read 3,,6 as 3,6)
+      {{"register", g, g, "--degrees", "3,,6", "--iterations", "5,5"}, "--degrees: an empty element in '3,,6'"},
+      {{"register", g, g, "--iterations", "5,"}, "--iterations: an empty element in '5,'"},
+      {{"classify", dir + "/none.h5", "--loo", "--k", ",3"}, "--k: an empty element in ',3'"},
+      {{"distances", dir + "/none.h5", "--shapes", "s000001,,s000002"}, "--shapes: an empty element"},
+      {{"mean", dir + "/none.h5", "--shapes", "s000001,"}, "--shapes: an empty element"},
       {{"add", dir + "/none.h5", dir + "/s.off"}, "--landmarks FILE is required"},
       {{"geodesic", g, g, "--steps", "1"}, "--steps must be in"},
       {{"synth", dir + "/syn", "--seed", "-1"}, "is not a seed"},
