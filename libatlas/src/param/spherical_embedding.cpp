@@ -555,10 +555,7 @@ class Embedder {
     }
   };
 
-  double surface_area(int f) const {
-    const Vec3 a = V_.row(F_(f, 0)), b = V_.row(F_(f, 1)), c = V_.row(F_(f, 2));
-    return 0.5 * (b - a).cross(c - a).norm();
-  }
+  double surface_area(int f) const { return metric_[static_cast<size_t>(f)].area; }  // update_metric's, the same bits
   double det(int f) const {
     const Vec3 a = U_.row(F_(f, 0)), b = U_.row(F_(f, 1)), c = U_.row(F_(f, 2));
     return a.dot(b.cross(c));
