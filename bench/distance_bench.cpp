@@ -3,8 +3,10 @@
 // pipeline::distances_in_atlas, on 1 and on 2 threads (pairs in parallel, one per thread). Prints
 // the wall time, the time per pair, the 2-thread speed-up, and the projected time for 100 and 1000
 // shapes (pairs grow as S (S - 1) / 2), and the mean distance over the pairs. Usage:
-// distance_bench [--shapes S] [--pairs-only] [--matrix FILE] [DATA_DIR]; --pairs-only runs only the
-// default mode (2 threads, pairs in parallel), --matrix writes the matrix (ids on the first line).
+// distance_bench [--shapes S] [--pairs-only] [--matrix FILE] [--choice-iterations K] [DATA_DIR];
+// --pairs-only runs only the default mode (2 threads, pairs in parallel), --matrix writes the
+// matrix (ids on the first line), --choice-iterations sets DistanceOptions::choice_iterations.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -30,11 +32,13 @@ int main(int argc, char** argv) {
   int S = 20;
   std::string matrix_file;  // --matrix FILE: the matrix (ids in the first line), for comparing versions
   bool pairs_only = false;  // --pairs-only: only the default mode (2 threads, pairs in parallel)
+  shape_space::DistanceOptions opts;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--shapes" && i + 1 < argc) S = std::atoi(argv[++i]);
     else if (a == "--matrix" && i + 1 < argc) matrix_file = argv[++i];
     else if (a == "--pairs-only") pairs_only = true;
+    else if (a == "--choice-iterations" && i + 1 < argc) opts.choice_iterations = std::max(0, std::atoi(argv[++i]));
     else data = a;
   }
   const std::string out = "out/distance_bench";
@@ -72,7 +76,8 @@ int main(int argc, char** argv) {
   const auto ids = pipeline::shapes_of_class(io::AtlasReader(atlas), "");
   const int n = static_cast<int>(ids.size());
   const int pairs = n * (n - 1) / 2;
-  std::printf("distance matrix of %d %s (%d pairs), default grid 72 x 144, symmetric distance\n", n, what.c_str(), pairs);
+  std::printf("distance matrix of %d %s (%d pairs), default grid 72 x 144, symmetric distance (choice iterations %d)\n", n,
+              what.c_str(), pairs, opts.choice_iterations);
   std::printf("| threads | parallel over | wall s | s per pair | speed-up |\n|---:|---|---:|---:|---:|\n");
   double t1 = 0;
   Eigen::MatrixXd first;
@@ -87,7 +92,7 @@ int main(int argc, char** argv) {
     omp_set_num_threads(threads);
 #endif
     const auto t0 = std::chrono::steady_clock::now();
-    const auto r = pipeline::distances_in_atlas(atlas, ids, {}, 1000000, {}, pairs_parallel);
+    const auto r = pipeline::distances_in_atlas(atlas, ids, opts, 1000000, {}, pairs_parallel);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (first.size() == 0) {
       t1 = s;

@@ -10,7 +10,9 @@
 // the spread of the kept registration's energy and chord (where the distance's spread comes from).
 // --path-tol T straightens every path to the relative tolerance T instead (iteration caps 2000):
 // with T far below the default 2e-4 the spread that remains is the registration's.
-// Usage: symmetric_distance_bench [--runs R] [--jitter J] [--path-tol T] [DATA_DIR]
+// --choice-iterations K sets DistanceOptions::choice_iterations (how many iterations of the last
+// path level each direction runs before the shorter is chosen; 0: the coarse levels choose).
+// Usage: symmetric_distance_bench [--runs R] [--jitter J] [--path-tol T] [--choice-iterations K] [DATA_DIR]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -39,11 +41,13 @@ int main(int argc, char** argv) {
   std::string data = ATLAS_SHARED_DATA;
   int runs = 5, jitter = 0;
   double path_tol = 0;
+  int choice_iterations = shape_space::DistanceOptions{}.choice_iterations;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--runs" && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
     else if (a == "--jitter" && i + 1 < argc) jitter = std::max(0, std::atoi(argv[++i]));
     else if (a == "--path-tol" && i + 1 < argc) path_tol = std::atof(argv[++i]);
+    else if (a == "--choice-iterations" && i + 1 < argc) choice_iterations = std::max(0, std::atoi(argv[++i]));
     else data = a;
   }
   const std::string em = data + "/elasticMetrics_50x99/", lm = std::string(ATLAS_SOURCE_DIR) + "/datasets/landmarks/elasticMetrics/";
@@ -51,7 +55,8 @@ int main(int argc, char** argv) {
     std::printf("no data at %s\n", em.c_str());
     return 1;
   }
-  std::printf("symmetric distance, default grid 72 x 144, one thread, median (min) of %d runs\n", runs);
+  std::printf("symmetric distance, default grid 72 x 144, one thread, median (min) of %d runs, choice iterations %d\n", runs,
+              choice_iterations);
   std::printf("| pair | distance | total s | registrations s | direction choice s | path s | L-BFGS its | E / l^2 | d(B, A) - d(A, B) |\n");
   std::printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   std::vector<std::string> spread;
@@ -60,6 +65,7 @@ int main(int argc, char** argv) {
                                                {lm + a + ".txt", lm + b + ".txt"});
     shape_space::DistanceOptions o;
     o.landmarks = p.standard;
+    o.choice_iterations = choice_iterations;
     if (path_tol > 0) {
       o.path.rel_tol = path_tol;
       for (auto& level : o.path.levels) level.max_iterations = 2000;

@@ -52,6 +52,10 @@ void print_json(const shape_space::DistanceResult& r, bool symmetric, const std:
   j["speed_ratio"] = r.path.speed_ratio();
   j["chord"] = r.path.chord;
   j["path_status"] = geodesic::to_string(r.path.status);
+  if (symmetric) {  // the two directions' lengths the choice was made on (B onto A, A onto B)
+    j["choice_length"] = r.choice_length;
+    j["reverse_choice_length"] = r.reverse_choice_length;
+  }
   j["seconds"] = r.seconds;
   std::cout << j.dump(2) << "\n";
 }
@@ -66,7 +70,8 @@ void print(const shape_space::DistanceResult& r, bool symmetric) {
   if (symmetric)
     std::cout << "  reverse registration (not kept): E " << r.reverse_energy << ", " << r.reverse_registration_seconds
               << " s\n"
-              << "  direction choice (two quick paths): " << r.choice_seconds << " s\n";
+              << "  direction choice: lengths " << r.choice_length << " (B onto A) and " << r.reverse_choice_length
+              << " (A onto B) after the coarse levels and a few iterations of the last, " << r.choice_seconds << " s\n";
   std::cout << "  path: T = " << p.path.size() - 1 << ", " << p.iterations << " L-BFGS iterations, "
             << geodesic::to_string(p.status) << ", " << p.seconds << " s\n"
             << "  min area factor along the path " << p.min_area_factor << " (linear path "

@@ -26,6 +26,13 @@ double region_area(const sphere::Grid& g, const Points& f, const Vec3& dir, doub
     if (sphere::angle_between(g.points().row(k), dir) < radius) a += g.weights()[k] * af[k];
   return a;
 }
+
+// The creature and its copy with the front-left knee bent by 60 degrees, sampled on g and normalised.
+std::pair<Points, Points> bent_knee_pair(const sphere::Grid& g) {
+  synth::CreatureOptions bent;
+  bent.leg_bend_deg = {60, 15, -15, -15};
+  return {qmap::normalise(g, synth::sample_grid(g, synth::creature())), qmap::normalise(g, synth::sample_grid(g, synth::creature(bent)))};
+}
 }  // namespace
 
 TEST_CASE("a limb bending by 90 degrees: the geodesic is shorter, constant-speed, and keeps the limb's area",
@@ -100,10 +107,7 @@ TEST_CASE("d(f, f) = 0 and d(f, O (f o gamma)) is at the registration floor", "[
 
 TEST_CASE("path straightening gives bitwise the same path on 1 and 2 threads", "[geodesic]") {
   const sphere::Grid g;
-  synth::CreatureOptions bent;
-  bent.leg_bend_deg = {60, 15, -15, -15};
-  const Points f1 = qmap::normalise(g, synth::sample_grid(g, synth::creature()));
-  const Points f2 = qmap::normalise(g, synth::sample_grid(g, synth::creature(bent)));
+  const auto [f1, f2] = bent_knee_pair(g);
   geodesic::PathOptions o;
   o.levels = {{4, 4, 3, 40}, {4, 6, 1, 20}};
   const geodesic::PathResult a = test::with_threads(1, [&] { return geodesic::straighten(g, f1, f2, o); });
@@ -117,10 +121,7 @@ TEST_CASE("a straightening stopped before its last level and finished later is s
   // what the symmetric distance does: both directions to the last level but one, then the chosen
   // one finished; it must be the straightening from scratch exactly (same offsets, same scales)
   const sphere::Grid g(24, 48);
-  synth::CreatureOptions bent;
-  bent.leg_bend_deg = {60, 15, -15, -15};
-  const Points f1 = qmap::normalise(g, synth::sample_grid(g, synth::creature()));
-  const Points f2 = qmap::normalise(g, synth::sample_grid(g, synth::creature(bent)));
+  const auto [f1, f2] = bent_knee_pair(g);
   geodesic::PathOptions o;
   o.levels = {{4, 4, 3, 40}, {4, 6, 3, 30}, {4, 6, 1, 20}};
   const geodesic::PathResult whole = geodesic::straighten(g, f1, f2, o);
@@ -140,6 +141,54 @@ TEST_CASE("a straightening stopped before its last level and finished later is s
   other.levels.push_back({4, 6, 1, 10});
   CHECK_THROWS_AS(geodesic::straighten_from(g, f1, f2, other, part), InvalidArgument);
   CHECK_THROWS_AS(geodesic::straighten_partial(g, f1, f2, geodesic::PathOptions{{{4, 4, 1, 10}}, 1e-6, true}), InvalidArgument);
+}
+
+TEST_CASE("a straightening advanced into its last level goes on from there", "[geodesic]") {
+  // what the symmetric distance's choice does: both directions a few iterations into the last
+  // level, then the chosen one finished (a fresh L-BFGS from the offsets reached)
+  const sphere::Grid g(24, 48);
+  const auto [f1, f2] = bent_knee_pair(g);
+  geodesic::PathOptions o;
+  o.levels = {{4, 4, 3, 40}, {4, 6, 3, 30}, {4, 6, 1, 60}};
+  const geodesic::PathResult whole = geodesic::straighten(g, f1, f2, o);
+  REQUIRE(whole.status == geodesic::PathStatus::Converged);
+  const geodesic::PartialPath part = geodesic::straighten_partial(g, f1, f2, o);
+  const geodesic::PartialPath ahead = geodesic::advance_partial(g, f1, f2, o, part, 3);
+  // its length is the length after 3 iterations on the full grid, as a last level capped at 3
+  // gives; the two differ only in their first step (the probe's is the Newton step of the coarse
+  // level's final curvature, LBFGS++'s a step of unit length), measured 3e-4 apart; 1% would be
+  // a probe that did not run its iterations on the last level
+  geodesic::PathOptions capped = o;
+  capped.levels.back().max_iterations = 3;
+  const geodesic::PathResult three = geodesic::straighten(g, f1, f2, capped);
+  REQUIRE(whole.iterations > three.iterations);  // the last level needs more than 3 (else nothing is left to go on with)
+  CHECK(std::abs(ahead.length - three.length) <= 0.01 * three.length);
+  CHECK(ahead.length > whole.length);  // not there yet after 3
+  // the energy only goes down: after 3 iterations the path is at most as long as where it started
+  // and at least as long as the converged one, up to the tolerance (rel_tol 2e-4 of the length)
+  const geodesic::PathResult rest = geodesic::straighten_from(g, f1, f2, o, ahead);
+  INFO("lengths: whole " << whole.length << ", after 3 iterations " << ahead.length << ", finished " << rest.length);
+  CHECK(ahead.length >= whole.length * (1 - 2 * o.rel_tol));
+  // finished from there it reaches the uninterrupted run's length within the stopping rule's
+  // tolerance (a length that moves by less than rel_tol over 5 iterations; measured 1e-5 here)
+  constexpr double kRestartTol = 5 * geodesic::PathOptions{}.rel_tol;
+  CHECK(std::abs(rest.length - whole.length) <= kRestartTol * whole.length);
+  CHECK(rest.status == geodesic::PathStatus::Converged);
+  CHECK(rest.iterations > three.iterations);
+  // the iterations taken count against the level's cap: its 3 and the rest's at most the level's 60
+  const int coarse_iterations = three.iterations - 3;
+  CHECK(rest.iterations - coarse_iterations <= 60);
+  // a level that converged while advancing is not run again: finishing it changes nothing
+  const geodesic::PartialPath done = geodesic::advance_partial(g, f1, f2, o, part, 1000);
+  const geodesic::PathResult same = geodesic::straighten_from(g, f1, f2, o, done);
+  CHECK(same.length == done.length);
+  CHECK(same.iterations == whole.iterations);
+  CHECK(same.length == whole.length);  // one L-BFGS run over the level, as straighten's
+  // refused: no iterations, a start that does not stop before these options' last level
+  CHECK_THROWS_AS(geodesic::advance_partial(g, f1, f2, o, part, 0), InvalidArgument);
+  geodesic::PathOptions other = o;
+  other.levels.push_back({4, 6, 1, 10});
+  CHECK_THROWS_AS(geodesic::advance_partial(g, f1, f2, other, part, 3), InvalidArgument);
 }
 
 TEST_CASE("the path energy's gradient agrees with central differences, in the pre-shape space and outside it",
@@ -230,4 +279,38 @@ TEST_CASE("grids not divisible by 3 get coarse levels: the distance on 50 x 100 
   // 2% finer spacing; kGridTol = 5% is that spread plus the 1% above.
   constexpr double kGridTol = 0.05;
   CHECK(std::abs(d50.distance - d51.distance) <= kGridTol * d51.distance);
+}
+
+TEST_CASE("the symmetric distance keeps the direction whose finished path is shorter, where the coarse levels rank them the other way",
+          "[geodesic][slow]") {
+  // the creature and its 60-degree bent-knee copy on 51 x 102: the coarse levels (17 x 34) rank the
+  // two directions the other way from the full grid (docs/geodesics.md, "Choosing the direction")
+  const sphere::Grid g(51, 102);
+  const auto [fa, fb] = bent_knee_pair(g);
+  const shape_space::DistanceOptions o;
+  REQUIRE(o.symmetric);
+  REQUIRE(o.choice_iterations > 0);
+  const auto forward = shape_space::register_for_distance(g, fa, fb, o);
+  const auto backward = shape_space::register_for_distance(g, fb, fa, o);
+  // the truth: both directions straightened to the end
+  const double la = geodesic::straighten(g, fa, forward.registered, o.path).length;
+  const double lb = geodesic::straighten(g, fb, backward.registered, o.path).length;
+  const double shorter = std::min(la, lb);
+  shape_space::DistanceOptions coarse = o;
+  coarse.choice_iterations = 0;
+  const auto by_coarse = shape_space::finish_distance(g, fa, fb, forward, backward, coarse);
+  const auto r = shape_space::finish_distance(g, fa, fb, forward, backward, o);
+  WARN("finished paths " << la << " (b onto a) and " << lb << " (a onto b); chosen on the coarse levels "
+                         << by_coarse.distance << ", after " << o.choice_iterations << " iterations of the last level "
+                         << r.distance << " (choice lengths " << r.choice_length << ", " << r.reverse_choice_length << ")");
+  // the premise: on the coarse levels alone the longer direction is kept (measured 16% longer)
+  CHECK(by_coarse.distance > 1.05 * shorter);
+  // the shorter one is kept, finished to the stopping rule's tolerance after its restart
+  constexpr double kRestartTol = 5 * geodesic::PathOptions{}.rel_tol;
+  CHECK(std::abs(r.distance - shorter) <= kRestartTol * shorter);
+  CHECK(r.flipped == (lb < la));
+  // and it is still symmetric to the last bit
+  const auto swapped = shape_space::finish_distance(g, fb, fa, backward, forward, o);
+  CHECK(swapped.distance == r.distance);
+  CHECK(swapped.flipped != r.flipped);
 }

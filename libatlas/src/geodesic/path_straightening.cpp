@@ -43,6 +43,9 @@ struct PartialPath::State {
   PathStatus status = PathStatus::Converged;
   double last_length = 0;
   std::vector<Points> last_path;
+  double end_gamma = 0;           // 1 / the curvature the last level run ended with (0: none yet)
+  int last_level_iterations = 0;  // taken in the last level so far (advance_partial)
+  bool last_level_done = false;   // the last level converged (or used its cap) in advance_partial
 };
 
 const char* to_string(PathStatus s) {
@@ -254,8 +257,9 @@ using LevelRun = PartialPath::State;
 
 // Run levels run.next .. end - 1 of o (end = o.levels.size(): all); the path and its length are
 // those of level end - 1, on its grid.
+// cap > 0: the last level runs at most that many iterations (advance_partial).
 void run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, const PathOptions& o, bool keep_path,
-                LevelRun& run, size_t end);
+                LevelRun& run, size_t end, int cap = 0);
 }  // namespace
 
 namespace {
@@ -307,6 +311,26 @@ PartialPath straighten_partial(const sphere::Grid& g, const Points& f1_in, const
   auto run = std::make_shared<LevelRun>();
   run_levels(g, f1, f2, o, false, *run, o.levels.size() - 1);
   run->last_path.clear();
+  PartialPath p;
+  p.length = run->last_length;
+  p.state_ = run;
+  p.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return p;
+}
+
+PartialPath advance_partial(const sphere::Grid& g, const Points& f1_in, const Points& f2_in, const PathOptions& o,
+                            const PartialPath& start, int iterations) {
+  const auto t0 = std::chrono::steady_clock::now();
+  tune_allocator();
+  const ThreadBudget budget;
+  check_inputs(g, f1_in, f2_in, o, "advance_partial");
+  ATLAS_REQUIRE(iterations >= 1, "advance_partial: iterations must be >= 1");
+  ATLAS_REQUIRE(start.state_ && start.state_->next + 1 == o.levels.size(),
+                "advance_partial: the start was not made by straighten_partial with these options");
+  const Points f1 = path_end(g, f1_in, o), f2 = path_end(g, f2_in, o);
+  auto run = std::make_shared<LevelRun>(*start.state_);
+  run_levels(g, f1, f2, o, false, *run, o.levels.size(), iterations);
+  run->next = o.levels.size() - 1;  // the last level goes on from here
   PartialPath p;
   p.length = run->last_length;
   p.state_ = run;
@@ -399,6 +423,15 @@ struct ScaledProblem {
   Eigen::VectorXd inv_sqrt_d;  // 1 / sqrt(d_j)
   double inv_scale = 1;
   Eigen::MatrixXd M, Minv;     // time preconditioner over the T-1 interior surfaces (empty: none)
+  // L-BFGS runs in z = sigma y: a common factor that only its first step sees (LBFGS++ starts with
+  // a step of unit length; every later step is invariant under it); 1 except where a level goes on
+  // (run_levels)
+  double sigma = 1;
+  // the start's evaluation, made before L-BFGS (it sets inv_scale), handed to its first call
+  Eigen::VectorXd start_z, start_y, start_gx;
+  double start_e = 0;
+  // the last two evaluations (y, gradient in y): their secant gives the curvature at the end
+  Eigen::VectorXd y_last, g_last, y_prev, g_prev;
   // v: one value per variable; every variable kind has one value per interior surface k; mix
   // them over k with A (out_k = sum_j A_kj v_j)
   Eigen::VectorXd mix(const Eigen::VectorXd& v, const Eigen::MatrixXd& A) const {
@@ -413,11 +446,33 @@ struct ScaledProblem {
   }
   Eigen::VectorXd to_x(const Eigen::VectorXd& y) const { return mix(y, M).cwiseProduct(inv_sqrt_d); }
   Eigen::VectorXd to_y(const Eigen::VectorXd& x) const { return mix(x.cwiseQuotient(inv_sqrt_d), Minv); }
-  double operator()(const Eigen::VectorXd& y, Eigen::VectorXd& gy) {
+  double operator()(const Eigen::VectorXd& z, Eigen::VectorXd& gz) {
+    Eigen::VectorXd y;
     Eigen::VectorXd gx;
-    const double e = P(to_x(y), gx);
-    gy = mix(gx.cwiseProduct(inv_sqrt_d), M) * inv_scale;  // M is symmetric
+    double e;
+    if (start_z.size() == z.size() && z == start_z) {  // L-BFGS's first call: made already
+      y = std::move(start_y);
+      e = start_e;
+      gx = std::move(start_gx);
+      start_z.resize(0);
+    } else {
+      y = z / sigma;
+      e = P(to_x(y), gx);
+    }
+    Eigen::VectorXd gy = mix(gx.cwiseProduct(inv_sqrt_d), M) * inv_scale;  // M is symmetric
+    gz = gy / sigma;
+    y_prev.swap(y_last);
+    g_prev.swap(g_last);
+    y_last = std::move(y);
+    g_last = std::move(gy);
     return e * inv_scale;
+  }
+  // 1 / curvature along the last secant (L-BFGS's own initial inverse Hessian s'u / u'u), or 0
+  double end_gamma() const {
+    if (y_prev.size() != y_last.size() || y_last.size() == 0) return 0;
+    const Eigen::VectorXd s = y_last - y_prev, u = g_last - g_prev;
+    const double su = s.dot(u), uu = u.dot(u);
+    return su > 0 && uu > 0 && std::isfinite(su / uu) ? su / uu : 0;
   }
 };
 
@@ -487,8 +542,11 @@ Eigen::VectorXd inv_sqrt_scales(const detail::Curvature& c, int T, int L, bool p
   return d.cwiseSqrt().cwiseInverse();
 }
 
+// the stopping rule compares the energy with the one this many iterations before
+constexpr int kPast = 5;
+
 void run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, const PathOptions& o, bool keep_path,
-                LevelRun& out, size_t end) {
+                LevelRun& out, size_t end, int cap) {
   Eigen::VectorXd& x = out.x;
   int& T_prev = out.T_prev;
   int& n_prev = out.n_prev;
@@ -510,23 +568,30 @@ void run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, const
     const auto level_start = std::chrono::steady_clock::now();
     const int iterations_before = out.iterations;
     PathProblem P(lg, a, b, T, L, o.pre_shape);
-    x = refine(x, T_prev, n_prev, T, P.nY, o.pre_shape);
-    if (T > 1) {
+    x = refine(x, T_prev, n_prev, T, P.nY, o.pre_shape);  // the identity when the level goes on (advance_partial)
+    const bool last = li + 1 == o.levels.size();
+    int max_iterations = o.levels[li].max_iterations;
+    if (last) {
+      max_iterations -= out.last_level_iterations;
+      if (cap > 0) max_iterations = std::min(max_iterations, cap);
+    }
+    if (T > 1 && !(last && out.last_level_done) && max_iterations >= 1) {
       LBFGSpp::LBFGSParam<double> param;
       param.m = 8;
       param.epsilon = 1e-10;
       param.epsilon_rel = 1e-10;
-      param.past = 5;
+      param.past = kPast;
       param.delta = 2 * o.rel_tol;
-      param.max_iterations = o.levels[li].max_iterations;
+      param.max_iterations = max_iterations;
       param.max_linesearch = 40;
       param.linesearch = LBFGSpp::LBFGS_LINESEARCH_BACKTRACKING_STRONG_WOLFE;
       double fx = 0;
       if (curv.L < 0) curv = curvature(lg, a, b, max_degree, o.pre_shape);
       ScaledProblem S{P, inv_sqrt_scales(curv, T, L, o.pre_shape), 1.0, {}, {}};
       if (o.levels[li].precondition) time_preconditioner(T, S.M, S.Minv);
-      Eigen::VectorXd g0;
-      const double e0 = P(x, g0);
+      // the start through the scaled variables, evaluated once (L-BFGS's first call reuses it)
+      Eigen::VectorXd y = S.to_y(x), g0;
+      const double e0 = P(S.to_x(y), g0);
       // a path whose energy is at round-off level (two copies of one surface) is straight already
       const double floor = 1e-20 * std::max(sphere::inner(lg, P.q1, P.q1), sphere::inner(lg, P.q2, P.q2));
       const bool at_floor = !(e0 > floor);
@@ -537,22 +602,52 @@ void run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, const
       const Points dq = P.q2 - P.q1;
       const double c2 = sphere::inner(lg, dq, dq);
       S.inv_scale = at_floor || !std::isfinite(e0) ? 1.0 : (c2 > floor ? 1.0 / c2 : 1.0 / e0);
-      Eigen::VectorXd y = S.to_y(x);
+      S.start_y = y;
+      S.start_gx = g0;
+      S.start_e = e0;
+      // the first step: LBFGS++ moves by 1 in its variables, 1e2-1e3 times too long here (three or
+      // four evaluations of backtracking at every level's start). A last level that goes on after
+      // advance_partial takes instead the Newton step of the curvature its own run ended with
+      // (1 / gamma, same grid, same variables), and so does a probe of advance_partial shorter than
+      // the stopping rule's look-back, with the curvature of the previous level if it had the same
+      // T and degree (the coarse grid's). Other levels keep LBFGS++'s step: a curvature carried
+      // over from a coarser level made some first steps far too short, and the stopping rule (the
+      // length unchanged over kPast iterations) then stopped the level early (measured: log maps
+      // off by 2e-2 where they are 5e-6 now); a probe that short cannot meet that rule.
+      const bool goes_on = last && out.last_level_iterations > 0;
+      const bool short_probe = last && cap > 0 && cap < kPast && out.T_prev == T && out.n_prev == P.nY;
+      if ((goes_on || short_probe) && out.end_gamma > 0) {
+        const double gnorm = (S.mix(g0.cwiseProduct(S.inv_sqrt_d), S.M) * S.inv_scale).norm();
+        if (gnorm > 0 && std::isfinite(gnorm)) S.sigma = 1.0 / (out.end_gamma * gnorm);
+        if (!(S.sigma > 0) || !std::isfinite(S.sigma)) S.sigma = 1;
+      }
+      y *= S.sigma;
+      // LBFGS++'s gradient tests (||g|| <= epsilon, ||g|| <= epsilon_rel ||x||) read in y as before
+      param.epsilon /= S.sigma;
+      param.epsilon_rel /= S.sigma * S.sigma;
+      S.start_z = y;
       if (at_floor) {
         status = PathStatus::Converged;
+        if (last) out.last_level_done = true;
       } else {
         LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchNocedalWright> solver(param);
         try {
           const int it = solver.minimize(S, y, fx);
           out.iterations += it;
-          status = it >= o.levels[li].max_iterations ? PathStatus::MaxIterations : PathStatus::Converged;
+          status = it >= max_iterations ? PathStatus::MaxIterations : PathStatus::Converged;
+          if (last) {
+            out.last_level_iterations += it;
+            out.last_level_done = status == PathStatus::Converged || out.last_level_iterations >= o.levels[li].max_iterations;
+          }
         } catch (const std::exception& e) {
           if (std::getenv("ATLAS_DEBUG_PATH")) fprintf(stderr, "line search: %s\n", e.what());
           // the line search could not improve further (at round-off level): keep the best point
           status = PathStatus::LineSearchStopped;
+          if (last) out.last_level_done = true;
         }
       }
-      x = P.best_x.size() == x.size() ? P.best_x : S.to_x(y);
+      x = P.best_x.size() == x.size() ? P.best_x : S.to_x(y / S.sigma);
+      if (const double gamma = S.end_gamma(); gamma > 0) out.end_gamma = gamma;
       if (std::getenv("ATLAS_DEBUG_PATH"))
         fprintf(stderr, "path level %zu: T %d L %d grid %d x %d: %d iterations, %d evaluations, %.3f s, E %.9g -> %.9g\n", li, T, L,
                 lg.n_theta(), lg.n_phi(), out.iterations - iterations_before, P.evaluations,

@@ -143,6 +143,9 @@ void fields(V& v, shape_space::DistanceOptions& o) {
   v.sub("registration", o.registration);
   v.sub("path", o.path);
   v("symmetric", o.symmetric);
+  // written always: distances stored before it existed chose on the coarse levels (0), so they
+  // are not reused as if they had been computed this way
+  v("choice_iterations", o.choice_iterations);
   long long landmarks = o.landmarks.rows();  // informative: the positions come from the atlas
   v("landmarks", landmarks);
 }

@@ -23,6 +23,7 @@ DistanceResult finish_distance(const sphere::Grid& grid, const Points& f1, const
                                const DistanceOptions& o) {
   using clock = std::chrono::steady_clock;
   const auto t0 = clock::now();
+  ATLAS_REQUIRE(o.choice_iterations >= 0, "shape distance: choice_iterations must be >= 0");
   DistanceResult r;
   r.registration_seconds = forward.seconds + (o.symmetric ? backward.seconds : 0.0);
   r.reverse_registration_seconds = o.symmetric ? backward.seconds : 0.0;
@@ -44,12 +45,22 @@ DistanceResult finish_distance(const sphere::Grid& grid, const Points& f1, const
     // way. The chosen direction's path then goes on from there: only its last level is left.
     geodesic::PartialPath ahead = geodesic::straighten_partial(grid, f1, r.registration.registered, o.path);
     geodesic::PartialPath behind = geodesic::straighten_partial(grid, f2, backward.registered, o.path);
+    if (o.choice_iterations > 0) {
+      // the coarse levels' lengths rank the directions the other way on about a fifth of real
+      // pairs (by up to 7% of the distance); a few iterations on the full grid rank them far better
+      ahead = geodesic::advance_partial(grid, f1, r.registration.registered, o.path, ahead, o.choice_iterations);
+      behind = geodesic::advance_partial(grid, f2, backward.registered, o.path, behind, o.choice_iterations);
+    }
+    r.choice_length = ahead.length;
+    r.reverse_choice_length = behind.length;
     choose(behind.length < ahead.length);
     r.path = r.flipped ? geodesic::straighten_from(grid, f2, r.registration.registered, o.path, behind)
                        : geodesic::straighten_from(grid, f1, r.registration.registered, o.path, ahead);
   } else if (o.symmetric) {  // one level: nothing to go on from; choose by the whole paths
     geodesic::PathResult a = geodesic::straighten(grid, f1, r.registration.registered, o.path);
     geodesic::PathResult b = geodesic::straighten(grid, f2, backward.registered, o.path);
+    r.choice_length = a.length;
+    r.reverse_choice_length = b.length;
     choose(b.length < a.length);
     r.path = r.flipped ? std::move(b) : std::move(a);
     r.choice_seconds -= r.path.seconds;  // the kept path is the path's time, the other the choice's

@@ -78,8 +78,8 @@ PathResult straighten(const sphere::Grid& grid, const Points& f1, const Points& 
 double straighten_length(const sphere::Grid& grid, const Points& f1, const Points& f2, const PathOptions& opts);
 
 /// A straightening stopped before its last level: what the symmetric shape distance computes for
-/// both registration directions to choose one (by `length`), before it finishes the chosen one
-/// only. straighten_from(g, f1, f2, o, straighten_partial(g, f1, f2, o)) gives what
+/// both registration directions (then a few iterations into the last level, advance_partial) to
+/// choose one by `length`, before it finishes the chosen one only. straighten_from(g, f1, f2, o, straighten_partial(g, f1, f2, o)) gives what
 /// straighten(g, f1, f2, o) gives, bit for bit (its `seconds` aside: the last level's and the
 /// figures'); `length` is the path's length after the levels before the last, on the grid of the
 /// last of them (straighten_length of those levels). Needs at least two levels.
@@ -90,6 +90,16 @@ struct PartialPath {
   std::shared_ptr<const State> state_;
 };
 PartialPath straighten_partial(const sphere::Grid& grid, const Points& f1, const Points& f2, const PathOptions& opts);
+/// `start` (from straighten_partial or from this) taken up to `iterations` (>= 1) more L-BFGS
+/// iterations into the last level, on the full grid; `length` is then the path's length there
+/// (a far better estimate of the final length than the coarse levels' one: docs/geodesics.md,
+/// "Choosing the direction"). straighten_from goes on from the result with a fresh L-BFGS (its
+/// memory is not carried over, so the path differs from an uninterrupted run's within the
+/// tolerance); the iterations taken here count against the level's max_iterations, and a level
+/// that converged within them is not run again. Cost: up to `iterations` iterations of the last
+/// level. @throws InvalidArgument when `start` does not stop before these options' last level.
+PartialPath advance_partial(const sphere::Grid& grid, const Points& f1, const Points& f2, const PathOptions& opts,
+                            const PartialPath& start, int iterations);
 /// @throws InvalidArgument when `start` was not made by straighten_partial with options of as many levels.
 PathResult straighten_from(const sphere::Grid& grid, const Points& f1, const Points& f2, const PathOptions& opts,
                            const PartialPath& start);

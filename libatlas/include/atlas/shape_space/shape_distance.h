@@ -12,9 +12,16 @@ struct DistanceOptions {
   Points landmarks;  ///< standard landmark positions (grid nodes), empty = none; both surfaces carry
                      ///< their landmarks there
   /// Register both ways (f2 onto f1 and f1 onto f2) and keep the direction whose geodesic is
-  /// shorter (estimated with a quick path on the full grid at the second-to-last level) [true]. The distance is an infimum over the group, so this is a better
-  /// approximation of it, and d(a, b) = d(b, a) exactly. false: f2 onto f1 only (half the cost).
+  /// shorter [true]. The distance is an infimum over the group, so this is a better approximation
+  /// of it, and d(a, b) = d(b, a) exactly. false: f2 onto f1 only (half the cost).
   bool symmetric = true;
+  /// Symmetric mode: how the shorter direction is told. Both directions' paths run the levels
+  /// before the last (on the coarse grid) and then this many L-BFGS iterations of the last level
+  /// (on the full grid); the shorter path there is kept and finished [4]. 0: choose on the coarse
+  /// levels' lengths alone, which rank the two directions the other way on about a fifth of
+  /// real pairs (docs/geodesics.md, "Choosing the direction"). Cost: about 2 x this many
+  /// iterations of the last level, less the kept direction's, which go on.
+  int choice_iterations = 4;
 };
 
 struct DistanceResult {
@@ -27,6 +34,9 @@ struct DistanceResult {
   double registration_seconds = 0;          ///< both registrations (one in the one-way mode)
   double reverse_registration_seconds = 0;  ///< of those, the direction not kept (symmetric mode)
   double choice_seconds = 0;  ///< the two quick paths that choose the direction (symmetric mode)
+  /// Symmetric mode: the two directions' path lengths the choice compared (forward: f2 registered
+  /// onto f1; after the coarse levels and DistanceOptions::choice_iterations of the last).
+  double choice_length = 0, reverse_choice_length = 0;
   double seconds = 0;         ///< the whole distance: registrations + choice + path.seconds
 };
 
@@ -41,7 +51,7 @@ registration::RegistrationResult register_for_distance(const sphere::Grid& grid,
 
 /// The geodesic stage of shape_distance, from its registrations: `forward` = f2 registered onto
 /// f1, `backward` = f1 registered onto f2 (used in the symmetric mode only: the direction whose
-/// quick path is shorter is kept). shape_distance(g, f1, f2, o) is exactly
+/// path is shorter after the choice's iterations is kept). shape_distance(g, f1, f2, o) is exactly
 /// finish_distance(g, f1, f2, register_for_distance(g, f1, f2, o), register_for_distance(g, f2, f1, o), o),
 /// so a caller can run the stages apart (e.g. bound every candidate first, docs/statistics.md).
 DistanceResult finish_distance(const sphere::Grid& grid, const Points& f1, const Points& f2,
