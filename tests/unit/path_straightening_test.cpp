@@ -161,31 +161,42 @@ TEST_CASE("a straightening advanced into its last level goes on from there", "[g
   geodesic::PathOptions capped = o;
   capped.levels.back().max_iterations = 3;
   const geodesic::PathResult three = geodesic::straighten(g, f1, f2, capped);
-  REQUIRE(whole.iterations > three.iterations);  // the last level needs more than 3 (else nothing is left to go on with)
+  REQUIRE(three.status == geodesic::PathStatus::MaxIterations);  // the last level needs more than 3 (else nothing is left to go on with)
   CHECK(std::abs(ahead.length - three.length) <= 0.01 * three.length);
+  CHECK(std::abs(part.length - three.length) > 0.01 * three.length);  // the coarse levels' length would not pass
   CHECK(ahead.length > whole.length);  // not there yet after 3
-  // the energy only goes down: after 3 iterations the path is at most as long as where it started
-  // and at least as long as the converged one, up to the tolerance (rel_tol 2e-4 of the length)
   const geodesic::PathResult rest = geodesic::straighten_from(g, f1, f2, o, ahead);
   INFO("lengths: whole " << whole.length << ", after 3 iterations " << ahead.length << ", finished " << rest.length);
-  CHECK(ahead.length >= whole.length * (1 - 2 * o.rel_tol));
   // finished from there it reaches the uninterrupted run's length within the stopping rule's
   // tolerance (a length that moves by less than rel_tol over 5 iterations; measured 1e-5 here)
   constexpr double kRestartTol = 5 * geodesic::PathOptions{}.rel_tol;
   CHECK(std::abs(rest.length - whole.length) <= kRestartTol * whole.length);
   CHECK(rest.status == geodesic::PathStatus::Converged);
   CHECK(rest.iterations > three.iterations);
-  // the iterations taken count against the level's cap: its 3 and the rest's at most the level's 60
+  // the iterations taken count against the level's cap: with a cap of 10, 3 advanced leave 7
   const int coarse_iterations = three.iterations - 3;
-  CHECK(rest.iterations - coarse_iterations <= 60);
+  REQUIRE(whole.iterations - coarse_iterations > 10);  // uncapped, the last level takes more than 10
+  geodesic::PathOptions ten = o;
+  ten.levels.back().max_iterations = 10;
+  const geodesic::PathResult capped_rest = geodesic::straighten_from(g, f1, f2, ten, geodesic::advance_partial(g, f1, f2, ten, part, 3));
+  CHECK(capped_rest.status == geodesic::PathStatus::MaxIterations);
+  CHECK(capped_rest.iterations - coarse_iterations == 10);
+  // advancing twice goes on from where the first stopped: 3 + 3 iterations, then the rest
+  const geodesic::PartialPath twice = geodesic::advance_partial(g, f1, f2, o, ahead, 3);
+  CHECK(twice.length < ahead.length);
+  CHECK(std::abs(geodesic::straighten_from(g, f1, f2, o, twice).length - whole.length) <= kRestartTol * whole.length);
   // a level that converged while advancing is not run again: finishing it changes nothing
   const geodesic::PartialPath done = geodesic::advance_partial(g, f1, f2, o, part, 1000);
   const geodesic::PathResult same = geodesic::straighten_from(g, f1, f2, o, done);
   CHECK(same.length == done.length);
   CHECK(same.iterations == whole.iterations);
   CHECK(same.length == whole.length);  // one L-BFGS run over the level, as straighten's
-  // refused: no iterations, a start that does not stop before these options' last level
+  // refused: no iterations, a start that does not stop before these options' last level, a level
+  // without iterations (LBFGS++ would read a cap of 0 as none)
   CHECK_THROWS_AS(geodesic::advance_partial(g, f1, f2, o, part, 0), InvalidArgument);
+  geodesic::PathOptions none = o;
+  none.levels.back().max_iterations = 0;
+  CHECK_THROWS_AS(geodesic::straighten(g, f1, f2, none), InvalidArgument);
   geodesic::PathOptions other = o;
   other.levels.push_back({4, 6, 1, 10});
   CHECK_THROWS_AS(geodesic::advance_partial(g, f1, f2, other, part, 3), InvalidArgument);
@@ -303,7 +314,7 @@ TEST_CASE("the symmetric distance keeps the direction whose finished path is sho
   WARN("finished paths " << la << " (b onto a) and " << lb << " (a onto b); chosen on the coarse levels "
                          << by_coarse.distance << ", after " << o.choice_iterations << " iterations of the last level "
                          << r.distance << " (choice lengths " << r.choice_length << ", " << r.reverse_choice_length << ")");
-  // the premise: on the coarse levels alone the longer direction is kept (measured 16% longer)
+  // the premise: on the coarse levels alone the longer direction is kept (measured 15% longer)
   CHECK(by_coarse.distance > 1.05 * shorter);
   // the shorter one is kept, finished to the stopping rule's tolerance after its restart
   constexpr double kRestartTol = 5 * geodesic::PathOptions{}.rel_tol;

@@ -3,6 +3,8 @@
 // options that read back).
 #include <fstream>
 
+#include <nlohmann/json.hpp>
+
 #include "atlas/mesh/mesh_io.h"
 #include "atlas/pipeline/atlas_workflow.h"
 #include "atlas/pipeline/mesh_input.h"
@@ -95,6 +97,19 @@ TEST_CASE("options to JSON and back, and clear errors for bad JSON", "[pipeline]
     CHECK_THAT(pipeline::to_json(shape_space::DistanceOptions{}) + pipeline::to_json(shape_space::ExpOptions{}) +
                    pipeline::to_json(param::ParamOptions{}) + pipeline::to_json(stats::KarcherOptions{}),
                !Catch::Contains(key));
+  }
+  // a key added later and written always (its default changed what is computed): present in
+  // every new string, and a string without it (stored before) reads as what was computed then
+  CHECK_THAT(pipeline::to_json(shape_space::DistanceOptions{}), Catch::Contains("choice_iterations"));
+  {
+    nlohmann::json old = nlohmann::json::parse(pipeline::to_json(shape_space::DistanceOptions{}));
+    old.erase("choice_iterations");
+    CHECK(pipeline::distance_options_from_json(old.dump()).choice_iterations == 0);
+    shape_space::DistanceOptions zero;
+    zero.choice_iterations = 0;
+    CHECK(pipeline::to_json(zero) != pipeline::to_json(shape_space::DistanceOptions{}));
+    CHECK(pipeline::distance_options_from_json(pipeline::to_json(zero)).choice_iterations == 0);
+    CHECK(pipeline::distance_options_from_json(pipeline::to_json(shape_space::DistanceOptions{})).choice_iterations == 4);
   }
   shape_space::DistanceOptions dp;
   dp.path.pre_shape = false;

@@ -43,9 +43,11 @@ struct PartialPath::State {
   PathStatus status = PathStatus::Converged;
   double last_length = 0;
   std::vector<Points> last_path;
-  double end_gamma = 0;           // 1 / the curvature the last level run ended with (0: none yet)
+  double end_gamma = 0;           // 1 / the curvature the last run ended with (0: none yet) ...
+  int gamma_T = 0, gamma_nY = 0;  // ... and the T and harmonic count of the level it ran on
   int last_level_iterations = 0;  // taken in the last level so far (advance_partial)
-  bool last_level_done = false;   // the last level converged (or used its cap) in advance_partial
+  bool last_level_done = false;   // the last level is finished (converged, its cap used, at the
+                                  // energy floor or stopped by the line search) in advance_partial
 };
 
 const char* to_string(PathStatus s) {
@@ -198,6 +200,7 @@ double min_area_factor(const sphere::Grid& g, const Points& F, double& area) {
 // Offsets of one level carried to a finer (T, L): piecewise-linear in t, zero-padded in degree;
 // the times tau likewise (tau = t at the ends), and the detail amplitudes (1 at the ends).
 Eigen::VectorXd refine(const Eigen::VectorXd& x, int T0, int n0, int T1, int n1, bool pre) {
+  if (T0 == T1 && n0 == n1 && x.size() == PathProblem::size_for(T1, n1, pre)) return x;  // exactly (k / T * T need not be k)
   Eigen::VectorXd out = Eigen::VectorXd::Zero(PathProblem::size_for(T1, n1, pre));
   for (int k = 1; k < T1; ++k) out[(T1 - 1) * 3 * n1 + k - 1] = double(k) / T1;
   if (pre)
@@ -294,8 +297,8 @@ void check_inputs(const sphere::Grid& g, const Points& f1, const Points& f2, con
   if (!f1.allFinite() || !f2.allFinite()) throw NumericalError(std::string(who) + ": non-finite surface values");
   ATLAS_REQUIRE(!o.levels.empty(), std::string(who) + ": no levels");
   for (const auto& lv : o.levels)
-    ATLAS_REQUIRE(lv.steps >= 1 && lv.degree >= 0 && lv.degree <= 30 && lv.coarse >= 1,
-                  std::string(who) + ": levels need T >= 1, 0 <= degree <= 30, coarse >= 1");
+    ATLAS_REQUIRE(lv.steps >= 1 && lv.degree >= 0 && lv.degree <= 30 && lv.coarse >= 1 && lv.max_iterations >= 1,
+                  std::string(who) + ": levels need T >= 1, 0 <= degree <= 30, coarse >= 1, max_iterations >= 1");
   ATLAS_REQUIRE(o.levels.back().coarse == 1, std::string(who) + ": the last level must use the full grid");
 }
 PathResult finish_path(const sphere::Grid& g, const Points& f1, const Points& f2, const PathOptions& o, LevelRun& run);
@@ -424,13 +427,15 @@ struct ScaledProblem {
   double inv_scale = 1;
   Eigen::MatrixXd M, Minv;     // time preconditioner over the T-1 interior surfaces (empty: none)
   // L-BFGS runs in z = sigma y: a common factor that only its first step sees (LBFGS++ starts with
-  // a step of unit length; every later step is invariant under it); 1 except where a level goes on
-  // (run_levels)
+  // a step of unit length; every later step is invariant under it); 1 except for a last level that
+  // goes on after advance_partial and for its short probes (run_levels)
   double sigma = 1;
   // the start's evaluation, made before L-BFGS (it sets inv_scale), handed to its first call
   Eigen::VectorXd start_z, start_y, start_gx;
   double start_e = 0;
   // the last two evaluations (y, gradient in y): their secant gives the curvature at the end
+  // (L-BFGS's own last secant when its last line search took its first trial, as it does near
+  // the end of a run; otherwise a secant along the last search direction)
   Eigen::VectorXd y_last, g_last, y_prev, g_prev;
   // v: one value per variable; every variable kind has one value per interior surface k; mix
   // them over k with A (out_k = sum_j A_kj v_j)
@@ -615,8 +620,8 @@ void run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, const
       // length unchanged over kPast iterations) then stopped the level early (measured: log maps
       // off by 2e-2 where they are 5e-6 now); a probe that short cannot meet that rule.
       const bool goes_on = last && out.last_level_iterations > 0;
-      const bool short_probe = last && cap > 0 && cap < kPast && out.T_prev == T && out.n_prev == P.nY;
-      if ((goes_on || short_probe) && out.end_gamma > 0) {
+      const bool short_probe = last && cap > 0 && cap < kPast;
+      if ((goes_on || short_probe) && out.end_gamma > 0 && out.gamma_T == T && out.gamma_nY == P.nY) {
         const double gnorm = (S.mix(g0.cwiseProduct(S.inv_sqrt_d), S.M) * S.inv_scale).norm();
         if (gnorm > 0 && std::isfinite(gnorm)) S.sigma = 1.0 / (out.end_gamma * gnorm);
         if (!(S.sigma > 0) || !std::isfinite(S.sigma)) S.sigma = 1;
@@ -647,7 +652,11 @@ void run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, const
         }
       }
       x = P.best_x.size() == x.size() ? P.best_x : S.to_x(y / S.sigma);
-      if (const double gamma = S.end_gamma(); gamma > 0) out.end_gamma = gamma;
+      if (const double gamma = S.end_gamma(); gamma > 0) {
+        out.end_gamma = gamma;
+        out.gamma_T = T;
+        out.gamma_nY = P.nY;
+      }
       if (std::getenv("ATLAS_DEBUG_PATH"))
         fprintf(stderr, "path level %zu: T %d L %d grid %d x %d: %d iterations, %d evaluations, %.3f s, E %.9g -> %.9g\n", li, T, L,
                 lg.n_theta(), lg.n_phi(), out.iterations - iterations_before, P.evaluations,

@@ -32,6 +32,13 @@ class Writer {
   void opt(const char* key, T& x, const T& fallback) {
     if (x != fallback) j[key] = x;
   }
+  // a key written always that strings stored before it existed lack: they were computed with
+  // `before`, which the Reader gives an absent key (so an old task or record is not taken as
+  // computed with today's default)
+  template <class T>
+  void since(const char* key, T& x, const T&) {
+    j[key] = x;
+  }
   template <class S>
   void sub(const char* key, S& s);
   template <class S>
@@ -57,6 +64,11 @@ class Reader {
   }
   template <class T>
   void opt(const char* key, T& x, const T&) {
+    (*this)(key, x);
+  }
+  template <class T>
+  void since(const char* key, T& x, const T& before) {
+    if (!j_.contains(key)) x = before;
     (*this)(key, x);
   }
   template <class E>
@@ -144,8 +156,8 @@ void fields(V& v, shape_space::DistanceOptions& o) {
   v.sub("path", o.path);
   v("symmetric", o.symmetric);
   // written always: distances stored before it existed chose on the coarse levels (0), so they
-  // are not reused as if they had been computed this way
-  v("choice_iterations", o.choice_iterations);
+  // are not reused as if they had been computed this way, and a string without it reads as 0
+  v.since("choice_iterations", o.choice_iterations, 0);
   long long landmarks = o.landmarks.rows();  // informative: the positions come from the atlas
   v("landmarks", landmarks);
 }

@@ -82,7 +82,8 @@ double straighten_length(const sphere::Grid& grid, const Points& f1, const Point
 /// choose one by `length`, before it finishes the chosen one only. straighten_from(g, f1, f2, o, straighten_partial(g, f1, f2, o)) gives what
 /// straighten(g, f1, f2, o) gives, bit for bit (its `seconds` aside: the last level's and the
 /// figures'); `length` is the path's length after the levels before the last, on the grid of the
-/// last of them (straighten_length of those levels). Needs at least two levels.
+/// last of them (straighten_length of those levels), or, after advance_partial, on the full grid
+/// after its iterations of the last level. Needs at least two levels.
 struct PartialPath {
   double length = 0;
   double seconds = 0;
@@ -94,13 +95,14 @@ PartialPath straighten_partial(const sphere::Grid& grid, const Points& f1, const
 /// iterations into the last level, on the full grid; `length` is then the path's length there
 /// (a far better estimate of the final length than the coarse levels' one: docs/geodesics.md,
 /// "Choosing the direction"). straighten_from goes on from the result with a fresh L-BFGS (its
-/// memory is not carried over, so the path differs from an uninterrupted run's within the
-/// tolerance); the iterations taken here count against the level's max_iterations, and a level
+/// memory is not carried over, so the path is not an uninterrupted run's: it stops by the same
+/// rule, measured within 1e-4 of its length); the iterations taken here count against the level's max_iterations, and a level
 /// that converged within them is not run again. Cost: up to `iterations` iterations of the last
 /// level. @throws InvalidArgument when `start` does not stop before these options' last level.
 PartialPath advance_partial(const sphere::Grid& grid, const Points& f1, const Points& f2, const PathOptions& opts,
                             const PartialPath& start, int iterations);
-/// @throws InvalidArgument when `start` was not made by straighten_partial with options of as many levels.
+/// @throws InvalidArgument when `start` was not made by straighten_partial (or advance_partial)
+/// with options of as many levels.
 PathResult straighten_from(const sphere::Grid& grid, const Points& f1, const Points& f2, const PathOptions& opts,
                            const PartialPath& start);
 

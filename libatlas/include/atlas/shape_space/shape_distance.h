@@ -33,7 +33,7 @@ struct DistanceResult {
   /// Wall times, s: they add up to `seconds` (up to the bookkeeping between the stages).
   double registration_seconds = 0;          ///< both registrations (one in the one-way mode)
   double reverse_registration_seconds = 0;  ///< of those, the direction not kept (symmetric mode)
-  double choice_seconds = 0;  ///< the two quick paths that choose the direction (symmetric mode)
+  double choice_seconds = 0;  ///< both directions' paths up to the choice (symmetric mode)
   /// Symmetric mode: the two directions' path lengths the choice compared (forward: f2 registered
   /// onto f1; after the coarse levels and DistanceOptions::choice_iterations of the last).
   double choice_length = 0, reverse_choice_length = 0;
