@@ -451,6 +451,8 @@ struct ScaledProblem {
   }
   Eigen::VectorXd to_x(const Eigen::VectorXd& y) const { return mix(y, M).cwiseProduct(inv_sqrt_d); }
   Eigen::VectorXd to_y(const Eigen::VectorXd& x) const { return mix(x.cwiseQuotient(inv_sqrt_d), Minv); }
+  // the gradient in y of the scaled energy, from the one in x
+  Eigen::VectorXd gradient_y(const Eigen::VectorXd& gx) const { return mix(gx.cwiseProduct(inv_sqrt_d), M) * inv_scale; }  // M is symmetric
   double operator()(const Eigen::VectorXd& z, Eigen::VectorXd& gz) {
     Eigen::VectorXd y;
     Eigen::VectorXd gx;
@@ -464,7 +466,7 @@ struct ScaledProblem {
       y = z / sigma;
       e = P(to_x(y), gx);
     }
-    Eigen::VectorXd gy = mix(gx.cwiseProduct(inv_sqrt_d), M) * inv_scale;  // M is symmetric
+    Eigen::VectorXd gy = gradient_y(gx);
     gz = gy / sigma;
     y_prev.swap(y_last);
     g_prev.swap(g_last);
@@ -608,7 +610,7 @@ void run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, const
       const double c2 = sphere::inner(lg, dq, dq);
       S.inv_scale = at_floor || !std::isfinite(e0) ? 1.0 : (c2 > floor ? 1.0 / c2 : 1.0 / e0);
       S.start_y = y;
-      S.start_gx = g0;
+      S.start_gx = std::move(g0);
       S.start_e = e0;
       // the first step: LBFGS++ moves by 1 in its variables, 1e2-1e3 times too long here (three or
       // four evaluations of backtracking at every level's start). A last level that goes on after
@@ -622,7 +624,7 @@ void run_levels(const sphere::Grid& g, const Points& f1, const Points& f2, const
       const bool goes_on = last && out.last_level_iterations > 0;
       const bool short_probe = last && cap > 0 && cap < kPast;
       if ((goes_on || short_probe) && out.end_gamma > 0 && out.gamma_T == T && out.gamma_nY == P.nY) {
-        const double gnorm = (S.mix(g0.cwiseProduct(S.inv_sqrt_d), S.M) * S.inv_scale).norm();
+        const double gnorm = S.gradient_y(S.start_gx).norm();
         if (gnorm > 0 && std::isfinite(gnorm)) S.sigma = 1.0 / (out.end_gamma * gnorm);
         if (!(S.sigma > 0) || !std::isfinite(S.sigma)) S.sigma = 1;
       }

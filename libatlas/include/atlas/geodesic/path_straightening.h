@@ -79,8 +79,8 @@ double straighten_length(const sphere::Grid& grid, const Points& f1, const Point
 
 /// A straightening stopped before its last level: what the symmetric shape distance computes for
 /// both registration directions (then a few iterations into the last level, advance_partial) to
-/// choose one by `length`, before it finishes the chosen one only. straighten_from(g, f1, f2, o, straighten_partial(g, f1, f2, o)) gives what
-/// straighten(g, f1, f2, o) gives, bit for bit (its `seconds` aside: the last level's and the
+/// choose one by `length`, before it finishes the chosen one only.
+/// straighten_from(g, f1, f2, o, straighten_partial(g, f1, f2, o)) gives what straighten(g, f1, f2, o) gives, bit for bit (its `seconds` aside: the last level's and the
 /// figures'); `length` is the path's length after the levels before the last, on the grid of the
 /// last of them (straighten_length of those levels), or, after advance_partial, on the full grid
 /// after its iterations of the last level. Needs at least two levels.
@@ -96,8 +96,8 @@ PartialPath straighten_partial(const sphere::Grid& grid, const Points& f1, const
 /// (a far better estimate of the final length than the coarse levels' one: docs/geodesics.md,
 /// "Choosing the direction"). straighten_from goes on from the result with a fresh L-BFGS (its
 /// memory is not carried over, so the path is not an uninterrupted run's: it stops by the same
-/// rule, measured within 1e-4 of its length); the iterations taken here count against the level's max_iterations, and a level
-/// that converged within them is not run again. Cost: up to `iterations` iterations of the last
+/// rule, measured within 1e-4 of its length); the iterations taken here count against the
+/// level's max_iterations, and a level that converged within them is not run again. Cost: up to `iterations` iterations of the last
 /// level. @throws InvalidArgument when `start` does not stop before these options' last level.
 PartialPath advance_partial(const sphere::Grid& grid, const Points& f1, const Points& f2, const PathOptions& opts,
                             const PartialPath& start, int iterations);
